@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.20)
+project(vibroshear VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VIBROSHEAR_NATIVE "Tune the engine for this machine's processor (-march=native)" ON)
+option(VIBROSHEAR_TESTS "Build the tests" ON)
+set(VIBROSHEAR_ARCH "" CACHE STRING "Explicit -march value (overrides VIBROSHEAR_NATIVE), e.g. x86-64-v3 for valgrind")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C HL)
+
+add_library(vibroshear_warnings INTERFACE)
+target_compile_options(vibroshear_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+add_library(vibroshear_arch INTERFACE)
+if(VIBROSHEAR_ARCH)
+  target_compile_options(vibroshear_arch INTERFACE -march=${VIBROSHEAR_ARCH})
+elseif(VIBROSHEAR_NATIVE)
+  target_compile_options(vibroshear_arch INTERFACE -march=native)
+endif()
+
+# Version and git commit, baked into every results file.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE VIBROSHEAR_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+execute_process(COMMAND git status --porcelain --untracked-files=no WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE VIBROSHEAR_GIT_DIRTY OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT VIBROSHEAR_GIT_COMMIT)
+  set(VIBROSHEAR_GIT_COMMIT "unknown")
+elseif(VIBROSHEAR_GIT_DIRTY)
+  set(VIBROSHEAR_GIT_COMMIT "${VIBROSHEAR_GIT_COMMIT}-dirty")
+endif()
+
+add_subdirectory(engine)
+add_subdirectory(sweep)
+if(VIBROSHEAR_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,10 @@
+# The DEM engine: no I/O, no JSON, no threading of its own.
+add_library(vibroshear_engine STATIC
+  scene.cpp
+  wall_lattice.cpp
+  neighbour_list.cpp
+  system.cpp
+)
+target_include_directories(vibroshear_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vibroshear_engine PUBLIC Eigen3::Eigen PRIVATE vibroshear_warnings vibroshear_arch)
+target_compile_options(vibroshear_engine PRIVATE -O3 -fno-math-errno)

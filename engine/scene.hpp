@@ -1,0 +1,60 @@
+// The study's scene: what a user sets (SceneParams) and what follows from it (Scene).
+//
+// Units: particle diameter d, particle density rho_p and shearing speed V are 1.
+// Pressure is in rho_p V^2, time in d/V, force in rho_p V^2 d^2.
+#pragma once
+
+#include <cstdint>
+
+namespace vibroshear {
+
+// What a user chooses for one simulation: the scene and its state point.
+struct SceneParams {
+    // --- scene (SPEC section 1 and 2) ---
+    int particles = 3150;          // N flowing spheres
+    double restitution = 0.9;      // e_n, in (0, 1]
+    double friction = 0.0;         // microscopic sliding friction mu_p (only 0 is implemented)
+    double stiffness = 1e4;        // k_n / (p d)
+    double dt_fraction = 0.02;     // dt / t_c
+    double gravity = 0.0;          // g d / V^2, along -z (0: no gravity term at all)
+    int wall_nx = 20;              // wall spheres per row (Lx = nx d)
+    int wall_ny = 12;              // rows (Ly = ny sqrt(3)/2 d), even
+    double initial_packing = 0.3;  // packing fraction of the random initial placement
+    double skin = 0.2;             // Verlet skin / d
+    // --- state point (SPEC section 3) ---
+    double pressure = 1.0;         // p / (rho_p V^2)
+    double frequency = 0.0;        // f d / V   (0: plane at rest)
+    double amplitude = 0.0;        // A / d
+    std::uint64_t seed = 1;        // initial placement
+};
+
+// Everything derived from SceneParams, computed and validated once.
+struct Scene {
+    SceneParams params;
+    int n_wall = 0;           // Nw = nx ny spheres per plane
+    double Lx = 0, Ly = 0;    // periodic box
+    double area = 0;          // Lx Ly
+    double mass = 0;          // m = pi/6 (rho_p d^3)
+    double plane_mass = 0;    // M = Nw m
+    double k_n = 0;           // normal stiffness
+    double zeta = 0;          // damping ratio from e_n
+    double c_pp = 0;          // dashpot between flowing spheres (m_eff = m/2)
+    double c_pw = 0;          // dashpot between a flowing and a wall sphere (m_eff = m)
+    double contact_time = 0;  // t_c of two flowing spheres
+    double dt = 0;            // time step = t_c * dt_fraction
+    double load = 0;          // p Lx Ly, the force pressing the shearing plane down
+    double initial_height = 0;  // H at t = 0 (from N and initial_packing)
+    double omega = 0;           // 2 pi f
+    double cutoff = 0;          // d + skin
+};
+
+// Validates params and derives the scene. Throws std::invalid_argument with a
+// message naming the offending parameter and its value.
+Scene make_scene(const SceneParams& params);
+
+// zeta = -ln(e) / sqrt(pi^2 + ln(e)^2)
+double damping_ratio(double restitution);
+// t_c = pi / sqrt(k/m_eff - (c/(2 m_eff))^2)
+double contact_time(double k, double c, double m_eff);
+
+}  // namespace vibroshear

@@ -1,0 +1,30 @@
+# Everything around the engine: config, grid, statistics, HDF5, resume, CLI.
+
+# Statistics and derived physics: pure functions on numbers.
+add_library(vibroshear_stats STATIC statistics.cpp analysis.cpp)
+target_include_directories(vibroshear_stats PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vibroshear_stats PUBLIC Eigen3::Eigen PRIVATE vibroshear_warnings)
+
+# JSON config parsed once into typed structs, and its expansion into jobs.
+add_library(vibroshear_config STATIC config.cpp grid.cpp)
+target_include_directories(vibroshear_config PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vibroshear_config PUBLIC vibroshear_engine vibroshear_stats nlohmann_json::nlohmann_json
+                      PRIVATE vibroshear_warnings)
+
+# HDF5: RAII wrappers, the results file, job records of the journal, CSV export.
+add_library(vibroshear_results STATIC h5.cpp results_file.cpp job_record.cpp export.cpp summary.cpp)
+target_include_directories(vibroshear_results PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vibroshear_results PUBLIC vibroshear_config vibroshear_stats hdf5::hdf5 hdf5::hdf5_hl
+                      PRIVATE vibroshear_warnings)
+target_compile_definitions(vibroshear_results PRIVATE
+  VIBROSHEAR_VERSION="${PROJECT_VERSION}" VIBROSHEAR_GIT_COMMIT="${VIBROSHEAR_GIT_COMMIT}")
+
+# Running jobs: one job with checkpoints, the journal, the OpenMP scheduler, progress.
+add_library(vibroshear_sweep STATIC job_runner.cpp checkpoint.cpp journal.cpp sweep.cpp progress.cpp bench.cpp)
+target_include_directories(vibroshear_sweep PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vibroshear_sweep PUBLIC vibroshear_results vibroshear_engine OpenMP::OpenMP_CXX
+                      PRIVATE vibroshear_warnings vibroshear_arch)
+
+add_executable(vibroshear main.cpp)
+target_link_libraries(vibroshear PRIVATE vibroshear_sweep CLI11::CLI11 vibroshear_warnings)
+set_target_properties(vibroshear PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,79 @@
+// The sweep configuration (SPEC section 11): JSON parsed once, at the edge, into
+// typed structs. Nothing past this file sees a JSON key.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/scene.hpp"
+#include "sweep/job.hpp"
+
+namespace vibroshear {
+
+// One axis of the grid: a list, {"linspace": [a, b, n]} or {"logspace": [a, b, n]}
+// (a and b the end values themselves, not their logarithms).
+struct Axis {
+    enum class Kind { list, linspace, logspace };
+    Kind kind = Kind::list;
+    std::vector<double> values;  // the expanded values, in the order given
+};
+
+struct BootstrapParams {
+    int resamples = 1000;     // B
+    double confidence = 0.95;  // of the reported interval
+};
+
+// How jobs are classified (SPEC section 3). A job is superlubric when mu < superlubric_mu;
+// weakening when mu/mu0 < weakening_ratio and mu0 - mu > weakening_sigmas * (combined error);
+// otherwise no weakening.
+struct PhaseRule {
+    double superlubric_mu = 0.01;
+    double weakening_ratio = 0.9;
+    double weakening_sigmas = 2.0;
+};
+
+struct AnalysisParams {
+    double efficiency = 1.0;        // eta of eq. 1
+    PhaseRule phase;
+    double drift_sigmas = 3.0;      // a trend over the window larger than this many errors flags drift
+    double fit_gamma_min = 0.2;     // mu = c/u is fitted over jobs with Gamma above this
+};
+
+// Output options (SPEC section 8: nothing written unless asked).
+struct OutputParams {
+    bool time_series = true;            // per-job time series in the results file
+    std::vector<double> snapshot_times;  // d/V from the start of production; empty: none
+};
+
+struct SweepConfig {
+    SceneParams scene;     // scene defaults; pressure, frequency, amplitude, seed are set per job
+    RunParams run;
+    Axis pressure, frequency, amplitude;
+    std::uint64_t seed = 1;
+    BootstrapParams bootstrap;
+    AnalysisParams analysis;
+    OutputParams output;
+    nlohmann::json resolved;  // the whole config with every default filled in (canonical)
+};
+
+// Thrown for any invalid config; what() names the key path and the value,
+// e.g. "scene.restitution: 1.5 is outside (0, 1]".
+struct ConfigError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+SweepConfig parse_config(const nlohmann::json& j);
+SweepConfig load_config(const std::filesystem::path& file);  // adds the file name to errors
+
+// The config as JSON with every default filled in; parse_config(to_json(c)) == c.
+nlohmann::json to_json(const SweepConfig& c);
+
+// Human-readable list of what differs between two resolved configs, one line per
+// changed key: "grid.pressure: [1, 10] -> [1, 10, 100]". Empty when equal.
+std::vector<std::string> describe_changes(const nlohmann::json& before, const nlohmann::json& after);
+
+}  // namespace vibroshear

@@ -1,0 +1,65 @@
+// The sweep's data model: a job (one state point), what running it measured,
+// and the row a results file holds for it.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/scene.hpp"
+
+namespace vibroshear {
+
+// Run lengths, in d/V (SPEC section 3).
+struct RunParams {
+    double transient = 100.0;        // discarded before the production window
+    double production = 300.0;       // production window (rounded to whole vibration periods)
+    double sample_interval = 0.05;   // each sample averages every step's value over this interval
+    double checkpoint_interval = 20.0;  // simulated time between checkpoints of a running job
+    int histogram_bins = 60;         // bins of the H/d histogram
+};
+
+// One state point of the grid, fully resolved.
+struct JobSpec {
+    std::uint64_t id = 0;        // stable identity: hash of the resolved parameters (see grid.hpp)
+    SceneParams scene;           // the whole scene, with pressure, frequency, amplitude and seed set
+    RunParams run;
+    bool reference = false;      // the f = 0 reference job of its pressure
+};
+
+// How a job ended.
+enum class JobStatus : int {
+    ok = 0,        // finished, steady over the window
+    drifting = 1,  // finished, but H or mu drifts over the window (see Analysis)
+    failed = 2,    // stopped: non-finite values, overlap beyond bound, sphere through a plane
+};
+
+// One time series of samples; every vector has the same length.
+struct TimeSeries {
+    std::vector<double> t;          // end time of each sample interval, d/V, from the start of production
+    std::vector<double> H;          // plane separation, d
+    std::vector<double> mu;         // -Fx_top / (p Lx Ly)
+    std::vector<double> Fz_top;     // z force of the grains on the shearing plane
+    std::vector<double> Fz_bottom;  // z force of the grains on the vibrating plane
+    std::vector<double> power;      // power the vibrating plane delivers to the grains, -Fz_b v_b
+    std::vector<double> max_overlap;  // largest overlap / d seen in the interval
+    std::size_t size() const { return t.size(); }
+};
+
+// What running one job produced, before any statistics. This is what the journal
+// keeps: the results file is rebuilt from these records alone.
+struct JobOutcome {
+    JobSpec spec;
+    bool failed = false;
+    std::string failure;         // reason when failed (empty otherwise)
+    double failure_time = 0.0;   // simulated time of the failure, d/V
+    std::int64_t steps = 0;      // time steps run in all (transient + production)
+    std::int64_t transient_steps = 0;
+    double dt = 0.0;             // time step used
+    double wall_time = 0.0;      // seconds of computing (summed over resumed pieces)
+    double window = 0.0;         // production window actually run, d/V
+    double max_overlap = 0.0;    // over the whole production window, / d
+    TimeSeries series;           // production samples
+};
+
+}  // namespace vibroshear

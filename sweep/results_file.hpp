@@ -1,0 +1,22 @@
+// The results file (layout in results_schema/README.md): one HDF5 file per sweep,
+// rebuilt whole from the config and the job outcomes.
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "sweep/config.hpp"
+#include "sweep/job.hpp"
+#include "sweep/summary.hpp"
+
+namespace vibroshear {
+
+// Writes the whole results file at `path` (overwriting it). Callers that must never
+// leave a half-written file write to a temporary name and rename (see journal.hpp).
+void write_results(const std::filesystem::path& path, const SweepConfig& config,
+                   const SweepSummary& summary, const std::vector<JobOutcome>& outcomes);
+
+// The resolved config stored in a results file (attribute /config), for resume checks.
+nlohmann::json read_results_config(const std::filesystem::path& path);
+
+}  // namespace vibroshear

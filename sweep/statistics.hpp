@@ -1,0 +1,74 @@
+// Statistics of autocorrelated time series (SPEC section 4): block bootstrap with a
+// data-chosen block length, integrated autocorrelation time, steady-state checks.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace vibroshear {
+
+struct BootstrapOptions {
+    int resamples = 1000;
+    double confidence = 0.95;
+    std::uint64_t seed = 1;
+};
+
+struct Estimate {
+    double value = 0;       // the statistic on the full series
+    double std_error = 0;   // bootstrap standard error
+    double ci_low = 0;      // percentile interval at the requested confidence
+    double ci_high = 0;
+    double block_length = 1;  // mean block length used, in samples
+    double naive_error = 0;   // i.i.d. error (std / sqrt(n)) for comparison, for means
+    std::size_t samples = 0;
+};
+
+// Integrated autocorrelation time tau_int = 1/2 + sum_k rho(k), in samples, with
+// Sokal's automatic window (smallest W with W >= c tau_int(W), c = 5).
+// The variance of the mean is about 2 tau_int sigma^2 / n.
+double integrated_autocorrelation_time(std::span<const double> x);
+
+// Politis & White (2004), with the Patton, Politis & White (2009) correction:
+// the optimal mean block length of the stationary bootstrap, in samples, >= 1.
+double optimal_block_length(std::span<const double> x);
+
+// A statistic of a resampled series.
+using Statistic = std::function<double(std::span<const double>)>;
+
+// Stationary bootstrap (Politis & Romano 1994) of `statistic` on x, mean block length
+// from optimal_block_length, reproducible from options.seed.
+Estimate bootstrap(std::span<const double> x, const Statistic& statistic, const BootstrapOptions& options);
+
+// The same for the mean (the common case), with naive_error filled in.
+Estimate bootstrap_mean(std::span<const double> x, const BootstrapOptions& options);
+
+double mean(std::span<const double> x);
+double standard_deviation(std::span<const double> x);  // with n - 1
+
+// Steady-state check over a production window.
+struct DriftCheck {
+    bool drifting = false;
+    double slope = 0;          // least-squares trend, per unit of t
+    double slope_error = 0;    // its standard error, corrected for autocorrelation
+    double change = 0;         // slope * window length: the change the trend makes over the window
+    double sigmas = 0;         // |slope| / slope_error
+    std::size_t mser_cut = 0;  // MSER-5 truncation point (samples that look transient)
+};
+
+// Trend test: a least-squares line through (t, x); the slope's error is widened by
+// the autocorrelation of the residuals (factor sqrt(2 tau_int)). Drifting when
+// |slope| > threshold_sigmas * slope_error. Also reports the MSER-5 truncation point.
+DriftCheck check_drift(std::span<const double> t, std::span<const double> x, double threshold_sigmas);
+
+// MSER-5 (White 1997): batch means of 5, the truncation d that minimises the
+// standard error of the remaining mean, searched over the first half. In samples.
+std::size_t mser_truncation(std::span<const double> x, std::size_t batch = 5);
+
+// Histogram of x over [lo, hi] in `bins` equal bins (values outside are clamped
+// into the end bins). Returns counts; edges are lo + i (hi - lo) / bins.
+std::vector<std::int64_t> histogram(std::span<const double> x, double lo, double hi, int bins);
+
+}  // namespace vibroshear

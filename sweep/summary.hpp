@@ -1,0 +1,66 @@
+// A finished sweep's numbers: the statistics of every job and the sweep-level
+// quantities that need several jobs (mu0 from the reference job, mu/mu0, eps, the
+// phase, the fit of mu = c/u). A pure function of the config and the job outcomes,
+// so a results file rebuilt from the journal is always the same.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sweep/analysis.hpp"
+#include "sweep/config.hpp"
+#include "sweep/job.hpp"
+#include "sweep/statistics.hpp"
+
+namespace vibroshear {
+
+struct JobSummary {
+    JobSpec spec;
+    JobStatus status = JobStatus::ok;
+    std::string status_reason;   // failure reason, or what drifts; empty when ok
+
+    // statistics of the production window (bootstrap seeded from the job's seed)
+    Estimate mu;                 // mean of mu(t)
+    Estimate H;                  // mean of H(t), d
+    Estimate sigma_H_over_H;     // std(H)/mean(H)
+    DriftCheck drift_mu, drift_H;
+    double transient = 0;        // discarded before the window, d/V (as run)
+    double mser_transient = 0;   // how much of the window MSER-5 would also discard, d/V (diagnostic)
+    double window = 0;           // production window, d/V
+
+    // measured means over the window
+    double Fz_top = 0, Fz_bottom = 0;
+    double vibration_power = 0;           // time average of -Fz_b v_b
+    double vibration_power_estimate = 0;  // p (2/pi) 2 pi f A Lx Ly
+    double shear_power = 0;               // mu p V Lx Ly
+    double max_overlap = 0;               // / d
+
+    // derived
+    double u = 0, Gamma = 0;
+    double mu0 = 0, mu0_err = 0;          // from the pressure's f = 0 job (NaN if it failed)
+    Ratio mu_ratio;                       // mu / mu0
+    double energy_penalty = 0;            // eq. 1
+    Phase phase = Phase::no_weakening;
+    Phase predicted = Phase::no_weakening;
+
+    // H/d histogram over the window
+    double hist_lo = 0, hist_hi = 0;
+    std::vector<std::int64_t> hist_counts;
+
+    std::int64_t steps = 0;
+    double dt = 0;
+    double wall_time = 0;
+};
+
+struct SweepSummary {
+    std::vector<JobSummary> jobs;   // in the order of the outcomes given
+    InverseFit fit;                 // mu = c/u over finished jobs with Gamma > fit_gamma_min
+    int finished = 0, drifting = 0, failed = 0;
+    int phase_compared = 0, phase_agree = 0;  // jobs with f > 0 whose measured phase could be compared
+};
+
+// Summarises outcomes (one per job of the grid). Failed jobs keep NaN statistics.
+SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>& outcomes);
+
+}  // namespace vibroshear

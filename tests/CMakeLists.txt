@@ -1,0 +1,35 @@
+find_package(doctest REQUIRED)
+include(doctest)
+
+add_library(vibroshear_test_main OBJECT test_main.cpp)
+target_link_libraries(vibroshear_test_main PUBLIC doctest::doctest)
+
+# One executable per tier/module; each test case is its own ctest test.
+function(vibroshear_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:vibroshear_test_main>)
+  target_link_libraries(${name} PRIVATE doctest::doctest ${T_LIBS} vibroshear_arch)
+  target_compile_definitions(${name} PRIVATE
+    VIBROSHEAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VIBROSHEAR_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    VIBROSHEAR_PYTHON="${VIBROSHEAR_PYTHON}")
+  doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endfunction()
+
+set(VIBROSHEAR_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with numpy, h5py, matplotlib (Debian's)")
+
+vibroshear_test(test_engine
+  SOURCES engine/test_contact.cpp engine/test_neighbours.cpp engine/test_conservation.cpp
+          engine/test_planes.cpp engine/test_scene.cpp
+  LIBS vibroshear_engine)
+vibroshear_test(test_stats
+  SOURCES test_statistics.cpp test_analysis.cpp
+  LIBS vibroshear_stats)
+vibroshear_test(test_config
+  SOURCES test_config.cpp test_grid.cpp
+  LIBS vibroshear_config)
+vibroshear_test(test_results
+  SOURCES test_results.cpp test_summary.cpp
+  LIBS vibroshear_results)
+vibroshear_test(test_sweep
+  SOURCES test_sweep.cpp
+  LIBS vibroshear_sweep)

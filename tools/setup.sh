@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs every build, test and plotting dependency of vibroshear from Debian's
+# packages. Idempotent: packages already present are left alone. Needs root (or sudo).
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git          # compiler and build system
+  libeigen3-dev                                  # small fixed-size vector algebra in the engine
+  libhdf5-dev                                    # results file (C API, wrapped in sweep/h5)
+  nlohmann-json3-dev                             # config parsing
+  libcli11-dev                                   # command line
+  doctest-dev                                    # unit and physics tests
+  python3-numpy python3-h5py python3-matplotlib  # figures (tools/plot_results.py)
+  python3-jsonschema                             # config and results schema checks in tests
+  python3-xarray python3-h5netcdf                # tests open the phase diagram as a labelled grid
+  lammps                                         # outside reference (tools/lammps_reference.sh)
+  hyperfine                                      # whole-command timing in benchmarks
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
