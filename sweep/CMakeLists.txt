@@ -1,9 +1,9 @@
 # Everything around the engine: config, grid, statistics, HDF5, resume, CLI.
 
 # Statistics and derived physics: pure functions on numbers.
-add_library(vibroshear_stats STATIC statistics.cpp analysis.cpp)
+add_library(vibroshear_stats STATIC statistics.cpp analysis.cpp summary.cpp)
 target_include_directories(vibroshear_stats PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vibroshear_stats PUBLIC Eigen3::Eigen PRIVATE vibroshear_warnings)
+target_link_libraries(vibroshear_stats PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE vibroshear_warnings)
 
 # JSON config parsed once into typed structs, and its expansion into jobs.
 add_library(vibroshear_config STATIC config.cpp grid.cpp)
@@ -12,7 +12,7 @@ target_link_libraries(vibroshear_config PUBLIC vibroshear_engine vibroshear_stat
                       PRIVATE vibroshear_warnings)
 
 # HDF5: RAII wrappers, the results file, job records of the journal, CSV export.
-add_library(vibroshear_results STATIC h5.cpp results_file.cpp job_record.cpp export.cpp summary.cpp)
+add_library(vibroshear_results STATIC h5.cpp results_file.cpp job_record.cpp export.cpp)
 target_include_directories(vibroshear_results PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_results PUBLIC vibroshear_config vibroshear_stats hdf5::hdf5 hdf5::hdf5_hl
                       PRIVATE vibroshear_warnings)

@@ -22,13 +22,13 @@ vibroshear_test(test_engine
           engine/test_planes.cpp engine/test_scene.cpp
   LIBS vibroshear_engine)
 vibroshear_test(test_stats
-  SOURCES test_statistics.cpp test_analysis.cpp
+  SOURCES test_statistics.cpp test_analysis.cpp test_summary.cpp
   LIBS vibroshear_stats)
 vibroshear_test(test_config
   SOURCES test_config.cpp test_grid.cpp
   LIBS vibroshear_config)
 vibroshear_test(test_results
-  SOURCES test_results.cpp test_summary.cpp
+  SOURCES test_results.cpp
   LIBS vibroshear_results)
 vibroshear_test(test_sweep
   SOURCES test_sweep.cpp
