@@ -1,0 +1,500 @@
+// The sweep config: JSON -> SweepConfig, with every value checked before anything runs,
+// and back (to_json), plus a readable diff of two resolved configs.
+#include "sweep/config.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <set>
+#include <stdexcept>
+#include <string_view>
+#include <utility>
+
+namespace vibroshear {
+namespace {
+
+using json = nlohmann::json;
+
+constexpr std::size_t max_jobs = 100000;
+
+std::string join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+
+// Compact JSON for messages: [1, 10], {"logspace": [1, 100, 3]}; 10 rather than 10.0.
+std::string show(const json& v) {
+    if (v.is_array()) {
+        std::string s = "[";
+        for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + show(v[i]);
+        return s + "]";
+    }
+    if (v.is_object()) {
+        std::string s = "{";
+        bool first = true;
+        for (const auto& [k, x] : v.items()) {
+            s += (first ? "" : ", ") + json(k).dump() + ": " + show(x);
+            first = false;
+        }
+        return s + "}";
+    }
+    if (v.is_number_float()) {
+        const double x = v.get<double>();
+        if (std::isnan(x)) return "nan";
+        if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+        std::string s = v.dump();
+        if (s.size() > 2 && s.ends_with(".0")) s.resize(s.size() - 2);
+        return s;
+    }
+    return v.dump();
+}
+
+std::string kind_of(const json& v) {
+    switch (v.type()) {
+        case json::value_t::null: return "null";
+        case json::value_t::boolean: return "a boolean";
+        case json::value_t::string: return "a string";
+        case json::value_t::array: return "an array";
+        case json::value_t::object: return "an object";
+        case json::value_t::number_integer:
+        case json::value_t::number_unsigned:
+        case json::value_t::number_float: return "a number";
+        default: return "not a JSON value";
+    }
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw ConfigError(path + ": " + what); }
+
+[[noreturn]] void wrong_type(const json& v, const std::string& path, const std::string& expected) {
+    fail(path, show(v) + " is " + kind_of(v) + ", expected " + expected);
+}
+
+// Optimal string alignment distance: insertions, deletions, substitutions and
+// transpositions of neighbours ("sede" is one edit from "seed") each cost 1.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i)
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0u : 1u)});
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+        }
+    return d[a.size()][b.size()];
+}
+
+double number(const json& v, const std::string& path) {
+    if (!v.is_number()) wrong_type(v, path, "a number");
+    const double x = v.get<double>();
+    if (!std::isfinite(x)) fail(path, show(v) + " is not a finite number");
+    return x;
+}
+
+// An integer in [lo, hi]; an integral float such as 3150.0 or 1e3 counts as an integer.
+long long integer_value(const json& v, const std::string& path, long long lo, long long hi) {
+    if (!v.is_number()) wrong_type(v, path, "an integer");
+    long long n = 0;
+    if (v.is_number_unsigned()) {
+        const auto u = v.get<std::uint64_t>();
+        if (u > static_cast<std::uint64_t>(hi)) fail(path, show(v) + " is too large (at most " + std::to_string(hi) + ")");
+        n = static_cast<long long>(u);
+    } else if (v.is_number_integer()) {
+        n = v.get<std::int64_t>();
+    } else {
+        const double x = v.get<double>();
+        if (!std::isfinite(x) || x != std::floor(x)) fail(path, show(v) + " is not an integer");
+        if (std::fabs(x) > 9e18) fail(path, show(v) + " is too large (at most " + std::to_string(hi) + ")");
+        n = static_cast<long long>(x);
+    }
+    if (n > hi) fail(path, show(v) + " is too large (at most " + std::to_string(hi) + ")");
+    if (n < lo) fail(path, show(v) + " must be >= " + std::to_string(lo));
+    return n;
+}
+
+std::uint64_t unsigned64(const json& v, const std::string& path) {
+    if (!v.is_number()) wrong_type(v, path, "a non-negative integer");
+    if (v.is_number_unsigned()) return v.get<std::uint64_t>();
+    if (v.is_number_integer()) fail(path, show(v) + " is negative, expected a non-negative integer");
+    const double x = v.get<double>();
+    if (!std::isfinite(x) || x != std::floor(x)) fail(path, show(v) + " is not an integer");
+    if (x < 0) fail(path, show(v) + " is negative, expected a non-negative integer");
+    if (x >= 18446744073709551616.0) fail(path, show(v) + " does not fit in 64 bits");
+    return static_cast<std::uint64_t>(x);
+}
+
+// One JSON object of the config: it must be an object and hold only known keys.
+class Section {
+public:
+    Section(const json& j, std::string path, std::vector<std::string> keys)
+        : j_(j), path_(std::move(path)), keys_(std::move(keys)) {
+        if (!j_.is_object()) wrong_type(j_, path_.empty() ? "config" : path_, "an object");
+        for (const auto& [k, v] : j_.items())
+            if (std::find(keys_.begin(), keys_.end(), k) == keys_.end()) unknown(k);
+    }
+    const json* find(const std::string& key) const {
+        const auto it = j_.find(key);
+        return it == j_.end() ? nullptr : &*it;
+    }
+    std::string path(const std::string& key) const { return join(path_, key); }
+
+    // A number with a default, accepted when ok(x); otherwise "<path>: <value> <rule>".
+    double num(const std::string& key, double def, const std::function<bool(double)>& ok, const std::string& rule) const {
+        const json* v = find(key);
+        if (!v) return def;
+        const double x = number(*v, path(key));
+        if (!ok(x)) fail(path(key), show(*v) + " " + rule);
+        return x;
+    }
+    int integer(const std::string& key, int def, int lo) const {
+        const json* v = find(key);
+        return v ? static_cast<int>(integer_value(*v, path(key), lo, INT_MAX)) : def;
+    }
+
+private:
+    [[noreturn]] void unknown(const std::string& key) const {
+        std::string best;
+        std::size_t best_d = SIZE_MAX;
+        for (const auto& k : keys_) {
+            const std::size_t d = edit_distance(key, k);
+            if (d < best_d) best_d = d, best = k;
+        }
+        std::string msg = "unknown key \"" + path(key) + "\"";
+        if (!best.empty() && best_d <= std::max<std::size_t>(2, best.size() / 2)) {
+            msg += " (did you mean \"" + best + "\"?)";
+        } else {
+            msg += " (known keys:";
+            for (const auto& k : keys_) msg += " \"" + k + "\"";
+            msg += ")";
+        }
+        throw ConfigError(msg);
+    }
+    const json& j_;
+    std::string path_;
+    std::vector<std::string> keys_;
+};
+
+const auto positive = [](double x) { return x > 0; };
+const auto non_negative = [](double x) { return x >= 0; };
+const auto unit_open_closed = [](double x) { return x > 0 && x <= 1; };
+
+void parse_scene(const json& j, SceneParams& s) {
+    const Section sec(j, "scene", {"particles", "restitution", "friction", "stiffness", "dt_fraction", "gravity",
+                                   "wall_cells", "initial_packing", "skin"});
+    s.particles = sec.integer("particles", s.particles, 1);
+    s.restitution = sec.num("restitution", s.restitution, unit_open_closed, "is outside (0, 1]");
+    s.friction = sec.num("friction", s.friction, non_negative, "must be >= 0");
+    if (s.friction > 0)
+        fail(sec.path("friction"), show(json(s.friction)) +
+                                       " is not supported: frictional spheres (friction > 0) are not implemented yet, "
+                                       "so friction must be 0");
+    s.stiffness = sec.num("stiffness", s.stiffness, positive, "must be > 0");
+    s.dt_fraction = sec.num("dt_fraction", s.dt_fraction, [](double x) { return x > 0 && x <= 0.1; }, "is outside (0, 0.1]");
+    s.gravity = sec.num("gravity", s.gravity, non_negative, "must be >= 0");
+    if (const json* w = sec.find("wall_cells")) {
+        const std::string p = sec.path("wall_cells");
+        if (!w->is_array()) wrong_type(*w, p, "an array [nx, ny]");
+        if (w->size() != 2) fail(p, show(*w) + " needs exactly two integers [nx, ny]");
+        s.wall_nx = static_cast<int>(integer_value((*w)[0], p + "[0]", 3, INT_MAX));
+        s.wall_ny = static_cast<int>(integer_value((*w)[1], p + "[1]", 2, INT_MAX));
+        if (s.wall_ny % 2 != 0) fail(p + "[1]", show((*w)[1]) + " must be even (rows of the hexagonal walls)");
+    }
+    s.initial_packing = sec.num("initial_packing", s.initial_packing, [](double x) { return x > 0 && x <= 0.4; },
+                                "is outside (0, 0.4]");
+    s.skin = sec.num("skin", s.skin, unit_open_closed, "is outside (0, 1]");
+}
+
+void parse_run(const json& j, RunParams& r) {
+    const Section sec(j, "run", {"transient", "production", "sample_interval", "checkpoint_interval", "histogram_bins"});
+    r.transient = sec.num("transient", r.transient, non_negative, "must be >= 0");
+    r.production = sec.num("production", r.production, positive, "must be > 0");
+    r.sample_interval = sec.num("sample_interval", r.sample_interval, positive, "must be > 0");
+    if (r.sample_interval > r.production)
+        fail(sec.path("sample_interval"), show(json(r.sample_interval)) + " is longer than run.production (" +
+                                              show(json(r.production)) + ")");
+    r.checkpoint_interval = sec.num("checkpoint_interval", r.checkpoint_interval, positive, "must be > 0");
+    r.histogram_bins = sec.integer("histogram_bins", r.histogram_bins, 1);
+}
+
+// A list, {"linspace": [a, b, n]} or {"logspace": [a, b, n]}; every value must satisfy ok.
+Axis parse_axis(const json& v, const std::string& path, const std::function<bool(double)>& ok, const std::string& rule) {
+    Axis a;
+    if (v.is_array()) {
+        if (v.empty()) fail(path, "[] is empty, expected at least one value");
+        if (v.size() > max_jobs) fail(path, std::to_string(v.size()) + " values is more than " + std::to_string(max_jobs));
+        for (std::size_t i = 0; i < v.size(); ++i) {
+            const std::string p = path + "[" + std::to_string(i) + "]";
+            const double x = number(v[i], p);
+            if (!ok(x)) fail(p, show(v[i]) + " " + rule);
+            a.values.push_back(x);
+        }
+        return a;
+    }
+    if (!v.is_object())
+        wrong_type(v, path, "a list of numbers, {\"linspace\": [a, b, n]} or {\"logspace\": [a, b, n]}");
+    const Section sec(v, path, {"linspace", "logspace"});
+    if (v.size() != 1) fail(path, show(v) + " needs exactly one of \"linspace\" or \"logspace\"");
+    const std::string key = v.begin().key();
+    const std::string p = sec.path(key);
+    const json& t = v.begin().value();
+    a.kind = key == "linspace" ? Axis::Kind::linspace : Axis::Kind::logspace;
+    if (!t.is_array() || t.size() != 3) fail(p, show(t) + " is not of the form [a, b, n]");
+    const double lo = number(t[0], p + "[0]"), hi = number(t[1], p + "[1]");
+    if (!t[2].is_number() || (t[2].is_number_float() && t[2].get<double>() != std::floor(t[2].get<double>())))
+        fail(p, show(t) + " needs an integer n");
+    const double nd = t[2].get<double>();
+    if (nd < 1) fail(p, show(t) + " needs n >= 1");
+    if (nd > static_cast<double>(max_jobs)) fail(p, show(t) + " needs n <= " + std::to_string(max_jobs));
+    const auto n = static_cast<std::size_t>(nd);
+    if (n > 1 && lo > hi) fail(p, show(t) + " needs a <= b");
+    if (a.kind == Axis::Kind::logspace && (lo <= 0 || hi <= 0)) fail(p, show(t) + " needs a > 0 and b > 0");
+    for (std::size_t i = 0; i < n; ++i) {
+        double x = lo;
+        if (i + 1 == n && n > 1) {
+            x = hi;
+        } else if (i > 0) {
+            const double frac = static_cast<double>(i) / static_cast<double>(n - 1);
+            x = a.kind == Axis::Kind::linspace ? lo + static_cast<double>(i) * ((hi - lo) / static_cast<double>(n - 1))
+                                               : lo * std::pow(hi / lo, frac);
+        }
+        if (!std::isfinite(x)) fail(p, show(t) + " gives the non-finite value " + show(json(x)));
+        if (!ok(x)) fail(p, show(t) + " gives the value " + show(json(x)) + ", which " + rule);
+        a.values.push_back(x);
+    }
+    return a;
+}
+
+std::size_t distinct(std::vector<double> v, bool positive_only) {
+    if (positive_only) std::erase_if(v, [](double x) { return !(x > 0); });
+    std::sort(v.begin(), v.end());
+    return static_cast<std::size_t>(std::unique(v.begin(), v.end()) - v.begin());
+}
+
+void parse_grid(const json* j, SweepConfig& c) {
+    const std::string forms = "a list, {\"linspace\": [a, b, n]} or {\"logspace\": [a, b, n]}";
+    if (!j) fail("grid", "missing; the grid needs the axes \"pressure\", \"frequency\" and \"amplitude\", each " + forms);
+    const Section sec(*j, "grid", {"pressure", "frequency", "amplitude"});
+    auto axis = [&](const std::string& key, const std::function<bool(double)>& ok, const std::string& rule) {
+        const json* v = sec.find(key);
+        if (!v) fail(sec.path(key), "missing; every axis is required: " + forms);
+        return parse_axis(*v, sec.path(key), ok, rule);
+    };
+    c.pressure = axis("pressure", positive, "must be > 0");
+    c.frequency = axis("frequency", non_negative, "must be >= 0");
+    const bool vibrated = std::any_of(c.frequency.values.begin(), c.frequency.values.end(), positive);
+    if (vibrated)
+        c.amplitude = axis("amplitude", positive, "must be > 0 (the frequency axis has values > 0)");
+    else
+        c.amplitude = axis("amplitude", non_negative, "must be >= 0");
+
+    const std::size_t np = distinct(c.pressure.values, false);
+    const std::size_t nf = distinct(c.frequency.values, true);
+    const std::size_t na = distinct(c.amplitude.values, false);
+    const double jobs = static_cast<double>(np) * (static_cast<double>(nf) * static_cast<double>(na) + 1.0);
+    if (jobs > static_cast<double>(max_jobs))
+        fail("grid", std::to_string(static_cast<unsigned long long>(jobs)) + " jobs (" + std::to_string(np) +
+                         " pressures x (" + std::to_string(nf) + " frequencies > 0 x " + std::to_string(na) +
+                         " amplitudes + 1 reference)) is more than the limit of " + std::to_string(max_jobs));
+}
+
+// The whole scene at every state point of the grid, checked by the engine itself.
+void check_scenes(const SweepConfig& c) {
+    auto check = [&](double p, double f, double a) {
+        SceneParams s = c.scene;
+        s.pressure = p, s.frequency = f, s.amplitude = a;
+        try {
+            (void)make_scene(s);
+        } catch (const std::exception& e) {
+            throw ConfigError("scene." + std::string(e.what()) + " (at pressure " + show(json(p)) + ", frequency " +
+                              show(json(f)) + ", amplitude " + show(json(a)) + ")");
+        }
+    };
+    for (double p : c.pressure.values) {
+        check(p, 0.0, 0.0);
+        for (double f : c.frequency.values)
+            if (f > 0)
+                for (double a : c.amplitude.values) check(p, f, a);
+    }
+}
+
+json axis_json(const Axis& a) {
+    if (a.kind == Axis::Kind::list || a.values.empty()) return a.values;
+    // Endpoints of an expanded space are exactly a and b, so [a, b, n] is recovered from the values.
+    return json{{a.kind == Axis::Kind::linspace ? "linspace" : "logspace",
+                 json::array({a.values.front(), a.values.back(), a.values.size()})}};
+}
+
+void walk(const json& a, const json& b, const std::string& path, std::vector<std::string>& out) {
+    if (a == b) return;
+    if (a.is_object() && b.is_object()) {
+        for (const auto& [k, v] : a.items()) {
+            const auto it = b.find(k);
+            if (it == b.end())
+                out.push_back(join(path, k) + ": " + show(v) + " -> (absent)");
+            else
+                walk(v, *it, join(path, k), out);
+        }
+        for (const auto& [k, v] : b.items())
+            if (!a.contains(k)) out.push_back(join(path, k) + ": (absent) -> " + show(v));
+        return;
+    }
+    out.push_back((path.empty() ? "config" : path) + ": " + show(a) + " -> " + show(b));
+}
+
+std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t byte) {
+    const std::size_t pos = std::min(byte > 0 ? byte - 1 : 0, text.size());
+    std::size_t line = 1, line_start = 0;
+    for (std::size_t i = 0; i < pos; ++i)
+        if (text[i] == '\n') ++line, line_start = i + 1;
+    return {line, pos - line_start + 1};
+}
+
+}  // namespace
+
+SweepConfig parse_config(const json& j) {
+    SweepConfig c;
+    const Section top(j, "", {"scene", "run", "grid", "seed", "bootstrap", "analysis", "output"});
+    if (const json* v = top.find("scene")) parse_scene(*v, c.scene);
+    if (const json* v = top.find("run")) parse_run(*v, c.run);
+    parse_grid(top.find("grid"), c);
+    if (const json* v = top.find("seed")) c.seed = unsigned64(*v, "seed");
+    if (const json* v = top.find("bootstrap")) {
+        const Section sec(*v, "bootstrap", {"resamples", "confidence"});
+        c.bootstrap.resamples = sec.integer("resamples", c.bootstrap.resamples, 10);
+        c.bootstrap.confidence = sec.num("confidence", c.bootstrap.confidence, [](double x) { return x > 0 && x < 1; },
+                                         "is outside (0, 1)");
+    }
+    if (const json* v = top.find("analysis")) {
+        const Section sec(*v, "analysis", {"efficiency", "superlubric_mu", "weakening_ratio", "weakening_sigmas",
+                                           "drift_sigmas", "fit_gamma_min"});
+        AnalysisParams& a = c.analysis;
+        a.efficiency = sec.num("efficiency", a.efficiency, unit_open_closed, "is outside (0, 1]");
+        a.phase.superlubric_mu = sec.num("superlubric_mu", a.phase.superlubric_mu, positive, "must be > 0");
+        a.phase.weakening_ratio = sec.num("weakening_ratio", a.phase.weakening_ratio, unit_open_closed, "is outside (0, 1]");
+        a.phase.weakening_sigmas = sec.num("weakening_sigmas", a.phase.weakening_sigmas, non_negative, "must be >= 0");
+        a.drift_sigmas = sec.num("drift_sigmas", a.drift_sigmas, positive, "must be > 0");
+        a.fit_gamma_min = sec.num("fit_gamma_min", a.fit_gamma_min, non_negative, "must be >= 0");
+    }
+    if (const json* v = top.find("output")) {
+        const Section sec(*v, "output", {"time_series", "snapshots"});
+        if (const json* t = sec.find("time_series")) {
+            if (!t->is_boolean()) wrong_type(*t, sec.path("time_series"), "a boolean");
+            c.output.time_series = t->get<bool>();
+        }
+        if (const json* s = sec.find("snapshots")) {
+            const std::string p = sec.path("snapshots");
+            if (!s->is_array()) wrong_type(*s, p, "an array of times");
+            for (std::size_t i = 0; i < s->size(); ++i) {
+                const std::string pi = p + "[" + std::to_string(i) + "]";
+                const double x = number((*s)[i], pi);
+                if (x < 0) fail(pi, show((*s)[i]) + " must be >= 0");
+                c.output.snapshot_times.push_back(x);
+            }
+        }
+    }
+    check_scenes(c);
+    c.resolved = to_json(c);
+    return c;
+}
+
+SweepConfig load_config(const std::filesystem::path& file) {
+    const std::string name = file.string();
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw ConfigError(name + ": cannot open the config: " + std::strerror(errno));
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad()) throw ConfigError(name + ": cannot read the config: " + std::strerror(errno));
+
+    // Duplicate keys are refused (JSON parsers silently keep one of them).
+    struct Frame {
+        bool object;
+        std::string path, key;
+        std::set<std::string> keys;
+        std::size_t index = 0;
+    };
+    std::vector<Frame> stack;
+    const json::parser_callback_t on_event = [&stack](int, json::parse_event_t ev, json& parsed) {
+        using E = json::parse_event_t;
+        auto child = [&stack]() -> std::string {
+            if (stack.empty()) return "";
+            const Frame& f = stack.back();
+            return f.object ? join(f.path, f.key) : f.path + "[" + std::to_string(f.index) + "]";
+        };
+        auto counted = [&stack] {
+            if (!stack.empty() && !stack.back().object) ++stack.back().index;
+        };
+        if (ev == E::object_start || ev == E::array_start) {
+            stack.push_back({ev == E::object_start, child(), {}, {}, 0});
+        } else if (ev == E::object_end || ev == E::array_end) {
+            stack.pop_back();
+            counted();
+        } else if (ev == E::key) {
+            const auto key = parsed.get<std::string>();
+            if (!stack.back().keys.insert(key).second)
+                throw ConfigError("duplicate key \"" + join(stack.back().path, key) + "\"");
+            stack.back().key = key;
+        } else {
+            counted();
+        }
+        return true;
+    };
+    try {
+        return parse_config(json::parse(text, on_event));
+    } catch (const json::parse_error& e) {
+        const auto [line, column] = line_column(text, e.byte);
+        std::string what = e.what();
+        const auto at = what.find("column ");
+        const auto colon = at == std::string::npos ? std::string::npos : what.find(": ", at);
+        if (colon != std::string::npos) what = what.substr(colon + 2);
+        throw ConfigError(name + ":" + std::to_string(line) + ":" + std::to_string(column) + ": invalid JSON: " + what);
+    } catch (const ConfigError& e) {
+        throw ConfigError(name + ": " + e.what());
+    }
+}
+
+json to_json(const SweepConfig& c) {
+    const SceneParams& s = c.scene;
+    const RunParams& r = c.run;
+    const AnalysisParams& a = c.analysis;
+    return json{
+        {"scene",
+         {{"particles", s.particles},
+          {"restitution", s.restitution},
+          {"friction", s.friction},
+          {"stiffness", s.stiffness},
+          {"dt_fraction", s.dt_fraction},
+          {"gravity", s.gravity},
+          {"wall_cells", {s.wall_nx, s.wall_ny}},
+          {"initial_packing", s.initial_packing},
+          {"skin", s.skin}}},
+        {"run",
+         {{"transient", r.transient},
+          {"production", r.production},
+          {"sample_interval", r.sample_interval},
+          {"checkpoint_interval", r.checkpoint_interval},
+          {"histogram_bins", r.histogram_bins}}},
+        {"grid",
+         {{"pressure", axis_json(c.pressure)},
+          {"frequency", axis_json(c.frequency)},
+          {"amplitude", axis_json(c.amplitude)}}},
+        {"seed", c.seed},
+        {"bootstrap", {{"resamples", c.bootstrap.resamples}, {"confidence", c.bootstrap.confidence}}},
+        {"analysis",
+         {{"efficiency", a.efficiency},
+          {"superlubric_mu", a.phase.superlubric_mu},
+          {"weakening_ratio", a.phase.weakening_ratio},
+          {"weakening_sigmas", a.phase.weakening_sigmas},
+          {"drift_sigmas", a.drift_sigmas},
+          {"fit_gamma_min", a.fit_gamma_min}}},
+        {"output", {{"time_series", c.output.time_series}, {"snapshots", c.output.snapshot_times}}},
+    };
+}
+
+std::vector<std::string> describe_changes(const json& before, const json& after) {
+    std::vector<std::string> out;
+    walk(before, after, "", out);
+    return out;
+}
+
+}  // namespace vibroshear

@@ -1,0 +1,126 @@
+// Grid expansion into jobs, their identities and their seeds.
+#include "sweep/grid.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cstdio>
+#include <tuple>
+#include <unordered_set>
+
+namespace vibroshear {
+namespace {
+
+// One "key=value\n" line; doubles as "%.17g" (round-trip exact), independent of the C locale.
+void put(std::string& text, const char* key, double x) {
+    char buf[40];
+    const auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 17);
+    text += key;
+    text += '=';
+    text.append(buf, r.ptr);
+    text += '\n';
+}
+
+void put(std::string& text, const char* key, long long n) {
+    text += key;
+    text += '=';
+    text += std::to_string(n);
+    text += '\n';
+}
+
+void put(std::string& text, const char* key, std::uint64_t n) {
+    text += key;
+    text += '=';
+    text += std::to_string(n);
+    text += '\n';
+}
+
+}  // namespace
+
+std::uint64_t fnv1a64(std::string_view text) {
+    std::uint64_t h = 14695981039346656037ull;
+    for (const char c : text) {
+        h ^= static_cast<unsigned char>(c);
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ull;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+    return x ^ (x >> 31);
+}
+
+// Fixed key order; every SceneParams field except seed (which is derived from the
+// identity), every RunParams field, and the sweep seed. Changing this text changes
+// every job's identity, so a results file made by another version is not resumed.
+std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::uint64_t sweep_seed) {
+    std::string t = "vibroshear job v1\n";
+    put(t, "scene.particles", static_cast<long long>(s.particles));
+    put(t, "scene.restitution", s.restitution);
+    put(t, "scene.friction", s.friction);
+    put(t, "scene.stiffness", s.stiffness);
+    put(t, "scene.dt_fraction", s.dt_fraction);
+    put(t, "scene.gravity", s.gravity);
+    put(t, "scene.wall_nx", static_cast<long long>(s.wall_nx));
+    put(t, "scene.wall_ny", static_cast<long long>(s.wall_ny));
+    put(t, "scene.initial_packing", s.initial_packing);
+    put(t, "scene.skin", s.skin);
+    put(t, "scene.shear_speed", s.shear_speed);
+    put(t, "scene.pressure", s.pressure);
+    put(t, "scene.frequency", s.frequency);
+    put(t, "scene.amplitude", s.amplitude);
+    put(t, "run.transient", r.transient);
+    put(t, "run.production", r.production);
+    put(t, "run.sample_interval", r.sample_interval);
+    put(t, "run.checkpoint_interval", r.checkpoint_interval);
+    put(t, "run.histogram_bins", static_cast<long long>(r.histogram_bins));
+    put(t, "sweep.seed", sweep_seed);
+    return t;
+}
+
+std::uint64_t job_identity(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed) {
+    return fnv1a64(job_canonical_text(scene, run, sweep_seed));
+}
+
+std::uint64_t job_seed(std::uint64_t sweep_seed, std::uint64_t job_id) {
+    return splitmix64(sweep_seed ^ splitmix64(job_id));
+}
+
+std::string id_hex(std::uint64_t id) {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(id));
+    return buf;
+}
+
+std::vector<JobSpec> expand_grid(const SweepConfig& config) {
+    std::vector<JobSpec> jobs;
+    auto add = [&](double p, double f, double a, bool reference) {
+        JobSpec j;
+        j.scene = config.scene;
+        j.scene.pressure = p;
+        j.scene.frequency = f;
+        j.scene.amplitude = a;
+        j.run = config.run;
+        j.reference = reference;
+        j.id = job_identity(j.scene, j.run, config.seed);
+        j.scene.seed = job_seed(config.seed, j.id);
+        jobs.push_back(j);
+    };
+    for (const double p : config.pressure.values) {
+        add(p, 0.0, 0.0, true);
+        for (const double f : config.frequency.values)
+            if (f != 0.0)
+                for (const double a : config.amplitude.values) add(p, f, a, false);
+    }
+    std::stable_sort(jobs.begin(), jobs.end(), [](const JobSpec& x, const JobSpec& y) {
+        return std::make_tuple(x.scene.pressure, !x.reference, x.scene.frequency, x.scene.amplitude) <
+               std::make_tuple(y.scene.pressure, !y.reference, y.scene.frequency, y.scene.amplitude);
+    });
+    std::unordered_set<std::uint64_t> seen;
+    std::erase_if(jobs, [&seen](const JobSpec& j) { return !seen.insert(j.id).second; });
+    return jobs;
+}
+
+}  // namespace vibroshear
