@@ -1,0 +1,146 @@
+// Derived physics against numbers worked out by hand (reduced units d = rho_p = V = 1).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "sweep/analysis.hpp"
+#include "sweep/statistics.hpp"
+
+using namespace vibroshear;
+
+namespace {
+constexpr double pi = std::numbers::pi;
+}
+
+TEST_CASE("u, Gamma, eps and the vibration power at p = 10, f = 0.5, A = 2, mu = 0.05, mu0 = 0.3") {
+    const double p = 10, f = 0.5, A = 2, mu = 0.05, mu0 = 0.3, eta = 1;
+    // 2 pi f = pi.  u = pi * 2 = 6.283185307.
+    CHECK(velocity_amplitude(f, A) == doctest::Approx(6.283185307).epsilon(1e-9));
+    // Gamma = A (2 pi f)^2 / p = 2 pi^2 / 10 = 2 * 9.869604401 / 10 = 1.973920880.
+    CHECK(vibration_intensity(p, f, A) == doctest::Approx(1.973920880).epsilon(1e-9));
+    // eps = mu/mu0                         = 0.05 / 0.3                    = 0.166666667
+    //     + (1/mu0) pi^3 A^2 / (24 eta sqrt3 p)
+    //                                      = 31.00627668 * 4 / (41.56921938 * 10) / 0.3
+    //                                      = 1.240251067 / 41.56921938 / 0.3 = 0.994526788
+    //     + (2/(mu0 pi)) pi A              = 2 * 2 / 0.3                   = 13.333333333
+    //     - 1                                                          total 13.494526788
+    CHECK(energy_penalty(mu, mu0, p, f, A, eta) == doctest::Approx(13.494526788).epsilon(1e-9));
+    // With eta = 2 the inertial term halves: 13.494526788 - 0.497263394 = 12.997263394.
+    CHECK(energy_penalty(mu, mu0, p, f, A, 2.0) == doctest::Approx(12.997263394).epsilon(1e-9));
+    // At rest only mu/mu0 - 1 remains: 0.05/0.3 - 1 = -0.833333333.
+    CHECK(energy_penalty(mu, mu0, p, 0.0, A, eta) == doctest::Approx(-0.833333333).epsilon(1e-9));
+    CHECK(std::isnan(energy_penalty(mu, std::nan(""), p, f, A, eta)));
+    // p (2/pi) (2 pi f) A Lx Ly = 10 * (2/pi) * pi * 2 * area = 40 area;
+    // area = 240 sqrt(3)/2 = 207.8460969, so 8313.843876.
+    const double area = 240 * std::sqrt(3.0) / 2;
+    CHECK(vibration_power_estimate(p, f, A, area) == doctest::Approx(8313.843876).epsilon(1e-9));
+
+    CHECK_THROWS_AS(vibration_intensity(0.0, f, A), std::invalid_argument);
+    CHECK_THROWS_AS(energy_penalty(mu, mu0, p, f, A, 0.0), std::invalid_argument);
+}
+
+TEST_CASE("predicted boundaries of eqs. 2 and 3") {
+    // eq. 2: u = sqrt(0.1 A p) = sqrt(0.1 * 2 * 10) = sqrt(2) = 1.414213562
+    CHECK(weakening_onset_u(10, 2) == doctest::Approx(1.414213562).epsilon(1e-9));
+    // eq. 3: u = sqrt(0.2 A p) = sqrt(4) = 2
+    CHECK(independent_regime_u(10, 2) == doctest::Approx(2.0).epsilon(1e-12));
+    // Both are Gamma = 0.1 and 0.2 written as speeds: Gamma(u = sqrt(0.1 A p)) = 0.1.
+    const double f_onset = weakening_onset_u(10, 2) / (2 * pi * 2);
+    CHECK(vibration_intensity(10, f_onset, 2) == doctest::Approx(0.1).epsilon(1e-12));
+}
+
+TEST_CASE("predicted phase on either side of each boundary") {
+    // p = 10, A = 2: Gamma = 0.2 (2 pi f)^2, u = 2 (2 pi f); eq. 3 gives u = 2 < 10.
+    CHECK(predicted_phase(10, 0.0, 2) == Phase::no_weakening);
+    CHECK(predicted_phase(10, 0.10, 2) == Phase::no_weakening);  // Gamma = 0.0790
+    CHECK(predicted_phase(10, 0.12, 2) == Phase::weakening);     // Gamma = 0.1137, u = 1.51
+    CHECK(predicted_phase(10, 0.78, 2) == Phase::weakening);     // u = 9.80
+    CHECK(predicted_phase(10, 0.81, 2) == Phase::superlubric);   // u = 10.18
+    // p = 1000, A = 1: eq. 3 gives u = sqrt(200) = 14.14 > 10, Gamma = u^2 / 1000.
+    CHECK(predicted_phase(1000, 12 / (2 * pi), 1) == Phase::weakening);    // u = 12, Gamma = 0.144
+    CHECK(predicted_phase(1000, 15 / (2 * pi), 1) == Phase::superlubric);  // u = 15, Gamma = 0.225
+    CHECK(predicted_phase(1000, 9 / (2 * pi), 1) == Phase::no_weakening);  // u = 9, Gamma = 0.081
+}
+
+TEST_CASE("measured phase on either side of each rule") {
+    const PhaseRule rule;  // mu < 0.01 superlubric; ratio < 0.9 and 2 sigma for weakening
+    CHECK(classify_phase(0.009, 0.001, 0.3, 0.01, rule) == Phase::superlubric);
+    CHECK(classify_phase(0.011, 0.001, 0.3, 0.01, rule) == Phase::weakening);
+    // ratio 0.867; difference 0.04 > 2 sqrt(0.01^2 + 0.01^2) = 0.0283
+    CHECK(classify_phase(0.26, 0.01, 0.3, 0.01, rule) == Phase::weakening);
+    // difference 0.04 < 2 sqrt(0.02^2 + 0.01^2) = 0.0447: not significant
+    CHECK(classify_phase(0.26, 0.02, 0.3, 0.01, rule) == Phase::no_weakening);
+    // ratio 0.917 > 0.9, although 0.025 is 17 combined errors
+    CHECK(classify_phase(0.275, 0.001, 0.3, 0.001, rule) == Phase::no_weakening);
+    // no reference: only superlubric or no weakening
+    CHECK(classify_phase(0.05, 0.001, std::nan(""), std::nan(""), rule) == Phase::no_weakening);
+    CHECK(classify_phase(0.005, 0.001, std::nan(""), std::nan(""), rule) == Phase::superlubric);
+    // unknown error: weakening cannot be shown
+    CHECK(classify_phase(0.1, std::nan(""), 0.3, 0.01, rule) == Phase::no_weakening);
+    PhaseRule loose;
+    loose.superlubric_mu = 0.02;
+    loose.weakening_sigmas = 1.0;
+    CHECK(classify_phase(0.015, 0.001, 0.3, 0.01, loose) == Phase::superlubric);
+    CHECK(classify_phase(0.26, 0.02, 0.3, 0.01, loose) == Phase::weakening);  // 0.04 > 0.0224
+
+    CHECK(phase_name(Phase::no_weakening) == "no weakening");
+    CHECK(phase_name(Phase::weakening) == "weakening");
+    CHECK(phase_name(Phase::superlubric) == "superlubric");
+}
+
+TEST_CASE("friction ratio with first-order error") {
+    // 0.15/0.3 = 0.5; error sqrt((0.01/0.3)^2 + (0.15 * 0.02 / 0.09)^2)
+    //                 = sqrt(0.00111111 + 0.00111111) = 0.0471405
+    const Ratio r = friction_ratio(0.15, 0.01, 0.3, 0.02);
+    CHECK(r.value == doctest::Approx(0.5));
+    CHECK(r.error == doctest::Approx(0.0471405).epsilon(1e-6));
+    const Ratio zero = friction_ratio(0.0, 0.01, 0.3, 0.02);  // error 0.01/0.3 only
+    CHECK(zero.error == doctest::Approx(0.0333333).epsilon(1e-6));
+    CHECK(std::isnan(friction_ratio(0.15, 0.01, std::nan(""), 0.02).value));
+}
+
+TEST_CASE("fit of mu = c/u recovers c from exact and from noisy data") {
+    const std::vector<double> u{1, 2, 4, 8};
+    std::vector<double> mu, err(4, 0.001);
+    for (double v : u) mu.push_back(0.1 / v);
+    const InverseFit exact = fit_inverse_velocity(u, mu, err);
+    CHECK(exact.points == 4);
+    CHECK(exact.c == doctest::Approx(0.1).epsilon(1e-12));
+    CHECK(exact.c_err < 1e-12);
+
+    // A zero error takes the median of the positive ones (0.01, 0.03 -> 0.02):
+    // x = 1/u = 1, 0.5, 0.25; w = 2500, 10000, 1111.1; mu = 0.12, 0.05, 0.025
+    // sum w x mu = 300 + 250 + 6.944 = 556.944; sum w x^2 = 2500 + 2500 + 69.444 = 5069.444
+    // c = 0.1098630; chi2 = 0.506849, c_err = sqrt(1/5069.444) sqrt(0.506849/2) = 0.00707040
+    const InverseFit median = fit_inverse_velocity(std::vector<double>{1, 2, 4}, std::vector<double>{0.12, 0.05, 0.025},
+                                                   std::vector<double>{0.0, 0.01, 0.03});
+    CHECK(median.c == doctest::Approx(0.1098630).epsilon(1e-6));
+    CHECK(median.chi2_per_dof == doctest::Approx(0.506849 / 2).epsilon(1e-5));
+    CHECK(median.c_err == doctest::Approx(0.00707040).epsilon(1e-5));
+
+    // Noisy: 20 points u = 1..20, sigma = 0.002. Unscaled error sigma / sqrt(sum 1/u^2)
+    // = 0.002 / sqrt(1.59616) = 0.001583.
+    Xoshiro256StarStar rng(17);
+    std::vector<double> un, mun, en;
+    for (int i = 1; i <= 20; ++i) {
+        const double g = std::sqrt(-2 * std::log(1 - rng.uniform())) * std::cos(2 * pi * rng.uniform());
+        un.push_back(i);
+        mun.push_back(0.1 / i + 0.002 * g);
+        en.push_back(0.002);
+    }
+    const InverseFit noisy = fit_inverse_velocity(un, mun, en);
+    CHECK(noisy.points == 20);
+    CHECK(std::abs(noisy.c - 0.1) < 3 * noisy.c_err);
+    CHECK(noisy.c_err == doctest::Approx(0.001583 * std::sqrt(noisy.chi2_per_dof)).epsilon(1e-3));
+    CHECK(noisy.chi2_per_dof > 0.3);
+    CHECK(noisy.chi2_per_dof < 2.5);
+
+    const InverseFit empty = fit_inverse_velocity({}, {}, {});
+    CHECK(empty.points == 0);
+    CHECK(std::isnan(empty.c));
+    CHECK_THROWS_AS(fit_inverse_velocity(u, mu, std::vector<double>{0.1}), std::invalid_argument);
+    CHECK_THROWS_AS(fit_inverse_velocity(u, mu, std::vector<double>{0.1, -0.1, 0.1, 0.1}), std::invalid_argument);
+}

@@ -1,0 +1,272 @@
+// Statistics of correlated series, checked against AR(1) processes whose error of the
+// mean and autocorrelation time are known in closed form:
+//   x_t = phi x_{t-1} + e_t, e_t ~ N(0, sigma_e^2):
+//   var(mean) -> sigma_e^2 / ((1 - phi)^2 n),  tau_int = (1 + phi) / (2 (1 - phi)).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "sweep/statistics.hpp"
+
+using namespace vibroshear;
+
+namespace {
+
+// Standard normal deviates by Box-Muller from the project's own generator.
+class Gaussian {
+public:
+    explicit Gaussian(std::uint64_t seed) : rng_(seed) {}
+    double operator()() {
+        if (have_spare_) {
+            have_spare_ = false;
+            return spare_;
+        }
+        const double u1 = 1.0 - rng_.uniform();  // in (0, 1]: log is finite
+        const double u2 = rng_.uniform();
+        const double r = std::sqrt(-2.0 * std::log(u1));
+        spare_ = r * std::sin(2.0 * std::numbers::pi * u2);
+        have_spare_ = true;
+        return r * std::cos(2.0 * std::numbers::pi * u2);
+    }
+
+private:
+    Xoshiro256StarStar rng_;
+    bool have_spare_ = false;
+    double spare_ = 0;
+};
+
+// AR(1) with unit innovations, started from its stationary distribution.
+std::vector<double> ar1(double phi, std::size_t n, std::uint64_t seed) {
+    Gaussian g(seed);
+    double x = g() / std::sqrt(1.0 - phi * phi);
+    std::vector<double> v(n);
+    for (double& e : v) {
+        x = phi * x + g();
+        e = x;
+    }
+    return v;
+}
+
+std::vector<double> times(std::size_t n, double dt) {
+    std::vector<double> t(n);
+    for (std::size_t i = 0; i < n; ++i) t[i] = dt * static_cast<double>(i + 1);
+    return t;
+}
+
+}  // namespace
+
+TEST_CASE("random numbers follow the published xoshiro256** and splitmix64 sequences") {
+    std::uint64_t state = 0;
+    CHECK(splitmix64(state) == 0xe220a8397b1dcdafULL);  // splitmix64 from state 0
+    // xoshiro256** seeded by splitmix64(42), computed from the reference C algorithm.
+    Xoshiro256StarStar rng(42);
+    CHECK(rng.next() == 1546998764402558742ULL);
+    CHECK(rng.next() == 6990951692964543102ULL);
+    CHECK(rng.next() == 12544586762248559009ULL);
+    Xoshiro256StarStar r2(7);
+    for (int i = 0; i < 1000; ++i) {
+        const double u = r2.uniform();
+        REQUIRE(u >= 0.0);
+        REQUIRE(u < 1.0);
+        REQUIRE(r2.uniform_index(3) < 3);
+    }
+    CHECK_THROWS_AS(r2.uniform_index(0), std::invalid_argument);
+    CHECK(derive_seed(5, 1) != derive_seed(5, 2));
+    CHECK(derive_seed(5, 1) != derive_seed(6, 1));
+}
+
+TEST_CASE("integrated autocorrelation time of AR(1) is (1 + phi) / (2 (1 - phi))") {
+    for (double phi : {0.5, 0.8, 0.9}) {
+        CAPTURE(phi);
+        const double expected = (1 + phi) / (2 * (1 - phi));  // 1.5, 4.5, 9.5
+        const double tau = integrated_autocorrelation_time(ar1(phi, 100000, 11));
+        CHECK(tau == doctest::Approx(expected).epsilon(0.15));
+    }
+    CHECK(integrated_autocorrelation_time(ar1(0.0, 50000, 12)) == doctest::Approx(0.5).epsilon(0.1));
+    const std::vector<double> constant(100, 3.25);
+    CHECK(integrated_autocorrelation_time(constant) == 0.5);
+}
+
+TEST_CASE("block bootstrap error of an AR(1) mean matches the long-run error; the naive one does not") {
+    const std::size_t n = 20000;
+    for (double phi : {0.5, 0.8, 0.9}) {
+        const double analytic = 1.0 / (1.0 - phi) / std::sqrt(static_cast<double>(n));
+        for (std::uint64_t seed : {1, 2, 3}) {
+            CAPTURE(phi);
+            CAPTURE(seed);
+            const Estimate e = bootstrap_mean(ar1(phi, n, seed), {1000, 0.95, seed});
+            CHECK(e.std_error == doctest::Approx(analytic).epsilon(0.15));
+            // sigma_x / sqrt(n) = analytic (1 - phi) / sqrt(1 - phi^2): 0.58, 0.33, 0.23 of it
+            CHECK(e.naive_error < 0.6 * analytic);
+            CHECK(e.block_length > 5.0);
+            CHECK(e.samples == n);
+        }
+    }
+}
+
+TEST_CASE("on white noise the bootstrap and the naive error agree, and the interval is +-1.96 se") {
+    const std::size_t n = 20000;
+    const double analytic = 1.0 / std::sqrt(static_cast<double>(n));
+    for (std::uint64_t seed : {4, 5}) {
+        CAPTURE(seed);
+        const std::vector<double> x = ar1(0.0, n, seed);
+        const Estimate e = bootstrap_mean(x, {1000, 0.95, seed});
+        CHECK(e.std_error == doctest::Approx(analytic).epsilon(0.15));
+        CHECK(e.naive_error == doctest::Approx(analytic).epsilon(0.15));
+        CHECK(e.block_length < 2.0);
+        CHECK(e.value == mean(x));
+        CHECK(e.ci_high - e.ci_low == doctest::Approx(2 * 1.96 * analytic).epsilon(0.2));
+        CHECK(e.ci_low < e.value);
+        CHECK(e.ci_high > e.value);
+    }
+}
+
+TEST_CASE("optimal block length grows with the correlation as Politis-White predict") {
+    // For AR(1): G/g(0) = 2 phi / (1 - phi^2), b_opt = (G/g(0))^(2/3) n^(1/3):
+    // phi = 0.5: (1.333)^(2/3) * 27.14 = 32.9;  phi = 0.9: (9.474)^(2/3) * 27.14 = 121.7.
+    CHECK(optimal_block_length(ar1(0.5, 20000, 21)) == doctest::Approx(32.9).epsilon(0.3));
+    CHECK(optimal_block_length(ar1(0.9, 20000, 22)) == doctest::Approx(121.7).epsilon(0.3));
+    CHECK(optimal_block_length(ar1(0.0, 20000, 23)) == 1.0);
+    const std::vector<double> short_series{1.0, 2.0, 1.0};
+    CHECK(optimal_block_length(short_series) >= 1.0);
+    CHECK(optimal_block_length(short_series) <= 1.5);
+}
+
+TEST_CASE("bootstrap is reproducible from its seed and nothing else") {
+    const std::vector<double> x = ar1(0.7, 3000, 31);
+    std::vector<double> reps_a, reps_b, reps_c;
+    auto recorder = [](std::vector<double>& out) {
+        return [&out](std::span<const double> s) {
+            out.push_back(mean(s));
+            return out.back();
+        };
+    };
+    const Estimate a = bootstrap(x, recorder(reps_a), {200, 0.9, 99});
+    const Estimate b = bootstrap(x, recorder(reps_b), {200, 0.9, 99});
+    const Estimate c = bootstrap(x, recorder(reps_c), {200, 0.9, 100});
+    CHECK(reps_a == reps_b);
+    CHECK(a.std_error == b.std_error);
+    CHECK(a.ci_low == b.ci_low);
+    CHECK(a.ci_high == b.ci_high);
+    CHECK(reps_a.size() == 201);  // the full series, then 200 replicates
+    CHECK(reps_a != reps_c);
+    CHECK(a.std_error != c.std_error);
+
+    // A series made with basic IEEE arithmetic only (no library maths): its bits, and so
+    // the bootstrap's, are the same on every machine. These values pin them.
+    Xoshiro256StarStar rng(5);
+    std::vector<double> y(500);
+    double level = 0;
+    for (double& v : y) {
+        level = 0.75 * level + (rng.uniform() - 0.5);
+        v = level;
+    }
+    const Estimate g = bootstrap_mean(y, {100, 0.95, 3});
+    CHECK(g.block_length == 0x1.4ccp+4);  // 20.796875, on the 1/64 grid
+    CHECK(g.value == -0x1.376f0e03d6801p-4);
+    CHECK(g.std_error == 0x1.b44c30af84cdfp-5);
+    CHECK(g.ci_low == -0x1.4c6f79d36d25ep-3);
+    CHECK(g.ci_high == 0x1.600ff818297f7p-6);
+}
+
+TEST_CASE("bootstrap edge cases: short, constant and non-finite series, bad options") {
+    const std::vector<double> one{2.5};
+    const Estimate e = bootstrap_mean(one, {});
+    CHECK(e.value == 2.5);
+    CHECK(std::isnan(e.std_error));
+    CHECK(std::isnan(e.ci_low));
+    CHECK(std::isnan(e.naive_error));
+    const Estimate none = bootstrap_mean(std::vector<double>{}, {});
+    CHECK(std::isnan(none.value));
+
+    const std::vector<double> flat(50, 1.5);
+    const Estimate f = bootstrap_mean(flat, {50, 0.95, 1});
+    CHECK(f.value == 1.5);
+    CHECK(f.std_error == 0.0);
+    CHECK(f.ci_low == 1.5);
+    CHECK(f.ci_high == 1.5);
+
+    std::vector<double> bad{1.0, 2.0, std::nan(""), 3.0};
+    CHECK_THROWS_AS(bootstrap_mean(bad, {}), std::invalid_argument);
+    bad[2] = INFINITY;
+    CHECK_THROWS_AS(integrated_autocorrelation_time(bad), std::invalid_argument);
+    const std::vector<double> ok{1.0, 2.0, 3.0};
+    CHECK_THROWS_AS(bootstrap_mean(ok, {1, 0.95, 1}), std::invalid_argument);
+    CHECK_THROWS_AS(bootstrap_mean(ok, {100, 1.0, 1}), std::invalid_argument);
+}
+
+TEST_CASE("drift check fires on a trend in AR(1) noise and is calibrated on stationary noise") {
+    const std::size_t n = 6000;  // 300 d/V sampled every 0.05
+    const std::vector<double> t = times(n, 0.05);
+    // Trend 0.01 per unit t: a change of 3 over the window against AR(0.8) noise of
+    // long-run standard deviation 5, i.e. a slope error near 7e-4 (about 13 sigma).
+    for (std::uint64_t seed : {41, 42, 43}) {
+        std::vector<double> x = ar1(0.8, n, seed);
+        for (std::size_t i = 0; i < n; ++i) x[i] += 0.01 * t[i];
+        const DriftCheck d = check_drift(t, x, 3.0);
+        CHECK(d.drifting);
+        CHECK(d.slope == doctest::Approx(0.01).epsilon(0.2));
+        CHECK(std::abs(d.slope - 0.01) < 3 * d.slope_error);
+        CHECK(d.change == doctest::Approx(d.slope * (t.back() - t.front())));
+        CHECK(d.sigmas > 5.0);
+    }
+    // Stationary: few false alarms, and the reported error matches the scatter of slopes.
+    int alarms = 0;
+    double sum = 0, sum2 = 0, err = 0;
+    const int runs = 40;
+    for (int r = 0; r < runs; ++r) {
+        const DriftCheck d = check_drift(t, ar1(0.8, n, 1000 + static_cast<std::uint64_t>(r)), 3.0);
+        alarms += d.drifting ? 1 : 0;
+        sum += d.slope;
+        sum2 += d.slope * d.slope;
+        err += d.slope_error;
+    }
+    const double scatter = std::sqrt(sum2 / runs - (sum / runs) * (sum / runs));
+    CHECK(alarms <= 2);
+    CHECK(err / runs / scatter > 0.75);
+    CHECK(err / runs / scatter < 1.33);
+
+    CHECK_THROWS_AS(check_drift(t, std::vector<double>(10, 0.0), 3.0), std::invalid_argument);
+}
+
+TEST_CASE("MSER-5 cuts a decaying start and leaves a stationary series alone") {
+    for (std::uint64_t seed : {51, 52, 53, 54, 55}) {
+        CAPTURE(seed);
+        std::vector<double> x = ar1(0.5, 5000, seed);
+        CHECK(mser_truncation(x) < 250);  // under 5 % of the series
+        // A transient 5 exp(-i/100) on noise of standard deviation 1.15: still 1.8 at
+        // i = 100 and below 0.1 of the noise beyond i ~ 400.
+        for (std::size_t i = 0; i < x.size(); ++i) x[i] += 5.0 * std::exp(-static_cast<double>(i) / 100.0);
+        const std::size_t cut = mser_truncation(x);
+        CHECK(cut >= 100);
+        CHECK(cut <= 1000);
+        CHECK(cut % 5 == 0);
+    }
+    CHECK(mser_truncation(std::vector<double>{1.0, 2.0, 3.0}) == 0);
+    CHECK_THROWS_AS(mser_truncation(std::vector<double>{1.0}, 0), std::invalid_argument);
+}
+
+TEST_CASE("histogram counts, clamps the ends and rejects a bad range") {
+    const std::vector<double> x{0.0, 0.24, 0.25, 0.5, 0.99, 1.0, -3.0, 7.0};
+    // bins of width 0.25 over [0, 1]: [0, .25) gets 0, .24, and -3 (clamped);
+    // [.25, .5) gets .25; [.5, .75) gets .5; [.75, 1] gets .99, 1.0 and 7 (clamped).
+    const auto h = histogram(x, 0.0, 1.0, 4);
+    REQUIRE(h.size() == 4);
+    CHECK(h[0] == 3);
+    CHECK(h[1] == 1);
+    CHECK(h[2] == 1);
+    CHECK(h[3] == 3);
+    CHECK_THROWS_AS(histogram(x, 1.0, 1.0, 4), std::invalid_argument);
+    CHECK_THROWS_AS(histogram(x, 0.0, 1.0, 0), std::invalid_argument);
+}
+
+TEST_CASE("moments") {
+    const std::vector<double> x{1.0, 2.0, 3.0, 4.0};
+    CHECK(mean(x) == 2.5);
+    CHECK(standard_deviation(x) == doctest::Approx(std::sqrt(5.0 / 3.0)));  // sum of squares 5, n - 1 = 3
+    CHECK(std::isnan(standard_deviation(std::vector<double>{1.0})));
+}

@@ -1,0 +1,252 @@
+// The sweep summary on hand-built outcomes: one pressure with its reference job,
+// two vibrated jobs (one drifting), one failed job, and a job whose pressure has no
+// reference.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "sweep/summary.hpp"
+
+using namespace vibroshear;
+
+namespace {
+
+// AR(1) noise of unit innovations, uniforms turned into normals by Box-Muller.
+std::vector<double> noise(double phi, std::size_t n, std::uint64_t seed) {
+    Xoshiro256StarStar rng(seed);
+    std::vector<double> v(n);
+    double x = 0;
+    for (double& e : v) {
+        const double g = std::sqrt(-2 * std::log(1 - rng.uniform())) * std::cos(2 * std::numbers::pi * rng.uniform());
+        x = phi * x + g;
+        e = x;
+    }
+    return v;
+}
+
+// A finished job with mu(t) = mu_mean + mu_trend t + 0.01 mu_noise_scale noise,
+// H(t) = 25 + 0.1 noise, over 100 d/V sampled every 0.05.
+JobOutcome job(std::uint64_t id, double p, double f, double A, double mu_mean, double mu_noise_scale,
+               double mu_trend = 0.0) {
+    JobOutcome o;
+    o.spec.id = id;
+    o.spec.scene.pressure = p;
+    o.spec.scene.frequency = f;
+    o.spec.scene.amplitude = A;
+    o.spec.scene.seed = 1000 + id;
+    o.spec.reference = f == 0;
+    o.spec.run.transient = 50;
+    o.spec.run.sample_interval = 0.05;
+    o.steps = 123456 + static_cast<std::int64_t>(id);
+    o.transient_steps = 40000;
+    o.dt = 1e-3;
+    o.wall_time = 12.5 + static_cast<double>(id);
+    o.window = 100;
+    const std::size_t n = 2000;
+    const auto mu_noise = noise(0.5, n, 10 * id + 1);
+    const auto H_noise = noise(0.5, n, 10 * id + 2);
+    TimeSeries& s = o.series;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double t = 0.05 * static_cast<double>(i + 1);
+        s.t.push_back(t);
+        s.mu.push_back(mu_mean + mu_trend * t + 0.01 * mu_noise_scale * mu_noise[i]);
+        s.H.push_back(25.0 + 0.1 * H_noise[i]);
+        s.Fz_top.push_back(-p * 207.8 + mu_noise[i]);
+        s.Fz_bottom.push_back(p * 207.8 + H_noise[i]);
+        s.power.push_back(f > 0 ? 100.0 + H_noise[i] : 0.0);
+        s.max_overlap.push_back(0.01 + 0.001 * static_cast<double>(i % 7));
+    }
+    o.max_overlap = 0.016;
+    return o;
+}
+
+std::vector<JobOutcome> outcomes() {
+    std::vector<JobOutcome> v;
+    v.push_back(job(1, 10, 0.0, 0.0, 0.30, 1.0));             // reference of p = 10
+    v.push_back(job(2, 10, 0.5, 2.0, 0.05, 0.2));             // Gamma 1.97, u 6.28: weakening
+    v.push_back(job(3, 10, 0.05, 2.0, 0.29, 1.0, -0.0002));   // Gamma 0.0197: mu drifts by -0.02
+    JobOutcome failed = job(4, 10, 1.0, 2.0, 0.1, 1.0);
+    failed.failed = true;
+    failed.failure = "overlap 0.12 d exceeds the bound 0.05 d";
+    failed.failure_time = 37.5;
+    failed.max_overlap = 0.12;
+    failed.series = TimeSeries{};
+    v.push_back(failed);
+    v.push_back(job(5, 20, 0.5, 2.0, 0.06, 0.2));  // no reference job at p = 20
+    return v;
+}
+
+SweepConfig config() {
+    SweepConfig c;
+    c.bootstrap.resamples = 200;
+    c.run.histogram_bins = 12;
+    return c;
+}
+
+// Bitwise equality, NaN equal to NaN.
+bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+bool same(const Estimate& a, const Estimate& b) {
+    return same(a.value, b.value) && same(a.std_error, b.std_error) && same(a.ci_low, b.ci_low) &&
+           same(a.ci_high, b.ci_high) && same(a.block_length, b.block_length) && a.samples == b.samples;
+}
+
+}  // namespace
+
+TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs") {
+    const SweepConfig cfg = config();
+    const SweepSummary s = summarise(cfg, outcomes());
+    REQUIRE(s.jobs.size() == 5);
+    const JobSummary &ref = s.jobs[0], &weak = s.jobs[1], &drift = s.jobs[2], &bad = s.jobs[3], &lone = s.jobs[4];
+
+    // reference: its own mu is mu0, the ratio is identically 1, eps = mu/mu0 - 1 = 0
+    CHECK(ref.status == JobStatus::ok);
+    CHECK(ref.mu.value == doctest::Approx(0.30).epsilon(0.01));
+    CHECK(ref.mu0 == ref.mu.value);
+    CHECK(ref.mu0_err == ref.mu.std_error);
+    CHECK(ref.mu_ratio.value == 1.0);
+    CHECK(ref.energy_penalty == 0.0);
+    CHECK(ref.phase == Phase::no_weakening);
+    CHECK(ref.u == 0.0);
+    CHECK(ref.Gamma == 0.0);
+    // AR(0.5) noise: the block bootstrap error exceeds the naive one (about sqrt(3) times)
+    CHECK(ref.mu.std_error > 1.3 * ref.mu.naive_error);
+
+    // vibrated, weakened: mu0 from the reference, u = 2 pi, Gamma = 2 pi^2 / 10
+    CHECK(weak.status == JobStatus::ok);
+    CHECK(weak.mu0 == ref.mu.value);
+    CHECK(weak.mu0_err == ref.mu.std_error);
+    CHECK(weak.mu_ratio.value == doctest::Approx(weak.mu.value / ref.mu.value));
+    CHECK(weak.u == doctest::Approx(6.283185307));
+    CHECK(weak.Gamma == doctest::Approx(1.973920880));
+    CHECK(weak.energy_penalty ==
+          doctest::Approx(energy_penalty(weak.mu.value, ref.mu.value, 10, 0.5, 2, 1.0)));
+    CHECK(weak.phase == Phase::weakening);
+    CHECK(weak.predicted == Phase::weakening);
+    // area = 20 * 12 * sqrt(3)/2 = 207.8460969; shear power mu p V area; estimate 40 area
+    CHECK(weak.shear_power == doctest::Approx(weak.mu.value * 10 * 207.8460969));
+    CHECK(weak.vibration_power_estimate == doctest::Approx(8313.843876));
+    CHECK(weak.vibration_power == doctest::Approx(100.0).epsilon(0.01));
+    CHECK(weak.Fz_top == doctest::Approx(-2078.0).epsilon(0.001));
+    CHECK(weak.max_overlap == doctest::Approx(0.016));
+    CHECK(weak.window == 100.0);
+    CHECK(weak.transient == 50.0);
+    CHECK(weak.steps == 123458);
+    CHECK(weak.dt == 1e-3);
+    CHECK(weak.wall_time == 14.5);
+    std::int64_t total = 0;
+    for (auto c : weak.hist_counts) total += c;
+    CHECK(weak.hist_counts.size() == 12);
+    CHECK(total == 2000);
+    CHECK(weak.hist_lo < 25.0);
+    CHECK(weak.hist_hi > 25.0);
+    CHECK(weak.sigma_H_over_H.value == doctest::Approx(0.1 * std::sqrt(1 / 0.75) / 25).epsilon(0.1));
+    CHECK(std::fmod(weak.mser_transient, 0.25) == doctest::Approx(0.0).epsilon(1e-9));
+
+    // drifting: flagged with the size of the change, still classified and counted
+    CHECK(drift.status == JobStatus::drifting);
+    CHECK(drift.drift_mu.drifting);
+    CHECK_FALSE(drift.drift_H.drifting);
+    CHECK(drift.drift_mu.change == doctest::Approx(-0.02).epsilon(0.2));
+    CHECK(drift.status_reason.rfind("mu drifts by -0.0", 0) == 0);
+    CHECK(drift.status_reason.find("over the window (") != std::string::npos);
+    CHECK(drift.phase == Phase::no_weakening);
+    CHECK(drift.predicted == Phase::no_weakening);
+
+    // failed: reason kept, statistics NaN, parameters and bookkeeping kept
+    CHECK(bad.status == JobStatus::failed);
+    CHECK(bad.status_reason == "overlap 0.12 d exceeds the bound 0.05 d");
+    CHECK(std::isnan(bad.mu.value));
+    CHECK(std::isnan(bad.mu.std_error));
+    CHECK(std::isnan(bad.H.value));
+    CHECK(std::isnan(bad.sigma_H_over_H.value));
+    CHECK(std::isnan(bad.mu_ratio.value));
+    CHECK(std::isnan(bad.energy_penalty));
+    CHECK(std::isnan(bad.Fz_top));
+    CHECK(bad.hist_counts.empty());
+    CHECK(bad.max_overlap == 0.12);
+    CHECK(bad.steps == 123460);
+    CHECK(bad.Gamma == doctest::Approx(4 * std::numbers::pi * std::numbers::pi * 2 / 10));
+
+    // no reference at p = 20: no mu0, only superlubric / no weakening possible
+    CHECK(lone.status == JobStatus::ok);
+    CHECK(std::isnan(lone.mu0));
+    CHECK(std::isnan(lone.mu_ratio.value));
+    CHECK(std::isnan(lone.energy_penalty));
+    CHECK(lone.phase == Phase::no_weakening);
+
+    CHECK(s.finished == 4);
+    CHECK(s.drifting == 1);
+    CHECK(s.failed == 1);
+    CHECK(s.phase_compared == 2);  // jobs 2 and 3
+    CHECK(s.phase_agree == 2);
+    // fit over Gamma > 0.2: job 2 (Gamma 1.97) and job 5 (Gamma 0.99)
+    CHECK(s.fit.points == 2);
+    const double c2 = weak.mu.value * weak.u, c5 = lone.mu.value * lone.u;
+    CHECK(s.fit.c > std::min(c2, c5));
+    CHECK(s.fit.c < std::max(c2, c5));
+}
+
+TEST_CASE("summarise is a deterministic function of config and outcomes, seeded per job and stream") {
+    const SweepConfig cfg = config();
+    const auto in = outcomes();
+    const SweepSummary a = summarise(cfg, in);
+    const SweepSummary b = summarise(cfg, in);
+    REQUIRE(a.jobs.size() == b.jobs.size());
+    for (std::size_t i = 0; i < a.jobs.size(); ++i) {
+        CAPTURE(i);
+        const JobSummary &x = a.jobs[i], &y = b.jobs[i];
+        CHECK(same(x.mu, y.mu));
+        CHECK(same(x.H, y.H));
+        CHECK(same(x.sigma_H_over_H, y.sigma_H_over_H));
+        CHECK(same(x.mu0, y.mu0));
+        CHECK(same(x.mu_ratio.error, y.mu_ratio.error));
+        CHECK(same(x.energy_penalty, y.energy_penalty));
+        CHECK(same(x.mser_transient, y.mser_transient));
+        CHECK(x.hist_counts == y.hist_counts);
+        CHECK(x.status_reason == y.status_reason);
+        CHECK(x.phase == y.phase);
+    }
+    CHECK(same(a.fit.c, b.fit.c));
+    CHECK(same(a.fit.c_err, b.fit.c_err));
+
+    // The job's seed drives its bootstrap: another seed, other replicates.
+    auto reseeded = in;
+    reseeded[1].spec.scene.seed += 1;
+    const SweepSummary c = summarise(cfg, reseeded);
+    CHECK(c.jobs[1].mu.value == a.jobs[1].mu.value);
+    CHECK(c.jobs[1].mu.std_error != a.jobs[1].mu.std_error);
+    CHECK(same(c.jobs[0].mu, a.jobs[0].mu));  // other jobs untouched
+
+    // mu and H use different streams: the same series gives different replicates.
+    auto twin = in;
+    twin[0].series.H = twin[0].series.mu;
+    const SweepSummary d = summarise(cfg, twin);
+    CHECK(d.jobs[0].H.value == d.jobs[0].mu.value);
+    CHECK(d.jobs[0].H.std_error != d.jobs[0].mu.std_error);
+}
+
+TEST_CASE("summarise: a constant H gets a unit-wide histogram; inconsistent series are rejected") {
+    SweepConfig cfg = config();
+    auto in = outcomes();
+    for (double& h : in[1].series.H) h = 24.0;
+    const SweepSummary s = summarise(cfg, in);
+    CHECK(s.jobs[1].hist_lo == 23.5);
+    CHECK(s.jobs[1].hist_hi == 24.5);
+    CHECK(s.jobs[1].sigma_H_over_H.value == 0.0);
+
+    auto short_job = outcomes();
+    short_job[2].series.mu.pop_back();
+    CHECK_THROWS_AS(summarise(cfg, short_job), std::invalid_argument);
+
+    auto empty = outcomes();
+    empty[1].series = TimeSeries{};
+    const SweepSummary e = summarise(cfg, empty);
+    CHECK(e.jobs[1].status == JobStatus::failed);
+    CHECK(e.jobs[1].status_reason.find("0 samples") != std::string::npos);
+    CHECK(e.failed == 2);
+}
