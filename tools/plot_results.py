@@ -1,0 +1,679 @@
+#!/usr/bin/python3
+"""Make every figure of a vibroshear results file.
+
+    /usr/bin/python3 tools/plot_results.py RESULTS.h5 --out DIR [--pdf] [--dpi N]
+
+Figures (all quantities in the study's units: d = rho_p = V = 1):
+
+  mu_vs_u.png             mu against u = 2 pi f A / V (log-log), with mu = 0.1/u,
+                          the superlubric threshold mu = 0.01, the fit mu = c/u of
+                          /summary and each pressure's mu0 (short dashed line at left)
+  mu_ratio_vs_gamma.png   mu/mu0 against Gamma (log x), Gamma = 0.1 and 0.2 marked
+  sigmaH_vs_gamma.png     sigma_H / H_bar against Gamma (log x)
+  phase_diagram.png       measured phases in the (p/(rho V^2), 2 pi f d/V) plane with
+                          the boundaries predicted by eqs. 2 and 3, one panel per
+                          amplitude A/d (the boundaries depend on A, so a job can only
+                          be read against the lines of its own amplitude)
+  H_histograms.png        H/d histograms: per pressure the reference job and the job
+                          with the largest Gamma
+
+Failed jobs are left out (and counted); drifting jobs are drawn with hollow markers.
+"""
+
+import argparse
+import math
+import os
+import sys
+
+import numpy as np
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.transforms import blended_transform_factory  # noqa: E402
+
+PHASES = {"no_weakening": 0, "weakening": 1, "superlubric": 2}
+PHASE_LABEL = {0: "no weakening", 1: "weakening", 2: "superlubric ($\\mu < 0.01$)"}
+PHASE_STYLE = {0: dict(marker="o", color="#4477aa"),
+               1: dict(marker="s", color="#ee7733"),
+               2: dict(marker="*", color="#cc3311")}
+REGION_ALPHA = {0: 0.09, 1: 0.10, 2: 0.16}  # tint of the predicted regions, phase diagram
+STATUS = {"ok": 0, "drifting": 1, "failed": 2}
+AMPLITUDE_MARKERS = ["o", "s", "^", "D", "v", "P", "X", "<", ">", "h"]
+
+GAMMA_ONSET = 0.1       # eq. 2
+GAMMA_INDEPENDENT = 0.2  # eq. 3
+MU_SUPERLUBRIC = 0.01
+U_SUPERLUBRIC = 10.0
+
+P_LABEL = r"$p/(\rho V^2)$"
+
+
+class ResultsError(Exception):
+    pass
+
+
+# ----------------------------------------------------------------------------------
+# Reading
+# ----------------------------------------------------------------------------------
+
+def _text(value):
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _text(value[()])
+    return str(value)
+
+
+def _read_strings(ds):
+    raw = ds[()]
+    if np.ndim(raw) == 0:
+        raw = [raw]
+    return np.array([_text(v) for v in raw], dtype=object)
+
+
+def _read_coded(ds, names, what):
+    """Reads an enum column (HDF5 enum, plain integers or strings) as canonical codes."""
+    import h5py
+
+    if h5py.check_string_dtype(ds.dtype) is not None or ds.dtype.kind in "SUO":
+        values = _read_strings(ds)
+        out = np.empty(len(values), dtype=np.int64)
+        for i, v in enumerate(values):
+            key = v.strip().lower().replace(" ", "_")
+            if key not in names:
+                raise ResultsError("/jobs/%s: unknown value %r" % (what, v))
+            out[i] = names[key]
+        return out
+    raw = np.asarray(ds[()]).astype(np.int64).reshape(-1)
+    mapping = h5py.check_enum_dtype(ds.dtype)
+    if mapping:
+        # Translate through the names in the file, in case its numbering differs.
+        by_value = {int(v): k.lower() for k, v in mapping.items()}
+        out = raw.copy()
+        for value, name in by_value.items():
+            if name in names:
+                out[raw == value] = names[name]
+        return out
+    return raw
+
+
+class Results:
+    """The /jobs table of a results file, failed jobs included (see `valid`)."""
+
+    FLOAT_COLUMNS = ["p", "f", "A", "u", "Gamma", "mu", "mu_err", "mu0", "mu0_err",
+                     "mu_over_mu0", "mu_over_mu0_err", "H_mean", "H_err",
+                     "sigma_H_over_H", "sigma_H_over_H_err", "H_hist_lo", "H_hist_hi"]
+
+    def __init__(self, path):
+        self.path = path
+        if not os.path.exists(path):
+            raise ResultsError("%s: no such file" % path)
+        import h5py
+
+        try:
+            h5 = h5py.File(path, "r")
+        except OSError as exc:
+            raise ResultsError("%s: not an HDF5 file (%s)" % (path, exc))
+        with h5:
+            program = h5.attrs.get("program")
+            if program is None or _text(program) != "vibroshear":
+                raise ResultsError(
+                    "%s: not a vibroshear results file (root attribute program = %r)"
+                    % (path, None if program is None else _text(program)))
+            if "jobs" not in h5:
+                raise ResultsError("%s: no /jobs group" % path)
+            self.version = _text(h5.attrs.get("version", "?"))
+            jobs = h5["jobs"]
+            for name in ("p", "f", "A", "mu"):
+                if name not in jobs:
+                    raise ResultsError("%s: /jobs/%s is missing" % (path, name))
+            n = jobs["p"].shape[0]
+            self.n = n
+            self.col = {}
+            for name in self.FLOAT_COLUMNS:
+                if name in jobs and isinstance(jobs[name], h5py.Dataset):
+                    data = np.asarray(jobs[name][()], dtype=float).reshape(-1)
+                    if data.shape[0] != n:
+                        raise ResultsError("%s: /jobs/%s has %d rows, /jobs/p has %d"
+                                           % (path, name, data.shape[0], n))
+                    self.col[name] = data
+                else:
+                    self.col[name] = np.full(n, np.nan)
+            p, f, A = self.col["p"], self.col["f"], self.col["A"]
+            # Derived columns the file should hold; recomputed only where absent.
+            if "u" not in jobs:
+                self.col["u"] = 2 * np.pi * f * A
+            if "Gamma" not in jobs:
+                self.col["Gamma"] = A * (2 * np.pi * f) ** 2 / p
+            if "reference" in jobs:
+                self.reference = np.asarray(jobs["reference"][()]).reshape(-1).astype(int) != 0
+            else:
+                self.reference = f == 0
+            if "id_hex" in jobs:
+                self.id_hex = _read_strings(jobs["id_hex"])
+            elif "id" in jobs:
+                self.id_hex = np.array(["%016x" % int(v) for v in jobs["id"][()]], dtype=object)
+            else:
+                self.id_hex = np.array([str(i) for i in range(n)], dtype=object)
+            self.status = (_read_coded(jobs["status"], STATUS, "status")
+                           if "status" in jobs else np.zeros(n, dtype=np.int64))
+            self.status_reason = (_read_strings(jobs["status_reason"])
+                                  if "status_reason" in jobs else np.array([""] * n, dtype=object))
+            self.phase = (_read_coded(jobs["phase"], PHASES, "phase")
+                          if "phase" in jobs else None)
+            if "phase_predicted" in jobs:
+                self.phase_predicted = _read_coded(jobs["phase_predicted"], PHASES,
+                                                   "phase_predicted")
+            else:
+                self.phase_predicted = predicted_phase(p, f, A)
+            self.hist = None
+            if "H_histogram" in jobs and isinstance(jobs["H_histogram"], h5py.Dataset):
+                hist = np.asarray(jobs["H_histogram"][()])
+                if hist.ndim == 2 and hist.shape[0] == n:
+                    self.hist = hist.astype(float)
+            self.fit_c = self.fit_c_err = float("nan")
+            if "summary" in h5:
+                attrs = h5["summary"].attrs
+                self.fit_c = float(attrs.get("fit_c", float("nan")))
+                self.fit_c_err = float(attrs.get("fit_c_err", float("nan")))
+        for name in ("status", "phase_predicted", "reference", "id_hex", "status_reason"):
+            if len(getattr(self, name)) != n:
+                raise ResultsError("%s: /jobs/%s has the wrong length" % (path, name))
+        if self.phase is not None and len(self.phase) != n:
+            raise ResultsError("%s: /jobs/phase has the wrong length" % path)
+        self.valid = self.status != STATUS["failed"]
+        self.drifting = self.status == STATUS["drifting"]
+
+    def __getitem__(self, name):
+        return self.col[name]
+
+    def pressures(self):
+        return np.unique(self["p"][self.valid & np.isfinite(self["p"])])
+
+    def amplitudes(self):
+        sel = self.valid & ~self.reference & np.isfinite(self["A"]) & (self["A"] > 0)
+        return np.unique(self["A"][sel])
+
+    def mu0_of(self, p):
+        """mu0 and its error for pressure p: the reference job, else the mu0 column."""
+        ref = np.flatnonzero(self.valid & self.reference & (self["p"] == p)
+                             & np.isfinite(self["mu"]))
+        if len(ref):
+            i = ref[0]
+            return self["mu"][i], self["mu_err"][i]
+        rows = self.valid & (self["p"] == p) & np.isfinite(self["mu0"])
+        if rows.any():
+            i = np.flatnonzero(rows)[0]
+            return self["mu0"][i], self["mu0_err"][i]
+        return float("nan"), float("nan")
+
+
+def predicted_phase(p, f, A):
+    """Eqs. 2 and 3: no weakening for Gamma < 0.1, superlubric for u > max(10, eq. 3)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gamma = A * (2 * np.pi * f) ** 2 / p
+        u = 2 * np.pi * f * A
+        u3 = np.sqrt(GAMMA_INDEPENDENT * A * p)
+    out = np.ones(np.shape(p), dtype=np.int64)
+    out[~(gamma >= GAMMA_ONSET)] = PHASES["no_weakening"]
+    out[(gamma >= GAMMA_ONSET) & (u > np.maximum(U_SUPERLUBRIC, u3))] = PHASES["superlubric"]
+    return out
+
+
+# ----------------------------------------------------------------------------------
+# Formatting
+# ----------------------------------------------------------------------------------
+
+def fmt_num(v):
+    """A number as mathtext without the dollars: 0.3, 10^{-3}, 3\\times10^{-4}."""
+    if not np.isfinite(v):
+        return "nan"
+    if v == 0:
+        return "0"
+    e = int(math.floor(math.log10(abs(v)) + 1e-9))
+    if -2 <= e <= 3:
+        text = "%.*f" % (max(0, 2 - e), v)
+        return text.rstrip("0").rstrip(".") if "." in text else text
+    m = v / 10.0 ** e
+    if abs(abs(m) - 1) < 5e-3:
+        return "%s10^{%d}" % ("-" if m < 0 else "", e)
+    return "%.2g\\times10^{%d}" % (m, e)
+
+
+def fmt_pm(value, err):
+    """value +- err, err to two significant digits and value to the same place."""
+    if not (np.isfinite(err) and err > 0):
+        return "%.3g" % value
+    place = int(math.floor(math.log10(err))) - 1
+    digits = max(0, -place)
+    return "%.*f \\pm %.*f" % (digits, value, digits, err)
+
+
+def p_label(p):
+    return "$p/(\\rho V^2) = %s$" % fmt_num(p)
+
+
+def a_label(A):
+    return "$A/d = %s$" % fmt_num(A)
+
+
+def pressure_colours(pressures):
+    cmap = plt.get_cmap("viridis")
+    k = len(pressures)
+    pos = [0.45] if k == 1 else np.linspace(0.0, 0.85, k)
+    return {p: cmap(x) for p, x in zip(pressures, pos)}
+
+
+def setup_style():
+    plt.rcParams.update({
+        "font.size": 10,
+        "axes.labelsize": 11,
+        "axes.titlesize": 11,
+        "legend.fontsize": 8.5,
+        "xtick.labelsize": 9.5,
+        "ytick.labelsize": 9.5,
+        "xtick.direction": "in",
+        "ytick.direction": "in",
+        "xtick.top": True,
+        "ytick.right": True,
+        "legend.frameon": True,
+        "legend.framealpha": 0.9,
+        "legend.edgecolor": "0.8",
+        "lines.markersize": 5,
+        "errorbar.capsize": 2,
+        "savefig.bbox": "tight",
+        "savefig.pad_inches": 0.03,
+        "mathtext.fontset": "dejavusans",
+    })
+
+
+def log_limits(values, pad=1.6):
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values) & (values > 0)]
+    if values.size == 0:
+        return 0.1, 10.0
+    lo, hi = values.min() / pad, values.max() * pad
+    if hi / lo < 10:
+        mid = math.sqrt(lo * hi)
+        lo, hi = mid / math.sqrt(10), mid * math.sqrt(10)
+    return lo, hi
+
+
+def no_data(ax, text="no jobs to show"):
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center",
+            fontsize=11, color="0.4")
+
+
+def errorbar_points(ax, x, y, yerr, colour, marker, hollow, label=None, zorder=3):
+    """Points with error bars; hollow markers where `hollow` (drifting jobs)."""
+    yerr = np.where(np.isfinite(yerr) & (yerr > 0), yerr, 0.0)
+    for mask, face in ((~hollow, colour), (hollow, "white")):
+        if not mask.any():
+            continue
+        ax.errorbar(x[mask], y[mask], yerr=yerr[mask], fmt=marker, color=colour,
+                    mfc=face, mec=colour, mew=1.0, elinewidth=0.9, ms=5,
+                    label=label if face is colour or not (~hollow).any() else None,
+                    zorder=zorder)
+
+
+def status_handles(res, sel):
+    handles = []
+    if (res.drifting & sel).any():
+        handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="0.3",
+                              label="hollow: drifting (not steady)"))
+    return handles
+
+
+# ----------------------------------------------------------------------------------
+# Figures
+# ----------------------------------------------------------------------------------
+
+def amplitude_markers(res):
+    amps = res.amplitudes()
+    return {A: AMPLITUDE_MARKERS[i % len(AMPLITUDE_MARKERS)] for i, A in enumerate(amps)}
+
+
+def amplitude_handles(markers):
+    if len(markers) < 2:
+        return []
+    return [Line2D([], [], ls="none", marker=m, color="0.35", label=a_label(A))
+            for A, m in markers.items()]
+
+
+def draw_by_pressure(ax, res, sel, xname, yname, errname, colours, markers):
+    for p in res.pressures():
+        rows = sel & (res["p"] == p)
+        if not rows.any():
+            continue
+        first = True
+        for A, m in markers.items():
+            r = rows & (res["A"] == A)
+            if not r.any():
+                continue
+            errorbar_points(ax, res[xname][r], res[yname][r], res[errname][r], colours[p], m,
+                            res.drifting[r], label=p_label(p) if first else None)
+            first = False
+
+
+def fig_mu_vs_u(res, colours):
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    u, mu = res["u"], res["mu"]
+    sel = res.valid & ~res.reference & np.isfinite(u) & (u > 0) & np.isfinite(mu)
+    hidden = sel & ~(mu > 0)
+    sel = sel & (mu > 0)
+    markers = amplitude_markers(res)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    xlo, xhi = log_limits(u[sel]) if sel.any() else (0.01, 100.0)
+    xlo /= 2.5  # room at the left for the mu0 marks
+    mu0s = {p: res.mu0_of(p)[0] for p in res.pressures()}
+    yvals = list(mu[sel]) + [v for v in mu0s.values() if np.isfinite(v) and v > 0]
+    yvals += [MU_SUPERLUBRIC]
+    ylo, yhi = log_limits(yvals, pad=2.0)
+    xs = np.geomspace(xlo, xhi, 200)
+    ax.plot(xs, 0.1 / xs, color="black", lw=1.2, zorder=2, label=r"$\mu = 0.1/u$")
+    if np.isfinite(res.fit_c) and res.fit_c > 0:
+        ax.plot(xs, res.fit_c / xs, color="0.45", lw=1.2, ls="-.", zorder=2,
+                label=r"fit $\mu = c/u$ ($\Gamma > 0.2$), $c = %s$"
+                % fmt_pm(res.fit_c, res.fit_c_err))
+    ax.axhline(MU_SUPERLUBRIC, color="#cc3311", lw=1.0, ls=":", zorder=1,
+               label=r"$\mu = 0.01$ (superlubric)")
+    draw_by_pressure(ax, res, sel, "u", "mu", "mu_err", colours, markers)
+    # Reference jobs (u = 0) have no place on a log axis: a short dashed mark at left.
+    trans = blended_transform_factory(ax.transAxes, ax.transData)
+    have_mu0 = False
+    for p, m0 in mu0s.items():
+        if np.isfinite(m0) and m0 > 0:
+            ax.plot([0.0, 0.07], [m0, m0], transform=trans, color=colours[p], lw=2.0,
+                    ls=(0, (2.5, 1.2)), zorder=4, clip_on=False)
+            have_mu0 = True
+    ax.set_xlim(xlo, xhi)
+    ax.set_ylim(ylo, yhi)
+    ax.set_xlabel(r"velocity amplitude $u = 2\pi f A / V$")
+    ax.set_ylabel(r"macroscopic friction $\mu$")
+    handles, labels = ax.get_legend_handles_labels()
+    extra = []
+    if have_mu0:
+        extra.append(Line2D([], [], color="0.3", lw=2.0, ls=(0, (2.5, 1.2)),
+                            label=r"$\mu_0$ ($f = 0$), dashes at left"))
+    extra += amplitude_handles(markers) + status_handles(res, sel)
+    ax.legend(handles=handles + extra, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+              borderaxespad=0.0)
+    if hidden.any():
+        ax.text(0.98, 0.02, "%d job(s) with $\\mu \\leq 0$ not shown" % hidden.sum(),
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=8.5, color="0.3")
+    if not sel.any():
+        no_data(ax)
+    return fig
+
+
+def gamma_lines(ax):
+    for g, text in ((GAMMA_ONSET, r"$\Gamma = 0.1$ (eq. 2)"),
+                    (GAMMA_INDEPENDENT, r"$\Gamma = 0.2$ (eq. 3)")):
+        ax.axvline(g, color="0.35", lw=0.9, ls="--" if g == GAMMA_ONSET else ":", zorder=1)
+        ax.text(g, 1.01, text, transform=blended_transform_factory(ax.transData, ax.transAxes),
+                ha="right" if g == GAMMA_ONSET else "left", va="bottom", fontsize=8.5,
+                color="0.25")
+
+
+def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hline=None):
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    g, y = res["Gamma"], res[yname]
+    sel = res.valid & ~res.reference & np.isfinite(g) & (g > 0) & np.isfinite(y)
+    markers = amplitude_markers(res)
+    ax.set_xscale("log")
+    xlo, xhi = log_limits(list(g[sel]) + [GAMMA_ONSET, GAMMA_INDEPENDENT])
+    if hline is not None:
+        ax.axhline(hline, color="0.6", lw=0.8, zorder=1)
+    gamma_lines(ax)
+    draw_by_pressure(ax, res, sel, "Gamma", yname, errname, colours, markers)
+    have_ref = False
+    if reference_value is not None:
+        trans = blended_transform_factory(ax.transAxes, ax.transData)
+        for p in res.pressures():
+            v = reference_value(p)
+            if np.isfinite(v):
+                ax.plot([0.0, 0.06], [v, v], transform=trans, color=colours[p], lw=2.0,
+                        ls=(0, (2.5, 1.2)), zorder=4, clip_on=False)
+                have_ref = True
+        xlo /= 2.5
+    ax.set_xlim(xlo, xhi)
+    ax.set_xlabel(r"vibration intensity $\Gamma = \rho_p d A (2\pi f)^2 / p$")
+    ax.set_ylabel(ylabel)
+    handles, _ = ax.get_legend_handles_labels()
+    extra = []
+    if have_ref:
+        extra.append(Line2D([], [], color="0.3", lw=2.0, ls=(0, (2.5, 1.2)),
+                            label=r"reference ($f = 0$), dashes at left"))
+    extra += amplitude_handles(markers) + status_handles(res, sel)
+    ax.legend(handles=handles + extra, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+              borderaxespad=0.0)
+    if not sel.any():
+        no_data(ax)
+    return fig
+
+
+def reference_sigma(res):
+    def value(p):
+        rows = np.flatnonzero(res.valid & res.reference & (res["p"] == p)
+                              & np.isfinite(res["sigma_H_over_H"]))
+        return res["sigma_H_over_H"][rows[0]] if len(rows) else float("nan")
+    return value
+
+
+def fig_phase_diagram(res):
+    p, f, A = res["p"], res["f"], res["A"]
+    w = 2 * np.pi * f
+    sel = res.valid & ~res.reference & np.isfinite(p) & (p > 0) & (w > 0) & (A > 0)
+    amps = res.amplitudes()
+    k = max(1, len(amps))
+    ncol = min(k, 3)
+    nrow = int(math.ceil(k / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol + 0.4, 3.1 * nrow + 0.5),
+                             sharex=True, sharey=True, squeeze=False)
+    xlo, xhi = log_limits(p[sel], pad=2.0)
+    ylo, yhi = log_limits(w[sel], pad=2.5)
+    xs = np.geomspace(xlo, xhi, 200)
+    measured = res.phase if res.phase is not None else res.phase_predicted
+    mismatch = sel & (measured != res.phase_predicted) if res.phase is not None else sel & False
+    line_eq2 = dict(color="black", lw=1.1, ls="--")
+    line_eq3 = dict(color="black", lw=1.1, ls=":")
+    line_sl = dict(color="#cc3311", lw=1.3, ls="-")
+    for idx in range(nrow * ncol):
+        ax = axes[idx // ncol][idx % ncol]
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        if idx >= len(amps):
+            if len(amps):
+                ax.set_visible(False)
+            else:
+                no_data(ax)
+            continue
+        a = amps[idx]
+        y2 = np.sqrt(GAMMA_ONSET * xs / a)
+        y3 = np.sqrt(GAMMA_INDEPENDENT * xs / a)
+        ysl = np.maximum(U_SUPERLUBRIC, np.sqrt(GAMMA_INDEPENDENT * a * xs)) / a
+        # Predicted regions, lightly tinted in the colours of the phases.
+        for ph, (a_lo, a_hi) in enumerate(((ylo / 10 + 0 * xs, y2), (y2, ysl), (ysl, yhi * 10 + 0 * xs))):
+            ax.fill_between(xs, a_lo, a_hi, color=PHASE_STYLE[ph]["color"], alpha=REGION_ALPHA[ph],
+                            lw=0)
+        ax.plot(xs, y2, **line_eq2)
+        ax.plot(xs, y3, **line_eq3)
+        ax.plot(xs, ysl, **line_sl)
+        if ysl.min() > yhi:
+            ax.text(0.5, 0.98, "superlubric line above ($2\\pi f d/V \\geq %s$)"
+                    % fmt_num(float("%.2g" % ysl.min())), transform=ax.transAxes,
+                    ha="center", va="top", fontsize=7.5, color=line_sl["color"])
+        rows = sel & (A == a)
+        for ph, style in PHASE_STYLE.items():
+            for hollow in (False, True):
+                r = rows & (measured == ph) & (res.drifting == hollow)
+                if r.any():
+                    ax.plot(p[r], w[r], ls="none", marker=style["marker"],
+                            ms=8 if style["marker"] == "*" else 5.5, mec=style["color"],
+                            mfc="white" if hollow else style["color"], mew=1.0, zorder=4)
+        r = rows & mismatch
+        if r.any():
+            ax.plot(p[r], w[r], ls="none", marker="o", ms=11, mfc="none", mec="black",
+                    mew=1.0, zorder=5)
+        ax.set_title(a_label(a), fontsize=10)
+        ax.set_xlim(xlo, xhi)
+        ax.set_ylim(ylo, yhi)
+        if idx // ncol == nrow - 1 or idx + ncol >= len(amps):
+            ax.set_xlabel(P_LABEL)
+            ax.tick_params(labelbottom=True)
+        if idx % ncol == 0:
+            ax.set_ylabel(r"$2\pi f\,d/V$")
+    handles = [Line2D([], [], ls="none", marker=s["marker"], color=s["color"],
+                      ms=8 if s["marker"] == "*" else 5.5, label="measured: " + PHASE_LABEL[ph])
+               for ph, s in PHASE_STYLE.items()]
+    handles.append(Line2D([], [], ls="none", marker="o", ms=11, mfc="none", mec="black",
+                          label="measured phase $\\neq$ predicted"))
+    handles += status_handles(res, sel)
+    predicted = [Patch(color=PHASE_STYLE[ph]["color"], alpha=2.5 * REGION_ALPHA[ph], lw=0,
+                       label="tint: predicted " + PHASE_LABEL[ph].split(" (")[0])
+                 for ph in PHASE_STYLE]
+    predicted += [Line2D([], [], label=r"eq. 2: $\Gamma = 0.1$, $2\pi f = \sqrt{0.1\,p/A}$",
+                         **line_eq2),
+                  Line2D([], [], label=r"eq. 3: $\Gamma = 0.2$, $2\pi f = \sqrt{0.2\,p/A}$",
+                         **line_eq3),
+                  Line2D([], [], label=r"superlubric: $u > \max(10,\ \mathrm{eq.\ 3})$",
+                         **line_sl)]
+    fig.tight_layout()
+    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.01, 0.0), fontsize=8.5)
+    fig.legend(handles=predicted, loc="upper right", bbox_to_anchor=(0.99, 0.0), fontsize=8.5)
+    return fig
+
+
+def histogram_selection(res):
+    """Per pressure: (reference row or None, largest-Gamma row or None)."""
+    out = []
+    g = res["Gamma"]
+    for p in res.pressures():
+        rows = res.valid & (res["p"] == p)
+        ref = np.flatnonzero(rows & res.reference)
+        vib = np.flatnonzero(rows & ~res.reference & np.isfinite(g))
+        top = vib[np.argmax(g[vib])] if len(vib) else None
+        out.append((p, ref[0] if len(ref) else None, top))
+    return out
+
+
+def fig_histograms(res, colours):
+    """Top row: the reference job of each pressure; bottom row: its largest-Gamma job.
+    Each panel has its own H/d range: the reference distribution is far narrower than
+    a strongly vibrated one, and a shared axis would reduce one of them to a spike."""
+    chosen = histogram_selection(res)
+    k = max(1, len(chosen))
+    fig, axes = plt.subplots(2, k, figsize=(2.9 * k + 0.6, 4.9), squeeze=False)
+    for col in range(k):
+        if not chosen:
+            no_data(axes[0][0])
+            axes[1][0].set_visible(False)
+            break
+        p, ref, top = chosen[col]
+        for rowi, row in enumerate((ref, top)):
+            ax = axes[rowi][col]
+            ax.set_ylim(bottom=0)
+            if rowi == 0:
+                ax.set_title(p_label(p), fontsize=10)
+            ax.set_xlabel(r"$H/d$")
+            if col == 0:
+                ax.set_ylabel("probability density")
+            if row is None or res.hist is None:
+                no_data(ax, "no job")
+                continue
+            counts = res.hist[row]
+            lo, hi = res["H_hist_lo"][row], res["H_hist_hi"][row]
+            total = counts.sum()
+            if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo and total > 0):
+                no_data(ax, "no histogram")
+                continue
+            edges = np.linspace(lo, hi, len(counts) + 1)
+            density = counts / (total * (edges[1] - edges[0]))
+            if rowi == 0:
+                ax.stairs(density, edges, fill=True, color="0.78")
+                ax.stairs(density, edges, color="0.3", lw=0.9)
+                text = "reference, $f = 0$"
+            else:
+                ax.stairs(density, edges, fill=True, color=colours[p], alpha=0.25)
+                ax.stairs(density, edges, color=colours[p], lw=1.2)
+                text = "$\\Gamma = %s$\n$f d/V = %s$, $A/d = %s$" % (
+                    fmt_num(float("%.3g" % res["Gamma"][row])), fmt_num(res["f"][row]),
+                    fmt_num(res["A"][row]))
+            if res.drifting[row]:
+                text += "\n(drifting)"
+            ax.set_ylim(0, density.max() * 1.45)
+            ax.text(0.03, 0.96, text, transform=ax.transAxes, ha="left", va="top",
+                    fontsize=8, linespacing=1.3)
+    fig.tight_layout(h_pad=0.8, w_pad=0.6)
+    return fig
+
+
+# ----------------------------------------------------------------------------------
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(
+        description="Make every figure of a vibroshear results file.")
+    parser.add_argument("results", help="results file (HDF5) written by vibroshear sweep")
+    parser.add_argument("--out", default=".", help="directory for the figures (made if absent)")
+    parser.add_argument("--pdf", action="store_true", help="also write each figure as PDF")
+    parser.add_argument("--dpi", type=int, default=300, help="PNG resolution (default 300)")
+    args = parser.parse_args(argv)
+
+    try:
+        res = Results(args.results)
+    except ResultsError as exc:
+        print("plot_results: error: %s" % exc, file=sys.stderr)
+        return 2
+
+    os.makedirs(args.out, exist_ok=True)
+    setup_style()
+    failed = np.flatnonzero(~res.valid)
+    print("%s: %d job(s), %d failed and left out of the figures%s" % (
+        args.results, res.n, len(failed),
+        (": " + ", ".join("%s (%s)" % (res.id_hex[i], res.status_reason[i] or "no reason")
+                          for i in failed)) if len(failed) else ""))
+    drifting = int((res.drifting & res.valid).sum())
+    if drifting:
+        print("%d drifting job(s) drawn with hollow markers" % drifting)
+    colours = pressure_colours(res.pressures())
+
+    figures = [
+        ("mu_vs_u", lambda: fig_mu_vs_u(res, colours)),
+        ("mu_ratio_vs_gamma", lambda: fig_vs_gamma(
+            res, colours, "mu_over_mu0", "mu_over_mu0_err", r"friction ratio $\mu / \mu_0$",
+            hline=1.0)),
+        ("sigmaH_vs_gamma", lambda: fig_vs_gamma(
+            res, colours, "sigma_H_over_H", "sigma_H_over_H_err",
+            r"relative gap fluctuation $\sigma_H / \bar{H}$",
+            reference_value=reference_sigma(res))),
+        ("phase_diagram", lambda: fig_phase_diagram(res)),
+    ]
+    if res.hist is not None:
+        figures.append(("H_histograms", lambda: fig_histograms(res, colours)))
+    else:
+        print("H_histograms.png not made: %s has no /jobs/H_histogram" % args.results)
+
+    written = []
+    for name, make in figures:
+        fig = make()
+        path = os.path.join(args.out, name + ".png")
+        fig.savefig(path, dpi=args.dpi)
+        written.append(path)
+        if args.pdf:
+            path = os.path.join(args.out, name + ".pdf")
+            fig.savefig(path)
+            written.append(path)
+        plt.close(fig)
+    print("wrote:")
+    for path in written:
+        print("  " + path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
