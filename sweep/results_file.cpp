@@ -1,0 +1,391 @@
+// The results file: layout documented in results_schema/README.md and, for
+// tools/validate_results.py, in results_schema/results_layout.json.
+#include "sweep/results_file.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#include "sweep/grid.hpp"
+#include "sweep/h5.hpp"
+
+#ifndef VIBROSHEAR_VERSION
+#error "VIBROSHEAR_VERSION must be defined by the build"
+#endif
+#ifndef VIBROSHEAR_GIT_COMMIT
+#error "VIBROSHEAR_GIT_COMMIT must be defined by the build"
+#endif
+
+namespace vibroshear {
+
+namespace {
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+constexpr const char* units_text = "d = rho_p = V = 1; time d/V; pressure rho_p V^2; force rho_p V^2 d^2";
+
+// Units of the quantities, spelled as in results_schema/README.md.
+constexpr const char* none = "1";  // dimensionless numbers, counts, flags, identifiers
+constexpr const char* pressure_units = "rho_p V^2";
+constexpr const char* time_units = "d/V";
+constexpr const char* length_units = "d";
+constexpr const char* frequency_units = "V/d";
+constexpr const char* velocity_units = "V";
+constexpr const char* force_units = "rho_p V^2 d^2";
+constexpr const char* power_units = "rho_p V^3 d^2";
+
+const h5::EnumType& phase_type() {
+    static const h5::EnumType type{{{"no_weakening", 0}, {"weakening", 1}, {"superlubric", 2}}};
+    return type;
+}
+
+const h5::EnumType& status_type() {
+    static const h5::EnumType type{{{"ok", 0}, {"drifting", 1}, {"failed", 2}}};
+    return type;
+}
+
+void describe(h5::Object& object, const char* units, const char* description) {
+    object.write_attribute("units", units);
+    object.write_attribute("description", description);
+}
+
+bool finished(const JobSummary& job) { return job.status != JobStatus::failed; }
+
+// Writes the one-element-per-job datasets of /jobs, in the order they are called.
+class JobsWriter {
+public:
+    JobsWriter(h5::Group& group, const std::vector<JobSummary>& jobs) : group_(group), jobs_(jobs) {}
+
+    template <class Get> void real(const char* name, const char* units, const char* description, Get get) {
+        std::vector<double> values;
+        values.reserve(jobs_.size());
+        for (const auto& j : jobs_) values.push_back(static_cast<double>(get(j)));
+        h5::Dataset ds = group_.write<double>(name, values);
+        describe(ds, units, description);
+    }
+
+    template <h5::Element T, class Get>
+    void integer(const char* name, const char* units, const char* description, Get get) {
+        std::vector<T> values;
+        values.reserve(jobs_.size());
+        for (const auto& j : jobs_) values.push_back(static_cast<T>(get(j)));
+        h5::Dataset ds = group_.write<T>(name, values);
+        describe(ds, units, description);
+    }
+
+    template <class Get>
+    void enumeration(const char* name, const h5::EnumType& type, const char* description, Get get) {
+        std::vector<std::int8_t> values;
+        values.reserve(jobs_.size());
+        for (const auto& j : jobs_) values.push_back(static_cast<std::int8_t>(get(j)));
+        h5::Dataset ds = group_.write_enum(name, values, type);
+        describe(ds, none, description);
+    }
+
+    template <class Get>
+    void text(const char* name, h5::StringLayout layout, const char* description, Get get) {
+        std::vector<std::string> values;
+        values.reserve(jobs_.size());
+        for (const auto& j : jobs_) values.push_back(get(j));
+        h5::Dataset ds = group_.write_strings(name, values, layout);
+        describe(ds, none, description);
+    }
+
+private:
+    h5::Group& group_;
+    const std::vector<JobSummary>& jobs_;
+};
+
+void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
+    using J = const JobSummary&;
+    JobsWriter w(g, jobs);
+    w.integer<std::uint64_t>("id", none, "stable identity of the job (hash of its resolved parameters)",
+                             [](J j) { return j.spec.id; });
+    w.text("id_hex", h5::StringLayout::fixed, "id as 16 hexadecimal digits (name of its series group)",
+           [](J j) { return id_hex(j.spec.id); });
+    w.real("p", pressure_units, "imposed pressure p/(rho_p V^2)", [](J j) { return j.spec.scene.pressure; });
+    w.real("f", frequency_units, "vibration frequency f d/V (0: plane at rest)", [](J j) { return j.spec.scene.frequency; });
+    w.real("A", length_units, "vibration amplitude A/d", [](J j) { return j.spec.scene.amplitude; });
+    w.integer<std::int8_t>("reference", none, "1 for the f = 0 reference job of its pressure, else 0",
+                           [](J j) { return j.spec.reference ? 1 : 0; });
+    w.real("u", velocity_units, "velocity amplitude u = 2 pi f A / V", [](J j) { return j.u; });
+    w.real("Gamma", none, "vibration intensity Gamma = rho_p d A (2 pi f)^2 / p", [](J j) { return j.Gamma; });
+    w.real("mu", none, "macroscopic friction: mean of mu(t) = -Fx_top/(p Lx Ly) over the window",
+           [](J j) { return j.mu.value; });
+    w.real("mu_err", none, "standard error of mu (stationary block bootstrap)", [](J j) { return j.mu.std_error; });
+    w.real("mu_ci_low", none, "lower end of the bootstrap percentile interval of mu", [](J j) { return j.mu.ci_low; });
+    w.real("mu_ci_high", none, "upper end of the bootstrap percentile interval of mu", [](J j) { return j.mu.ci_high; });
+    w.real("mu_block_length", "samples", "mean block length of the bootstrap of mu",
+           [](J j) { return j.mu.block_length; });
+    w.real("mu_naive_err", none, "i.i.d. error of mu, std/sqrt(n), for comparison", [](J j) { return j.mu.naive_error; });
+    w.integer<std::int64_t>("samples", none, "samples of the production window", [](J j) { return j.mu.samples; });
+    w.real("mu0", none, "mu of the f = 0 reference job at the same pressure (NaN if it failed)",
+           [](J j) { return j.mu0; });
+    w.real("mu0_err", none, "standard error of mu0", [](J j) { return j.mu0_err; });
+    w.real("mu_over_mu0", none, "mu / mu0", [](J j) { return j.mu_ratio.value; });
+    w.real("mu_over_mu0_err", none, "standard error of mu/mu0 (first-order propagation)",
+           [](J j) { return j.mu_ratio.error; });
+    w.real("H_mean", length_units, "mean plane separation H_bar over the window", [](J j) { return j.H.value; });
+    w.real("H_err", length_units, "standard error of H_bar (block bootstrap)", [](J j) { return j.H.std_error; });
+    w.real("sigma_H_over_H", none, "standard deviation of H(t) over H_bar", [](J j) { return j.sigma_H_over_H.value; });
+    w.real("sigma_H_over_H_err", none, "standard error of sigma_H/H_bar (block bootstrap)",
+           [](J j) { return j.sigma_H_over_H.std_error; });
+    w.real("energy_penalty", none, "energy penalty eps of eq. 1", [](J j) { return j.energy_penalty; });
+    w.real("vibration_power", power_units, "measured power the vibrating plane gives the grains, <-Fz_b v_b>",
+           [](J j) { return j.vibration_power; });
+    w.real("vibration_power_estimate", power_units, "the study's estimate p (2/pi) 2 pi f A Lx Ly",
+           [](J j) { return j.vibration_power_estimate; });
+    w.real("shear_power", power_units, "power of the shear stress, mu p V Lx Ly", [](J j) { return j.shear_power; });
+    w.real("Fz_top", force_units, "mean z force of the grains on the shearing plane", [](J j) { return j.Fz_top; });
+    w.real("Fz_bottom", force_units, "mean z force of the grains on the vibrating plane",
+           [](J j) { return j.Fz_bottom; });
+    w.real("max_overlap", length_units, "largest overlap over the window, / d", [](J j) { return j.max_overlap; });
+    w.enumeration("phase", phase_type(), "measured phase (rule in the config, analysis.phase)",
+                  [](J j) { return static_cast<int>(j.phase); });
+    w.enumeration("phase_predicted", phase_type(), "phase predicted by eqs. 2 and 3",
+                  [](J j) { return static_cast<int>(j.predicted); });
+    w.enumeration("status", status_type(), "how the job ended", [](J j) { return static_cast<int>(j.status); });
+    w.text("status_reason", h5::StringLayout::variable, "why it failed or what drifts; empty when ok",
+           [](J j) { return j.status_reason; });
+    w.integer<std::int8_t>("steady", none, "1 when the job finished and neither mu nor H drifts over the window",
+                           [](J j) { return finished(j) && !j.drift_mu.drifting && !j.drift_H.drifting ? 1 : 0; });
+    w.real("drift_mu_sigmas", none, "|trend of mu(t)| over its standard error", [](J j) { return j.drift_mu.sigmas; });
+    w.real("drift_H_sigmas", none, "|trend of H(t)| over its standard error", [](J j) { return j.drift_H.sigmas; });
+    w.real("mu_drift", none, "change of mu that its linear trend makes over the window",
+           [](J j) { return j.drift_mu.change; });
+    w.real("H_drift", length_units, "change of H that its linear trend makes over the window",
+           [](J j) { return j.drift_H.change; });
+    w.real("transient", time_units, "time discarded before the window", [](J j) { return j.transient; });
+    w.real("mser_transient", time_units, "part of the window MSER-5 would also discard (diagnostic)",
+           [](J j) { return j.mser_transient; });
+    w.real("window", time_units, "production window actually run", [](J j) { return j.window; });
+    w.integer<std::int64_t>("steps", none, "time steps run in all (transient and production)",
+                            [](J j) { return j.steps; });
+    w.real("dt", time_units, "time step", [](J j) { return j.dt; });
+    w.real("wall_time", "s", "seconds of computing, summed over resumed pieces", [](J j) { return j.wall_time; });
+    w.real("H_hist_lo", length_units, "lower edge of the H/d histogram (row of H_histogram)",
+           [](J j) { return j.hist_lo; });
+    w.real("H_hist_hi", length_units, "upper edge of the H/d histogram", [](J j) { return j.hist_hi; });
+}
+
+void write_histogram(h5::Group& g, const std::vector<JobSummary>& jobs, int configured_bins) {
+    std::size_t bins = configured_bins > 0 ? static_cast<std::size_t>(configured_bins) : 0;
+    for (const auto& j : jobs)
+        if (!j.hist_counts.empty()) bins = j.hist_counts.size();
+    std::vector<std::int64_t> counts(jobs.size() * bins, 0);
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        const auto& c = jobs[i].hist_counts;
+        if (c.empty()) continue;  // a job without samples: no counts
+        if (c.size() != bins)
+            throw std::runtime_error("results: job " + id_hex(jobs[i].spec.id) + " has " + std::to_string(c.size()) +
+                                     " histogram bins, others " + std::to_string(bins));
+        std::copy(c.begin(), c.end(), counts.begin() + static_cast<std::ptrdiff_t>(i * bins));
+    }
+    h5::Dataset ds = g.write<std::int64_t>("H_histogram", counts, {jobs.size(), bins});
+    describe(ds, none,
+             "counts of H(t)/d per job (row) in equal bins between H_hist_lo and H_hist_hi of that job; "
+             "edges H_hist_lo + k (H_hist_hi - H_hist_lo) / bins; all 0 for a job without samples");
+    ds.write_attribute("bins", static_cast<std::int64_t>(bins));
+}
+
+void write_series(h5::Group& jobs_group, const std::vector<JobSummary>& jobs, const std::vector<JobOutcome>& outcomes) {
+    std::map<std::uint64_t, const JobOutcome*> by_id;
+    for (const auto& o : outcomes) by_id[o.spec.id] = &o;
+    h5::Group series = jobs_group.create_group("series");
+    series.write_attribute("description", "sampled time series of each job's production window, by id_hex");
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        const std::string hex = id_hex(jobs[i].spec.id);
+        auto found = by_id.find(jobs[i].spec.id);
+        if (found == by_id.end()) throw std::runtime_error("results: no outcome for job " + hex + " (its time series)");
+        const TimeSeries& s = found->second->series;
+        const std::size_t n = s.t.size();
+        if (s.H.size() != n || s.mu.size() != n || s.Fz_top.size() != n || s.Fz_bottom.size() != n ||
+            s.power.size() != n || s.max_overlap.size() != n)
+            throw std::runtime_error("results: time series of job " + hex + " have unequal lengths");
+        h5::Group g = series.create_group(hex);
+        g.write_attribute("job_index", static_cast<std::int64_t>(i));
+        auto put = [&g](const char* name, const std::vector<double>& v, const char* units, const char* description) {
+            h5::Dataset ds = g.write<double>(name, v);
+            describe(ds, units, description);
+        };
+        put("t", s.t, time_units, "end time of each sample interval, from the start of production");
+        put("H", s.H, length_units, "plane separation, averaged over the sample interval");
+        put("mu", s.mu, none, "-Fx_top / (p Lx Ly), averaged over the sample interval");
+        put("Fz_top", s.Fz_top, force_units, "z force of the grains on the shearing plane");
+        put("Fz_bottom", s.Fz_bottom, force_units, "z force of the grains on the vibrating plane");
+        put("power", s.power, power_units, "power the vibrating plane gives the grains, -Fz_b v_b");
+        put("max_overlap", s.max_overlap, length_units, "largest overlap / d in the sample interval");
+    }
+}
+
+std::vector<double> sorted_unique(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    return v;
+}
+
+std::size_t index_of(const std::vector<double>& axis, double value) {
+    return static_cast<std::size_t>(std::lower_bound(axis.begin(), axis.end(), value) - axis.begin());
+}
+
+void write_phase_diagram(h5::Group& g, const std::vector<JobSummary>& jobs) {
+    std::vector<double> ps, fs, as;
+    for (const auto& j : jobs) {
+        ps.push_back(j.spec.scene.pressure);
+        if (j.spec.scene.frequency != 0.0) {
+            fs.push_back(j.spec.scene.frequency);
+            as.push_back(j.spec.scene.amplitude);
+        }
+    }
+    ps = sorted_unique(ps);
+    fs = sorted_unique(fs);
+    as = sorted_unique(as);
+    const std::size_t np = ps.size(), nf = fs.size(), na = as.size(), cells = np * nf * na;
+
+    std::vector<double> mu(cells, nan), mu_err(cells, nan), ratio(cells, nan), ratio_err(cells, nan);
+    std::vector<double> gamma(cells, nan), u(cells, nan), eps(cells, nan);
+    std::vector<std::int8_t> phase(cells, -1), status(cells, -1);
+    std::vector<std::int64_t> row(cells, -1);
+    std::vector<double> mu0(np, nan), mu0_err(np, nan);
+    std::vector<std::int64_t> reference_row(np, -1);
+
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+        const JobSummary& j = jobs[i];
+        const std::size_t ip = index_of(ps, j.spec.scene.pressure);
+        if (j.spec.scene.frequency == 0.0) {
+            if (reference_row[ip] >= 0)
+                throw std::runtime_error("results: two f = 0 jobs at p = " + std::to_string(ps[ip]));
+            reference_row[ip] = static_cast<std::int64_t>(i);
+            if (finished(j)) {
+                mu0[ip] = j.mu.value;
+                mu0_err[ip] = j.mu.std_error;
+            }
+            continue;
+        }
+        const std::size_t c = (ip * nf + index_of(fs, j.spec.scene.frequency)) * na + index_of(as, j.spec.scene.amplitude);
+        if (row[c] >= 0) throw std::runtime_error("results: two jobs at the same state point, " + id_hex(j.spec.id));
+        row[c] = static_cast<std::int64_t>(i);
+        status[c] = static_cast<std::int8_t>(j.status);
+        u[c] = j.u;
+        gamma[c] = j.Gamma;
+        if (!finished(j)) continue;
+        mu[c] = j.mu.value;
+        mu_err[c] = j.mu.std_error;
+        ratio[c] = j.mu_ratio.value;
+        ratio_err[c] = j.mu_ratio.error;
+        eps[c] = j.energy_penalty;
+        phase[c] = static_cast<std::int8_t>(j.phase);
+    }
+
+    g.write_attribute("description",
+                      "the finished jobs on the grid p x f x A (f > 0); NaN or -1 where no finished job; "
+                      "reference (f = 0) jobs give mu0 over p");
+    auto scale = [&g](const char* name, const std::vector<double>& v, const char* units, const char* description) {
+        h5::Dataset ds = g.write<double>(name, v);
+        describe(ds, units, description);
+        ds.make_scale(name);
+        return ds;
+    };
+    h5::Dataset sp = scale("p", ps, pressure_units, "distinct pressures of the grid, sorted");
+    h5::Dataset sf = scale("f", fs, frequency_units, "distinct non-zero frequencies, sorted");
+    h5::Dataset sa = scale("A", as, length_units, "distinct amplitudes of vibrated jobs, sorted");
+    const std::vector<hsize_t> shape{np, nf, na};
+    auto grid = [&](h5::Dataset ds, const char* units, const char* description) {
+        describe(ds, units, description);
+        ds.attach_scale(sp, 0);
+        ds.attach_scale(sf, 1);
+        ds.attach_scale(sa, 2);
+        return ds;
+    };
+    grid(g.write<double>("mu", mu, shape), none, "macroscopic friction");
+    grid(g.write<double>("mu_err", mu_err, shape), none, "standard error of mu");
+    grid(g.write<double>("mu_over_mu0", ratio, shape), none, "mu / mu0");
+    grid(g.write<double>("mu_over_mu0_err", ratio_err, shape), none, "standard error of mu/mu0");
+    grid(g.write<double>("Gamma", gamma, shape), none, "vibration intensity (NaN only where no job)");
+    grid(g.write<double>("u", u, shape), velocity_units, "velocity amplitude 2 pi f A / V (NaN only where no job)");
+    grid(g.write<double>("energy_penalty", eps, shape), none, "energy penalty eps of eq. 1");
+    const std::int8_t flags[] = {0, 1, 2};
+    h5::Dataset ph = grid(g.write<std::int8_t>("phase", phase, shape), none,
+                          "measured phase: 0 no_weakening, 1 weakening, 2 superlubric, -1 no finished job");
+    ph.write_attribute("flag_values", std::span<const std::int8_t>(flags));
+    ph.write_attribute("flag_meanings", "no_weakening weakening superlubric");
+    h5::Dataset st = grid(g.write<std::int8_t>("status", status, shape), none,
+                          "status of the job: 0 ok, 1 drifting, 2 failed, -1 no job");
+    st.write_attribute("flag_values", std::span<const std::int8_t>(flags));
+    st.write_attribute("flag_meanings", "ok drifting failed");
+    grid(g.write<std::int64_t>("job_index", row, shape), none, "row of the job in /jobs, -1 where no job");
+
+    auto over_p = [&](h5::Dataset ds, const char* units, const char* description) {
+        describe(ds, units, description);
+        ds.attach_scale(sp, 0);
+    };
+    over_p(g.write<double>("mu0", mu0), none, "mu of the f = 0 reference job (NaN if it failed or is missing)");
+    over_p(g.write<double>("mu0_err", mu0_err), none, "standard error of mu0");
+    over_p(g.write<std::int64_t>("reference_index", reference_row), none,
+           "row of the reference job in /jobs, -1 where none");
+}
+
+void write_summary(h5::Group& g, const SweepConfig& config, const SweepSummary& summary) {
+    g.write_attribute("description", "sweep-level results: fit of mu = c/u and job counts");
+    g.write_attribute("fit_c", summary.fit.c);
+    g.write_attribute("fit_c_err", summary.fit.c_err);
+    g.write_attribute("fit_points", static_cast<std::int64_t>(summary.fit.points));
+    g.write_attribute("fit_chi2_per_dof", summary.fit.chi2_per_dof);
+    g.write_attribute("fit_gamma_min", config.analysis.fit_gamma_min);
+    g.write_attribute("jobs", static_cast<std::int64_t>(summary.jobs.size()));
+    g.write_attribute("finished", static_cast<std::int64_t>(summary.finished));
+    g.write_attribute("drifting", static_cast<std::int64_t>(summary.drifting));
+    g.write_attribute("failed", static_cast<std::int64_t>(summary.failed));
+    g.write_attribute("phase_compared", static_cast<std::int64_t>(summary.phase_compared));
+    g.write_attribute("phase_agree", static_cast<std::int64_t>(summary.phase_agree));
+}
+
+}  // namespace
+
+void write_results(const std::filesystem::path& path, const SweepConfig& config, const SweepSummary& summary,
+                   const std::vector<JobOutcome>& outcomes) {
+    h5::File file = h5::File::create(path);
+    file.write_attribute("program", "vibroshear");
+    file.write_attribute("version", VIBROSHEAR_VERSION);
+    file.write_attribute("git_commit", VIBROSHEAR_GIT_COMMIT);
+    file.write_attribute("config", config.resolved.dump(2));
+    file.write_attribute("units", units_text);
+    file.write_attribute("layout_version", static_cast<std::int64_t>(results_layout_version));
+
+    h5::Group jobs = file.create_group("jobs");
+    jobs.write_attribute("description", "one element per job, in grid order");
+    write_job_table(jobs, summary.jobs);
+    write_histogram(jobs, summary.jobs, config.run.histogram_bins);
+    if (config.output.time_series) write_series(jobs, summary.jobs, outcomes);
+
+    h5::Group diagram = file.create_group("phase_diagram");
+    write_phase_diagram(diagram, summary.jobs);
+    h5::Group sum = file.create_group("summary");
+    write_summary(sum, config, summary);
+    file.flush();
+}
+
+h5::File open_results(const std::filesystem::path& path) {
+    h5::File file = h5::File::open_read(path);
+    if (!file.has_attribute("program") || file.string_attribute("program") != "vibroshear" ||
+        !file.has_attribute("layout_version"))
+        throw std::runtime_error(path.string() +
+                                 " is not a vibroshear results file (root attributes program, layout_version)");
+    if (file.attribute<std::int64_t>("layout_version") != results_layout_version)
+        throw std::runtime_error(path.string() + ": unsupported results layout (layout_version is not " +
+                                 std::to_string(results_layout_version) + ")");
+    return file;
+}
+
+nlohmann::json read_results_config(const std::filesystem::path& path) {
+    h5::File file = open_results(path);
+    try {
+        return nlohmann::json::parse(file.string_attribute("config"));
+    } catch (const nlohmann::json::parse_error& e) {
+        throw std::runtime_error(path.string() + ": attribute config is not valid JSON: " + e.what());
+    }
+}
+
+}  // namespace vibroshear

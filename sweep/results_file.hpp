@@ -11,6 +11,13 @@
 
 namespace vibroshear {
 
+namespace h5 {
+class File;
+}
+
+// Version of the layout written (root attribute layout_version).
+inline constexpr int results_layout_version = 1;
+
 // Writes the whole results file at `path` (overwriting it). Callers that must never
 // leave a half-written file write to a temporary name and rename (see journal.hpp).
 void write_results(const std::filesystem::path& path, const SweepConfig& config,
@@ -18,5 +25,10 @@ void write_results(const std::filesystem::path& path, const SweepConfig& config,
 
 // The resolved config stored in a results file (attribute /config), for resume checks.
 nlohmann::json read_results_config(const std::filesystem::path& path);
+
+// Opens a results file read-only (include sweep/h5.hpp to use the result). Throws
+// std::runtime_error naming the file when it is missing, not HDF5, not written by
+// vibroshear (root attribute program) or of another layout_version.
+h5::File open_results(const std::filesystem::path& path);
 
 }  // namespace vibroshear
