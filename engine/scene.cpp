@@ -1,0 +1,113 @@
+#include "engine/scene.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace vibroshear {
+
+namespace {
+
+[[noreturn]] void refuse(const std::string& name, double value, const std::string& why) {
+    std::ostringstream os;
+    os.precision(10);
+    os << name << " = " << value << ": " << why;
+    throw std::invalid_argument(os.str());
+}
+
+void require_finite(const char* name, double value) {
+    if (!std::isfinite(value)) refuse(name, value, "must be a finite number");
+}
+
+// The tallest initial layer we accept: beyond it the "dilute" start is a gas that
+// takes longer to compress than any sensible transient.
+constexpr double max_initial_height = 1000.0;
+
+}  // namespace
+
+double damping_ratio(double restitution) {
+    const double l = std::log(restitution);
+    return -l / std::sqrt(std::numbers::pi * std::numbers::pi + l * l);
+}
+
+double contact_time(double k, double c, double m_eff) {
+    const double g = c / (2.0 * m_eff);
+    return std::numbers::pi / std::sqrt(k / m_eff - g * g);
+}
+
+Scene make_scene(const SceneParams& p) {
+    for (auto [name, v] : {std::pair{"restitution", p.restitution}, {"friction", p.friction},
+                           {"stiffness", p.stiffness}, {"dt_fraction", p.dt_fraction},
+                           {"gravity", p.gravity}, {"initial_packing", p.initial_packing},
+                           {"skin", p.skin}, {"pressure", p.pressure}, {"frequency", p.frequency},
+                           {"amplitude", p.amplitude}, {"shear_speed", p.shear_speed}})
+        require_finite(name, v);
+    if (p.particles < 1) refuse("particles", p.particles, "needs at least one flowing sphere");
+    if (!(p.restitution > 0.0 && p.restitution <= 1.0)) refuse("restitution", p.restitution, "is outside (0, 1]");
+    if (p.friction < 0.0) refuse("friction", p.friction, "must be >= 0");
+    if (p.friction > 0.0)
+        refuse("friction", p.friction,
+               "frictional spheres (mu_p > 0) are not implemented yet; only mu_p = 0 is available");
+    if (!(p.stiffness > 0.0)) refuse("stiffness", p.stiffness, "k_n/(p d) must be > 0");
+    if (!(p.dt_fraction > 0.0 && p.dt_fraction <= 0.1))
+        refuse("dt_fraction", p.dt_fraction, "dt/t_c is outside (0, 0.1]");
+    if (p.gravity < 0.0) refuse("gravity", p.gravity, "must be >= 0 (it acts along -z)");
+    if (!(p.skin > 0.0 && p.skin <= 1.0)) refuse("skin", p.skin, "is outside (0, 1] d");
+    if (!(p.pressure > 0.0)) refuse("pressure", p.pressure, "p/(rho V^2) must be > 0");
+    if (p.frequency < 0.0) refuse("frequency", p.frequency, "f d/V must be >= 0");
+    if (p.amplitude < 0.0) refuse("amplitude", p.amplitude, "A/d must be >= 0");
+    if (p.shear_speed < 0.0) refuse("shear_speed", p.shear_speed, "must be >= 0");
+    if (!(p.initial_packing > 0.0 && p.initial_packing <= 0.4))
+        refuse("initial_packing", p.initial_packing, "is outside (0, 0.4]: random placement jams near 0.38");
+
+    Scene s;
+    s.params = p;
+    s.cutoff = 1.0 + p.skin;
+    if (p.wall_ny < 2 || p.wall_ny % 2 != 0)
+        refuse("wall_cells[1]", p.wall_ny, "the number of rows must be even and >= 2 for a periodic hexagonal plane");
+    s.Lx = p.wall_nx;
+    s.Ly = p.wall_ny * std::sqrt(3.0) / 2.0;
+    // The cell list needs three cells of at least d + skin across each periodic side.
+    if (s.Lx < 3.0 * s.cutoff)
+        refuse("wall_cells[0]", p.wall_nx, "the box must be at least 3 (d + skin) long in x: use >= " +
+                                               std::to_string(static_cast<int>(std::ceil(3.0 * s.cutoff))));
+    if (s.Ly < 3.0 * s.cutoff)
+        refuse("wall_cells[1]", p.wall_ny,
+               "the box must be at least 3 (d + skin) wide in y: use >= " +
+                   std::to_string(2 * static_cast<int>(std::ceil(3.0 * s.cutoff / std::sqrt(3.0)))));
+    s.n_wall = p.wall_nx * p.wall_ny;
+    s.area = s.Lx * s.Ly;
+    s.mass = std::numbers::pi / 6.0;
+    s.plane_mass = s.n_wall * s.mass;
+    s.k_n = p.stiffness * p.pressure;
+    s.zeta = damping_ratio(p.restitution);
+    s.c_pp = 2.0 * s.zeta * std::sqrt(s.k_n * s.mass / 2.0);
+    s.c_pw = 2.0 * s.zeta * std::sqrt(s.k_n * s.mass);
+    s.contact_time = contact_time(s.k_n, s.c_pp, s.mass / 2.0);
+    s.dt = s.contact_time * p.dt_fraction;
+    s.load = p.pressure * s.area;
+    s.omega = 2.0 * std::numbers::pi * p.frequency;
+    s.max_overlap = 0.3;
+    if (p.frequency > 0.0 && 1.0 / p.frequency < 20.0 * s.dt)
+        refuse("frequency", p.frequency,
+               "the vibration period 1/f = " + std::to_string(1.0 / p.frequency) + " is shorter than 20 time steps (dt = " +
+                   std::to_string(s.dt) + ")");
+
+    // Initial layer: centres between 1 d above the lower plane and 1 d below the upper one,
+    // at the requested packing fraction of the slab between the planes.
+    const double sphere_volume = p.particles * s.mass;  // rho_p = 1
+    s.initial_height = 1.0 + sphere_volume / (s.area * p.initial_packing);
+    if (s.initial_height > max_initial_height) {
+        std::ostringstream os;
+        os << "particles = " << p.particles << ": at initial_packing " << p.initial_packing << " in a "
+           << p.wall_nx << " x " << p.wall_ny << " box they need an initial height of " << s.initial_height
+           << " d (limit " << max_initial_height << " d): use fewer particles or larger wall_cells";
+        throw std::invalid_argument(os.str());
+    }
+    s.initial_height = std::max(s.initial_height, 2.0 + s.cutoff);
+    return s;
+}
+
+}  // namespace vibroshear

@@ -21,6 +21,7 @@ struct SceneParams {
     int wall_ny = 12;              // rows (Ly = ny sqrt(3)/2 d), even
     double initial_packing = 0.3;  // packing fraction of the random initial placement
     double skin = 0.2;             // Verlet skin / d
+    double shear_speed = 1.0;      // V of the shearing plane; 1 by the choice of units (0: layer at rest, for tests)
     // --- state point (SPEC section 3) ---
     double pressure = 1.0;         // p / (rho_p V^2)
     double frequency = 0.0;        // f d / V   (0: plane at rest)
@@ -46,6 +47,7 @@ struct Scene {
     double initial_height = 0;  // H at t = 0 (from N and initial_packing)
     double omega = 0;           // 2 pi f
     double cutoff = 0;          // d + skin
+    double max_overlap = 0;     // an overlap beyond this (/ d) is a numerical failure
 };
 
 // Validates params and derives the scene. Throws std::invalid_argument with a

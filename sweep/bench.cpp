@@ -1,0 +1,54 @@
+#include "sweep/bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "engine/system.hpp"
+
+namespace vibroshear {
+
+nlohmann::json run_bench(const BenchOptions& options) {
+    const Scene scene = make_scene(options.scene);
+    System system(scene);
+    const auto steps_of = [&](double t) { return std::max<std::int64_t>(1, std::llround(t / scene.dt)); };
+
+    StepSums transient;
+    system.advance(steps_of(options.transient), transient);
+    const Health h = system.health();
+    if (!h.ok(scene)) throw std::runtime_error("bench: the scene went wrong in the transient: " + h.problem(scene));
+
+    const std::int64_t steps = steps_of(options.measure / std::max(1, options.repeats));
+    double best = std::numeric_limits<double>::infinity();
+    StepSums sums;
+    const std::int64_t rebuilds_before = system.rebuilds();
+    for (int r = 0; r < std::max(1, options.repeats); ++r) {
+        const auto start = std::chrono::steady_clock::now();
+        system.advance(steps, sums);
+        const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
+        best = std::min(best, elapsed.count());
+    }
+    const double per_step = best / static_cast<double>(steps);
+    const double n = scene.params.particles;
+    const double pairs = static_cast<double>(system.neighbours().pairs());
+    return {
+        {"ns_per_particle_step", per_step * 1e9 / n},
+        {"ns_per_sphere_step", per_step * 1e9 / (n + 2.0 * scene.n_wall)},
+        {"particles", scene.params.particles},
+        {"wall_spheres", 2 * scene.n_wall},
+        {"steps_timed", steps},
+        {"repeats", options.repeats},
+        {"dt", scene.dt},
+        {"H", sums.H / static_cast<double>(sums.steps)},
+        {"mu", -sums.Fx_top / static_cast<double>(sums.steps) / scene.load},
+        {"listed_pairs_per_particle", pairs / n},
+        {"steps_per_rebuild",
+         static_cast<double>(sums.steps) / static_cast<double>(std::max<std::int64_t>(1, system.rebuilds() - rebuilds_before))},
+        {"system_bytes", system.bytes()},
+        {"threads", 1},
+    };
+}
+
+}  // namespace vibroshear

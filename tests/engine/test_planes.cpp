@@ -1,0 +1,93 @@
+// The planes: the shearing plane as a rigid body under the load p Lx Ly, the
+// vibrating plane's prescribed motion, and a short run of the default scene.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "helpers.hpp"
+
+using namespace vibroshear;
+using namespace vibroshear::testing;
+
+TEST_CASE("with no grains in reach the shearing plane accelerates at exactly -p Lx Ly / M") {
+    for (double p : {1.0, 10.0, 100.0}) {
+        CAPTURE(p);
+        SceneParams sp;
+        sp.pressure = p;
+        const Scene s = make_scene(sp);
+        System sys(s, particles({{{5.0, 3.0, 2.0, 0, 0, 0}}}), 30.0, false);
+        const int steps = 2000;
+        sys.advance(steps);
+        const double a = -s.load / s.plane_mass, t = steps * s.dt;
+        CHECK(sys.top_vz() == doctest::Approx(a * t).epsilon(1e-12));
+        CHECK(sys.top_z() == doctest::Approx(30.0 + 0.5 * a * t * t).epsilon(1e-12));
+        CHECK(sys.Fz_top() == 0.0);
+        CHECK(sys.top_x() == doctest::Approx(std::fmod(t, s.Lx)).epsilon(1e-12));
+    }
+}
+
+TEST_CASE("in a compressed layer at rest the mean Fz on both planes balances p Lx Ly") {
+    SceneParams sp;
+    sp.particles = 500;
+    sp.wall_nx = 10;
+    sp.wall_ny = 8;
+    sp.restitution = 0.3;   // settles fast
+    sp.shear_speed = 0.0;   // at rest
+    sp.stiffness = 1e3;
+    const Scene s = make_scene(sp);
+    System sys(s);
+    sys.advance(std::llround(40.0 / s.dt));  // settle
+    StepSums sums;
+    sys.advance(std::llround(10.0 / s.dt), sums);
+    const double n = static_cast<double>(sums.steps);
+    CHECK(sums.Fz_top / n == doctest::Approx(s.load).epsilon(2e-3));     // grains push the top plane up
+    CHECK(sums.Fz_bottom / n == doctest::Approx(-s.load).epsilon(2e-3)); // ... and the bottom one down
+    CHECK(sys.health().ok(s));
+}
+
+TEST_CASE("the vibrating plane follows z_b = A sin(2 pi f t)") {
+    SceneParams sp;
+    sp.particles = 10;
+    sp.frequency = 0.7;
+    sp.amplitude = 1.5;
+    const Scene s = make_scene(sp);
+    System sys(s);
+    for (int k = 0; k < 5; ++k) {
+        sys.advance(333);
+        const double t = sys.time();
+        CHECK(sys.bottom_z() == doctest::Approx(1.5 * std::sin(2 * std::numbers::pi * 0.7 * t)).epsilon(1e-12));
+    }
+}
+
+TEST_CASE("gravity: a free sphere falls at g; without gravity the same sphere stays at rest") {
+    SceneParams sp;
+    sp.gravity = 0.5;
+    sp.shear_speed = 0.0;
+    const Scene s = make_scene(sp);
+    System sys(s, particles({{{5.0, 3.0, 10.0, 0, 0, 0}}}), 30.0, true);
+    sys.advance(1000);
+    const double t = 1000 * s.dt;
+    CHECK(sys.vz()[0] == doctest::Approx(-0.5 * t).epsilon(1e-12));
+    CHECK(sys.z()[0] == doctest::Approx(10.0 - 0.25 * t * t).epsilon(1e-12));
+    sp.gravity = 0.0;
+    System still(make_scene(sp), particles({{{5.0, 3.0, 10.0, 0, 0, 0}}}), 30.0, true);
+    still.advance(1000);
+    CHECK(still.vz()[0] == 0.0);
+}
+
+TEST_CASE("a short run of the default scene keeps every sphere between the planes and every value finite") {
+    SceneParams sp;  // N = 3150, p = 1, f = 0
+    const Scene s = make_scene(sp);
+    System sys(s);
+    for (int block = 0; block < 10; ++block) {
+        StepSums sums;
+        sys.advance(1000, sums);
+        const Health h = sys.health();
+        CHECK(h.problem(s) == "");
+        CHECK(std::isfinite(sums.H));
+        CHECK(std::isfinite(sums.Fx_top));
+    }
+    CHECK(sys.H() < s.initial_height);  // the load compresses the layer
+    CHECK(sys.bytes() < 2u * 1024u * 1024u);
+}

@@ -1,0 +1,45 @@
+// Contact laws: small value types with one inline evaluation. The force loop is a
+// template over the law, chosen once per job (see system.hpp).
+#pragma once
+
+namespace vibroshear {
+
+// Linear spring-dashpot on the overlap (SPEC section 2):
+//   F_n = (k delta - c v_n) n,  v_n = (v_i - v_j) . n  (negative when approaching).
+// No clipping of the (slightly attractive) force at the end of a contact, so that the
+// restitution of an isolated collision is exactly e_n (as LAMMPS gran/hooke).
+// One instance per kind of contact: c depends on m_eff (m/2 between flowing spheres,
+// m against a wall sphere, which is infinitely heavy for the contact).
+//
+// Time discretisation of the dashpot. Velocity Verlet applies the force sampled at a
+// step for the whole step around it, [t - dt/2, t + dt/2]. The spring force is
+// continuous at the start and end of a contact, but the dashpot's is not, so applying
+// it for a whole step when the contact exists for part of it costs an O(dt) error in
+// the restitution that depends on where the contact starts within a step (about
+// zeta omega dt: 0.7 % for e_n = 0.5 at dt = t_c/50). Instead the dashpot's impulse
+// over the step is taken as c times the change of the positive part of the overlap
+// across [t - dt/2, t + dt/2], the overlap extrapolated with its rate -v_n:
+//   F_dashpot = (c/dt) (max(0, delta + h) - max(0, delta - h)),  h = -v_n dt/2.
+// Inside a contact (|h| < delta) this is exactly -c v_n; it differs only in the step
+// where a contact begins or ends, where it gives that step the part of the impulse it
+// deserves, even for a pair not yet (or no longer) overlapping at the sampled instant.
+// The restitution error then falls as dt^2 whatever the phase (tests/engine/test_contact.cpp).
+struct LinearSpringDashpot {
+    double k = 0;       // stiffness k_n
+    double c = 0;       // dashpot c_n = 2 zeta sqrt(k m_eff)
+    double dt = 0;      // time step
+
+    // Magnitude of the normal force along n (positive: repulsive), for an overlap
+    // (negative: a gap) and normal velocity at the sampled instant.
+    constexpr double normal_force(double overlap, double normal_velocity) const {
+        const double h = -0.5 * dt * normal_velocity;
+        const double ahead = overlap + h, behind = overlap - h;
+        const double spring = overlap > 0.0 ? k * overlap : 0.0;
+        const double dashpot = (c / dt) * ((ahead > 0.0 ? ahead : 0.0) - (behind > 0.0 ? behind : 0.0));
+        return spring + dashpot;
+    }
+    // Elastic energy stored in a contact.
+    constexpr double elastic_energy(double overlap) const { return 0.5 * k * overlap * overlap; }
+};
+
+}  // namespace vibroshear

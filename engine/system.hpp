@@ -1,0 +1,156 @@
+// One DEM system of the study's scene (SPEC sections 1-3): N flowing spheres between
+// a vibrating bumpy plane (bottom, prescribed motion) and a shearing bumpy plane (top,
+// a rigid body of mass Nw m moving at V along x and freely along z under the load
+// p Lx Ly). Velocity Verlet; no I/O, no threads: one System per job, one job per thread.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/contact_law.hpp"
+#include "engine/neighbour_list.hpp"
+#include "engine/scene.hpp"
+#include "engine/wall_lattice.hpp"
+
+namespace vibroshear {
+
+// Positions and velocities of the flowing spheres (one entry per sphere).
+struct ParticleState {
+    std::vector<double> x, y, z, vx, vy, vz;
+};
+
+// Sums over steps of the per-step measurements (SPEC section 3). A sample is the
+// mean of every step's value over its interval: divide by `steps`.
+struct StepSums {
+    std::int64_t steps = 0;
+    double H = 0;           // plane separation (centre layers)
+    double Fx_top = 0;      // x force of the grains on the shearing plane
+    double Fz_top = 0;      // z force of the grains on the shearing plane
+    double Fz_bottom = 0;   // z force of the grains on the vibrating plane
+    double power = 0;       // power the vibrating plane delivers to the grains, -Fz_b v_b
+    double max_overlap = 0;  // the largest overlap / d over these steps (a maximum, not a sum)
+};
+
+// Whether the state is still physical (SPEC section 7).
+struct Health {
+    bool finite = true;       // every position, velocity and force finite
+    int escaped = 0;          // flowing spheres whose centre is outside the planes
+    double max_overlap = 0;   // largest current overlap / d
+    double H = 0;
+    bool ok(const Scene& s) const { return finite && escaped == 0 && max_overlap <= s.max_overlap && H > 0; }
+    std::string problem(const Scene& s) const;  // empty when ok
+};
+
+// The whole dynamic state, for checkpoints. Saved right after a neighbour rebuild, so
+// that a restored system continues bit for bit as the original (see System::save).
+struct SystemState {
+    std::int64_t step = 0;
+    std::vector<double> x, y, z, vx, vy, vz, fx, fy, fz;
+    double top_z = 0, top_vz = 0;
+    double Fx_top = 0, Fz_top = 0, Fz_bottom = 0;
+    std::int64_t rebuilds = 0;
+};
+
+class System {
+public:
+    // The study's start: N spheres at random without overlap (seed: scene.params.seed),
+    // at rest, between the planes at the scene's initial height.
+    explicit System(const Scene& scene);
+    // Any start, for tests: the top plane at top_z; top_fixed holds it there (it still
+    // moves along x at the shear speed).
+    System(const Scene& scene, ParticleState initial, double top_z, bool top_fixed = false);
+
+    // Runs `steps` time steps, adding every step's measurements to sums.
+    void advance(std::int64_t steps, StepSums& sums);
+    void advance(std::int64_t steps);
+
+    // Rebuilds the neighbour lists now (also re-sorts particles spatially).
+    void rebuild_neighbours();
+
+    // Checkpoints: save() rebuilds the lists first, restore() rebuilds them from the
+    // saved (already sorted) state without moving anything, so the two agree.
+    SystemState save();
+    void restore(const SystemState& state);
+
+    const Scene& scene() const { return scene_; }
+    int size() const { return n_; }
+    std::int64_t step() const { return step_; }
+    double time() const { return static_cast<double>(step_) * scene_.dt; }
+    double bottom_z() const { return bottom_z_; }
+    double top_z() const { return top_z_; }
+    double top_x() const { return top_x_; }
+    double top_vz() const { return top_vz_; }
+    double H() const { return top_z_ - bottom_z_; }
+    double Fx_top() const { return Fx_top_; }
+    double Fz_top() const { return Fz_top_; }
+    double Fz_bottom() const { return Fz_bottom_; }
+    std::int64_t rebuilds() const { return rebuilds_; }
+
+    std::span<const double> x() const { return x_; }
+    std::span<const double> y() const { return y_; }
+    std::span<const double> z() const { return z_; }
+    std::span<const double> vx() const { return vx_; }
+    std::span<const double> vy() const { return vy_; }
+    std::span<const double> vz() const { return vz_; }
+    std::span<const double> fx() const { return fx_; }
+    std::span<const double> fy() const { return fy_; }
+    std::span<const double> fz() const { return fz_; }
+
+    double kinetic_energy() const;   // of the flowing spheres
+    double elastic_energy() const;   // stored in every contact (pairs and walls)
+    Eigen::Vector3d momentum() const;  // of the flowing spheres
+    Health health() const;
+
+    // Introspection for tests: the lists as built.
+    const NeighbourList& neighbours() const { return list_; }
+    struct WallPairs {
+        std::vector<int> particle;
+        std::vector<double> x, y;  // wall sphere position (top: relative to top_x)
+    };
+    const WallPairs& bottom_pairs() const { return bottom_; }
+    const WallPairs& top_pairs() const { return top_; }
+    const WallLattice& lattice() const { return lattice_; }
+    // Bytes of memory held by this system (its arrays and lists).
+    std::size_t bytes() const;
+
+private:
+    template <bool Gravity>
+    void run(std::int64_t steps, StepSums& sums);
+    template <bool Gravity>
+    void compute_forces();
+    void update_planes();
+    bool lists_stale(double max_displacement) const;
+    void place_at_random();
+    void update_speed_bound();
+    void build_lists();  // from the current (wrapped, sorted) positions
+    void permute(const std::vector<int>& order);
+
+    Scene scene_;
+    WallLattice lattice_;
+    LinearSpringDashpot pair_law_, wall_law_;
+    int n_ = 0;
+    bool top_fixed_ = false;
+    std::int64_t step_ = 0;
+    std::int64_t rebuilds_ = 0;
+
+    std::vector<double> x_, y_, z_, vx_, vy_, vz_, fx_, fy_, fz_;
+    std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last build
+    std::vector<double> ux_, uy_, uz_;           // velocities the dashpots see (see compute_forces)
+
+    double bottom_z_ = 0, bottom_vz_ = 0;
+    double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
+    double Fx_top_ = 0, Fz_top_ = 0, Fz_bottom_ = 0, max_overlap_ = 0;
+    double speed_bound_ = 0;  // largest speed of a flowing sphere at this step (bounds the dashpot's reach)
+    double bottom_z_ref_ = 0, top_z_ref_ = 0, top_x_ref_ = 0;  // at the last build
+
+    NeighbourList list_;
+    WallPairs bottom_, top_;
+    std::vector<WallSite> sites_;  // scratch
+    std::vector<double> scratch_;
+};
+
+}  // namespace vibroshear

@@ -1,0 +1,21 @@
+// `vibroshear bench`: the engine's speed on the default scene in its dense sheared
+// steady state (SPEC section 11), on one thread.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "engine/scene.hpp"
+
+namespace vibroshear {
+
+struct BenchOptions {
+    SceneParams scene;         // defaults: N = 3150, p = 1, f = 0
+    double transient = 60.0;   // d/V run first to reach the dense sheared state (not timed)
+    double measure = 10.0;     // d/V timed
+    int repeats = 3;           // timed pieces; the fastest is reported (the machine is shared)
+};
+
+// Runs the benchmark; returns the JSON object printed as the last line.
+nlohmann::json run_bench(const BenchOptions& options);
+
+}  // namespace vibroshear
