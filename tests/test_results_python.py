@@ -1,0 +1,162 @@
+#!/usr/bin/python3
+"""Python-side checks of a results file written by tests/make_sample_results:
+tools/validate_results.py accepts it and rejects broken copies, and xarray (engine
+h5netcdf) opens /phase_diagram as a grid labelled by p, f, A.
+
+Usage: test_results_python.py SAMPLE.h5 SAMPLE_NO_SERIES.h5 [unittest arguments, e.g. XarrayTests]
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import h5py
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+VALIDATOR = os.path.join(HERE, os.pardir, "tools", "validate_results.py")
+SAMPLE = None
+SAMPLE_NO_SERIES = None
+
+
+def run_validator(path):
+    r = subprocess.run([sys.executable, VALIDATOR, path], capture_output=True, text=True)
+    return r.returncode, r.stdout + r.stderr
+
+
+class ValidateTests(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="vibroshear_validate_")
+
+    def tearDown(self):
+        shutil.rmtree(self.dir)
+
+    def broken(self, edit, source=None):
+        """A copy of the sample changed by edit(h5file); returns the validator's (code, output)."""
+        path = os.path.join(self.dir, "broken.h5")
+        shutil.copy(source or SAMPLE, path)
+        with h5py.File(path, "r+") as h5:
+            edit(h5)
+        return run_validator(path)
+
+    def assert_rejected(self, edit, *words, source=None):
+        code, out = self.broken(edit, source)
+        self.assertNotEqual(code, 0, out)
+        for w in words:
+            self.assertIn(w, out)
+
+    def test_sample_files_are_valid(self):
+        for path in (SAMPLE, SAMPLE_NO_SERIES):
+            code, out = run_validator(path)
+            self.assertEqual(code, 0, out)
+
+    def test_missing_dataset(self):
+        self.assert_rejected(lambda h5: h5.__delitem__("/jobs/mu_err"), "missing dataset /jobs/mu_err")
+
+    def test_unequal_lengths(self):
+        def edit(h5):
+            del h5["/jobs/H_mean"]
+            h5["/jobs/H_mean"] = np.zeros(3)
+            h5["/jobs/H_mean"].attrs["units"] = "d"
+            h5["/jobs/H_mean"].attrs["description"] = "x"
+        self.assert_rejected(edit, "/jobs/H_mean")
+
+    def test_extra_dataset_of_other_length(self):
+        self.assert_rejected(lambda h5: h5["/jobs"].create_dataset("extra", data=np.zeros(2)), "/jobs/extra")
+
+    def test_invalid_enum_value(self):
+        def edit(h5):
+            dt = h5py.enum_dtype({"ok": 0, "drifting": 1, "failed": 2}, basetype="i1")
+            values = h5["/jobs/status"][()]
+            values[0] = 5
+            attrs = dict(h5["/jobs/status"].attrs)
+            del h5["/jobs/status"]
+            ds = h5["/jobs"].create_dataset("status", data=values, dtype=dt)
+            ds.attrs.update(attrs)
+        self.assert_rejected(edit, "/jobs/status", "[5]")
+
+    def test_wrong_dtype_and_units(self):
+        def edit(h5):
+            h5["/jobs/steps"].attrs["units"] = "s"
+            del h5["/jobs/p"]
+            h5["/jobs/p"] = np.arange(7, dtype=np.int32)
+            h5["/jobs/p"].attrs["units"] = "rho_p V^2"
+            h5["/jobs/p"].attrs["description"] = "x"
+        self.assert_rejected(edit, "/jobs/steps: units", "/jobs/p: dtype int32")
+
+    def test_root_attributes(self):
+        def edit(h5):
+            h5.attrs["program"] = "other"
+            h5.attrs["config"] = "{not json"
+            del h5.attrs["git_commit"]
+        self.assert_rejected(edit, "/@program", "/@config: not valid JSON", "missing attribute git_commit")
+
+    def test_series_missing_or_inconsistent(self):
+        def edit(h5):
+            groups = sorted(h5["/jobs/series"].keys())
+            del h5["/jobs/series"][groups[0]]
+            g = h5["/jobs/series"][groups[1]]
+            data, attrs = g["H"][()], dict(g["H"].attrs)
+            del g["H"]
+            g["H"] = data[:-1]
+            g["H"].attrs.update(attrs)
+            h5["/jobs/series"][groups[2]].attrs["job_index"] = 99
+        self.assert_rejected(edit, "/jobs/series: no group for 1 jobs", "/H: dimension samples", "job_index: 99")
+
+    def test_series_present_although_not_asked(self):
+        self.assert_rejected(lambda h5: h5["/jobs"].create_group("series"), "output.time_series is false",
+                             source=SAMPLE_NO_SERIES)
+
+    def test_phase_diagram_and_summary(self):
+        def edit(h5):
+            h5["/summary"].attrs["failed"] = 3
+            mu = h5["/phase_diagram/mu"]
+            mu.dims[0].detach_scale(h5["/phase_diagram/p"])
+            h5["/phase_diagram/phase"][0, 0, 0] = 7
+        self.assert_rejected(edit, "/summary@failed: 3", "scale p not attached to dimension 0",
+                             "/phase_diagram/phase: values [7]")
+
+    def test_not_hdf5(self):
+        path = os.path.join(self.dir, "text.h5")
+        with open(path, "w") as f:
+            f.write("not hdf5\n")
+        code, out = run_validator(path)
+        self.assertNotEqual(code, 0)
+        self.assertIn("text.h5", out)
+
+
+class XarrayTests(unittest.TestCase):
+    def test_phase_diagram_is_a_labelled_grid(self):
+        import xarray as xr
+        with h5py.File(SAMPLE, "r") as h5:
+            jobs = {k: h5["/jobs"][k][()] for k in ("p", "f", "A", "mu", "mu_over_mu0", "status", "phase")}
+        with xr.open_dataset(SAMPLE, engine="h5netcdf", group="phase_diagram") as ds:
+            self.assertEqual(ds["mu"].dims, ("p", "f", "A"))
+            self.assertEqual(ds["phase"].dims, ("p", "f", "A"))
+            self.assertEqual(ds["mu0"].dims, ("p",))
+            for axis in ("p", "f", "A"):
+                self.assertIn(axis, ds.coords)
+            np.testing.assert_array_equal(ds["p"].values, np.unique(jobs["p"]))
+            vibrated = jobs["f"] > 0
+            np.testing.assert_array_equal(ds["f"].values, np.unique(jobs["f"][vibrated]))
+            np.testing.assert_array_equal(ds["A"].values, np.unique(jobs["A"][vibrated]))
+            finished = 0
+            for i in np.flatnonzero(vibrated & (jobs["status"] != 2)):
+                cell = ds.sel(p=jobs["p"][i], f=jobs["f"][i], A=jobs["A"][i])
+                self.assertEqual(float(cell["mu"]), jobs["mu"][i])
+                self.assertEqual(float(cell["mu_over_mu0"]), jobs["mu_over_mu0"][i])
+                self.assertEqual(int(cell["phase"]), int(jobs["phase"][i]))
+                finished += 1
+            self.assertGreater(finished, 0)
+            self.assertEqual(int(np.isnan(ds["mu"].values).sum()), ds["mu"].size - finished)
+            self.assertEqual(ds["mu"].attrs["units"], "1")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 3:
+        sys.exit(__doc__)
+    SAMPLE, SAMPLE_NO_SERIES = sys.argv[1], sys.argv[2]
+    unittest.main(argv=[sys.argv[0]] + sys.argv[3:])
