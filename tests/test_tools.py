@@ -103,8 +103,13 @@ def predicted(p, f, A):
 
 
 def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
-                  drifting_index=9, program="vibroshear"):
-    """A results file with the layout of results_schema/, from synthetic_jobs()."""
+                  drifting_index=9, program="vibroshear", failed_keeps_values=False):
+    """A results file with the layout of results_schema/, from synthetic_jobs().
+
+    plain_enums: the small deviations a reader must survive (phase and status as plain
+    int8, id_hex as fixed-length strings, no /summary when with_summary is False).
+    failed_keeps_values: the failed job keeps finite statistics, so that only its
+    status can keep it out of the figures."""
     jobs = synthetic_jobs()
     n = len(jobs)
     rng = np.random.default_rng(3)
@@ -136,7 +141,8 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
         if i == failed_index:
             status[i] = STATUS_ENUM["failed"]
             reason[i] = "overlap 0.31 d exceeds the bound 0.2 d at t = 12.5 d/V"
-            continue
+            if not failed_keeps_values:
+                continue
         if i == drifting_index:
             status[i] = STATUS_ENUM["drifting"]
             reason[i] = "H drifts: slope 3.1 sigma over the window"
@@ -183,7 +189,10 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
         h5.attrs["units"] = "d = rho_p = V = 1; time d/V; pressure rho_p V^2"
         g = h5.create_group("jobs")
         g.create_dataset("id", data=ids)
-        g.create_dataset("id_hex", data=id_hex, dtype=sdt)
+        if plain_enums:
+            g.create_dataset("id_hex", data=np.array(id_hex, dtype="S16"))
+        else:
+            g.create_dataset("id_hex", data=id_hex, dtype=sdt)
         for k, v in col.items():
             g.create_dataset(k, data=v)
         g.create_dataset("reference", data=reference)
@@ -388,6 +397,25 @@ class PlotLogicTest(unittest.TestCase):
                       if res["u"][i] > 0 and i != self.meta["failed"])
         self.assertEqual(len(want), res.n - 3 - 1)  # minus the references and the failed job
         self.assertEqual(got, want)
+
+    def test_failed_job_left_out_by_its_status(self):
+        import matplotlib.pyplot as plt
+
+        h5 = os.path.join(self.tmp.name, "failed_values.h5")
+        write_results(h5, failed_keeps_values=True)
+        res = self.mod.Results(h5)
+        i = self.meta["failed"]
+        self.assertTrue(np.isfinite(res["mu"][i]) and res["u"][i] > 0)
+        colours = self.mod.pressure_colours(res.pressures())
+        for make in (lambda: self.mod.fig_mu_vs_u(res, colours),
+                     lambda: self.mod.fig_vs_gamma(res, colours, "mu_over_mu0",
+                                                   "mu_over_mu0_err", "ratio")):
+            fig = make()
+            points = [(x, y) for x, y, _ in self.plotted_points(fig)]
+            plt.close(fig)
+            self.assertEqual(len(points), res.n - 4)
+            self.assertNotIn((res["u"][i], res["mu"][i]), points)
+            self.assertNotIn((res["Gamma"][i], res["mu_over_mu0"][i]), points)
 
     def test_drifting_job_is_hollow_and_only_it(self):
         import matplotlib.pyplot as plt

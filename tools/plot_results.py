@@ -176,10 +176,12 @@ class Results:
                 if hist.ndim == 2 and hist.shape[0] == n:
                     self.hist = hist.astype(float)
             self.fit_c = self.fit_c_err = float("nan")
+            self.fit_gamma_min = GAMMA_INDEPENDENT
             if "summary" in h5:
                 attrs = h5["summary"].attrs
                 self.fit_c = float(attrs.get("fit_c", float("nan")))
                 self.fit_c_err = float(attrs.get("fit_c_err", float("nan")))
+                self.fit_gamma_min = float(attrs.get("fit_gamma_min", GAMMA_INDEPENDENT))
         for name in ("status", "phase_predicted", "reference", "id_hex", "status_reason"):
             if len(getattr(self, name)) != n:
                 raise ResultsError("%s: /jobs/%s has the wrong length" % (path, name))
@@ -308,16 +310,14 @@ def no_data(ax, text="no jobs to show"):
             fontsize=11, color="0.4")
 
 
-def errorbar_points(ax, x, y, yerr, colour, marker, hollow, label=None, zorder=3):
+def errorbar_points(ax, x, y, yerr, colour, marker, hollow, zorder=3):
     """Points with error bars; hollow markers where `hollow` (drifting jobs)."""
     yerr = np.where(np.isfinite(yerr) & (yerr > 0), yerr, 0.0)
     for mask, face in ((~hollow, colour), (hollow, "white")):
         if not mask.any():
             continue
         ax.errorbar(x[mask], y[mask], yerr=yerr[mask], fmt=marker, color=colour,
-                    mfc=face, mec=colour, mew=1.0, elinewidth=0.9, ms=5,
-                    label=label if face is colour or not (~hollow).any() else None,
-                    zorder=zorder)
+                    mfc=face, mec=colour, mew=1.0, elinewidth=0.9, ms=5, zorder=zorder)
 
 
 def status_handles(res, sel):
@@ -345,18 +345,20 @@ def amplitude_handles(markers):
 
 
 def draw_by_pressure(ax, res, sel, xname, yname, errname, colours, markers):
+    """Points coloured by pressure, marker by amplitude; returns the pressure legend."""
+    handles = []
     for p in res.pressures():
         rows = sel & (res["p"] == p)
         if not rows.any():
             continue
-        first = True
         for A, m in markers.items():
             r = rows & (res["A"] == A)
-            if not r.any():
-                continue
-            errorbar_points(ax, res[xname][r], res[yname][r], res[errname][r], colours[p], m,
-                            res.drifting[r], label=p_label(p) if first else None)
-            first = False
+            if r.any():
+                errorbar_points(ax, res[xname][r], res[yname][r], res[errname][r], colours[p],
+                                m, res.drifting[r])
+        handles.append(Line2D([], [], ls="none", marker="o", ms=6, color=colours[p],
+                              label=p_label(p)))
+    return handles
 
 
 def fig_mu_vs_u(res, colours):
@@ -378,11 +380,11 @@ def fig_mu_vs_u(res, colours):
     ax.plot(xs, 0.1 / xs, color="black", lw=1.2, zorder=2, label=r"$\mu = 0.1/u$")
     if np.isfinite(res.fit_c) and res.fit_c > 0:
         ax.plot(xs, res.fit_c / xs, color="0.45", lw=1.2, ls="-.", zorder=2,
-                label=r"fit $\mu = c/u$ ($\Gamma > 0.2$), $c = %s$"
-                % fmt_pm(res.fit_c, res.fit_c_err))
+                label=r"fit $\mu = c/u$ ($\Gamma > %s$), $c = %s$"
+                % (fmt_num(res.fit_gamma_min), fmt_pm(res.fit_c, res.fit_c_err)))
     ax.axhline(MU_SUPERLUBRIC, color="#cc3311", lw=1.0, ls=":", zorder=1,
                label=r"$\mu = 0.01$ (superlubric)")
-    draw_by_pressure(ax, res, sel, "u", "mu", "mu_err", colours, markers)
+    by_p = draw_by_pressure(ax, res, sel, "u", "mu", "mu_err", colours, markers)
     # Reference jobs (u = 0) have no place on a log axis: a short dashed mark at left.
     trans = blended_transform_factory(ax.transAxes, ax.transData)
     have_mu0 = False
@@ -396,7 +398,7 @@ def fig_mu_vs_u(res, colours):
     ax.set_xlabel(r"velocity amplitude $u = 2\pi f A / V$")
     ax.set_ylabel(r"macroscopic friction $\mu$")
     handles, labels = ax.get_legend_handles_labels()
-    extra = []
+    extra = by_p
     if have_mu0:
         extra.append(Line2D([], [], color="0.3", lw=2.0, ls=(0, (2.5, 1.2)),
                             label=r"$\mu_0$ ($f = 0$), dashes at left"))
@@ -430,7 +432,7 @@ def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hli
     if hline is not None:
         ax.axhline(hline, color="0.6", lw=0.8, zorder=1)
     gamma_lines(ax)
-    draw_by_pressure(ax, res, sel, "Gamma", yname, errname, colours, markers)
+    by_p = draw_by_pressure(ax, res, sel, "Gamma", yname, errname, colours, markers)
     have_ref = False
     if reference_value is not None:
         trans = blended_transform_factory(ax.transAxes, ax.transData)
@@ -445,7 +447,7 @@ def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hli
     ax.set_xlabel(r"vibration intensity $\Gamma = \rho_p d A (2\pi f)^2 / p$")
     ax.set_ylabel(ylabel)
     handles, _ = ax.get_legend_handles_labels()
-    extra = []
+    extra = by_p
     if have_ref:
         extra.append(Line2D([], [], color="0.3", lw=2.0, ls=(0, (2.5, 1.2)),
                             label=r"reference ($f = 0$), dashes at left"))
