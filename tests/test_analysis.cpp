@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <ostream>
 #include <numbers>
 #include <stdexcept>
 #include <vector>
@@ -12,31 +13,44 @@
 using namespace vibroshear;
 
 namespace {
+
+// A relative check, |value - expected| <= tolerance |expected|, shown with its numbers.
+// (doctest::Approx adds an absolute slack of epsilon, far too loose for small numbers.)
+struct Near {
+    double expected, tolerance;
+};
+Near near(double expected, double tolerance) { return {expected, tolerance}; }
+[[maybe_unused]] bool operator==(double value, const Near& n) {
+    return std::abs(value - n.expected) <= n.tolerance * std::abs(n.expected);
+}
+[[maybe_unused]] std::ostream& operator<<(std::ostream& os, const Near& n) {
+    return os << n.expected << " (+- " << n.tolerance * 100 << " %)";
+}
 constexpr double pi = std::numbers::pi;
 }
 
 TEST_CASE("u, Gamma, eps and the vibration power at p = 10, f = 0.5, A = 2, mu = 0.05, mu0 = 0.3") {
     const double p = 10, f = 0.5, A = 2, mu = 0.05, mu0 = 0.3, eta = 1;
     // 2 pi f = pi.  u = pi * 2 = 6.283185307.
-    CHECK(velocity_amplitude(f, A) == doctest::Approx(6.283185307).epsilon(1e-9));
+    CHECK(velocity_amplitude(f, A) == near(6.283185307, 1e-9));
     // Gamma = A (2 pi f)^2 / p = 2 pi^2 / 10 = 2 * 9.869604401 / 10 = 1.973920880.
-    CHECK(vibration_intensity(p, f, A) == doctest::Approx(1.973920880).epsilon(1e-9));
+    CHECK(vibration_intensity(p, f, A) == near(1.973920880, 1e-9));
     // eps = mu/mu0                         = 0.05 / 0.3                    = 0.166666667
     //     + (1/mu0) pi^3 A^2 / (24 eta sqrt3 p)
     //                                      = 31.00627668 * 4 / (41.56921938 * 10) / 0.3
     //                                      = 1.240251067 / 41.56921938 / 0.3 = 0.994526788
     //     + (2/(mu0 pi)) pi A              = 2 * 2 / 0.3                   = 13.333333333
     //     - 1                                                          total 13.494526788
-    CHECK(energy_penalty(mu, mu0, p, f, A, eta) == doctest::Approx(13.494526788).epsilon(1e-9));
+    CHECK(energy_penalty(mu, mu0, p, f, A, eta) == near(13.494526788, 1e-9));
     // With eta = 2 the inertial term halves: 13.494526788 - 0.497263394 = 12.997263394.
-    CHECK(energy_penalty(mu, mu0, p, f, A, 2.0) == doctest::Approx(12.997263394).epsilon(1e-9));
+    CHECK(energy_penalty(mu, mu0, p, f, A, 2.0) == near(12.997263394, 1e-9));
     // At rest only mu/mu0 - 1 remains: 0.05/0.3 - 1 = -0.833333333.
-    CHECK(energy_penalty(mu, mu0, p, 0.0, A, eta) == doctest::Approx(-0.833333333).epsilon(1e-9));
+    CHECK(energy_penalty(mu, mu0, p, 0.0, A, eta) == near(-0.833333333, 1e-9));
     CHECK(std::isnan(energy_penalty(mu, std::nan(""), p, f, A, eta)));
     // p (2/pi) (2 pi f) A Lx Ly = 10 * (2/pi) * pi * 2 * area = 40 area;
     // area = 240 sqrt(3)/2 = 207.8460969, so 8313.843876.
     const double area = 240 * std::sqrt(3.0) / 2;
-    CHECK(vibration_power_estimate(p, f, A, area) == doctest::Approx(8313.843876).epsilon(1e-9));
+    CHECK(vibration_power_estimate(p, f, A, area) == near(8313.843876, 1e-9));
 
     CHECK_THROWS_AS(vibration_intensity(0.0, f, A), std::invalid_argument);
     CHECK_THROWS_AS(energy_penalty(mu, mu0, p, f, A, 0.0), std::invalid_argument);
@@ -44,12 +58,12 @@ TEST_CASE("u, Gamma, eps and the vibration power at p = 10, f = 0.5, A = 2, mu =
 
 TEST_CASE("predicted boundaries of eqs. 2 and 3") {
     // eq. 2: u = sqrt(0.1 A p) = sqrt(0.1 * 2 * 10) = sqrt(2) = 1.414213562
-    CHECK(weakening_onset_u(10, 2) == doctest::Approx(1.414213562).epsilon(1e-9));
+    CHECK(weakening_onset_u(10, 2) == near(1.414213562, 1e-9));
     // eq. 3: u = sqrt(0.2 A p) = sqrt(4) = 2
-    CHECK(independent_regime_u(10, 2) == doctest::Approx(2.0).epsilon(1e-12));
+    CHECK(independent_regime_u(10, 2) == near(2.0, 1e-12));
     // Both are Gamma = 0.1 and 0.2 written as speeds: Gamma(u = sqrt(0.1 A p)) = 0.1.
     const double f_onset = weakening_onset_u(10, 2) / (2 * pi * 2);
-    CHECK(vibration_intensity(10, f_onset, 2) == doctest::Approx(0.1).epsilon(1e-12));
+    CHECK(vibration_intensity(10, f_onset, 2) == near(0.1, 1e-12));
 }
 
 TEST_CASE("predicted phase on either side of each boundary") {
@@ -95,10 +109,10 @@ TEST_CASE("friction ratio with first-order error") {
     // 0.15/0.3 = 0.5; error sqrt((0.01/0.3)^2 + (0.15 * 0.02 / 0.09)^2)
     //                 = sqrt(0.00111111 + 0.00111111) = 0.0471405
     const Ratio r = friction_ratio(0.15, 0.01, 0.3, 0.02);
-    CHECK(r.value == doctest::Approx(0.5));
-    CHECK(r.error == doctest::Approx(0.0471405).epsilon(1e-6));
+    CHECK(r.value == near(0.5, 1e-9));
+    CHECK(r.error == near(0.04714045208, 1e-6));
     const Ratio zero = friction_ratio(0.0, 0.01, 0.3, 0.02);  // error 0.01/0.3 only
-    CHECK(zero.error == doctest::Approx(0.0333333).epsilon(1e-6));
+    CHECK(zero.error == near(0.0333333333, 1e-6));
     CHECK(std::isnan(friction_ratio(0.15, 0.01, std::nan(""), 0.02).value));
 }
 
@@ -108,7 +122,7 @@ TEST_CASE("fit of mu = c/u recovers c from exact and from noisy data") {
     for (double v : u) mu.push_back(0.1 / v);
     const InverseFit exact = fit_inverse_velocity(u, mu, err);
     CHECK(exact.points == 4);
-    CHECK(exact.c == doctest::Approx(0.1).epsilon(1e-12));
+    CHECK(exact.c == near(0.1, 1e-12));
     CHECK(exact.c_err < 1e-12);
 
     // A zero error takes the median of the positive ones (0.01, 0.03 -> 0.02):
@@ -117,9 +131,9 @@ TEST_CASE("fit of mu = c/u recovers c from exact and from noisy data") {
     // c = 0.1098630; chi2 = 0.506849, c_err = sqrt(1/5069.444) sqrt(0.506849/2) = 0.00707040
     const InverseFit median = fit_inverse_velocity(std::vector<double>{1, 2, 4}, std::vector<double>{0.12, 0.05, 0.025},
                                                    std::vector<double>{0.0, 0.01, 0.03});
-    CHECK(median.c == doctest::Approx(0.1098630).epsilon(1e-6));
-    CHECK(median.chi2_per_dof == doctest::Approx(0.506849 / 2).epsilon(1e-5));
-    CHECK(median.c_err == doctest::Approx(0.00707040).epsilon(1e-5));
+    CHECK(median.c == near(0.1098630, 1e-6));
+    CHECK(median.chi2_per_dof == near(0.506849 / 2, 1e-5));
+    CHECK(median.c_err == near(0.00707040, 1e-5));
 
     // Noisy: 20 points u = 1..20, sigma = 0.002. Unscaled error sigma / sqrt(sum 1/u^2)
     // = 0.002 / sqrt(1.59616) = 0.001583.
@@ -134,7 +148,7 @@ TEST_CASE("fit of mu = c/u recovers c from exact and from noisy data") {
     const InverseFit noisy = fit_inverse_velocity(un, mun, en);
     CHECK(noisy.points == 20);
     CHECK(std::abs(noisy.c - 0.1) < 3 * noisy.c_err);
-    CHECK(noisy.c_err == doctest::Approx(0.001583 * std::sqrt(noisy.chi2_per_dof)).epsilon(1e-3));
+    CHECK(noisy.c_err == near(0.001583 * std::sqrt(noisy.chi2_per_dof), 1e-3));
     CHECK(noisy.chi2_per_dof > 0.3);
     CHECK(noisy.chi2_per_dof < 2.5);
 

@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <ostream>
 #include <cstdint>
 #include <numbers>
 #include <stdexcept>
@@ -15,6 +16,19 @@
 using namespace vibroshear;
 
 namespace {
+
+// A relative check, |value - expected| <= tolerance |expected|, shown with its numbers.
+// (doctest::Approx adds an absolute slack of epsilon, far too loose for small numbers.)
+struct Near {
+    double expected, tolerance;
+};
+Near near(double expected, double tolerance) { return {expected, tolerance}; }
+[[maybe_unused]] bool operator==(double value, const Near& n) {
+    return std::abs(value - n.expected) <= n.tolerance * std::abs(n.expected);
+}
+[[maybe_unused]] std::ostream& operator<<(std::ostream& os, const Near& n) {
+    return os << n.expected << " (+- " << n.tolerance * 100 << " %)";
+}
 
 // Standard normal deviates by Box-Muller from the project's own generator.
 class Gaussian {
@@ -84,9 +98,9 @@ TEST_CASE("integrated autocorrelation time of AR(1) is (1 + phi) / (2 (1 - phi))
         CAPTURE(phi);
         const double expected = (1 + phi) / (2 * (1 - phi));  // 1.5, 4.5, 9.5
         const double tau = integrated_autocorrelation_time(ar1(phi, 100000, 11));
-        CHECK(tau == doctest::Approx(expected).epsilon(0.15));
+        CHECK(tau == near(expected, 0.15));
     }
-    CHECK(integrated_autocorrelation_time(ar1(0.0, 50000, 12)) == doctest::Approx(0.5).epsilon(0.1));
+    CHECK(integrated_autocorrelation_time(ar1(0.0, 50000, 12)) == near(0.5, 0.1));
     const std::vector<double> constant(100, 3.25);
     CHECK(integrated_autocorrelation_time(constant) == 0.5);
 }
@@ -99,7 +113,7 @@ TEST_CASE("block bootstrap error of an AR(1) mean matches the long-run error; th
             CAPTURE(phi);
             CAPTURE(seed);
             const Estimate e = bootstrap_mean(ar1(phi, n, seed), {1000, 0.95, seed});
-            CHECK(e.std_error == doctest::Approx(analytic).epsilon(0.15));
+            CHECK(e.std_error == near(analytic, 0.15));
             // sigma_x / sqrt(n) = analytic (1 - phi) / sqrt(1 - phi^2): 0.58, 0.33, 0.23 of it
             CHECK(e.naive_error < 0.6 * analytic);
             CHECK(e.block_length > 5.0);
@@ -115,21 +129,22 @@ TEST_CASE("on white noise the bootstrap and the naive error agree, and the inter
         CAPTURE(seed);
         const std::vector<double> x = ar1(0.0, n, seed);
         const Estimate e = bootstrap_mean(x, {1000, 0.95, seed});
-        CHECK(e.std_error == doctest::Approx(analytic).epsilon(0.15));
-        CHECK(e.naive_error == doctest::Approx(analytic).epsilon(0.15));
+        CHECK(e.std_error == near(analytic, 0.15));
+        CHECK(e.naive_error == near(analytic, 0.15));
         CHECK(e.block_length < 2.0);
         CHECK(e.value == mean(x));
-        CHECK(e.ci_high - e.ci_low == doctest::Approx(2 * 1.96 * analytic).epsilon(0.2));
-        CHECK(e.ci_low < e.value);
-        CHECK(e.ci_high > e.value);
+        CHECK(e.ci_high - e.ci_low == near(2 * 1.96 * analytic, 0.2));
+        // each end at 1.96 of the bootstrap's own error (quantiles 0.025 and 0.975)
+        CHECK(e.value - e.ci_low == near(1.96 * e.std_error, 0.12));
+        CHECK(e.ci_high - e.value == near(1.96 * e.std_error, 0.12));
     }
 }
 
 TEST_CASE("optimal block length grows with the correlation as Politis-White predict") {
     // For AR(1): G/g(0) = 2 phi / (1 - phi^2), b_opt = (G/g(0))^(2/3) n^(1/3):
     // phi = 0.5: (1.333)^(2/3) * 27.14 = 32.9;  phi = 0.9: (9.474)^(2/3) * 27.14 = 121.7.
-    CHECK(optimal_block_length(ar1(0.5, 20000, 21)) == doctest::Approx(32.9).epsilon(0.3));
-    CHECK(optimal_block_length(ar1(0.9, 20000, 22)) == doctest::Approx(121.7).epsilon(0.3));
+    CHECK(optimal_block_length(ar1(0.5, 20000, 21)) == near(32.9, 0.3));
+    CHECK(optimal_block_length(ar1(0.9, 20000, 22)) == near(121.7, 0.3));
     CHECK(optimal_block_length(ar1(0.0, 20000, 23)) == 1.0);
     const std::vector<double> short_series{1.0, 2.0, 1.0};
     CHECK(optimal_block_length(short_series) >= 1.0);
@@ -209,9 +224,9 @@ TEST_CASE("drift check fires on a trend in AR(1) noise and is calibrated on stat
         for (std::size_t i = 0; i < n; ++i) x[i] += 0.01 * t[i];
         const DriftCheck d = check_drift(t, x, 3.0);
         CHECK(d.drifting);
-        CHECK(d.slope == doctest::Approx(0.01).epsilon(0.2));
+        CHECK(d.slope == near(0.01, 0.2));
         CHECK(std::abs(d.slope - 0.01) < 3 * d.slope_error);
-        CHECK(d.change == doctest::Approx(d.slope * (t.back() - t.front())));
+        CHECK(d.change == near(d.slope * (t.back() - t.front()), 1e-9));
         CHECK(d.sigmas > 5.0);
     }
     // Stationary: few false alarms, and the reported error matches the scatter of slopes.
@@ -267,6 +282,6 @@ TEST_CASE("histogram counts, clamps the ends and rejects a bad range") {
 TEST_CASE("moments") {
     const std::vector<double> x{1.0, 2.0, 3.0, 4.0};
     CHECK(mean(x) == 2.5);
-    CHECK(standard_deviation(x) == doctest::Approx(std::sqrt(5.0 / 3.0)));  // sum of squares 5, n - 1 = 3
+    CHECK(standard_deviation(x) == near(std::sqrt(5.0 / 3.0), 1e-9));  // sum of squares 5, n - 1 = 3
     CHECK(std::isnan(standard_deviation(std::vector<double>{1.0})));
 }

@@ -3,8 +3,10 @@
 // reference.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <ostream>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -14,6 +16,19 @@
 using namespace vibroshear;
 
 namespace {
+
+// A relative check, |value - expected| <= tolerance |expected|, shown with its numbers.
+// (doctest::Approx adds an absolute slack of epsilon, far too loose for small numbers.)
+struct Near {
+    double expected, tolerance;
+};
+Near near(double expected, double tolerance) { return {expected, tolerance}; }
+[[maybe_unused]] bool operator==(double value, const Near& n) {
+    return std::abs(value - n.expected) <= n.tolerance * std::abs(n.expected);
+}
+[[maybe_unused]] std::ostream& operator<<(std::ostream& os, const Near& n) {
+    return os << n.expected << " (+- " << n.tolerance * 100 << " %)";
+}
 
 // AR(1) noise of unit innovations, uniforms turned into normals by Box-Muller.
 std::vector<double> noise(double phi, std::size_t n, std::uint64_t seed) {
@@ -105,7 +120,7 @@ TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs
 
     // reference: its own mu is mu0, the ratio is identically 1, eps = mu/mu0 - 1 = 0
     CHECK(ref.status == JobStatus::ok);
-    CHECK(ref.mu.value == doctest::Approx(0.30).epsilon(0.01));
+    CHECK(ref.mu.value == near(0.30, 0.01));
     CHECK(ref.mu0 == ref.mu.value);
     CHECK(ref.mu0_err == ref.mu.std_error);
     CHECK(ref.mu_ratio.value == 1.0);
@@ -120,19 +135,19 @@ TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs
     CHECK(weak.status == JobStatus::ok);
     CHECK(weak.mu0 == ref.mu.value);
     CHECK(weak.mu0_err == ref.mu.std_error);
-    CHECK(weak.mu_ratio.value == doctest::Approx(weak.mu.value / ref.mu.value));
-    CHECK(weak.u == doctest::Approx(6.283185307));
-    CHECK(weak.Gamma == doctest::Approx(1.973920880));
+    CHECK(weak.mu_ratio.value == near(weak.mu.value / ref.mu.value, 1e-9));
+    CHECK(weak.u == near(6.283185307, 1e-9));
+    CHECK(weak.Gamma == near(1.973920880, 1e-9));
     CHECK(weak.energy_penalty ==
-          doctest::Approx(energy_penalty(weak.mu.value, ref.mu.value, 10, 0.5, 2, 1.0)));
+          near(energy_penalty(weak.mu.value, ref.mu.value, 10, 0.5, 2, 1.0), 1e-9));
     CHECK(weak.phase == Phase::weakening);
     CHECK(weak.predicted == Phase::weakening);
     // area = 20 * 12 * sqrt(3)/2 = 207.8460969; shear power mu p V area; estimate 40 area
-    CHECK(weak.shear_power == doctest::Approx(weak.mu.value * 10 * 207.8460969));
-    CHECK(weak.vibration_power_estimate == doctest::Approx(8313.843876));
-    CHECK(weak.vibration_power == doctest::Approx(100.0).epsilon(0.01));
-    CHECK(weak.Fz_top == doctest::Approx(-2078.0).epsilon(0.001));
-    CHECK(weak.max_overlap == doctest::Approx(0.016));
+    CHECK(weak.shear_power == near(weak.mu.value * 10 * 207.8460969, 1e-9));
+    CHECK(weak.vibration_power_estimate == near(8313.843876, 1e-9));
+    CHECK(weak.vibration_power == near(100.0, 0.01));
+    CHECK(weak.Fz_top == near(-2078.0, 0.001));
+    CHECK(weak.max_overlap == near(0.016, 1e-9));
     CHECK(weak.window == 100.0);
     CHECK(weak.transient == 50.0);
     CHECK(weak.steps == 123458);
@@ -144,14 +159,16 @@ TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs
     CHECK(total == 2000);
     CHECK(weak.hist_lo < 25.0);
     CHECK(weak.hist_hi > 25.0);
-    CHECK(weak.sigma_H_over_H.value == doctest::Approx(0.1 * std::sqrt(1 / 0.75) / 25).epsilon(0.1));
-    CHECK(std::fmod(weak.mser_transient, 0.25) == doctest::Approx(0.0).epsilon(1e-9));
+    CHECK(weak.sigma_H_over_H.value == near(0.1 * std::sqrt(1 / 0.75) / 25, 0.1));
+    CHECK(weak.mser_transient ==
+          static_cast<double>(std::max(weak.drift_mu.mser_cut, weak.drift_H.mser_cut)) * 0.05);
+    CHECK(weak.drift_mu.mser_cut % 5 == 0);
 
     // drifting: flagged with the size of the change, still classified and counted
     CHECK(drift.status == JobStatus::drifting);
     CHECK(drift.drift_mu.drifting);
     CHECK_FALSE(drift.drift_H.drifting);
-    CHECK(drift.drift_mu.change == doctest::Approx(-0.02).epsilon(0.2));
+    CHECK(drift.drift_mu.change == near(-0.02, 0.2));
     CHECK(drift.status_reason.rfind("mu drifts by -0.0", 0) == 0);
     CHECK(drift.status_reason.find("over the window (") != std::string::npos);
     CHECK(drift.phase == Phase::no_weakening);
@@ -170,7 +187,7 @@ TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs
     CHECK(bad.hist_counts.empty());
     CHECK(bad.max_overlap == 0.12);
     CHECK(bad.steps == 123460);
-    CHECK(bad.Gamma == doctest::Approx(4 * std::numbers::pi * std::numbers::pi * 2 / 10));
+    CHECK(bad.Gamma == near(4 * std::numbers::pi * std::numbers::pi * 2 / 10, 1e-9));
 
     // no reference at p = 20: no mu0, only superlubric / no weakening possible
     CHECK(lone.status == JobStatus::ok);
