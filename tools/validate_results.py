@@ -234,10 +234,11 @@ class Validator:
         if "status" in jobs:
             codes = self.layout["enums"]["status"]
             status = np.asarray(jobs["status"][()])
-            for name in ("failed", "drifting"):
-                if name in group.attrs and int(group.attrs[name]) != int(np.sum(status == codes[name])):
-                    self.problem("/summary@%s: %d, /jobs/status has %d" % (name, group.attrs[name],
-                                                                          np.sum(status == codes[name])))
+            counts = {name: int(np.sum(status == code)) for name, code in codes.items()}
+            counts["finished"] = counts["ok"] + counts["drifting"]
+            for name in ("finished", "failed", "drifting"):
+                if name in group.attrs and int(group.attrs[name]) != counts[name]:
+                    self.problem("/summary@%s: %d, /jobs/status has %d" % (name, group.attrs[name], counts[name]))
 
 
 def validate(path, layout_path=DEFAULT_LAYOUT):
