@@ -170,7 +170,8 @@ double integrated_autocorrelation_time(std::span<const double> x) {
 //   g(0) = sum_{|k|<=M} lambda(k/M) gamma(k)              (long-run variance)
 //   D_SB = 2 g(0)^2                                        (the 2009 correction)
 //   b_opt = (2 G^2 / D_SB)^(1/3) n^(1/3), clamped to [1, n/2].
-// M = 0 (no significant correlation) means b_opt = 1: the i.i.d. bootstrap.
+// M = 0 (no significant correlation) means b_opt = 1: the i.i.d. bootstrap; so does a
+// series of fewer than 4 samples or a constant one (nothing to estimate from).
 // b_opt is finally rounded to a multiple of 1/64 sample, so that a last-bit difference
 // in a maths library's cbrt or log10 cannot change the resampling of another machine.
 double optimal_block_length(std::span<const double> x) {
