@@ -270,6 +270,17 @@ def pressure_colours(pressures):
     return {p: cmap(x) for p, x in zip(pressures, pos)}
 
 
+def no_minor_labels(fig):
+    """Log axes with a short range label their minor ticks, which then collide."""
+    from matplotlib.ticker import NullFormatter
+
+    for ax in fig.axes:
+        if ax.get_xscale() == "log":
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        if ax.get_yscale() == "log":
+            ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def setup_style():
     plt.rcParams.update({
         "font.size": 10,
@@ -299,9 +310,9 @@ def log_limits(values, pad=1.6):
     if values.size == 0:
         return 0.1, 10.0
     lo, hi = values.min() / pad, values.max() * pad
-    if hi / lo < 10:
+    if hi / lo < 100:  # at least two decades, so that two labelled ticks show
         mid = math.sqrt(lo * hi)
-        lo, hi = mid / math.sqrt(10), mid * math.sqrt(10)
+        lo, hi = mid / 10, mid * 10
     return lo, hi
 
 
@@ -475,7 +486,7 @@ def fig_phase_diagram(res):
     k = max(1, len(amps))
     ncol = min(k, 3)
     nrow = int(math.ceil(k / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol + 0.4, 3.1 * nrow + 0.5),
+    fig, axes = plt.subplots(nrow, ncol, figsize=(max(4.4, 3.3 * ncol + 0.4), 3.1 * nrow + 0.5),
                              sharex=True, sharey=True, squeeze=False)
     xlo, xhi = log_limits(p[sel], pad=2.0)
     ylo, yhi = log_limits(w[sel], pad=2.5)
@@ -546,8 +557,13 @@ def fig_phase_diagram(res):
                   Line2D([], [], label=r"superlubric: $u > \max(10,\ \mathrm{eq.\ 3})$",
                          **line_sl)]
     fig.tight_layout()
-    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.01, 0.0), fontsize=8.5)
-    fig.legend(handles=predicted, loc="upper right", bbox_to_anchor=(0.99, 0.0), fontsize=8.5)
+    if ncol > 1:
+        fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.01, 0.0), fontsize=8.5)
+        fig.legend(handles=predicted, loc="upper right", bbox_to_anchor=(0.99, 0.0),
+                   fontsize=8.5)
+    else:
+        fig.legend(handles=handles + predicted, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+                   fontsize=8.5)
     return fig
 
 
@@ -635,10 +651,12 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     setup_style()
     failed = np.flatnonzero(~res.valid)
-    print("%s: %d job(s), %d failed and left out of the figures%s" % (
-        args.results, res.n, len(failed),
-        (": " + ", ".join("%s (%s)" % (res.id_hex[i], res.status_reason[i] or "no reason")
-                          for i in failed)) if len(failed) else ""))
+    shown = ", ".join("%s (%s)" % (res.id_hex[i], res.status_reason[i] or "no reason")
+                      for i in failed[:6])
+    if len(failed) > 6:
+        shown += ", and %d more" % (len(failed) - 6)
+    print("%s: %d job(s), %d failed and left out of the figures%s"
+          % (args.results, res.n, len(failed), (": " + shown) if len(failed) else ""))
     drifting = int((res.drifting & res.valid).sum())
     if drifting:
         print("%d drifting job(s) drawn with hollow markers" % drifting)
@@ -663,6 +681,7 @@ def main(argv=None):
     written = []
     for name, make in figures:
         fig = make()
+        no_minor_labels(fig)
         path = os.path.join(args.out, name + ".png")
         fig.savefig(path, dpi=args.dpi)
         written.append(path)
