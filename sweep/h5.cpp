@@ -37,35 +37,32 @@ template <Element T> hid_t file_type() {
 }
 
 // An integer of `size` bytes and signedness `sign`, to and from int64.
+template <class S, class U> void store_as(void* out, H5T_sign_t sign, std::int64_t value) {
+    if (sign == H5T_SGN_NONE) { const auto v = static_cast<U>(value); std::memcpy(out, &v, sizeof v); }
+    else { const auto v = static_cast<S>(value); std::memcpy(out, &v, sizeof v); }
+}
+
+template <class S, class U> std::int64_t load_as(const void* in, H5T_sign_t sign) {
+    if (sign == H5T_SGN_NONE) { U v; std::memcpy(&v, in, sizeof v); return static_cast<std::int64_t>(v); }
+    S v;
+    std::memcpy(&v, in, sizeof v);
+    return v;
+}
+
 void store_integer(void* out, std::size_t size, H5T_sign_t sign, std::int64_t value) {
-    if (size == 1) {
-        if (sign == H5T_SGN_NONE) { auto v = static_cast<std::uint8_t>(value); std::memcpy(out, &v, 1); }
-        else { auto v = static_cast<std::int8_t>(value); std::memcpy(out, &v, 1); }
-    } else if (size == 2) {
-        if (sign == H5T_SGN_NONE) { auto v = static_cast<std::uint16_t>(value); std::memcpy(out, &v, 2); }
-        else { auto v = static_cast<std::int16_t>(value); std::memcpy(out, &v, 2); }
-    } else if (size == 4) {
-        if (sign == H5T_SGN_NONE) { auto v = static_cast<std::uint32_t>(value); std::memcpy(out, &v, 4); }
-        else { auto v = static_cast<std::int32_t>(value); std::memcpy(out, &v, 4); }
-    } else {
-        std::memcpy(out, &value, 8);
-    }
+    if (size == 1) store_as<std::int8_t, std::uint8_t>(out, sign, value);
+    else if (size == 2) store_as<std::int16_t, std::uint16_t>(out, sign, value);
+    else if (size == 4) store_as<std::int32_t, std::uint32_t>(out, sign, value);
+    else std::memcpy(out, &value, 8);
 }
 
 std::int64_t load_integer(const void* in, std::size_t size, H5T_sign_t sign) {
-    if (size == 1) {
-        if (sign == H5T_SGN_NONE) { std::uint8_t v; std::memcpy(&v, in, 1); return v; }
-        std::int8_t v; std::memcpy(&v, in, 1); return v;
-    }
-    if (size == 2) {
-        if (sign == H5T_SGN_NONE) { std::uint16_t v; std::memcpy(&v, in, 2); return v; }
-        std::int16_t v; std::memcpy(&v, in, 2); return v;
-    }
-    if (size == 4) {
-        if (sign == H5T_SGN_NONE) { std::uint32_t v; std::memcpy(&v, in, 4); return v; }
-        std::int32_t v; std::memcpy(&v, in, 4); return v;
-    }
-    std::int64_t v; std::memcpy(&v, in, 8); return v;
+    if (size == 1) return load_as<std::int8_t, std::uint8_t>(in, sign);
+    if (size == 2) return load_as<std::int16_t, std::uint16_t>(in, sign);
+    if (size == 4) return load_as<std::int32_t, std::uint32_t>(in, sign);
+    std::int64_t v;
+    std::memcpy(&v, in, 8);
+    return v;
 }
 
 // A copy of `type` fit for reading strings into memory.
@@ -451,19 +448,15 @@ bool Location::exists(const std::string& name) const {
     return r > 0;
 }
 
-bool Location::is_group(const std::string& name) const {
-    if (!exists(name)) return false;
+H5I_type_t Location::child_type(const std::string& name) const {
+    if (!exists(name)) return H5I_BADID;
     Handle object(check_id(H5Oopen(id(), name.c_str(), H5P_DEFAULT), "cannot open " + file() + ":" + child_path(name)),
                   H5Oclose);
-    return H5Iget_type(object.get()) == H5I_GROUP;
+    return H5Iget_type(object.get());
 }
 
-bool Location::is_dataset(const std::string& name) const {
-    if (!exists(name)) return false;
-    Handle object(check_id(H5Oopen(id(), name.c_str(), H5P_DEFAULT), "cannot open " + file() + ":" + child_path(name)),
-                  H5Oclose);
-    return H5Iget_type(object.get()) == H5I_DATASET;
-}
+bool Location::is_group(const std::string& name) const { return child_type(name) == H5I_GROUP; }
+bool Location::is_dataset(const std::string& name) const { return child_type(name) == H5I_DATASET; }
 
 std::vector<std::string> Location::members() const {
     std::vector<std::string> names;

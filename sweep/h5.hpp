@@ -191,6 +191,7 @@ protected:
     using Object::Object;
 
 private:
+    H5I_type_t child_type(const std::string& name) const;  // H5I_BADID when absent
     Dataset create_dataset(const std::string& name, const Datatype& type, const Dataspace& space);
 };
 
