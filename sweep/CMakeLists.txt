@@ -4,6 +4,8 @@
 add_library(vibroshear_stats STATIC statistics.cpp analysis.cpp summary.cpp)
 target_include_directories(vibroshear_stats PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_stats PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE vibroshear_warnings)
+# Bitwise-reproducible bootstrap across machines: no fused multiply-adds.
+target_compile_options(vibroshear_stats PRIVATE -ffp-contract=off)
 
 # JSON config parsed once into typed structs, and its expansion into jobs.
 add_library(vibroshear_config STATIC config.cpp grid.cpp)
@@ -20,11 +22,13 @@ target_compile_definitions(vibroshear_results PRIVATE
   VIBROSHEAR_VERSION="${PROJECT_VERSION}" VIBROSHEAR_GIT_COMMIT="${VIBROSHEAR_GIT_COMMIT}")
 
 # Running jobs: one job with checkpoints, the journal, the OpenMP scheduler, progress.
-add_library(vibroshear_sweep STATIC job_runner.cpp checkpoint.cpp journal.cpp sweep.cpp progress.cpp bench.cpp)
+add_library(vibroshear_sweep STATIC job_runner.cpp checkpoint.cpp journal.cpp sweep.cpp progress.cpp snapshot.cpp bench.cpp)
 target_include_directories(vibroshear_sweep PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_sweep PUBLIC vibroshear_results vibroshear_engine OpenMP::OpenMP_CXX
                       PRIVATE vibroshear_warnings vibroshear_arch)
 
 add_executable(vibroshear main.cpp)
 target_link_libraries(vibroshear PRIVATE vibroshear_sweep CLI11::CLI11 vibroshear_warnings)
+target_compile_definitions(vibroshear PRIVATE
+  VIBROSHEAR_VERSION="${PROJECT_VERSION}" VIBROSHEAR_GIT_COMMIT="${VIBROSHEAR_GIT_COMMIT}")
 set_target_properties(vibroshear PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

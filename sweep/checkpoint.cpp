@@ -1,0 +1,169 @@
+#include "sweep/checkpoint.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace vibroshear {
+
+namespace {
+
+constexpr char magic[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '1'};
+
+std::uint64_t fnv1a(const char* data, std::size_t n) {
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (std::size_t i = 0; i < n; ++i) {
+        h ^= static_cast<unsigned char>(data[i]);
+        h *= 0x100000001b3ULL;
+    }
+    return h;
+}
+
+class Writer {
+public:
+    template <class T>
+    void put(const T& v) {
+        static_assert(std::is_trivially_copyable_v<T>);
+        out_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+    }
+    void put(const std::vector<double>& v) {
+        put(static_cast<std::uint64_t>(v.size()));
+        out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+    }
+    std::string& bytes() { return out_; }
+
+private:
+    std::string out_;
+};
+
+class Reader {
+public:
+    Reader(const std::string& bytes, const std::filesystem::path& file) : in_(bytes), file_(file) {}
+    template <class T>
+    T get() {
+        T v;
+        need(sizeof(T));
+        std::memcpy(&v, in_.data() + pos_, sizeof(T));
+        pos_ += sizeof(T);
+        return v;
+    }
+    void get(std::vector<double>& v) {
+        const auto n = get<std::uint64_t>();
+        need(n * sizeof(double));
+        v.resize(n);
+        std::memcpy(v.data(), in_.data() + pos_, n * sizeof(double));
+        pos_ += n * sizeof(double);
+    }
+    bool done() const { return pos_ == in_.size(); }
+
+private:
+    void need(std::size_t n) const {
+        if (pos_ + n > in_.size()) throw std::runtime_error("checkpoint " + file_.string() + " is truncated");
+    }
+    const std::string& in_;
+    std::filesystem::path file_;
+    std::size_t pos_ = 0;
+};
+
+void put_series(Writer& w, const TimeSeries& s) {
+    for (const auto* v : {&s.t, &s.H, &s.mu, &s.Fz_top, &s.Fz_bottom, &s.power, &s.max_overlap}) w.put(*v);
+}
+void get_series(Reader& r, TimeSeries& s) {
+    for (auto* v : {&s.t, &s.H, &s.mu, &s.Fz_top, &s.Fz_bottom, &s.power, &s.max_overlap}) r.get(*v);
+}
+
+[[noreturn]] void fail(const std::string& what, const std::filesystem::path& p) {
+    throw std::runtime_error(what + " " + p.string() + ": " + std::strerror(errno));
+}
+
+}  // namespace
+
+void write_file_atomically(const std::filesystem::path& path, const std::string& bytes) {
+    const std::filesystem::path tmp = path.string() + ".tmp";
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) fail("cannot create", tmp);
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            ::close(fd);
+            fail("cannot write", tmp);
+        }
+        done += static_cast<std::size_t>(n);
+    }
+    if (::fsync(fd) != 0) { ::close(fd); fail("cannot sync", tmp); }
+    ::close(fd);
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("cannot rename into", path);
+    // Make the rename itself durable.
+    const int dir = ::open(path.parent_path().empty() ? "." : path.parent_path().c_str(), O_RDONLY);
+    if (dir >= 0) {
+        ::fsync(dir);
+        ::close(dir);
+    }
+}
+
+void write_checkpoint(const std::filesystem::path& path, const JobCheckpoint& c) {
+    Writer w;
+    w.bytes().append(magic, sizeof(magic));
+    w.put(c.job_id);
+    w.put(c.step);
+    w.put(c.wall_time);
+    w.put(c.partial);
+    put_series(w, c.series);
+    const SystemState& s = c.state;
+    w.put(s.step);
+    for (const auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.fx, &s.fy, &s.fz}) w.put(*v);
+    w.put(s.top_z);
+    w.put(s.top_vz);
+    w.put(s.Fx_top);
+    w.put(s.Fz_top);
+    w.put(s.Fz_bottom);
+    w.put(s.rebuilds);
+    const std::uint64_t sum = fnv1a(w.bytes().data(), w.bytes().size());
+    w.put(sum);
+    write_file_atomically(path, w.bytes());
+}
+
+std::optional<JobCheckpoint> read_checkpoint(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return std::nullopt;
+    std::ostringstream buffer;
+    buffer << in.rdbuf();
+    const std::string bytes = buffer.str();
+    if (bytes.size() < sizeof(magic) + sizeof(std::uint64_t) || std::memcmp(bytes.data(), magic, sizeof(magic)) != 0)
+        throw std::runtime_error("checkpoint " + path.string() + " is not a vibroshear checkpoint");
+    const std::size_t body = bytes.size() - sizeof(std::uint64_t);
+    std::uint64_t stored;
+    std::memcpy(&stored, bytes.data() + body, sizeof(stored));
+    if (stored != fnv1a(bytes.data(), body))
+        throw std::runtime_error("checkpoint " + path.string() + " is damaged (checksum mismatch)");
+    const std::string payload = bytes.substr(sizeof(magic), body - sizeof(magic));
+    Reader r(payload, path);
+    JobCheckpoint c;
+    c.job_id = r.get<std::uint64_t>();
+    c.step = r.get<std::int64_t>();
+    c.wall_time = r.get<double>();
+    c.partial = r.get<StepSums>();
+    get_series(r, c.series);
+    SystemState& s = c.state;
+    s.step = r.get<std::int64_t>();
+    for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.fx, &s.fy, &s.fz}) r.get(*v);
+    s.top_z = r.get<double>();
+    s.top_vz = r.get<double>();
+    s.Fx_top = r.get<double>();
+    s.Fz_top = r.get<double>();
+    s.Fz_bottom = r.get<double>();
+    s.rebuilds = r.get<std::int64_t>();
+    if (!r.done()) throw std::runtime_error("checkpoint " + path.string() + " has trailing bytes");
+    return c;
+}
+
+}  // namespace vibroshear

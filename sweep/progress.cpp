@@ -1,0 +1,84 @@
+#include "sweep/progress.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace vibroshear {
+
+std::string format_duration(double seconds) {
+    if (!std::isfinite(seconds) || seconds < 0) return "?";
+    const auto s = static_cast<long long>(std::llround(seconds));
+    char buf[32];
+    if (s >= 3600) std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", s / 3600, (s / 60) % 60, s % 60);
+    else std::snprintf(buf, sizeof buf, "%lld:%02lld", s / 60, s % 60);
+    return buf;
+}
+
+Progress::Progress(int total_jobs, int already_done, double pending_cost, int slots, ProgressMode mode)
+    : total_(total_jobs), done_before_(already_done), slots_(slots), pending_cost_(pending_cost),
+      active_(mode == ProgressMode::always || (mode == ProgressMode::automatic && ::isatty(STDERR_FILENO))),
+      start_(std::chrono::steady_clock::now()), slot_cost_(slots, 0.0), slot_fraction_(slots, 0.0) {
+    if (active_) thread_ = std::thread([this] { loop(); });
+}
+
+Progress::~Progress() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    if (active_) std::fprintf(stderr, "\r%s\n", line().c_str());
+}
+
+void Progress::started(int slot, double cost) {
+    std::lock_guard lock(mutex_);
+    slot_cost_[slot] = cost;
+    slot_fraction_[slot] = 0.0;
+}
+
+void Progress::advanced(int slot, double fraction) {
+    std::lock_guard lock(mutex_);
+    slot_fraction_[slot] = fraction;
+}
+
+void Progress::finished(int slot, bool failed) {
+    std::lock_guard lock(mutex_);
+    cost_done_ += slot_cost_[slot];
+    slot_cost_[slot] = 0.0;
+    slot_fraction_[slot] = 0.0;
+    ++done_;
+    if (failed) ++failed_;
+}
+
+std::string Progress::line() const {
+    std::lock_guard lock(mutex_);
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    int running = 0;
+    double partial = 0.0;
+    for (int s = 0; s < slots_; ++s)
+        if (slot_cost_[s] > 0) {
+            ++running;
+            partial += slot_cost_[s] * slot_fraction_[s];
+        }
+    const double done_cost = cost_done_ + partial;
+    const int done = done_before_ + done_;
+    std::ostringstream os;
+    os << "jobs " << done << "/" << total_ << " done, " << running << " running, " << (total_ - done - running)
+       << " left";
+    if (failed_ > 0) os << " (" << failed_ << " failed)";
+    os << " | elapsed " << format_duration(elapsed) << " | ETA ";
+    if (done_cost > 0 && pending_cost_ > done_cost) os << format_duration(elapsed * (pending_cost_ - done_cost) / done_cost);
+    else if (done_cost >= pending_cost_) os << "0:00";
+    else os << "?";
+    return os.str();
+}
+
+void Progress::loop() {
+    while (!stop_) {
+        std::fprintf(stderr, "\r%s   ", line().c_str());
+        std::fflush(stderr);
+        for (int i = 0; i < 10 && !stop_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+}
+
+}  // namespace vibroshear

@@ -1,0 +1,216 @@
+#include "sweep/sweep.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <thread>
+
+#include "engine/system.hpp"
+#include "sweep/grid.hpp"
+#include "sweep/job_runner.hpp"
+#include "sweep/journal.hpp"
+#include "sweep/snapshot.hpp"
+#include "sweep/summary.hpp"
+
+namespace fs = std::filesystem;
+
+namespace vibroshear {
+
+namespace {
+
+std::atomic<bool> stop_requested{false};
+
+std::string describe(const JobSpec& j) {
+    std::ostringstream os;
+    os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude;
+    return os.str();
+}
+
+// The one thread that writes HDF5: job records and the rebuilt results file.
+class Writer {
+public:
+    Writer(Journal& journal, const SweepConfig& config, const std::vector<JobSpec>& jobs, double interval)
+        : journal_(journal), config_(config), jobs_(jobs), interval_(interval), thread_([this] { loop(); }) {}
+    ~Writer() { finish(); }
+
+    void push(JobOutcome outcome) {
+        {
+            std::lock_guard lock(mutex_);
+            queue_.push_back(std::move(outcome));
+        }
+        wake_.notify_one();
+    }
+    // Writes what is queued, rebuilds the results file, and ends the thread. Rethrows
+    // the first I/O error the writer met.
+    void finish() {
+        {
+            std::lock_guard lock(mutex_);
+            if (done_) return;
+            done_ = true;
+        }
+        wake_.notify_one();
+        thread_.join();
+        if (error_) std::rethrow_exception(error_);
+    }
+
+private:
+    void loop() {
+        auto last = std::chrono::steady_clock::now();
+        bool dirty = false;
+        for (;;) {
+            std::unique_lock lock(mutex_);
+            wake_.wait_for(lock, std::chrono::seconds(1), [this] { return done_ || !queue_.empty(); });
+            std::deque<JobOutcome> batch;
+            batch.swap(queue_);
+            const bool ending = done_;
+            lock.unlock();
+            try {
+                for (const JobOutcome& o : batch) journal_.record(o);
+                dirty = dirty || !batch.empty();
+                const auto now = std::chrono::steady_clock::now();
+                if (ending || (dirty && std::chrono::duration<double>(now - last).count() >= interval_)) {
+                    journal_.rebuild_results(config_, jobs_);
+                    last = now;
+                    dirty = false;
+                }
+            } catch (...) {
+                if (!error_) error_ = std::current_exception();
+            }
+            if (ending) return;
+        }
+    }
+
+    Journal& journal_;
+    const SweepConfig& config_;
+    const std::vector<JobSpec>& jobs_;
+    const double interval_;
+    std::mutex mutex_;
+    std::condition_variable wake_;
+    std::deque<JobOutcome> queue_;
+    bool done_ = false;
+    std::exception_ptr error_;
+    std::thread thread_;
+};
+
+}  // namespace
+
+void request_stop() { stop_requested = true; }
+
+double job_cost(const JobSpec& job) {
+    const Scene s = make_scene(job.scene);
+    return static_cast<double>(plan_job(s, job.run).total_steps()) * job.scene.particles;
+}
+
+std::string SweepReport::summary_line() const {
+    std::ostringstream os;
+    os << "vibroshear: " << (jobs - failed) << " of " << jobs << " jobs finished";
+    if (already_done > 0) os << " (" << already_done << " from an earlier run)";
+    if (drifting > 0) os << ", " << drifting << " not steady (flagged drifting)";
+    if (failed > 0) os << ", " << failed << " failed";
+    if (interrupted) os << "; interrupted: run the same command again to resume";
+    return os.str();
+}
+
+SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const SweepOptions& options) {
+    stop_requested = false;
+    const std::vector<JobSpec> jobs = expand_grid(config);
+    Journal journal(out, config);
+    const auto done = journal.finished();
+
+    // Longest first (cost grows as 1/dt ~ sqrt(p)), so that threads finish together;
+    // ties in grid order, so the schedule is reproducible.
+    std::vector<std::size_t> pending;
+    std::vector<double> cost(jobs.size());
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+        cost[k] = job_cost(jobs[k]);
+        if (!done.count(jobs[k].id)) pending.push_back(k);
+    }
+    std::stable_sort(pending.begin(), pending.end(), [&](auto a, auto b) { return cost[a] > cost[b]; });
+    const double pending_cost = std::accumulate(pending.begin(), pending.end(), 0.0,
+                                                [&](double s, std::size_t k) { return s + cost[k]; });
+
+    SweepReport report;
+    report.jobs = static_cast<int>(jobs.size());
+    report.already_done = static_cast<int>(jobs.size() - pending.size());
+
+    const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    {
+        Writer writer(journal, config, jobs, options.rebuild_interval);
+        Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress);
+        std::atomic<int> ran{0};
+        const auto n_pending = static_cast<std::int64_t>(pending.size());
+        if (!config.output.snapshot_times.empty()) fs::create_directories(snapshot_folder(out));
+
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+        for (std::int64_t q = 0; q < n_pending; ++q) {
+            if (stop_requested) continue;
+            const JobSpec& job = jobs[pending[q]];
+            const int slot = omp_get_thread_num();
+            progress.started(slot, cost[pending[q]]);
+            JobOutcome outcome;
+            bool stopped = false;
+            try {
+                std::optional<JobCheckpoint> resume;
+                try {
+                    resume = journal.checkpoint(job.id);
+                } catch (const std::exception& e) {
+                    std::fprintf(stderr, "\nvibroshear: %s: starting the job over\n", e.what());
+                }
+                JobHooks hooks;
+                hooks.checkpoint = [&](const JobCheckpoint& c) { journal.save_checkpoint(c); };
+                hooks.progress = [&](std::int64_t step, std::int64_t total) {
+                    progress.advanced(slot, static_cast<double>(step) / static_cast<double>(total));
+                };
+                hooks.snapshot_times = config.output.snapshot_times;
+                hooks.snapshot = [&](const System& system, double t) {
+                    write_snapshot(snapshot_path(out, job.id, t), system, t);
+                };
+                hooks.stop = &stop_requested;
+                auto result = run_job(job, resume, hooks);
+                if (result) outcome = std::move(*result);
+                else stopped = true;
+            } catch (const std::exception& e) {
+                outcome = {};
+                outcome.spec = job;
+                outcome.failed = true;
+                outcome.failure = e.what();
+            }
+            progress.finished(slot, outcome.failed);
+            if (!stopped) {
+                ++ran;
+                writer.push(std::move(outcome));
+            }
+        }
+        report.ran = ran;
+        report.interrupted = stop_requested.load();
+        writer.finish();
+    }
+
+    const auto all = journal.finished();
+    for (const JobSpec& j : jobs) {
+        auto it = all.find(j.id);
+        if (it == all.end()) continue;
+        if (it->second.failed) {
+            ++report.failed;
+            report.failures.push_back(describe(j) + ": " + it->second.failure);
+        }
+    }
+    // Drift is decided by the analysis: read it back from the summary of the records.
+    std::vector<JobOutcome> outcomes;
+    for (const JobSpec& j : jobs)
+        if (auto it = all.find(j.id); it != all.end()) outcomes.push_back(it->second);
+    for (const JobSummary& s : summarise(config, outcomes).jobs)
+        if (s.status == JobStatus::drifting) ++report.drifting;
+    if (static_cast<int>(outcomes.size()) < report.jobs && !report.interrupted) report.interrupted = true;
+    return report;
+}
+
+}  // namespace vibroshear

@@ -16,6 +16,8 @@ function(vibroshear_test name)
 endfunction()
 
 set(VIBROSHEAR_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with numpy, h5py, matplotlib (Debian's)")
+include(${CMAKE_CURRENT_SOURCE_DIR}/config_tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/tools_tests.cmake)
 
 vibroshear_test(test_engine
   SOURCES engine/test_contact.cpp engine/test_neighbours.cpp engine/test_conservation.cpp
@@ -30,6 +32,7 @@ vibroshear_test(test_config
 vibroshear_test(test_results
   SOURCES test_results.cpp
   LIBS vibroshear_results)
+include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 vibroshear_test(test_sweep
   SOURCES test_sweep.cpp
   LIBS vibroshear_sweep)

@@ -1,0 +1,48 @@
+// The live progress display of a sweep, on stderr: jobs done / running / left, elapsed
+// time and an ETA from a cost model (steps x particles). Quiet when stderr is not a terminal.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace vibroshear {
+
+enum class ProgressMode { automatic, always, never };
+
+class Progress {
+public:
+    // `costs`: the cost of every pending job; `slots`: threads that run jobs.
+    Progress(int total_jobs, int already_done, double pending_cost, int slots, ProgressMode mode);
+    ~Progress();  // stops the display
+
+    void started(int slot, double cost);
+    void advanced(int slot, double fraction);  // of the job in this slot
+    void finished(int slot, bool failed);
+
+    // One line, as displayed (also used by tests).
+    std::string line() const;
+
+private:
+    void loop();
+
+    const int total_, done_before_, slots_;
+    const double pending_cost_;
+    const bool active_;
+    std::chrono::steady_clock::time_point start_;
+    mutable std::mutex mutex_;
+    int done_ = 0, failed_ = 0;
+    double cost_done_ = 0;
+    std::vector<double> slot_cost_, slot_fraction_;
+    std::atomic<bool> stop_{false};
+    std::thread thread_;
+};
+
+// "1:02:03" / "12:05"
+std::string format_duration(double seconds);
+
+}  // namespace vibroshear

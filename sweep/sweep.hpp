@@ -1,0 +1,39 @@
+// A whole sweep: the grid's jobs run with OpenMP, one DEM system per thread, longest
+// jobs first; finished jobs go to the journal and the results file (see journal.hpp).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sweep/config.hpp"
+#include "sweep/progress.hpp"
+
+namespace vibroshear {
+
+struct SweepOptions {
+    int threads = 0;  // 0: OpenMP's default (all cores)
+    ProgressMode progress = ProgressMode::automatic;
+    double rebuild_interval = 30.0;  // seconds between rebuilds of the results file while running
+};
+
+struct SweepReport {
+    int jobs = 0;             // in the grid
+    int already_done = 0;     // found in the journal
+    int ran = 0;              // finished in this run
+    int failed = 0, drifting = 0;  // over the whole sweep
+    std::vector<std::string> failures;  // "p=.. f=.. A=..: reason"
+    bool interrupted = false;
+    std::string summary_line() const;
+};
+
+// Runs (or resumes) the sweep into `out`. Throws on config, journal or I/O errors.
+SweepReport run_sweep(const SweepConfig& config, const std::filesystem::path& out, const SweepOptions& options);
+
+// Cost of a job in the progress display's model: steps x particles.
+double job_cost(const JobSpec& job);
+
+// Asks a running sweep to stop at its jobs' next checkpoints (from a signal handler).
+void request_stop();
+
+}  // namespace vibroshear
