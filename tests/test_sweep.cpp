@@ -1,0 +1,295 @@
+// End to end: a tiny sweep through the real executable; thread-count independence;
+// kill -9 at random moments and resume; a changed config refused; a failing job
+// recorded while the others carry on; checkpoint and restore bit for bit.
+#include <doctest/doctest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "sweep/config.hpp"
+#include "sweep/grid.hpp"
+#include "sweep/h5.hpp"
+#include "sweep/job_runner.hpp"
+
+namespace fs = std::filesystem;
+using namespace vibroshear;
+
+namespace {
+
+const fs::path source_dir = VIBROSHEAR_SOURCE_DIR;
+const fs::path executable = fs::path(VIBROSHEAR_BINARY_DIR) / "vibroshear";
+
+fs::path scratch(const std::string& name) {
+    const fs::path dir = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / name;
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+// Runs the executable with arguments; returns its exit status (or -signal).
+struct Run {
+    int status = 0;
+    std::string err;
+};
+pid_t spawn(const std::vector<std::string>& args, const fs::path& err_file) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        std::vector<char*> argv;
+        std::string exe = executable.string();
+        argv.push_back(exe.data());
+        std::vector<std::string> copy = args;
+        for (auto& a : copy) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        const int fd = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        ::dup2(fd, 2);
+        ::dup2(fd, 1);
+        ::execv(exe.c_str(), argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+int wait_for(pid_t pid) {
+    int st = 0;
+    ::waitpid(pid, &st, 0);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -WTERMSIG(st);
+}
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+Run run(const std::vector<std::string>& args, const fs::path& dir) {
+    const fs::path err = dir / "stderr.txt";
+    Run r;
+    r.status = wait_for(spawn(args, err));
+    r.err = slurp(err);
+    return r;
+}
+
+// A config derived from configs/tiny.json, with changes.
+fs::path write_config(const fs::path& dir, const std::function<void(nlohmann::json&)>& change) {
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(source_dir / "configs" / "tiny.json"));
+    change(j);
+    const fs::path p = dir / "config.json";
+    std::ofstream(p) << j.dump(2);
+    return p;
+}
+
+// Every dataset of /jobs and the series, as text with full precision, except timings.
+std::map<std::string, std::string> contents(const fs::path& file) {
+    std::map<std::string, std::string> out;
+    const h5::File f = h5::File::open_read(file);
+    std::function<void(const h5::Location&, const std::string&)> walk = [&](const h5::Location& g,
+                                                                           const std::string& prefix) {
+        for (const std::string& name : g.members()) {
+            if (name == "wall_time") continue;
+            const std::string path = prefix + "/" + name;
+            if (g.is_group(name)) {
+                walk(g.open_group(name), path);
+                continue;
+            }
+            const h5::Dataset d = g.open_dataset(name);
+            std::ostringstream os;
+            os.precision(17);
+            if (name == "status_reason" || name == "id_hex") {
+                for (const auto& s : d.read_strings()) os << s << ";";
+            } else {
+                try {
+                    for (double v : d.read<double>()) os << v << ";";
+                } catch (const std::runtime_error&) {  // an enumeration
+                    for (auto v : d.read_enum()) os << v << ";";
+                }
+            }
+            out[path] = os.str();
+        }
+    };
+    walk(f.open_group("jobs"), "/jobs");
+    walk(f.open_group("phase_diagram"), "/phase_diagram");
+    return out;
+}
+
+void check_same(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b) {
+    REQUIRE(a.size() == b.size());
+    for (const auto& [k, v] : a) {
+        CAPTURE(k);
+        REQUIRE(b.count(k) == 1);
+        CHECK(v == b.at(k));
+    }
+}
+
+}  // namespace
+
+TEST_CASE("a tiny sweep runs end to end; its file passes the schema; export writes the table") {
+    const fs::path dir = scratch("end_to_end");
+    const fs::path out = dir / "tiny.h5";
+    const Run r = run({"sweep", (source_dir / "configs" / "tiny.json").string(), "--out", out.string()}, dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.err.find("6 of 6 jobs finished") != std::string::npos);
+    const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "validate_results.py").string() + " " +
+                                out.string() + " > " + (dir / "validate.txt").string() + " 2>&1")
+                                   .c_str());
+    CAPTURE(slurp(dir / "validate.txt"));
+    CHECK(rc == 0);
+    const Run e = run({"export", out.string(), "--csv", (dir / "table.csv").string()}, dir);
+    REQUIRE(e.status == 0);
+    std::istringstream csv(slurp(dir / "table.csv"));
+    std::string header, line;
+    std::getline(csv, header);
+    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase", 0) == 0);
+    int rows = 0;
+    while (std::getline(csv, line)) ++rows;
+    CHECK(rows == 6);
+    // Running the same command again on the finished file changes nothing.
+    const auto before = contents(out);
+    const Run again = run({"sweep", (source_dir / "configs" / "tiny.json").string(), "--out", out.string()}, dir);
+    CHECK(again.status == 0);
+    CHECK(again.err.find("6 from an earlier run") != std::string::npos);
+    check_same(before, contents(out));
+}
+
+TEST_CASE("1 thread and 2 threads give identical files (apart from timings)") {
+    const fs::path dir = scratch("threads");
+    const fs::path config = source_dir / "configs" / "tiny.json";
+    const Run one = run({"sweep", config.string(), "--out", (dir / "one.h5").string(), "--threads", "1"}, dir);
+    const Run two = run({"sweep", config.string(), "--out", (dir / "two.h5").string(), "--threads", "2"}, dir);
+    REQUIRE(one.status == 0);
+    REQUIRE(two.status == 0);
+    check_same(contents(dir / "one.h5"), contents(dir / "two.h5"));
+}
+
+TEST_CASE("a sweep killed with SIGKILL at random moments resumes to exactly the uninterrupted results") {
+    const fs::path dir = scratch("kill");
+    // Longer jobs than tiny.json so that kills land inside jobs, between checkpoints.
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["run"]["production"] = 100;
+        j["run"]["checkpoint_interval"] = 0.7;
+    });
+    const Run reference = run({"sweep", config.string(), "--out", (dir / "reference.h5").string()}, dir);
+    REQUIRE(reference.status == 0);
+
+    const fs::path out = dir / "killed.h5";
+    std::mt19937 rng(std::random_device{}());
+    std::uniform_int_distribution<int> delay_ms(30, 400);
+    int kills = 0;
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
+        const int ms = delay_ms(rng);
+        std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+        if (::kill(pid, SIGKILL) == 0) {
+            const int st = wait_for(pid);
+            if (st == -SIGKILL) ++kills;
+            MESSAGE("killed after " << ms << " ms");
+        } else {
+            wait_for(pid);
+        }
+    }
+    // The kills landed inside jobs: checkpoints of unfinished jobs wait to be continued.
+    int checkpoints = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(fs::path(out.string() + ".journal") / "checkpoints"))
+        ++checkpoints;
+    CHECK(checkpoints >= 1);
+    const Run resumed = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(resumed.err);
+    REQUIRE(resumed.status == 0);
+    CHECK(kills >= 1);
+    check_same(contents(dir / "reference.h5"), contents(out));
+}
+
+TEST_CASE("a resume with a changed config is refused, saying what changed") {
+    const fs::path dir = scratch("changed");
+    const fs::path out = dir / "s.h5";
+    const fs::path config = write_config(dir, [](nlohmann::json&) {});
+    REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
+    write_config(dir, [](nlohmann::json& j) { j["grid"]["pressure"] = {1, 4, 8}; });
+    const Run r = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CHECK(r.status == 1);
+    CHECK(r.err.find("differs from the one it was started with") != std::string::npos);
+    CHECK(r.err.find("grid.pressure: [1, 4] -> [1, 4, 8]") != std::string::npos);
+    CAPTURE(r.err);
+}
+
+TEST_CASE("a job that fails is recorded with its reason and the sweep carries on") {
+    const fs::path dir = scratch("failure");
+    const fs::path out = dir / "s.h5";
+    // So soft at p = 4 that overlaps pass the bound; p = 1 is fine with stiffness 1e3.
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["scene"]["stiffness"] = 1e3;
+        j["grid"]["pressure"] = {1, 4};
+        j["scene"]["restitution"] = 0.9;
+        j["grid"]["amplitude"] = {0.5, 30};
+        j["grid"]["frequency"] = {1.0};
+    });
+    const Run r = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(r.err);
+    CHECK(r.status == 2);
+    CHECK(r.err.find("failed") != std::string::npos);
+    CHECK(r.err.find("A=30") != std::string::npos);
+    const h5::File f = h5::File::open_read(out);
+    const auto status = f.open_group("jobs").open_dataset("status").read_enum();
+    const auto reasons = f.open_group("jobs").open_dataset("status_reason").read_strings();
+    int failed = 0, finished = 0;
+    for (std::size_t k = 0; k < status.size(); ++k) {
+        if (status[k] == 2) {
+            ++failed;
+            CHECK(!reasons[k].empty());
+        } else {
+            ++finished;
+        }
+    }
+    CHECK(failed >= 1);
+    CHECK(finished >= 4);
+}
+
+TEST_CASE("a job continued from a checkpoint ends bit for bit as one run straight through") {
+    SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    const auto jobs = expand_grid(config);
+    const JobSpec& job = jobs.back();
+    const auto straight = run_job(job, std::nullopt, {});
+    REQUIRE(straight);
+    std::vector<JobCheckpoint> checkpoints;
+    JobHooks hooks;
+    hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
+    REQUIRE(run_job(job, std::nullopt, hooks));
+    REQUIRE(checkpoints.size() >= 3);
+    for (std::size_t k : {std::size_t{0}, checkpoints.size() / 2, checkpoints.size() - 1}) {
+        const auto fs_path = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / "checkpoint.bin";
+        fs::create_directories(fs_path.parent_path());
+        write_checkpoint(fs_path, checkpoints[k]);
+        const auto resumed = run_job(job, read_checkpoint(fs_path), {});
+        REQUIRE(resumed);
+        CAPTURE(k);
+        CHECK(resumed->steps == straight->steps);
+        CHECK(resumed->series.mu == straight->series.mu);
+        CHECK(resumed->series.H == straight->series.H);
+        CHECK(resumed->series.power == straight->series.power);
+        CHECK(resumed->series.t == straight->series.t);
+    }
+}
+
+TEST_CASE("the production window spans whole vibration periods") {
+    SceneParams p;
+    p.frequency = 0.3;
+    p.amplitude = 1.0;
+    RunParams r;
+    r.production = 100.0;
+    const Scene s = make_scene(p);
+    const JobPlan plan = plan_job(s, r);
+    // 30 periods of 1/0.3: within half a sample interval
+    CHECK(std::abs(plan.window - 30 / 0.3) <= 0.5 * plan.steps_per_sample * plan.dt + 1e-12);
+    CHECK(plan.samples == std::llround(plan.window / (plan.steps_per_sample * plan.dt)));
+}
