@@ -34,7 +34,8 @@ struct LinearSpringDashpot {
     constexpr double normal_force(double overlap, double normal_velocity) const {
         const double h = -0.5 * dt * normal_velocity;
         const double ahead = overlap + h, behind = overlap - h;
-        const double spring = overlap > 0.0 ? k * overlap : 0.0;
+        // Branch-free, so that the pair loop vectorises; zero for a pair out of reach.
+        const double spring = k * (overlap > 0.0 ? overlap : 0.0);
         const double dashpot = (c / dt) * ((ahead > 0.0 ? ahead : 0.0) - (behind > 0.0 ? behind : 0.0));
         return spring + dashpot;
     }

@@ -30,10 +30,13 @@ const std::vector<int>& NeighbourList::sort_by_cell(std::span<const double> x, s
         zmax = *hi;
     }
     zmin_ = zmin;
-    ncz_ = std::max(1, static_cast<int>((zmax - zmin) / cutoff));
+    // Cells along z cover the particles' actual extent (a dense layer or a tall gas);
+    // at most about 8 cells per particle, so a blown-up system cannot exhaust memory.
+    const double layers = std::min((zmax - zmin) / cutoff, 8.0 * n / (ncx_ * ncy_) + 1.0);
+    ncz_ = std::max(1, static_cast<int>(std::isfinite(layers) ? layers : 1.0));
     inv_cx_ = ncx_ / Lx;
     inv_cy_ = ncy_ / Ly;
-    inv_cz_ = ncz_ / std::max(zmax - zmin, cutoff);
+    inv_cz_ = std::isfinite(zmax - zmin) ? ncz_ / std::max(zmax - zmin, cutoff) : 0.0;
     const int ncells = ncx_ * ncy_ * ncz_;
 
     // Counting sort by cell: stable, so equal inputs give equal orders.
@@ -55,6 +58,7 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
     const double rc2 = cutoff_ * cutoff_;
     first_.resize(n + 1);
     partner_.clear();
+    owner_.clear();
     shift_x_.clear();
     shift_y_.clear();
 
@@ -80,6 +84,7 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
                         const double dz = z[i] - z[j];
                         if (dx * dx + dy * dy + dz * dz < rc2) {
                             partner_.push_back(j);
+                            owner_.push_back(i);
                             shift_x_.push_back(static_cast<std::int8_t>(sx));
                             shift_y_.push_back(static_cast<std::int8_t>(sy));
                         }

@@ -212,33 +212,45 @@ void System::compute_forces() {
     double max_overlap = 0.0;
     const double Lx = scene_.Lx, Ly = scene_.Ly;
     const LinearSpringDashpot law = pair_law_;
-    // A pair acts once it overlaps or is within the dashpot's reach of half a step.
-    const double pair_reach = 1.0 + scene_.dt * speed_bound_, pair_reach2 = pair_reach * pair_reach;
-    const int* __restrict first = list_.first().data();
+    // Pairs of flowing spheres, in two passes over the half list. The first computes
+    // every listed pair's force, branch-free (zero for a pair out of reach: see
+    // contact_law.hpp), in a loop the compiler vectorises with gathers; the second
+    // adds each force to both spheres (Newton's third law), a cheap scalar pass.
+    const std::size_t pairs = list_.pairs();
+    pair_fx_.resize(pairs);
+    pair_fy_.resize(pairs);
+    pair_fz_.resize(pairs);
+    double* __restrict gx = pair_fx_.data();
+    double* __restrict gy = pair_fy_.data();
+    double* __restrict gz = pair_fz_.data();
+    const int* __restrict owner = list_.owner().data();
     const int* __restrict partner = list_.partner().data();
     const std::int8_t* __restrict sx = list_.shift_x().data();
     const std::int8_t* __restrict sy = list_.shift_y().data();
-
-    // Pairs of flowing spheres: the half list, each pair once, Newton's third law.
+#pragma omp simd reduction(max : max_overlap)
+    for (std::size_t k = 0; k < pairs; ++k) {
+        const int i = owner[k], j = partner[k];
+        const double dx = x[i] - x[j] + sx[k] * Lx;
+        const double dy = y[i] - y[j] + sy[k] * Ly;
+        const double dz = z[i] - z[j];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        const double inv_r = 1.0 / std::sqrt(r2);
+        const double overlap = 1.0 - r2 * inv_r;
+        const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
+        const double vn = (vx[i] - vx[j]) * nx + (vy[i] - vy[j]) * ny + (vz[i] - vz[j]) * nz;
+        const double fn = law.normal_force(overlap, vn);
+        gx[k] = fn * nx;
+        gy[k] = fn * ny;
+        gz[k] = fn * nz;
+        max_overlap = std::max(max_overlap, overlap);
+    }
+    const int* __restrict first = list_.first().data();
     for (int i = 0; i < n; ++i) {
-        const double xi = x[i], yi = y[i], zi = z[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
         double fxi = 0.0, fyi = 0.0, fzi = 0.0;
         for (int k = first[i]; k < first[i + 1]; ++k) {
             const int j = partner[k];
-            const double dx = xi - x[j] + sx[k] * Lx;
-            const double dy = yi - y[j] + sy[k] * Ly;
-            const double dz = zi - z[j];
-            const double r2 = dx * dx + dy * dy + dz * dz;
-            if (r2 >= pair_reach2) continue;
-            const double inv_r = 1.0 / std::sqrt(r2);
-            const double overlap = 1.0 - r2 * inv_r;
-            const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-            const double vn = (vxi - vx[j]) * nx + (vyi - vy[j]) * ny + (vzi - vz[j]) * nz;
-            const double fn = law.normal_force(overlap, vn);
-            const double gx = fn * nx, gy = fn * ny, gz = fn * nz;
-            fxi += gx; fyi += gy; fzi += gz;
-            fx[j] -= gx; fy[j] -= gy; fz[j] -= gz;
-            max_overlap = std::max(max_overlap, overlap);
+            fxi += gx[k]; fyi += gy[k]; fzi += gz[k];
+            fx[j] -= gx[k]; fy[j] -= gy[k]; fz[j] -= gz[k];
         }
         fx[i] += fxi; fy[i] += fyi; fz[i] += fzi;
     }
@@ -295,6 +307,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         double* __restrict upy = uy_.data();
         double* __restrict upz = uz_.data();
         double max_d2 = 0.0, max_u2 = 0.0;
+#pragma omp simd reduction(max : max_d2, max_u2)
         for (int i = 0; i < n_; ++i) {
             vx[i] += half_inv_m * fx[i];
             vy[i] += half_inv_m * fy[i];
@@ -328,6 +341,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
             const double* __restrict fx2 = fx_.data();
             const double* __restrict fy2 = fy_.data();
             const double* __restrict fz2 = fz_.data();
+#pragma omp simd
             for (int i = 0; i < n_; ++i) {
                 vx2[i] += half_inv_m * fx2[i];
                 vy2[i] += half_inv_m * fy2[i];

@@ -151,6 +151,7 @@ private:
     WallPairs bottom_, top_;
     std::vector<WallSite> sites_;  // scratch
     std::vector<double> scratch_;
+    std::vector<double> pair_fx_, pair_fy_, pair_fz_;  // per listed pair, scratch of compute_forces
 };
 
 }  // namespace vibroshear

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 
 #include "engine/system.hpp"
+#include "sweep/checkpoint.hpp"
 
 namespace vibroshear {
 
@@ -15,8 +17,20 @@ nlohmann::json run_bench(const BenchOptions& options) {
     System system(scene);
     const auto steps_of = [&](double t) { return std::max<std::int64_t>(1, std::llround(t / scene.dt)); };
 
-    StepSums transient;
-    system.advance(steps_of(options.transient), transient);
+    std::optional<JobCheckpoint> saved;
+    if (!options.state.empty()) saved = read_checkpoint(options.state);
+    if (saved) {
+        if (saved->state.x.size() != static_cast<std::size_t>(scene.params.particles))
+            throw std::runtime_error("bench: " + options.state + " holds another number of particles");
+        system.restore(saved->state);
+    } else {
+        system.advance(steps_of(options.transient));
+        if (!options.state.empty()) {
+            JobCheckpoint c;
+            c.state = system.save();
+            write_checkpoint(options.state, c);
+        }
+    }
     const Health h = system.health();
     if (!h.ok(scene)) throw std::runtime_error("bench: the scene went wrong in the transient: " + h.problem(scene));
 

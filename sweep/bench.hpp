@@ -2,6 +2,8 @@
 // steady state (SPEC section 11), on one thread.
 #pragma once
 
+#include <string>
+
 #include <nlohmann/json.hpp>
 
 #include "engine/scene.hpp"
@@ -13,6 +15,8 @@ struct BenchOptions {
     double transient = 60.0;   // d/V run first to reach the dense sheared state (not timed)
     double measure = 10.0;     // d/V timed
     int repeats = 3;           // timed pieces; the fastest is reported (the machine is shared)
+    std::string state;         // if set: a checkpoint file of the dense state, read when it exists
+                               // (the transient is skipped), written after the transient otherwise
 };
 
 // Runs the benchmark; returns the JSON object printed as the last line.

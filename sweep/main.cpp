@@ -87,6 +87,8 @@ int main(int argc, char** argv) {
     bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(CLI::NonNegativeNumber);
     bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(CLI::NonNegativeNumber);
     bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(CLI::PositiveNumber);
+    bench->add_option("--state", bench_options.state,
+                      "Checkpoint of the dense state: read if it exists (no transient), else written");
 
     CLI11_PARSE(app, argc, argv);
     try {
