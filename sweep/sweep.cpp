@@ -115,6 +115,8 @@ std::string SweepReport::summary_line() const {
     if (already_done > 0) os << " (" << already_done << " from an earlier run)";
     if (drifting > 0) os << ", " << drifting << " not steady (flagged drifting)";
     if (failed > 0) os << ", " << failed << " failed";
+    if (phase_compared > 0)
+        os << "; measured phase agrees with eqs. 2-3 for " << phase_agree << " of " << phase_compared << " vibrated jobs";
     if (interrupted) os << "; interrupted: run the same command again to resume";
     return os.str();
 }
@@ -207,8 +209,11 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     std::vector<JobOutcome> outcomes;
     for (const JobSpec& j : jobs)
         if (auto it = all.find(j.id); it != all.end()) outcomes.push_back(it->second);
-    for (const JobSummary& s : summarise(config, outcomes).jobs)
+    const SweepSummary summary = summarise(config, outcomes);
+    for (const JobSummary& s : summary.jobs)
         if (s.status == JobStatus::drifting) ++report.drifting;
+    report.phase_compared = summary.phase_compared;
+    report.phase_agree = summary.phase_agree;
     if (static_cast<int>(outcomes.size()) < report.jobs && !report.interrupted) report.interrupted = true;
     return report;
 }

@@ -22,6 +22,7 @@ struct SweepReport {
     int already_done = 0;     // found in the journal
     int ran = 0;              // finished in this run
     int failed = 0, drifting = 0;  // over the whole sweep
+    int phase_compared = 0, phase_agree = 0;  // measured phase against eqs. 2 and 3
     std::vector<std::string> failures;  // "p=.. f=.. A=..: reason"
     bool interrupted = false;
     std::string summary_line() const;

@@ -154,12 +154,55 @@ TEST_CASE("a tiny sweep runs end to end; its file passes the schema; export writ
     int rows = 0;
     while (std::getline(csv, line)) ++rows;
     CHECK(rows == 6);
+    // Every figure, drawn from this sweep's file by the one figure command.
+    const fs::path figures = dir / "figures";
+    const int plotted = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "plot_results.py").string() + " " +
+                                     out.string() + " --out " + figures.string() + " > " +
+                                     (dir / "plot.txt").string() + " 2>&1")
+                                        .c_str());
+    CAPTURE(slurp(dir / "plot.txt"));
+    CHECK(plotted == 0);
+    for (const char* png : {"mu_vs_u.png", "mu_ratio_vs_gamma.png", "sigmaH_vs_gamma.png", "phase_diagram.png",
+                            "H_histograms.png"}) {
+        CAPTURE(png);
+        CHECK(fs::exists(figures / png));
+        if (fs::exists(figures / png)) CHECK(fs::file_size(figures / png) > 10000);
+    }
+    CHECK(r.err.find("measured phase agrees with eqs. 2-3 for") != std::string::npos);
     // Running the same command again on the finished file changes nothing.
     const auto before = contents(out);
     const Run again = run({"sweep", (source_dir / "configs" / "tiny.json").string(), "--out", out.string()}, dir);
     CHECK(again.status == 0);
     CHECK(again.err.find("6 from an earlier run") != std::string::npos);
     check_same(before, contents(out));
+}
+
+TEST_CASE("snapshots asked for are written as extended XYZ and render like Fig. 1") {
+    const fs::path dir = scratch("snapshots");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["output"]["snapshots"] = {0.0, 2.0};
+        j["grid"]["pressure"] = {1};
+        j["grid"]["amplitude"] = {1};
+    });
+    const fs::path out = dir / "s.h5";
+    REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
+    std::vector<fs::path> snaps;
+    for (const auto& e : fs::directory_iterator(fs::path(out.string() + ".snapshots"))) snaps.push_back(e.path());
+    CHECK(snaps.size() == 4);  // 2 jobs x 2 times
+    REQUIRE(!snaps.empty());
+    std::ifstream in(snaps.front());
+    std::string count, header;
+    std::getline(in, count);
+    std::getline(in, header);
+    CHECK(std::stoi(count) == 150 + 2 * 36);
+    CHECK(header.find("Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3") != std::string::npos);
+    const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "render_snapshot.py").string() + " " +
+                                snaps.front().string() + " --out " + (dir / "snap.png").string() + " > " +
+                                (dir / "render.txt").string() + " 2>&1")
+                                   .c_str());
+    CAPTURE(slurp(dir / "render.txt"));
+    CHECK(rc == 0);
+    CHECK(fs::exists(dir / "snap.png"));
 }
 
 TEST_CASE("1 thread and 2 threads give identical files (apart from timings)") {
