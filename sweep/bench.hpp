@@ -12,7 +12,7 @@ namespace vibroshear {
 
 struct BenchOptions {
     SceneParams scene;         // defaults: N = 3150, p = 1, f = 0
-    double transient = 60.0;   // d/V run first to reach the dense sheared state (not timed)
+    double transient = 100.0;  // d/V run first to reach the dense sheared state (not timed; as the LAMMPS reference)
     double measure = 10.0;     // d/V timed
     int repeats = 3;           // timed pieces; the fastest is reported (the machine is shared)
     std::string state;         // if set: a checkpoint file of the dense state, read when it exists
