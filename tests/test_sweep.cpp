@@ -336,3 +336,48 @@ TEST_CASE("the production window spans whole vibration periods") {
     CHECK(std::abs(plan.window - 30 / 0.3) <= 0.5 * plan.steps_per_sample * plan.dt + 1e-12);
     CHECK(plan.samples == std::llround(plan.window / (plan.steps_per_sample * plan.dt)));
 }
+
+namespace {
+
+JobSpec corner_job(double p, double f, double A, double e) {
+    JobSpec job;
+    job.scene.particles = 300;
+    job.scene.wall_nx = 8;
+    job.scene.wall_ny = 6;
+    job.scene.pressure = p;
+    job.scene.frequency = f;
+    job.scene.amplitude = A;
+    job.scene.restitution = e;
+    job.run.transient = 1.0;
+    job.run.production = 1.0;
+    job.run.checkpoint_interval = 10.0;
+    return job;
+}
+
+}  // namespace
+
+TEST_CASE("the hard corners of the grid run without blow-up where k_n = 1e4 p keeps overlaps small") {
+    // p = 100 with the strongest vibration of the study's grid (the plane moves at
+    // 2 pi f A = 126 V): a head-on impact at 126 V overlaps by 126 sqrt(m_eff / k_n) =
+    // 0.09 d; restitution near 0 and near 1 (nearly elastic grains bounce off the plane
+    // and each other up to about twice its speed: 0.18 d).
+    for (double e : {0.9, 0.05, 0.999}) {
+        CAPTURE(e);
+        const auto out = run_job(corner_job(100, 10, 2, e), std::nullopt, {});
+        REQUIRE(out);
+        CAPTURE(out->failure);
+        CHECK(!out->failed);
+        CHECK(out->max_overlap < 0.2);
+        for (double mu : out->series.mu) CHECK(std::isfinite(mu));
+        for (double H : out->series.H) CHECK(H > 0.0);
+    }
+}
+
+TEST_CASE("where k_n = 1e4 p is too soft for the vibration, the job stops with the reason, not a blow-up") {
+    // p = 1, f = 10, A = 2: impacts at 126 V would overlap by 0.9 d at k_n = 1e4.
+    const auto out = run_job(corner_job(1, 10, 2, 0.9), std::nullopt, {});
+    REQUIRE(out);
+    CHECK(out->failed);
+    CHECK(out->failure.find("beyond the bound 0.3 d") != std::string::npos);
+    CHECK(out->failure_time > 0.0);
+}
