@@ -58,7 +58,6 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
     const double rc2 = cutoff_ * cutoff_;
     first_.resize(n + 1);
     partner_.clear();
-    owner_.clear();
     shift_x_.clear();
     shift_y_.clear();
 
@@ -84,7 +83,6 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
                         const double dz = z[i] - z[j];
                         if (dx * dx + dy * dy + dz * dz < rc2) {
                             partner_.push_back(j);
-                            owner_.push_back(i);
                             shift_x_.push_back(static_cast<std::int8_t>(sx));
                             shift_y_.push_back(static_cast<std::int8_t>(sy));
                         }

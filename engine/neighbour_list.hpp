@@ -29,7 +29,6 @@ public:
     // Row i holds the entries first()[i] .. first()[i + 1] - 1.
     const std::vector<int>& first() const { return first_; }
     const std::vector<int>& partner() const { return partner_; }
-    const std::vector<int>& owner() const { return owner_; }  // the row of each entry (flat form)
     const std::vector<std::int8_t>& shift_x() const { return shift_x_; }
     const std::vector<std::int8_t>& shift_y() const { return shift_y_; }
 
@@ -47,7 +46,7 @@ private:
     std::vector<int> cell_of_;     // scratch: cell of each particle before sorting
     std::vector<int> order_;       // the sorting permutation
     std::vector<int> first_;
-    std::vector<int> partner_, owner_;
+    std::vector<int> partner_;
     std::vector<std::int8_t> shift_x_, shift_y_;
 };
 

@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
 
 #include "engine/random.hpp"
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 namespace vibroshear {
 
@@ -26,7 +31,7 @@ System::System(const Scene& scene)
     top_z_ = scene_.initial_height;
     place_at_random();
     update_planes();
-    ux_ = vx_; uy_ = vy_; uz_ = vz_;
+    reset_dashpot_velocities();
     top_vz_predicted_ = top_vz_;
     update_speed_bound();
     rebuild_neighbours();
@@ -51,7 +56,7 @@ System::System(const Scene& scene, ParticleState initial, double top_z, bool top
     fz_.assign(n_, 0.0);
     top_z_ = top_z;
     update_planes();
-    ux_ = vx_; uy_ = vy_; uz_ = vz_;
+    reset_dashpot_velocities();
     top_vz_predicted_ = top_vz_;
     update_speed_bound();
     rebuild_neighbours();
@@ -122,12 +127,36 @@ void System::update_speed_bound() {
     speed_bound_ = std::sqrt(m);
 }
 
+void System::reset_dashpot_velocities() {
+    rec_.resize(n_);
+    force_.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+        rec_[i].ux = vx_[i];
+        rec_[i].uy = vy_[i];
+        rec_[i].uz = vz_[i];
+        rec_[i].pad0 = rec_[i].pad1 = 0.0;
+    }
+}
+
+void System::pack_positions() {
+    for (int i = 0; i < n_; ++i) {
+        rec_[i].x = x_[i];
+        rec_[i].y = y_[i];
+        rec_[i].z = z_[i];
+    }
+}
+
 void System::permute(const std::vector<int>& order) {
     auto& tmp = scratch_;
     tmp.resize(n_);
-    for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &fx_, &fy_, &fz_, &ux_, &uy_, &uz_}) {
+    for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &fx_, &fy_, &fz_}) {
         for (int k = 0; k < n_; ++k) tmp[k] = (*v)[order[k]];
         v->swap(tmp);
+    }
+    // The dashpot velocities live only in rec_ (positions are repacked by build_lists).
+    for (double PairRecord::*u : {&PairRecord::ux, &PairRecord::uy, &PairRecord::uz}) {
+        for (int k = 0; k < n_; ++k) tmp[k] = rec_[order[k]].*u;
+        for (int k = 0; k < n_; ++k) rec_[k].*u = tmp[k];
     }
 }
 
@@ -148,6 +177,19 @@ void System::rebuild_neighbours() {
 
 void System::build_lists() {
     list_.build(x_, y_, z_);
+    pack_positions();
+    // The flat form of the half list for compute_forces: both spheres of entry k as
+    // offsets 32 i (see compute_forces), in row order.
+    const std::size_t pairs = list_.pairs();
+    for (auto* v : {&pair_i_, &pair_j_}) {
+        if (v->capacity() < pairs) v->reserve(pairs + pairs / 8);  // not the doubling of resize
+        v->resize(pairs);
+    }
+    for (int i = 0; i < n_; ++i)
+        for (int k = list_.first()[i]; k < list_.first()[i + 1]; ++k) {
+            pair_i_[k] = static_cast<std::uint32_t>(i) * 32u;
+            pair_j_[k] = static_cast<std::uint32_t>(list_.partner()[k]) * 32u;
+        }
     x_ref_ = x_; y_ref_ = y_; z_ref_ = z_;
     bottom_z_ref_ = bottom_z_;
     top_z_ref_ = top_z_;
@@ -191,68 +233,166 @@ bool System::lists_stale(double max_displacement) const {
     return max_displacement + std::max(bottom, top) + 0.5 * dt * (speed_bound_ + plane_speed) >= skin;
 }
 
+namespace {
+
+// The force of one listed pair (on i; -g on j), branch-free: zero for a pair out of
+// reach (see contact_law.hpp). The scalar form of the 4-wide kernel below, for the
+// list's last pairs and for processors without AVX2.
+struct PairForce {
+    double gx, gy, gz, overlap;
+};
+inline PairForce pair_force(const LinearSpringDashpot& law, double dx, double dy, double dz, double dux, double duy,
+                            double duz) {
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    const double inv_r = 1.0 / std::sqrt(r2);
+    const double overlap = 1.0 - r2 * inv_r;
+    const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
+    const double vn = dux * nx + duy * ny + duz * nz;
+    const double fn = law.normal_force(overlap, vn);
+    return {fn * nx, fn * ny, fn * nz, overlap};
+}
+
+}  // namespace
+
 template <bool Gravity>
 void System::compute_forces() {
     const int n = n_;
-    double* __restrict fx = fx_.data();
-    double* __restrict fy = fy_.data();
-    double* __restrict fz = fz_.data();
-    const double* __restrict x = x_.data();
-    const double* __restrict y = y_.data();
-    const double* __restrict z = z_.data();
-    const double* __restrict vx = ux_.data();
-    const double* __restrict vy = uy_.data();
-    const double* __restrict vz = uz_.data();
+    const PairRecord* __restrict P = rec_.data();
+    ForceRecord* __restrict F = force_.data();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
-    for (int i = 0; i < n; ++i) {
-        fx[i] = 0.0;
-        fy[i] = 0.0;
-        fz[i] = weight;
-    }
+    for (int i = 0; i < n; ++i) F[i] = {0.0, 0.0, weight, 0.0};
     double max_overlap = 0.0;
     const double Lx = scene_.Lx, Ly = scene_.Ly;
     const LinearSpringDashpot law = pair_law_;
-    // Pairs of flowing spheres, in two passes over the half list. The first computes
-    // every listed pair's force, branch-free (zero for a pair out of reach: see
-    // contact_law.hpp), in a loop the compiler vectorises with gathers; the second
-    // adds each force to both spheres (Newton's third law), a cheap scalar pass.
+    // Pairs of flowing spheres, in two passes over the flat half list (entry k: spheres
+    // pair_i_[k], pair_j_[k], in row order): the first computes every listed pair's
+    // force, branch-free (zero for a pair out of reach: see contact_law.hpp); the second
+    // adds each to both spheres (Newton's third law) row by row, in list order, so the
+    // sums are a fixed function of the state and the list.
     const std::size_t pairs = list_.pairs();
-    pair_fx_.resize(pairs);
-    pair_fy_.resize(pairs);
-    pair_fz_.resize(pairs);
-    double* __restrict gx = pair_fx_.data();
-    double* __restrict gy = pair_fy_.data();
-    double* __restrict gz = pair_fz_.data();
-    const int* __restrict owner = list_.owner().data();
-    const int* __restrict partner = list_.partner().data();
     const std::int8_t* __restrict sx = list_.shift_x().data();
     const std::int8_t* __restrict sy = list_.shift_y().data();
-#pragma omp simd reduction(max : max_overlap)
-    for (std::size_t k = 0; k < pairs; ++k) {
-        const int i = owner[k], j = partner[k];
-        const double dx = x[i] - x[j] + sx[k] * Lx;
-        const double dy = y[i] - y[j] + sy[k] * Ly;
-        const double dz = z[i] - z[j];
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        const double inv_r = 1.0 / std::sqrt(r2);
-        const double overlap = 1.0 - r2 * inv_r;
-        const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-        const double vn = (vx[i] - vx[j]) * nx + (vy[i] - vy[j]) * ny + (vz[i] - vz[j]) * nz;
-        const double fn = law.normal_force(overlap, vn);
-        gx[k] = fn * nx;
-        gy[k] = fn * ny;
-        gz[k] = fn * nz;
-        max_overlap = std::max(max_overlap, overlap);
+    const std::uint32_t* __restrict pi = pair_i_.data();
+    const std::uint32_t* __restrict pj = pair_j_.data();
+    // A sphere's records from its offset o = 32 i: the pair record at 2 o, the force at o.
+    auto rec_at = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
+    auto force_at = [F](std::uint32_t o) { return reinterpret_cast<double*>(reinterpret_cast<char*>(F) + o); };
+    // The force of every listed pair, on its first sphere.
+    if (pair_force_.capacity() < pairs) pair_force_.reserve(pairs + pairs / 8);
+    pair_force_.resize(pairs);
+    ForceRecord* __restrict G = pair_force_.data();
+    std::size_t k = 0;
+#if defined(__AVX2__)
+    // Four pairs at a time in 256-bit registers: each pair's record differences
+    // (r_i - r_j and u_i - u_j, as x y z pad) are transposed into x, y and z vectors of
+    // the four pairs (the GROMACS / LAMMPS-INTEL way: contiguous loads and shuffles, no
+    // gathers), the law is evaluated once for the four, and the forces are transposed
+    // back into four x y z 0 records, added to both spheres in list order.
+    //
+    // Consecutive pairs mostly share their first sphere, so its force is a chain of
+    // read-modify-writes through memory (store-to-load forwarding latency). Two blocks
+    // from two halves of the list are processed per iteration, interleaved, so that
+    // two independent chains overlap. The order of the additions into each sphere is
+    // still a fixed function of the list.
+    {
+        const __m256d vLx = _mm256_set1_pd(Lx), vLy = _mm256_set1_pd(Ly);
+        const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+        const __m256d mhdt = _mm256_set1_pd(-0.5 * law.dt), vk = _mm256_set1_pd(law.k);
+        const __m256d vc = _mm256_set1_pd(law.c / law.dt);
+        __m256d vmax = zero;
+        // x y z of four records' differences d0..d3 (the pads are dropped).
+        auto transpose3 = [](__m256d d0, __m256d d1, __m256d d2, __m256d d3, __m256d& ox, __m256d& oy, __m256d& oz) {
+            const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
+            const __m256d t1 = _mm256_unpackhi_pd(d0, d1);  // y0 y1 w0 w1
+            const __m256d t2 = _mm256_unpacklo_pd(d2, d3);  // x2 x3 z2 z3
+            const __m256d t3 = _mm256_unpackhi_pd(d2, d3);  // y2 y3 w2 w3
+            ox = _mm256_permute2f128_pd(t0, t2, 0x20);
+            oy = _mm256_permute2f128_pd(t1, t3, 0x20);
+            oz = _mm256_permute2f128_pd(t0, t2, 0x31);
+        };
+        auto block = [&](std::size_t b) __attribute__((always_inline)) {
+            const std::uint32_t i0 = pi[b], i1 = pi[b + 1], i2 = pi[b + 2], i3 = pi[b + 3];
+            const std::uint32_t j0 = pj[b], j1 = pj[b + 1], j2 = pj[b + 2], j3 = pj[b + 3];
+            const double *ri0 = rec_at(i0), *ri1 = rec_at(i1), *ri2 = rec_at(i2), *ri3 = rec_at(i3);
+            const double *rj0 = rec_at(j0), *rj1 = rec_at(j1), *rj2 = rec_at(j2), *rj3 = rec_at(j3);
+            __m256d dx, dy, dz, ux, uy, uz;
+            transpose3(_mm256_sub_pd(_mm256_load_pd(ri0), _mm256_load_pd(rj0)),
+                       _mm256_sub_pd(_mm256_load_pd(ri1), _mm256_load_pd(rj1)),
+                       _mm256_sub_pd(_mm256_load_pd(ri2), _mm256_load_pd(rj2)),
+                       _mm256_sub_pd(_mm256_load_pd(ri3), _mm256_load_pd(rj3)), dx, dy, dz);
+            transpose3(_mm256_sub_pd(_mm256_load_pd(ri0 + 4), _mm256_load_pd(rj0 + 4)),
+                       _mm256_sub_pd(_mm256_load_pd(ri1 + 4), _mm256_load_pd(rj1 + 4)),
+                       _mm256_sub_pd(_mm256_load_pd(ri2 + 4), _mm256_load_pd(rj2 + 4)),
+                       _mm256_sub_pd(_mm256_load_pd(ri3 + 4), _mm256_load_pd(rj3 + 4)), ux, uy, uz);
+            // Periodic images: + (sx Lx, sy Ly), the shifts being -1, 0 or 1.
+            std::int32_t sxk, syk;
+            std::memcpy(&sxk, sx + b, 4);
+            std::memcpy(&syk, sy + b, 4);
+            dx = _mm256_add_pd(dx, _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(sxk))), vLx));
+            dy = _mm256_add_pd(dy, _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(syk))), vLy));
+            // The law, as LinearSpringDashpot::normal_force.
+            const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+            const __m256d inv_r = _mm256_div_pd(one, _mm256_sqrt_pd(r2));
+            const __m256d overlap = _mm256_sub_pd(one, _mm256_mul_pd(r2, inv_r));
+            const __m256d nx = _mm256_mul_pd(dx, inv_r), ny = _mm256_mul_pd(dy, inv_r), nz = _mm256_mul_pd(dz, inv_r);
+            const __m256d vn =
+                _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ux, nx), _mm256_mul_pd(uy, ny)), _mm256_mul_pd(uz, nz));
+            const __m256d h = _mm256_mul_pd(mhdt, vn);
+            const __m256d ahead = _mm256_add_pd(overlap, h), behind = _mm256_sub_pd(overlap, h);
+            const __m256d spring = _mm256_mul_pd(vk, _mm256_max_pd(overlap, zero));
+            const __m256d dashpot = _mm256_mul_pd(vc, _mm256_sub_pd(_mm256_max_pd(ahead, zero), _mm256_max_pd(behind, zero)));
+            const __m256d fn = _mm256_add_pd(spring, dashpot);
+            vmax = _mm256_max_pd(vmax, overlap);
+            const __m256d gx = _mm256_mul_pd(fn, nx), gy = _mm256_mul_pd(fn, ny), gz = _mm256_mul_pd(fn, nz);
+            // Back to one x y z 0 record per pair.
+            const __m256d a = _mm256_unpacklo_pd(gx, gy);    // x0 y0 x2 y2
+            const __m256d c = _mm256_unpacklo_pd(gz, zero);  // z0 0 z2 0
+            const __m256d bb = _mm256_unpackhi_pd(gx, gy);   // x1 y1 x3 y3
+            const __m256d d = _mm256_unpackhi_pd(gz, zero);  // z1 0 z3 0
+            const __m256d g0 = _mm256_permute2f128_pd(a, c, 0x20), g1 = _mm256_permute2f128_pd(bb, d, 0x20);
+            const __m256d g2 = _mm256_permute2f128_pd(a, c, 0x31), g3 = _mm256_permute2f128_pd(bb, d, 0x31);
+            _mm256_store_pd(&G[b].x, g0);
+            _mm256_store_pd(&G[b + 1].x, g1);
+            _mm256_store_pd(&G[b + 2].x, g2);
+            _mm256_store_pd(&G[b + 3].x, g3);
+        };
+        for (; k + 4 <= pairs; k += 4) block(k);
+        alignas(32) double m[4];
+        _mm256_store_pd(m, vmax);
+        max_overlap = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
     }
+#endif
+    for (; k < pairs; ++k) {
+        const double* ri = rec_at(pi[k]);
+        const double* rj = rec_at(pj[k]);
+        const PairForce g = pair_force(law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
+                                       ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
+        G[k] = {g.gx, g.gy, g.gz, 0.0};
+        max_overlap = std::max(max_overlap, g.overlap);
+    }
+    // Newton pass, row by row: the row's sum in a register, each partner's update one
+    // read-modify-write of its record. (Adding both ends in the pass above instead is
+    // slower: consecutive read-modify-writes of the same record serialise.)
     const int* __restrict first = list_.first().data();
     for (int i = 0; i < n; ++i) {
-        double fxi = 0.0, fyi = 0.0, fzi = 0.0;
-        for (int k = first[i]; k < first[i + 1]; ++k) {
-            const int j = partner[k];
-            fxi += gx[k]; fyi += gy[k]; fzi += gz[k];
-            fx[j] -= gx[k]; fy[j] -= gy[k]; fz[j] -= gz[k];
+#if defined(__AVX2__)
+        __m256d acc = _mm256_setzero_pd();
+        for (int q = first[i]; q < first[i + 1]; ++q) {
+            const __m256d g = _mm256_load_pd(&G[q].x);
+            double* fj = force_at(pj[q]);
+            acc = _mm256_add_pd(acc, g);
+            _mm256_store_pd(fj, _mm256_sub_pd(_mm256_load_pd(fj), g));
         }
-        fx[i] += fxi; fy[i] += fyi; fz[i] += fzi;
+        _mm256_store_pd(&F[i].x, _mm256_add_pd(_mm256_load_pd(&F[i].x), acc));
+#else
+        double ax = 0.0, ay = 0.0, az = 0.0;
+        for (int q = first[i]; q < first[i + 1]; ++q) {
+            double* fj = force_at(pj[q]);
+            ax += G[q].x; ay += G[q].y; az += G[q].z;
+            fj[0] -= G[q].x; fj[1] -= G[q].y; fj[2] -= G[q].z;
+        }
+        F[i].x += ax; F[i].y += ay; F[i].z += az;
+#endif
     }
 
     // Wall spheres: infinitely heavy for the contact, moving with their plane.
@@ -261,17 +401,17 @@ void System::compute_forces() {
         const double reach = 1.0 + 0.5 * scene_.dt * (speed_bound_ + std::hypot(wvx, wvz)), reach2 = reach * reach;
         const std::size_t m = w.particle.size();
         double sum_x = 0.0, sum_z = 0.0;
-        for (std::size_t k = 0; k < m; ++k) {
-            const int i = w.particle[k];
-            const double dx = x[i] - (w.x[k] + wx0), dy = y[i] - w.y[k], dz = z[i] - wz;
+        for (std::size_t q = 0; q < m; ++q) {
+            const int i = w.particle[q];
+            const double dx = P[i].x - (w.x[q] + wx0), dy = P[i].y - w.y[q], dz = P[i].z - wz;
             const double r2 = dx * dx + dy * dy + dz * dz;
             if (r2 >= reach2) continue;
             const double inv_r = 1.0 / std::sqrt(r2);
             const double overlap = 1.0 - r2 * inv_r;
             const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-            const double vn = (vx[i] - wvx) * nx + vy[i] * ny + (vz[i] - wvz) * nz;
+            const double vn = (P[i].ux - wvx) * nx + P[i].uy * ny + (P[i].uz - wvz) * nz;
             const double fn = wl.normal_force(overlap, vn);
-            fx[i] += fn * nx; fy[i] += fn * ny; fz[i] += fn * nz;
+            F[i].x += fn * nx; F[i].y += fn * ny; F[i].z += fn * nz;
             sum_x -= fn * nx; sum_z -= fn * nz;  // reaction on the plane
             max_overlap = std::max(max_overlap, overlap);
         }
@@ -282,6 +422,14 @@ void System::compute_forces() {
     walls(bottom_, 0.0, bottom_z_, 0.0, bottom_vz_, unused, Fz_bottom_);
     walls(top_, top_x_, top_z_, scene_.params.shear_speed, top_vz_predicted_, Fx_top_, Fz_top_);
     max_overlap_ = max_overlap;
+    double* __restrict fx = fx_.data();
+    double* __restrict fy = fy_.data();
+    double* __restrict fz = fz_.data();
+    for (int i = 0; i < n; ++i) {
+        fx[i] = F[i].x;
+        fy[i] = F[i].y;
+        fz[i] = F[i].z;
+    }
 }
 
 template <bool Gravity>
@@ -303,9 +451,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         const double* __restrict xr = x_ref_.data();
         const double* __restrict yr = y_ref_.data();
         const double* __restrict zr = z_ref_.data();
-        double* __restrict upx = ux_.data();
-        double* __restrict upy = uy_.data();
-        double* __restrict upz = uz_.data();
+        PairRecord* __restrict rec = rec_.data();
         double max_d2 = 0.0, max_u2 = 0.0;
 #pragma omp simd reduction(max : max_d2, max_u2)
         for (int i = 0; i < n_; ++i) {
@@ -313,15 +459,17 @@ void System::run(std::int64_t steps, StepSums& sums) {
             vy[i] += half_inv_m * fy[i];
             vz[i] += half_inv_m * fz[i];
             // Predicted full-step velocity v(t + dt) ~ v(t + dt/2) + dt/2 F(t)/m, for the dashpot.
-            upx[i] = vx[i] + half_inv_m * fx[i];
-            upy[i] = vy[i] + half_inv_m * fy[i];
-            upz[i] = vz[i] + half_inv_m * fz[i];
-            max_u2 = std::max(max_u2, upx[i] * upx[i] + upy[i] * upy[i] + upz[i] * upz[i]);
+            const double upx = vx[i] + half_inv_m * fx[i];
+            const double upy = vy[i] + half_inv_m * fy[i];
+            const double upz = vz[i] + half_inv_m * fz[i];
+            max_u2 = std::max(max_u2, upx * upx + upy * upy + upz * upz);
             x[i] += dt * vx[i];
             y[i] += dt * vy[i];
             z[i] += dt * vz[i];
             const double ex = x[i] - xr[i], ey = y[i] - yr[i], ez = z[i] - zr[i];
             max_d2 = std::max(max_d2, ex * ex + ey * ey + ez * ez);
+            rec[i].x = x[i]; rec[i].y = y[i]; rec[i].z = z[i];
+            rec[i].ux = upx; rec[i].uy = upy; rec[i].uz = upz;
         }
         if (!top_fixed_) {
             const double kick = half_inv_M * (Fz_top_ - scene_.load - plane_weight);
@@ -380,7 +528,7 @@ void System::restore(const SystemState& s) {
     if (static_cast<int>(s.x.size()) != n_) throw std::invalid_argument("checkpoint holds a different number of spheres");
     step_ = s.step;
     x_ = s.x; y_ = s.y; z_ = s.z; vx_ = s.vx; vy_ = s.vy; vz_ = s.vz; fx_ = s.fx; fy_ = s.fy; fz_ = s.fz;
-    ux_ = vx_; uy_ = vy_; uz_ = vz_;
+    reset_dashpot_velocities();
     update_speed_bound();
     top_z_ = s.top_z;
     top_vz_ = s.top_vz;
@@ -447,9 +595,11 @@ Health System::health() const {
 
 std::size_t System::bytes() const {
     std::size_t b = sizeof(*this);
-    for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &fx_, &fy_, &fz_, &x_ref_, &y_ref_, &z_ref_, &ux_, &uy_, &uz_, &scratch_,
+    for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &fx_, &fy_, &fz_, &x_ref_, &y_ref_, &z_ref_, &scratch_,
                           &bottom_.x, &bottom_.y, &top_.x, &top_.y})
         b += v->capacity() * sizeof(double);
+    b += rec_.capacity() * sizeof(PairRecord) + (force_.capacity() + pair_force_.capacity()) * sizeof(ForceRecord);
+    b += (pair_i_.capacity() + pair_j_.capacity()) * sizeof(std::uint32_t);
     b += (bottom_.particle.capacity() + top_.particle.capacity()) * sizeof(int);
     b += (list_.first().capacity() + list_.partner().capacity()) * sizeof(int);
     b += list_.shift_x().capacity() + list_.shift_y().capacity();

@@ -139,7 +139,28 @@ private:
 
     std::vector<double> x_, y_, z_, vx_, vy_, vz_, fx_, fy_, fz_;
     std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last build
-    std::vector<double> ux_, uy_, uz_;           // velocities the dashpots see (see compute_forces)
+
+    // What the pair loop reads of one sphere, in one 64-byte cache line: its position
+    // (a copy of x_, y_, z_, refreshed by the drift and by every list build) and the
+    // velocity its dashpots see (the predicted full-step velocity, see run()). A pair
+    // then touches two cache lines, with 256-bit loads, instead of six gathers from
+    // separate arrays. The pads are zero and never enter a result.
+    struct alignas(64) PairRecord {
+        double x, y, z, pad0;
+        double ux, uy, uz, pad1;
+    };
+    // A force being summed, one 256-bit slot per sphere, so that adding a pair's force
+    // to a sphere is one load, one add and one store. Unpacked into fx_, fy_, fz_ at the
+    // end of compute_forces.
+    struct alignas(32) ForceRecord {
+        double x, y, z, pad;
+    };
+    std::vector<PairRecord> rec_;
+    std::vector<ForceRecord> force_;
+    std::vector<std::uint32_t> pair_i_, pair_j_;  // the half list, flat (see build_lists)
+    std::vector<ForceRecord> pair_force_;          // per listed pair, scratch of compute_forces
+    void pack_positions();           // rec_ positions from x_, y_, z_
+    void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
 
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
@@ -151,7 +172,6 @@ private:
     WallPairs bottom_, top_;
     std::vector<WallSite> sites_;  // scratch
     std::vector<double> scratch_;
-    std::vector<double> pair_fx_, pair_fy_, pair_fz_;  // per listed pair, scratch of compute_forces
 };
 
 }  // namespace vibroshear
