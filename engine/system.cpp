@@ -287,16 +287,13 @@ void System::compute_forces() {
     // (r_i - r_j and u_i - u_j, as x y z pad) are transposed into x, y and z vectors of
     // the four pairs (the GROMACS / LAMMPS-INTEL way: contiguous loads and shuffles, no
     // gathers), the law is evaluated once for the four, and the forces are transposed
-    // back into four x y z 0 records, added to both spheres in list order.
+    // back into four x y z 0 records.
     //
-    // Consecutive pairs mostly share their first sphere, so its force is a chain of
-    // read-modify-writes through memory (store-to-load forwarding latency). Two blocks
-    // from two halves of the list are processed per iteration, interleaved, so that
-    // two independent chains overlap. The order of the additions into each sphere is
-    // still a fixed function of the list.
+    // The forces are stored per pair; the Newton pass below adds them to both spheres.
     {
         const __m256d vLx = _mm256_set1_pd(Lx), vLy = _mm256_set1_pd(Ly);
         const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+        [[maybe_unused]] const __m256d half = _mm256_set1_pd(0.5), three_halves = _mm256_set1_pd(1.5);
         const __m256d mhdt = _mm256_set1_pd(-0.5 * law.dt), vk = _mm256_set1_pd(law.k);
         const __m256d vc = _mm256_set1_pd(law.c / law.dt);
         __m256d vmax = zero;
@@ -332,7 +329,16 @@ void System::compute_forces() {
             dy = _mm256_add_pd(dy, _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(syk))), vLy));
             // The law, as LinearSpringDashpot::normal_force.
             const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+#if defined(__AVX512VL__)
+            // 1/sqrt(r2) from the 14-bit estimate and two Newton steps (to about an ulp):
+            // the divider (sqrt and div) was the bottleneck of this loop.
+            __m256d inv_r = _mm256_rsqrt14_pd(r2);
+            const __m256d half_r2 = _mm256_mul_pd(half, r2);
+            inv_r = _mm256_mul_pd(inv_r, _mm256_fnmadd_pd(half_r2, _mm256_mul_pd(inv_r, inv_r), three_halves));
+            inv_r = _mm256_mul_pd(inv_r, _mm256_fnmadd_pd(half_r2, _mm256_mul_pd(inv_r, inv_r), three_halves));
+#else
             const __m256d inv_r = _mm256_div_pd(one, _mm256_sqrt_pd(r2));
+#endif
             const __m256d overlap = _mm256_sub_pd(one, _mm256_mul_pd(r2, inv_r));
             const __m256d nx = _mm256_mul_pd(dx, inv_r), ny = _mm256_mul_pd(dy, inv_r), nz = _mm256_mul_pd(dz, inv_r);
             const __m256d vn =
