@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 
 namespace vibroshear {
 
@@ -14,7 +15,13 @@ constexpr std::uint64_t splitmix64(std::uint64_t& state) {
     return z ^ (z >> 31);
 }
 
-// xoshiro256** (Blackman & Vigna 2018).
+// The splitmix64 output for state x (state x advanced once): mixes an identity or a
+// seed into a well-spread 64-bit value. mix64(0) = 0xe220a8397b1dcdaf.
+constexpr std::uint64_t mix64(std::uint64_t x) { return splitmix64(x); }
+
+// xoshiro256** (Blackman & Vigna 2018), its state filled by splitmix64 from the seed.
+// Uniforms and integers are derived with integer arithmetic only, so they do not
+// depend on a standard library's distributions.
 class Random {
 public:
     explicit Random(std::uint64_t seed) {
@@ -34,6 +41,14 @@ public:
     // Uniform in [0, 1) with 53 random bits.
     double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
     double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+    // Uniform in [0, n), unbiased: the lowest (2^64 mod n) outputs are rejected. n > 0.
+    std::uint64_t uniform_index(std::uint64_t n) {
+        if (n == 0) throw std::invalid_argument("uniform_index: n is 0 (empty range)");
+        const std::uint64_t threshold = (0 - n) % n;
+        std::uint64_t r = next();
+        while (r < threshold) r = next();
+        return r % n;
+    }
 
 private:
     static constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

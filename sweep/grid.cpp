@@ -1,6 +1,8 @@
 // Grid expansion into jobs, their identities and their seeds.
 #include "sweep/grid.hpp"
 
+#include "engine/random.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
@@ -45,13 +47,6 @@ std::uint64_t fnv1a64(std::string_view text) {
     return h;
 }
 
-std::uint64_t splitmix64(std::uint64_t x) {
-    x += 0x9e3779b97f4a7c15ull;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-    return x ^ (x >> 31);
-}
-
 // Fixed key order; every SceneParams field except seed (which is derived from the
 // identity), every RunParams field, and the sweep seed. Changing this text changes
 // every job's identity, so a results file made by another version is not resumed.
@@ -85,7 +80,7 @@ std::uint64_t job_identity(const SceneParams& scene, const RunParams& run, std::
 }
 
 std::uint64_t job_seed(std::uint64_t sweep_seed, std::uint64_t job_id) {
-    return splitmix64(sweep_seed ^ splitmix64(job_id));
+    return mix64(sweep_seed ^ mix64(job_id));
 }
 
 std::string id_hex(std::uint64_t id) {

@@ -26,15 +26,11 @@ std::uint64_t job_identity(const SceneParams& scene, const RunParams& run, std::
 // The canonical text hashed by job_identity (also useful in error messages).
 std::string job_canonical_text(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed);
 
-// The per-job seed: splitmix64(sweep_seed ^ splitmix64(job_id)).
+// The per-job seed: mix64(sweep_seed ^ mix64(job_id)) (mix64: engine/random.hpp).
 std::uint64_t job_seed(std::uint64_t sweep_seed, std::uint64_t job_id);
 
 // 64-bit FNV-1a of a text (offset basis 14695981039346656037, prime 1099511628211).
 std::uint64_t fnv1a64(std::string_view text);
-
-// The splitmix64 output function (Steele, Lea, Flood 2014): the golden-ratio
-// increment followed by the finalizer; splitmix64(0) = 0xe220a8397b1dcdaf.
-std::uint64_t splitmix64(std::uint64_t x);
 
 // Hex form of an id, 16 digits, as used in file names and the results file.
 std::string id_hex(std::uint64_t id);

@@ -71,50 +71,11 @@ double quantile_sorted(const std::vector<double>& sorted, double q) {
 // ---------------------------------------------------------------------------------
 // random numbers
 
-std::uint64_t splitmix64(std::uint64_t& state) {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-}
-
 std::uint64_t derive_seed(std::uint64_t base, std::uint64_t stream) {
     std::uint64_t s = base;
     const std::uint64_t mixed = splitmix64(s);
     s = mixed ^ (stream * 0xd1b54a32d192ed03ULL);
     return splitmix64(s);
-}
-
-Xoshiro256StarStar::Xoshiro256StarStar(std::uint64_t seed) {
-    std::uint64_t sm = seed;
-    for (auto& w : s_) w = splitmix64(sm);
-}
-
-std::uint64_t Xoshiro256StarStar::next() {
-    auto rotl = [](std::uint64_t v, int k) { return (v << k) | (v >> (64 - k)); };
-    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return result;
-}
-
-double Xoshiro256StarStar::uniform() {
-    // The top 53 bits as a multiple of 2^-53: exact in a double, the same everywhere.
-    return static_cast<double>(next() >> 11) * 0x1.0p-53;
-}
-
-std::uint64_t Xoshiro256StarStar::uniform_index(std::uint64_t n) {
-    if (n == 0) throw std::invalid_argument("uniform_index: n is 0 (empty range)");
-    // Reject the lowest (2^64 mod n) outputs so that every residue is equally likely.
-    const std::uint64_t threshold = (0 - n) % n;
-    std::uint64_t r = next();
-    while (r < threshold) r = next();
-    return r % n;
 }
 
 // ---------------------------------------------------------------------------------

@@ -8,6 +8,8 @@
 #include <span>
 #include <vector>
 
+#include "engine/random.hpp"
+
 namespace vibroshear {
 
 struct BootstrapOptions {
@@ -73,25 +75,11 @@ std::vector<std::int64_t> histogram(std::span<const double> x, double lo, double
 
 // --- deterministic random numbers (bitwise the same on every machine) ---
 
-// splitmix64 (Steele, Lea & Flood 2014): advances `state` and returns the next output.
-std::uint64_t splitmix64(std::uint64_t& state);
-
 // An independent seed for stream `stream` of a job seeded with `base`
 // (e.g. one stream for the bootstrap of mu, one for H).
 std::uint64_t derive_seed(std::uint64_t base, std::uint64_t stream);
 
-// xoshiro256** (Blackman & Vigna 2018), its state filled by splitmix64 from the seed.
-// Uniforms and integers are derived here with integer arithmetic only, so they do not
-// depend on a standard library's distributions.
-class Xoshiro256StarStar {
-public:
-    explicit Xoshiro256StarStar(std::uint64_t seed);
-    std::uint64_t next();
-    double uniform();                            // in [0, 1), 53 random bits
-    std::uint64_t uniform_index(std::uint64_t n);  // in [0, n), unbiased (rejection); n > 0
-
-private:
-    std::uint64_t s_[4];
-};
+// The generator of the bootstraps: the project's one (engine/random.hpp).
+using Xoshiro256StarStar = Random;
 
 }  // namespace vibroshear

@@ -26,6 +26,9 @@ vibroshear_test(test_engine
 vibroshear_test(test_stats
   SOURCES test_statistics.cpp test_analysis.cpp test_summary.cpp
   LIBS vibroshear_stats)
+# The statistics tests pin exact bootstrap values: their synthetic series must not
+# depend on whether the compiler fuses multiply-adds (as the library itself).
+target_compile_options(test_stats PRIVATE -ffp-contract=off)
 vibroshear_test(test_config
   SOURCES test_config.cpp test_grid.cpp
   LIBS vibroshear_config)

@@ -10,6 +10,7 @@
 
 #include "sweep/config.hpp"
 #include "sweep/grid.hpp"
+#include "engine/random.hpp"
 
 using vibroshear::JobSpec;
 using vibroshear::RunParams;
@@ -171,10 +172,10 @@ TEST_CASE("grid: identities differ when any parameter changes") {
     CHECK(ids.size() == 1 + scene_changes.size() + run_changes.size() + 1);  // all different from each other too
 }
 
-TEST_CASE("grid: per-job seeds are splitmix64 of the sweep seed and the identity, and distinct") {
-    CHECK(vibroshear::splitmix64(0) == 0xe220a8397b1dcdafull);
+TEST_CASE("grid: per-job seeds are mix64 (splitmix64) of the sweep seed and the identity, and distinct") {
+    CHECK(vibroshear::mix64(0) == 0xe220a8397b1dcdafull);
     CHECK(vibroshear::job_seed(1, 0x7d1025fb333c7cf2ull) == 0x78b2aacc6be2d780ull);
-    CHECK(vibroshear::job_seed(1, 5) == vibroshear::splitmix64(1 ^ vibroshear::splitmix64(5)));
+    CHECK(vibroshear::job_seed(1, 5) == vibroshear::mix64(1 ^ vibroshear::mix64(5)));
     SweepConfig c = grid({1, 3, 10, 30, 100}, {0, 0.01, 0.1, 1, 10}, {0.1, 0.5, 1, 2});
     const auto jobs = vibroshear::expand_grid(c);
     REQUIRE(jobs.size() == 5 * (4 * 4 + 1));
