@@ -13,22 +13,13 @@
 
 #include "sweep/statistics.hpp"
 
+#include "near.hpp"
+
 using namespace vibroshear;
+using vibroshear::testing::near;
 
 namespace {
 
-// A relative check, |value - expected| <= tolerance |expected|, shown with its numbers.
-// (doctest::Approx adds an absolute slack of epsilon, far too loose for small numbers.)
-struct Near {
-    double expected, tolerance;
-};
-Near near(double expected, double tolerance) { return {expected, tolerance}; }
-[[maybe_unused]] bool operator==(double value, const Near& n) {
-    return std::abs(value - n.expected) <= n.tolerance * std::abs(n.expected);
-}
-[[maybe_unused]] std::ostream& operator<<(std::ostream& os, const Near& n) {
-    return os << n.expected << " (+- " << n.tolerance * 100 << " %)";
-}
 
 // Standard normal deviates by Box-Muller from the project's own generator.
 class Gaussian {

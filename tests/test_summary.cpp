@@ -13,22 +13,13 @@
 
 #include "sweep/summary.hpp"
 
+#include "near.hpp"
+
 using namespace vibroshear;
+using vibroshear::testing::near;
 
 namespace {
 
-// A relative check, |value - expected| <= tolerance |expected|, shown with its numbers.
-// (doctest::Approx adds an absolute slack of epsilon, far too loose for small numbers.)
-struct Near {
-    double expected, tolerance;
-};
-Near near(double expected, double tolerance) { return {expected, tolerance}; }
-[[maybe_unused]] bool operator==(double value, const Near& n) {
-    return std::abs(value - n.expected) <= n.tolerance * std::abs(n.expected);
-}
-[[maybe_unused]] std::ostream& operator<<(std::ostream& os, const Near& n) {
-    return os << n.expected << " (+- " << n.tolerance * 100 << " %)";
-}
 
 // AR(1) noise of unit innovations, uniforms turned into normals by Box-Muller.
 std::vector<double> noise(double phi, std::size_t n, std::uint64_t seed) {
