@@ -362,6 +362,74 @@ void System::compute_forces() {
             _mm256_store_pd(&G[b + 2].x, g2);
             _mm256_store_pd(&G[b + 3].x, g3);
         };
+#if defined(__AVX512F__) && defined(__AVX512DQ__)
+        // Eight pairs at a time in 512-bit registers, the same arithmetic lane by lane
+        // (so the results are those of the 4-wide kernel): one 64-byte difference record
+        // per pair, transposed with in-lane unpacks and 128-bit lane shuffles.
+        {
+            const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly);
+            const __m512d zone = _mm512_set1_pd(1.0), zzero = _mm512_setzero_pd();
+            const __m512d zhalf = _mm512_set1_pd(0.5), zthree_halves = _mm512_set1_pd(1.5);
+            const __m512d zmhdt = _mm512_set1_pd(-0.5 * law.dt), zk = _mm512_set1_pd(law.k);
+            const __m512d zc = _mm512_set1_pd(law.c / law.dt);
+            __m512d zmax = zzero;
+            for (; k + 8 <= pairs; k += 8) {
+                __m512d D[8];
+                for (int q = 0; q < 8; ++q)
+                    D[q] = _mm512_sub_pd(_mm512_load_pd(rec_at(pi[k + q])), _mm512_load_pd(rec_at(pj[k + q])));
+                // a: x x z z ux ux uz uz of two pairs; b: y y 0 0 uy uy 0 0.
+                const __m512d a0 = _mm512_unpacklo_pd(D[0], D[1]), b0 = _mm512_unpackhi_pd(D[0], D[1]);
+                const __m512d a1 = _mm512_unpacklo_pd(D[2], D[3]), b1 = _mm512_unpackhi_pd(D[2], D[3]);
+                const __m512d a2 = _mm512_unpacklo_pd(D[4], D[5]), b2 = _mm512_unpackhi_pd(D[4], D[5]);
+                const __m512d a3 = _mm512_unpacklo_pd(D[6], D[7]), b3 = _mm512_unpackhi_pd(D[6], D[7]);
+                constexpr int L02 = 0 | (2 << 2) | (0 << 4) | (2 << 6), L13 = 1 | (3 << 2) | (1 << 4) | (3 << 6);
+                constexpr int L01 = 0 | (1 << 2) | (0 << 4) | (1 << 6), L23 = 2 | (3 << 2) | (2 << 4) | (3 << 6);
+                const __m512d p01 = _mm512_shuffle_f64x2(a0, a1, L01), p23 = _mm512_shuffle_f64x2(a2, a3, L01);
+                const __m512d v01 = _mm512_shuffle_f64x2(a0, a1, L23), v23 = _mm512_shuffle_f64x2(a2, a3, L23);
+                const __m512d y01 = _mm512_shuffle_f64x2(b0, b1, L02), y23 = _mm512_shuffle_f64x2(b2, b3, L02);
+                __m512d dx = _mm512_shuffle_f64x2(p01, p23, L02);
+                const __m512d dz = _mm512_shuffle_f64x2(p01, p23, L13);
+                const __m512d ux = _mm512_shuffle_f64x2(v01, v23, L02);
+                const __m512d uz = _mm512_shuffle_f64x2(v01, v23, L13);
+                __m512d dy = _mm512_shuffle_f64x2(y01, y23, L02);
+                const __m512d uy = _mm512_shuffle_f64x2(y01, y23, L13);
+                // Periodic images (s L is exact, so the fused form rounds as s L + d).
+                const __m128i s8x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k));
+                const __m128i s8y = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k));
+                dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(s8x)), zLx, dx);
+                dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(s8y)), zLy, dy);
+                const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+#if defined(__AVX512VL__)
+                __m512d inv_r = _mm512_rsqrt14_pd(r2);
+                const __m512d half_r2 = _mm512_mul_pd(zhalf, r2);
+                inv_r = _mm512_mul_pd(inv_r, _mm512_fnmadd_pd(half_r2, _mm512_mul_pd(inv_r, inv_r), zthree_halves));
+                inv_r = _mm512_mul_pd(inv_r, _mm512_fnmadd_pd(half_r2, _mm512_mul_pd(inv_r, inv_r), zthree_halves));
+#else
+                const __m512d inv_r = _mm512_div_pd(zone, _mm512_sqrt_pd(r2));
+#endif
+                const __m512d overlap = _mm512_sub_pd(zone, _mm512_mul_pd(r2, inv_r));
+                const __m512d nx = _mm512_mul_pd(dx, inv_r), ny = _mm512_mul_pd(dy, inv_r), nz = _mm512_mul_pd(dz, inv_r);
+                const __m512d vn = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ux, nx), _mm512_mul_pd(uy, ny)), _mm512_mul_pd(uz, nz));
+                const __m512d h = _mm512_mul_pd(zmhdt, vn);
+                const __m512d ahead = _mm512_add_pd(overlap, h), behind = _mm512_sub_pd(overlap, h);
+                const __m512d spring = _mm512_mul_pd(zk, _mm512_max_pd(overlap, zzero));
+                const __m512d dashpot = _mm512_mul_pd(zc, _mm512_sub_pd(_mm512_max_pd(ahead, zzero), _mm512_max_pd(behind, zzero)));
+                const __m512d fn = _mm512_add_pd(spring, dashpot);
+                zmax = _mm512_max_pd(zmax, overlap);
+                const __m512d gx = _mm512_mul_pd(fn, nx), gy = _mm512_mul_pd(fn, ny), gz = _mm512_mul_pd(fn, nz);
+                // Back to x y z 0 records, two per register.
+                const __m512d pe = _mm512_unpacklo_pd(gx, gy), po = _mm512_unpackhi_pd(gx, gy);    // x y of even / odd pairs
+                const __m512d re = _mm512_unpacklo_pd(gz, zzero), ro = _mm512_unpackhi_pd(gz, zzero);  // z 0
+                const __m512d lo_e = _mm512_shuffle_f64x2(pe, re, L01), lo_o = _mm512_shuffle_f64x2(po, ro, L01);
+                const __m512d hi_e = _mm512_shuffle_f64x2(pe, re, L23), hi_o = _mm512_shuffle_f64x2(po, ro, L23);
+                _mm512_storeu_pd(&G[k].x, _mm512_shuffle_f64x2(lo_e, lo_o, L02));
+                _mm512_storeu_pd(&G[k + 2].x, _mm512_shuffle_f64x2(lo_e, lo_o, L13));
+                _mm512_storeu_pd(&G[k + 4].x, _mm512_shuffle_f64x2(hi_e, hi_o, L02));
+                _mm512_storeu_pd(&G[k + 6].x, _mm512_shuffle_f64x2(hi_e, hi_o, L13));
+            }
+            vmax = _mm256_max_pd(vmax, _mm256_max_pd(_mm512_castpd512_pd256(zmax), _mm512_extractf64x4_pd(zmax, 1)));
+        }
+#endif
         for (; k + 4 <= pairs; k += 4) block(k);
         alignas(32) double m[4];
         _mm256_store_pd(m, vmax);
