@@ -254,7 +254,7 @@ inline PairForce pair_force(const LinearSpringDashpot& law, double dx, double dy
 
 }  // namespace
 
-template <bool Gravity>
+template <bool Gravity, bool Unpack>
 void System::compute_forces() {
     const int n = n_;
     const PairRecord* __restrict P = rec_.data();
@@ -496,6 +496,7 @@ void System::compute_forces() {
     walls(bottom_, 0.0, bottom_z_, 0.0, bottom_vz_, unused, Fz_bottom_);
     walls(top_, top_x_, top_z_, scene_.params.shear_speed, top_vz_predicted_, Fx_top_, Fz_top_);
     max_overlap_ = max_overlap;
+    if constexpr (!Unpack) return;
     double* __restrict fx = fx_.data();
     double* __restrict fy = fy_.data();
     double* __restrict fz = fz_.data();
@@ -555,19 +556,23 @@ void System::run(std::int64_t steps, StepSums& sums) {
         update_planes();
         speed_bound_ = std::sqrt(max_u2);
         if (lists_stale(std::sqrt(max_d2))) rebuild_neighbours();
-        compute_forces<Gravity>();
+        compute_forces<Gravity, false>();
         {
+            // The final kick, unpacking the summed forces into fx_, fy_, fz_ on the way.
             double* __restrict vx2 = vx_.data();
             double* __restrict vy2 = vy_.data();
             double* __restrict vz2 = vz_.data();
-            const double* __restrict fx2 = fx_.data();
-            const double* __restrict fy2 = fy_.data();
-            const double* __restrict fz2 = fz_.data();
+            double* __restrict fx2 = fx_.data();
+            double* __restrict fy2 = fy_.data();
+            double* __restrict fz2 = fz_.data();
+            const ForceRecord* __restrict F = force_.data();
 #pragma omp simd
             for (int i = 0; i < n_; ++i) {
-                vx2[i] += half_inv_m * fx2[i];
-                vy2[i] += half_inv_m * fy2[i];
-                vz2[i] += half_inv_m * fz2[i];
+                const double gx = F[i].x, gy = F[i].y, gz = F[i].z;
+                fx2[i] = gx; fy2[i] = gy; fz2[i] = gz;
+                vx2[i] += half_inv_m * gx;
+                vy2[i] += half_inv_m * gy;
+                vz2[i] += half_inv_m * gz;
             }
         }
         if (!top_fixed_) top_vz_ += half_inv_M * (Fz_top_ - scene_.load - plane_weight);

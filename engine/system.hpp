@@ -120,7 +120,8 @@ public:
 private:
     template <bool Gravity>
     void run(std::int64_t steps, StepSums& sums);
-    template <bool Gravity>
+    // Unpack: also copy the summed forces into fx_, fy_, fz_ (run() does so in its final kick).
+    template <bool Gravity, bool Unpack = true>
     void compute_forces();
     void update_planes();
     bool lists_stale(double max_displacement) const;
