@@ -29,16 +29,17 @@ elseif(VIBROSHEAR_NATIVE)
   target_compile_options(vibroshear_arch INTERFACE -march=native)
 endif()
 
-# Version and git commit, baked into every results file.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE VIBROSHEAR_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-execute_process(COMMAND git status --porcelain --untracked-files=no WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE VIBROSHEAR_GIT_DIRTY OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT VIBROSHEAR_GIT_COMMIT)
-  set(VIBROSHEAR_GIT_COMMIT "unknown")
-elseif(VIBROSHEAR_GIT_DIRTY)
-  set(VIBROSHEAR_GIT_COMMIT "${VIBROSHEAR_GIT_COMMIT}-dirty")
-endif()
+# Version and git commit, baked into every results file: a header regenerated at every
+# build (cmake/git_version.cmake), so a rebuild after a commit records the new commit.
+set(VIBROSHEAR_VERSION_HEADER ${PROJECT_BINARY_DIR}/generated/vibroshear_version.hpp)
+add_custom_target(vibroshear_version ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${VIBROSHEAR_VERSION_HEADER}
+          -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/git_version.cmake
+  BYPRODUCTS ${VIBROSHEAR_VERSION_HEADER}
+  COMMENT "Recording the git commit")
+add_library(vibroshear_version_info INTERFACE)
+target_include_directories(vibroshear_version_info INTERFACE ${PROJECT_BINARY_DIR}/generated)
+add_dependencies(vibroshear_version_info vibroshear_version)
 
 add_subdirectory(engine)
 add_subdirectory(sweep)

@@ -18,8 +18,8 @@ add_library(vibroshear_results STATIC h5.cpp results_file.cpp job_record.cpp exp
 target_include_directories(vibroshear_results PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_results PUBLIC vibroshear_config vibroshear_stats hdf5::hdf5 hdf5::hdf5_hl
                       PRIVATE vibroshear_warnings)
-target_compile_definitions(vibroshear_results PRIVATE
-  VIBROSHEAR_VERSION="${PROJECT_VERSION}" VIBROSHEAR_GIT_COMMIT="${VIBROSHEAR_GIT_COMMIT}")
+target_link_libraries(vibroshear_results PRIVATE vibroshear_version_info)
+add_dependencies(vibroshear_results vibroshear_version)
 
 # Running jobs: one job with checkpoints, the journal, the OpenMP scheduler, progress.
 add_library(vibroshear_sweep STATIC job_runner.cpp checkpoint.cpp journal.cpp sweep.cpp progress.cpp snapshot.cpp bench.cpp)
@@ -29,6 +29,6 @@ target_link_libraries(vibroshear_sweep PUBLIC vibroshear_results vibroshear_engi
 
 add_executable(vibroshear main.cpp)
 target_link_libraries(vibroshear PRIVATE vibroshear_sweep CLI11::CLI11 vibroshear_warnings)
-target_compile_definitions(vibroshear PRIVATE
-  VIBROSHEAR_VERSION="${PROJECT_VERSION}" VIBROSHEAR_GIT_COMMIT="${VIBROSHEAR_GIT_COMMIT}")
+target_link_libraries(vibroshear PRIVATE vibroshear_version_info)
+add_dependencies(vibroshear vibroshear_version)
 set_target_properties(vibroshear PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

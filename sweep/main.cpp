@@ -15,12 +15,7 @@
 #include "sweep/grid.hpp"
 #include "sweep/sweep.hpp"
 
-#ifndef VIBROSHEAR_VERSION
-#define VIBROSHEAR_VERSION "unknown"
-#endif
-#ifndef VIBROSHEAR_GIT_COMMIT
-#define VIBROSHEAR_GIT_COMMIT "unknown"
-#endif
+#include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
 
 namespace {
 

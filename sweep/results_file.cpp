@@ -12,12 +12,7 @@
 #include "sweep/grid.hpp"
 #include "sweep/h5.hpp"
 
-#ifndef VIBROSHEAR_VERSION
-#error "VIBROSHEAR_VERSION must be defined by the build"
-#endif
-#ifndef VIBROSHEAR_GIT_COMMIT
-#error "VIBROSHEAR_GIT_COMMIT must be defined by the build"
-#endif
+#include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
 
 namespace vibroshear {
 
