@@ -64,6 +64,7 @@ public:
 private:
     void loop() {
         auto last = std::chrono::steady_clock::now();
+        double rebuild_seconds = 0.0;
         bool dirty = false;
         for (;;) {
             std::unique_lock lock(mutex_);
@@ -75,10 +76,15 @@ private:
             try {
                 for (const JobOutcome& o : batch) journal_.record(o);
                 dirty = dirty || !batch.empty();
+                // While jobs run, rebuild the results file at most every `interval_`
+                // seconds, and never spend more than a tenth of the time on it (a large
+                // sweep's bootstraps take a while), so the workers keep their cores.
                 const auto now = std::chrono::steady_clock::now();
-                if (ending || (dirty && std::chrono::duration<double>(now - last).count() >= interval_)) {
+                const double since = std::chrono::duration<double>(now - last).count();
+                if (ending || (dirty && since >= std::max(interval_, 10.0 * rebuild_seconds))) {
                     journal_.rebuild_results(config_, jobs_);
-                    last = now;
+                    last = std::chrono::steady_clock::now();
+                    rebuild_seconds = std::chrono::duration<double>(last - now).count();
                     dirty = false;
                 }
             } catch (...) {
