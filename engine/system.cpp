@@ -178,23 +178,12 @@ void System::rebuild_neighbours() {
 void System::build_lists() {
     list_.build(x_, y_, z_);
     pack_positions();
-    // The flat form of the half list for compute_forces: both spheres of entry k as
-    // offsets 32 i (see compute_forces), in row order.
-    const std::size_t pairs = list_.pairs();
-    for (auto* v : {&pair_i_, &pair_j_}) {
-        if (v->capacity() < pairs) v->reserve(pairs + pairs / 8);  // not the doubling of resize
-        v->resize(pairs);
-    }
-    for (int i = 0; i < n_; ++i)
-        for (int k = list_.first()[i]; k < list_.first()[i + 1]; ++k) {
-            pair_i_[k] = static_cast<std::uint32_t>(i) * 32u;
-            pair_j_[k] = static_cast<std::uint32_t>(list_.partner()[k]) * 32u;
-        }
     x_ref_ = x_; y_ref_ = y_; z_ref_ = z_;
     bottom_z_ref_ = bottom_z_;
     top_z_ref_ = top_z_;
     top_x_ref_ = top_x_;
     ++rebuilds_;
+    build_contacts();
 
     const double rc = scene_.cutoff, rc2 = rc * rc;
     for (WallPairs* w : {&bottom_, &top_}) {
@@ -217,6 +206,74 @@ void System::build_lists() {
             }
         }
     }
+}
+
+// The contact list: a second level below the Verlet list. Of the half list's entries
+// (pairs closer than d + skin at the list's build) only about 60 % are within reach of a
+// force at any step (the contact list keeps about 70 % in the dense state); the force and Newton passes run over the contact list instead, the
+// entries closer than d + contact_margin when it was built, kept in the half list's order
+// with their rows, so the per-sphere sums add the same nonzero terms in the same order.
+//
+// Exactness: a listed pair interacts only while it overlaps or is within the dashpot's
+// half-step reach, r < d + dt speed_bound (|v_n| <= 2 speed_bound; contact_law.hpp); a
+// left-out pair then yields a force of exactly zero. A pair left out was at least
+// d + margin apart at the build (margin: contact_margin, or 2 dt speed_bound if larger,
+// see contact_built_margin_), so it cannot be within reach while
+// 2 max_displacement + dt speed_bound < margin, max_displacement being the
+// largest displacement of a sphere since the build (run() tracks it against cx_ref_ ..;
+// the build keeps a relative 1e-12 more, against rounding). run() rebuilds the contact
+// list as soon as that bound fails, and every Verlet build rebuilds it. It is a pure
+// function of the positions and the half list at its build, and save() / restore()
+// rebuild both, so resumed runs continue bit for bit.
+void System::build_contacts() {
+    const double Lx = scene_.Lx, Ly = scene_.Ly;
+    // The margin of this build: contact_margin, or more when the dashpot's reach alone
+    // would exceed it (fast spheres), so that the list is valid at least at this step.
+    contact_built_margin_ = std::max(contact_margin, 2.0 * scene_.dt * speed_bound_);
+    const double reach = 1.0 + contact_built_margin_, reach2 = reach * reach * (1.0 + 1e-12);
+    // Sized for the whole half list (each entry written at most where it stands), filled
+    // branch-free: every entry is written, the count advances only for those kept.
+    const std::size_t pairs = list_.pairs();
+    if (contact_i_.size() < pairs) {
+        for (auto* v : {&contact_i_, &contact_j_}) {
+            if (v->capacity() < pairs) v->reserve(pairs + pairs / 8);  // not the doubling of resize
+            v->resize(pairs);
+        }
+        for (auto* v : {&contact_sx_, &contact_sy_}) {
+            if (v->capacity() < pairs) v->reserve(pairs + pairs / 8);
+            v->resize(pairs);
+        }
+    }
+    contact_first_.resize(n_ + 1);
+    const int* __restrict first = list_.first().data();
+    const int* __restrict partner = list_.partner().data();
+    const std::int8_t* __restrict sx = list_.shift_x().data();
+    const std::int8_t* __restrict sy = list_.shift_y().data();
+    // The positions from the pair records (equal to x_, y_, z_; one cache line per sphere).
+    const PairRecord* __restrict P = rec_.data();
+    std::uint32_t* __restrict ci = contact_i_.data();
+    std::uint32_t* __restrict cj = contact_j_.data();
+    std::int8_t* __restrict csx = contact_sx_.data();
+    std::int8_t* __restrict csy = contact_sy_.data();
+    int* __restrict cfirst = contact_first_.data();
+    std::size_t c = 0;
+    for (int i = 0; i < n_; ++i) {
+        cfirst[i] = static_cast<int>(c);
+        const double xi = P[i].x, yi = P[i].y, zi = P[i].z;
+        const std::uint32_t oi = static_cast<std::uint32_t>(i) * 32u;
+        for (int k = first[i]; k < first[i + 1]; ++k) {
+            const int j = partner[k];
+            const double dx = xi - P[j].x + sx[k] * Lx, dy = yi - P[j].y + sy[k] * Ly, dz = zi - P[j].z;
+            ci[c] = oi;
+            cj[c] = static_cast<std::uint32_t>(j) * 32u;
+            csx[c] = sx[k];
+            csy[c] = sy[k];
+            c += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
+        }
+    }
+    cfirst[n_] = static_cast<int>(c);
+    contacts_ = c;
+    cx_ref_ = x_; cy_ref_ = y_; cz_ref_ = z_;
 }
 
 // Conservative. A pair at least d + skin apart at the build can only interact (overlap,
@@ -264,16 +321,17 @@ void System::compute_forces() {
     double max_overlap = 0.0;
     const double Lx = scene_.Lx, Ly = scene_.Ly;
     const LinearSpringDashpot law = pair_law_;
-    // Pairs of flowing spheres, in two passes over the flat half list (entry k: spheres
-    // pair_i_[k], pair_j_[k], in row order): the first computes every listed pair's
-    // force, branch-free (zero for a pair out of reach: see contact_law.hpp); the second
-    // adds each to both spheres (Newton's third law) row by row, in list order, so the
-    // sums are a fixed function of the state and the list.
-    const std::size_t pairs = list_.pairs();
-    const std::int8_t* __restrict sx = list_.shift_x().data();
-    const std::int8_t* __restrict sy = list_.shift_y().data();
-    const std::uint32_t* __restrict pi = pair_i_.data();
-    const std::uint32_t* __restrict pj = pair_j_.data();
+    // Pairs of flowing spheres, in two passes over the flat contact list (entry k:
+    // spheres contact_i_[k], contact_j_[k], in row order; the half list's entries that
+    // can be in reach, see build_contacts): the first computes every entry's force,
+    // branch-free (zero for a pair out of reach: see contact_law.hpp); the second adds
+    // each to both spheres (Newton's third law) row by row, in list order, so the sums
+    // are a fixed function of the state and the list.
+    const std::size_t pairs = contacts_;
+    const std::int8_t* __restrict sx = contact_sx_.data();
+    const std::int8_t* __restrict sy = contact_sy_.data();
+    const std::uint32_t* __restrict pi = contact_i_.data();
+    const std::uint32_t* __restrict pj = contact_j_.data();
     // A sphere's records from its offset o = 32 i: the pair record at 2 o, the force at o.
     auto rec_at = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
     auto force_at = [F](std::uint32_t o) { return reinterpret_cast<double*>(reinterpret_cast<char*>(F) + o); };
@@ -447,7 +505,7 @@ void System::compute_forces() {
     // Newton pass, row by row: the row's sum in a register, each partner's update one
     // read-modify-write of its record. (Adding both ends in the pass above instead is
     // slower: consecutive read-modify-writes of the same record serialise.)
-    const int* __restrict first = list_.first().data();
+    const int* __restrict first = contact_first_.data();
     for (int i = 0; i < n; ++i) {
 #if defined(__AVX2__)
         __m256d acc = _mm256_setzero_pd();
@@ -526,9 +584,12 @@ void System::run(std::int64_t steps, StepSums& sums) {
         const double* __restrict xr = x_ref_.data();
         const double* __restrict yr = y_ref_.data();
         const double* __restrict zr = z_ref_.data();
+        const double* __restrict cxr = cx_ref_.data();
+        const double* __restrict cyr = cy_ref_.data();
+        const double* __restrict czr = cz_ref_.data();
         PairRecord* __restrict rec = rec_.data();
-        double max_d2 = 0.0, max_u2 = 0.0;
-#pragma omp simd reduction(max : max_d2, max_u2)
+        double max_d2 = 0.0, max_c2 = 0.0, max_u2 = 0.0;
+#pragma omp simd reduction(max : max_d2, max_c2, max_u2)
         for (int i = 0; i < n_; ++i) {
             vx[i] += half_inv_m * fx[i];
             vy[i] += half_inv_m * fy[i];
@@ -543,6 +604,8 @@ void System::run(std::int64_t steps, StepSums& sums) {
             z[i] += dt * vz[i];
             const double ex = x[i] - xr[i], ey = y[i] - yr[i], ez = z[i] - zr[i];
             max_d2 = std::max(max_d2, ex * ex + ey * ey + ez * ez);
+            const double cx = x[i] - cxr[i], cy = y[i] - cyr[i], cz = z[i] - czr[i];
+            max_c2 = std::max(max_c2, cx * cx + cy * cy + cz * cz);
             rec[i].x = x[i]; rec[i].y = y[i]; rec[i].z = z[i];
             rec[i].ux = upx; rec[i].uy = upy; rec[i].uz = upz;
         }
@@ -555,7 +618,8 @@ void System::run(std::int64_t steps, StepSums& sums) {
         ++step_;
         update_planes();
         speed_bound_ = std::sqrt(max_u2);
-        if (lists_stale(std::sqrt(max_d2))) rebuild_neighbours();
+        if (lists_stale(std::sqrt(max_d2))) rebuild_neighbours();  // and the contact list
+        else if (2.0 * std::sqrt(max_c2) + dt * speed_bound_ >= contact_built_margin_) build_contacts();
         compute_forces<Gravity, false>();
         {
             // The final kick, unpacking the summed forces into fx_, fy_, fz_ on the way.
@@ -678,7 +742,9 @@ std::size_t System::bytes() const {
                           &bottom_.x, &bottom_.y, &top_.x, &top_.y})
         b += v->capacity() * sizeof(double);
     b += rec_.capacity() * sizeof(PairRecord) + (force_.capacity() + pair_force_.capacity()) * sizeof(ForceRecord);
-    b += (pair_i_.capacity() + pair_j_.capacity()) * sizeof(std::uint32_t);
+    b += (contact_i_.capacity() + contact_j_.capacity()) * sizeof(std::uint32_t);
+    b += contact_sx_.capacity() + contact_sy_.capacity() + contact_first_.capacity() * sizeof(int);
+    b += (cx_ref_.capacity() + cy_ref_.capacity() + cz_ref_.capacity()) * sizeof(double);
     b += (bottom_.particle.capacity() + top_.particle.capacity()) * sizeof(int);
     b += (list_.first().capacity() + list_.partner().capacity()) * sizeof(int);
     b += list_.shift_x().capacity() + list_.shift_y().capacity();

@@ -128,6 +128,7 @@ private:
     void place_at_random();
     void update_speed_bound();
     void build_lists();  // from the current (wrapped, sorted) positions
+    void build_contacts();  // the contact list from the Verlet list and the current positions
     void permute(const std::vector<int>& order);
 
     Scene scene_;
@@ -158,9 +159,21 @@ private:
     };
     std::vector<PairRecord> rec_;
     std::vector<ForceRecord> force_;
-    std::vector<std::uint32_t> pair_i_, pair_j_;  // the half list, flat (see build_lists)
-    std::vector<ForceRecord> pair_force_;          // per listed pair, scratch of compute_forces
+    std::vector<ForceRecord> pair_force_;          // per contact-list pair, scratch of compute_forces
     void pack_positions();           // rec_ positions from x_, y_, z_
+
+    // The contact list: the entries of the half list closer than 1 + contact_margin at
+    // its build, in the half list's order (rows preserved), in the flat form the force
+    // and Newton passes read. See build_contacts for why it is exact.
+    // In d. Measured on the dense state (bench): 0.0125-0.02 about equal, 0.015 best;
+    // smaller rebuilds too often, larger keeps too many pairs.
+    static constexpr double contact_margin = 0.015;
+    std::vector<std::uint32_t> contact_i_, contact_j_;    // sphere offsets 32 i, 32 j
+    std::vector<std::int8_t> contact_sx_, contact_sy_;    // periodic shifts
+    std::vector<int> contact_first_;                      // row i: contact_first_[i] .. [i + 1] - 1
+    double contact_built_margin_ = 0;                     // the margin of the last build (see build_contacts)
+    std::size_t contacts_ = 0;                            // entries in use (the arrays hold the half list's size)
+    std::vector<double> cx_ref_, cy_ref_, cz_ref_;        // positions at the contact list's build
     void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
 
     double bottom_z_ = 0, bottom_vz_ = 0;
