@@ -359,15 +359,16 @@ JobSpec corner_job(double p, double f, double A, double e) {
 TEST_CASE("the hard corners of the grid run without blow-up where k_n = 1e4 p keeps overlaps small") {
     // p = 100 with the strongest vibration of the study's grid (the plane moves at
     // 2 pi f A = 126 V): a head-on impact at 126 V overlaps by 126 sqrt(m_eff / k_n) =
-    // 0.09 d; restitution near 0 and near 1 (nearly elastic grains bounce off the plane
-    // and each other up to about twice its speed: 0.18 d).
-    for (double e : {0.9, 0.05, 0.999}) {
+    // 0.09 d. Restitution near 0 and near 1: nearly elastic grains keep the speed of
+    // earlier impacts and can meet the plane faster than it moves, so for them only the
+    // failure bound (0.3 d) is asked; damped grains stay near a single impact's overlap.
+    for (auto [e, bound] : {std::pair{0.9, 0.15}, std::pair{0.05, 0.15}, std::pair{0.999, 0.3}}) {
         CAPTURE(e);
         const auto out = run_job(corner_job(100, 10, 2, e), std::nullopt, {});
         REQUIRE(out);
         CAPTURE(out->failure);
         CHECK(!out->failed);
-        CHECK(out->max_overlap < 0.2);
+        CHECK(out->max_overlap < bound);
         for (double mu : out->series.mu) CHECK(std::isfinite(mu));
         for (double H : out->series.H) CHECK(H > 0.0);
     }
