@@ -249,8 +249,9 @@ def render(snap, out, dpi=300, elev=16.0, azim=-62.0):
     handles = [Line2D([], [], ls="none", marker="o", ms=8, mfc=SPECIES_COLOUR[s],
                       mec="0.25", mew=0.5, label="%s (%d)" % (SPECIES_LABEL[s], counts[s]))
                for s in ("top", "grain", "bottom") if counts[s]]
-    fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False,
-               bbox_to_anchor=(0.5, 0.01), handletextpad=0.3, columnspacing=1.2)
+    # In the empty upper left of the figure, clear of the 3D axes' tick labels.
+    fig.legend(handles=handles, loc="upper left", ncol=1, frameon=False,
+               bbox_to_anchor=(0.0, 0.93), handletextpad=0.3)
     fig.subplots_adjust(left=0.0, right=0.97, bottom=0.08, top=1.0)
     fig.savefig(out, dpi=dpi, bbox_inches="tight", pad_inches=0.05)
     plt.close(fig)
