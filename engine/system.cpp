@@ -30,13 +30,7 @@ System::System(const Scene& scene)
       pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt}, n_(scene.params.particles) {
     top_z_ = scene_.initial_height;
     place_at_random();
-    update_planes();
-    reset_dashpot_velocities();
-    top_vz_predicted_ = top_vz_;
-    update_speed_bound();
-    rebuild_neighbours();
-    if (scene_.params.gravity > 0) compute_forces<true>();
-    else compute_forces<false>();
+    start();
 }
 
 System::System(const Scene& scene, ParticleState initial, double top_z, bool top_fixed)
@@ -55,6 +49,11 @@ System::System(const Scene& scene, ParticleState initial, double top_z, bool top
     fy_.assign(n_, 0.0);
     fz_.assign(n_, 0.0);
     top_z_ = top_z;
+    start();
+}
+
+// What both constructors do once the spheres are placed: planes at t = 0, lists, F(0).
+void System::start() {
     update_planes();
     reset_dashpot_velocities();
     top_vz_predicted_ = top_vz_;

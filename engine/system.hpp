@@ -126,6 +126,7 @@ private:
     void update_planes();
     bool lists_stale(double max_displacement) const;
     void place_at_random();
+    void start();
     void update_speed_bound();
     void build_lists();  // from the current (wrapped, sorted) positions
     void build_contacts();  // the contact list from the Verlet list and the current positions
