@@ -92,7 +92,7 @@ void Journal::save_checkpoint(const JobCheckpoint& c) {
     write_checkpoint(folder_ / "checkpoints" / id_hex(c.job_id), c);
 }
 
-void Journal::rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs) const {
+SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs) const {
     const auto done = finished();
     std::vector<JobOutcome> outcomes;
     for (const JobSpec& j : jobs) {
@@ -107,6 +107,7 @@ void Journal::rebuild_results(const SweepConfig& config, const std::vector<JobSp
         if (fd >= 0) { ::fsync(fd); ::close(fd); }
     }
     fs::rename(tmp, results_);
+    return summary;
 }
 
 }  // namespace vibroshear

@@ -18,6 +18,7 @@
 #include "sweep/checkpoint.hpp"
 #include "sweep/config.hpp"
 #include "sweep/job.hpp"
+#include "sweep/summary.hpp"
 
 namespace vibroshear {
 
@@ -45,7 +46,8 @@ public:
 
     // Rebuilds the results file from the records of `jobs` that are finished (in the
     // order of `jobs`): written to a temporary name, then renamed over the old file.
-    void rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs) const;
+    // Returns the summary written.
+    SweepSummary rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs) const;
 
 private:
     std::filesystem::path results_, folder_;

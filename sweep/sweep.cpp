@@ -49,7 +49,7 @@ public:
         wake_.notify_one();
     }
     // Writes what is queued, rebuilds the results file, and ends the thread. Rethrows
-    // the first I/O error the writer met.
+    // the first I/O error the writer met. summary() is then that of the final file.
     void finish() {
         {
             std::lock_guard lock(mutex_);
@@ -60,6 +60,8 @@ public:
         thread_.join();
         if (error_) std::rethrow_exception(error_);
     }
+
+    const SweepSummary& summary() const { return summary_; }
 
 private:
     void loop() {
@@ -82,7 +84,7 @@ private:
                 const auto now = std::chrono::steady_clock::now();
                 const double since = std::chrono::duration<double>(now - last).count();
                 if (ending || (dirty && since >= std::max(interval_, 10.0 * rebuild_seconds))) {
-                    journal_.rebuild_results(config_, jobs_);
+                    summary_ = journal_.rebuild_results(config_, jobs_);
                     last = std::chrono::steady_clock::now();
                     rebuild_seconds = std::chrono::duration<double>(last - now).count();
                     dirty = false;
@@ -103,6 +105,7 @@ private:
     std::deque<JobOutcome> queue_;
     bool done_ = false;
     std::exception_ptr error_;
+    SweepSummary summary_;
     std::thread thread_;
 };
 
@@ -150,6 +153,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     report.already_done = static_cast<int>(jobs.size() - pending.size());
 
     const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    SweepSummary final_summary;
     {
         Writer writer(journal, config, jobs, options.rebuild_interval);
         Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress);
@@ -200,27 +204,19 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
         report.ran = ran;
         report.interrupted = stop_requested.load();
         writer.finish();
+        final_summary = writer.summary();
     }
 
-    const auto all = journal.finished();
-    for (const JobSpec& j : jobs) {
-        auto it = all.find(j.id);
-        if (it == all.end()) continue;
-        if (it->second.failed) {
-            ++report.failed;
-            report.failures.push_back(describe(j) + ": " + it->second.failure);
-        }
-    }
-    // Drift is decided by the analysis: read it back from the summary of the records.
-    std::vector<JobOutcome> outcomes;
-    for (const JobSpec& j : jobs)
-        if (auto it = all.find(j.id); it != all.end()) outcomes.push_back(it->second);
-    const SweepSummary summary = summarise(config, outcomes);
-    for (const JobSummary& s : summary.jobs)
+    // The counts come from the summary the final results file was written from.
+    const SweepSummary& summary = final_summary;
+    for (const JobSummary& s : summary.jobs) {
+        if (s.status == JobStatus::failed) report.failures.push_back(describe(s.spec) + ": " + s.status_reason);
         if (s.status == JobStatus::drifting) ++report.drifting;
+    }
+    report.failed = summary.failed;
     report.phase_compared = summary.phase_compared;
     report.phase_agree = summary.phase_agree;
-    if (static_cast<int>(outcomes.size()) < report.jobs && !report.interrupted) report.interrupted = true;
+    if (static_cast<int>(summary.jobs.size()) < report.jobs && !report.interrupted) report.interrupted = true;
     return report;
 }
 
