@@ -89,6 +89,8 @@ public:
     double Fz_top() const { return Fz_top_; }
     double Fz_bottom() const { return Fz_bottom_; }
     std::int64_t rebuilds() const { return rebuilds_; }
+    std::int64_t contact_builds() const { return contact_builds_; }  // contact-list builds (with and between rebuilds)
+    std::size_t contacts() const { return contacts_; }  // entries of the contact list now
 
     std::span<const double> x() const { return x_; }
     std::span<const double> y() const { return y_; }
@@ -120,8 +122,15 @@ public:
 private:
     template <bool Gravity>
     void run(std::int64_t steps, StepSums& sums);
-    // Unpack: also copy the summed forces into fx_, fy_, fz_ (run() does so in its final kick).
-    template <bool Gravity, bool Unpack = true>
+    struct Drift {
+        double max_c2, max_u2;
+    };
+    template <int Kicks>
+    Drift kick_drift();
+    void kick();
+    // The forces of the current state, summed into force_ (unpack_state() copies them
+    // into fx_, fy_, fz_).
+    template <bool Gravity>
     void compute_forces();
     void update_planes();
     bool lists_stale(double max_displacement) const;
@@ -139,29 +148,36 @@ private:
     bool top_fixed_ = false;
     std::int64_t step_ = 0;
     std::int64_t rebuilds_ = 0;
+    std::int64_t contact_builds_ = 0;
 
+    // Two forms of the spheres' state. Outside run() the arrays x_ ... fz_ hold it (the
+    // public view, the lists' builds, checkpoints, health). Inside run() the per-sphere
+    // records below hold it, and the arrays are refreshed from them before every list
+    // build and when run() returns: a step then touches about 200 bytes per sphere (the
+    // records and the contact list), which keeps one system inside a core's L2 cache.
     std::vector<double> x_, y_, z_, vx_, vy_, vz_, fx_, fy_, fz_;
-    std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last build
+    std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last Verlet build
 
-    // What the pair loop reads of one sphere, in one 64-byte cache line: its position
-    // (a copy of x_, y_, z_, refreshed by the drift and by every list build) and the
-    // velocity its dashpots see (the predicted full-step velocity, see run()). A pair
-    // then touches two cache lines, with 256-bit loads, instead of six gathers from
-    // separate arrays. The pads are zero and never enter a result.
+    // Four doubles x y z 0 in one 32-byte slot (a 256-bit register): with the pad lane
+    // zero, a sphere's vector is one load and one store, and the pad never enters a result.
+    using Vec4 = double __attribute__((vector_size(32)));
+    // What the pair loop reads of one sphere, in one 64-byte cache line: its position and
+    // the velocity its dashpots see (the predicted full-step velocity, see run()). A pair
+    // then touches two cache lines instead of six gathers from separate arrays.
     struct alignas(64) PairRecord {
-        double x, y, z, pad0;
-        double ux, uy, uz, pad1;
+        Vec4 r, u;
     };
-    // A force being summed, one 256-bit slot per sphere, so that adding a pair's force
-    // to a sphere is one load, one add and one store. Unpacked into fx_, fy_, fz_ at the
-    // end of compute_forces.
-    struct alignas(32) ForceRecord {
-        double x, y, z, pad;
-    };
+    // Flowing spheres first, then the vibrating plane's wall spheres, then the shearing
+    // plane's (n_ + 2 lattice_.size() records; see place_walls).
     std::vector<PairRecord> rec_;
-    std::vector<ForceRecord> force_;
-    std::vector<ForceRecord> pair_force_;          // per contact-list pair, scratch of compute_forces
-    void pack_positions();           // rec_ positions from x_, y_, z_
+    std::vector<Vec4> vel_;    // velocities
+    std::vector<Vec4> force_;  // forces being summed (one load-add-store per pair end), as rec_
+    std::vector<double> wall_x_, wall_y_;  // wall sphere w of a plane at (wall_x_[w] + its x, wall_y_[w])
+    void place_walls();   // the wall spheres' records at the current step
+    std::vector<Vec4> cref_;   // positions at the contact list's build
+    void pack_state();    // records from x_ ... fz_ (the dashpot velocities live only in rec_)
+    void unpack_state();  // x_ ... fz_ from the records
+    void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
 
     // The contact list: the entries of the half list closer than 1 + contact_margin at
     // its build, in the half list's order (rows preserved), in the flat form the force
@@ -172,10 +188,21 @@ private:
     std::vector<std::uint32_t> contact_i_, contact_j_;    // sphere offsets 32 i, 32 j
     std::vector<std::int8_t> contact_sx_, contact_sy_;    // periodic shifts
     std::vector<int> contact_first_;                      // row i: contact_first_[i] .. [i + 1] - 1
+    std::vector<std::uint8_t> contact_wall_;              // bit k % 8 of byte k / 8: entry k is a wall sphere
+    // Each sphere's wall entries from the last Verlet build (record offsets and shifts),
+    // copied into its row by every contact-list build.
+    std::vector<int> wall_first_;
+    std::vector<std::uint32_t> wall_j_;
+    std::vector<std::int8_t> wall_sx_, wall_sy_;
     double contact_built_margin_ = 0;                     // the margin of the last build (see build_contacts)
+    double contact_offset_ = 0;                           // largest distance of cref_ from x_ref_ (see run())
     std::size_t contacts_ = 0;                            // entries in use (the arrays hold the half list's size)
-    std::vector<double> cx_ref_, cy_ref_, cz_ref_;        // positions at the contact list's build
-    void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
+
+    // The pair forces between the force pass and the Newton pass, in a ring of slots
+    // reused every force_chunk pairs, so that they stay in L1 (see compute_forces).
+    static constexpr std::size_t force_chunk = 256;
+    std::vector<Vec4> ring_;
+    std::size_t ring_mask_ = 0;
 
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;

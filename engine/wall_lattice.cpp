@@ -8,7 +8,7 @@ WallLattice::WallLattice(int nx, int ny)
     : nx_(nx), ny_(ny), Lx_(nx), Ly_(ny * std::sqrt(3.0) / 2.0), row_(std::sqrt(3.0) / 2.0) {}
 
 WallSite WallLattice::site(int i, int j, double x0) const {
-    return {i + 0.5 * (j % 2) + x0, (j + 0.5) * row_};
+    return {i + 0.5 * (j % 2) + x0, (j + 0.5) * row_, j * nx_ + i};
 }
 
 void WallLattice::sites_within(double x, double y, double x0, double reach, std::vector<WallSite>& out) const {
@@ -27,7 +27,7 @@ void WallLattice::sites_within(double x, double y, double x0, double reach, std:
         for (int ii = i_lo; ii <= i_hi; ++ii) {
             const double wx = ii + offset;
             const double dx = x - wx;
-            if (dx * dx + dy * dy < reach2) out.push_back({wx, wy});
+            if (dx * dx + dy * dy < reach2) out.push_back({wx, wy, j * nx_ + ((ii % nx_) + nx_) % nx_});
         }
     }
 }

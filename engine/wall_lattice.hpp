@@ -11,6 +11,7 @@ namespace vibroshear {
 
 struct WallSite {
     double x, y;  // position in the plane, with the periodic image already applied
+    int index;    // which wall sphere: j nx + i
 };
 
 class WallLattice {

@@ -37,7 +37,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
     const std::int64_t steps = steps_of(options.measure / std::max(1, options.repeats));
     double best = std::numeric_limits<double>::infinity();
     StepSums sums;
-    const std::int64_t rebuilds_before = system.rebuilds();
+    const std::int64_t rebuilds_before = system.rebuilds(), contact_builds_before = system.contact_builds();
     for (int r = 0; r < std::max(1, options.repeats); ++r) {
         const auto start = std::chrono::steady_clock::now();
         system.advance(steps, sums);
@@ -58,8 +58,14 @@ nlohmann::json run_bench(const BenchOptions& options) {
         {"H", sums.H / static_cast<double>(sums.steps)},
         {"mu", -sums.Fx_top / static_cast<double>(sums.steps) / scene.load},
         {"listed_pairs_per_particle", pairs / n},
+        {"contact_pairs_per_particle", static_cast<double>(system.contacts()) / n},
+        {"wall_pairs_per_particle",
+         static_cast<double>(system.bottom_pairs().particle.size() + system.top_pairs().particle.size()) / n},
         {"steps_per_rebuild",
          static_cast<double>(sums.steps) / static_cast<double>(std::max<std::int64_t>(1, system.rebuilds() - rebuilds_before))},
+        {"steps_per_contact_build",
+         static_cast<double>(sums.steps) /
+             static_cast<double>(std::max<std::int64_t>(1, system.contact_builds() - contact_builds_before))},
         {"system_bytes", system.bytes()},
         {"threads", 1},
     };

@@ -20,7 +20,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/config_tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/tools_tests.cmake)
 
 vibroshear_test(test_engine
-  SOURCES engine/test_contact.cpp engine/test_neighbours.cpp engine/test_conservation.cpp
+  SOURCES engine/test_contact.cpp engine/test_neighbours.cpp engine/test_forces.cpp engine/test_conservation.cpp
           engine/test_planes.cpp engine/test_scene.cpp
   LIBS vibroshear_engine)
 vibroshear_test(test_stats
