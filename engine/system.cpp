@@ -377,6 +377,38 @@ inline PairForce pair_force(const LinearSpringDashpot& law, double dx, double dy
     return {fn * nx, fn * ny, fn * nz, overlap};
 }
 
+// 1/sqrt(x) to within an ulp (measured: 1.4e-16 relative over x in [0.25, 4]) from the
+// 14-bit estimate y and one correction of fourth order in e = 1 - x y^2 (|e| < 2^-13):
+//   1/sqrt(x) = y (1 - e)^(-1/2) = y (1 + e/2 + 3e^2/8 + 5e^3/16 + 35e^4/128 + ...).
+// The divider (sqrt and div) was the bottleneck of the force pass; two Newton steps
+// were slower (a longer chain) and less accurate (2.7e-16).
+template <class V, class Ops>
+inline V refine_rsqrt(V x, V y, Ops o) {
+    const V e = o.fnmadd(o.mul(x, y), y, o.set1(1.0));
+    V p = o.fmadd(e, o.set1(35.0 / 128.0), o.set1(5.0 / 16.0));
+    p = o.fmadd(e, p, o.set1(3.0 / 8.0));
+    p = o.fmadd(e, p, o.set1(0.5));
+    return o.fmadd(y, o.mul(e, p), y);
+}
+#if defined(__AVX512VL__)
+struct Ops256 {
+    __m256d set1(double a) const { return _mm256_set1_pd(a); }
+    __m256d mul(__m256d a, __m256d b) const { return _mm256_mul_pd(a, b); }
+    __m256d fmadd(__m256d a, __m256d b, __m256d c) const { return _mm256_fmadd_pd(a, b, c); }
+    __m256d fnmadd(__m256d a, __m256d b, __m256d c) const { return _mm256_fnmadd_pd(a, b, c); }
+};
+inline __m256d refined_rsqrt(__m256d x) { return refine_rsqrt(x, _mm256_rsqrt14_pd(x), Ops256{}); }
+#endif
+#if defined(__AVX512F__)
+struct Ops512 {
+    __m512d set1(double a) const { return _mm512_set1_pd(a); }
+    __m512d mul(__m512d a, __m512d b) const { return _mm512_mul_pd(a, b); }
+    __m512d fmadd(__m512d a, __m512d b, __m512d c) const { return _mm512_fmadd_pd(a, b, c); }
+    __m512d fnmadd(__m512d a, __m512d b, __m512d c) const { return _mm512_fnmadd_pd(a, b, c); }
+};
+inline __m512d refined_rsqrt(__m512d x) { return refine_rsqrt(x, _mm512_rsqrt14_pd(x), Ops512{}); }
+#endif
+
 }  // namespace
 
 template <bool Gravity>
@@ -417,7 +449,6 @@ void System::compute_forces() {
 #if defined(__AVX2__)
     const __m256d vLx = _mm256_set1_pd(Lx), vLy = _mm256_set1_pd(Ly);
     const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
-    [[maybe_unused]] const __m256d half = _mm256_set1_pd(0.5), three_halves = _mm256_set1_pd(1.5);
     const __m256d mhdt = _mm256_set1_pd(-0.5 * law.dt), vk = _mm256_set1_pd(law.k);
     const __m256d vc = _mm256_set1_pd(law.c / law.dt), vc_wall = _mm256_set1_pd(wall_law.c / wall_law.dt);
     const __m256i lane_bits = _mm256_setr_epi64x(1, 2, 4, 8);
@@ -458,12 +489,7 @@ void System::compute_forces() {
         // The law, as LinearSpringDashpot::normal_force.
         const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
 #if defined(__AVX512VL__)
-        // 1/sqrt(r2) from the 14-bit estimate and two Newton steps (to about an ulp):
-        // the divider (sqrt and div) was the bottleneck of this loop.
-        __m256d inv_r = _mm256_rsqrt14_pd(r2);
-        const __m256d half_r2 = _mm256_mul_pd(half, r2);
-        inv_r = _mm256_mul_pd(inv_r, _mm256_fnmadd_pd(half_r2, _mm256_mul_pd(inv_r, inv_r), three_halves));
-        inv_r = _mm256_mul_pd(inv_r, _mm256_fnmadd_pd(half_r2, _mm256_mul_pd(inv_r, inv_r), three_halves));
+        const __m256d inv_r = refined_rsqrt(r2);
 #else
         const __m256d inv_r = _mm256_div_pd(one, _mm256_sqrt_pd(r2));
 #endif
@@ -497,7 +523,6 @@ void System::compute_forces() {
     // pair, transposed with in-lane unpacks and 128-bit lane shuffles.
     const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly);
     const __m512d zone = _mm512_set1_pd(1.0), zzero = _mm512_setzero_pd();
-    [[maybe_unused]] const __m512d zhalf = _mm512_set1_pd(0.5), zthree_halves = _mm512_set1_pd(1.5);
     const __m512d zmhdt = _mm512_set1_pd(-0.5 * law.dt), zk = _mm512_set1_pd(law.k);
     const __m512d zc = _mm512_set1_pd(law.c / law.dt), zc_wall = _mm512_set1_pd(wall_law.c / wall_law.dt);
     __m512d zmax = zzero;
@@ -527,10 +552,7 @@ void System::compute_forces() {
         dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(s8y)), zLy, dy);
         const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
 #if defined(__AVX512VL__)
-        __m512d inv_r = _mm512_rsqrt14_pd(r2);
-        const __m512d half_r2 = _mm512_mul_pd(zhalf, r2);
-        inv_r = _mm512_mul_pd(inv_r, _mm512_fnmadd_pd(half_r2, _mm512_mul_pd(inv_r, inv_r), zthree_halves));
-        inv_r = _mm512_mul_pd(inv_r, _mm512_fnmadd_pd(half_r2, _mm512_mul_pd(inv_r, inv_r), zthree_halves));
+        const __m512d inv_r = refined_rsqrt(r2);
 #else
         const __m512d inv_r = _mm512_div_pd(zone, _mm512_sqrt_pd(r2));
 #endif
