@@ -285,7 +285,6 @@ void System::build_contacts() {
             v->resize(pairs);
         }
     }
-    contact_first_.resize(n_ + 1);
     const int* __restrict first = list_.first().data();
     const int* __restrict partner = list_.partner().data();
     const std::int8_t* __restrict sx = list_.shift_x().data();
@@ -296,13 +295,11 @@ void System::build_contacts() {
     std::uint32_t* __restrict cj = contact_j_.data();
     std::int8_t* __restrict csx = contact_sx_.data();
     std::int8_t* __restrict csy = contact_sy_.data();
-    int* __restrict cfirst = contact_first_.data();
     contact_wall_.assign(pairs / 8 + 1, 0);
     std::uint8_t* __restrict cwall = contact_wall_.data();
     const int* __restrict wfirst = wall_first_.data();
-    std::size_t c = 0, longest_row = 0;
+    std::size_t c = 0;
     for (int i = 0; i < n_; ++i) {
-        cfirst[i] = static_cast<int>(c);
         const double xi = P[i].r[0], yi = P[i].r[1], zi = P[i].r[2];
         const std::uint32_t oi = static_cast<std::uint32_t>(i) * 32u;
         for (int k = first[i]; k < first[i + 1]; ++k) {
@@ -322,9 +319,7 @@ void System::build_contacts() {
             csy[c] = wall_sy_[k];
             cwall[c >> 3] = static_cast<std::uint8_t>(cwall[c >> 3] | (1u << (c & 7)));
         }
-        longest_row = std::max(longest_row, c - static_cast<std::size_t>(cfirst[i]));
     }
-    cfirst[n_] = static_cast<int>(c);
     contacts_ = c;
     ++contact_builds_;
     // The reference of run()'s displacement check, and how far it lies from the Verlet
@@ -337,11 +332,6 @@ void System::build_contacts() {
         offset2 = std::max(offset2, ex * ex + ey * ey + ez * ez);
     }
     contact_offset_ = std::sqrt(offset2) * (1.0 + 1e-12);
-    // The force ring holds a chunk of pairs and the row still waiting for its end.
-    std::size_t ring = 16;
-    while (ring < force_chunk + longest_row + 8) ring *= 2;
-    ring_.resize(ring);
-    ring_mask_ = ring - 1;
 }
 
 // Conservative. A pair at least d + skin apart at the build can only interact (overlap,
@@ -427,22 +417,25 @@ void System::compute_forces() {
     // contact list's wall bits (a wall sphere is infinitely heavy: m_eff = m, not m/2).
     const LinearSpringDashpot law = pair_law_, wall_law = wall_law_;
     const std::uint8_t* __restrict wall_bits = contact_wall_.data();
-    // Pairs of flowing spheres, over the flat contact list (entry k: spheres
-    // contact_i_[k], contact_j_[k], in row order; the half list's entries that can be in
-    // reach, see build_contacts), in chunks of force_chunk entries and two passes per
-    // chunk: the force pass computes every entry's force, branch-free (zero for a pair
-    // out of reach: see contact_law.hpp), into the ring; the Newton pass then adds each
-    // finished row's forces to both spheres (Newton's third law), in list order, so the
-    // sums are a fixed function of the state and the list. A row cut by a chunk's end
-    // waits in the ring for the next chunk.
+    // Every entry of the flat contact list (entry k: sphere contact_i_[k] against sphere
+    // or wall sphere contact_j_[k]; the entries that can be in reach, see
+    // build_contacts), in chunks of force_chunk entries and two passes per chunk. The
+    // force pass computes each entry's force, branch-free (exactly zero for a pair out
+    // of reach: see contact_law.hpp), and keeps the nonzero ones, in list order, in the
+    // chunk's buffers (in the dense state about 70 % of the entries are near misses
+    // whose force is zero); the Newton pass then adds those to both ends (Newton's third
+    // law), in the same order, so the sums are a fixed function of the state and the list.
     const std::size_t pairs = contacts_;
     const std::int8_t* __restrict sx = contact_sx_.data();
     const std::int8_t* __restrict sy = contact_sy_.data();
     const std::uint32_t* __restrict pi = contact_i_.data();
     const std::uint32_t* __restrict pj = contact_j_.data();
-    const int* __restrict first = contact_first_.data();
-    Vec4* __restrict G = ring_.data();
-    const std::size_t mask = ring_mask_;
+    double* __restrict Gx = kept_.gx.data();
+    double* __restrict Gy = kept_.gy.data();
+    double* __restrict Gz = kept_.gz.data();
+    std::uint32_t* __restrict Gi = kept_.i.data();
+    std::uint32_t* __restrict Gj = kept_.j.data();
+    std::size_t kept = 0;  // entries in the buffers
     // A sphere's records from its offset o = 32 i: the pair record at 2 o, the force at o.
     auto rec_at = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
     auto force_at = [F](std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(F) + o); };
@@ -457,7 +450,7 @@ void System::compute_forces() {
     // (r_i - r_j and u_i - u_j, as x y z pad) are transposed into x, y and z vectors of
     // the four pairs (the GROMACS / LAMMPS-INTEL way: contiguous loads and shuffles, no
     // gathers), the law is evaluated once for the four, and the forces are transposed
-    // back into four x y z 0 slots of the ring.
+    // stored with the pairs' ends for the Newton pass.
     auto transpose3 = [](__m256d d0, __m256d d1, __m256d d2, __m256d d3, __m256d& ox, __m256d& oy, __m256d& oz) {
         const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
         const __m256d t1 = _mm256_unpackhi_pd(d0, d1);  // y0 y1 w0 w1
@@ -506,18 +499,15 @@ void System::compute_forces() {
         const __m256d fn = _mm256_add_pd(spring, dashpot);
         vmax = _mm256_max_pd(vmax, overlap);
         const __m256d gx = _mm256_mul_pd(fn, nx), gy = _mm256_mul_pd(fn, ny), gz = _mm256_mul_pd(fn, nz);
-        // Back to one x y z 0 slot per pair.
-        const __m256d a = _mm256_unpacklo_pd(gx, gy);    // x0 y0 x2 y2
-        const __m256d c = _mm256_unpacklo_pd(gz, zero);  // z0 0 z2 0
-        const __m256d bb = _mm256_unpackhi_pd(gx, gy);   // x1 y1 x3 y3
-        const __m256d d = _mm256_unpackhi_pd(gz, zero);  // z1 0 z3 0
-        double* g = reinterpret_cast<double*>(G + (b & mask));  // b % 4 == 0: four consecutive slots
-        _mm256_storeu_pd(g, _mm256_permute2f128_pd(a, c, 0x20));
-        _mm256_storeu_pd(g + 4, _mm256_permute2f128_pd(bb, d, 0x20));
-        _mm256_storeu_pd(g + 8, _mm256_permute2f128_pd(a, c, 0x31));
-        _mm256_storeu_pd(g + 12, _mm256_permute2f128_pd(bb, d, 0x31));
+        // All four into the buffers (without AVX-512 there is no compress).
+        _mm256_storeu_pd(Gx + kept, gx);
+        _mm256_storeu_pd(Gy + kept, gy);
+        _mm256_storeu_pd(Gz + kept, gz);
+        std::memcpy(Gi + kept, pi + b, 4 * sizeof(std::uint32_t));
+        std::memcpy(Gj + kept, pj + b, 4 * sizeof(std::uint32_t));
+        kept += 4;
     };
-#if defined(__AVX512F__) && defined(__AVX512DQ__)
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
     // Eight pairs at a time in 512-bit registers, the same arithmetic lane by lane (so
     // the results are those of the 4-wide kernel): one 64-byte difference record per
     // pair, transposed with in-lane unpacks and 128-bit lane shuffles.
@@ -567,16 +557,17 @@ void System::compute_forces() {
         const __m512d fn = _mm512_add_pd(spring, dashpot);
         zmax = _mm512_max_pd(zmax, overlap);
         const __m512d gx = _mm512_mul_pd(fn, nx), gy = _mm512_mul_pd(fn, ny), gz = _mm512_mul_pd(fn, nz);
-        // Back to x y z 0 slots, two per register.
-        const __m512d pe = _mm512_unpacklo_pd(gx, gy), po = _mm512_unpackhi_pd(gx, gy);        // x y of even / odd pairs
-        const __m512d re = _mm512_unpacklo_pd(gz, zzero), ro = _mm512_unpackhi_pd(gz, zzero);  // z 0
-        const __m512d lo_e = _mm512_shuffle_f64x2(pe, re, L01), lo_o = _mm512_shuffle_f64x2(po, ro, L01);
-        const __m512d hi_e = _mm512_shuffle_f64x2(pe, re, L23), hi_o = _mm512_shuffle_f64x2(po, ro, L23);
-        double* g = reinterpret_cast<double*>(G + (b & mask));  // b % 8 == 0: eight consecutive slots
-        _mm512_storeu_pd(g, _mm512_shuffle_f64x2(lo_e, lo_o, L02));
-        _mm512_storeu_pd(g + 8, _mm512_shuffle_f64x2(lo_e, lo_o, L13));
-        _mm512_storeu_pd(g + 16, _mm512_shuffle_f64x2(hi_e, hi_o, L02));
-        _mm512_storeu_pd(g + 24, _mm512_shuffle_f64x2(hi_e, hi_o, L13));
+        // The nonzero ones into the buffers, packed (register-form compress: the memory
+        // form is microcoded and slow on AMD).
+        const __mmask8 nonzero = _mm512_cmp_pd_mask(fn, zzero, _CMP_NEQ_UQ);  // NaN kept, to be seen
+        _mm512_storeu_pd(Gx + kept, _mm512_maskz_compress_pd(nonzero, gx));
+        _mm512_storeu_pd(Gy + kept, _mm512_maskz_compress_pd(nonzero, gy));
+        _mm512_storeu_pd(Gz + kept, _mm512_maskz_compress_pd(nonzero, gz));
+        const __m256i iv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + b));
+        const __m256i jv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + b));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, iv));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, jv));
+        kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
     };
 #endif
 #endif
@@ -584,7 +575,7 @@ void System::compute_forces() {
     auto force_pass = [&](std::size_t b, std::size_t e) __attribute__((always_inline)) {
         std::size_t k = b;
 #if defined(__AVX2__)
-#if defined(__AVX512F__) && defined(__AVX512DQ__)
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
         for (; k + 8 <= e; k += 8) block8(k);
 #endif
         for (; k + 4 <= e; k += 4) block4(k);
@@ -595,36 +586,29 @@ void System::compute_forces() {
             const bool wall = (wall_bits[k >> 3] >> (k & 7)) & 1u;
             const PairForce g = pair_force(wall ? wall_law : law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
                                            ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
-            G[k & mask] = Vec4{g.gx, g.gy, g.gz, 0.0};
+            Gx[kept] = g.gx; Gy[kept] = g.gy; Gz[kept] = g.gz;
+            Gi[kept] = pi[k]; Gj[kept] = pj[k];
+            ++kept;
             max_overlap = std::max(max_overlap, g.overlap);
         }
     };
-    // Newton pass over the rows whose entries all lie before e: the row's sum in a
-    // register, each partner's update one read-modify-write of its slot. (Adding both
-    // ends in the force pass instead is slower: consecutive read-modify-writes of the
-    // same slot serialise.)
-    int row = 0;
-    auto newton_pass = [&](std::size_t e) __attribute__((always_inline)) {
-        for (; row < n && static_cast<std::size_t>(first[row + 1]) <= e; ++row) {
-            Vec4 acc = {0.0, 0.0, 0.0, 0.0};
-            for (int q = first[row]; q < first[row + 1]; ++q) {
-                const Vec4 g = G[static_cast<std::size_t>(q) & mask];
-                acc += g;
-                *force_at(pj[q]) -= g;
-            }
-            F[row] += acc;
+    // Newton pass over the kept forces of a chunk.
+    auto newton_pass = [&]() __attribute__((always_inline)) {
+        for (std::size_t q = 0; q < kept; ++q) {
+            const Vec4 g = {Gx[q], Gy[q], Gz[q], 0.0};
+            *force_at(Gi[q]) += g;
+            *force_at(Gj[q]) -= g;
         }
+        kept = 0;
     };
     for (std::size_t b = 0; b < pairs; b += force_chunk) {
-        const std::size_t e = std::min(pairs, b + force_chunk);
-        force_pass(b, e);
-        newton_pass(e);
+        force_pass(b, std::min(pairs, b + force_chunk));
+        newton_pass();
     }
-    newton_pass(pairs);  // the rows after the last pair (and every row when there are none)
 #if defined(__AVX2__)
     alignas(64) double lanes[12] = {};
     _mm256_store_pd(lanes, vmax);
-#if defined(__AVX512F__) && defined(__AVX512DQ__)
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
     _mm512_storeu_pd(lanes + 4, zmax);
 #endif
     for (const double l : lanes) max_overlap = std::max(max_overlap, l);
@@ -814,9 +798,12 @@ std::size_t System::bytes() const {
                           &bottom_.x, &bottom_.y, &top_.x, &top_.y})
         b += v->capacity() * sizeof(double);
     b += rec_.capacity() * sizeof(PairRecord);
-    b += (vel_.capacity() + force_.capacity() + cref_.capacity() + ring_.capacity()) * sizeof(Vec4);
+    b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
+    b += (kept_.gx.capacity() * 3) * sizeof(double) + (kept_.i.capacity() * 2) * sizeof(std::uint32_t);
+    b += contact_wall_.capacity() + (wall_first_.capacity() + wall_j_.capacity()) * sizeof(int) + wall_sx_.capacity() +
+         wall_sy_.capacity() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);
     b += (contact_i_.capacity() + contact_j_.capacity()) * sizeof(std::uint32_t);
-    b += contact_sx_.capacity() + contact_sy_.capacity() + contact_first_.capacity() * sizeof(int);
+    b += contact_sx_.capacity() + contact_sy_.capacity();
     b += (bottom_.particle.capacity() + top_.particle.capacity()) * sizeof(int);
     b += (list_.first().capacity() + list_.partner().capacity()) * sizeof(int);
     b += list_.shift_x().capacity() + list_.shift_y().capacity();

@@ -180,14 +180,13 @@ private:
     void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
 
     // The contact list: the entries of the half list closer than 1 + contact_margin at
-    // its build, in the half list's order (rows preserved), in the flat form the force
-    // and Newton passes read. See build_contacts for why it is exact.
+    // its build and every wall entry, row by row in the half list's order, in the flat
+    // form the force and Newton passes read. See build_contacts for why it is exact.
     // In d. Measured on the dense state (bench): 0.0125-0.02 about equal, 0.015 best;
     // smaller rebuilds too often, larger keeps too many pairs.
     static constexpr double contact_margin = 0.015;
     std::vector<std::uint32_t> contact_i_, contact_j_;    // sphere offsets 32 i, 32 j
     std::vector<std::int8_t> contact_sx_, contact_sy_;    // periodic shifts
-    std::vector<int> contact_first_;                      // row i: contact_first_[i] .. [i + 1] - 1
     std::vector<std::uint8_t> contact_wall_;              // bit k % 8 of byte k / 8: entry k is a wall sphere
     // Each sphere's wall entries from the last Verlet build (record offsets and shifts),
     // copied into its row by every contact-list build.
@@ -198,11 +197,15 @@ private:
     double contact_offset_ = 0;                           // largest distance of cref_ from x_ref_ (see run())
     std::size_t contacts_ = 0;                            // entries in use (the arrays hold the half list's size)
 
-    // The pair forces between the force pass and the Newton pass, in a ring of slots
-    // reused every force_chunk pairs, so that they stay in L1 (see compute_forces).
+    // The nonzero pair forces of a chunk of force_chunk entries, between the force pass
+    // and the Newton pass (see compute_forces): reused every chunk, so they stay in L1.
     static constexpr std::size_t force_chunk = 256;
-    std::vector<Vec4> ring_;
-    std::size_t ring_mask_ = 0;
+    struct KeptForces {
+        std::vector<double> gx, gy, gz;   // force on the entry's first sphere
+        std::vector<std::uint32_t> i, j;  // the entry's offsets
+        explicit KeptForces(std::size_t n) : gx(n), gy(n), gz(n), i(n), j(n) {}
+    };
+    KeptForces kept_{force_chunk + 8};  // + 8: the last block's full-width stores
 
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
