@@ -202,16 +202,17 @@ void System::build_lists() {
     for (WallPairs* w : {&bottom_, &top_}) {
         w->particle.clear(); w->x.clear(); w->y.clear();
     }
-    wall_first_.resize(n_ + 1);
-    wall_j_.clear(); wall_sx_.clear(); wall_sy_.clear();
+    wall_i_.clear(); wall_j_.clear(); wall_sx_.clear(); wall_sy_.clear();
     const int nw = lattice_.size();
+    std::uint32_t oi = 0;
     auto add_entry = [&](const WallSite& s, int record, double record_x) {
+        wall_i_.push_back(oi);
         wall_j_.push_back(static_cast<std::uint32_t>(record) * 32u);
         wall_sx_.push_back(static_cast<std::int8_t>(-std::lround((s.x - record_x) / Lx)));
         wall_sy_.push_back(static_cast<std::int8_t>(-std::lround((s.y - wall_y_[s.index]) / Ly)));
     };
     for (int i = 0; i < n_; ++i) {
-        wall_first_[i] = static_cast<int>(wall_j_.size());
+        oi = static_cast<std::uint32_t>(i) * 32u;
         const double db = z_[i] - bottom_z_, dt = top_z_ - z_[i];
         if (std::abs(db) < rc) {
             sites_.clear();
@@ -230,7 +231,13 @@ void System::build_lists() {
             }
         }
     }
-    wall_first_[n_] = static_cast<int>(wall_j_.size());
+    // The half list in the flat form of the contact list, which build_contacts filters.
+    verlet_i_.resize(list_.pairs());
+    for (int i = 0; i < n_; ++i)
+        std::fill(verlet_i_.begin() + list_.first()[i], verlet_i_.begin() + list_.first()[i + 1],
+                  static_cast<std::uint32_t>(i) * 32u);
+    verlet_j_.resize(list_.pairs());
+    for (std::size_t k = 0; k < list_.pairs(); ++k) verlet_j_[k] = static_cast<std::uint32_t>(list_.partner()[k]) * 32u;
     build_contacts();
 }
 
@@ -272,54 +279,75 @@ void System::build_contacts() {
     // would exceed it (fast spheres), so that the list is valid at least at this step.
     contact_built_margin_ = std::max(contact_margin, 2.0 * scene_.dt * speed_bound_);
     const double reach = 1.0 + contact_built_margin_, reach2 = reach * reach * (1.0 + 1e-12);
-    // Sized for the whole half list (each entry written at most where it stands), filled
-    // branch-free: every entry is written, the count advances only for those kept.
-    const std::size_t pairs = list_.pairs() + wall_j_.size();
-    if (contact_i_.size() < pairs) {
+    // Sized for the whole half list and the wall entries (+ 8: full-width stores), the
+    // pairs filled branch-free: every entry is written, the count advances only for
+    // those kept.
+    const std::size_t pairs = list_.pairs(), walls = wall_j_.size(), size = pairs + walls + 8;
+    if (contact_i_.size() < size) {
         for (auto* v : {&contact_i_, &contact_j_}) {
-            if (v->capacity() < pairs) v->reserve(pairs + pairs / 8);  // not the doubling of resize
-            v->resize(pairs);
+            if (v->capacity() < size) v->reserve(size + size / 8);  // not the doubling of resize
+            v->resize(size);
         }
         for (auto* v : {&contact_sx_, &contact_sy_}) {
-            if (v->capacity() < pairs) v->reserve(pairs + pairs / 8);
-            v->resize(pairs);
+            if (v->capacity() < size) v->reserve(size + size / 8);
+            v->resize(size);
         }
     }
-    const int* __restrict first = list_.first().data();
-    const int* __restrict partner = list_.partner().data();
+    const std::uint32_t* __restrict vi = verlet_i_.data();
+    const std::uint32_t* __restrict vj = verlet_j_.data();
     const std::int8_t* __restrict sx = list_.shift_x().data();
     const std::int8_t* __restrict sy = list_.shift_y().data();
-    // The positions from the pair records (equal to x_, y_, z_; one cache line per sphere).
+    // The positions from the pair records (equal to x_, y_, z_).
     const PairRecord* __restrict P = rec_.data();
+    const double* base = &P[0].r[0];  // sphere at byte offset 2 o for offset o = 32 i
+    auto at = [base](std::uint32_t o, int c) { return *reinterpret_cast<const double*>(reinterpret_cast<const char*>(base + c) + 2 * std::size_t{o}); };
     std::uint32_t* __restrict ci = contact_i_.data();
     std::uint32_t* __restrict cj = contact_j_.data();
     std::int8_t* __restrict csx = contact_sx_.data();
     std::int8_t* __restrict csy = contact_sy_.data();
-    contact_wall_.assign(pairs / 8 + 1, 0);
-    std::uint8_t* __restrict cwall = contact_wall_.data();
-    const int* __restrict wfirst = wall_first_.data();
-    std::size_t c = 0;
-    for (int i = 0; i < n_; ++i) {
-        const double xi = P[i].r[0], yi = P[i].r[1], zi = P[i].r[2];
-        const std::uint32_t oi = static_cast<std::uint32_t>(i) * 32u;
-        for (int k = first[i]; k < first[i + 1]; ++k) {
-            const int j = partner[k];
-            const double dx = xi - P[j].r[0] + sx[k] * Lx, dy = yi - P[j].r[1] + sy[k] * Ly, dz = zi - P[j].r[2];
-            ci[c] = oi;
-            cj[c] = static_cast<std::uint32_t>(j) * 32u;
-            csx[c] = sx[k];
-            csy[c] = sy[k];
-            c += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
-        }
-        // The sphere's wall entries, all of them: the Verlet criterion keeps them exact.
-        for (int k = wfirst[i]; k < wfirst[i + 1]; ++k, ++c) {
-            ci[c] = oi;
-            cj[c] = wall_j_[k];
-            csx[c] = wall_sx_[k];
-            csy[c] = wall_sy_[k];
-            cwall[c >> 3] = static_cast<std::uint8_t>(cwall[c >> 3] | (1u << (c & 7)));
+    std::size_t c = 0, k = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    // Eight entries at a time: positions gathered, the kept entries packed with
+    // register-form compresses.
+    {
+        const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly), zreach2 = _mm512_set1_pd(reach2);
+        for (; k + 8 <= pairs; k += 8) {
+            const __m256i oi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vi + k));
+            const __m256i oj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vj + k));
+            const __m512i s8x = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)));
+            const __m512i s8y = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)));
+            const __m512d dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8x)), zLx,
+                                               _mm512_sub_pd(_mm512_i32gather_pd(oi, base, 2), _mm512_i32gather_pd(oj, base, 2)));
+            const __m512d dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8y)), zLy,
+                                               _mm512_sub_pd(_mm512_i32gather_pd(oi, base + 1, 2), _mm512_i32gather_pd(oj, base + 1, 2)));
+            const __m512d dz = _mm512_sub_pd(_mm512_i32gather_pd(oi, base + 2, 2), _mm512_i32gather_pd(oj, base + 2, 2));
+            const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+            const __mmask8 keep = _mm512_cmp_pd_mask(r2, zreach2, _CMP_LT_OQ);
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(ci + c), _mm256_maskz_compress_epi32(keep, oi));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(cj + c), _mm256_maskz_compress_epi32(keep, oj));
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(csx + c), _mm512_cvtepi32_epi8(_mm512_maskz_compress_epi32(keep, s8x)));
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(csy + c), _mm512_cvtepi32_epi8(_mm512_maskz_compress_epi32(keep, s8y)));
+            c += static_cast<std::size_t>(__builtin_popcount(keep));
         }
     }
+#endif
+    for (; k < pairs; ++k) {
+        const double dx = at(vi[k], 0) - at(vj[k], 0) + sx[k] * Lx;
+        const double dy = at(vi[k], 1) - at(vj[k], 1) + sy[k] * Ly;
+        const double dz = at(vi[k], 2) - at(vj[k], 2);
+        ci[c] = vi[k];
+        cj[c] = vj[k];
+        csx[c] = sx[k];
+        csy[c] = sy[k];
+        c += (std::fma(dz, dz, std::fma(dy, dy, dx * dx)) < reach2) ? 1 : 0;
+    }
+    // Then every wall entry: the Verlet criterion keeps them exact.
+    wall_begin_ = c;
+    std::copy(wall_i_.begin(), wall_i_.end(), ci + c);
+    std::copy(wall_j_.begin(), wall_j_.end(), cj + c);
+    std::copy(wall_sx_.begin(), wall_sx_.end(), csx + c);
+    std::copy(wall_sy_.begin(), wall_sy_.end(), csy + c);
+    c += walls;
     contacts_ = c;
     ++contact_builds_;
     // The reference of run()'s displacement check, and how far it lies from the Verlet
@@ -413,10 +441,15 @@ void System::compute_forces() {
     place_walls();
     double max_overlap = 0.0;
     const double Lx = scene_.Lx, Ly = scene_.Ly;
-    // One law for both kinds of entry but the dashpot's c, chosen per entry by the
-    // contact list's wall bits (a wall sphere is infinitely heavy: m_eff = m, not m/2).
+    // One law for both kinds of entry but the dashpot's c, chosen per entry: the
+    // entries from wall_begin_ on are wall spheres (infinitely heavy: m_eff = m, not m/2).
     const LinearSpringDashpot law = pair_law_, wall_law = wall_law_;
-    const std::uint8_t* __restrict wall_bits = contact_wall_.data();
+    const std::size_t wall_begin = wall_begin_;
+    // Which of the `width` entries from b are wall entries, as bits.
+    auto wall_lanes = [wall_begin](std::size_t b, unsigned width) __attribute__((always_inline)) {
+        const std::size_t pairs_here = wall_begin > b ? std::min<std::size_t>(wall_begin - b, width) : 0;
+        return ((1u << width) - 1u) & ~((1u << pairs_here) - 1u);
+    };
     // Every entry of the flat contact list (entry k: sphere contact_i_[k] against sphere
     // or wall sphere contact_j_[k]; the entries that can be in reach, see
     // build_contacts), in chunks of force_chunk entries and two passes per chunk. The
@@ -493,7 +526,7 @@ void System::compute_forces() {
         const __m256d h = _mm256_mul_pd(mhdt, vn);
         const __m256d ahead = _mm256_add_pd(overlap, h), behind = _mm256_sub_pd(overlap, h);
         const __m256d spring = _mm256_mul_pd(vk, _mm256_max_pd(overlap, zero));
-        const __m256i bits = _mm256_and_si256(_mm256_set1_epi64x((wall_bits[b >> 3] >> (b & 4)) & 0xF), lane_bits);
+        const __m256i bits = _mm256_and_si256(_mm256_set1_epi64x(wall_lanes(b, 4)), lane_bits);
         const __m256d c_lane = _mm256_blendv_pd(vc, vc_wall, _mm256_castsi256_pd(_mm256_cmpeq_epi64(bits, lane_bits)));
         const __m256d dashpot = _mm256_mul_pd(c_lane, _mm256_sub_pd(_mm256_max_pd(ahead, zero), _mm256_max_pd(behind, zero)));
         const __m256d fn = _mm256_add_pd(spring, dashpot);
@@ -552,7 +585,7 @@ void System::compute_forces() {
         const __m512d h = _mm512_mul_pd(zmhdt, vn);
         const __m512d ahead = _mm512_add_pd(overlap, h), behind = _mm512_sub_pd(overlap, h);
         const __m512d spring = _mm512_mul_pd(zk, _mm512_max_pd(overlap, zzero));
-        const __m512d c_lane = _mm512_mask_blend_pd(wall_bits[b >> 3], zc, zc_wall);
+        const __m512d c_lane = _mm512_mask_blend_pd(static_cast<__mmask8>(wall_lanes(b, 8)), zc, zc_wall);
         const __m512d dashpot = _mm512_mul_pd(c_lane, _mm512_sub_pd(_mm512_max_pd(ahead, zzero), _mm512_max_pd(behind, zzero)));
         const __m512d fn = _mm512_add_pd(spring, dashpot);
         zmax = _mm512_max_pd(zmax, overlap);
@@ -583,7 +616,7 @@ void System::compute_forces() {
         for (; k < e; ++k) {
             const double* ri = rec_at(pi[k]);
             const double* rj = rec_at(pj[k]);
-            const bool wall = (wall_bits[k >> 3] >> (k & 7)) & 1u;
+            const bool wall = k >= wall_begin;
             const PairForce g = pair_force(wall ? wall_law : law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
                                            ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
             Gx[kept] = g.gx; Gy[kept] = g.gy; Gz[kept] = g.gz;
@@ -800,7 +833,7 @@ std::size_t System::bytes() const {
     b += rec_.capacity() * sizeof(PairRecord);
     b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
     b += (kept_.gx.capacity() * 3) * sizeof(double) + (kept_.i.capacity() * 2) * sizeof(std::uint32_t);
-    b += contact_wall_.capacity() + (wall_first_.capacity() + wall_j_.capacity()) * sizeof(int) + wall_sx_.capacity() +
+    b += (verlet_i_.capacity() + verlet_j_.capacity() + wall_i_.capacity() + wall_j_.capacity()) * sizeof(std::uint32_t) + wall_sx_.capacity() +
          wall_sy_.capacity() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);
     b += (contact_i_.capacity() + contact_j_.capacity()) * sizeof(std::uint32_t);
     b += contact_sx_.capacity() + contact_sy_.capacity();

@@ -180,18 +180,19 @@ private:
     void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
 
     // The contact list: the entries of the half list closer than 1 + contact_margin at
-    // its build and every wall entry, row by row in the half list's order, in the flat
-    // form the force and Newton passes read. See build_contacts for why it is exact.
+    // its build, in the half list's order, then every wall entry, in the flat form the
+    // force and Newton passes read. See build_contacts for why it is exact.
     // In d. Measured on the dense state (bench): 0.0125-0.02 about equal, 0.015 best;
     // smaller rebuilds too often, larger keeps too many pairs.
     static constexpr double contact_margin = 0.015;
     std::vector<std::uint32_t> contact_i_, contact_j_;    // sphere offsets 32 i, 32 j
     std::vector<std::int8_t> contact_sx_, contact_sy_;    // periodic shifts
-    std::vector<std::uint8_t> contact_wall_;              // bit k % 8 of byte k / 8: entry k is a wall sphere
-    // Each sphere's wall entries from the last Verlet build (record offsets and shifts),
-    // copied into its row by every contact-list build.
-    std::vector<int> wall_first_;
-    std::vector<std::uint32_t> wall_j_;
+    std::size_t wall_begin_ = 0;                          // the entries from here on are wall entries
+    // The half list in the same flat form (its shifts are the list's own), and the wall
+    // entries of the last Verlet build (sphere against wall-sphere record), which every
+    // contact-list build appends whole.
+    std::vector<std::uint32_t> verlet_i_, verlet_j_;
+    std::vector<std::uint32_t> wall_i_, wall_j_;
     std::vector<std::int8_t> wall_sx_, wall_sy_;
     double contact_built_margin_ = 0;                     // the margin of the last build (see build_contacts)
     double contact_offset_ = 0;                           // largest distance of cref_ from x_ref_ (see run())
