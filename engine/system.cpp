@@ -64,8 +64,8 @@ void System::start() {
     top_vz_predicted_ = top_vz_;
     update_speed_bound();
     rebuild_neighbours();
-    if (scene_.params.gravity > 0) compute_forces<true>();
-    else compute_forces<false>();
+    if (scene_.params.gravity > 0) compute_forces<true, false>();
+    else compute_forces<false, false>();
     unpack_state();
 }
 
@@ -429,14 +429,15 @@ inline __m512d refined_rsqrt(__m512d x) { return refine_rsqrt(x, _mm512_rsqrt14_
 
 }  // namespace
 
-template <bool Gravity>
+template <bool Gravity, bool Started>
 void System::compute_forces() {
     const int n = n_;
     const PairRecord* __restrict P = rec_.data();
     Vec4* __restrict F = force_.data();
     const int nw = lattice_.size();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
-    for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, weight, 0.0};
+    if constexpr (!Started)
+        for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, weight, 0.0};
     for (int w = n; w < n + 2 * nw; ++w) F[w] = Vec4{0.0, 0.0, 0.0, 0.0};
     place_walls();
     double max_overlap = 0.0;
@@ -665,16 +666,20 @@ void System::compute_forces() {
 // velocity, the predicted full-step velocity v(t + dt) ~ v(t + dt/2) + dt/2 F(t)/m, and
 // the two maxima the list checks need (returned: squared displacement since the
 // contact list's build, squared dashpot speed).
-template <int Kicks>
+template <int Kicks, bool Gravity>
 System::Drift System::kick_drift() {
     const double dt = scene_.dt, h = 0.5 * dt / scene_.mass;
+    // The force slots, once read, start the next force sum (the weight, or zero).
+    const Vec4 start = {0.0, 0.0, Gravity ? -scene_.mass * scene_.params.gravity : 0.0, 0.0};
     PairRecord* __restrict rec = rec_.data();
     Vec4* __restrict vel = vel_.data();
-    const Vec4* __restrict F = force_.data();
+    Vec4* __restrict F = force_.data();
     const Vec4* __restrict ref = cref_.data();
-    double max_c2 = 0.0, max_u2 = 0.0;
-    for (int i = 0; i < n_; ++i) {
+    // One sphere: returns its squared displacement since the contact list's build and
+    // its squared dashpot speed, as x y z 0 vectors of squares.
+    auto sphere = [&](int i, Vec4& e2, Vec4& u2) __attribute__((always_inline)) {
         const Vec4 f = F[i];
+        F[i] = start;
         Vec4 v = vel[i] + h * f;
         if constexpr (Kicks == 2) v += h * f;
         const Vec4 u = v + h * f;
@@ -683,9 +688,41 @@ System::Drift System::kick_drift() {
         rec[i].r = r;
         rec[i].u = u;
         const Vec4 e = r - ref[i];
-        const Vec4 e2 = e * e, u2 = u * u;
-        max_c2 = std::max(max_c2, e2[0] + e2[1] + e2[2]);
-        max_u2 = std::max(max_u2, u2[0] + u2[1] + u2[2]);
+        e2 = e * e;
+        u2 = u * u;
+    };
+    double max_c2 = 0.0, max_u2 = 0.0;
+    int i = 0;
+#if defined(__AVX2__)
+    // Four spheres at a time, so that the sums of squares are added across in a few
+    // shuffles (the pad lanes are zero: x^2 + y^2 + (z^2 + 0) as one sphere alone).
+    auto sums4 = [](Vec4 a, Vec4 b, Vec4 c, Vec4 d) __attribute__((always_inline)) {
+        const __m256d ab = _mm256_hadd_pd(a, b), cd = _mm256_hadd_pd(c, d);  // a0+a1 b0+b1 a2+a3 b2+b3 ...
+        return _mm256_add_pd(_mm256_permute2f128_pd(ab, cd, 0x20), _mm256_permute2f128_pd(ab, cd, 0x31));
+    };
+    __m256d mc = _mm256_setzero_pd(), mu = _mm256_setzero_pd();
+    for (; i + 4 <= n_; i += 4) {
+        Vec4 e0, e1, e2, e3, u0, u1, u2, u3;
+        sphere(i, e0, u0);
+        sphere(i + 1, e1, u1);
+        sphere(i + 2, e2, u2);
+        sphere(i + 3, e3, u3);
+        mc = _mm256_max_pd(mc, sums4(e0, e1, e2, e3));
+        mu = _mm256_max_pd(mu, sums4(u0, u1, u2, u3));
+    }
+    alignas(32) double lanes[8];
+    _mm256_store_pd(lanes, mc);
+    _mm256_store_pd(lanes + 4, mu);
+    for (int q = 0; q < 4; ++q) {
+        max_c2 = std::max(max_c2, lanes[q]);
+        max_u2 = std::max(max_u2, lanes[4 + q]);
+    }
+#endif
+    for (; i < n_; ++i) {
+        Vec4 e2, u2;
+        sphere(i, e2, u2);
+        max_c2 = std::max(max_c2, (e2[0] + e2[1]) + e2[2]);
+        max_u2 = std::max(max_u2, (u2[0] + u2[1]) + u2[2]);
     }
     return {max_c2, max_u2};
 }
@@ -703,7 +740,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
     const double dt = scene_.dt;
     const double plane_weight = Gravity ? scene_.plane_mass * scene_.params.gravity : 0.0;
     const double half_inv_M = 0.5 * dt / scene_.plane_mass;
-    Drift drift = kick_drift<1>();
+    Drift drift = kick_drift<1, Gravity>();
     for (std::int64_t s = 0; s < steps; ++s) {
         // The particles have been kicked and drifted to t + dt; now the planes.
         if (!top_fixed_) {
@@ -724,7 +761,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         } else if (2.0 * moved + dt * speed_bound_ >= contact_built_margin_) {
             build_contacts();
         }
-        compute_forces<Gravity>();
+        compute_forces<Gravity, true>();
         if (!top_fixed_) top_vz_ += half_inv_M * (Fz_top_ - scene_.load - plane_weight);
 
         sums.steps += 1;
@@ -734,7 +771,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         sums.Fz_bottom += Fz_bottom_;
         sums.power += -Fz_bottom_ * bottom_vz_;
         sums.max_overlap = std::max(sums.max_overlap, max_overlap_);
-        if (s + 1 < steps) drift = kick_drift<2>();  // the end of this step and the start of the next
+        if (s + 1 < steps) drift = kick_drift<2, Gravity>();  // the end of this step and the start of the next
         else kick();
     }
     unpack_state();

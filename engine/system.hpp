@@ -125,12 +125,13 @@ private:
     struct Drift {
         double max_c2, max_u2;
     };
-    template <int Kicks>
+    template <int Kicks, bool Gravity>
     Drift kick_drift();
     void kick();
     // The forces of the current state, summed into force_ (unpack_state() copies them
-    // into fx_, fy_, fz_).
-    template <bool Gravity>
+    // into fx_, fy_, fz_). Started: the flowing spheres' slots hold their start value
+    // already (kick_drift puts it there).
+    template <bool Gravity, bool Started>
     void compute_forces();
     void update_planes();
     bool lists_stale(double max_displacement) const;
