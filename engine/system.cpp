@@ -447,7 +447,7 @@ void System::compute_forces() {
     const LinearSpringDashpot law = pair_law_, wall_law = wall_law_;
     const std::size_t wall_begin = wall_begin_;
     // Which of the `width` entries from b are wall entries, as bits.
-    auto wall_lanes = [wall_begin](std::size_t b, unsigned width) __attribute__((always_inline)) {
+    [[maybe_unused]] auto wall_lanes = [wall_begin](std::size_t b, unsigned width) __attribute__((always_inline)) {
         const std::size_t pairs_here = wall_begin > b ? std::min<std::size_t>(wall_begin - b, width) : 0;
         return ((1u << width) - 1u) & ~((1u << pairs_here) - 1u);
     };
