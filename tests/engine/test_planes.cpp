@@ -37,12 +37,14 @@ TEST_CASE("in a compressed layer at rest the mean Fz on both planes balances p L
     sp.stiffness = 1e3;
     const Scene s = make_scene(sp);
     System sys(s);
-    sys.advance(std::llround(40.0 / s.dt));  // settle
+    // Settle: the layer compacts until about t = 70 (H from 9.2 to 6.904 d; at t = 40-50
+    // the bottom force was still 1.4e-3 off), then stays at rest.
+    sys.advance(std::llround(80.0 / s.dt));
     StepSums sums;
-    sys.advance(std::llround(10.0 / s.dt), sums);
+    sys.advance(std::llround(20.0 / s.dt), sums);
     const double n = static_cast<double>(sums.steps);
-    CHECK(sums.Fz_top / n == doctest::Approx(s.load).epsilon(2e-3));     // grains push the top plane up
-    CHECK(sums.Fz_bottom / n == doctest::Approx(-s.load).epsilon(2e-3)); // ... and the bottom one down
+    CHECK(sums.Fz_top / n == doctest::Approx(s.load).epsilon(2e-4));     // grains push the top plane up
+    CHECK(sums.Fz_bottom / n == doctest::Approx(-s.load).epsilon(2e-4)); // ... and the bottom one down
     CHECK(sys.health().ok(s));
 }
 
