@@ -1,6 +1,8 @@
-// Contact laws: small value types with one inline evaluation. The force loop is a
-// template over the law, chosen once per job (see system.hpp).
+// Contact laws: small value types with one evaluation, written once for any vector
+// width (engine/simd.hpp). The force kernels call it on 1, 4 or 8 pairs at a time.
 #pragma once
+
+#include "engine/simd.hpp"
 
 namespace vibroshear {
 
@@ -30,14 +32,20 @@ struct LinearSpringDashpot {
     double dt = 0;      // time step
 
     // Magnitude of the normal force along n (positive: repulsive), for an overlap
-    // (negative: a gap) and normal velocity at the sampled instant.
-    constexpr double normal_force(double overlap, double normal_velocity) const {
-        const double h = -0.5 * dt * normal_velocity;
-        const double ahead = overlap + h, behind = overlap - h;
-        // Branch-free, so that the pair loop vectorises; zero for a pair out of reach.
-        const double spring = k * (overlap > 0.0 ? overlap : 0.0);
-        const double dashpot = (c / dt) * ((ahead > 0.0 ? ahead : 0.0) - (behind > 0.0 ? behind : 0.0));
-        return spring + dashpot;
+    // (negative: a gap) and normal velocity at the sampled instant; for one pair or for
+    // a register of them (Ops: engine/simd.hpp). Branch-free; exactly zero for a pair
+    // out of reach, overlap <= -|h|.
+    template <class Ops, class V>
+    V normal_force(const Ops& o, V overlap, V normal_velocity) const {
+        const V zero = o.set1(0.0);
+        const V h = o.mul(o.set1(-0.5 * dt), normal_velocity);
+        const V ahead = o.add(overlap, h), behind = o.sub(overlap, h);
+        const V spring = o.mul(o.set1(k), o.max(overlap, zero));
+        const V dashpot = o.mul(o.set1(c / dt), o.sub(o.max(ahead, zero), o.max(behind, zero)));
+        return o.add(spring, dashpot);
+    }
+    double normal_force(double overlap, double normal_velocity) const {
+        return normal_force(simd::Scalar{}, overlap, normal_velocity);
     }
     // Elastic energy stored in a contact.
     constexpr double elastic_energy(double overlap) const { return 0.5 * k * overlap * overlap; }

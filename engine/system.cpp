@@ -9,9 +9,7 @@
 
 #include "engine/random.hpp"
 
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
+#include "engine/simd.hpp"
 
 namespace vibroshear {
 
@@ -378,61 +376,29 @@ bool System::lists_stale(double max_displacement) const {
 
 namespace {
 
-// The force of one listed pair (on i; -g on j), branch-free: zero for a pair out of
-// reach (see contact_law.hpp). The scalar form of the 4-wide kernel below, for the
-// list's last pairs and for processors without AVX2.
-struct PairForce {
-    double gx, gy, gz, overlap;
+// The force of a register (or one) of listed entries, on their first spheres (-g on the
+// second), from the differences of the two ends' positions (d, shifts applied) and
+// dashpot velocities (u): the pair geometry and the law, written once for every width.
+template <class Ops>
+struct EntryForce {
+    typename Ops::V gx, gy, gz, overlap, fn;
 };
-inline PairForce pair_force(const LinearSpringDashpot& law, double dx, double dy, double dz, double dux, double duy,
-                            double duz) {
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    const double inv_r = 1.0 / std::sqrt(r2);
-    const double overlap = 1.0 - r2 * inv_r;
-    const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-    const double vn = dux * nx + duy * ny + duz * nz;
-    const double fn = law.normal_force(overlap, vn);
-    return {fn * nx, fn * ny, fn * nz, overlap};
+template <class Ops, class V = typename Ops::V>
+inline EntryForce<Ops> entry_force(const Ops& o, const LinearSpringDashpot& law, V dx, V dy, V dz, V ux, V uy, V uz) {
+    const V r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
+    const V inv_r = o.rsqrt(r2);
+    const V overlap = o.sub(o.set1(1.0), o.mul(r2, inv_r));
+    const V nx = o.mul(dx, inv_r), ny = o.mul(dy, inv_r), nz = o.mul(dz, inv_r);
+    const V vn = o.add(o.add(o.mul(ux, nx), o.mul(uy, ny)), o.mul(uz, nz));
+    const V fn = law.normal_force(o, overlap, vn);
+    return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn};
 }
-
-// 1/sqrt(x) to within an ulp (measured: 1.4e-16 relative over x in [0.25, 4]) from the
-// 14-bit estimate y and one correction of fourth order in e = 1 - x y^2 (|e| < 2^-13):
-//   1/sqrt(x) = y (1 - e)^(-1/2) = y (1 + e/2 + 3e^2/8 + 5e^3/16 + 35e^4/128 + ...).
-// The divider (sqrt and div) was the bottleneck of the force pass; two Newton steps
-// were slower (a longer chain) and less accurate (2.7e-16).
-template <class V, class Ops>
-inline V refine_rsqrt(V x, V y, Ops o) {
-    const V e = o.fnmadd(o.mul(x, y), y, o.set1(1.0));
-    V p = o.fmadd(e, o.set1(35.0 / 128.0), o.set1(5.0 / 16.0));
-    p = o.fmadd(e, p, o.set1(3.0 / 8.0));
-    p = o.fmadd(e, p, o.set1(0.5));
-    return o.fmadd(y, o.mul(e, p), y);
-}
-#if defined(__AVX512VL__)
-struct Ops256 {
-    __m256d set1(double a) const { return _mm256_set1_pd(a); }
-    __m256d mul(__m256d a, __m256d b) const { return _mm256_mul_pd(a, b); }
-    __m256d fmadd(__m256d a, __m256d b, __m256d c) const { return _mm256_fmadd_pd(a, b, c); }
-    __m256d fnmadd(__m256d a, __m256d b, __m256d c) const { return _mm256_fnmadd_pd(a, b, c); }
-};
-inline __m256d refined_rsqrt(__m256d x) { return refine_rsqrt(x, _mm256_rsqrt14_pd(x), Ops256{}); }
-#endif
-#if defined(__AVX512F__)
-struct Ops512 {
-    __m512d set1(double a) const { return _mm512_set1_pd(a); }
-    __m512d mul(__m512d a, __m512d b) const { return _mm512_mul_pd(a, b); }
-    __m512d fmadd(__m512d a, __m512d b, __m512d c) const { return _mm512_fmadd_pd(a, b, c); }
-    __m512d fnmadd(__m512d a, __m512d b, __m512d c) const { return _mm512_fnmadd_pd(a, b, c); }
-};
-inline __m512d refined_rsqrt(__m512d x) { return refine_rsqrt(x, _mm512_rsqrt14_pd(x), Ops512{}); }
-#endif
 
 }  // namespace
 
 template <bool Gravity, bool Started>
 void System::compute_forces() {
     const int n = n_;
-    const PairRecord* __restrict P = rec_.data();
     Vec4* __restrict F = force_.data();
     const int nw = lattice_.size();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
@@ -440,213 +406,204 @@ void System::compute_forces() {
         for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, weight, 0.0};
     for (int w = n; w < n + 2 * nw; ++w) F[w] = Vec4{0.0, 0.0, 0.0, 0.0};
     place_walls();
-    double max_overlap = 0.0;
     const double Lx = scene_.Lx, Ly = scene_.Ly;
-    // One law for both kinds of entry but the dashpot's c, chosen per entry: the
-    // entries from wall_begin_ on are wall spheres (infinitely heavy: m_eff = m, not m/2).
-    const LinearSpringDashpot law = pair_law_, wall_law = wall_law_;
-    const std::size_t wall_begin = wall_begin_;
-    // Which of the `width` entries from b are wall entries, as bits.
-    [[maybe_unused]] auto wall_lanes = [wall_begin](std::size_t b, unsigned width) __attribute__((always_inline)) {
-        const std::size_t pairs_here = wall_begin > b ? std::min<std::size_t>(wall_begin - b, width) : 0;
-        return ((1u << width) - 1u) & ~((1u << pairs_here) - 1u);
-    };
     // Every entry of the flat contact list (entry k: sphere contact_i_[k] against sphere
-    // or wall sphere contact_j_[k]; the entries that can be in reach, see
-    // build_contacts), in chunks of force_chunk entries and two passes per chunk. The
-    // force pass computes each entry's force, branch-free (exactly zero for a pair out
-    // of reach: see contact_law.hpp), and keeps the nonzero ones, in list order, in the
-    // chunk's buffers (in the dense state about 70 % of the entries are near misses
-    // whose force is zero); the Newton pass then adds those to both ends (Newton's third
-    // law), in the same order, so the sums are a fixed function of the state and the list.
-    const std::size_t pairs = contacts_;
-    const std::int8_t* __restrict sx = contact_sx_.data();
-    const std::int8_t* __restrict sy = contact_sy_.data();
-    const std::uint32_t* __restrict pi = contact_i_.data();
-    const std::uint32_t* __restrict pj = contact_j_.data();
-    double* __restrict Gx = kept_.gx.data();
-    double* __restrict Gy = kept_.gy.data();
-    double* __restrict Gz = kept_.gz.data();
-    std::uint32_t* __restrict Gi = kept_.i.data();
-    std::uint32_t* __restrict Gj = kept_.j.data();
-    std::size_t kept = 0;  // entries in the buffers
-    // A sphere's records from its offset o = 32 i: the pair record at 2 o, the force at o.
-    auto rec_at = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
-    auto force_at = [F](std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(F) + o); };
-#if defined(__AVX2__)
-    const __m256d vLx = _mm256_set1_pd(Lx), vLy = _mm256_set1_pd(Ly);
-    const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
-    const __m256d mhdt = _mm256_set1_pd(-0.5 * law.dt), vk = _mm256_set1_pd(law.k);
-    const __m256d vc = _mm256_set1_pd(law.c / law.dt), vc_wall = _mm256_set1_pd(wall_law.c / wall_law.dt);
-    const __m256i lane_bits = _mm256_setr_epi64x(1, 2, 4, 8);
-    __m256d vmax = zero;
-    // Four pairs at a time in 256-bit registers: each pair's record differences
-    // (r_i - r_j and u_i - u_j, as x y z pad) are transposed into x, y and z vectors of
-    // the four pairs (the GROMACS / LAMMPS-INTEL way: contiguous loads and shuffles, no
-    // gathers), the law is evaluated once for the four, and the forces are transposed
-    // stored with the pairs' ends for the Newton pass.
-    auto transpose3 = [](__m256d d0, __m256d d1, __m256d d2, __m256d d3, __m256d& ox, __m256d& oy, __m256d& oz) {
-        const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
-        const __m256d t1 = _mm256_unpackhi_pd(d0, d1);  // y0 y1 w0 w1
-        const __m256d t2 = _mm256_unpacklo_pd(d2, d3);  // x2 x3 z2 z3
-        const __m256d t3 = _mm256_unpackhi_pd(d2, d3);  // y2 y3 w2 w3
-        ox = _mm256_permute2f128_pd(t0, t2, 0x20);
-        oy = _mm256_permute2f128_pd(t1, t3, 0x20);
-        oz = _mm256_permute2f128_pd(t0, t2, 0x31);
-    };
-    auto block4 = [&](std::size_t b) __attribute__((always_inline)) {
-        const double *ri0 = rec_at(pi[b]), *ri1 = rec_at(pi[b + 1]), *ri2 = rec_at(pi[b + 2]), *ri3 = rec_at(pi[b + 3]);
-        const double *rj0 = rec_at(pj[b]), *rj1 = rec_at(pj[b + 1]), *rj2 = rec_at(pj[b + 2]), *rj3 = rec_at(pj[b + 3]);
-        __m256d dx, dy, dz, ux, uy, uz;
-        transpose3(_mm256_sub_pd(_mm256_load_pd(ri0), _mm256_load_pd(rj0)),
-                   _mm256_sub_pd(_mm256_load_pd(ri1), _mm256_load_pd(rj1)),
-                   _mm256_sub_pd(_mm256_load_pd(ri2), _mm256_load_pd(rj2)),
-                   _mm256_sub_pd(_mm256_load_pd(ri3), _mm256_load_pd(rj3)), dx, dy, dz);
-        transpose3(_mm256_sub_pd(_mm256_load_pd(ri0 + 4), _mm256_load_pd(rj0 + 4)),
-                   _mm256_sub_pd(_mm256_load_pd(ri1 + 4), _mm256_load_pd(rj1 + 4)),
-                   _mm256_sub_pd(_mm256_load_pd(ri2 + 4), _mm256_load_pd(rj2 + 4)),
-                   _mm256_sub_pd(_mm256_load_pd(ri3 + 4), _mm256_load_pd(rj3 + 4)), ux, uy, uz);
-        // Periodic images: + (sx Lx, sy Ly), the shifts being -1, 0 or 1 (s L is exact,
-        // so the fused form rounds as s L + d).
-        std::int32_t sxk, syk;
-        std::memcpy(&sxk, sx + b, 4);
-        std::memcpy(&syk, sy + b, 4);
-        dx = _mm256_fmadd_pd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(sxk))), vLx, dx);
-        dy = _mm256_fmadd_pd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(syk))), vLy, dy);
-        // The law, as LinearSpringDashpot::normal_force.
-        const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
-#if defined(__AVX512VL__)
-        const __m256d inv_r = refined_rsqrt(r2);
-#else
-        const __m256d inv_r = _mm256_div_pd(one, _mm256_sqrt_pd(r2));
-#endif
-        const __m256d overlap = _mm256_sub_pd(one, _mm256_mul_pd(r2, inv_r));
-        const __m256d nx = _mm256_mul_pd(dx, inv_r), ny = _mm256_mul_pd(dy, inv_r), nz = _mm256_mul_pd(dz, inv_r);
-        const __m256d vn =
-            _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ux, nx), _mm256_mul_pd(uy, ny)), _mm256_mul_pd(uz, nz));
-        const __m256d h = _mm256_mul_pd(mhdt, vn);
-        const __m256d ahead = _mm256_add_pd(overlap, h), behind = _mm256_sub_pd(overlap, h);
-        const __m256d spring = _mm256_mul_pd(vk, _mm256_max_pd(overlap, zero));
-        const __m256i bits = _mm256_and_si256(_mm256_set1_epi64x(wall_lanes(b, 4)), lane_bits);
-        const __m256d c_lane = _mm256_blendv_pd(vc, vc_wall, _mm256_castsi256_pd(_mm256_cmpeq_epi64(bits, lane_bits)));
-        const __m256d dashpot = _mm256_mul_pd(c_lane, _mm256_sub_pd(_mm256_max_pd(ahead, zero), _mm256_max_pd(behind, zero)));
-        const __m256d fn = _mm256_add_pd(spring, dashpot);
-        vmax = _mm256_max_pd(vmax, overlap);
-        const __m256d gx = _mm256_mul_pd(fn, nx), gy = _mm256_mul_pd(fn, ny), gz = _mm256_mul_pd(fn, nz);
-        // All four into the buffers (without AVX-512 there is no compress).
-        _mm256_storeu_pd(Gx + kept, gx);
-        _mm256_storeu_pd(Gy + kept, gy);
-        _mm256_storeu_pd(Gz + kept, gz);
-        std::memcpy(Gi + kept, pi + b, 4 * sizeof(std::uint32_t));
-        std::memcpy(Gj + kept, pj + b, 4 * sizeof(std::uint32_t));
-        kept += 4;
-    };
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-    // Eight pairs at a time in 512-bit registers, the same arithmetic lane by lane (so
-    // the results are those of the 4-wide kernel): one 64-byte difference record per
-    // pair, transposed with in-lane unpacks and 128-bit lane shuffles.
-    const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly);
-    const __m512d zone = _mm512_set1_pd(1.0), zzero = _mm512_setzero_pd();
-    const __m512d zmhdt = _mm512_set1_pd(-0.5 * law.dt), zk = _mm512_set1_pd(law.k);
-    const __m512d zc = _mm512_set1_pd(law.c / law.dt), zc_wall = _mm512_set1_pd(wall_law.c / wall_law.dt);
-    __m512d zmax = zzero;
-    auto block8 = [&](std::size_t b) __attribute__((always_inline)) {
-        __m512d D[8];
-        for (int q = 0; q < 8; ++q)
-            D[q] = _mm512_sub_pd(_mm512_load_pd(rec_at(pi[b + q])), _mm512_load_pd(rec_at(pj[b + q])));
-        // a: x x z z ux ux uz uz of two pairs; b: y y 0 0 uy uy 0 0.
-        const __m512d a0 = _mm512_unpacklo_pd(D[0], D[1]), b0 = _mm512_unpackhi_pd(D[0], D[1]);
-        const __m512d a1 = _mm512_unpacklo_pd(D[2], D[3]), b1 = _mm512_unpackhi_pd(D[2], D[3]);
-        const __m512d a2 = _mm512_unpacklo_pd(D[4], D[5]), b2 = _mm512_unpackhi_pd(D[4], D[5]);
-        const __m512d a3 = _mm512_unpacklo_pd(D[6], D[7]), b3 = _mm512_unpackhi_pd(D[6], D[7]);
-        constexpr int L02 = 0 | (2 << 2) | (0 << 4) | (2 << 6), L13 = 1 | (3 << 2) | (1 << 4) | (3 << 6);
-        constexpr int L01 = 0 | (1 << 2) | (0 << 4) | (1 << 6), L23 = 2 | (3 << 2) | (2 << 4) | (3 << 6);
-        const __m512d p01 = _mm512_shuffle_f64x2(a0, a1, L01), p23 = _mm512_shuffle_f64x2(a2, a3, L01);
-        const __m512d v01 = _mm512_shuffle_f64x2(a0, a1, L23), v23 = _mm512_shuffle_f64x2(a2, a3, L23);
-        const __m512d y01 = _mm512_shuffle_f64x2(b0, b1, L02), y23 = _mm512_shuffle_f64x2(b2, b3, L02);
-        __m512d dx = _mm512_shuffle_f64x2(p01, p23, L02);
-        const __m512d dz = _mm512_shuffle_f64x2(p01, p23, L13);
-        const __m512d ux = _mm512_shuffle_f64x2(v01, v23, L02);
-        const __m512d uz = _mm512_shuffle_f64x2(v01, v23, L13);
-        __m512d dy = _mm512_shuffle_f64x2(y01, y23, L02);
-        const __m512d uy = _mm512_shuffle_f64x2(y01, y23, L13);
-        const __m128i s8x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + b));
-        const __m128i s8y = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + b));
-        dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(s8x)), zLx, dx);
-        dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(s8y)), zLy, dy);
-        const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-#if defined(__AVX512VL__)
-        const __m512d inv_r = refined_rsqrt(r2);
-#else
-        const __m512d inv_r = _mm512_div_pd(zone, _mm512_sqrt_pd(r2));
-#endif
-        const __m512d overlap = _mm512_sub_pd(zone, _mm512_mul_pd(r2, inv_r));
-        const __m512d nx = _mm512_mul_pd(dx, inv_r), ny = _mm512_mul_pd(dy, inv_r), nz = _mm512_mul_pd(dz, inv_r);
-        const __m512d vn = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ux, nx), _mm512_mul_pd(uy, ny)), _mm512_mul_pd(uz, nz));
-        const __m512d h = _mm512_mul_pd(zmhdt, vn);
-        const __m512d ahead = _mm512_add_pd(overlap, h), behind = _mm512_sub_pd(overlap, h);
-        const __m512d spring = _mm512_mul_pd(zk, _mm512_max_pd(overlap, zzero));
-        const __m512d c_lane = _mm512_mask_blend_pd(static_cast<__mmask8>(wall_lanes(b, 8)), zc, zc_wall);
-        const __m512d dashpot = _mm512_mul_pd(c_lane, _mm512_sub_pd(_mm512_max_pd(ahead, zzero), _mm512_max_pd(behind, zzero)));
-        const __m512d fn = _mm512_add_pd(spring, dashpot);
-        zmax = _mm512_max_pd(zmax, overlap);
-        const __m512d gx = _mm512_mul_pd(fn, nx), gy = _mm512_mul_pd(fn, ny), gz = _mm512_mul_pd(fn, nz);
-        // The nonzero ones into the buffers, packed (register-form compress: the memory
-        // form is microcoded and slow on AMD).
-        const __mmask8 nonzero = _mm512_cmp_pd_mask(fn, zzero, _CMP_NEQ_UQ);  // NaN kept, to be seen
-        _mm512_storeu_pd(Gx + kept, _mm512_maskz_compress_pd(nonzero, gx));
-        _mm512_storeu_pd(Gy + kept, _mm512_maskz_compress_pd(nonzero, gy));
-        _mm512_storeu_pd(Gz + kept, _mm512_maskz_compress_pd(nonzero, gz));
-        const __m256i iv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + b));
-        const __m256i jv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + b));
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, iv));
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, jv));
-        kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
-    };
-#endif
-#endif
-    // The forces of entries [b, e) into the ring (b a multiple of 8).
-    auto force_pass = [&](std::size_t b, std::size_t e) __attribute__((always_inline)) {
-        std::size_t k = b;
-#if defined(__AVX2__)
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-        for (; k + 8 <= e; k += 8) block8(k);
-#endif
-        for (; k + 4 <= e; k += 4) block4(k);
-#endif
-        for (; k < e; ++k) {
+    // or wall sphere contact_j_[k], the entries that can be in reach, see
+    // build_contacts), in two segments, the pairs of flowing spheres [0, wall_begin_)
+    // and the wall entries after them (a wall sphere is infinitely heavy: the dashpot of
+    // m_eff = m, not m/2), each in chunks of force_chunk entries. A chunk goes through
+    // up to three passes, branch-free, the results kept in L1-sized buffers:
+    //  - reach (AVX-512 only): the entries within the half-step reach of a force now,
+    //    r < 1 + dt max|u_i - u_j| / 2, with their position differences. In the dense
+    //    state about 30 % of the contact list; the others would give exactly zero (see
+    //    contact_law.hpp).
+    //  - force: the law for those entries; the nonzero forces are kept, in list order.
+    //  - Newton: each kept force added to both ends (Newton's third law), in list order,
+    //    so the sums are a fixed function of the state and the list.
+    // The segment [begin, end) with one law.
+    auto segment = [&](const LinearSpringDashpot law_in, double reach, std::size_t begin, std::size_t end) -> double {
+        // Local copies, so that the compiler keeps them in registers: stores through the
+        // buffers (vector types may alias anything) would otherwise force reloads.
+        const LinearSpringDashpot law = law_in;
+        std::int8_t const* __restrict sx = contact_sx_.data();
+        std::int8_t const* __restrict sy = contact_sy_.data();
+        std::uint32_t const* __restrict pi = contact_i_.data();
+        std::uint32_t const* __restrict pj = contact_j_.data();
+        double* __restrict Gx = kept_.gx.data();
+        double* __restrict Gy = kept_.gy.data();
+        double* __restrict Gz = kept_.gz.data();
+        std::uint32_t* __restrict Gi = kept_.i.data();
+        std::uint32_t* __restrict Gj = kept_.j.data();
+        const PairRecord* __restrict P = rec_.data();
+        Vec4* __restrict slots = force_.data();
+        auto rec_at = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
+        auto force_at = [slots](std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(slots) + o); };
+        std::size_t kept = 0;  // entries in the kept buffers
+        double max_overlap = 0.0;
+        auto newton_pass = [&]() __attribute__((always_inline)) {
+            for (std::size_t q = 0; q < kept; ++q) {
+                const Vec4 g = {Gx[q], Gy[q], Gz[q], 0.0};
+                *force_at(Gi[q]) += g;
+                *force_at(Gj[q]) -= g;
+            }
+            kept = 0;
+        };
+        // One entry, any processor.
+        [[maybe_unused]] auto entry = [&](std::size_t k) __attribute__((always_inline)) {
             const double* ri = rec_at(pi[k]);
             const double* rj = rec_at(pj[k]);
-            const bool wall = k >= wall_begin;
-            const PairForce g = pair_force(wall ? wall_law : law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
-                                           ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
+            const EntryForce<simd::Scalar> g =
+                entry_force(simd::Scalar{}, law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
+                            ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
             Gx[kept] = g.gx; Gy[kept] = g.gy; Gz[kept] = g.gz;
             Gi[kept] = pi[k]; Gj[kept] = pj[k];
             ++kept;
             max_overlap = std::max(max_overlap, g.overlap);
-        }
-    };
-    // Newton pass over the kept forces of a chunk.
-    auto newton_pass = [&]() __attribute__((always_inline)) {
-        for (std::size_t q = 0; q < kept; ++q) {
-            const Vec4 g = {Gx[q], Gy[q], Gz[q], 0.0};
-            *force_at(Gi[q]) += g;
-            *force_at(Gj[q]) -= g;
-        }
-        kept = 0;
-    };
-    for (std::size_t b = 0; b < pairs; b += force_chunk) {
-        force_pass(b, std::min(pairs, b + force_chunk));
-        newton_pass();
-    }
-#if defined(__AVX2__)
-    alignas(64) double lanes[12] = {};
-    _mm256_store_pd(lanes, vmax);
+        };
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-    _mm512_storeu_pd(lanes + 4, zmax);
+        // Eight entries at a time. The reach pass reads the 32-byte position halves of
+        // the records, the force pass the dashpot halves: each 8 x 4 block is turned
+        // into x, y, z registers of the eight entries with 128-bit inserts, in-lane
+        // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
+        const simd::Avx512 o;
+        auto transpose = [](const __m256d* d, __m512d& x, __m512d& y, __m512d& z) __attribute__((always_inline)) {
+            const __m512d d01 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1);  // x0 y0 z0 0 x1 y1 z1 0
+            const __m512d d23 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1);
+            const __m512d d45 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1);
+            const __m512d d67 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1);
+            const __m512d a = _mm512_unpacklo_pd(d01, d23), b = _mm512_unpacklo_pd(d45, d67);  // x0 x2 z0 z2 x1 x3 z1 z3
+            const __m512d c = _mm512_unpackhi_pd(d01, d23), e = _mm512_unpackhi_pd(d45, d67);  // y0 y2 0 0 y1 y3 0 0
+            const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), third = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+            x = _mm512_permutex2var_pd(a, first, b);
+            y = _mm512_permutex2var_pd(c, first, e);
+            z = _mm512_permutex2var_pd(a, third, b);
+        };
+        const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach * reach * (1.0 + 1e-12));
+        __m512d zmax = o.set1(0.0);
+        double* __restrict Ax = reach_.dx.data();
+        double* __restrict Ay = reach_.dy.data();
+        double* __restrict Az = reach_.dz.data();
+        std::uint32_t* __restrict Ai = reach_.i.data();
+        std::uint32_t* __restrict Aj = reach_.j.data();
+        for (std::size_t b = begin; b < end; b += force_chunk) {
+            const std::size_t e = std::min(end, b + force_chunk);
+            // Reach pass.
+            std::size_t m = 0, k = b;
+            for (; k + 8 <= e; k += 8) {
+                __m256d d[8];
+                for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
+                __m512d dx, dy, dz;
+                transpose(d, dx, dy, dz);
+                // Periodic images (s L is exact, so the fused form rounds as s L + d).
+                dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
+                dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
+                const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
+                const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
+                // Register-form compresses (the memory form is microcoded and slow on AMD).
+                _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
+                _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
+                _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Ai + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + k))));
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Aj + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + k))));
+                m += static_cast<std::size_t>(__builtin_popcount(in));
+            }
+            for (; k < e; ++k) {
+                const double* ri = rec_at(pi[k]);
+                const double* rj = rec_at(pj[k]);
+                const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
+                Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k];
+                m += (dx * dx + dy * dy + dz * dz < reach * reach * (1.0 + 1e-12)) ? 1 : 0;
+            }
+            // Padding to a whole register: two ends at rest two diameters apart (zero force).
+            for (; m % 8 != 0; ++m) {
+                Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0;
+            }
+            // Force pass.
+            for (std::size_t q = 0; q < m; q += 8) {
+                __m256d d[8];
+                for (int t = 0; t < 8; ++t) d[t] = _mm256_sub_pd(_mm256_load_pd(rec_at(Ai[q + t]) + 4), _mm256_load_pd(rec_at(Aj[q + t]) + 4));
+                __m512d ux, uy, uz;
+                transpose(d, ux, uy, uz);
+                const EntryForce<simd::Avx512> g =
+                    entry_force(o, law, _mm512_loadu_pd(Ax + q), _mm512_loadu_pd(Ay + q), _mm512_loadu_pd(Az + q), ux, uy, uz);
+                zmax = o.max(zmax, g.overlap);
+                const __mmask8 nonzero = _mm512_cmp_pd_mask(g.fn, o.set1(0.0), _CMP_NEQ_UQ);  // NaN kept, to be seen
+                _mm512_storeu_pd(Gx + kept, _mm512_maskz_compress_pd(nonzero, g.gx));
+                _mm512_storeu_pd(Gy + kept, _mm512_maskz_compress_pd(nonzero, g.gy));
+                _mm512_storeu_pd(Gz + kept, _mm512_maskz_compress_pd(nonzero, g.gz));
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
+                kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
+            }
+            newton_pass();
+        }
+        alignas(64) double lanes[8];
+        _mm512_store_pd(lanes, zmax);
+        for (const double l : lanes) max_overlap = std::max(max_overlap, l);
+#elif defined(__AVX2__)
+        // Four entries at a time, every one through the law: each entry's record
+        // differences (r_i - r_j and u_i - u_j, as x y z pad) transposed into x, y and z
+        // registers of the four (contiguous loads and shuffles, no gathers).
+        (void)reach;
+        const simd::Avx2 o;
+        auto transpose = [](__m256d d0, __m256d d1, __m256d d2, __m256d d3, __m256d& x, __m256d& y, __m256d& z) __attribute__((always_inline)) {
+            const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
+            const __m256d t1 = _mm256_unpackhi_pd(d0, d1);  // y0 y1 w0 w1
+            const __m256d t2 = _mm256_unpacklo_pd(d2, d3);  // x2 x3 z2 z3
+            const __m256d t3 = _mm256_unpackhi_pd(d2, d3);  // y2 y3 w2 w3
+            x = _mm256_permute2f128_pd(t0, t2, 0x20);
+            y = _mm256_permute2f128_pd(t1, t3, 0x20);
+            z = _mm256_permute2f128_pd(t0, t2, 0x31);
+        };
+        const __m256d vLx = o.set1(Lx), vLy = o.set1(Ly);
+        __m256d vmax = o.set1(0.0);
+        for (std::size_t b = begin; b < end; b += force_chunk) {
+            const std::size_t e = std::min(end, b + force_chunk);
+            std::size_t k = b;
+            for (; k + 4 <= e; k += 4) {
+                const double *ri0 = rec_at(pi[k]), *ri1 = rec_at(pi[k + 1]), *ri2 = rec_at(pi[k + 2]), *ri3 = rec_at(pi[k + 3]);
+                const double *rj0 = rec_at(pj[k]), *rj1 = rec_at(pj[k + 1]), *rj2 = rec_at(pj[k + 2]), *rj3 = rec_at(pj[k + 3]);
+                __m256d dx, dy, dz, ux, uy, uz;
+                transpose(o.sub(_mm256_load_pd(ri0), _mm256_load_pd(rj0)), o.sub(_mm256_load_pd(ri1), _mm256_load_pd(rj1)),
+                          o.sub(_mm256_load_pd(ri2), _mm256_load_pd(rj2)), o.sub(_mm256_load_pd(ri3), _mm256_load_pd(rj3)), dx, dy, dz);
+                transpose(o.sub(_mm256_load_pd(ri0 + 4), _mm256_load_pd(rj0 + 4)), o.sub(_mm256_load_pd(ri1 + 4), _mm256_load_pd(rj1 + 4)),
+                          o.sub(_mm256_load_pd(ri2 + 4), _mm256_load_pd(rj2 + 4)), o.sub(_mm256_load_pd(ri3 + 4), _mm256_load_pd(rj3 + 4)), ux, uy, uz);
+                std::int32_t sxk, syk;
+                std::memcpy(&sxk, sx + k, 4);
+                std::memcpy(&syk, sy + k, 4);
+                dx = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(sxk))), vLx, dx);
+                dy = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(syk))), vLy, dy);
+                const EntryForce<simd::Avx2> g = entry_force(o, law, dx, dy, dz, ux, uy, uz);
+                vmax = o.max(vmax, g.overlap);
+                _mm256_storeu_pd(Gx + kept, g.gx);
+                _mm256_storeu_pd(Gy + kept, g.gy);
+                _mm256_storeu_pd(Gz + kept, g.gz);
+                std::memcpy(Gi + kept, pi + k, 4 * sizeof(std::uint32_t));
+                std::memcpy(Gj + kept, pj + k, 4 * sizeof(std::uint32_t));
+                kept += 4;
+            }
+            for (; k < e; ++k) entry(k);
+            newton_pass();
+        }
+        alignas(32) double lanes[4];
+        _mm256_store_pd(lanes, vmax);
+        for (const double l : lanes) max_overlap = std::max(max_overlap, l);
+#else
+        (void)reach;
+        for (std::size_t b = begin; b < end; b += force_chunk) {
+            const std::size_t e = std::min(end, b + force_chunk);
+            for (std::size_t k = b; k < e; ++k) entry(k);
+            newton_pass();
+        }
 #endif
-    for (const double l : lanes) max_overlap = std::max(max_overlap, l);
-#endif
+        return max_overlap;
+    };
+    // The half-step reach of a force (contact_law.hpp: |h| = dt |v_n| / 2): between two
+    // flowing spheres |v_n| <= 2 max|u|, against a wall sphere max|u| + its plane's speed.
+    const double plane_speed = std::max(std::abs(bottom_vz_), std::hypot(scene_.params.shear_speed, top_vz_predicted_));
+    const double max_overlap = std::max(
+        segment(pair_law_, 1.0 + scene_.dt * speed_bound_, 0, wall_begin_),
+        segment(wall_law_, 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed), wall_begin_, contacts_));
 
     // The grains' forces on the planes: the sums over their wall spheres' slots.
     Vec4 bottom = {0.0, 0.0, 0.0, 0.0}, top = {0.0, 0.0, 0.0, 0.0};

@@ -208,6 +208,14 @@ private:
         explicit KeptForces(std::size_t n) : gx(n), gy(n), gz(n), i(n), j(n) {}
     };
     KeptForces kept_{force_chunk + 8};  // + 8: the last block's full-width stores
+    // The entries of a chunk within reach of a force now, between the reach pass and the
+    // force pass: their ends' offsets and position differences.
+    struct InReach {
+        std::vector<double> dx, dy, dz;
+        std::vector<std::uint32_t> i, j;
+        explicit InReach(std::size_t n) : dx(n), dy(n), dz(n), i(n), j(n) {}
+    };
+    InReach reach_{force_chunk + 8};
 
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
