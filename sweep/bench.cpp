@@ -35,7 +35,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
     if (!h.ok(scene)) throw std::runtime_error("bench: the scene went wrong in the transient: " + h.problem(scene));
 
     const std::int64_t steps = steps_of(options.measure / std::max(1, options.repeats));
-    double best = std::numeric_limits<double>::infinity();
+    double best = std::numeric_limits<double>::infinity(), total = 0.0;
     StepSums sums;
     const std::int64_t rebuilds_before = system.rebuilds(), contact_builds_before = system.contact_builds();
     for (int r = 0; r < std::max(1, options.repeats); ++r) {
@@ -43,12 +43,14 @@ nlohmann::json run_bench(const BenchOptions& options) {
         system.advance(steps, sums);
         const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
         best = std::min(best, elapsed.count());
+        total += elapsed.count();
     }
     const double per_step = best / static_cast<double>(steps);
     const double n = scene.params.particles;
     const double pairs = static_cast<double>(system.neighbours().pairs());
     return {
         {"ns_per_particle_step", per_step * 1e9 / n},
+        {"ns_per_particle_step_mean", total / static_cast<double>(std::max(1, options.repeats) * steps) * 1e9 / n},
         {"ns_per_sphere_step", per_step * 1e9 / (n + 2.0 * scene.n_wall)},
         {"particles", scene.params.particles},
         {"wall_spheres", 2 * scene.n_wall},

@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
     auto* bench = app.add_subcommand("bench", "Time the engine on the default scene (one thread)");
     bench->add_option("--transient", bench_options.transient, "d/V run before timing")->check(CLI::PositiveNumber);
     bench->add_option("--measure", bench_options.measure, "d/V timed")->check(CLI::PositiveNumber);
-    bench->add_option("--repeats", bench_options.repeats, "timed pieces (fastest reported)")->check(CLI::PositiveNumber);
+    bench->add_option("--repeats", bench_options.repeats, "timed pieces (fastest reported as ns_per_particle_step, their mean as ns_per_particle_step_mean)")->check(CLI::PositiveNumber);
     bench->add_option("--particles", bench_options.scene.particles, "N")->check(CLI::PositiveNumber);
     bench->add_option("--pressure", bench_options.scene.pressure, "p/(rho V^2)")->check(CLI::PositiveNumber);
     bench->add_option("--frequency", bench_options.scene.frequency, "f d/V")->check(CLI::NonNegativeNumber);

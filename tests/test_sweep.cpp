@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "sweep/bench.hpp"
 #include "sweep/config.hpp"
 #include "sweep/grid.hpp"
 #include "sweep/h5.hpp"
@@ -381,4 +382,33 @@ TEST_CASE("where k_n = 1e4 p is too soft for the vibration, the job stops with t
     CHECK(out->failed);
     CHECK(out->failure.find("beyond the bound 0.3 d") != std::string::npos);
     CHECK(out->failure_time > 0.0);
+}
+
+TEST_CASE("bench: the dense state is saved once, then every timing starts from it and measures the same steps") {
+    const fs::path dir = scratch("bench");
+    BenchOptions b;
+    b.scene.particles = 600;
+    b.transient = 2.0;
+    b.measure = 0.4;
+    b.repeats = 2;
+    b.state = (dir / "dense.ckpt").string();
+    const nlohmann::json first = run_bench(b);  // runs the transient, writes the state
+    CHECK(fs::exists(b.state));
+    const nlohmann::json second = run_bench(b);  // from the state, no transient
+    const nlohmann::json third = run_bench(b);
+    for (const char* key : {"ns_per_particle_step", "ns_per_particle_step_mean", "ns_per_sphere_step", "H", "mu",
+                            "listed_pairs_per_particle", "contact_pairs_per_particle", "wall_pairs_per_particle",
+                            "steps_per_rebuild", "steps_per_contact_build", "system_bytes", "steps_timed"})
+        CHECK_MESSAGE(second.contains(key), key);
+    CHECK(second["particles"] == 600);
+    CHECK(second["ns_per_particle_step"].get<double>() > 0.0);
+    CHECK(second["ns_per_particle_step"].get<double>() <= second["ns_per_particle_step_mean"].get<double>());
+    CHECK(second["steps_timed"].get<std::int64_t>() == std::llround(0.4 / 2 / second["dt"].get<double>()));  // one piece
+    // The same state and steps give the same physics, bit for bit; the first run's state
+    // was saved after its transient, so it agrees too.
+    CHECK(second["H"] == third["H"]);
+    CHECK(second["mu"] == third["mu"]);
+    CHECK(first["H"] == second["H"]);
+    CHECK(std::isfinite(second["mu"].get<double>()));
+    CHECK(second["H"].get<double>() > 1.0);
 }
