@@ -254,11 +254,11 @@ void System::place_walls() {
     }
 }
 
-// The contact list: a second level below the Verlet list. Of the half list's entries
-// (pairs closer than d + skin at the list's build) only about 60 % are within reach of a
-// force at any step (the contact list keeps about 70 % in the dense state); the force and Newton passes run over the contact list instead, the
-// entries closer than d + contact_margin when it was built, kept in the half list's order
-// with their rows, so the per-sphere sums add the same nonzero terms in the same order.
+// The contact list: a second level below the Verlet list, which the force passes run
+// over: the half list's entries (pairs closer than d + skin at the Verlet build) that
+// were closer than d + contact_margin at its own build, in the half list's order (about
+// 80 % of them in the dense state, where most neighbours are near misses within 0.005 d),
+// then every wall entry.
 //
 // Exactness: a listed pair interacts only while it overlaps or is within the dashpot's
 // half-step reach, r < d + dt speed_bound (|v_n| <= 2 speed_bound; contact_law.hpp); a
