@@ -57,9 +57,20 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
     const auto n = static_cast<int>(x.size());
     const double rc2 = cutoff_ * cutoff_;
     first_.resize(n + 1);
-    partner_.clear();
-    shift_x_.clear();
-    shift_y_.clear();
+    // Filled branch-free (every candidate written, the count advanced for those within
+    // the cutoff: which ones are is unpredictable), so the arrays are kept at least one
+    // particle's worth of candidates (14 cells of the fullest) beyond the count.
+    int fullest = 0;
+    for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c) fullest = std::max(fullest, cell_start_[c + 1] - cell_start_[c]);
+    const std::size_t room = 14 * static_cast<std::size_t>(fullest) + 1;
+    std::size_t count = 0;
+    auto make_room = [&]() {
+        if (count + room <= partner_.size()) return;
+        const std::size_t size = std::max(2 * partner_.size(), count + room);
+        partner_.resize(size);
+        shift_x_.resize(size);
+        shift_y_.resize(size);
+    };
 
     // The 13 "forward" neighbour cells and the cell itself (j > i there): each pair once.
     struct Offset {
@@ -76,16 +87,20 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
             for (int cx = 0; cx < ncx_; ++cx) {
                 const int c = (cz * ncy_ + cy) * ncx_ + cx;
                 for (int i = cell_start_[c]; i < cell_start_[c + 1]; ++i) {
-                    first_[i] = static_cast<int>(partner_.size());
-                    auto consider = [&](int j, int sx, int sy) {
-                        const double dx = x[i] - x[j] + sx * Lx_;
-                        const double dy = y[i] - y[j] + sy * Ly_;
-                        const double dz = z[i] - z[j];
-                        if (dx * dx + dy * dy + dz * dz < rc2) {
-                            partner_.push_back(j);
-                            shift_x_.push_back(static_cast<std::int8_t>(sx));
-                            shift_y_.push_back(static_cast<std::int8_t>(sy));
-                        }
+                    first_[i] = static_cast<int>(count);
+                    make_room();
+                    int* __restrict partner = partner_.data();
+                    std::int8_t* __restrict shift_x = shift_x_.data();
+                    std::int8_t* __restrict shift_y = shift_y_.data();
+                    const double xi = x[i], yi = y[i], zi = z[i];
+                    auto consider = [&](int j, int sx, int sy) __attribute__((always_inline)) {
+                        const double dx = xi - x[j] + sx * Lx_;
+                        const double dy = yi - y[j] + sy * Ly_;
+                        const double dz = zi - z[j];
+                        partner[count] = j;
+                        shift_x[count] = static_cast<std::int8_t>(sx);
+                        shift_y[count] = static_cast<std::int8_t>(sy);
+                        count += (dx * dx + dy * dy + dz * dz < rc2) ? 1 : 0;
                     };
                     for (int j = i + 1; j < cell_start_[c + 1]; ++j) consider(j, 0, 0);
                     for (const Offset& o : stencil) {
@@ -103,7 +118,10 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
                     }
                 }
             }
-    first_[n] = static_cast<int>(partner_.size());
+    first_[n] = static_cast<int>(count);
+    partner_.resize(count);
+    shift_x_.resize(count);
+    shift_y_.resize(count);
 }
 
 }  // namespace vibroshear
