@@ -254,6 +254,27 @@ void System::place_walls() {
     }
 }
 
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+namespace {
+
+// Eight x y z 0 vectors (one per entry) into x, y and z registers of the eight, with
+// 128-bit inserts, in-lane unpacks and two-source permutes.
+__attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d& x, __m512d& y, __m512d& z) {
+    const __m512d d01 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1);  // x0 y0 z0 0 x1 y1 z1 0
+    const __m512d d23 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1);
+    const __m512d d45 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1);
+    const __m512d d67 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1);
+    const __m512d a = _mm512_unpacklo_pd(d01, d23), b = _mm512_unpacklo_pd(d45, d67);  // x0 x2 z0 z2 x1 x3 z1 z3
+    const __m512d c = _mm512_unpackhi_pd(d01, d23), e = _mm512_unpackhi_pd(d45, d67);  // y0 y2 0 0 y1 y3 0 0
+    const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), third = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+    x = _mm512_permutex2var_pd(a, first, b);
+    y = _mm512_permutex2var_pd(c, first, e);
+    z = _mm512_permutex2var_pd(a, third, b);
+}
+
+}  // namespace
+#endif
+
 // The contact list: a second level below the Verlet list, which the force passes run
 // over: the half list's entries (pairs closer than d + skin at the Verlet build) that
 // were closer than d + contact_margin at its own build, in the half list's order (about
@@ -304,23 +325,25 @@ void System::build_contacts() {
     std::int8_t* __restrict csx = contact_sx_.data();
     std::int8_t* __restrict csy = contact_sy_.data();
     std::size_t c = 0, k = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-    // Eight entries at a time: positions gathered, the kept entries packed with
-    // register-form compresses.
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+    // Eight entries at a time: positions from the records' 32-byte halves, transposed;
+    // the kept entries packed with register-form compresses.
     {
         const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly), zreach2 = _mm512_set1_pd(reach2);
+        auto record = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
         for (; k + 8 <= pairs; k += 8) {
-            const __m256i oi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vi + k));
-            const __m256i oj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vj + k));
+            __m256d d[8];
+            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(record(vi[k + q])), _mm256_load_pd(record(vj[k + q])));
+            __m512d dx, dy, dz;
+            transpose8(d, dx, dy, dz);
             const __m512i s8x = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)));
             const __m512i s8y = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)));
-            const __m512d dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8x)), zLx,
-                                               _mm512_sub_pd(_mm512_i32gather_pd(oi, base, 2), _mm512_i32gather_pd(oj, base, 2)));
-            const __m512d dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8y)), zLy,
-                                               _mm512_sub_pd(_mm512_i32gather_pd(oi, base + 1, 2), _mm512_i32gather_pd(oj, base + 1, 2)));
-            const __m512d dz = _mm512_sub_pd(_mm512_i32gather_pd(oi, base + 2, 2), _mm512_i32gather_pd(oj, base + 2, 2));
+            dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8x)), zLx, dx);
+            dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8y)), zLy, dy);
             const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
             const __mmask8 keep = _mm512_cmp_pd_mask(r2, zreach2, _CMP_LT_OQ);
+            const __m256i oi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vi + k));
+            const __m256i oj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vj + k));
             _mm256_storeu_si256(reinterpret_cast<__m256i*>(ci + c), _mm256_maskz_compress_epi32(keep, oi));
             _mm256_storeu_si256(reinterpret_cast<__m256i*>(cj + c), _mm256_maskz_compress_epi32(keep, oj));
             _mm_storel_epi64(reinterpret_cast<__m128i*>(csx + c), _mm512_cvtepi32_epi8(_mm512_maskz_compress_epi32(keep, s8x)));
@@ -466,18 +489,6 @@ void System::compute_forces() {
         // into x, y, z registers of the eight entries with 128-bit inserts, in-lane
         // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
         const simd::Avx512 o;
-        auto transpose = [](const __m256d* d, __m512d& x, __m512d& y, __m512d& z) __attribute__((always_inline)) {
-            const __m512d d01 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1);  // x0 y0 z0 0 x1 y1 z1 0
-            const __m512d d23 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1);
-            const __m512d d45 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1);
-            const __m512d d67 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1);
-            const __m512d a = _mm512_unpacklo_pd(d01, d23), b = _mm512_unpacklo_pd(d45, d67);  // x0 x2 z0 z2 x1 x3 z1 z3
-            const __m512d c = _mm512_unpackhi_pd(d01, d23), e = _mm512_unpackhi_pd(d45, d67);  // y0 y2 0 0 y1 y3 0 0
-            const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), third = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
-            x = _mm512_permutex2var_pd(a, first, b);
-            y = _mm512_permutex2var_pd(c, first, e);
-            z = _mm512_permutex2var_pd(a, third, b);
-        };
         const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach * reach * (1.0 + 1e-12));
         __m512d zmax = o.set1(0.0);
         double* __restrict Ax = reach_.dx.data();
@@ -493,7 +504,7 @@ void System::compute_forces() {
                 __m256d d[8];
                 for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
                 __m512d dx, dy, dz;
-                transpose(d, dx, dy, dz);
+                transpose8(d, dx, dy, dz);
                 // Periodic images (s L is exact, so the fused form rounds as s L + d).
                 dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
                 dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
@@ -523,7 +534,7 @@ void System::compute_forces() {
                 __m256d d[8];
                 for (int t = 0; t < 8; ++t) d[t] = _mm256_sub_pd(_mm256_load_pd(rec_at(Ai[q + t]) + 4), _mm256_load_pd(rec_at(Aj[q + t]) + 4));
                 __m512d ux, uy, uz;
-                transpose(d, ux, uy, uz);
+                transpose8(d, ux, uy, uz);
                 const EntryForce<simd::Avx512> g =
                     entry_force(o, law, _mm512_loadu_pd(Ax + q), _mm512_loadu_pd(Ay + q), _mm512_loadu_pd(Az + q), ux, uy, uz);
                 zmax = o.max(zmax, g.overlap);
