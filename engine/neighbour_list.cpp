@@ -30,9 +30,12 @@ const std::vector<int>& NeighbourList::sort_by_cell(std::span<const double> x, s
         zmax = *hi;
     }
     zmin_ = zmin;
-    // Cells along z cover the particles' actual extent (a dense layer or a tall gas);
-    // at most about 8 cells per particle, so a blown-up system cannot exhaust memory.
-    const double layers = std::min((zmax - zmin) / cutoff, 8.0 * n / (ncx_ * ncy_) + 1.0);
+    // Cells along z cover the particles' actual extent (a dense layer or a tall gas),
+    // at least cutoff tall up to 64 cells per particle (a gas of 3150 spheres 700 d
+    // tall; the build visits particles, not cells, so empty cells cost only their 4
+    // bytes), so that a blown-up system cannot exhaust memory. (At 8 cells per particle
+    // a vibrated gas 400 d tall had 5 d tall cells, and the build took 2/3 of the time.)
+    const double layers = std::min((zmax - zmin) / cutoff, 64.0 * n / (ncx_ * ncy_) + 1.0);
     ncz_ = std::max(1, static_cast<int>(std::isfinite(layers) ? layers : 1.0));
     inv_cx_ = ncx_ / Lx;
     inv_cy_ = ncy_ / Ly;
@@ -50,6 +53,8 @@ const std::vector<int>& NeighbourList::sort_by_cell(std::span<const double> x, s
     order_.resize(n);
     std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
     for (int i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = i;
+    sorted_cell_.resize(n);
+    for (int k = 0; k < n; ++k) sorted_cell_[k] = cell_of_[order_[k]];
     return order_;
 }
 
@@ -72,52 +77,66 @@ void NeighbourList::build(std::span<const double> x, std::span<const double> y, 
         shift_y_.resize(size);
     };
 
-    // The 13 "forward" neighbour cells and the cell itself (j > i there): each pair once.
-    struct Offset {
-        int dx, dy, dz;
-    };
-    std::vector<Offset> stencil;
-    for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx)
-                if (dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx > 0)))) stencil.push_back({dx, dy, dz});
-
-    for (int cz = 0; cz < ncz_; ++cz)
-        for (int cy = 0; cy < ncy_; ++cy)
-            for (int cx = 0; cx < ncx_; ++cx) {
-                const int c = (cz * ncy_ + cy) * ncx_ + cx;
-                for (int i = cell_start_[c]; i < cell_start_[c + 1]; ++i) {
-                    first_[i] = static_cast<int>(count);
-                    make_room();
-                    int* __restrict partner = partner_.data();
-                    std::int8_t* __restrict shift_x = shift_x_.data();
-                    std::int8_t* __restrict shift_y = shift_y_.data();
-                    const double xi = x[i], yi = y[i], zi = z[i];
-                    auto consider = [&](int j, int sx, int sy) __attribute__((always_inline)) {
-                        const double dx = xi - x[j] + sx * Lx_;
-                        const double dy = yi - y[j] + sy * Ly_;
-                        const double dz = zi - z[j];
-                        partner[count] = j;
-                        shift_x[count] = static_cast<std::int8_t>(sx);
-                        shift_y[count] = static_cast<std::int8_t>(sy);
-                        count += (dx * dx + dy * dy + dz * dz < rc2) ? 1 : 0;
-                    };
-                    for (int j = i + 1; j < cell_start_[c + 1]; ++j) consider(j, 0, 0);
-                    for (const Offset& o : stencil) {
-                        const int nz = cz + o.dz;
-                        if (nz < 0 || nz >= ncz_) continue;
-                        int nx = cx + o.dx, ny = cy + o.dy, sx = 0, sy = 0;
-                        // A neighbour cell across the periodic boundary holds images:
-                        // j seen from i sits one period away.
-                        if (nx < 0) { nx += ncx_; sx = 1; }
-                        else if (nx >= ncx_) { nx -= ncx_; sx = -1; }
-                        if (ny < 0) { ny += ncy_; sy = 1; }
-                        else if (ny >= ncy_) { ny -= ncy_; sy = -1; }
-                        const int nc = (nz * ncy_ + ny) * ncx_ + nx;
-                        for (int j = cell_start_[nc]; j < cell_start_[nc + 1]; ++j) consider(j, sx, sy);
-                    }
-                }
+    // The 13 "forward" neighbour cells and the cell itself (j > i there), so that each
+    // pair is listed once: the rest of the own cell and the next cell along x, the three
+    // cells of the next row (y + 1), and the nine cells of the layer above (z + 1).
+    // Cells along x are consecutive in memory, and so are their particles: each row of
+    // cells is one range of candidates (two where it crosses the periodic x boundary),
+    // so a particle has 5 to 7 candidate loops instead of 14 (each loop's end is a
+    // mispredicted branch: this halved the build).
+    // Particle by particle (in cell order, as sorted), so empty cells cost nothing.
+    for (int i = 0; i < n; ++i) {
+        const int c = sorted_cell_[i];
+        const int cx = c % ncx_, cy = (c / ncx_) % ncy_, cz = c / (ncx_ * ncy_);
+        first_[i] = static_cast<int>(count);
+        make_room();
+        int* __restrict partner = partner_.data();
+        std::int8_t* __restrict shift_x = shift_x_.data();
+        std::int8_t* __restrict shift_y = shift_y_.data();
+        const double xi = x[i], yi = y[i], zi = z[i];
+        // Candidates j in [from, to) seen with shifts (sx, sy).
+        auto consider = [&](int from, int to, int sx, int sy) __attribute__((always_inline)) {
+            const double sxL = sx * Lx_, syL = sy * Ly_;
+            for (int j = from; j < to; ++j) {
+                const double dx = xi - x[j] + sxL;
+                const double dy = yi - y[j] + syL;
+                const double dz = zi - z[j];
+                partner[count] = j;
+                shift_x[count] = static_cast<std::int8_t>(sx);
+                shift_y[count] = static_cast<std::int8_t>(sy);
+                count += (dx * dx + dy * dy + dz * dz < rc2) ? 1 : 0;
             }
+        };
+        // Cells lo_x .. hi_x (unwrapped, within -1 .. ncx) of row (ny, nz), shift sy.
+        auto row = [&](int lo_x, int hi_x, int ny, int nz, int sy) __attribute__((always_inline)) {
+            const int base = (nz * ncy_ + ny) * ncx_;
+            if (lo_x < 0) {  // the cell across the boundary at x = 0 first (as dx = -1)
+                consider(cell_start_[base + ncx_ - 1], cell_start_[base + ncx_], 1, sy);
+                lo_x = 0;
+            }
+            const bool wraps = hi_x >= ncx_;
+            const int hi = wraps ? ncx_ - 1 : hi_x;
+            if (lo_x <= hi) consider(cell_start_[base + lo_x], cell_start_[base + hi + 1], 0, sy);
+            if (wraps) consider(cell_start_[base], cell_start_[base + 1], -1, sy);
+        };
+        // The own cell after i, then the next cell along x.
+        consider(i + 1, cell_start_[c + 1], 0, 0);
+        row(cx + 1, cx + 1, cy, cz, 0);
+        // The next row, with the periodic image in y.
+        {
+            int ny = cy + 1, sy = 0;
+            if (ny >= ncy_) { ny -= ncy_; sy = -1; }
+            row(cx - 1, cx + 1, ny, cz, sy);
+        }
+        // The layer above.
+        if (cz + 1 < ncz_)
+            for (int dy = -1; dy <= 1; ++dy) {
+                int ny = cy + dy, sy = 0;
+                if (ny < 0) { ny += ncy_; sy = 1; }
+                else if (ny >= ncy_) { ny -= ncy_; sy = -1; }
+                row(cx - 1, cx + 1, ny, cz + 1, sy);
+            }
+    }
     first_[n] = static_cast<int>(count);
     partner_.resize(count);
     shift_x_.resize(count);

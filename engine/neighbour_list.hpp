@@ -45,6 +45,7 @@ private:
     std::vector<int> cell_start_;  // particles of cell c: cell_start_[c] .. cell_start_[c + 1] - 1 (after sorting)
     std::vector<int> cell_of_;     // scratch: cell of each particle before sorting
     std::vector<int> order_;       // the sorting permutation
+    std::vector<int> sorted_cell_; // cell of each particle after sorting
     std::vector<int> first_;
     std::vector<int> partner_;
     std::vector<std::int8_t> shift_x_, shift_y_;

@@ -845,7 +845,7 @@ std::size_t System::bytes() const {
     b += (bottom_.particle.capacity() + top_.particle.capacity()) * sizeof(int);
     b += (list_.first().capacity() + list_.partner().capacity()) * sizeof(int);
     b += list_.shift_x().capacity() + list_.shift_y().capacity();
-    b += (static_cast<std::size_t>(list_.cells_x()) * list_.cells_y() * list_.cells_z() + 1 + 2 * n_) * sizeof(int);
+    b += (static_cast<std::size_t>(list_.cells_x()) * list_.cells_y() * list_.cells_z() + 1 + 3 * n_) * sizeof(int);
     return b;
 }
 
