@@ -180,8 +180,24 @@ void System::rebuild_neighbours() {
     const double vt = scene_.params.shear_speed * time();
     top_wrap_ = Lx * std::floor(vt / Lx);
     top_x_ = vt - top_wrap_;
-    permute(list_.sort_by_cell(x_, y_, z_, Lx, Ly, scene_.cutoff));
+    choose_skin();
+    permute(list_.sort_by_cell(x_, y_, z_, Lx, Ly, 1.0 + skin_));
     build_lists();
+}
+
+// The Verlet skin of the next build: the scene's, or wider where spheres or planes are
+// fast enough to use it up in fewer than about 15 steps (a vibrated gas: at 40 V the
+// scene's 0.2 d lasted 4 steps and the builds took half the time), at most 1 d and what
+// leaves three cells across the box. Only which far pairs are listed depends on it, not
+// a force. A function of positions, velocities and time only, so a restored checkpoint
+// rebuilds with the skin its save() did.
+void System::choose_skin() {
+    double v2 = 0.0;
+    for (int i = 0; i < n_; ++i) v2 = std::max(v2, vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i]);
+    const double plane = std::max(std::abs(bottom_vz_), std::hypot(scene_.params.shear_speed, top_vz_));
+    const double fast = 30.0 * scene_.dt * std::max(std::sqrt(v2), plane);
+    const double widest = std::min({1.0, 0.99 * scene_.Lx / 3.0 - 1.0, 0.99 * scene_.Ly / 3.0 - 1.0});
+    skin_ = std::max(scene_.params.skin, std::min(fast, widest));
 }
 
 void System::build_lists() {
@@ -196,7 +212,7 @@ void System::build_lists() {
     // Wall contacts: the wall spheres within d + skin of each sphere, found on the
     // lattice. Each becomes an entry of the sphere's row against the wall sphere's record
     // (see place_walls), with the shift that selects the image found.
-    const double rc = scene_.cutoff, rc2 = rc * rc, Lx = scene_.Lx, Ly = scene_.Ly;
+    const double rc = 1.0 + skin_, rc2 = rc * rc, Lx = scene_.Lx, Ly = scene_.Ly;
     for (WallPairs* w : {&bottom_, &top_}) {
         w->particle.clear(); w->x.clear(); w->y.clear();
     }
@@ -284,7 +300,7 @@ __attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d&
 // Exactness: a listed pair interacts only while it overlaps or is within the dashpot's
 // half-step reach, r < d + dt speed_bound (|v_n| <= 2 speed_bound; contact_law.hpp); a
 // left-out pair then yields a force of exactly zero. A pair left out was at least
-// d + margin apart at the build (margin: contact_margin, or 2 dt speed_bound if larger,
+// d + margin apart at the build (margin: contact_margin, or 8 dt speed_bound if larger,
 // see contact_built_margin_), so it cannot be within reach while
 // 2 max_displacement + dt speed_bound < margin, max_displacement being the
 // largest displacement of a sphere since the build (run() tracks it against cref_;
@@ -294,9 +310,11 @@ __attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d&
 // rebuild both, so resumed runs continue bit for bit.
 void System::build_contacts() {
     const double Lx = scene_.Lx, Ly = scene_.Ly;
-    // The margin of this build: contact_margin, or more when the dashpot's reach alone
-    // would exceed it (fast spheres), so that the list is valid at least at this step.
-    contact_built_margin_ = std::max(contact_margin, 2.0 * scene_.dt * speed_bound_);
+    // The margin of this build: contact_margin, or 8 dt speed_bound for fast spheres, so
+    // that the list lasts about 3.5 steps however fast they are (with 2 dt speed_bound,
+    // valid for one step, a vibrated layer rebuilt it every step: 20 -> 15 ns per
+    // particle-step at f = 1, A = 1).
+    contact_built_margin_ = std::max(contact_margin, 8.0 * scene_.dt * speed_bound_);
     const double reach = 1.0 + contact_built_margin_, reach2 = reach * reach * (1.0 + 1e-12);
     // Sized for the whole half list and the wall entries (+ 8: full-width stores), the
     // pairs filled branch-free: every entry is written, the count advances only for
@@ -388,7 +406,7 @@ void System::build_contacts() {
 // displacements plus that reach add up to the skin; a wall pair likewise with the
 // sphere's and the plane's displacements.
 bool System::lists_stale(double max_displacement) const {
-    const double skin = scene_.params.skin, dt = scene_.dt;
+    const double skin = skin_, dt = scene_.dt;
     if (2.0 * max_displacement + dt * speed_bound_ >= skin) return true;
     const double bottom = std::abs(bottom_z_ - bottom_z_ref_);
     const double tx = top_x_ - top_x_ref_, tz = top_z_ - top_z_ref_;
@@ -775,7 +793,8 @@ void System::restore(const SystemState& s) {
     update_planes();
     // The saved positions are wrapped and in cell order already: sorting them again
     // is the identity, so the lists come out as they were at save().
-    permute(list_.sort_by_cell(x_, y_, z_, scene_.Lx, scene_.Ly, scene_.cutoff));
+    choose_skin();
+    permute(list_.sort_by_cell(x_, y_, z_, scene_.Lx, scene_.Ly, 1.0 + skin_));
     build_lists();
     rebuilds_ = s.rebuilds;
 }

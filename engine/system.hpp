@@ -89,6 +89,7 @@ public:
     double Fz_top() const { return Fz_top_; }
     double Fz_bottom() const { return Fz_bottom_; }
     std::int64_t rebuilds() const { return rebuilds_; }
+    double skin() const { return skin_; }  // the Verlet skin of the current lists (/ d)
     std::int64_t contact_builds() const { return contact_builds_; }  // contact-list builds (with and between rebuilds)
     std::size_t contacts() const { return contacts_; }  // entries of the contact list now
 
@@ -138,6 +139,7 @@ private:
     void place_at_random();
     void start();
     void update_speed_bound();
+    void choose_skin();
     void build_lists();  // from the current (wrapped, sorted) positions
     void build_contacts();  // the contact list from the Verlet list and the current positions
     void permute(const std::vector<int>& order);
@@ -220,6 +222,7 @@ private:
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
     double Fx_top_ = 0, Fz_top_ = 0, Fz_bottom_ = 0, max_overlap_ = 0;
+    double skin_ = 0;         // the Verlet skin of the current lists (see choose_skin)
     double speed_bound_ = 0;  // largest speed of a flowing sphere at this step (bounds the dashpot's reach)
     double bottom_z_ref_ = 0, top_z_ref_ = 0, top_x_ref_ = 0;  // at the last build
 

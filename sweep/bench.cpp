@@ -69,6 +69,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
          static_cast<double>(sums.steps) /
              static_cast<double>(std::max<std::int64_t>(1, system.contact_builds() - contact_builds_before))},
         {"system_bytes", system.bytes()},
+        {"verlet_skin", system.skin()},
         {"threads", 1},
     };
 }

@@ -130,3 +130,38 @@ TEST_CASE("while a sheared, vibrated layer runs, the forces stay those of a brut
     }
     CHECK(s.rebuilds() > 5);
 }
+
+TEST_CASE("a fast vibrated gas: wider skin, every contact still listed, forces exact, a restored state continues bit for bit") {
+    // f = 2, A = 2: the plane hits at 25 V, spheres fly at tens of V, so the lists widen
+    // their skin (choose_skin) and the contact list its margin.
+    SceneParams p;
+    p.particles = 600;
+    p.wall_nx = 10;
+    p.wall_ny = 8;
+    p.restitution = 1.0;  // forces from positions alone, checkable from the public state
+    p.frequency = 2.0;
+    p.amplitude = 2.0;
+    const Scene scene = make_scene(p);
+    System s(scene);
+    s.advance(std::llround(3.0 / scene.dt));  // into the gas
+    const std::vector<double> zero(s.size(), 0.0);
+    double widest = 0.0;
+    for (int block = 0; block < 12; ++block) {
+        s.advance(37);
+        widest = std::max(widest, s.skin());
+        check_forces(s, brute_force(s, zero, zero, zero, 0.0));
+    }
+    CHECK(widest > scene.params.skin);
+    // Checkpoint and restore into a new system: both continue identically.
+    const SystemState saved = s.save();
+    System t(scene);
+    t.restore(saved);
+    CHECK(t.skin() == s.skin());
+    s.advance(500);
+    t.advance(500);
+    bool same = true;
+    for (int i = 0; i < s.size(); ++i)
+        same = same && s.x()[i] == t.x()[i] && s.z()[i] == t.z()[i] && s.vx()[i] == t.vx()[i] && s.fz()[i] == t.fz()[i];
+    CHECK(same);
+    CHECK(s.top_z() == t.top_z());
+}

@@ -37,9 +37,19 @@ TEST_CASE("in a compressed layer at rest the mean Fz on both planes balances p L
     sp.stiffness = 1e3;
     const Scene s = make_scene(sp);
     System sys(s);
-    // Settle: the layer compacts until about t = 70 (H from 9.2 to 6.904 d; at t = 40-50
-    // the bottom force was still 1.4e-3 off), then stays at rest.
-    sys.advance(std::llround(80.0 / s.dt));
+    // Settle: the layer compacts (H from 9.2 to about 6.9 d) in avalanches whose timing
+    // depends on the microstate (done by t = 70 in one trajectory, t = 100 in another;
+    // meanwhile the forces are off by up to 1.4e-3), so wait until H has stayed put.
+    double last_H = 0.0;
+    int still = 0;
+    for (int window = 0; window < 40 && still < 2; ++window) {
+        StepSums w;
+        sys.advance(std::llround(10.0 / s.dt), w);
+        const double H = w.H / static_cast<double>(w.steps);
+        still = std::abs(H - last_H) < 1e-4 ? still + 1 : 0;
+        last_H = H;
+    }
+    REQUIRE(still == 2);  // at rest within t = 400
     StepSums sums;
     sys.advance(std::llround(20.0 / s.dt), sums);
     const double n = static_cast<double>(sums.steps);
