@@ -20,7 +20,7 @@ struct SceneParams {
     int wall_nx = 20;              // wall spheres per row (Lx = nx d)
     int wall_ny = 12;              // rows (Ly = ny sqrt(3)/2 d), even
     double initial_packing = 0.3;  // packing fraction of the random initial placement
-    double skin = 0.2;             // Verlet skin / d
+    double skin = 0.2;             // Verlet skin / d, the least (System::choose_skin widens it for fast states)
     double shear_speed = 1.0;      // V of the shearing plane; 1 by the choice of units (0: layer at rest, for tests)
     // --- state point (SPEC section 3) ---
     double pressure = 1.0;         // p / (rho_p V^2)
