@@ -25,6 +25,21 @@ inline ParticleState particles(std::initializer_list<std::array<double, 6>> list
     return s;
 }
 
+// A small sheared layer on a vibrating plane (800 spheres, 10 x 8 walls, soft contacts
+// so that it moves fast enough for many list rebuilds in a short test).
+inline SceneParams vibrated_layer(double restitution = 0.9) {
+    SceneParams p;
+    p.particles = 800;
+    p.wall_nx = 10;
+    p.wall_ny = 8;
+    p.restitution = restitution;
+    p.frequency = 0.5;
+    p.amplitude = 1.0;
+    p.pressure = 1.0;
+    p.stiffness = 1e3;
+    return p;
+}
+
 // n spheres at uniformly random positions (overlaps allowed) in the box, z in [zlo, zhi].
 inline ParticleState random_particles(int n, const Scene& s, double zlo, double zhi, double speed, std::uint64_t seed) {
     Random rng(seed);

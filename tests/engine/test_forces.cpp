@@ -113,15 +113,7 @@ TEST_CASE("the summed forces equal a brute-force sum of the law over every pair 
 TEST_CASE("while a sheared, vibrated layer runs, the forces stay those of a brute-force sum") {
     // e_n = 1: the forces are functions of the positions alone, so they can be checked
     // at any step from the public state, across list and contact-list rebuilds.
-    SceneParams p;
-    p.particles = 800;
-    p.wall_nx = 10;
-    p.wall_ny = 8;
-    p.restitution = 1.0;
-    p.frequency = 0.5;
-    p.amplitude = 1.0;
-    p.stiffness = 1e3;
-    const Scene scene = make_scene(p);
+    const Scene scene = make_scene(vibrated_layer(1.0));
     System s(scene);
     const std::vector<double> zero(s.size(), 0.0);
     for (int block = 0; block < 25; ++block) {

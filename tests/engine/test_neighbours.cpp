@@ -95,15 +95,7 @@ TEST_CASE("at build, the half list holds exactly the brute-force pairs within d 
 }
 
 TEST_CASE("between rebuilds, every touching pair and wall contact is listed, while planes move") {
-    SceneParams p;
-    p.particles = 800;
-    p.wall_nx = 10;
-    p.wall_ny = 8;
-    p.frequency = 0.5;
-    p.amplitude = 1.0;
-    p.pressure = 1.0;
-    p.stiffness = 1e3;
-    const Scene scene = make_scene(p);
+    const Scene scene = make_scene(vibrated_layer());
     System s(scene);
     int checks = 0;
     for (int block = 0; block < 60; ++block) {
