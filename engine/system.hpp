@@ -199,7 +199,7 @@ private:
     std::vector<std::int8_t> wall_sx_, wall_sy_;
     double contact_built_margin_ = 0;                     // the margin of the last build (see build_contacts)
     double contact_offset_ = 0;                           // largest distance of cref_ from x_ref_ (see run())
-    std::size_t contacts_ = 0;                            // entries in use (the arrays hold the half list's size)
+    std::size_t contacts_ = 0;                            // entries in use (the arrays are sized for the half list and every wall entry)
 
     // The nonzero pair forces of a chunk of force_chunk entries, between the force pass
     // and the Newton pass (see compute_forces): reused every chunk, so they stay in L1.
