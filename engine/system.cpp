@@ -124,10 +124,16 @@ void System::update_planes() {
     top_x_ = scene_.params.shear_speed * t - top_wrap_;
 }
 
-void System::update_speed_bound() {
+double System::max_speed() const {
     double m = 0.0;
     for (int i = 0; i < n_; ++i) m = std::max(m, vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i]);
-    speed_bound_ = std::sqrt(m);
+    return std::sqrt(m);
+}
+
+void System::update_speed_bound() { speed_bound_ = max_speed(); }
+
+double System::plane_speed(double top_vz) const {
+    return std::max(std::abs(bottom_vz_), std::hypot(scene_.params.shear_speed, top_vz));
 }
 
 void System::reset_dashpot_velocities() {
@@ -192,10 +198,7 @@ void System::rebuild_neighbours() {
 // a force. A function of positions, velocities and time only, so a restored checkpoint
 // rebuilds with the skin its save() did.
 void System::choose_skin() {
-    double v2 = 0.0;
-    for (int i = 0; i < n_; ++i) v2 = std::max(v2, vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i]);
-    const double plane = std::max(std::abs(bottom_vz_), std::hypot(scene_.params.shear_speed, top_vz_));
-    const double fast = 30.0 * scene_.dt * std::max(std::sqrt(v2), plane);
+    const double fast = 30.0 * scene_.dt * std::max(max_speed(), plane_speed(top_vz_));
     const double widest = std::min({1.0, 0.99 * scene_.Lx / 3.0 - 1.0, 0.99 * scene_.Ly / 3.0 - 1.0});
     skin_ = std::max(scene_.params.skin, std::min(fast, widest));
 }
@@ -270,6 +273,18 @@ void System::place_walls() {
     }
 }
 
+namespace {
+
+// A sphere's record (position at +0, dashpot velocity at +4) from its offset o = 32 i
+// in the contact and Verlet lists: the records are 64 bytes, the offsets count 32.
+template <class Record>
+inline const double* record_at(const Record* records, std::uint32_t o) {
+    static_assert(sizeof(Record) == 64);
+    return reinterpret_cast<const double*>(reinterpret_cast<const char*>(records) + 2 * std::size_t{o});
+}
+
+}  // namespace
+
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
 namespace {
 
@@ -336,8 +351,6 @@ void System::build_contacts() {
     const std::int8_t* __restrict sy = list_.shift_y().data();
     // The positions from the pair records (equal to x_, y_, z_).
     const PairRecord* __restrict P = rec_.data();
-    const double* base = &P[0].r[0];  // sphere at byte offset 2 o for offset o = 32 i
-    auto at = [base](std::uint32_t o, int c) { return *reinterpret_cast<const double*>(reinterpret_cast<const char*>(base + c) + 2 * std::size_t{o}); };
     std::uint32_t* __restrict ci = contact_i_.data();
     std::uint32_t* __restrict cj = contact_j_.data();
     std::int8_t* __restrict csx = contact_sx_.data();
@@ -348,10 +361,9 @@ void System::build_contacts() {
     // the kept entries packed with register-form compresses.
     {
         const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly), zreach2 = _mm512_set1_pd(reach2);
-        auto record = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
         for (; k + 8 <= pairs; k += 8) {
             __m256d d[8];
-            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(record(vi[k + q])), _mm256_load_pd(record(vj[k + q])));
+            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(record_at(P, vi[k + q])), _mm256_load_pd(record_at(P, vj[k + q])));
             __m512d dx, dy, dz;
             transpose8(d, dx, dy, dz);
             const __m512i s8x = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)));
@@ -371,9 +383,11 @@ void System::build_contacts() {
     }
 #endif
     for (; k < pairs; ++k) {
-        const double dx = at(vi[k], 0) - at(vj[k], 0) + sx[k] * Lx;
-        const double dy = at(vi[k], 1) - at(vj[k], 1) + sy[k] * Ly;
-        const double dz = at(vi[k], 2) - at(vj[k], 2);
+        const double* ri = record_at(P, vi[k]);
+        const double* rj = record_at(P, vj[k]);
+        const double dx = ri[0] - rj[0] + sx[k] * Lx;
+        const double dy = ri[1] - rj[1] + sy[k] * Ly;
+        const double dz = ri[2] - rj[2];
         ci[c] = vi[k];
         cj[c] = vj[k];
         csx[c] = sx[k];
@@ -411,8 +425,7 @@ bool System::lists_stale(double max_displacement) const {
     const double bottom = std::abs(bottom_z_ - bottom_z_ref_);
     const double tx = top_x_ - top_x_ref_, tz = top_z_ - top_z_ref_;
     const double top = std::sqrt(tx * tx + tz * tz);
-    const double plane_speed = std::max(std::abs(bottom_vz_), std::hypot(scene_.params.shear_speed, top_vz_predicted_));
-    return max_displacement + std::max(bottom, top) + 0.5 * dt * (speed_bound_ + plane_speed) >= skin;
+    return max_displacement + std::max(bottom, top) + 0.5 * dt * (speed_bound_ + plane_speed(top_vz_predicted_)) >= skin;
 }
 
 namespace {
@@ -477,7 +490,7 @@ void System::compute_forces() {
         std::uint32_t* __restrict Gj = kept_.j.data();
         const PairRecord* __restrict P = rec_.data();
         Vec4* __restrict slots = force_.data();
-        auto rec_at = [P](std::uint32_t o) { return reinterpret_cast<const double*>(reinterpret_cast<const char*>(P) + 2 * std::size_t{o}); };
+        auto rec_at = [P](std::uint32_t o) { return record_at(P, o); };
         auto force_at = [slots](std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(slots) + o); };
         std::size_t kept = 0;  // entries in the kept buffers
         double max_overlap = 0.0;
@@ -507,7 +520,8 @@ void System::compute_forces() {
         // into x, y, z registers of the eight entries with 128-bit inserts, in-lane
         // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
         const simd::Avx512 o;
-        const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach * reach * (1.0 + 1e-12));
+        const double reach2 = reach * reach * (1.0 + 1e-12);
+        const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
         __m512d zmax = o.set1(0.0);
         double* __restrict Ax = reach_.dx.data();
         double* __restrict Ay = reach_.dy.data();
@@ -541,7 +555,7 @@ void System::compute_forces() {
                 const double* rj = rec_at(pj[k]);
                 const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
                 Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k];
-                m += (dx * dx + dy * dy + dz * dz < reach * reach * (1.0 + 1e-12)) ? 1 : 0;
+                m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
             }
             // Padding to a whole register: two ends at rest two diameters apart (zero force).
             for (; m % 8 != 0; ++m) {
@@ -629,10 +643,9 @@ void System::compute_forces() {
     };
     // The half-step reach of a force (contact_law.hpp: |h| = dt |v_n| / 2): between two
     // flowing spheres |v_n| <= 2 max|u|, against a wall sphere max|u| + its plane's speed.
-    const double plane_speed = std::max(std::abs(bottom_vz_), std::hypot(scene_.params.shear_speed, top_vz_predicted_));
     const double max_overlap = std::max(
         segment(pair_law_, 1.0 + scene_.dt * speed_bound_, 0, wall_begin_),
-        segment(wall_law_, 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed), wall_begin_, contacts_));
+        segment(wall_law_, 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed(top_vz_predicted_)), wall_begin_, contacts_));
 
     // The grains' forces on the planes: the sums over their wall spheres' slots.
     Vec4 bottom = {0.0, 0.0, 0.0, 0.0}, top = {0.0, 0.0, 0.0, 0.0};
@@ -788,14 +801,10 @@ void System::restore(const SystemState& s) {
     top_z_ = s.top_z;
     top_vz_ = s.top_vz;
     Fx_top_ = s.Fx_top; Fz_top_ = s.Fz_top; Fz_bottom_ = s.Fz_bottom;
-    const double vt = scene_.params.shear_speed * time();
-    top_wrap_ = scene_.Lx * std::floor(vt / scene_.Lx);
     update_planes();
-    // The saved positions are wrapped and in cell order already: sorting them again
-    // is the identity, so the lists come out as they were at save().
-    choose_skin();
-    permute(list_.sort_by_cell(x_, y_, z_, scene_.Lx, scene_.Ly, 1.0 + skin_));
-    build_lists();
+    // The saved positions are wrapped and in cell order already: wrapping and sorting
+    // them again is the identity, so the lists come out as they were at save().
+    rebuild_neighbours();
     rebuilds_ = s.rebuilds;
 }
 

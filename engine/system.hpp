@@ -138,6 +138,8 @@ private:
     bool lists_stale(double max_displacement) const;
     void place_at_random();
     void start();
+    double max_speed() const;                 // of the flowing spheres, from vx_, vy_, vz_
+    double plane_speed(double top_vz) const;  // the faster plane's speed, the shearing one at top_vz
     void update_speed_bound();
     void choose_skin();
     void build_lists();  // from the current (wrapped, sorted) positions
