@@ -372,6 +372,31 @@ def draw_by_pressure(ax, res, sel, xname, yname, errname, colours, markers):
     return handles
 
 
+REFERENCE_DASHES = (0, (2.5, 1.2))
+
+
+def reference_marks(ax, values, colours, length):
+    """A short dashed mark at the left edge, at each pressure's reference value (the
+    f = 0 jobs have no place on the x axis); returns whether any was drawn."""
+    trans = blended_transform_factory(ax.transAxes, ax.transData)
+    for p, v in values.items():
+        ax.plot([0.0, length], [v, v], transform=trans, color=colours[p], lw=2.0,
+                ls=REFERENCE_DASHES, zorder=4, clip_on=False)
+    return bool(values)
+
+
+def side_legend(ax, by_p, reference_label, markers, res, sel):
+    """The legend right of the axes: the plotted lines, the pressures, the reference
+    marks (if reference_label), the amplitudes and the status markers."""
+    handles, _ = ax.get_legend_handles_labels()
+    extra = list(by_p)
+    if reference_label:
+        extra.append(Line2D([], [], color="0.3", lw=2.0, ls=REFERENCE_DASHES, label=reference_label))
+    extra += amplitude_handles(markers) + status_handles(res, sel)
+    ax.legend(handles=handles + extra, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+              borderaxespad=0.0)
+
+
 def fig_mu_vs_u(res, colours):
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     u, mu = res["u"], res["mu"]
@@ -397,25 +422,13 @@ def fig_mu_vs_u(res, colours):
                label=r"$\mu = 0.01$ (superlubric)")
     by_p = draw_by_pressure(ax, res, sel, "u", "mu", "mu_err", colours, markers)
     # Reference jobs (u = 0) have no place on a log axis: a short dashed mark at left.
-    trans = blended_transform_factory(ax.transAxes, ax.transData)
-    have_mu0 = False
-    for p, m0 in mu0s.items():
-        if np.isfinite(m0) and m0 > 0:
-            ax.plot([0.0, 0.07], [m0, m0], transform=trans, color=colours[p], lw=2.0,
-                    ls=(0, (2.5, 1.2)), zorder=4, clip_on=False)
-            have_mu0 = True
+    have_mu0 = reference_marks(ax, {p: m0 for p, m0 in mu0s.items() if np.isfinite(m0) and m0 > 0},
+                               colours, 0.07)
     ax.set_xlim(xlo, xhi)
     ax.set_ylim(ylo, yhi)
     ax.set_xlabel(r"velocity amplitude $u = 2\pi f A / V$")
     ax.set_ylabel(r"macroscopic friction $\mu$")
-    handles, labels = ax.get_legend_handles_labels()
-    extra = by_p
-    if have_mu0:
-        extra.append(Line2D([], [], color="0.3", lw=2.0, ls=(0, (2.5, 1.2)),
-                            label=r"$\mu_0$ ($f = 0$), dashes at left"))
-    extra += amplitude_handles(markers) + status_handles(res, sel)
-    ax.legend(handles=handles + extra, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-              borderaxespad=0.0)
+    side_legend(ax, by_p, r"$\mu_0$ ($f = 0$), dashes at left" if have_mu0 else None, markers, res, sel)
     if hidden.any():
         ax.text(0.98, 0.02, "%d job(s) with $\\mu \\leq 0$ not shown" % hidden.sum(),
                 transform=ax.transAxes, ha="right", va="bottom", fontsize=8.5, color="0.3")
@@ -446,25 +459,13 @@ def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hli
     by_p = draw_by_pressure(ax, res, sel, "Gamma", yname, errname, colours, markers)
     have_ref = False
     if reference_value is not None:
-        trans = blended_transform_factory(ax.transAxes, ax.transData)
-        for p in res.pressures():
-            v = reference_value(p)
-            if np.isfinite(v):
-                ax.plot([0.0, 0.06], [v, v], transform=trans, color=colours[p], lw=2.0,
-                        ls=(0, (2.5, 1.2)), zorder=4, clip_on=False)
-                have_ref = True
+        values = {p: reference_value(p) for p in res.pressures()}
+        have_ref = reference_marks(ax, {p: v for p, v in values.items() if np.isfinite(v)}, colours, 0.06)
         xlo /= 2.5
     ax.set_xlim(xlo, xhi)
     ax.set_xlabel(r"vibration intensity $\Gamma = \rho_p d A (2\pi f)^2 / p$")
     ax.set_ylabel(ylabel)
-    handles, _ = ax.get_legend_handles_labels()
-    extra = by_p
-    if have_ref:
-        extra.append(Line2D([], [], color="0.3", lw=2.0, ls=(0, (2.5, 1.2)),
-                            label=r"reference ($f = 0$), dashes at left"))
-    extra += amplitude_handles(markers) + status_handles(res, sel)
-    ax.legend(handles=handles + extra, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-              borderaxespad=0.0)
+    side_legend(ax, by_p, r"reference ($f = 0$), dashes at left" if have_ref else None, markers, res, sel)
     if not sel.any():
         no_data(ax)
     return fig
