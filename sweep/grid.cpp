@@ -2,11 +2,14 @@
 #include "sweep/grid.hpp"
 
 #include "engine/random.hpp"
+#include "sweep/param_fields.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
+#include <string_view>
 #include <tuple>
+#include <type_traits>
 #include <unordered_set>
 
 namespace vibroshear {
@@ -47,30 +50,20 @@ std::uint64_t fnv1a64(std::string_view text) {
     return h;
 }
 
-// Fixed key order; every SceneParams field except seed (which is derived from the
-// identity), every RunParams field, and the sweep seed. Changing this text changes
-// every job's identity, so a results file made by another version is not resumed.
+// Fixed key order (sweep/param_fields.hpp): every SceneParams field except seed (which
+// is derived from the identity), every RunParams field, and the sweep seed. Changing
+// this text changes every job's identity, so a results file made by another version is
+// not resumed.
 std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::uint64_t sweep_seed) {
     std::string t = "vibroshear job v1\n";
-    put(t, "scene.particles", static_cast<long long>(s.particles));
-    put(t, "scene.restitution", s.restitution);
-    put(t, "scene.friction", s.friction);
-    put(t, "scene.stiffness", s.stiffness);
-    put(t, "scene.dt_fraction", s.dt_fraction);
-    put(t, "scene.gravity", s.gravity);
-    put(t, "scene.wall_nx", static_cast<long long>(s.wall_nx));
-    put(t, "scene.wall_ny", static_cast<long long>(s.wall_ny));
-    put(t, "scene.initial_packing", s.initial_packing);
-    put(t, "scene.skin", s.skin);
-    put(t, "scene.shear_speed", s.shear_speed);
-    put(t, "scene.pressure", s.pressure);
-    put(t, "scene.frequency", s.frequency);
-    put(t, "scene.amplitude", s.amplitude);
-    put(t, "run.transient", r.transient);
-    put(t, "run.production", r.production);
-    put(t, "run.sample_interval", r.sample_interval);
-    put(t, "run.checkpoint_interval", r.checkpoint_interval);
-    put(t, "run.histogram_bins", static_cast<long long>(r.histogram_bins));
+    auto line = [&t](const char* key, const auto& value) {
+        if constexpr (std::is_floating_point_v<std::decay_t<decltype(value)>>) put(t, key, static_cast<double>(value));
+        else put(t, key, static_cast<long long>(value));
+    };
+    visit_scene(s, [&line](const char* key, const auto& value) {
+        if (std::string_view(key) != "scene.seed") line(key, value);
+    });
+    visit_run(r, line);
     put(t, "sweep.seed", sweep_seed);
     return t;
 }

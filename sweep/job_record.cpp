@@ -10,6 +10,7 @@
 #include <type_traits>
 
 #include "sweep/h5.hpp"
+#include "sweep/param_fields.hpp"
 
 namespace vibroshear {
 
@@ -17,33 +18,8 @@ namespace {
 
 constexpr std::int64_t record_version = 1;
 
-// Every field of the records' structs, each once: writing and reading share these lists.
-template <class Scene, class F> void visit_scene(Scene& s, F&& f) {
-    f("scene.particles", s.particles);
-    f("scene.restitution", s.restitution);
-    f("scene.friction", s.friction);
-    f("scene.stiffness", s.stiffness);
-    f("scene.dt_fraction", s.dt_fraction);
-    f("scene.gravity", s.gravity);
-    f("scene.wall_nx", s.wall_nx);
-    f("scene.wall_ny", s.wall_ny);
-    f("scene.initial_packing", s.initial_packing);
-    f("scene.skin", s.skin);
-    f("scene.shear_speed", s.shear_speed);
-    f("scene.pressure", s.pressure);
-    f("scene.frequency", s.frequency);
-    f("scene.amplitude", s.amplitude);
-    f("scene.seed", s.seed);
-}
-
-template <class Run, class F> void visit_run(Run& r, F&& f) {
-    f("run.transient", r.transient);
-    f("run.production", r.production);
-    f("run.sample_interval", r.sample_interval);
-    f("run.checkpoint_interval", r.checkpoint_interval);
-    f("run.histogram_bins", r.histogram_bins);
-}
-
+// Every field of the records' structs, each once: writing and reading share these lists
+// (the scene's and the run's from sweep/param_fields.hpp).
 template <class Outcome, class F> void visit_outcome(Outcome& o, F&& f) {
     f("id", o.spec.id);
     f("reference", o.spec.reference);

@@ -1,0 +1,39 @@
+// Every field of SceneParams and RunParams, each once, with its key ("scene.<field>",
+// "run.<field>"), in one fixed order: the job records (sweep/job_record.cpp) write and
+// read them from these lists, and a job's canonical text (sweep/grid.cpp) is made from
+// them, so a new parameter added here reaches both.
+#pragma once
+
+namespace vibroshear {
+
+// f(key, field) for each field of a SceneParams (const or not).
+template <class Scene, class F>
+void visit_scene(Scene& s, F&& f) {
+    f("scene.particles", s.particles);
+    f("scene.restitution", s.restitution);
+    f("scene.friction", s.friction);
+    f("scene.stiffness", s.stiffness);
+    f("scene.dt_fraction", s.dt_fraction);
+    f("scene.gravity", s.gravity);
+    f("scene.wall_nx", s.wall_nx);
+    f("scene.wall_ny", s.wall_ny);
+    f("scene.initial_packing", s.initial_packing);
+    f("scene.skin", s.skin);
+    f("scene.shear_speed", s.shear_speed);
+    f("scene.pressure", s.pressure);
+    f("scene.frequency", s.frequency);
+    f("scene.amplitude", s.amplitude);
+    f("scene.seed", s.seed);
+}
+
+// f(key, field) for each field of a RunParams (const or not).
+template <class Run, class F>
+void visit_run(Run& r, F&& f) {
+    f("run.transient", r.transient);
+    f("run.production", r.production);
+    f("run.sample_interval", r.sample_interval);
+    f("run.checkpoint_interval", r.checkpoint_interval);
+    f("run.histogram_bins", r.histogram_bins);
+}
+
+}  // namespace vibroshear
