@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""Tests of tools/plot_results.py and tools/render_snapshot.py.
+"""Tests of tools/vibroshear_results.py, tools/plot_results.py and tools/render_snapshot.py.
 
-Builds a small synthetic results file (the layout of results_schema/) and a
+Builds small synthetic results files (the layout of results_schema/, with replicas and
+as written before /points existed) and a
 synthetic snapshot in a temporary directory, runs both tools on them as a user
 would, and checks the images they write; checks the error paths too.
 
@@ -25,10 +26,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TOOLS = os.path.join(os.path.dirname(HERE), "tools")
 PLOT = os.path.join(TOOLS, "plot_results.py")
 RENDER = os.path.join(TOOLS, "render_snapshot.py")
+READER = os.path.join(TOOLS, "vibroshear_results.py")
 PYTHON = sys.executable
 
 FIGURES = ["mu_vs_u", "mu_ratio_vs_gamma", "sigmaH_vs_gamma", "phase_diagram", "H_histograms"]
-PHASE_ENUM = {"no_weakening": 0, "weakening": 1, "superlubric": 2}
+PHASE_ENUM = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2, "undetermined": 3}
+PHASE_ENUM_V1 = {"no_weakening": 0, "weakening": 1, "superlubric": 2}  # before /points
 STATUS_ENUM = {"ok": 0, "drifting": 1, "failed": 2}
 BINS = 40
 
@@ -103,18 +106,74 @@ def predicted(p, f, A):
 
 
 def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
-                  drifting_index=9, program="vibroshear", failed_keeps_values=False):
-    """A results file with the layout of results_schema/, from synthetic_jobs().
+                  drifting_index=9, program="vibroshear", failed_keeps_values=False,
+                  replicas=None, partial_index=12, undetermined_index=16):
+    """A results file with the layout of results_schema/, from synthetic_jobs() (the
+    state points).
 
+    replicas None: the layout before /points existed (one job per state point, the
+    three-member phase enum, a placeholder phase for the failed job). replicas R: the
+    layout with /points and R jobs per point; every replica of point failed_index
+    fails, the last replica of point partial_index fails (R > 1: that point keeps the
+    others), replica 0 of point drifting_index drifts, point undetermined_index has the
+    phase undetermined.
     plain_enums: the small deviations a reader must survive (phase and status as plain
     int8, id_hex as fixed-length strings, no /summary when with_summary is False).
-    failed_keeps_values: the failed job keeps finite statistics, so that only its
-    status can keep it out of the figures."""
-    jobs = synthetic_jobs()
-    n = len(jobs)
+    failed_keeps_values: the failed jobs (and their point) keep finite statistics, so
+    that only the status can keep them out of the figures."""
+    points = synthetic_jobs()
+    R = replicas or 1
+    new = replicas is not None
     rng = np.random.default_rng(3)
-    ids = np.array([int(hashlib.sha256(("%r %r %r" % (j["p"], j["f"], j["A"])).encode())
-                        .hexdigest()[:16], 16) for j in jobs], dtype=np.uint64)
+    jobs = []
+    for k, pt in enumerate(points):
+        for r in range(R):
+            j = dict(pt, point=k, replica=r)
+            if R > 1:
+                j["mu"] = pt["mu"] * (1 + 0.06 * (r - (R - 1) / 2))
+                j["H"] = pt["H"] * (1 + 0.002 * (r - (R - 1) / 2))
+            j["failed"] = k == failed_index or (new and R > 1 and k == partial_index and r == R - 1)
+            j["drifting"] = k == drifting_index and r == 0
+            jobs.append(j)
+    n, m = len(jobs), len(points)
+
+    # The points: their finished replicas combined (as the sweep does).
+    pcol = {k: np.full(m, np.nan) for k in (
+        "mu", "mu_err", "mu_spread", "mu_within_err", "H_mean", "H_err", "sigma_H_over_H",
+        "sigma_H_over_H_err")}
+    n_finished = np.zeros(m, dtype=np.int64)
+    pstatus = np.zeros(m, dtype=np.int8)
+    for k in range(m):
+        reps = [j for j in jobs if j["point"] == k and (not j["failed"] or failed_keeps_values)]
+        n_finished[k] = sum(1 for j in jobs if j["point"] == k and not j["failed"])
+        pstatus[k] = (STATUS_ENUM["failed"] if n_finished[k] == 0 else
+                      STATUS_ENUM["drifting"] if any(j["drifting"] for j in reps) else STATUS_ENUM["ok"])
+        if not reps:
+            continue
+        mus = np.array([j["mu"] for j in reps])
+        errs = 0.03 * mus
+        c = len(reps)
+        spread = float(np.std(mus, ddof=1)) if c > 1 else float("nan")
+        pcol["mu"][k] = mus.mean()
+        pcol["mu_spread"][k] = spread
+        pcol["mu_within_err"][k] = math.sqrt(np.mean(errs ** 2) / c)
+        pcol["mu_err"][k] = (math.sqrt(max(spread ** 2, np.mean(errs ** 2)) / c) if c > 1
+                             else errs[0])
+        pcol["H_mean"][k] = np.mean([j["H"] for j in reps])
+        pcol["H_err"][k] = 0.01 * pcol["H_mean"][k]
+        pcol["sigma_H_over_H"][k] = np.mean([j["sig"] for j in reps])
+        pcol["sigma_H_over_H_err"][k] = 0.05 * pcol["sigma_H_over_H"][k] / math.sqrt(c)
+    mu0_of = {}
+    for k, pt in enumerate(points):
+        if pt["reference"]:
+            if new:
+                mu0_of[pt["p"]] = (pcol["mu"][k], pcol["mu_err"][k])
+            else:
+                mu0_of[pt["p"]] = (jobs[k]["mu"], 0.03 * jobs[k]["mu"])
+
+    ids = np.array([int(hashlib.sha256(("%r %r %r %d" % (j["p"], j["f"], j["A"], j["replica"]))
+                                       .encode()).hexdigest()[:16], 16) for j in jobs],
+                   dtype=np.uint64)
     id_hex = ["%016x" % int(i) for i in ids]
     col = {k: np.full(n, np.nan) for k in (
         "p", "f", "A", "u", "Gamma", "mu", "mu_err", "mu_ci_low", "mu_ci_high", "mu0",
@@ -129,7 +188,12 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
     steps = np.zeros(n, dtype=np.int64)
     hist = np.zeros((n, BINS), dtype=np.int64)
     area = 20 * 12 * math.sqrt(3) / 2
-    mu0_of = {j["p"]: (j["mu"], j["mu_err"]) for j in jobs if j["reference"]}
+
+    def penalty(mu, mu0, p, f, A):
+        w = 2 * math.pi * f
+        return (mu / mu0 + (1 / mu0) * (1 / (24 * math.sqrt(3))) * w ** 3 / p * A ** 2
+                + (2 / (mu0 * math.pi)) * w * A - 1)
+
     for i, j in enumerate(jobs):
         p, f, A = j["p"], j["f"], j["A"]
         col["p"][i], col["f"][i], col["A"][i] = p, f, A
@@ -138,15 +202,18 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
         phase_pred[i] = predicted(p, f, A)
         steps[i] = int(4e5 * math.sqrt(p)) + 1000
         col["wall_time"][i] = steps[i] * 3150 * 5e-8
-        if i == failed_index:
+        col["max_overlap"][i] = 0.01 + 0.001 * j["replica"]
+        if j["failed"]:
             status[i] = STATUS_ENUM["failed"]
             reason[i] = "overlap 0.31 d exceeds the bound 0.2 d at t = 12.5 d/V"
+            col["max_overlap"][i] = 0.31
+            phase[i] = PHASE_ENUM["none"] if new else 0
             if not failed_keeps_values:
                 continue
-        if i == drifting_index:
+        if j["drifting"]:
             status[i] = STATUS_ENUM["drifting"]
             reason[i] = "H drifts: slope 3.1 sigma over the window"
-        mu, mu_err = j["mu"], j["mu_err"]
+        mu, mu_err = j["mu"], 0.03 * j["mu"]
         mu0, mu0_err = mu0_of[p]
         col["mu"][i], col["mu_err"][i] = mu, mu_err
         col["mu_ci_low"][i], col["mu_ci_high"][i] = mu - 1.96 * mu_err, mu + 1.96 * mu_err
@@ -157,14 +224,12 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
         col["H_err"][i] = 0.01 * j["H"]
         col["sigma_H_over_H"][i] = j["sig"]
         col["sigma_H_over_H_err"][i] = 0.05 * j["sig"]
-        w = 2 * math.pi * f
-        col["energy_penalty"][i] = (mu / mu0 + (1 / mu0) * (1 / (24 * math.sqrt(3))) * w ** 3
-                                    / p * A ** 2 + (2 / (mu0 * math.pi)) * w * A - 1)
-        col["vibration_power_estimate"][i] = p * (2 / math.pi) * w * A * area
+        col["energy_penalty"][i] = penalty(mu, mu0, p, f, A)
+        col["vibration_power_estimate"][i] = p * (2 / math.pi) * 2 * math.pi * f * A * area
         col["vibration_power"][i] = 0.9 * col["vibration_power_estimate"][i]
         col["shear_power"][i] = mu * p * area
-        col["max_overlap"][i] = 0.01
-        phase[i] = classify(mu, mu_err, mu0, mu0_err)
+        if not j["failed"]:
+            phase[i] = classify(mu, mu_err, mu0, mu0_err)
         # H samples: one mode at small Gamma, two (the bifurcation) at large Gamma.
         sd = j["sig"] * j["H"]
         if j["Gamma"] > 5:
@@ -180,13 +245,22 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
               "run": {"transient": 100, "production": 300, "sample_interval": 0.05},
               "grid": {"pressure": [0.01, 0.1, 1.0], "frequency": [0.005, 5.0],
                        "amplitude": [0.1, 1.0]}, "seed": 1}
+    if new:
+        config["run"]["replicas"] = R
     sdt = h5py.string_dtype()
+    pe = h5py.enum_dtype(PHASE_ENUM if new else PHASE_ENUM_V1, basetype="i1")
+    se = h5py.enum_dtype(STATUS_ENUM, basetype="i1")
+
+    def enum(group, name, data, dtype):
+        group.create_dataset(name, data=data, dtype=np.int8 if plain_enums else dtype)
+
     with h5py.File(path, "w") as h5:
         h5.attrs["program"] = program
         h5.attrs["version"] = "0.1.0"
         h5.attrs["git_commit"] = "0000000"
         h5.attrs["config"] = json.dumps(config)
         h5.attrs["units"] = "d = rho_p = V = 1; time d/V; pressure rho_p V^2"
+        h5.attrs["layout_version"] = np.int64(1)
         g = h5.create_group("jobs")
         g.create_dataset("id", data=ids)
         if plain_enums:
@@ -196,16 +270,12 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
         for k, v in col.items():
             g.create_dataset(k, data=v)
         g.create_dataset("reference", data=reference)
-        if plain_enums:
-            g.create_dataset("phase", data=phase)
-            g.create_dataset("phase_predicted", data=phase_pred)
-            g.create_dataset("status", data=status)
-        else:
-            pe = h5py.enum_dtype(PHASE_ENUM, basetype="i1")
-            se = h5py.enum_dtype(STATUS_ENUM, basetype="i1")
-            g.create_dataset("phase", data=phase, dtype=pe)
-            g.create_dataset("phase_predicted", data=phase_pred, dtype=pe)
-            g.create_dataset("status", data=status, dtype=se)
+        if new:
+            g.create_dataset("replica", data=np.array([j["replica"] for j in jobs], dtype=np.int64))
+            g.create_dataset("point", data=np.array([j["point"] for j in jobs], dtype=np.int64))
+        enum(g, "phase", phase, pe)
+        enum(g, "phase_predicted", phase_pred, pe)
+        enum(g, "status", status, se)
         g.create_dataset("status_reason", data=reason, dtype=sdt)
         g.create_dataset("steps", data=steps)
         g.create_dataset("H_histogram", data=hist)
@@ -215,18 +285,76 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
             s.create_dataset("t", data=t)
             s.create_dataset("H", data=col["H_mean"][i] + 0.01 * rng.standard_normal(100))
             s.create_dataset("mu", data=col["mu"][i] + 0.02 * rng.standard_normal(100))
+        pphase = np.full(m, PHASE_ENUM["none"], dtype=np.int8)
+        ppred = np.array([predicted(pt["p"], pt["f"], pt["A"]) for pt in points], dtype=np.int8)
+        pf = {k: np.array([pt[k] for pt in points], dtype=float) for k in ("p", "f", "A", "u", "Gamma")}
+        mu0 = np.array([mu0_of[pt["p"]][0] for pt in points])
+        mu0_err = np.array([mu0_of[pt["p"]][1] for pt in points])
+        ratio = pcol["mu"] / mu0
+        ratio_err = ratio * np.hypot(pcol["mu_err"] / pcol["mu"], mu0_err / mu0)
+        for k in range(m):
+            if np.isfinite(pcol["mu"][k]) and n_finished[k] > 0:
+                pphase[k] = classify(pcol["mu"][k], pcol["mu_err"][k], mu0[k], mu0_err[k])
+        if 0 <= undetermined_index < m and n_finished[undetermined_index] > 0:
+            pphase[undetermined_index] = PHASE_ENUM["undetermined"]
+        if new:
+            pg = h5.create_group("points")
+            for k in ("p", "f", "A"):
+                pg.create_dataset(k, data=pf[k])
+            pg.create_dataset("reference", data=np.array([pt["reference"] for pt in points], dtype=np.int8))
+            pg.create_dataset("u", data=pf["u"])
+            pg.create_dataset("Gamma", data=pf["Gamma"])
+            pg.create_dataset("n_replicas", data=np.full(m, R, dtype=np.int64))
+            pg.create_dataset("n_finished", data=n_finished)
+            pg.create_dataset("n_failed", data=R - n_finished)
+            for k in ("mu", "mu_err"):
+                pg.create_dataset(k, data=pcol[k])
+            pg.create_dataset("mu_ci_low", data=pcol["mu"] - 1.96 * pcol["mu_err"])
+            pg.create_dataset("mu_ci_high", data=pcol["mu"] + 1.96 * pcol["mu_err"])
+            for k in ("mu_spread", "mu_within_err"):
+                pg.create_dataset(k, data=pcol[k])
+            pg.create_dataset("mu0", data=mu0)
+            pg.create_dataset("mu0_err", data=mu0_err)
+            pg.create_dataset("mu_over_mu0", data=ratio)
+            pg.create_dataset("mu_over_mu0_err", data=ratio_err)
+            for k in ("H_mean", "H_err", "sigma_H_over_H", "sigma_H_over_H_err"):
+                pg.create_dataset(k, data=pcol[k])
+            pg.create_dataset("energy_penalty", data=np.array(
+                [penalty(pcol["mu"][k], mu0[k], pt["p"], pt["f"], pt["A"]) for k, pt in enumerate(points)]))
+            pg.create_dataset("max_overlap", data=np.array(
+                [max(col["max_overlap"][i] for i in range(n) if jobs[i]["point"] == k) for k in range(m)]))
+            enum(pg, "phase", pphase, pe)
+            enum(pg, "phase_predicted", ppred, pe)
+            enum(pg, "status", pstatus, se)
+            pg.create_dataset("steady", data=(pstatus == STATUS_ENUM["ok"]).astype(np.int8))
+            pg.create_dataset("first_job", data=np.arange(m, dtype=np.int64) * R)
+            pg.create_dataset("steps", data=steps.reshape(m, R).sum(axis=1))
+            pg.create_dataset("wall_time", data=col["wall_time"].reshape(m, R).sum(axis=1))
         if with_summary:
-            # The fit mu = c/u over the weakened jobs with Gamma > 0.2.
-            sel = (col["Gamma"] > 0.2) & (col["mu_over_mu0"] < 0.9)
-            u, mu, err = col["u"][sel], col["mu"][sel], col["mu_err"][sel]
+            # The fit mu = c/u over the weakened points with Gamma > 0.2.
+            u, mu, err = (pf["u"], pcol["mu"], pcol["mu_err"]) if new else \
+                (col["u"], col["mu"], col["mu_err"])
+            sel = (np.nan_to_num(pf["Gamma"] if new else col["Gamma"]) > 0.2) & (
+                np.nan_to_num(ratio if new else col["mu_over_mu0"], nan=1) < 0.9)
+            u, mu, err = u[sel], mu[sel], err[sel]
             wgt = 1 / err ** 2
             c = np.sum(wgt * mu / u) / np.sum(wgt / u ** 2)
             c_err = 1 / math.sqrt(np.sum(wgt / u ** 2))
             sm = h5.create_group("summary")
             sm.attrs["fit_c"] = c
             sm.attrs["fit_c_err"] = c_err
-    return dict(n=n, failed=failed_index, drifting=drifting_index, u=col["u"],
-                Gamma=col["Gamma"], phase=phase, phase_predicted=phase_pred)
+            if new:
+                sm.attrs["points"] = np.int64(m)
+    meta = dict(n=n, points=m, replicas=R, failed=failed_index, drifting=drifting_index,
+                partial=partial_index if new and R > 1 else None,
+                undetermined=undetermined_index if new else None,
+                job_point=np.array([j["point"] for j in jobs]), n_finished=n_finished)
+    if new:
+        meta.update(u=pf["u"], Gamma=pf["Gamma"], phase=pphase, phase_predicted=ppred,
+                    mu=pcol["mu"], job_phase=phase)
+    else:
+        meta.update(u=col["u"], Gamma=col["Gamma"], phase=phase, phase_predicted=phase_pred)
+    return meta
 
 
 def write_snapshot(path, grains=600, seed=11, count=None, species_override=None):
@@ -349,7 +477,7 @@ class PlotLogicTest(unittest.TestCase):
         cls.tmp = tempfile.TemporaryDirectory()
         cls.h5 = os.path.join(cls.tmp.name, "results.h5")
         cls.meta = write_results(cls.h5)
-        cls.res = cls.mod.Results(cls.h5)
+        cls.res = cls.mod.read(cls.h5)
 
     @classmethod
     def tearDownClass(cls):
@@ -360,7 +488,10 @@ class PlotLogicTest(unittest.TestCase):
         self.assertEqual(res.n, meta["n"])
         self.assertEqual(list(np.flatnonzero(~res.valid)), [meta["failed"]])
         self.assertEqual(list(np.flatnonzero(res.drifting)), [meta["drifting"]])
-        np.testing.assert_array_equal(res.phase, meta["phase"])
+        # A failed job has no phase: its placeholder in the old layout reads as none.
+        want = meta["phase"].astype(np.int64)
+        want[meta["failed"]] = -1
+        np.testing.assert_array_equal(res.phase, want)
         np.testing.assert_array_equal(res.phase_predicted, meta["phase_predicted"])
         self.assertEqual(int(res.reference.sum()), 3)
 
@@ -403,7 +534,7 @@ class PlotLogicTest(unittest.TestCase):
 
         h5 = os.path.join(self.tmp.name, "failed_values.h5")
         write_results(h5, failed_keeps_values=True)
-        res = self.mod.Results(h5)
+        res = self.mod.read(h5)
         i = self.meta["failed"]
         self.assertTrue(np.isfinite(res["mu"][i]) and res["u"][i] > 0)
         colours = self.mod.pressure_colours(res.pressures())
@@ -431,11 +562,12 @@ class PlotLogicTest(unittest.TestCase):
 
     def test_histogram_selection(self):
         res = self.res
+        jobs = res.jobs
         for p, ref, top in self.mod.histogram_selection(res):
-            self.assertTrue(res.reference[ref] and res["p"][ref] == p)
+            self.assertTrue(jobs["reference"][ref] and jobs["p"][ref] == p)
             rows = [i for i in range(res.n) if res["p"][i] == p and not res.reference[i]
                     and res.valid[i]]
-            self.assertEqual(top, max(rows, key=lambda i: res["Gamma"][i]))
+            self.assertEqual(top, max(rows, key=lambda i: res["Gamma"][i]))  # old file: job = point
 
     def test_phase_diagram_rings_mismatches(self):
         import matplotlib.pyplot as plt
@@ -454,6 +586,247 @@ class PlotLogicTest(unittest.TestCase):
                     rings.extend(zip(line.get_xdata(), line.get_ydata()))
         plt.close(fig)
         self.assertEqual(sorted(rings), sorted(mismatched))
+
+
+class LoaderTest(unittest.TestCase):
+    """tools/vibroshear_results.py: the one reader, on files with replicas (R = 2) and
+    on files written before /points existed."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.vr = load_module(READER, "vibroshear_results")
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.h5 = os.path.join(cls.tmp.name, "replicas.h5")
+        cls.meta = write_results(cls.h5, replicas=2)
+        cls.res = cls.vr.load(cls.h5)
+        cls.old_h5 = os.path.join(cls.tmp.name, "old.h5")
+        cls.old_meta = write_results(cls.old_h5)
+        cls.old = cls.vr.load(cls.old_h5)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_import_has_no_side_effects(self):
+        code = ("import sys; sys.path.insert(0, %r); before = set(sys.modules); "
+                "import vibroshear_results; new = set(sys.modules) - before; "
+                "print(sorted(m for m in new if m.split('.')[0] in ('h5py', 'matplotlib', 'pandas')))"
+                % TOOLS)
+        proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60,
+                              cwd=self.tmp.name)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertEqual(proc.stdout.strip(), "[]")
+        self.assertEqual(proc.stderr, "")
+        self.assertEqual(sorted(os.listdir(self.tmp.name)), ["old.h5", "replicas.h5"])
+
+    def test_points_and_replicas(self):
+        res, meta = self.res, self.meta
+        self.assertFalse(res.legacy)
+        self.assertEqual((res.points.n, res.jobs.n), (meta["points"], meta["n"]))
+        self.assertEqual(res.jobs.n, 2 * res.points.n)
+        for k in (0, 1, meta["failed"], meta["partial"], res.points.n - 1):
+            np.testing.assert_array_equal(res.replicas_of(k), [2 * k, 2 * k + 1])
+            self.assertEqual(list(res.jobs["replica"][res.replicas_of(k)]), [0, 1])
+            self.assertEqual(res.points["first_job"][k], 2 * k)
+        np.testing.assert_array_equal(res.finished_replicas_of(meta["partial"]), [2 * meta["partial"]])
+        self.assertEqual(len(res.finished_replicas_of(meta["failed"])), 0)
+        np.testing.assert_allclose(res.points["mu"], meta["mu"])
+        with self.assertRaises(IndexError):
+            res.replicas_of(res.points.n)
+
+    def test_enums_decoded_to_names(self):
+        res, meta = self.res, self.meta
+        pts = res.points
+        self.assertEqual(pts["phase"][meta["undetermined"]], "undetermined")
+        self.assertEqual(pts["phase"][meta["failed"]], "none")
+        self.assertEqual(pts["status"][meta["failed"]], "failed")
+        self.assertEqual(pts["status"][meta["drifting"]], "drifting")
+        self.assertEqual(pts["status"][meta["partial"]], "ok")
+        self.assertEqual(pts.codes["phase"][meta["failed"]], -1)
+        np.testing.assert_array_equal(pts.codes["phase"], meta["phase"])
+        self.assertTrue(set(pts["phase"]) <= {"none", "no weakening", "weakening", "superlubric",
+                                               "undetermined"})
+        self.assertTrue({"no weakening", "weakening", "superlubric"} <= set(pts["phase"]))
+        jobs = res.jobs
+        failed_jobs = np.flatnonzero(jobs["status"] == "failed")
+        self.assertEqual(list(failed_jobs), [2 * meta["failed"], 2 * meta["failed"] + 1,
+                                             2 * meta["partial"] + 1])
+        self.assertTrue(np.all(jobs["phase"][failed_jobs] == "none"))
+        self.assertEqual(list(pts["n_finished"][[meta["failed"], meta["partial"], 0]]), [0, 1, 2])
+
+    def test_config_attributes_summary(self):
+        res = self.res
+        self.assertEqual(res.config["run"]["replicas"], 2)
+        self.assertEqual(res.attrs["program"], "vibroshear")
+        self.assertEqual(res.version, "0.1.0")
+        self.assertEqual(res.summary["points"], res.points.n)
+        self.assertIn("fit_c", res.summary)
+
+    def test_series_by_row_and_id(self):
+        res = self.res
+        by_row = res.series(10)
+        by_id = res.series(res.jobs["id_hex"][10])
+        self.assertEqual(sorted(by_row), ["H", "mu", "t"])
+        for k in by_row:
+            np.testing.assert_array_equal(by_row[k], by_id[k])
+        self.assertEqual(len(by_row["t"]), 100)
+        with self.assertRaises(self.vr.ResultsError) as cm:
+            res.series(3)
+        self.assertIn(self.h5, str(cm.exception))
+        self.assertIn("/jobs/series/" + res.jobs["id_hex"][3], str(cm.exception))
+        with self.assertRaises(self.vr.ResultsError):
+            res.series("ffffffffffffffff")
+
+    def test_missing_parts_are_named(self):
+        path = os.path.join(self.tmp.name, "broken.h5")
+        write_results(path, replicas=2)
+        with h5py.File(path, "r+") as h5:
+            del h5["points/mu"]
+        with self.assertRaises(self.vr.ResultsError) as cm:
+            self.vr.load(path)
+        self.assertIn(path, str(cm.exception))
+        self.assertIn("/points/mu", str(cm.exception))
+        with h5py.File(path, "r+") as h5:
+            del h5["points"]
+            del h5["jobs"]
+        with self.assertRaises(self.vr.ResultsError) as cm:
+            self.vr.load(path)
+        self.assertIn("/jobs", str(cm.exception))
+        with self.assertRaises(self.vr.ResultsError) as cm:
+            self.res.points["no_such_column"]
+        self.assertIn("/points/no_such_column", str(cm.exception))
+        self.assertIn(self.h5, str(cm.exception))
+
+    def test_old_layout_points_are_jobs(self):
+        old, meta = self.old, self.old_meta
+        self.assertTrue(old.legacy)
+        self.assertEqual(old.points.n, old.jobs.n)
+        self.assertEqual(old.points.n, meta["n"])
+        np.testing.assert_array_equal(old.points["n_replicas"], 1)
+        np.testing.assert_array_equal(old.points["first_job"], np.arange(meta["n"]))
+        np.testing.assert_array_equal(old.jobs["replica"], 0)
+        np.testing.assert_array_equal(old.jobs["point"], np.arange(meta["n"]))
+        for k in (0, meta["failed"]):
+            np.testing.assert_array_equal(old.replicas_of(k), [k])
+        np.testing.assert_array_equal(old.points["mu"], old.jobs["mu"])
+        self.assertTrue(np.all(np.isnan(old.points["mu_spread"])))
+        self.assertEqual(old.points["phase"][meta["failed"]], "none")
+        self.assertEqual(old.points["n_finished"][meta["failed"]], 0)
+        self.assertEqual(old.points["status"][meta["drifting"]], "drifting")
+        self.assertEqual(old.config["seed"], 1)
+
+    def test_to_pandas(self):
+        try:
+            import pandas  # noqa: F401
+        except ImportError:
+            self.skipTest("pandas is not installed")
+        df = self.res.to_pandas("points")
+        self.assertEqual(len(df), self.res.points.n)
+        self.assertEqual(df["phase"][self.meta["undetermined"]], "undetermined")
+        self.assertEqual(len(self.res.to_pandas("jobs")), self.res.jobs.n)
+
+
+class PlotPointsTest(unittest.TestCase, ImageChecks):
+    """The figures of a file with replicas: points from /points, phases undetermined and
+    none, histograms from single jobs."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.mod = load_module(PLOT, "plot_results")
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.h5 = os.path.join(cls.tmp.name, "replicas.h5")
+        cls.meta = write_results(cls.h5, replicas=2)
+        cls.res = cls.mod.read(cls.h5)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_mu_vs_u_draws_every_finished_point_once(self):
+        import matplotlib.pyplot as plt
+
+        res = self.res
+        pts = res.results.points
+        fig = self.mod.fig_mu_vs_u(res, self.mod.pressure_colours(res.pressures()))
+        got = sorted((x, y) for x, y, _ in PlotLogicTest.plotted_points(None, fig))
+        plt.close(fig)
+        drawn = [k for k in range(pts.n) if pts["n_finished"][k] > 0 and not pts["reference"][k]
+                 and pts["u"][k] > 0]
+        self.assertEqual(len(got), len(drawn))
+        self.assertEqual(len(got), pts.n - 3 - 1)  # the references and the failed point
+        self.assertEqual(got, sorted((pts["u"][k], pts["mu"][k]) for k in drawn))
+        k = self.meta["partial"]  # one replica failed: drawn by its point's mu
+        self.assertIn((pts["u"][k], pts["mu"][k]), got)
+
+    def test_error_bars_are_the_points_mu_err(self):
+        import matplotlib.pyplot as plt
+        from matplotlib.collections import LineCollection
+
+        res = self.res
+        fig = self.mod.fig_mu_vs_u(res, self.mod.pressure_colours(res.pressures()))
+        half = []
+        for coll in fig.axes[0].collections:
+            if isinstance(coll, LineCollection):
+                for seg in coll.get_segments():
+                    if len(seg) == 2 and seg[0][0] == seg[1][0]:
+                        half.append((seg[0][0], round(abs(seg[1][1] - seg[0][1]) / 2, 12)))
+        plt.close(fig)
+        pts = res.results.points
+        want = [(pts["u"][k], round(pts["mu_err"][k], 12)) for k in range(pts.n)
+                if res.valid[k] and not res.reference[k] and pts["u"][k] > 0]
+        self.assertEqual(sorted(half), sorted(want))
+
+    def phase_lines(self, fig):
+        out = {}
+        for ax in fig.axes:
+            for line in ax.lines:
+                gid = line.get_gid()
+                if gid:  # each panel is one amplitude: (its title, x, y)
+                    out.setdefault(gid, []).extend((ax.get_title(), x, y) for x, y in
+                                                   zip(line.get_xdata(), line.get_ydata()))
+        return out
+
+    def test_phase_diagram_undetermined_and_failed(self):
+        import matplotlib.pyplot as plt
+
+        res, meta = self.res, self.meta
+        fig = self.mod.fig_phase_diagram(res)
+        lines = self.phase_lines(fig)
+        labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+        plt.close(fig)
+        at = lambda k: (self.mod.a_label(res["A"][k]), res["p"][k], 2 * math.pi * res["f"][k])  # noqa: E731
+        self.assertEqual(lines.get("phase:3"), [at(meta["undetermined"])])
+        phased = [xy for gid, xys in lines.items() if gid.startswith("phase:") for xy in xys]
+        self.assertNotIn(at(meta["failed"]), phased)
+        self.assertEqual(lines.get("failed"), [at(meta["failed"])])
+        self.assertNotIn(at(meta["undetermined"]), lines.get("mismatch", []))
+        # Every vibrated finished point has exactly one phase marker.
+        want = sorted(at(k) for k in range(res.n) if res.valid[k] and not res.reference[k])
+        self.assertEqual(sorted(phased), want)
+        self.assertTrue(any("undetermined" in t for t in labels), labels)
+        self.assertTrue(any(t.startswith("failed") for t in labels), labels)
+
+    def test_histograms_from_replica_zero(self):
+        res = self.res
+        jobs = res.jobs
+        for p, ref, top in self.mod.histogram_selection(res):
+            self.assertEqual(jobs["replica"][ref], 0)
+            self.assertTrue(jobs["reference"][ref] and jobs["p"][ref] == p)
+            k = jobs["point"][top]
+            self.assertEqual(top, res.results.points["first_job"][k])
+        # A point whose replica 0 failed stands by its first finished replica.
+        self.assertIsNone(res.histogram_job(self.meta["failed"]))
+
+    def test_command_line(self):
+        out = os.path.join(self.tmp.name, "figs")
+        proc = run(PLOT, self.h5, "--out", out, "--dpi", "100")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        for name in FIGURES:
+            self.assert_real_png(os.path.join(out, name + ".png"), 300, 200)
+        self.assertIn("45 state point(s), 90 job(s) (2 replica(s) each)", proc.stdout)
+        self.assertIn("3 job(s) failed", proc.stdout)
+        self.assertIn("1 failed point(s)", proc.stdout)
+        self.assertIn("1 point(s) of undetermined phase", proc.stdout)
 
 
 def matplotlib_rgba(c):

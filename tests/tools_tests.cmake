@@ -1,8 +1,9 @@
-# Tests of the figure tools (tools/plot_results.py, tools/render_snapshot.py).
+# Tests of the Python tools (tools/vibroshear_results.py, tools/plot_results.py,
+# tools/render_snapshot.py) on synthetic files (with replicas and of the layout before /points).
 # Included from tests/CMakeLists.txt; needs VIBROSHEAR_PYTHON (a python3 with numpy,
 # h5py and matplotlib). Each test case class is one ctest test. CMAKE_CURRENT_LIST_DIR
 # is this file's directory (tests/), wherever it is included from.
-foreach(case PlotResultsTest PlotLogicTest PlotErrorTest RenderSnapshotTest)
+foreach(case LoaderTest PlotResultsTest PlotLogicTest PlotPointsTest PlotErrorTest RenderSnapshotTest)
   add_test(NAME tools.${case}
            COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_tools.py -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -3,6 +3,10 @@
 
     /usr/bin/python3 tools/plot_results.py RESULTS.h5 --out DIR [--pdf] [--dpi N]
 
+Every figure but the histograms shows state points (/points of the file: one row
+per (p, f, A), its replicas combined, error bars mu_err, which include the spread
+between replicas); a file written before /points existed has one replica per point.
+
 Figures (all quantities in the study's units: d = rho_p = V = 1):
 
   mu_vs_u.png             mu against u = 2 pi f A / V (log-log), with mu = 0.1/u,
@@ -12,12 +16,16 @@ Figures (all quantities in the study's units: d = rho_p = V = 1):
   sigmaH_vs_gamma.png     sigma_H / H_bar against Gamma (log x)
   phase_diagram.png       measured phases in the (p/(rho V^2), 2 pi f d/V) plane with
                           the boundaries predicted by eqs. 2 and 3, one panel per
-                          amplitude A/d (the boundaries depend on A, so a job can only
-                          be read against the lines of its own amplitude)
-  H_histograms.png        H/d histograms: per pressure the reference job and the job
-                          with the largest Gamma
+                          amplitude A/d (the boundaries depend on A, so a point can only
+                          be read against the lines of its own amplitude); a point whose
+                          interval straddles a boundary is "undetermined" (diamond), a
+                          point none of whose replicas finished is a grey cross
+  H_histograms.png        H/d histograms of single jobs: per pressure the reference
+                          point and the point with the largest Gamma, each by its
+                          replica 0 (or its first replica that finished)
 
-Failed jobs are left out (and counted); drifting jobs are drawn with hollow markers.
+Points without a finished replica are left out of the other figures (and counted);
+drifting points (a finished replica drifts) are drawn with hollow markers.
 """
 
 import argparse
@@ -35,160 +43,70 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.transforms import blended_transform_factory  # noqa: E402
 
-PHASES = {"no_weakening": 0, "weakening": 1, "superlubric": 2}
-PHASE_LABEL = {0: "no weakening", 1: "weakening", 2: "superlubric ($\\mu < 0.01$)"}
+if os.path.dirname(os.path.abspath(__file__)) not in sys.path:
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import vibroshear_results as vr  # noqa: E402  (the one reader of results files)
+
+PHASES = vr.PHASE_CODES          # none -1, no_weakening 0, weakening 1, superlubric 2, undetermined 3
+NONE, UNDETERMINED = PHASES["none"], PHASES["undetermined"]
+PHASE_LABEL = {0: "no weakening", 1: "weakening", 2: "superlubric ($\\mu < 0.01$)",
+               3: "undetermined (straddles a boundary)"}
 PHASE_STYLE = {0: dict(marker="o", color="#4477aa"),
                1: dict(marker="s", color="#ee7733"),
                2: dict(marker="*", color="#cc3311")}
+UNDETERMINED_STYLE = dict(marker="D", color="#6f4e9e")
+FAILED_STYLE = dict(marker="x", color="0.55")
 REGION_ALPHA = {0: 0.09, 1: 0.10, 2: 0.16}  # tint of the predicted regions, phase diagram
-STATUS = {"ok": 0, "drifting": 1, "failed": 2}
+STATUS = vr.STATUS_CODES
 AMPLITUDE_MARKERS = ["o", "s", "^", "D", "v", "P", "X", "<", ">", "h"]
 
-GAMMA_ONSET = 0.1       # eq. 2
-GAMMA_INDEPENDENT = 0.2  # eq. 3
+GAMMA_ONSET = vr.GAMMA_ONSET            # eq. 2
+GAMMA_INDEPENDENT = vr.GAMMA_INDEPENDENT  # eq. 3
 MU_SUPERLUBRIC = 0.01
-U_SUPERLUBRIC = 10.0
+U_SUPERLUBRIC = vr.U_SUPERLUBRIC
 
 P_LABEL = r"$p/(\rho V^2)$"
 
-
-class ResultsError(Exception):
-    pass
+ResultsError = vr.ResultsError
+predicted_phase = vr.predicted_phase
 
 
 # ----------------------------------------------------------------------------------
-# Reading
+# What the figures show: the state points of /points
 # ----------------------------------------------------------------------------------
 
-def _text(value):
-    if isinstance(value, bytes):
-        return value.decode("utf-8", "replace")
-    if isinstance(value, np.ndarray) and value.shape == ():
-        return _text(value[()])
-    return str(value)
-
-
-def _read_strings(ds):
-    raw = ds[()]
-    if np.ndim(raw) == 0:
-        raw = [raw]
-    return np.array([_text(v) for v in raw], dtype=object)
-
-
-def _read_coded(ds, names, what):
-    """Reads an enum column (HDF5 enum, plain integers or strings) as canonical codes."""
-    import h5py
-
-    if h5py.check_string_dtype(ds.dtype) is not None or ds.dtype.kind in "SUO":
-        values = _read_strings(ds)
-        out = np.empty(len(values), dtype=np.int64)
-        for i, v in enumerate(values):
-            key = v.strip().lower().replace(" ", "_")
-            if key not in names:
-                raise ResultsError("/jobs/%s: unknown value %r" % (what, v))
-            out[i] = names[key]
-        return out
-    raw = np.asarray(ds[()]).astype(np.int64).reshape(-1)
-    mapping = h5py.check_enum_dtype(ds.dtype)
-    if mapping:
-        # Translate through the names in the file, in case its numbering differs.
-        by_value = {int(v): k.lower() for k, v in mapping.items()}
-        out = raw.copy()
-        for value, name in by_value.items():
-            if name in names:
-                out[raw == value] = names[name]
-        return out
-    return raw
-
-
-class Results:
-    """The /jobs table of a results file, failed jobs included (see `valid`)."""
+class Points:
+    """The state points of a results file (/points; an old file's jobs), as the figures
+    use them: float columns by name, flags, phase codes; `results` is the file read by
+    vibroshear_results (the one reader), `jobs` its /jobs table (histograms)."""
 
     FLOAT_COLUMNS = ["p", "f", "A", "u", "Gamma", "mu", "mu_err", "mu0", "mu0_err",
-                     "mu_over_mu0", "mu_over_mu0_err", "H_mean", "H_err",
-                     "sigma_H_over_H", "sigma_H_over_H_err", "H_hist_lo", "H_hist_hi"]
+                     "mu_over_mu0", "mu_over_mu0_err", "H_mean", "H_err", "mu_spread",
+                     "sigma_H_over_H", "sigma_H_over_H_err"]
 
-    def __init__(self, path):
-        self.path = path
-        if not os.path.exists(path):
-            raise ResultsError("%s: no such file" % path)
-        import h5py
-
-        try:
-            h5 = h5py.File(path, "r")
-        except OSError as exc:
-            raise ResultsError("%s: not an HDF5 file (%s)" % (path, exc))
-        with h5:
-            program = h5.attrs.get("program")
-            if program is None or _text(program) != "vibroshear":
-                raise ResultsError(
-                    "%s: not a vibroshear results file (root attribute program = %r)"
-                    % (path, None if program is None else _text(program)))
-            if "jobs" not in h5:
-                raise ResultsError("%s: no /jobs group" % path)
-            self.version = _text(h5.attrs.get("version", "?"))
-            jobs = h5["jobs"]
-            for name in ("p", "f", "A", "mu"):
-                if name not in jobs:
-                    raise ResultsError("%s: /jobs/%s is missing" % (path, name))
-            n = jobs["p"].shape[0]
-            self.n = n
-            self.col = {}
-            for name in self.FLOAT_COLUMNS:
-                if name in jobs and isinstance(jobs[name], h5py.Dataset):
-                    data = np.asarray(jobs[name][()], dtype=float).reshape(-1)
-                    if data.shape[0] != n:
-                        raise ResultsError("%s: /jobs/%s has %d rows, /jobs/p has %d"
-                                           % (path, name, data.shape[0], n))
-                    self.col[name] = data
-                else:
-                    self.col[name] = np.full(n, np.nan)
-            p, f, A = self.col["p"], self.col["f"], self.col["A"]
-            # Derived columns the file should hold; recomputed only where absent.
-            if "u" not in jobs:
-                self.col["u"] = 2 * np.pi * f * A
-            if "Gamma" not in jobs:
-                self.col["Gamma"] = A * (2 * np.pi * f) ** 2 / p
-            if "reference" in jobs:
-                self.reference = np.asarray(jobs["reference"][()]).reshape(-1).astype(int) != 0
-            else:
-                self.reference = f == 0
-            if "id_hex" in jobs:
-                self.id_hex = _read_strings(jobs["id_hex"])
-            elif "id" in jobs:
-                self.id_hex = np.array(["%016x" % int(v) for v in jobs["id"][()]], dtype=object)
-            else:
-                self.id_hex = np.array([str(i) for i in range(n)], dtype=object)
-            self.status = (_read_coded(jobs["status"], STATUS, "status")
-                           if "status" in jobs else np.zeros(n, dtype=np.int64))
-            self.status_reason = (_read_strings(jobs["status_reason"])
-                                  if "status_reason" in jobs else np.array([""] * n, dtype=object))
-            self.phase = (_read_coded(jobs["phase"], PHASES, "phase")
-                          if "phase" in jobs else None)
-            if "phase_predicted" in jobs:
-                self.phase_predicted = _read_coded(jobs["phase_predicted"], PHASES,
-                                                   "phase_predicted")
-            else:
-                self.phase_predicted = predicted_phase(p, f, A)
-            self.hist = None
-            if "H_histogram" in jobs and isinstance(jobs["H_histogram"], h5py.Dataset):
-                hist = np.asarray(jobs["H_histogram"][()])
-                if hist.ndim == 2 and hist.shape[0] == n:
-                    self.hist = hist.astype(float)
-            self.fit_c = self.fit_c_err = float("nan")
-            self.fit_gamma_min = GAMMA_INDEPENDENT
-            if "summary" in h5:
-                attrs = h5["summary"].attrs
-                self.fit_c = float(attrs.get("fit_c", float("nan")))
-                self.fit_c_err = float(attrs.get("fit_c_err", float("nan")))
-                self.fit_gamma_min = float(attrs.get("fit_gamma_min", GAMMA_INDEPENDENT))
-        for name in ("status", "phase_predicted", "reference", "id_hex", "status_reason"):
-            if len(getattr(self, name)) != n:
-                raise ResultsError("%s: /jobs/%s has the wrong length" % (path, name))
-        if self.phase is not None and len(self.phase) != n:
-            raise ResultsError("%s: /jobs/phase has the wrong length" % path)
-        self.valid = self.status != STATUS["failed"]
-        self.drifting = self.status == STATUS["drifting"]
+    def __init__(self, results):
+        if not isinstance(results, vr.Results):
+            results = vr.load(results)
+        self.results = results
+        self.path = results.path
+        self.jobs = results.jobs
+        pts = results.points
+        self.n = pts.n
+        self.col = {name: np.asarray(pts.column(name), dtype=float) for name in self.FLOAT_COLUMNS}
+        self.reference = np.asarray(pts["reference"]).astype(int) != 0
+        self.status = pts.code("status")
+        self.n_replicas = np.asarray(pts.column("n_replicas", 1), dtype=np.int64)
+        self.n_finished = np.asarray(pts["n_finished"], dtype=np.int64)
+        # A point is drawn when one of its replicas finished.
+        self.valid = (self.n_finished > 0) & (self.status != STATUS["failed"])
+        self.drifting = self.valid & (self.status == STATUS["drifting"])
+        self.phase = pts.codes.get("phase")
+        self.phase_predicted = pts.code("phase_predicted")
+        self.hist = results.hist
+        summary = results.summary
+        self.fit_c = float(summary.get("fit_c", float("nan")))
+        self.fit_c_err = float(summary.get("fit_c_err", float("nan")))
+        self.fit_gamma_min = float(summary.get("fit_gamma_min", GAMMA_INDEPENDENT))
 
     def __getitem__(self, name):
         return self.col[name]
@@ -201,7 +119,7 @@ class Results:
         return np.unique(self["A"][sel])
 
     def mu0_of(self, p):
-        """mu0 and its error for pressure p: the reference job, else the mu0 column."""
+        """mu0 and its error for pressure p: the reference point, else the mu0 column."""
         ref = np.flatnonzero(self.valid & self.reference & (self["p"] == p)
                              & np.isfinite(self["mu"]))
         if len(ref):
@@ -213,17 +131,16 @@ class Results:
             return self["mu0"][i], self["mu0_err"][i]
         return float("nan"), float("nan")
 
+    def histogram_job(self, point):
+        """The job whose histogram stands for a point: replica 0, or the first replica
+        that finished when replica 0 failed; None when none finished."""
+        rows = self.results.finished_replicas_of(point)
+        return int(rows[0]) if len(rows) else None
 
-def predicted_phase(p, f, A):
-    """Eqs. 2 and 3: no weakening for Gamma < 0.1, superlubric for u > max(10, eq. 3)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gamma = A * (2 * np.pi * f) ** 2 / p
-        u = 2 * np.pi * f * A
-        u3 = np.sqrt(GAMMA_INDEPENDENT * A * p)
-    out = np.ones(np.shape(p), dtype=np.int64)
-    out[~(gamma >= GAMMA_ONSET)] = PHASES["no_weakening"]
-    out[(gamma >= GAMMA_ONSET) & (u > np.maximum(U_SUPERLUBRIC, u3))] = PHASES["superlubric"]
-    return out
+
+def read(path):
+    """The points of the results file at `path` (raises ResultsError)."""
+    return Points(vr.load(path))
 
 
 # ----------------------------------------------------------------------------------
@@ -333,6 +250,12 @@ def errorbar_points(ax, x, y, yerr, colour, marker, hollow, zorder=3):
 
 def status_handles(res, sel):
     handles = []
+    replicas = res.n_replicas[sel & res.valid]
+    if replicas.size and replicas.max() > 1:
+        what = ("%d per point" % replicas.max()) if replicas.min() == replicas.max() else \
+            "%d to %d per point" % (replicas.min(), replicas.max())
+        handles.append(Line2D([], [], ls="none", marker="|", ms=9, mew=1.0, color="0.3",
+                              label="bars: standard error, replicas combined (%s)" % what))
     if (res.drifting & sel).any():
         handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="0.3",
                               label="hollow: drifting (not steady)"))
@@ -479,21 +402,32 @@ def reference_sigma(res):
     return value
 
 
+def phase_marker_size(marker):
+    return 8 if marker == "*" else 5.5
+
+
 def fig_phase_diagram(res):
     p, f, A = res["p"], res["f"], res["A"]
     w = 2 * np.pi * f
-    sel = res.valid & ~res.reference & np.isfinite(p) & (p > 0) & (w > 0) & (A > 0)
-    amps = res.amplitudes()
+    drawable = ~res.reference & np.isfinite(p) & (p > 0) & (w > 0) & (A > 0)
+    sel = res.valid & drawable
+    failed = ~res.valid & drawable
+    amps = np.unique(A[sel | failed])
     k = max(1, len(amps))
     ncol = min(k, 3)
     nrow = int(math.ceil(k / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(max(4.4, 3.3 * ncol + 0.4), 3.1 * nrow + 0.5),
                              sharex=True, sharey=True, squeeze=False)
-    xlo, xhi = log_limits(p[sel], pad=2.0)
-    ylo, yhi = log_limits(w[sel], pad=2.5)
+    xlo, xhi = log_limits(p[sel | failed], pad=2.0)
+    ylo, yhi = log_limits(w[sel | failed], pad=2.5)
     xs = np.geomspace(xlo, xhi, 200)
     measured = res.phase if res.phase is not None else res.phase_predicted
-    mismatch = sel & (measured != res.phase_predicted) if res.phase is not None else sel & False
+    determined = (measured >= 0) & (measured <= 2)
+    # A measured phase that differs from eqs. 2-3 is ringed; an undetermined one
+    # cannot differ.
+    mismatch = (sel & determined & (measured != res.phase_predicted)
+                if res.phase is not None else sel & False)
+    undetermined = sel & (measured == UNDETERMINED)
     line_eq2 = dict(color="black", lw=1.1, ls="--")
     line_eq3 = dict(color="black", lw=1.1, ls=":")
     line_sl = dict(color="#cc3311", lw=1.3, ls="-")
@@ -523,17 +457,22 @@ def fig_phase_diagram(res):
                     % fmt_num(float("%.2g" % ysl.min())), transform=ax.transAxes,
                     ha="center", va="top", fontsize=7.5, color=line_sl["color"])
         rows = sel & (A == a)
-        for ph, style in PHASE_STYLE.items():
+        styles = list(PHASE_STYLE.items()) + [(UNDETERMINED, UNDETERMINED_STYLE)]
+        for ph, style in styles:
             for hollow in (False, True):
                 r = rows & (measured == ph) & (res.drifting == hollow)
                 if r.any():
                     ax.plot(p[r], w[r], ls="none", marker=style["marker"],
-                            ms=8 if style["marker"] == "*" else 5.5, mec=style["color"],
-                            mfc="white" if hollow else style["color"], mew=1.0, zorder=4)
+                            ms=phase_marker_size(style["marker"]), mec=style["color"],
+                            mfc="white" if hollow else style["color"], mew=1.0, zorder=4,
+                            gid="phase:%d" % ph)
+        r = failed & (A == a)
+        if r.any():
+            ax.plot(p[r], w[r], ls="none", ms=6, mew=1.2, zorder=4, gid="failed", **FAILED_STYLE)
         r = rows & mismatch
         if r.any():
             ax.plot(p[r], w[r], ls="none", marker="o", ms=11, mfc="none", mec="black",
-                    mew=1.0, zorder=5)
+                    mew=1.0, zorder=5, gid="mismatch")
         ax.set_title(a_label(a), fontsize=10)
         ax.set_xlim(xlo, xhi)
         ax.set_ylim(ylo, yhi)
@@ -543,10 +482,17 @@ def fig_phase_diagram(res):
         if idx % ncol == 0:
             ax.set_ylabel(r"$2\pi f\,d/V$")
     handles = [Line2D([], [], ls="none", marker=s["marker"], color=s["color"],
-                      ms=8 if s["marker"] == "*" else 5.5, label="measured: " + PHASE_LABEL[ph])
+                      ms=phase_marker_size(s["marker"]), label="measured: " + PHASE_LABEL[ph])
                for ph, s in PHASE_STYLE.items()]
+    if undetermined.any():
+        handles.append(Line2D([], [], ls="none", marker=UNDETERMINED_STYLE["marker"],
+                              color=UNDETERMINED_STYLE["color"], ms=5.5,
+                              label="measured: " + PHASE_LABEL[UNDETERMINED]))
     handles.append(Line2D([], [], ls="none", marker="o", ms=11, mfc="none", mec="black",
                           label="measured phase $\\neq$ predicted"))
+    if failed.any():
+        handles.append(Line2D([], [], ls="none", ms=6, mew=1.2,
+                              label="failed: no replica finished (no phase)", **FAILED_STYLE))
     handles += status_handles(res, sel)
     predicted = [Patch(color=PHASE_STYLE[ph]["color"], alpha=2.5 * REGION_ALPHA[ph], lw=0,
                        label="tint: predicted " + PHASE_LABEL[ph].split(" (")[0])
@@ -569,7 +515,9 @@ def fig_phase_diagram(res):
 
 
 def histogram_selection(res):
-    """Per pressure: (reference row or None, largest-Gamma row or None)."""
+    """Per pressure: (p, job row of the reference point or None, job row of the point
+    with the largest Gamma or None); a point stands by replica 0 (or its first
+    finished replica)."""
     out = []
     g = res["Gamma"]
     for p in res.pressures():
@@ -577,13 +525,14 @@ def histogram_selection(res):
         ref = np.flatnonzero(rows & res.reference)
         vib = np.flatnonzero(rows & ~res.reference & np.isfinite(g))
         top = vib[np.argmax(g[vib])] if len(vib) else None
-        out.append((p, ref[0] if len(ref) else None, top))
+        out.append((p, res.histogram_job(ref[0]) if len(ref) else None,
+                    res.histogram_job(top) if top is not None else None))
     return out
 
 
 def fig_histograms(res, colours):
-    """Top row: the reference job of each pressure; bottom row: its largest-Gamma job.
-    Each panel has its own H/d range: the reference distribution is far narrower than
+    """Top row: the reference point of each pressure; bottom row: its largest-Gamma
+    point; each drawn from one job (replica 0 of the point). Each panel has its own H/d range: the reference distribution is far narrower than
     a strongly vibrated one, and a shared axis would reduce one of them to a spike."""
     chosen = histogram_selection(res)
     k = max(1, len(chosen))
@@ -605,8 +554,9 @@ def fig_histograms(res, colours):
             if row is None or res.hist is None:
                 no_data(ax, "no job")
                 continue
+            jobs = res.jobs
             counts = res.hist[row]
-            lo, hi = res["H_hist_lo"][row], res["H_hist_hi"][row]
+            lo, hi = jobs.column("H_hist_lo")[row], jobs.column("H_hist_hi")[row]
             total = counts.sum()
             if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo and total > 0):
                 no_data(ax, "no histogram")
@@ -621,9 +571,12 @@ def fig_histograms(res, colours):
                 ax.stairs(density, edges, fill=True, color=colours[p], alpha=0.25)
                 ax.stairs(density, edges, color=colours[p], lw=1.2)
                 text = "$\\Gamma = %s$\n$f d/V = %s$, $A/d = %s$" % (
-                    fmt_num(float("%.3g" % res["Gamma"][row])), fmt_num(res["f"][row]),
-                    fmt_num(res["A"][row]))
-            if res.drifting[row]:
+                    fmt_num(float("%.3g" % jobs["Gamma"][row])), fmt_num(jobs["f"][row]),
+                    fmt_num(jobs["A"][row]))
+            replicas = res.n_replicas[jobs["point"][row]]
+            if replicas > 1:
+                text += "\nreplica %d of %d" % (jobs["replica"][row] + 1, replicas)
+            if jobs.code("status")[row] == STATUS["drifting"]:
                 text += "\n(drifting)"
             ax.set_ylim(0, density.max() * 1.45)
             ax.text(0.03, 0.96, text, transform=ax.transAxes, ha="left", va="top",
@@ -633,6 +586,32 @@ def fig_histograms(res, colours):
 
 
 # ----------------------------------------------------------------------------------
+
+def report(res, name):
+    """What the figures hold: points, jobs, what failed or drifts."""
+    jobs = res.jobs
+    job_failed = np.flatnonzero(jobs.code("status") == STATUS["failed"])
+    replicas = np.unique(res.n_replicas)
+    each = ("%d replica(s) each" % replicas[0]) if len(replicas) == 1 else \
+        "%d to %d replicas each" % (replicas.min(), replicas.max())
+    print("%s: %d state point(s), %d job(s) (%s)" % (name, res.n, jobs.n, each))
+    shown = ", ".join("%s (%s)" % (jobs["id_hex"][i], jobs["status_reason"][i] or "no reason")
+                      for i in job_failed[:6])
+    if len(job_failed) > 6:
+        shown += ", and %d more" % (len(job_failed) - 6)
+    lost = int((~res.valid).sum())
+    print("%d job(s) failed%s; %d failed point(s) (no replica finished) left out of the figures"
+          % (len(job_failed), (": " + shown) if len(job_failed) else "", lost))
+    drifting = int(res.drifting.sum())
+    if drifting:
+        print("%d drifting point(s) (a finished replica drifts) drawn with hollow markers"
+              % drifting)
+    if res.phase is not None:
+        undetermined = int((res.valid & (res.phase == UNDETERMINED)).sum())
+        if undetermined:
+            print("%d point(s) of undetermined phase (the interval of mu straddles a boundary)"
+                  % undetermined)
+
 
 def main(argv=None):
     parser = argparse.ArgumentParser(
@@ -644,23 +623,14 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     try:
-        res = Results(args.results)
+        res = read(args.results)
     except ResultsError as exc:
         print("plot_results: error: %s" % exc, file=sys.stderr)
         return 2
 
     os.makedirs(args.out, exist_ok=True)
     setup_style()
-    failed = np.flatnonzero(~res.valid)
-    shown = ", ".join("%s (%s)" % (res.id_hex[i], res.status_reason[i] or "no reason")
-                      for i in failed[:6])
-    if len(failed) > 6:
-        shown += ", and %d more" % (len(failed) - 6)
-    print("%s: %d job(s), %d failed and left out of the figures%s"
-          % (args.results, res.n, len(failed), (": " + shown) if len(failed) else ""))
-    drifting = int((res.drifting & res.valid).sum())
-    if drifting:
-        print("%d drifting job(s) drawn with hollow markers" % drifting)
+    report(res, args.results)
     colours = pressure_colours(res.pressures())
 
     figures = [

@@ -2,10 +2,18 @@
 """Validates a vibroshear results file against results_schema/results_layout.json.
 
 Checks that every required group, dataset and attribute is present with its dtype,
-shape and units; that the one-element-per-job datasets of /jobs have equal lengths;
-that each time series group is consistent and present exactly when the config asks
-for time series; that enum and flag values are valid; that the phase diagram's
-dimension scales are attached; that the summary counts agree with /jobs.
+shape and units; that the one-element-per-job datasets of /jobs (and the
+one-element-per-point datasets of /points) have equal lengths; that /points and /jobs
+agree (each point's replicas, counts, first_job, status); that each time series group
+is consistent and present exactly when the config asks for time series; that enum and
+flag values are valid; that the phase diagram's dimension scales are attached; that
+the summary counts agree with /jobs and /points.
+
+A file written before a feature of the layout existed (results_layout.json:
+"features", e.g. replicas and /points) is checked against the layout as it was then:
+the specs marked "since" that feature are not required, those with "before" take their
+earlier values; the file is taken to predate the feature when none of the feature's
+marks (groups, datasets) is present and its config lacks the feature's key.
 
 Usage: validate_results.py FILE.h5 [--layout results_layout.json]
 Exit 0 when the file is valid; 1 with the list of problems otherwise; 2 on bad usage.
@@ -53,12 +61,53 @@ def dtype_problem(obj, want, layout):
     return None
 
 
+def config_has(config, dotted):
+    node = config
+    for key in dotted.split("."):
+        if not isinstance(node, dict) or key not in node:
+            return False
+        node = node[key]
+    return True
+
+
 class Validator:
     def __init__(self, h5, layout):
         self.h5 = h5
         self.layout = layout
         self.problems = []
         self.sizes = {}
+        self.features = self.detect_features()
+
+    def detect_features(self):
+        """{feature: whether the file has it}; see the module's docstring."""
+        config = self.config()
+        out = {}
+        for name, spec in self.layout.get("features", {}).items():
+            has = any(mark in self.h5 for mark in spec.get("marks", []))
+            if "config" in spec and isinstance(config, dict) and config_has(config, spec["config"]):
+                has = True
+            out[name] = has
+        return out
+
+    def predated(self):
+        """The features the file predates."""
+        return sorted(name for name, has in self.features.items() if not has)
+
+    def applicable(self, spec):
+        """The spec as it applies to this file, or None when the file predates it."""
+        since = spec.get("since")
+        if since is not None and not self.features.get(since, True):
+            return None
+        before = spec.get("before")
+        if before:
+            spec = dict(spec)
+            for feature, changes in before.items():
+                if not self.features.get(feature, True):
+                    spec.update(changes)
+        return spec
+
+    def applicable_list(self, specs):
+        return [s for s in (self.applicable(x) for x in specs) if s is not None]
 
     def problem(self, text):
         self.problems.append(text)
@@ -78,7 +127,7 @@ class Validator:
         return ok
 
     def check_attributes(self, obj, path, specs):
-        for spec in specs:
+        for spec in self.applicable_list(specs):
             name = spec["name"]
             if name not in obj.attrs:
                 self.problem("%s: missing attribute %s" % (path, name))
@@ -109,7 +158,7 @@ class Validator:
     def check_datasets(self, group, path, spec):
         """The datasets a group spec requires; returns {name: dataset} of those found."""
         found = {}
-        for d in spec["datasets"]:
+        for d in self.applicable_list(spec["datasets"]):
             where = "%s/%s" % (path, d["name"])
             if d["name"] not in group or not isinstance(group[d["name"]], h5py.Dataset):
                 self.problem("missing dataset %s" % where)
@@ -140,8 +189,8 @@ class Validator:
     def run(self):
         groups = self.layout["groups"]
         self.check_attributes(self.h5, "/", self.layout["attributes"]["/"])
-        for path in groups:
-            if path != SERIES and path not in self.h5:
+        for path, spec in groups.items():
+            if path != SERIES and path not in self.h5 and self.applicable(spec) is not None:
                 self.problem("missing group %s" % path)
         if "/jobs" not in self.h5:
             return
@@ -158,6 +207,9 @@ class Validator:
             if hist.size and np.min(hist[()]) < 0:
                 self.problem("/jobs/H_histogram: negative counts")
         self.check_series(jobs_group, jobs, n)
+        points = None
+        if "/points" in self.h5:
+            points = self.check_points(self.h5["/points"], jobs, n)
         if "/phase_diagram" in self.h5:
             self.check_phase_diagram(self.h5["/phase_diagram"], n)
         if "/summary" in self.h5:
@@ -221,16 +273,112 @@ class Validator:
             for k, axis in enumerate(d["shape"]):
                 if k < ds.ndim and not any(s.name == "/phase_diagram/" + axis for s in ds.dims[k].values()):
                     self.problem("/phase_diagram/%s: scale %s not attached to dimension %d" % (d["name"], axis, k))
-        for name in ("job_index", "reference_index"):
-            if name in found and n is not None and found[name].size:
+        m = self.sizes.get("points")
+        for name, rows in (("job_index", n), ("reference_index", n), ("point_index", m),
+                           ("reference_point", m)):
+            if name in found and rows is not None and found[name].size:
                 v = found[name][()]
-                if np.any((v < -1) | (v >= n)):
-                    self.problem("/phase_diagram/%s: rows outside -1..%d" % (name, n - 1))
+                if np.any((v < -1) | (v >= rows)):
+                    self.problem("/phase_diagram/%s: rows outside -1..%d" % (name, rows - 1))
+
+    def check_points(self, group, jobs, n):
+        """/points: its datasets, equal lengths, and agreement with /jobs."""
+        spec = self.layout["groups"]["/points"]
+        found = self.check_datasets(group, "/points", spec)
+        m = self.sizes.get("points")
+        if m is None:
+            return found
+        for name, obj in group.items():
+            if isinstance(obj, h5py.Dataset) and obj.ndim == 1 and obj.shape[0] != m:
+                self.problem("/points/%s: %d elements, /points/p has %d" % (name, obj.shape[0], m))
+        if n is None or "point" not in jobs or "replica" not in jobs:
+            return found
+        point = np.asarray(jobs["point"][()]).astype(np.int64).reshape(-1)
+        replica = np.asarray(jobs["replica"][()]).astype(np.int64).reshape(-1)
+        if point.shape[0] != n or replica.shape[0] != n:
+            return found
+        if np.any((point < 0) | (point >= m)):
+            self.problem("/jobs/point: rows outside 0..%d of /points" % (m - 1))
+            return found
+        if np.any(replica < 0):
+            self.problem("/jobs/replica: negative values")
+            return found
+        per_point = np.bincount(point, minlength=m)
+        if np.any(per_point == 0):
+            self.problem("/points: %d point(s) with no job in /jobs (first row %d)"
+                         % (int(np.sum(per_point == 0)), int(np.flatnonzero(per_point == 0)[0])))
+
+        def first_bad(mask):
+            return int(np.flatnonzero(mask)[0])
+
+        def compare(name, want, what):
+            if name not in found:
+                return
+            have = np.asarray(found[name][()]).reshape(-1)
+            if have.shape != want.shape:
+                return
+            bad = have != want
+            if np.issubdtype(have.dtype, np.floating):
+                bad &= ~(np.isnan(have) & np.isnan(want))
+            if np.any(bad):
+                i = first_bad(bad)
+                self.problem("/points/%s: row %d is %s, %s gives %s" % (name, i, have[i], what, want[i]))
+
+        compare("n_replicas", per_point, "/jobs/point")
+        for k in range(m):
+            reps = np.sort(replica[point == k])
+            if len(reps) and not np.array_equal(reps, np.arange(len(reps))):
+                self.problem("/jobs/replica: point %d has replicas %s, expected 0..%d"
+                             % (k, reps.tolist(), len(reps) - 1))
+                break
+        if "status" in jobs:
+            status = np.asarray(jobs["status"][()]).astype(np.int64).reshape(-1)
+            codes = self.layout["enums"]["status"]
+            finished = np.bincount(point[status != codes["failed"]], minlength=m)
+            drifting = np.bincount(point[status == codes["drifting"]], minlength=m)
+            compare("n_finished", finished, "/jobs/status")
+            compare("n_failed", per_point - finished, "/jobs/status")
+            want = np.where(finished == 0, codes["failed"],
+                            np.where(drifting > 0, codes["drifting"], codes["ok"]))
+            compare("status", want, "/jobs/status of its replicas")
+            compare("steady", ((finished > 0) & (drifting == 0)).astype(np.int64), "/jobs/status of its replicas")
+            if "phase" in found:
+                phase = np.asarray(found["phase"][()]).astype(np.int64).reshape(-1)
+                none = self.layout["enums"]["phase"]["none"]
+                bad = (finished == 0) != (phase == none)
+                if np.any(bad):
+                    i = first_bad(bad)
+                    self.problem("/points/phase: row %d is %d with %d finished replica(s) (none exactly "
+                                 "when no replica finished)" % (i, phase[i], finished[i]))
+        if "first_job" in found:
+            first = np.asarray(found["first_job"][()]).astype(np.int64).reshape(-1)
+            if np.any((first < 0) | (first >= n)):
+                self.problem("/points/first_job: rows outside 0..%d of /jobs" % (n - 1))
+            else:
+                bad = (point[first] != np.arange(m)) | (replica[first] != 0)
+                if np.any(bad):
+                    i = first_bad(bad)
+                    self.problem("/points/first_job: row %d points at job %d, which is replica %d of point %d"
+                                 % (i, first[i], replica[first[i]], point[first[i]]))
+        for axis in ("p", "f", "A", "reference"):
+            if axis in found and axis in jobs:
+                want = np.asarray(found[axis][()]).reshape(-1)
+                have = np.asarray(jobs[axis][()]).reshape(-1)
+                if have.shape == (n,) and want.shape == (m,):
+                    bad = (have != want[point]) & ~(np.isnan(have.astype(float)) & np.isnan(want[point].astype(float)))
+                    if np.any(bad):
+                        i = first_bad(bad)
+                        self.problem("/jobs/%s: job %d has %s, its point %d has %s"
+                                     % (axis, i, have[i], point[i], want[point[i]]))
+        return found
 
     def check_summary(self, group, jobs, n):
         self.check_attributes(group, "/summary", self.layout["attributes"]["/summary"])
         if n is not None and "jobs" in group.attrs and int(group.attrs["jobs"]) != n:
             self.problem("/summary@jobs: %d, /jobs has %d" % (group.attrs["jobs"], n))
+        m = self.sizes.get("points")
+        if m is not None and "points" in group.attrs and int(group.attrs["points"]) != m:
+            self.problem("/summary@points: %d, /points has %d" % (group.attrs["points"], m))
         if "status" in jobs:
             codes = self.layout["enums"]["status"]
             status = np.asarray(jobs["status"][()])
@@ -241,8 +389,9 @@ class Validator:
                     self.problem("/summary@%s: %d, /jobs/status has %d" % (name, group.attrs[name], counts[name]))
 
 
-def validate(path, layout_path=DEFAULT_LAYOUT):
-    """The list of problems of the file at `path` (empty when valid)."""
+def validate(path, layout_path=DEFAULT_LAYOUT, predated=None):
+    """The list of problems of the file at `path` (empty when valid). When `predated`
+    is a list, the features the file predates are appended to it."""
     with open(layout_path) as f:
         layout = json.load(f)
     try:
@@ -252,6 +401,8 @@ def validate(path, layout_path=DEFAULT_LAYOUT):
     with h5:
         v = Validator(h5, layout)
         v.run()
+        if predated is not None:
+            predated.extend(v.predated())
         return v.problems
 
 
@@ -260,13 +411,16 @@ def main(argv=None):
     parser.add_argument("file")
     parser.add_argument("--layout", default=DEFAULT_LAYOUT, help="layout JSON (default: %(default)s)")
     args = parser.parse_args(argv)
-    problems = validate(args.file, args.layout)
+    predated = []
+    problems = validate(args.file, args.layout, predated)
+    older = (" (written before %s: checked against the layout as it was then)" % ", ".join(predated)
+             if predated else "")
     if problems:
-        print("%s: %d problem%s" % (args.file, len(problems), "" if len(problems) == 1 else "s"))
+        print("%s: %d problem%s%s" % (args.file, len(problems), "" if len(problems) == 1 else "s", older))
         for p in problems:
             print("  " + p)
         return 1
-    print("%s: valid vibroshear results file" % args.file)
+    print("%s: valid vibroshear results file%s" % (args.file, older))
     return 0
 
 

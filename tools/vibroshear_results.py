@@ -1,0 +1,442 @@
+"""Reads a vibroshear results file (the layout of results_schema/README.md).
+
+    import sys; sys.path.insert(0, "tools")
+    import vibroshear_results as vr
+
+    res = vr.load("sweep.h5")
+    res.points["mu"], res.points["mu_err"]        # one element per state point
+    res.points["phase"]                           # names: "weakening", "undetermined", ...
+    res.points.codes["phase"]                     # the same as integers (none = -1)
+    res.jobs["mu"][res.replicas_of(3)]            # the replicas of point 3
+    res.series(0)["mu"], res.series("0123456789abcdef")["t"]
+    res.config["run"]["replicas"], res.attrs["version"], res.summary["fit_c"]
+    res.to_pandas("points")                       # when pandas is installed
+
+Importing this module has no side effects (no matplotlib, no files opened); h5py is
+imported by load().
+
+Files written before /points existed (one job per state point, no replicas) are
+read too: their points are their jobs, one replica each (`res.legacy` is True).
+Everywhere a failed job or a point without a finished replica has the phase
+"none", as in the current layout (old files stored a placeholder phase there).
+"""
+
+import json
+import os
+
+import numpy as np
+
+__all__ = ["load", "Results", "Table", "ResultsError", "PHASE_CODES", "PHASE_NAMES",
+           "STATUS_CODES", "STATUS_NAMES", "predicted_phase"]
+
+# Canonical integer codes (the layout's enums) and the names the loader gives them.
+PHASE_CODES = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2,
+               "undetermined": 3}
+PHASE_NAMES = {-1: "none", 0: "no weakening", 1: "weakening", 2: "superlubric",
+               3: "undetermined"}
+STATUS_CODES = {"ok": 0, "drifting": 1, "failed": 2}
+STATUS_NAMES = {0: "ok", 1: "drifting", 2: "failed"}
+ENUMS = {"phase": (PHASE_CODES, PHASE_NAMES), "phase_predicted": (PHASE_CODES, PHASE_NAMES),
+         "status": (STATUS_CODES, STATUS_NAMES)}
+
+GAMMA_ONSET = 0.1        # eq. 2
+GAMMA_INDEPENDENT = 0.2  # eq. 3
+U_SUPERLUBRIC = 10.0
+
+# Columns of /points that an old file's /jobs provides one to one.
+POINT_COLUMNS_FROM_JOBS = [
+    "p", "f", "A", "reference", "u", "Gamma", "mu", "mu_err", "mu_ci_low", "mu_ci_high",
+    "mu0", "mu0_err", "mu_over_mu0", "mu_over_mu0_err", "H_mean", "H_err",
+    "sigma_H_over_H", "sigma_H_over_H_err", "energy_penalty", "vibration_power",
+    "max_overlap", "phase", "phase_predicted", "status", "steady", "steps", "wall_time"]
+
+
+class ResultsError(Exception):
+    """A file that cannot be read as a vibroshear results file, or a missing part of it;
+    the message names the file and the group, dataset or attribute."""
+
+
+class MissingDataError(ResultsError, KeyError):
+    """A dataset asked for that the file does not have (also a KeyError)."""
+
+    def __str__(self):
+        return str(self.args[0]) if self.args else ""
+
+
+def _text(value):
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _text(value[()])
+    return str(value)
+
+
+def _attr(value):
+    """An HDF5 attribute as a plain Python value."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    if isinstance(value, np.ndarray):
+        if value.shape == ():
+            return _attr(value[()])
+        if value.dtype.kind in "SO":
+            return [_attr(v) for v in value.tolist()]
+        return value
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _strings(ds):
+    raw = ds[()]
+    if np.ndim(raw) == 0:
+        raw = [raw]
+    return np.array([_text(v) for v in np.asarray(raw, dtype=object).reshape(-1)], dtype=str)
+
+
+def _enum_codes(ds, where, codes):
+    """An enum column (HDF5 enum, plain integers or strings) as canonical int64 codes."""
+    import h5py
+
+    if h5py.check_string_dtype(ds.dtype) is not None or ds.dtype.kind in "SUO":
+        values = _strings(ds)
+        out = np.empty(len(values), dtype=np.int64)
+        for i, v in enumerate(values):
+            key = v.strip().lower().replace(" ", "_")
+            if key not in codes:
+                raise ResultsError("%s: unknown value %r" % (where, v))
+            out[i] = codes[key]
+        return out
+    raw = np.asarray(ds[()]).astype(np.int64).reshape(-1)
+    mapping = h5py.check_enum_dtype(ds.dtype)
+    if not mapping:
+        return raw
+    # Translate through the names in the file, in case its numbering differs.
+    out = raw.copy()
+    for name, value in mapping.items():
+        key = name.lower()
+        if key in codes:
+            out[raw == int(value)] = codes[key]
+    return out
+
+
+def _names(codes, names):
+    return np.array([names.get(int(c), "code %d" % int(c)) for c in codes], dtype=str)
+
+
+def predicted_phase(p, f, A):
+    """Eqs. 2 and 3: no weakening for Gamma < 0.1, superlubric for u > max(10, eq. 3),
+    weakening in between (codes 0, 1, 2)."""
+    p, f, A = (np.asarray(x, dtype=float) for x in (p, f, A))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gamma = A * (2 * np.pi * f) ** 2 / p
+        u = 2 * np.pi * f * A
+        u3 = np.sqrt(GAMMA_INDEPENDENT * A * p)
+    out = np.ones(np.shape(p), dtype=np.int64)
+    out[~(gamma >= GAMMA_ONSET)] = PHASE_CODES["no_weakening"]
+    out[(gamma >= GAMMA_ONSET) & (u > np.maximum(U_SUPERLUBRIC, u3))] = PHASE_CODES["superlubric"]
+    return out
+
+
+class Table(dict):
+    """Columns of one group (/jobs or /points): name -> numpy array, all of length `n`.
+
+    Enum columns (phase, phase_predicted, status) hold names (str arrays); their
+    integer codes are in `codes`. A missing column raises a ResultsError naming the
+    file and the dataset; `column(name, default)` gives a filler instead."""
+
+    def __init__(self, path, group, n):
+        super().__init__()
+        self.path = path
+        self.group = group
+        self.n = n
+        self.codes = {}
+        self.attrs = {}   # dataset attributes (units, description) by column
+
+    def __missing__(self, name):
+        raise MissingDataError("%s: %s/%s is missing" % (self.path, self.group, name))
+
+    def column(self, name, default=np.nan):
+        """The column, or an array of `default` when the file does not have it."""
+        if name in self:
+            return self[name]
+        return np.full(self.n, default)
+
+    def code(self, name):
+        """Integer codes of an enum column."""
+        if name not in self.codes:
+            raise MissingDataError("%s: %s/%s is missing" % (self.path, self.group, name))
+        return self.codes[name]
+
+    def set_enum(self, name, codes):
+        _, names = ENUMS[name]
+        self.codes[name] = np.asarray(codes, dtype=np.int64)
+        self[name] = _names(self.codes[name], names)
+
+    def __repr__(self):
+        return "<Table %s: %d rows, columns %s>" % (self.group, self.n, ", ".join(self.keys()))
+
+
+def _read_table(h5, path, group_name, required, length_of):
+    """Every dataset of a group of equal-length columns, as a Table."""
+    import h5py
+
+    where = "/" + group_name
+    group = h5[group_name]
+    for name in required:
+        if name not in group or not isinstance(group[name], h5py.Dataset):
+            raise ResultsError("%s: %s/%s is missing" % (path, where, name))
+    n = int(group[length_of].shape[0]) if group[length_of].ndim else 1
+    table = Table(path, where, n)
+    for name, ds in group.items():
+        if not isinstance(ds, h5py.Dataset):
+            continue
+        if ds.ndim == 0 or ds.shape[0] != n:
+            raise ResultsError("%s: %s/%s has %s rows, %s/%s has %d"
+                               % (path, where, name, ds.shape[0] if ds.ndim else "no", where,
+                                  length_of, n))
+        table.attrs[name] = {k: _attr(v) for k, v in ds.attrs.items()
+                             if k in ("units", "description")}
+        if name in ENUMS:
+            table.set_enum(name, _enum_codes(ds, "%s: %s/%s" % (path, where, name),
+                                             ENUMS[name][0]))
+        elif h5py.check_string_dtype(ds.dtype) is not None or ds.dtype.kind in "SO":
+            table[name] = _strings(ds)
+        elif ds.dtype.kind == "f":
+            table[name] = np.asarray(ds[()], dtype=np.float64)
+        else:
+            table[name] = np.asarray(ds[()])
+    return table
+
+
+def _complete_jobs(jobs):
+    """Fills what an older or hand-made file lacks, from what it has."""
+    n = jobs.n
+    p, f, A = (np.asarray(jobs[k], dtype=float) for k in ("p", "f", "A"))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if "u" not in jobs:
+            jobs["u"] = 2 * np.pi * f * A
+        if "Gamma" not in jobs:
+            jobs["Gamma"] = A * (2 * np.pi * f) ** 2 / p
+    if "reference" not in jobs:
+        jobs["reference"] = (f == 0).astype(np.int8)
+    if "id_hex" not in jobs:
+        if "id" in jobs:
+            jobs["id_hex"] = np.array(["%016x" % int(v) for v in jobs["id"]], dtype=str)
+        else:
+            jobs["id_hex"] = np.array([str(i) for i in range(n)], dtype=str)
+    if "status" not in jobs:
+        jobs.set_enum("status", np.zeros(n, dtype=np.int64))
+    if "status_reason" not in jobs:
+        jobs["status_reason"] = np.array([""] * n, dtype=str)
+    if "phase_predicted" not in jobs:
+        jobs.set_enum("phase_predicted", predicted_phase(p, f, A))
+    failed = jobs.codes["status"] == STATUS_CODES["failed"]
+    if "phase" in jobs:
+        # A failed job has no phase (old files stored a placeholder there).
+        codes = jobs.codes["phase"].copy()
+        codes[failed] = PHASE_CODES["none"]
+        jobs.set_enum("phase", codes)
+    if "steady" not in jobs:
+        jobs["steady"] = (jobs.codes["status"] == STATUS_CODES["ok"]).astype(np.int8)
+
+
+def _points_from_jobs(jobs):
+    """The points of a file without /points: its jobs, one replica each."""
+    n = jobs.n
+    points = Table(jobs.path, "/points", n)
+    for name in POINT_COLUMNS_FROM_JOBS:
+        if name in jobs.codes:
+            points.set_enum(name, jobs.codes[name])
+        elif name in jobs:
+            points[name] = np.array(jobs[name], copy=True)
+        if name in jobs.attrs:
+            points.attrs[name] = dict(jobs.attrs[name])
+    finished = jobs.codes["status"] != STATUS_CODES["failed"]
+    points["n_replicas"] = np.ones(n, dtype=np.int64)
+    points["n_finished"] = finished.astype(np.int64)
+    points["n_failed"] = (~finished).astype(np.int64)
+    points["mu_spread"] = np.full(n, np.nan)
+    if "mu_err" in jobs:
+        points["mu_within_err"] = np.array(jobs["mu_err"], copy=True)
+    points["first_job"] = np.arange(n, dtype=np.int64)
+    return points
+
+
+class Results:
+    """A results file read whole (except the time series, read on demand).
+
+    jobs, points   Tables (one row per job = replica; one row per state point)
+    phase_diagram  dict of the arrays of /phase_diagram (empty when absent)
+    summary        dict of the attributes of /summary (empty when absent)
+    attrs          root attributes; config: the parsed root attribute `config`
+    legacy         True for a file written before /points (points = jobs)
+    hist           /jobs/H_histogram as float [jobs, bins], or None
+    """
+
+    def __init__(self, path):
+        self.path = path
+        if not os.path.exists(path):
+            raise ResultsError("%s: no such file" % path)
+        import h5py
+
+        try:
+            h5 = h5py.File(path, "r")
+        except OSError as exc:
+            raise ResultsError("%s: not an HDF5 file (%s)" % (path, exc))
+        with h5:
+            self.attrs = {k: _attr(v) for k, v in h5.attrs.items()}
+            program = self.attrs.get("program")
+            if program != "vibroshear":
+                raise ResultsError(
+                    "%s: not a vibroshear results file (root attribute program = %r)"
+                    % (path, program))
+            if "jobs" not in h5 or not isinstance(h5["jobs"], h5py.Group):
+                raise ResultsError("%s: group /jobs is missing" % path)
+            self.version = str(self.attrs.get("version", "?"))
+            self.layout_version = self.attrs.get("layout_version")
+            self.config = None
+            if "config" in self.attrs:
+                try:
+                    self.config = json.loads(self.attrs["config"])
+                except (TypeError, ValueError) as exc:
+                    raise ResultsError("%s: root attribute config is not JSON (%s)" % (path, exc))
+            self.jobs = _read_table(h5, path, "jobs", ("p", "f", "A", "mu"), "p")
+            _complete_jobs(self.jobs)
+            self.hist = None
+            if "H_histogram" in self.jobs:
+                hist = np.asarray(self.jobs["H_histogram"])
+                if hist.ndim == 2:
+                    self.hist = hist.astype(float)
+            self.legacy = "points" not in h5
+            if self.legacy:
+                self.points = _points_from_jobs(self.jobs)
+                n = self.jobs.n
+                if "replica" not in self.jobs:
+                    self.jobs["replica"] = np.zeros(n, dtype=np.int64)
+                if "point" not in self.jobs:
+                    self.jobs["point"] = np.arange(n, dtype=np.int64)
+            else:
+                self.points = _read_table(h5, path, "points",
+                                          ("p", "f", "A", "mu", "mu_err", "n_replicas"), "p")
+                self._complete_points()
+            self.phase_diagram = {}
+            if "phase_diagram" in h5:
+                for name, ds in h5["phase_diagram"].items():
+                    if isinstance(ds, h5py.Dataset):
+                        self.phase_diagram[name] = ds[()]
+            self.summary = {}
+            if "summary" in h5:
+                self.summary = {k: _attr(v) for k, v in h5["summary"].attrs.items()}
+            self._series_groups = None
+            if "series" in h5["jobs"]:
+                self._series_groups = set(h5["jobs/series"].keys())
+
+    def _complete_points(self):
+        points, jobs, path = self.points, self.jobs, self.path
+        n = points.n
+        p, f, A = (np.asarray(points[k], dtype=float) for k in ("p", "f", "A"))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if "u" not in points:
+                points["u"] = 2 * np.pi * f * A
+            if "Gamma" not in points:
+                points["Gamma"] = A * (2 * np.pi * f) ** 2 / p
+        if "reference" not in points:
+            points["reference"] = (f == 0).astype(np.int8)
+        for name in ("point", "replica"):
+            if name not in jobs:
+                raise ResultsError("%s: /jobs/%s is missing (the file has /points)" % (path, name))
+        point = np.asarray(jobs["point"], dtype=np.int64)
+        if jobs.n and (point.min() < 0 or point.max() >= n):
+            raise ResultsError("%s: /jobs/point holds rows outside 0..%d of /points" % (path, n - 1))
+        status = jobs.codes["status"]
+        finished = np.bincount(point[status != STATUS_CODES["failed"]], minlength=n)
+        if "n_finished" not in points:
+            points["n_finished"] = finished.astype(np.int64)
+        if "n_failed" not in points:
+            points["n_failed"] = np.asarray(points["n_replicas"], dtype=np.int64) - points["n_finished"]
+        if "status" not in points:
+            drifting = np.bincount(point[status == STATUS_CODES["drifting"]], minlength=n)
+            codes = np.where(points["n_finished"] == 0, STATUS_CODES["failed"],
+                             np.where(drifting > 0, STATUS_CODES["drifting"], STATUS_CODES["ok"]))
+            points.set_enum("status", codes)
+        if "phase_predicted" not in points:
+            points.set_enum("phase_predicted", predicted_phase(p, f, A))
+        if "first_job" not in points:
+            first = np.full(n, -1, dtype=np.int64)
+            for row in range(jobs.n - 1, -1, -1):
+                if jobs["replica"][row] == 0:
+                    first[point[row]] = row
+            points["first_job"] = first
+        if "steady" not in points:
+            points["steady"] = ((points["n_finished"] > 0)
+                                & (points.codes["status"] == STATUS_CODES["ok"])).astype(np.int8)
+
+    # ------------------------------------------------------------------------------
+
+    def replicas_of(self, point_row):
+        """Rows in /jobs of the replicas of point `point_row`, in replica order."""
+        point_row = int(point_row)
+        if not 0 <= point_row < self.points.n:
+            raise IndexError("%s: point %d is not a row of /points (0..%d)"
+                             % (self.path, point_row, self.points.n - 1))
+        rows = np.flatnonzero(np.asarray(self.jobs["point"]) == point_row)
+        return rows[np.argsort(np.asarray(self.jobs["replica"])[rows], kind="stable")]
+
+    def finished_replicas_of(self, point_row):
+        rows = self.replicas_of(point_row)
+        return rows[self.jobs.codes["status"][rows] != STATUS_CODES["failed"]]
+
+    def job_row(self, job):
+        """A job given as its row or its id_hex, as a row of /jobs."""
+        if isinstance(job, (str, bytes)):
+            key = _text(job).lower()
+            rows = np.flatnonzero(self.jobs["id_hex"] == key)
+            if not len(rows):
+                raise ResultsError("%s: no job with id_hex %s in /jobs" % (self.path, key))
+            return int(rows[0])
+        row = int(job)
+        if not 0 <= row < self.jobs.n:
+            raise IndexError("%s: job %d is not a row of /jobs (0..%d)"
+                             % (self.path, row, self.jobs.n - 1))
+        return row
+
+    def has_series(self):
+        return self._series_groups is not None
+
+    def series(self, job):
+        """The time series of a job (its row in /jobs or its id_hex): a dict of arrays
+        t, H, mu, Fz_top, Fz_bottom, power, max_overlap (those the file holds)."""
+        import h5py
+
+        row = self.job_row(job)
+        key = str(self.jobs["id_hex"][row])
+        if self._series_groups is None:
+            raise ResultsError("%s: group /jobs/series is missing (the sweep ran with "
+                               "output.time_series false)" % self.path)
+        if key not in self._series_groups:
+            raise ResultsError("%s: /jobs/series/%s is missing (job %d)" % (self.path, key, row))
+        with h5py.File(self.path, "r") as h5:
+            group = h5["jobs/series/" + key]
+            return {name: np.asarray(ds[()]) for name, ds in group.items()
+                    if isinstance(ds, h5py.Dataset)}
+
+    def to_pandas(self, table="points"):
+        """/points or /jobs as a pandas DataFrame (the 1-D columns; enums as names)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ResultsError("to_pandas needs pandas, which is not installed")
+        source = {"points": self.points, "jobs": self.jobs}.get(table)
+        if source is None:
+            raise ValueError("table is 'points' or 'jobs', not %r" % (table,))
+        return pd.DataFrame({k: v for k, v in source.items() if np.ndim(v) == 1})
+
+    def __repr__(self):
+        return "<vibroshear Results %s: %d points, %d jobs%s>" % (
+            self.path, self.points.n, self.jobs.n, ", legacy layout" if self.legacy else "")
+
+
+def load(path):
+    """Reads the results file at `path`; raises ResultsError with the file's name and
+    what is missing when it cannot."""
+    return Results(os.fspath(path))
