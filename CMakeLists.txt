@@ -16,6 +16,7 @@ set(VIBROSHEAR_ARCH "" CACHE STRING "Explicit -march value (overrides VIBROSHEAR
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math: Student's t quantiles
 find_package(OpenMP REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C HL)
 

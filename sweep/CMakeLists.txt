@@ -3,7 +3,7 @@
 # Statistics and derived physics: pure functions on numbers.
 add_library(vibroshear_stats STATIC statistics.cpp analysis.cpp summary.cpp)
 target_include_directories(vibroshear_stats PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vibroshear_stats PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE vibroshear_warnings)
+target_link_libraries(vibroshear_stats PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Boost::headers vibroshear_warnings)
 # Bitwise-reproducible bootstrap across machines: no fused multiply-adds.
 target_compile_options(vibroshear_stats PRIVATE -ffp-contract=off)
 

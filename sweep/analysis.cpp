@@ -70,27 +70,31 @@ double independent_regime_u(double p, double A) { return std::sqrt(0.2 * A * p);
 
 std::string_view phase_name(Phase phase) {
     switch (phase) {
+        case Phase::none: return "none";
         case Phase::no_weakening: return "no weakening";
         case Phase::weakening: return "weakening";
         case Phase::superlubric: return "superlubric";
+        case Phase::undetermined: return "undetermined";
     }
     throw std::invalid_argument("phase_name: unknown phase " + std::to_string(static_cast<int>(phase)));
 }
 
-// Superlubric: mu < superlubric_mu, whatever the reference.
-// Weakening: mu/mu0 < weakening_ratio and mu0 - mu > weakening_sigmas sqrt(mu_err^2 + mu0_err^2),
-//   i.e. the friction fell by a margin that is both large and significant.
-// Otherwise no weakening. Without a usable reference (mu0 NaN or <= 0) or with an
-// unknown error (NaN), weakening cannot be established: such a job is superlubric or
-// no weakening only. A NaN mu (a failed job) classifies as no weakening; callers
-// report failed jobs by their status, not by their phase.
-Phase classify_phase(double mu, double mu_err, double mu0, double mu0_err, const PhaseRule& rule) {
-    if (mu < rule.superlubric_mu) return Phase::superlubric;
-    if (!(mu0 > 0)) return Phase::no_weakening;
-    const double combined = std::sqrt(mu_err * mu_err + mu0_err * mu0_err);
-    if (mu / mu0 < rule.weakening_ratio && (mu0 - mu) > rule.weakening_sigmas * combined)
-        return Phase::weakening;
-    return Phase::no_weakening;
+// The interval decides, not the mean: a point is superlubric only when all of mu's
+// interval lies below superlubric_mu, weakening only when mu/mu0 lies below
+// weakening_ratio by more than weakening_sigmas of its error (which also makes the
+// fall mu0 - mu significant), no weakening only when it lies above by as much.
+// Anything in between straddles a boundary and is undetermined, as is a point whose
+// reference failed (mu0 unknown) unless it is superlubric regardless of mu0.
+Phase classify_phase(const PhaseInput& in, const PhaseRule& rule) {
+    if (!std::isfinite(in.mu)) return Phase::none;
+    if (in.ci_high < rule.superlubric_mu) return Phase::superlubric;
+    if (!(in.ci_low >= rule.superlubric_mu)) return Phase::undetermined;  // straddles, or a NaN interval
+    const Ratio r = friction_ratio(in.mu, in.mu_err, in.mu0, in.mu0_err);
+    if (!(in.mu0 > 0) || !std::isfinite(r.value) || !std::isfinite(r.error)) return Phase::undetermined;
+    const double margin = rule.weakening_sigmas * r.error;
+    if (r.value + margin < rule.weakening_ratio) return Phase::weakening;
+    if (r.value - margin >= rule.weakening_ratio) return Phase::no_weakening;
+    return Phase::undetermined;
 }
 
 // Eqs. 2 and 3: no weakening below Gamma = 0.1; superlubric where u exceeds both 10

@@ -25,11 +25,24 @@ double weakening_onset_u(double p, double A);
 // Eq. 3: pressure-independent regime above Gamma = 0.2, u = sqrt(0.2 A p), where mu = 0.1/u.
 double independent_regime_u(double p, double A);
 
-enum class Phase : int { no_weakening = 0, weakening = 1, superlubric = 2 };
-std::string_view phase_name(Phase phase);  // "no weakening", "weakening", "superlubric"
+// none: no phase (no finished run); undetermined: mu's interval straddles a boundary.
+enum class Phase : int { none = -1, no_weakening = 0, weakening = 1, superlubric = 2, undetermined = 3 };
+// "none", "no weakening", "weakening", "superlubric", "undetermined"
+std::string_view phase_name(Phase phase);
 
-// The measured phase (rule in PhaseRule). mu_err, mu0_err: standard errors.
-Phase classify_phase(double mu, double mu_err, double mu0, double mu0_err, const PhaseRule& rule);
+// What a measured phase is decided from: mu with its standard error and its interval
+// (at the config's confidence), mu0 with its standard error.
+struct PhaseInput {
+    double mu = 0, mu_err = 0, ci_low = 0, ci_high = 0;
+    double mu0 = 0, mu0_err = 0;
+};
+
+// The measured phase, from the interval rather than the mean (rule in PhaseRule, s its
+// superlubric_mu, k its weakening_sigmas, r = mu/mu0 with error sigma_r):
+// mu NaN: none. ci_high < s: superlubric. ci_low < s <= ci_high: undetermined.
+// No usable mu0: undetermined. r + k sigma_r < weakening_ratio: weakening.
+// r - k sigma_r >= weakening_ratio: no weakening. Otherwise undetermined.
+Phase classify_phase(const PhaseInput& in, const PhaseRule& rule);
 
 // The phase eqs. 2 and 3 predict: no weakening for Gamma < 0.1, superlubric for
 // u > max(10, eq. 3), weakening otherwise.

@@ -206,8 +206,10 @@ void parse_scene(const json& j, SceneParams& s) {
     s.skin = sec.num("skin", s.skin, unit_open_closed, "is outside (0, 1]");
 }
 
-void parse_run(const json& j, RunParams& r) {
-    const Section sec(j, "run", {"transient", "production", "sample_interval", "checkpoint_interval", "histogram_bins"});
+void parse_run(const json& j, RunParams& r, int& replicas) {
+    const Section sec(j, "run", {"transient", "production", "sample_interval", "checkpoint_interval", "histogram_bins",
+                                 "replicas", "target_error", "max_production"});
+    replicas = static_cast<int>(sec.integer("replicas", replicas, 1));
     r.transient = sec.num("transient", r.transient, non_negative, "must be >= 0");
     r.production = sec.num("production", r.production, positive, "must be > 0");
     r.sample_interval = sec.num("sample_interval", r.sample_interval, positive, "must be > 0");
@@ -216,6 +218,18 @@ void parse_run(const json& j, RunParams& r) {
                                               show(json(r.production)) + ")");
     r.checkpoint_interval = sec.num("checkpoint_interval", r.checkpoint_interval, positive, "must be > 0");
     r.histogram_bins = sec.integer("histogram_bins", r.histogram_bins, 1);
+    // Adaptive production (sweep/job_runner.hpp): max_production only with target_error > 0.
+    r.target_error = sec.num("target_error", r.target_error, non_negative, "must be >= 0 (0: off)");
+    if (r.target_error > 0) {
+        r.max_production = sec.num("max_production", 4.0 * r.production, positive, "must be > 0");
+        if (r.max_production < r.production)
+            fail(sec.path("max_production"), show(json(r.max_production)) + " is shorter than run.production (" +
+                                                 show(json(r.production)) + ")");
+    } else if (const json* v = sec.find("max_production")) {
+        fail(sec.path("max_production"),
+             show(*v) + " is given but run.target_error is " + show(json(r.target_error)) +
+                 " (off): the cap applies to adaptive production only; set run.target_error > 0 or remove it");
+    }
 }
 
 // A list, {"linspace": [a, b, n]} or {"logspace": [a, b, n]}; every value must satisfy ok.
@@ -292,11 +306,13 @@ void parse_grid(const json* j, SweepConfig& c) {
     const std::size_t np = distinct(c.pressure.values, false);
     const std::size_t nf = distinct(c.frequency.values, true);
     const std::size_t na = distinct(c.amplitude.values, false);
-    const double jobs = static_cast<double>(np) * (static_cast<double>(nf) * static_cast<double>(na) + 1.0);
+    const double jobs = static_cast<double>(np) * (static_cast<double>(nf) * static_cast<double>(na) + 1.0) *
+                        static_cast<double>(c.replicas);
     if (jobs > static_cast<double>(max_jobs))
         fail("grid", std::to_string(static_cast<unsigned long long>(jobs)) + " jobs (" + std::to_string(np) +
                          " pressures x (" + std::to_string(nf) + " frequencies > 0 x " + std::to_string(na) +
-                         " amplitudes + 1 reference)) is more than the limit of " + std::to_string(max_jobs));
+                         " amplitudes + 1 reference) x " + std::to_string(c.replicas) +
+                         " replicas) is more than the limit of " + std::to_string(max_jobs));
 }
 
 // The whole scene at every state point of the grid, checked by the engine itself.
@@ -357,7 +373,7 @@ SweepConfig parse_config(const json& j) {
     SweepConfig c;
     const Section top(j, "", {"scene", "run", "grid", "seed", "bootstrap", "analysis", "output"});
     if (const json* v = top.find("scene")) parse_scene(*v, c.scene);
-    if (const json* v = top.find("run")) parse_run(*v, c.run);
+    if (const json* v = top.find("run")) parse_run(*v, c.run, c.replicas);
     parse_grid(top.find("grid"), c);
     if (const json* v = top.find("seed")) c.seed = unsigned64(*v, "seed");
     if (const json* v = top.find("bootstrap")) {
@@ -457,7 +473,7 @@ json to_json(const SweepConfig& c) {
     const SceneParams& s = c.scene;
     const RunParams& r = c.run;
     const AnalysisParams& a = c.analysis;
-    return json{
+    json out{
         {"scene",
          {{"particles", s.particles},
           {"restitution", s.restitution},
@@ -473,7 +489,8 @@ json to_json(const SweepConfig& c) {
           {"production", r.production},
           {"sample_interval", r.sample_interval},
           {"checkpoint_interval", r.checkpoint_interval},
-          {"histogram_bins", r.histogram_bins}}},
+          {"histogram_bins", r.histogram_bins},
+          {"replicas", c.replicas}}},
         {"grid",
          {{"pressure", axis_json(c.pressure)},
           {"frequency", axis_json(c.frequency)},
@@ -489,6 +506,14 @@ json to_json(const SweepConfig& c) {
           {"fit_gamma_min", a.fit_gamma_min}}},
         {"output", {{"time_series", c.output.time_series}, {"snapshots", c.output.snapshot_times}}},
     };
+    // Adaptive production only when on: a config without it resolves as it did before these
+    // keys existed, so the journal of an earlier sweep still resumes (and the cap given with
+    // target_error 0 is an error).
+    if (r.target_error > 0) {
+        out["run"]["target_error"] = r.target_error;
+        out["run"]["max_production"] = r.max_production;
+    }
+    return out;
 }
 
 std::vector<std::string> describe_changes(const json& before, const json& after) {

@@ -54,6 +54,7 @@ struct SweepConfig {
     RunParams run;
     Axis pressure, frequency, amplitude;
     std::uint64_t seed = 1;
+    int replicas = 1;      // run.replicas: independent runs (seeds, placements) per state point
     BootstrapParams bootstrap;
     AnalysisParams analysis;
     OutputParams output;

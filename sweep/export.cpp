@@ -69,10 +69,13 @@ std::vector<std::string> cells(const h5::Dataset& ds) {
 
 }  // namespace
 
-void export_csv(const std::filesystem::path& results, const std::filesystem::path& csv) {
+void export_csv(const std::filesystem::path& results, const std::filesystem::path& csv, Table table) {
     h5::File file = open_results(results);
-    if (!file.is_group("jobs")) throw std::runtime_error(results.string() + ": no group /jobs");
-    h5::Group jobs = file.open_group("jobs");
+    const std::string group = table == Table::points ? "points" : "jobs";
+    if (!file.is_group(group))
+        throw std::runtime_error(results.string() + ": no group /" + group +
+                                 (table == Table::points ? " (written by a vibroshear older than replicas)" : ""));
+    h5::Group jobs = file.open_group(group);
 
     std::vector<std::string> names = leading_columns;
     for (const auto& name : jobs.members()) {

@@ -5,8 +5,13 @@
 
 namespace vibroshear {
 
-// The phase-diagram table: one row per job, columns (at least) p, f, A, u, Gamma,
-// mu, mu_err, mu0, phase, in that order first; then the rest of /jobs.
-void export_csv(const std::filesystem::path& results, const std::filesystem::path& csv);
+// Which table: /jobs (one row per job, that is per replica) or /points (one row per
+// state point, its replicas combined).
+enum class Table { jobs, points };
+
+// The phase-diagram table: one row per job (or per point), columns (at least) p, f, A,
+// u, Gamma, mu, mu_err, mu0, phase, in that order first; then the rest of the group's
+// one-dimensional datasets.
+void export_csv(const std::filesystem::path& results, const std::filesystem::path& csv, Table table = Table::jobs);
 
 }  // namespace vibroshear

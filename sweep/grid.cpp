@@ -51,10 +51,12 @@ std::uint64_t fnv1a64(std::string_view text) {
 }
 
 // Fixed key order (sweep/param_fields.hpp): every SceneParams field except seed (which
-// is derived from the identity), every RunParams field, and the sweep seed. Changing
+// is derived from the identity), every RunParams field (run.target_error and
+// run.max_production only when target_error > 0: off, they leave the text as it was
+// before they existed), and the sweep seed. Changing
 // this text changes every job's identity, so a results file made by another version is
 // not resumed.
-std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::uint64_t sweep_seed) {
+std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::uint64_t sweep_seed, int replica) {
     std::string t = "vibroshear job v1\n";
     auto line = [&t](const char* key, const auto& value) {
         if constexpr (std::is_floating_point_v<std::decay_t<decltype(value)>>) put(t, key, static_cast<double>(value));
@@ -63,13 +65,17 @@ std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::ui
     visit_scene(s, [&line](const char* key, const auto& value) {
         if (std::string_view(key) != "scene.seed") line(key, value);
     });
-    visit_run(r, line);
+    visit_run(r, [&line, &r](const char* key, const auto& value) {
+        const std::string_view k(key);
+        if (r.target_error > 0 || (k != "run.target_error" && k != "run.max_production")) line(key, value);
+    });
     put(t, "sweep.seed", sweep_seed);
+    if (replica != 0) put(t, "replica", static_cast<long long>(replica));
     return t;
 }
 
-std::uint64_t job_identity(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed) {
-    return fnv1a64(job_canonical_text(scene, run, sweep_seed));
+std::uint64_t job_identity(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed, int replica) {
+    return fnv1a64(job_canonical_text(scene, run, sweep_seed, replica));
 }
 
 std::uint64_t job_seed(std::uint64_t sweep_seed, std::uint64_t job_id) {
@@ -85,16 +91,19 @@ std::string id_hex(std::uint64_t id) {
 std::vector<JobSpec> expand_grid(const SweepConfig& config) {
     std::vector<JobSpec> jobs;
     auto add = [&](double p, double f, double a, bool reference) {
-        JobSpec j;
-        j.scene = config.scene;
-        j.scene.pressure = p;
-        j.scene.frequency = f;
-        j.scene.amplitude = a;
-        j.run = config.run;
-        j.reference = reference;
-        j.id = job_identity(j.scene, j.run, config.seed);
-        j.scene.seed = job_seed(config.seed, j.id);
-        jobs.push_back(j);
+        for (int replica = 0; replica < config.replicas; ++replica) {
+            JobSpec j;
+            j.scene = config.scene;
+            j.scene.pressure = p;
+            j.scene.frequency = f;
+            j.scene.amplitude = a;
+            j.run = config.run;
+            j.reference = reference;
+            j.replica = replica;
+            j.id = job_identity(j.scene, j.run, config.seed, replica);
+            j.scene.seed = job_seed(config.seed, j.id);
+            jobs.push_back(j);
+        }
     };
     for (const double p : config.pressure.values) {
         add(p, 0.0, 0.0, true);
@@ -103,8 +112,8 @@ std::vector<JobSpec> expand_grid(const SweepConfig& config) {
                 for (const double a : config.amplitude.values) add(p, f, a, false);
     }
     std::stable_sort(jobs.begin(), jobs.end(), [](const JobSpec& x, const JobSpec& y) {
-        return std::make_tuple(x.scene.pressure, !x.reference, x.scene.frequency, x.scene.amplitude) <
-               std::make_tuple(y.scene.pressure, !y.reference, y.scene.frequency, y.scene.amplitude);
+        return std::make_tuple(x.scene.pressure, !x.reference, x.scene.frequency, x.scene.amplitude, x.replica) <
+               std::make_tuple(y.scene.pressure, !y.reference, y.scene.frequency, y.scene.amplitude, y.replica);
     });
     std::unordered_set<std::uint64_t> seen;
     std::erase_if(jobs, [&seen](const JobSpec& j) { return !seen.insert(j.id).second; });

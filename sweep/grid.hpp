@@ -13,18 +13,25 @@ namespace vibroshear {
 
 // Expands the grid: every (p, f, A) with f > 0, plus one f = 0 reference job per
 // pressure (added once, however many amplitudes; its amplitude is 0). A frequency
-// axis value of 0 yields the reference job only. Jobs are ordered by pressure, then
-// frequency, then amplitude, the reference job first within its pressure. Duplicate
-// state points are merged.
+// axis value of 0 yields the reference job only. Duplicate state points are merged.
+// Each state point gives config.replicas jobs (replica 0 .. R-1), each with its own
+// identity and seed, hence its own initial placement. Jobs are ordered by pressure,
+// then frequency, then amplitude, the reference point first within its pressure, the
+// replicas of a state point next to each other in replica order.
 std::vector<JobSpec> expand_grid(const SweepConfig& config);
 
 // Stable identity of a job: a 64-bit FNV-1a hash of the canonical text of every
 // resolved parameter that changes its result (scene, state point, run lengths,
-// sweep seed). Equal parameters give equal ids on every machine and run.
-std::uint64_t job_identity(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed);
+// sweep seed, replica). Equal parameters give equal ids on every machine and run.
+// Replica 0 has the identity a job had before replicas existed, so adding replicas to
+// a sweep keeps its first run of every state point.
+std::uint64_t job_identity(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed,
+                           int replica = 0);
 
-// The canonical text hashed by job_identity (also useful in error messages).
-std::string job_canonical_text(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed);
+// The canonical text hashed by job_identity (also useful in error messages): for
+// replica k > 0 it ends with the line "replica=k".
+std::string job_canonical_text(const SceneParams& scene, const RunParams& run, std::uint64_t sweep_seed,
+                               int replica = 0);
 
 // The per-job seed: mix64(sweep_seed ^ mix64(job_id)) (mix64: engine/random.hpp).
 std::uint64_t job_seed(std::uint64_t sweep_seed, std::uint64_t job_id);

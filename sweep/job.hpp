@@ -17,6 +17,12 @@ struct RunParams {
     double sample_interval = 0.05;   // each sample averages every step's value over this interval
     double checkpoint_interval = 20.0;  // simulated time between checkpoints of a running job
     int histogram_bins = 60;         // bins of the H/d histogram
+    // Adaptive production (sweep/job_runner.hpp): with target_error > 0 the window is
+    // extended, in whole vibration periods, until mu and H do not drift and the standard
+    // error of mean(mu) is at most target_error * max(|mean mu|, 0.01), or the window
+    // reaches max_production. 0: off (the window is run.production).
+    double target_error = 0.0;       // relative standard error of mean(mu) to reach
+    double max_production = 0.0;     // cap on the window, d/V (>= production; 4 x production by default)
 };
 
 // One state point of the grid, fully resolved.
@@ -25,6 +31,7 @@ struct JobSpec {
     SceneParams scene;           // the whole scene, with pressure, frequency, amplitude and seed set
     RunParams run;
     bool reference = false;      // the f = 0 reference job of its pressure
+    int replica = 0;             // which of the state point's independent runs (0 .. run.replicas - 1)
 };
 
 // How a job ended.
@@ -58,6 +65,11 @@ struct JobOutcome {
     double dt = 0.0;             // time step used
     double wall_time = 0.0;      // seconds of computing (summed over resumed pieces)
     double window = 0.0;         // production window actually run, d/V
+    // Why production stopped: "window" (run.target_error off: the window of run.production),
+    // "target met" (adaptive: no drift and the error target reached), "cap reached: <what
+    // was still unmet>" (adaptive: the window reached run.max_production); empty for a
+    // job that failed before its window ended.
+    std::string production_stop;
     double max_overlap = 0.0;    // over the whole production window, / d
     TimeSeries series;           // production samples
 };

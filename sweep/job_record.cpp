@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <type_traits>
 
 #include "sweep/h5.hpp"
@@ -18,11 +19,21 @@ namespace {
 
 constexpr std::int64_t record_version = 1;
 
+// Attributes added to version 1 records after it was first written: a record without
+// one (written by an older vibroshear) reads it as the struct's default, which is what
+// that older version ran (replica 0, no adaptive production).
+bool added_later(std::string_view name) {
+    for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop"})
+        if (n == name) return true;
+    return false;
+}
+
 // Every field of the records' structs, each once: writing and reading share these lists
 // (the scene's and the run's from sweep/param_fields.hpp).
 template <class Outcome, class F> void visit_outcome(Outcome& o, F&& f) {
     f("id", o.spec.id);
     f("reference", o.spec.reference);
+    f("replica", o.spec.replica);
     visit_scene(o.spec.scene, f);
     visit_run(o.spec.run, f);
     f("failed", o.failed);
@@ -33,6 +44,7 @@ template <class Outcome, class F> void visit_outcome(Outcome& o, F&& f) {
     f("dt", o.dt);
     f("wall_time", o.wall_time);
     f("window", o.window);
+    f("production_stop", o.production_stop);
     f("max_overlap", o.max_overlap);
 }
 
@@ -77,6 +89,7 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
     JobOutcome outcome;
     visit_outcome(outcome, [&file, &where](const char* name, auto& value) {
         using V = std::decay_t<decltype(value)>;
+        if (added_later(name) && !file.has_attribute(name)) return;
         if constexpr (std::is_same_v<V, bool> || std::is_same_v<V, int>) {
             const std::int64_t v = file.attribute<std::int64_t>(name);
             if constexpr (std::is_same_v<V, bool>) {
@@ -101,6 +114,8 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
     visit_series(outcome.series, [&where, n](const char* name, const std::vector<double>& v) {
         if (v.size() != n) throw std::runtime_error(where + ": series " + name + " is not as long as series t");
     });
+    // An older record of a finished job ran the window of run.production.
+    if (!file.has_attribute("production_stop") && !outcome.failed) outcome.production_stop = "window";
     return outcome;
 }
 

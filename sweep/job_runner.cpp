@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "sweep/statistics.hpp"
 
 namespace vibroshear {
 
@@ -12,15 +16,72 @@ JobPlan plan_job(const Scene& scene, const RunParams& run) {
     p.transient_steps = std::llround(run.transient / scene.dt);
     p.steps_per_sample = std::max<std::int64_t>(1, std::llround(run.sample_interval / scene.dt));
     const double interval = static_cast<double>(p.steps_per_sample) * scene.dt;
-    double window = run.production;
-    if (scene.params.frequency > 0.0) {
-        const double periods = std::max(1.0, std::round(run.production * scene.params.frequency));
-        window = periods / scene.params.frequency;
-    }
-    p.samples = std::max<std::int64_t>(2, std::llround(window / interval));
+    p.sample_time = interval;
+    p.frequency = scene.params.frequency;
+    // Whole periods nearest to a length (at least one) when f > 0; whole samples otherwise.
+    const auto units_of = [&](double length) -> std::int64_t {
+        if (p.frequency > 0.0) return static_cast<std::int64_t>(std::max(1.0, std::round(length * p.frequency)));
+        return std::max<std::int64_t>(2, std::llround(length / interval));
+    };
+    p.base_units = units_of(run.production);
+    p.samples = p.samples_of_units(p.base_units);
     p.window = static_cast<double>(p.samples) * interval;
     p.checkpoint_steps = std::max<std::int64_t>(p.steps_per_sample, std::llround(run.checkpoint_interval / scene.dt));
+    p.adaptive = run.target_error > 0.0;
+    p.max_units = p.base_units;
+    if (p.adaptive) {
+        p.extension_units = (p.base_units + 3) / 4;  // a quarter of the base window, rounded up
+        p.max_units = std::max(p.base_units, units_of(run.max_production));
+    }
+    p.max_samples = p.samples_of_units(p.max_units);
     return p;
+}
+
+std::int64_t JobPlan::samples_of_units(std::int64_t units) const {
+    if (!(frequency > 0.0)) return units;
+    const double length = static_cast<double>(units) / frequency;
+    return std::max<std::int64_t>(2, std::llround(length / sample_time));
+}
+
+std::int64_t JobPlan::next_decision(std::int64_t n) const {
+    if (n < samples) return samples;
+    if (!adaptive || n >= max_samples) return max_samples;
+    // Start a little below the extension that n samples reach, then step up to the first
+    // decision point beyond n (two unit counts may give the same number of samples).
+    const double units_now = frequency > 0.0 ? static_cast<double>(n) * sample_time * frequency
+                                             : static_cast<double>(n);
+    std::int64_t k = std::max<std::int64_t>(
+        0, static_cast<std::int64_t>((units_now - static_cast<double>(base_units)) / static_cast<double>(extension_units)) - 1);
+    for (;; ++k) {
+        const std::int64_t units = std::min(max_units, base_units + k * extension_units);
+        const std::int64_t s = std::min(max_samples, samples_of_units(units));
+        if (s > n || units == max_units) return s;
+    }
+}
+
+double mean_error(std::span<const double> x) {
+    if (x.size() < 2) return std::numeric_limits<double>::infinity();
+    const double sd = standard_deviation(x);
+    return std::sqrt(2.0 * integrated_autocorrelation_time(x) * sd * sd / static_cast<double>(x.size()));
+}
+
+std::string unmet_targets(const TimeSeries& s, double target_error) {
+    std::string unmet;
+    char buf[200];
+    const auto add = [&unmet, &buf] { unmet += (unmet.empty() ? "" : "; ") + std::string(buf); };
+    const DriftCheck mu_drift = check_drift(s.t, s.mu, adaptive_drift_sigmas);
+    const DriftCheck H_drift = check_drift(s.t, s.H, adaptive_drift_sigmas);
+    if (mu_drift.drifting) std::snprintf(buf, sizeof buf, "mu drifts (%.1f sigma)", mu_drift.sigmas), add();
+    if (H_drift.drifting) std::snprintf(buf, sizeof buf, "H drifts (%.1f sigma)", H_drift.sigmas), add();
+    const double m = s.mu.empty() ? 0.0 : mean(s.mu);
+    const double error = mean_error(s.mu);
+    const double goal = target_error * std::max(std::abs(m), 0.01);
+    if (!(error <= goal)) {
+        std::snprintf(buf, sizeof buf, "error of mean mu %.3g > %.3g (target_error %.3g x max(|mu| %.3g, 0.01))", error,
+                      goal, target_error, std::abs(m));
+        add();
+    }
+    return unmet;
 }
 
 namespace {
@@ -61,7 +122,11 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
         out.series = resume->series;
         wall = resume->wall_time;
     }
-    const std::int64_t total = plan.total_steps();
+    // The samples planned so far: the base window, or the end of the extension a resumed
+    // adaptive job is in (a checkpoint at a decision point was written after deciding to go on).
+    std::int64_t planned = plan.samples;
+    if (plan.adaptive) planned = plan.next_decision(static_cast<std::int64_t>(out.series.size()));
+    std::int64_t total = plan.transient_steps + planned * plan.steps_per_sample;
     std::size_t next_snapshot = 0;
     const auto production_time = [&](std::int64_t s) {
         return static_cast<double>(s - plan.transient_steps) * plan.dt;
@@ -111,6 +176,15 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
         if (in_production && (step - plan.transient_steps) % plan.steps_per_sample == 0 && sums.steps > 0) {
             push_sample(out.series, sums, production_time(step), scene);
             sums = {};
+            if (plan.adaptive && static_cast<std::int64_t>(out.series.size()) == planned) {
+                const std::string unmet = unmet_targets(out.series, spec.run.target_error);
+                if (unmet.empty()) out.production_stop = "target met";
+                else if (planned >= plan.max_samples) out.production_stop = "cap reached: " + unmet;
+                else {
+                    planned = plan.next_decision(planned);
+                    total = plan.transient_steps + planned * plan.steps_per_sample;
+                }
+            }
         }
         while (next_snapshot < hooks.snapshot_times.size() &&
                plan.transient_steps + std::llround(hooks.snapshot_times[next_snapshot] / plan.dt) <= step) {
@@ -133,6 +207,8 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
     for (double v : out.series.max_overlap) out.max_overlap = std::max(out.max_overlap, v);
     out.steps = step;
     out.wall_time = elapsed();
+    if (!plan.adaptive) out.production_stop = "window";
+    out.window = static_cast<double>(planned) * (static_cast<double>(plan.steps_per_sample) * plan.dt);
     return out;
 }
 

@@ -42,9 +42,13 @@ int check_command(const std::string& config_file) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
     const auto jobs = expand_grid(config);
-    double cost = 0;
-    for (const auto& j : jobs) cost += job_cost(j);
+    double cost = 0, worst = 0;
+    for (const auto& j : jobs) cost += job_cost(j), worst += job_cost_max(j);
     std::cout << config_file << ": valid, " << jobs.size() << " jobs, " << cost << " particle-steps\n";
+    if (config.run.target_error > 0)  // adaptive production: cost counts the base windows
+        std::cout << "adaptive production (run.target_error " << config.run.target_error << "): at most " << worst
+                  << " particle-steps if every job runs to run.max_production (" << config.run.max_production
+                  << " d/V)\n";
     return 0;
 }
 
@@ -67,6 +71,8 @@ int main(int argc, char** argv) {
     auto* exp = app.add_subcommand("export", "Export the phase-diagram table of a results file");
     exp->add_option("results", results, "Results file (HDF5)")->required()->check(CLI::ExistingFile);
     exp->add_option("--csv", csv, "CSV table to write")->required();
+    bool points_table = false;
+    exp->add_flag("--points", points_table, "One row per state point (replicas combined) instead of one per job");
 
     auto* check = app.add_subcommand("check", "Validate a sweep config and count its jobs");
     check->add_option("config", config_file, "Sweep config (JSON)")->required()->check(CLI::ExistingFile);
@@ -89,7 +95,8 @@ int main(int argc, char** argv) {
     try {
         if (*sweep) return sweep_command(config_file, out, threads, progress);
         if (*exp) {
-            vibroshear::export_csv(results, csv);
+            vibroshear::export_csv(results, csv,
+                                   points_table ? vibroshear::Table::points : vibroshear::Table::jobs);
             return 0;
         }
         if (*check) return check_command(config_file);

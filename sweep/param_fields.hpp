@@ -34,6 +34,10 @@ void visit_run(Run& r, F&& f) {
     f("run.sample_interval", r.sample_interval);
     f("run.checkpoint_interval", r.checkpoint_interval);
     f("run.histogram_bins", r.histogram_bins);
+    // Adaptive production: in a job's canonical text only when target_error > 0 (grid.cpp),
+    // so that jobs without it keep the identities they had before these fields existed.
+    f("run.target_error", r.target_error);
+    f("run.max_production", r.max_production);
 }
 
 }  // namespace vibroshear

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -43,7 +44,8 @@ void Progress::advanced(int slot, double fraction) {
 
 void Progress::finished(int slot, bool failed) {
     std::lock_guard lock(mutex_);
-    cost_done_ += slot_cost_[slot];
+    cost_done_ += slot_cost_[slot] * std::max(1.0, slot_fraction_[slot]);
+    cost_grown_ += slot_cost_[slot] * std::max(0.0, slot_fraction_[slot] - 1.0);
     slot_cost_[slot] = 0.0;
     slot_fraction_[slot] = 0.0;
     ++done_;
@@ -54,21 +56,23 @@ std::string Progress::line() const {
     std::lock_guard lock(mutex_);
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     int running = 0;
-    double partial = 0.0;
+    double partial = 0.0, grown = cost_grown_;
     for (int s = 0; s < slots_; ++s)
         if (slot_cost_[s] > 0) {
             ++running;
             partial += slot_cost_[s] * slot_fraction_[s];
+            grown += slot_cost_[s] * std::max(0.0, slot_fraction_[s] - 1.0);
         }
     const double done_cost = cost_done_ + partial;
+    const double pending_cost = pending_cost_ + grown;
     const int done = done_before_ + done_;
     std::ostringstream os;
     os << "jobs " << done << "/" << total_ << " done, " << running << " running, " << (total_ - done - running)
        << " left";
     if (failed_ > 0) os << " (" << failed_ << " failed)";
     os << " | elapsed " << format_duration(elapsed) << " | ETA ";
-    if (done_cost > 0 && pending_cost_ > done_cost) os << format_duration(elapsed * (pending_cost_ - done_cost) / done_cost);
-    else if (done_cost >= pending_cost_) os << "0:00";
+    if (done_cost > 0 && pending_cost > done_cost) os << format_duration(elapsed * (pending_cost - done_cost) / done_cost);
+    else if (done_cost >= pending_cost) os << "0:00";
     else os << "?";
     return os.str();
 }

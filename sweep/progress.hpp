@@ -21,7 +21,9 @@ public:
     ~Progress();  // stops the display
 
     void started(int slot, double cost);
-    void advanced(int slot, double fraction);  // of the job in this slot
+    // Done fraction of the job in this slot's estimated cost; above 1 when the job runs
+    // longer than estimated (adaptive production): the excess is added to the total.
+    void advanced(int slot, double fraction);
     void finished(int slot, bool failed);
 
     // One line, as displayed (also used by tests).
@@ -37,6 +39,7 @@ private:
     mutable std::mutex mutex_;
     int done_ = 0, failed_ = 0;
     double cost_done_ = 0;
+    double cost_grown_ = 0;  // what finished jobs cost beyond their estimates
     std::vector<double> slot_cost_, slot_fraction_;
     std::atomic<bool> stop_{false};
     std::thread thread_;

@@ -32,7 +32,8 @@ constexpr const char* force_units = "rho_p V^2 d^2";
 constexpr const char* power_units = "rho_p V^3 d^2";
 
 const h5::EnumType& phase_type() {
-    static const h5::EnumType type{{{"no_weakening", 0}, {"weakening", 1}, {"superlubric", 2}}};
+    static const h5::EnumType type{
+        {{"none", -1}, {"no_weakening", 0}, {"weakening", 1}, {"superlubric", 2}, {"undetermined", 3}}};
     return type;
 }
 
@@ -48,10 +49,11 @@ void describe(h5::Object& object, const char* units, const char* description) {
 
 bool finished(const JobSummary& job) { return job.status != JobStatus::failed; }
 
-// Writes the one-element-per-job datasets of /jobs, in the order they are called.
-class JobsWriter {
+// Writes the one-element-per-row datasets of a table (/jobs, /points), in the order
+// they are called.
+template <class Row> class TableWriter {
 public:
-    JobsWriter(h5::Group& group, const std::vector<JobSummary>& jobs) : group_(group), jobs_(jobs) {}
+    TableWriter(h5::Group& group, const std::vector<Row>& rows) : group_(group), jobs_(rows) {}
 
     template <class Get> void real(const char* name, const char* units, const char* description, Get get) {
         std::vector<double> values;
@@ -90,12 +92,12 @@ public:
 
 private:
     h5::Group& group_;
-    const std::vector<JobSummary>& jobs_;
+    const std::vector<Row>& jobs_;
 };
 
 void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     using J = const JobSummary&;
-    JobsWriter w(g, jobs);
+    TableWriter<JobSummary> w(g, jobs);
     w.integer<std::uint64_t>("id", none, "stable identity of the job (hash of its resolved parameters)",
                              [](J j) { return j.spec.id; });
     w.text("id_hex", h5::StringLayout::fixed, "id as 16 hexadecimal digits (name of its series group)",
@@ -105,18 +107,26 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.real("A", length_units, "vibration amplitude A/d", [](J j) { return j.spec.scene.amplitude; });
     w.integer<std::int8_t>("reference", none, "1 for the f = 0 reference job of its pressure, else 0",
                            [](J j) { return j.spec.reference ? 1 : 0; });
+    w.integer<std::int64_t>("replica", none, "which of its state point's independent runs (0 .. run.replicas - 1)",
+                            [](J j) { return j.spec.replica; });
+    w.integer<std::int64_t>("point", none, "row of its state point in /points", [](J j) { return j.point; });
+    w.integer<std::uint64_t>("seed", none, "the job's own seed (initial placement, bootstrap streams)",
+                             [](J j) { return j.spec.scene.seed; });
     w.real("u", velocity_units, "velocity amplitude u = 2 pi f A / V", [](J j) { return j.u; });
     w.real("Gamma", none, "vibration intensity Gamma = rho_p d A (2 pi f)^2 / p", [](J j) { return j.Gamma; });
     w.real("mu", none, "macroscopic friction: mean of mu(t) = -Fx_top/(p Lx Ly) over the window",
            [](J j) { return j.mu.value; });
-    w.real("mu_err", none, "standard error of mu (stationary block bootstrap)", [](J j) { return j.mu.std_error; });
+    w.real("mu_err", none, "standard error of mu within this run (stationary block bootstrap); /points/mu_err is the honest one",
+           [](J j) { return j.mu.std_error; });
+    w.real("mu_run_err", none, "mu_err widened by the run's own trend where it drifts (the error of a lone run)",
+           [](J j) { return j.mu_run.std_error; });
     w.real("mu_ci_low", none, "lower end of the bootstrap percentile interval of mu", [](J j) { return j.mu.ci_low; });
     w.real("mu_ci_high", none, "upper end of the bootstrap percentile interval of mu", [](J j) { return j.mu.ci_high; });
     w.real("mu_block_length", "samples", "mean block length of the bootstrap of mu",
            [](J j) { return j.mu.block_length; });
     w.real("mu_naive_err", none, "i.i.d. error of mu, std/sqrt(n), for comparison", [](J j) { return j.mu.naive_error; });
     w.integer<std::int64_t>("samples", none, "samples of the production window", [](J j) { return j.mu.samples; });
-    w.real("mu0", none, "mu of the f = 0 reference job at the same pressure (NaN if it failed)",
+    w.real("mu0", none, "mu of the reference point (f = 0, replicas combined) at the same pressure; NaN if none finished",
            [](J j) { return j.mu0; });
     w.real("mu0_err", none, "standard error of mu0", [](J j) { return j.mu0_err; });
     w.real("mu_over_mu0", none, "mu / mu0", [](J j) { return j.mu_ratio.value; });
@@ -137,7 +147,8 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.real("Fz_bottom", force_units, "mean z force of the grains on the vibrating plane",
            [](J j) { return j.Fz_bottom; });
     w.real("max_overlap", length_units, "largest overlap over the window, / d", [](J j) { return j.max_overlap; });
-    w.enumeration("phase", phase_type(), "measured phase (rule in the config, analysis.phase)",
+    w.enumeration("phase", phase_type(),
+                  "phase from this run alone (rule in the config, analysis.phase; none if it failed)",
                   [](J j) { return static_cast<int>(j.phase); });
     w.enumeration("phase_predicted", phase_type(), "phase predicted by eqs. 2 and 3",
                   [](J j) { return static_cast<int>(j.predicted); });
@@ -156,6 +167,9 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.real("mser_transient", time_units, "part of the window MSER-5 would also discard (diagnostic)",
            [](J j) { return j.mser_transient; });
     w.real("window", time_units, "production window actually run", [](J j) { return j.window; });
+    w.text("production_stop", h5::StringLayout::variable,
+           "why production stopped: window (run.target_error off), target met, or cap reached: <what was unmet>",
+           [](J j) { return j.production_stop; });
     w.integer<std::int64_t>("steps", none, "time steps run in all (transient and production)",
                             [](J j) { return j.steps; });
     w.real("dt", time_units, "time step", [](J j) { return j.dt; });
@@ -225,13 +239,72 @@ std::size_t index_of(const std::vector<double>& axis, double value) {
     return static_cast<std::size_t>(std::lower_bound(axis.begin(), axis.end(), value) - axis.begin());
 }
 
-void write_phase_diagram(h5::Group& g, const std::vector<JobSummary>& jobs) {
+void write_points_table(h5::Group& g, const std::vector<PointSummary>& points) {
+    using P = const PointSummary&;
+    TableWriter<PointSummary> w(g, points);
+    w.real("p", pressure_units, "imposed pressure p/(rho_p V^2)", [](P x) { return x.spec.scene.pressure; });
+    w.real("f", frequency_units, "vibration frequency f d/V (0: plane at rest)", [](P x) { return x.spec.scene.frequency; });
+    w.real("A", length_units, "vibration amplitude A/d", [](P x) { return x.spec.scene.amplitude; });
+    w.integer<std::int8_t>("reference", none, "1 for the f = 0 reference point of its pressure, else 0",
+                           [](P x) { return x.spec.reference ? 1 : 0; });
+    w.real("u", velocity_units, "velocity amplitude u = 2 pi f A / V", [](P x) { return x.u; });
+    w.real("Gamma", none, "vibration intensity Gamma = rho_p d A (2 pi f)^2 / p", [](P x) { return x.Gamma; });
+    w.integer<std::int64_t>("n_replicas", none, "jobs (independent runs) of the point", [](P x) { return x.n_replicas; });
+    w.integer<std::int64_t>("n_finished", none, "replicas that ran their whole window (ok or drifting)",
+                            [](P x) { return x.n_finished; });
+    w.integer<std::int64_t>("n_failed", none, "replicas that failed", [](P x) { return x.n_failed; });
+    w.real("mu", none, "macroscopic friction: mean of the finished replicas' mu", [](P x) { return x.mu.value; });
+    w.real("mu_err", none,
+           "standard error of mu: sqrt(max(mu_spread^2, mean within-run error^2) / n_finished); "
+           "for one replica its bootstrap error, widened where it drifts",
+           [](P x) { return x.mu.std_error; });
+    w.real("mu_ci_low", none, "lower end of mu's interval (Student's t with n_finished - 1 dof; one replica: its own)",
+           [](P x) { return x.mu.ci_low; });
+    w.real("mu_ci_high", none, "upper end of mu's interval", [](P x) { return x.mu.ci_high; });
+    w.real("mu_spread", none, "standard deviation of mu between finished replicas (NaN for fewer than 2)",
+           [](P x) { return x.mu.spread; });
+    w.real("mu_within_err", none, "the replicas' within-run errors alone: sqrt(mean(err^2) / n_finished)",
+           [](P x) { return x.mu.within_error; });
+    w.real("mu0", none, "mu of the reference point at the same pressure (NaN if none of its replicas finished)",
+           [](P x) { return x.mu0; });
+    w.real("mu0_err", none, "standard error of mu0", [](P x) { return x.mu0_err; });
+    w.real("mu_over_mu0", none, "mu / mu0", [](P x) { return x.mu_ratio.value; });
+    w.real("mu_over_mu0_err", none, "standard error of mu/mu0 (first-order propagation)",
+           [](P x) { return x.mu_ratio.error; });
+    w.real("H_mean", length_units, "mean plane separation H_bar, mean over replicas", [](P x) { return x.H.value; });
+    w.real("H_err", length_units, "standard error of H_bar (as mu_err)", [](P x) { return x.H.std_error; });
+    w.real("H_spread", length_units, "standard deviation of H_bar between replicas", [](P x) { return x.H.spread; });
+    w.real("sigma_H_over_H", none, "standard deviation of H(t) over H_bar, mean over replicas",
+           [](P x) { return x.sigma_H_over_H.value; });
+    w.real("sigma_H_over_H_err", none, "standard error of sigma_H/H_bar (as mu_err)",
+           [](P x) { return x.sigma_H_over_H.std_error; });
+    w.real("energy_penalty", none, "energy penalty eps of eq. 1", [](P x) { return x.energy_penalty; });
+    w.real("vibration_power", power_units, "measured power the vibrating plane gives the grains, mean over replicas",
+           [](P x) { return x.vibration_power; });
+    w.real("max_overlap", length_units, "largest overlap / d over every replica, failed ones included",
+           [](P x) { return x.max_overlap; });
+    w.enumeration("phase", phase_type(),
+                  "measured phase from mu's interval (rule in the config, analysis.phase; none: no replica finished)",
+                  [](P x) { return static_cast<int>(x.phase); });
+    w.enumeration("phase_predicted", phase_type(), "phase predicted by eqs. 2 and 3",
+                  [](P x) { return static_cast<int>(x.predicted); });
+    w.enumeration("status", status_type(), "ok; drifting (a finished replica drifts); failed (none finished)",
+                  [](P x) { return static_cast<int>(x.status); });
+    w.integer<std::int8_t>("steady", none, "1 when at least one replica finished and none drifts",
+                           [](P x) { return x.steady ? 1 : 0; });
+    w.integer<std::int64_t>("first_job", none, "row in /jobs of the point's first replica",
+                            [](P x) { return x.jobs.front(); });
+    w.integer<std::int64_t>("steps", none, "time steps of all replicas", [](P x) { return x.steps; });
+    w.real("wall_time", "s", "seconds of computing of all replicas", [](P x) { return x.wall_time; });
+}
+
+void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) {
     std::vector<double> ps, fs, as;
-    for (const auto& j : jobs) {
-        ps.push_back(j.spec.scene.pressure);
-        if (j.spec.scene.frequency != 0.0) {
-            fs.push_back(j.spec.scene.frequency);
-            as.push_back(j.spec.scene.amplitude);
+    for (const auto& pt : points) {
+        ps.push_back(pt.spec.scene.pressure);
+        if (pt.spec.scene.frequency != 0.0) {
+            fs.push_back(pt.spec.scene.frequency);
+            as.push_back(pt.spec.scene.amplitude);
         }
     }
     ps = sorted_unique(ps);
@@ -239,44 +312,54 @@ void write_phase_diagram(h5::Group& g, const std::vector<JobSummary>& jobs) {
     as = sorted_unique(as);
     const std::size_t np = ps.size(), nf = fs.size(), na = as.size(), cells = np * nf * na;
 
-    std::vector<double> mu(cells, nan), mu_err(cells, nan), ratio(cells, nan), ratio_err(cells, nan);
-    std::vector<double> gamma(cells, nan), u(cells, nan), eps(cells, nan);
-    std::vector<std::int8_t> phase(cells, -1), status(cells, -1);
-    std::vector<std::int64_t> row(cells, -1);
+    std::vector<double> mu(cells, nan), mu_err(cells, nan), spread(cells, nan), ratio(cells, nan), ratio_err(cells, nan);
+    std::vector<double> gamma(cells, nan), u(cells, nan), eps(cells, nan), h_mean(cells, nan), sigma_h(cells, nan);
+    std::vector<std::int8_t> phase(cells, -1), predicted(cells, -1), status(cells, -1), steady(cells, -1);
+    std::vector<std::int64_t> row(cells, -1), point_row(cells, -1), replicas(cells, 0);
     std::vector<double> mu0(np, nan), mu0_err(np, nan);
-    std::vector<std::int64_t> reference_row(np, -1);
+    std::vector<std::int64_t> reference_row(np, -1), reference_point(np, -1);
 
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-        const JobSummary& j = jobs[i];
-        const std::size_t ip = index_of(ps, j.spec.scene.pressure);
-        if (j.spec.scene.frequency == 0.0) {
-            if (reference_row[ip] >= 0)
-                throw std::runtime_error("results: two f = 0 jobs at p = " + std::to_string(ps[ip]));
-            reference_row[ip] = static_cast<std::int64_t>(i);
-            if (finished(j)) {
-                mu0[ip] = j.mu.value;
-                mu0_err[ip] = j.mu.std_error;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const PointSummary& pt = points[i];
+        const std::size_t ip = index_of(ps, pt.spec.scene.pressure);
+        if (pt.spec.scene.frequency == 0.0) {
+            if (reference_point[ip] >= 0)
+                throw std::runtime_error("results: two f = 0 points at p = " + std::to_string(ps[ip]));
+            reference_point[ip] = static_cast<std::int64_t>(i);
+            reference_row[ip] = static_cast<std::int64_t>(pt.jobs.front());
+            if (pt.n_finished > 0) {
+                mu0[ip] = pt.mu.value;
+                mu0_err[ip] = pt.mu.std_error;
             }
             continue;
         }
-        const std::size_t c = (ip * nf + index_of(fs, j.spec.scene.frequency)) * na + index_of(as, j.spec.scene.amplitude);
-        if (row[c] >= 0) throw std::runtime_error("results: two jobs at the same state point, " + id_hex(j.spec.id));
-        row[c] = static_cast<std::int64_t>(i);
-        status[c] = static_cast<std::int8_t>(j.status);
-        u[c] = j.u;
-        gamma[c] = j.Gamma;
-        if (!finished(j)) continue;
-        mu[c] = j.mu.value;
-        mu_err[c] = j.mu.std_error;
-        ratio[c] = j.mu_ratio.value;
-        ratio_err[c] = j.mu_ratio.error;
-        eps[c] = j.energy_penalty;
-        phase[c] = static_cast<std::int8_t>(j.phase);
+        const std::size_t c =
+            (ip * nf + index_of(fs, pt.spec.scene.frequency)) * na + index_of(as, pt.spec.scene.amplitude);
+        if (point_row[c] >= 0)
+            throw std::runtime_error("results: two points at the same state point, " + id_hex(pt.spec.id));
+        point_row[c] = static_cast<std::int64_t>(i);
+        row[c] = static_cast<std::int64_t>(pt.jobs.front());
+        replicas[c] = pt.n_replicas;
+        status[c] = static_cast<std::int8_t>(pt.status);
+        predicted[c] = static_cast<std::int8_t>(pt.predicted);
+        u[c] = pt.u;
+        gamma[c] = pt.Gamma;
+        if (pt.n_finished == 0) continue;
+        steady[c] = pt.steady ? 1 : 0;
+        mu[c] = pt.mu.value;
+        mu_err[c] = pt.mu.std_error;
+        spread[c] = pt.mu.spread;
+        ratio[c] = pt.mu_ratio.value;
+        ratio_err[c] = pt.mu_ratio.error;
+        eps[c] = pt.energy_penalty;
+        h_mean[c] = pt.H.value;
+        sigma_h[c] = pt.sigma_H_over_H.value;
+        phase[c] = static_cast<std::int8_t>(pt.phase);
     }
 
     g.write_attribute("description",
-                      "the finished jobs on the grid p x f x A (f > 0); NaN or -1 where no finished job; "
-                      "reference (f = 0) jobs give mu0 over p");
+                      "the state points of /points on the grid p x f x A (f > 0), replicas combined; NaN or -1 where "
+                      "no finished point; reference (f = 0) points give mu0 over p");
     auto scale = [&g](const char* name, const std::vector<double>& v, const char* units, const char* description) {
         h5::Dataset ds = g.write<double>(name, v);
         describe(ds, units, description);
@@ -285,7 +368,7 @@ void write_phase_diagram(h5::Group& g, const std::vector<JobSummary>& jobs) {
     };
     h5::Dataset sp = scale("p", ps, pressure_units, "distinct pressures of the grid, sorted");
     h5::Dataset sf = scale("f", fs, frequency_units, "distinct non-zero frequencies, sorted");
-    h5::Dataset sa = scale("A", as, length_units, "distinct amplitudes of vibrated jobs, sorted");
+    h5::Dataset sa = scale("A", as, length_units, "distinct amplitudes of vibrated points, sorted");
     const std::vector<hsize_t> shape{np, nf, na};
     auto grid = [&](h5::Dataset ds, const char* units, const char* description) {
         describe(ds, units, description);
@@ -294,36 +377,50 @@ void write_phase_diagram(h5::Group& g, const std::vector<JobSummary>& jobs) {
         ds.attach_scale(sa, 2);
         return ds;
     };
-    grid(g.write<double>("mu", mu, shape), none, "macroscopic friction");
-    grid(g.write<double>("mu_err", mu_err, shape), none, "standard error of mu");
+    auto flags = [](h5::Dataset ds, std::span<const std::int8_t> values, const char* meanings) {
+        ds.write_attribute("flag_values", values);
+        ds.write_attribute("flag_meanings", meanings);
+    };
+    grid(g.write<double>("mu", mu, shape), none, "macroscopic friction (replicas combined)");
+    grid(g.write<double>("mu_err", mu_err, shape), none, "standard error of mu (as /points/mu_err)");
+    grid(g.write<double>("mu_spread", spread, shape), none, "standard deviation of mu between replicas");
     grid(g.write<double>("mu_over_mu0", ratio, shape), none, "mu / mu0");
     grid(g.write<double>("mu_over_mu0_err", ratio_err, shape), none, "standard error of mu/mu0");
-    grid(g.write<double>("Gamma", gamma, shape), none, "vibration intensity (NaN only where no job)");
-    grid(g.write<double>("u", u, shape), velocity_units, "velocity amplitude 2 pi f A / V (NaN only where no job)");
+    grid(g.write<double>("H_mean", h_mean, shape), length_units, "mean plane separation H_bar");
+    grid(g.write<double>("sigma_H_over_H", sigma_h, shape), none, "standard deviation of H(t) over H_bar");
+    grid(g.write<double>("Gamma", gamma, shape), none, "vibration intensity (NaN only where no point)");
+    grid(g.write<double>("u", u, shape), velocity_units, "velocity amplitude 2 pi f A / V (NaN only where no point)");
     grid(g.write<double>("energy_penalty", eps, shape), none, "energy penalty eps of eq. 1");
-    const std::int8_t flags[] = {0, 1, 2};
-    h5::Dataset ph = grid(g.write<std::int8_t>("phase", phase, shape), none,
-                          "measured phase: 0 no_weakening, 1 weakening, 2 superlubric, -1 no finished job");
-    ph.write_attribute("flag_values", std::span<const std::int8_t>(flags));
-    ph.write_attribute("flag_meanings", "no_weakening weakening superlubric");
-    h5::Dataset st = grid(g.write<std::int8_t>("status", status, shape), none,
-                          "status of the job: 0 ok, 1 drifting, 2 failed, -1 no job");
-    st.write_attribute("flag_values", std::span<const std::int8_t>(flags));
-    st.write_attribute("flag_meanings", "ok drifting failed");
-    grid(g.write<std::int64_t>("job_index", row, shape), none, "row of the job in /jobs, -1 where no job");
+    const std::int8_t phase_flags[] = {-1, 0, 1, 2, 3};
+    flags(grid(g.write<std::int8_t>("phase", phase, shape), none,
+               "measured phase: 0 no_weakening, 1 weakening, 2 superlubric, 3 undetermined, -1 none (no finished point)"),
+          phase_flags, "none no_weakening weakening superlubric undetermined");
+    flags(grid(g.write<std::int8_t>("phase_predicted", predicted, shape), none,
+               "phase predicted by eqs. 2 and 3: 0 no_weakening, 1 weakening, 2 superlubric, -1 no point"),
+          std::span<const std::int8_t>(phase_flags, 4), "none no_weakening weakening superlubric");
+    const std::int8_t status_flags[] = {0, 1, 2};
+    flags(grid(g.write<std::int8_t>("status", status, shape), none,
+               "status of the point: 0 ok, 1 drifting, 2 failed, -1 no point"),
+          status_flags, "ok drifting failed");
+    grid(g.write<std::int8_t>("steady", steady, shape), none, "1 steady, 0 a replica drifts, -1 no finished point");
+    grid(g.write<std::int64_t>("n_replicas", replicas, shape), none, "replicas of the point (0 where no point)");
+    grid(g.write<std::int64_t>("point_index", point_row, shape), none, "row of the point in /points, -1 where none");
+    grid(g.write<std::int64_t>("job_index", row, shape), none, "row of the point's first replica in /jobs, -1 where none");
 
     auto over_p = [&](h5::Dataset ds, const char* units, const char* description) {
         describe(ds, units, description);
         ds.attach_scale(sp, 0);
     };
-    over_p(g.write<double>("mu0", mu0), none, "mu of the f = 0 reference job (NaN if it failed or is missing)");
+    over_p(g.write<double>("mu0", mu0), none, "mu of the f = 0 reference point (NaN if none finished or missing)");
     over_p(g.write<double>("mu0_err", mu0_err), none, "standard error of mu0");
     over_p(g.write<std::int64_t>("reference_index", reference_row), none,
-           "row of the reference job in /jobs, -1 where none");
+           "row of the reference point's first replica in /jobs, -1 where none");
+    over_p(g.write<std::int64_t>("reference_point", reference_point), none,
+           "row of the reference point in /points, -1 where none");
 }
 
 void write_summary(h5::Group& g, const SweepConfig& config, const SweepSummary& summary) {
-    g.write_attribute("description", "sweep-level results: fit of mu = c/u and job counts");
+    g.write_attribute("description", "sweep-level results: fit of mu = c/u over the points, job and point counts");
     g.write_attribute("fit_c", summary.fit.c);
     g.write_attribute("fit_c_err", summary.fit.c_err);
     g.write_attribute("fit_points", static_cast<std::int64_t>(summary.fit.points));
@@ -335,6 +432,9 @@ void write_summary(h5::Group& g, const SweepConfig& config, const SweepSummary& 
     g.write_attribute("failed", static_cast<std::int64_t>(summary.failed));
     g.write_attribute("phase_compared", static_cast<std::int64_t>(summary.phase_compared));
     g.write_attribute("phase_agree", static_cast<std::int64_t>(summary.phase_agree));
+    g.write_attribute("phase_undetermined", static_cast<std::int64_t>(summary.undetermined));
+    g.write_attribute("points", static_cast<std::int64_t>(summary.points.size()));
+    g.write_attribute("replicas", static_cast<std::int64_t>(config.replicas));
 }
 
 }  // namespace
@@ -355,8 +455,12 @@ void write_results(const std::filesystem::path& path, const SweepConfig& config,
     write_histogram(jobs, summary.jobs, config.run.histogram_bins);
     if (config.output.time_series) write_series(jobs, summary.jobs, outcomes);
 
+    h5::Group points = file.create_group("points");
+    points.write_attribute("description", "one element per state point (its replicas combined), in grid order");
+    write_points_table(points, summary.points);
+
     h5::Group diagram = file.create_group("phase_diagram");
-    write_phase_diagram(diagram, summary.jobs);
+    write_phase_diagram(diagram, summary.points);
     h5::Group sum = file.create_group("summary");
     write_summary(sum, config, summary);
     file.flush();

@@ -4,6 +4,9 @@
 // data, and steady state is tested by a trend whose error accounts for the correlation.
 #include "sweep/statistics.hpp"
 
+#include <boost/math/distributions/normal.hpp>
+#include <boost/math/distributions/students_t.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -248,6 +251,71 @@ Estimate bootstrap(std::span<const double> x, const Statistic& statistic, const 
 Estimate bootstrap_mean(std::span<const double> x, const BootstrapOptions& options) {
     Estimate e = bootstrap(x, [](std::span<const double> s) { return mean(s); }, options);
     e.naive_error = x.size() < 2 ? nan : standard_deviation(x) / std::sqrt(static_cast<double>(x.size()));
+    return e;
+}
+
+// ---------------------------------------------------------------------------------
+// replicas
+
+double student_t_quantile(double probability, double dof) {
+    if (!(probability > 0 && probability < 1))
+        throw std::invalid_argument("student_t_quantile: probability " + std::to_string(probability) +
+                                    " is outside (0, 1)");
+    if (!(dof > 0)) throw std::invalid_argument("student_t_quantile: dof " + std::to_string(dof) + " must be > 0");
+    return boost::math::quantile(boost::math::students_t_distribution<double>(dof), probability);
+}
+
+namespace {
+double normal_quantile(double probability) {
+    return boost::math::quantile(boost::math::normal_distribution<double>(), probability);
+}
+}  // namespace
+
+Estimate widen_for_drift(const Estimate& e, const DriftCheck& d, double confidence) {
+    if (!d.drifting || !std::isfinite(d.change) || !std::isfinite(e.std_error)) return e;
+    Estimate w = e;
+    const double trend = d.change / std::sqrt(12.0);
+    w.std_error = std::sqrt(e.std_error * e.std_error + trend * trend);
+    const double z = normal_quantile(0.5 + confidence / 2.0);
+    w.ci_low = e.value - z * w.std_error;
+    w.ci_high = e.value + z * w.std_error;
+    return w;
+}
+
+EnsembleEstimate combine_runs(std::span<const Estimate> runs, double confidence) {
+    if (!(confidence > 0 && confidence < 1))
+        throw std::invalid_argument("combine_runs: confidence = " + std::to_string(confidence) + " is outside (0, 1)");
+    std::vector<double> values;
+    double within_sq = 0;
+    const Estimate* only = nullptr;
+    for (const Estimate& r : runs) {
+        if (!std::isfinite(r.value)) continue;
+        values.push_back(r.value);
+        within_sq += std::isfinite(r.std_error) ? r.std_error * r.std_error : 0.0;
+        only = &r;
+    }
+    EnsembleEstimate e;
+    e.runs = static_cast<int>(values.size());
+    if (values.empty()) {
+        e.value = e.std_error = e.ci_low = e.ci_high = e.spread = e.within_error = nan;
+        return e;
+    }
+    const double n = static_cast<double>(values.size());
+    e.value = mean(values);
+    e.within_error = std::sqrt(within_sq / n / n);
+    if (values.size() == 1) {
+        e.std_error = only->std_error;
+        e.ci_low = only->ci_low;
+        e.ci_high = only->ci_high;
+        e.spread = nan;
+        return e;
+    }
+    e.spread = standard_deviation(values);
+    const double per_run = std::max(e.spread * e.spread, within_sq / n);
+    e.std_error = std::sqrt(per_run / n);
+    const double half = student_t_quantile(0.5 + confidence / 2.0, n - 1.0) * e.std_error;
+    e.ci_low = e.value - half;
+    e.ci_high = e.value + half;
     return e;
 }
 

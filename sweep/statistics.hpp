@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -64,6 +65,41 @@ struct DriftCheck {
 // the autocorrelation of the residuals (factor sqrt(2 tau_int)). Drifting when
 // |slope| > threshold_sigmas * slope_error. Also reports the MSER-5 truncation point.
 DriftCheck check_drift(std::span<const double> t, std::span<const double> x, double threshold_sigmas);
+
+// --- several independent runs of one state point (replicas) ---
+
+// Quantile of Student's t distribution with `dof` degrees of freedom (Boost.Math):
+// the q with P(T <= q) = probability.
+double student_t_quantile(double probability, double dof);
+
+// The error of one run's mean, honest about what its window cannot see: the bootstrap
+// estimate e, and where the run drifts (d.drifting) its error widened by the trend's
+// own spread over the window, sqrt(std_error^2 + change^2 / 12) (a linear change c over
+// the window has standard deviation c / sqrt 12 about its mean), with the symmetric
+// normal interval value +- z sigma at the given confidence. A steady run is returned
+// unchanged (percentile interval).
+Estimate widen_for_drift(const Estimate& e, const DriftCheck& d, double confidence);
+
+// A state point's mean from R independent runs (replicas), each with its own estimate.
+struct EnsembleEstimate {
+    double value = 0;         // mean of the runs' values
+    double std_error = 0;     // honest standard error of value (see combine_runs)
+    double ci_low = 0;        // interval at the requested confidence
+    double ci_high = 0;
+    double spread = 0;        // standard deviation between the runs' values (n - 1); NaN for R < 2
+    double within_error = 0;  // the runs' own errors alone: sqrt(mean(std_error^2) / R)
+    int runs = 0;             // R (runs with a finite value)
+};
+
+// Combines R runs (their value and std_error; runs with a NaN value are left out).
+// R >= 2: per-run variance v = max(spread^2, mean(std_error^2)) (the spread between
+//   runs sees the slow modes no single window does; with few runs it can come out
+//   small by chance, and it cannot really be smaller than the runs' own noise),
+//   std_error = sqrt(v / R), interval value +- t_{R-1} std_error with Student's
+//   quantile for R - 1 degrees of freedom (wide for R = 2: t = 12.7 at 95 %).
+// R = 1: the run's own estimate (value, std_error, ci_low, ci_high) as given.
+// R = 0: NaN everywhere.
+EnsembleEstimate combine_runs(std::span<const Estimate> runs, double confidence);
 
 // MSER-5 (White 1997): batch means of 5, the truncation d that minimises the
 // standard error of the remaining mean, searched over the first half. In samples.

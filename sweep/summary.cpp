@@ -6,11 +6,15 @@
 // - Failed jobs keep NaN statistics; their parameters (u, Gamma, the predicted phase,
 //   the study's power estimate), steps, dt, wall time and the runner's record of the
 //   largest overlap (what often explains the failure) are still reported. Their phase
-//   field stays "no weakening" and means nothing: the status says failed.
-// - mu0 comes from the first reference job (f = 0) with exactly the same pressure,
-//   drifting or not (its status is in the file); NaN if it failed or is missing.
-//   For the reference itself mu/mu0 is identically 1 (error 0) and its phase is
-//   "no weakening" by definition.
+//   is none.
+// - A state point's replicas are combined by combine_runs (sweep/statistics.hpp) over
+//   the replicas that finished; a point none of whose replicas finished has NaN
+//   statistics and phase none.
+// - mu0 comes from the first reference point (f = 0) with exactly the same pressure,
+//   its replicas combined, drifting or not; NaN if none of them finished. For the
+//   reference point itself mu/mu0 is identically 1 (error 0) and its phase is
+//   "no weakening" by definition; a reference replica's mu/mu0 is its mu over that
+//   mean (error of the replica only).
 // - finished counts ok and drifting jobs (both ran their whole window); drifting and
 //   failed count those statuses. A phase is compared with the prediction for finished
 //   non-reference jobs with f > 0, a finite mu and a usable mu0.
@@ -21,6 +25,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
+#include <tuple>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -75,7 +81,8 @@ std::string drift_reason(const char* name, const char* unit, const DriftCheck& d
 void mark_failed(JobSummary& js, std::string reason, double max_overlap) {
     js.status = JobStatus::failed;
     js.status_reason = std::move(reason);
-    js.mu = js.H = js.sigma_H_over_H = nan_estimate(js.mu.samples);
+    js.mu = js.mu_run = js.H = js.sigma_H_over_H = nan_estimate(js.mu.samples);
+    js.phase = Phase::none;
     js.drift_mu = js.drift_H = nan_drift();
     js.mser_transient = nan;
     js.Fz_top = js.Fz_bottom = js.vibration_power = js.shear_power = nan;
@@ -101,6 +108,7 @@ void measure(JobSummary& js, const JobOutcome& o, const SweepConfig& config, dou
 
     js.drift_mu = check_drift(s.t, s.mu, config.analysis.drift_sigmas);
     js.drift_H = check_drift(s.t, s.H, config.analysis.drift_sigmas);
+    js.mu_run = widen_for_drift(js.mu, js.drift_mu, config.bootstrap.confidence);
     std::string reason;
     if (js.drift_mu.drifting) reason = drift_reason("mu", "", js.drift_mu);
     if (js.drift_H.drifting) reason += (reason.empty() ? "" : "; ") + drift_reason("H", " d", js.drift_H);
@@ -127,6 +135,67 @@ void measure(JobSummary& js, const JobOutcome& o, const SweepConfig& config, dou
     js.hist_counts = histogram(s.H, js.hist_lo, js.hist_hi, config.run.histogram_bins);
 }
 
+// The state points of the jobs: replicas share (p, f, A, reference); a point's row is
+// that of its first replica among the jobs, its replicas in replica order.
+void group_points(SweepSummary& sweep) {
+    std::map<std::tuple<double, double, double, bool>, std::size_t> index;
+    for (std::size_t row = 0; row < sweep.jobs.size(); ++row) {
+        JobSummary& js = sweep.jobs[row];
+        const SceneParams& sc = js.spec.scene;
+        const auto key = std::make_tuple(sc.pressure, sc.frequency, sc.amplitude, js.spec.reference);
+        auto [it, added] = index.try_emplace(key, sweep.points.size());
+        if (added) {
+            PointSummary pt;
+            pt.spec = js.spec;
+            pt.u = js.u;
+            pt.Gamma = js.Gamma;
+            pt.predicted = js.predicted;
+            sweep.points.push_back(std::move(pt));
+        }
+        js.point = it->second;
+        sweep.points[it->second].jobs.push_back(row);
+    }
+    for (PointSummary& pt : sweep.points) {
+        std::stable_sort(pt.jobs.begin(), pt.jobs.end(), [&sweep](std::size_t a, std::size_t b) {
+            return sweep.jobs[a].spec.replica < sweep.jobs[b].spec.replica;
+        });
+        pt.spec = sweep.jobs[pt.jobs.front()].spec;
+    }
+}
+
+// A point's replicas combined: the honest estimates of mu, H and sigma_H/H, counts,
+// status, summed cost, the mean vibration power and the largest overlap.
+void combine_point(PointSummary& pt, const std::vector<JobSummary>& jobs, double confidence) {
+    std::vector<Estimate> mu, H, sigma;
+    double power = 0;
+    pt.n_replicas = static_cast<int>(pt.jobs.size());
+    bool drifts = false;
+    for (const std::size_t row : pt.jobs) {
+        const JobSummary& js = jobs[row];
+        pt.steps += js.steps;
+        pt.wall_time += js.wall_time;
+        if (std::isfinite(js.max_overlap)) pt.max_overlap = std::max(pt.max_overlap, js.max_overlap);
+        if (js.status == JobStatus::failed) {
+            ++pt.n_failed;
+            continue;
+        }
+        ++pt.n_finished;
+        drifts = drifts || js.status == JobStatus::drifting;
+        mu.push_back(js.mu_run);
+        H.push_back(widen_for_drift(js.H, js.drift_H, confidence));
+        sigma.push_back(js.sigma_H_over_H);
+        power += js.vibration_power;
+    }
+    pt.mu = combine_runs(mu, confidence);
+    pt.H = combine_runs(H, confidence);
+    pt.sigma_H_over_H = combine_runs(sigma, confidence);
+    pt.status = pt.n_finished == 0 ? JobStatus::failed : drifts ? JobStatus::drifting : JobStatus::ok;
+    pt.steady = pt.n_finished > 0 && !drifts;
+    pt.vibration_power = pt.n_finished > 0 ? power / pt.n_finished : nan;
+    pt.mu0 = pt.mu0_err = pt.energy_penalty = nan;
+    pt.mu_ratio = {nan, nan};
+}
+
 }  // namespace
 
 SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>& outcomes) {
@@ -145,6 +214,7 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
         js.predicted = predicted_phase(sc.pressure, sc.frequency, sc.amplitude);
         js.vibration_power_estimate = vibration_power_estimate(sc.pressure, sc.frequency, sc.amplitude, area);
         js.window = o.window;
+        js.production_stop = o.production_stop;
         js.transient = o.spec.run.transient;
         js.steps = o.steps;
         js.dt = o.dt;
@@ -173,34 +243,54 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
         sweep.jobs.push_back(std::move(js));
     }
 
-    // mu0 of each pressure: the first reference job with exactly that pressure.
-    auto reference_of = [&](double pressure) -> const JobSummary* {
-        for (const JobSummary& r : sweep.jobs)
+    group_points(sweep);
+    const double confidence = config.bootstrap.confidence;
+    for (PointSummary& pt : sweep.points) combine_point(pt, sweep.jobs, confidence);
+
+    // mu0 of each pressure: the first reference point with exactly that pressure.
+    auto reference_of = [&](double pressure) -> const PointSummary* {
+        for (const PointSummary& r : sweep.points)
             if (r.spec.reference && r.spec.scene.pressure == pressure) return &r;
         return nullptr;
     };
     const double eta = config.analysis.efficiency;
-    for (JobSummary& js : sweep.jobs) {
-        if (js.status == JobStatus::failed) continue;
-        const SceneParams& sc = js.spec.scene;
-        if (js.spec.reference) {
-            js.mu0 = js.mu.value;
-            js.mu0_err = js.mu.std_error;
-            js.mu_ratio = {1.0, 0.0};
-            js.phase = Phase::no_weakening;
-        } else {
-            const JobSummary* ref = reference_of(sc.pressure);
-            const bool usable = ref != nullptr && ref->status != JobStatus::failed;
-            js.mu0 = usable ? ref->mu.value : nan;
-            js.mu0_err = usable ? ref->mu.std_error : nan;
-            js.mu_ratio = friction_ratio(js.mu.value, js.mu.std_error, js.mu0, js.mu0_err);
-            js.phase = classify_phase(js.mu.value, js.mu.std_error, js.mu0, js.mu0_err, config.analysis.phase);
+    const PhaseRule& rule = config.analysis.phase;
+    for (PointSummary& pt : sweep.points) {
+        const SceneParams& sc = pt.spec.scene;
+        const PointSummary* ref = reference_of(sc.pressure);
+        const bool usable = ref != nullptr && ref->n_finished > 0;
+        pt.mu0 = usable ? ref->mu.value : nan;
+        pt.mu0_err = usable ? ref->mu.std_error : nan;
+        // Every replica of the point takes the point's mu0.
+        for (const std::size_t row : pt.jobs) {
+            JobSummary& js = sweep.jobs[row];
+            if (js.status == JobStatus::failed) continue;
+            js.mu0 = pt.mu0;
+            js.mu0_err = pt.mu0_err;
+            if (js.spec.reference) {
+                js.mu_ratio = friction_ratio(js.mu_run.value, js.mu_run.std_error, pt.mu0, 0.0);
+                js.phase = Phase::no_weakening;
+            } else {
+                js.mu_ratio = friction_ratio(js.mu_run.value, js.mu_run.std_error, pt.mu0, pt.mu0_err);
+                js.phase = classify_phase({js.mu_run.value, js.mu_run.std_error, js.mu_run.ci_low, js.mu_run.ci_high,
+                                           pt.mu0, pt.mu0_err},
+                                          rule);
+            }
+            js.energy_penalty = energy_penalty(js.mu.value, pt.mu0, sc.pressure, sc.frequency, sc.amplitude, eta);
         }
-        js.energy_penalty = energy_penalty(js.mu.value, js.mu0, sc.pressure, sc.frequency, sc.amplitude, eta);
+        if (pt.n_finished == 0) continue;
+        if (pt.spec.reference) {
+            pt.mu_ratio = {1.0, 0.0};
+            pt.phase = Phase::no_weakening;
+        } else {
+            pt.mu_ratio = friction_ratio(pt.mu.value, pt.mu.std_error, pt.mu0, pt.mu0_err);
+            pt.phase = classify_phase({pt.mu.value, pt.mu.std_error, pt.mu.ci_low, pt.mu.ci_high, pt.mu0, pt.mu0_err},
+                                      rule);
+        }
+        pt.energy_penalty = energy_penalty(pt.mu.value, pt.mu0, sc.pressure, sc.frequency, sc.amplitude, eta);
     }
 
-    // Sweep-level counts, the comparison with eqs. 2-3 and the fit of mu = c/u.
-    std::vector<double> fit_u, fit_mu, fit_err;
+    // Sweep-level counts (jobs), the comparison with eqs. 2-3 and the fit of mu = c/u (points).
     for (const JobSummary& js : sweep.jobs) {
         if (js.status == JobStatus::failed) {
             ++sweep.failed;
@@ -208,15 +298,23 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
         }
         ++sweep.finished;
         if (js.status == JobStatus::drifting) ++sweep.drifting;
-        const double f = js.spec.scene.frequency;
-        if (!js.spec.reference && f > 0 && std::isfinite(js.mu.value) && js.mu0 > 0) {
-            ++sweep.phase_compared;
-            if (js.phase == js.predicted) ++sweep.phase_agree;
+    }
+    std::vector<double> fit_u, fit_mu, fit_err;
+    for (const PointSummary& pt : sweep.points) {
+        if (pt.n_finished == 0) continue;
+        const double f = pt.spec.scene.frequency;
+        if (!pt.spec.reference && f > 0 && std::isfinite(pt.mu.value)) {
+            if (pt.phase == Phase::undetermined) {
+                ++sweep.undetermined;
+            } else {
+                ++sweep.phase_compared;
+                if (pt.phase == pt.predicted) ++sweep.phase_agree;
+            }
         }
-        if (f > 0 && js.Gamma > config.analysis.fit_gamma_min) {
-            fit_u.push_back(js.u);
-            fit_mu.push_back(js.mu.value);
-            fit_err.push_back(js.mu.std_error);
+        if (f > 0 && pt.Gamma > config.analysis.fit_gamma_min) {
+            fit_u.push_back(pt.u);
+            fit_mu.push_back(pt.mu.value);
+            fit_err.push_back(pt.mu.std_error);
         }
     }
     sweep.fit = fit_inverse_velocity(fit_u, fit_mu, fit_err);

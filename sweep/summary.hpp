@@ -1,7 +1,8 @@
-// A finished sweep's numbers: the statistics of every job and the sweep-level
-// quantities that need several jobs (mu0 from the reference job, mu/mu0, eps, the
-// phase, the fit of mu = c/u). A pure function of the config and the job outcomes,
-// so a results file rebuilt from the journal is always the same.
+// A finished sweep's numbers: the statistics of every job (one run), of every state
+// point (its replicas combined), and the sweep-level quantities that need several
+// points (mu0 from the reference point, mu/mu0, eps, the phase, the fit of mu = c/u).
+// A pure function of the config and the job outcomes, so a results file rebuilt from
+// the journal is always the same.
 #pragma once
 
 #include <cstdint>
@@ -20,14 +21,18 @@ struct JobSummary {
     JobStatus status = JobStatus::ok;
     std::string status_reason;   // failure reason, or what drifts; empty when ok
 
+    std::size_t point = 0;       // row of its state point in SweepSummary::points
+
     // statistics of the production window (bootstrap seeded from the job's seed)
-    Estimate mu;                 // mean of mu(t)
+    Estimate mu;                 // mean of mu(t): bootstrap error and percentile interval
+    Estimate mu_run;             // mu with the run's honest error: widen_for_drift(mu, drift_mu)
     Estimate H;                  // mean of H(t), d
     Estimate sigma_H_over_H;     // std(H)/mean(H)
     DriftCheck drift_mu, drift_H;
     double transient = 0;        // discarded before the window, d/V (as run)
     double mser_transient = 0;   // how much of the window MSER-5 would also discard, d/V (diagnostic)
     double window = 0;           // production window, d/V
+    std::string production_stop;  // why production stopped (JobOutcome::production_stop)
 
     // measured means over the window
     double Fz_top = 0, Fz_bottom = 0;
@@ -38,10 +43,10 @@ struct JobSummary {
 
     // derived
     double u = 0, Gamma = 0;
-    double mu0 = 0, mu0_err = 0;          // from the pressure's f = 0 job (NaN if it failed)
-    Ratio mu_ratio;                       // mu / mu0
+    double mu0 = 0, mu0_err = 0;          // from the pressure's reference point (NaN if none finished)
+    Ratio mu_ratio;                       // mu / mu0 (errors of mu_run and of mu0)
     double energy_penalty = 0;            // eq. 1
-    Phase phase = Phase::no_weakening;
+    Phase phase = Phase::none;            // from this run alone (mu_run's interval); none if failed
     Phase predicted = Phase::no_weakening;
 
     // H/d histogram over the window
@@ -53,11 +58,34 @@ struct JobSummary {
     double wall_time = 0;
 };
 
+// One state point (p, f, A): its replicas combined (combine_runs).
+struct PointSummary {
+    JobSpec spec;                       // the first replica's spec (the state point's parameters)
+    std::vector<std::size_t> jobs;      // rows of its replicas in SweepSummary::jobs, in replica order
+    int n_replicas = 0, n_finished = 0, n_failed = 0;
+    JobStatus status = JobStatus::ok;   // failed: no replica finished; drifting: a finished one drifts
+    bool steady = false;                // at least one replica finished and none drifts
+
+    EnsembleEstimate mu, H, sigma_H_over_H;
+    double u = 0, Gamma = 0;
+    double mu0 = 0, mu0_err = 0;        // the reference point's mu and its error (NaN if none finished)
+    Ratio mu_ratio;
+    double energy_penalty = 0;
+    Phase phase = Phase::none;
+    Phase predicted = Phase::no_weakening;
+    double vibration_power = 0;         // mean over finished replicas
+    double max_overlap = 0;             // largest over all replicas, failed ones included
+    std::int64_t steps = 0;             // summed over replicas
+    double wall_time = 0;               // summed over replicas
+};
+
 struct SweepSummary {
-    std::vector<JobSummary> jobs;   // in the order of the outcomes given
-    InverseFit fit;                 // mu = c/u over finished jobs with Gamma > fit_gamma_min
+    std::vector<JobSummary> jobs;     // in the order of the outcomes given
+    std::vector<PointSummary> points; // in the order of their first replica among the jobs
+    InverseFit fit;                   // mu = c/u over finished points with Gamma > fit_gamma_min
     int finished = 0, drifting = 0, failed = 0;
-    int phase_compared = 0, phase_agree = 0;  // jobs with f > 0 whose measured phase could be compared
+    int phase_compared = 0, phase_agree = 0;  // points with f > 0 whose measured phase is determined
+    int undetermined = 0;                     // points with f > 0 whose phase is undetermined
 };
 
 // Summarises outcomes (one per job of the grid). Failed jobs keep NaN statistics.

@@ -31,6 +31,7 @@ std::atomic<bool> stop_requested{false};
 std::string describe(const JobSpec& j) {
     std::ostringstream os;
     os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude;
+    if (j.replica > 0) os << " replica " << j.replica;
     return os.str();
 }
 
@@ -118,6 +119,11 @@ double job_cost(const JobSpec& job) {
     return static_cast<double>(plan_job(s, job.run).total_steps()) * job.scene.particles;
 }
 
+double job_cost_max(const JobSpec& job) {
+    const Scene s = make_scene(job.scene);
+    return static_cast<double>(plan_job(s, job.run).max_total_steps()) * job.scene.particles;
+}
+
 std::string SweepReport::summary_line() const {
     std::ostringstream os;
     os << "vibroshear: " << (jobs - failed) << " of " << jobs << " jobs finished";
@@ -125,7 +131,9 @@ std::string SweepReport::summary_line() const {
     if (drifting > 0) os << ", " << drifting << " not steady (flagged drifting)";
     if (failed > 0) os << ", " << failed << " failed";
     if (phase_compared > 0)
-        os << "; measured phase agrees with eqs. 2-3 for " << phase_agree << " of " << phase_compared << " vibrated jobs";
+        os << "; measured phase agrees with eqs. 2-3 for " << phase_agree << " of " << phase_compared
+           << " vibrated points";
+    if (phase_undetermined > 0) os << " (" << phase_undetermined << " more undetermined)";
     if (interrupted) os << "; interrupted: run the same command again to resume";
     return os.str();
 }
@@ -178,8 +186,11 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 }
                 JobHooks hooks;
                 hooks.checkpoint = [&](const JobCheckpoint& c) { journal.save_checkpoint(c); };
-                hooks.progress = [&](std::int64_t step, std::int64_t total) {
-                    progress.advanced(slot, static_cast<double>(step) / static_cast<double>(total));
+                // The fraction of the job's estimated cost (its base window): beyond 1 while
+                // an adaptive job extends its window, which grows the display's estimate.
+                const double base_steps = cost[pending[q]] / static_cast<double>(job.scene.particles);
+                hooks.progress = [&progress, slot, base_steps](std::int64_t step, std::int64_t) {
+                    progress.advanced(slot, static_cast<double>(step) / base_steps);
                 };
                 hooks.snapshot_times = config.output.snapshot_times;
                 hooks.snapshot = [&](const System& system, double t) {
@@ -216,6 +227,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     report.failed = summary.failed;
     report.phase_compared = summary.phase_compared;
     report.phase_agree = summary.phase_agree;
+    report.phase_undetermined = summary.undetermined;
     if (static_cast<int>(summary.jobs.size()) < report.jobs && !report.interrupted) report.interrupted = true;
     return report;
 }

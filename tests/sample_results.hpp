@@ -11,6 +11,7 @@
 //  5   p=10 f=0.5 A=0.1         failed    (NaN statistics)
 //  6   p=10 f=2   A=1           ok        (p=10 f=0.5 A=1 and f=2 A=0.1 have no job)
 // Every number of every job is distinct, so a value in the wrong column or row shows.
+// One replica per state point: point i is job i, with numbers of its own (distinct too).
 #pragma once
 
 #include <cmath>
@@ -68,6 +69,7 @@ inline SampleSweep make_sample_sweep(bool time_series) {
         const bool failed = pt.status == JobStatus::failed;
         if (failed) j.status_reason = "sphere through a plane, \"bottom\"";
         if (pt.status == JobStatus::drifting) j.status_reason = "H drifts";
+        if (!failed) j.production_stop = i % 2 ? "window" : "cap reached: mu drifts (3.2 sigma)";
         for (Estimate* e : {&j.mu, &j.H, &j.sigma_H_over_H}) {
             e->value = failed ? nan : unique();
             e->std_error = failed ? nan : unique();
@@ -88,7 +90,10 @@ inline SampleSweep make_sample_sweep(bool time_series) {
                           &j.mu0_err, &j.mu_ratio.value, &j.mu_ratio.error, &j.energy_penalty, &j.hist_lo,
                           &j.hist_hi, &j.dt, &j.wall_time})
             *x = unique();
-        j.phase = static_cast<Phase>(i % 3);
+        j.point = i;
+        j.mu_run = j.mu;
+        j.mu_run.std_error = failed ? nan : unique();
+        j.phase = failed ? Phase::none : static_cast<Phase>(i % 3);
         j.predicted = static_cast<Phase>((i + 1) % 3);
         if (!failed)
             for (int b = 0; b < sample_bins; ++b) j.hist_counts.push_back(static_cast<std::int64_t>(10 * i + b));
@@ -102,6 +107,7 @@ inline SampleSweep make_sample_sweep(bool time_series) {
         o.dt = j.dt;
         o.wall_time = j.wall_time;
         o.window = j.window;
+        o.production_stop = j.production_stop;
         for (std::size_t k = 0; k < 3 + i; ++k) {
             o.series.t.push_back(0.05 * static_cast<double>(k + 1));
             o.series.H.push_back(unique());
@@ -111,7 +117,29 @@ inline SampleSweep make_sample_sweep(bool time_series) {
             o.series.power.push_back(unique());
             o.series.max_overlap.push_back(unique());
         }
+        PointSummary q;
+        q.spec = j.spec;
+        q.jobs = {i};
+        q.n_replicas = 1;
+        q.n_finished = failed ? 0 : 1;
+        q.n_failed = failed ? 1 : 0;
+        q.status = j.status;
+        q.steady = !failed && pt.status == JobStatus::ok;
+        for (EnsembleEstimate* e : {&q.mu, &q.H, &q.sigma_H_over_H}) {
+            for (double* x : {&e->value, &e->std_error, &e->ci_low, &e->ci_high, &e->spread, &e->within_error})
+                *x = failed ? nan : unique();
+            e->runs = failed ? 0 : 1;
+        }
+        for (double* x : {&q.u, &q.Gamma, &q.mu0, &q.mu0_err, &q.mu_ratio.value, &q.mu_ratio.error,
+                          &q.energy_penalty, &q.vibration_power, &q.max_overlap, &q.wall_time})
+            *x = unique();
+        q.u = j.u;
+        q.Gamma = j.Gamma;
+        q.phase = failed ? Phase::none : static_cast<Phase>((i + 2) % 4);
+        q.predicted = j.predicted;
+        q.steps = j.steps;
         s.summary.jobs.push_back(j);
+        s.summary.points.push_back(q);
         s.outcomes.push_back(o);
     }
     s.summary.fit = {0.125, 0.0078125, 0.5, 3};
@@ -120,6 +148,7 @@ inline SampleSweep make_sample_sweep(bool time_series) {
     s.summary.failed = 1;
     s.summary.phase_compared = 4;
     s.summary.phase_agree = 2;
+    s.summary.undetermined = 1;
     return s;
 }
 

@@ -70,30 +70,52 @@ TEST_CASE("predicted phase on either side of each boundary") {
     CHECK(predicted_phase(1000, 9 / (2 * pi), 1) == Phase::no_weakening);  // u = 9, Gamma = 0.081
 }
 
-TEST_CASE("measured phase on either side of each rule") {
-    const PhaseRule rule;  // mu < 0.01 superlubric; ratio < 0.9 and 2 sigma for weakening
-    CHECK(classify_phase(0.009, 0.001, 0.3, 0.01, rule) == Phase::superlubric);
-    CHECK(classify_phase(0.011, 0.001, 0.3, 0.01, rule) == Phase::weakening);
-    // ratio 0.867; difference 0.04 > 2 sqrt(0.01^2 + 0.01^2) = 0.0283
-    CHECK(classify_phase(0.26, 0.01, 0.3, 0.01, rule) == Phase::weakening);
-    // difference 0.04 < 2 sqrt(0.02^2 + 0.01^2) = 0.0447: not significant
-    CHECK(classify_phase(0.26, 0.02, 0.3, 0.01, rule) == Phase::no_weakening);
-    // ratio 0.917 > 0.9, although 0.025 is 17 combined errors
-    CHECK(classify_phase(0.275, 0.001, 0.3, 0.001, rule) == Phase::no_weakening);
-    // no reference: only superlubric or no weakening
-    CHECK(classify_phase(0.05, 0.001, std::nan(""), std::nan(""), rule) == Phase::no_weakening);
-    CHECK(classify_phase(0.005, 0.001, std::nan(""), std::nan(""), rule) == Phase::superlubric);
-    // unknown error: weakening cannot be shown
-    CHECK(classify_phase(0.1, std::nan(""), 0.3, 0.01, rule) == Phase::no_weakening);
+// A phase input with the symmetric 95 % interval mu +- 1.96 mu_err.
+PhaseInput input(double mu, double mu_err, double mu0, double mu0_err) {
+    return {mu, mu_err, mu - 1.96 * mu_err, mu + 1.96 * mu_err, mu0, mu0_err};
+}
+
+TEST_CASE("measured phase from the interval, on either side of each rule") {
+    const PhaseRule rule;  // superlubric below 0.01; weakening: mu/mu0 below 0.9 by 2 of its errors
+    const double nan = std::nan("");
+    // the whole interval below 0.01: superlubric, with or without a reference
+    CHECK(classify_phase(input(0.005, 0.001, 0.3, 0.01), rule) == Phase::superlubric);
+    CHECK(classify_phase(input(0.005, 0.001, nan, nan), rule) == Phase::superlubric);
+    // the interval straddles 0.01: undetermined, whichever side the mean is on
+    // (0.0073 +- 0.023 was once called superlubric)
+    CHECK(classify_phase(input(0.0073, 0.023, 0.2, 0.01), rule) == Phase::undetermined);
+    CHECK(classify_phase(input(0.011, 0.001, 0.3, 0.01), rule) == Phase::undetermined);
+    // well above 0.01 and far below 0.9 mu0: weakening
+    CHECK(classify_phase(input(0.02, 0.001, 0.3, 0.01), rule) == Phase::weakening);
+    // r = 0.867, sigma_r = 0.0088: r + 2 sigma_r = 0.884 < 0.9
+    CHECK(classify_phase(input(0.26, 0.002, 0.3, 0.002), rule) == Phase::weakening);
+    // the same r with sigma_r = 0.0221: r + 2 sigma_r = 0.911 straddles 0.9
+    CHECK(classify_phase(input(0.26, 0.005, 0.3, 0.005), rule) == Phase::undetermined);
+    // r = 0.967, sigma_r = 0.0093: r - 2 sigma_r = 0.948 >= 0.9
+    CHECK(classify_phase(input(0.29, 0.002, 0.3, 0.002), rule) == Phase::no_weakening);
+    // r = 0.917 with tiny errors: significant fall, but less than 10 %: no weakening
+    CHECK(classify_phase(input(0.275, 0.0001, 0.3, 0.0001), rule) == Phase::no_weakening);
+    // no reference, not superlubric: undetermined
+    CHECK(classify_phase(input(0.05, 0.001, nan, nan), rule) == Phase::undetermined);
+    // unknown error: the interval is unknown
+    CHECK(classify_phase(input(0.1, nan, 0.3, 0.01), rule) == Phase::undetermined);
+    // no mu (a failed job): no phase
+    CHECK(classify_phase(input(nan, nan, 0.3, 0.01), rule) == Phase::none);
+    // the interval is what is given, not mu +- 2 err: an asymmetric one decides
+    CHECK(classify_phase({0.008, 0.001, 0.0075, 0.0099, 0.3, 0.01}, rule) == Phase::superlubric);
+    CHECK(classify_phase({0.008, 0.001, 0.0075, 0.0101, 0.3, 0.01}, rule) == Phase::undetermined);
+
     PhaseRule loose;
     loose.superlubric_mu = 0.02;
     loose.weakening_sigmas = 1.0;
-    CHECK(classify_phase(0.015, 0.001, 0.3, 0.01, loose) == Phase::superlubric);
-    CHECK(classify_phase(0.26, 0.02, 0.3, 0.01, loose) == Phase::weakening);  // 0.04 > 0.0224
+    CHECK(classify_phase(input(0.015, 0.001, 0.3, 0.01), loose) == Phase::superlubric);
+    CHECK(classify_phase(input(0.26, 0.005, 0.3, 0.005), loose) == Phase::weakening);  // 0.889 < 0.9
 
+    CHECK(phase_name(Phase::none) == "none");
     CHECK(phase_name(Phase::no_weakening) == "no weakening");
     CHECK(phase_name(Phase::weakening) == "weakening");
     CHECK(phase_name(Phase::superlubric) == "superlubric");
+    CHECK(phase_name(Phase::undetermined) == "undetermined");
 }
 
 TEST_CASE("friction ratio with first-order error") {

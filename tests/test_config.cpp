@@ -273,7 +273,7 @@ TEST_CASE("config: a grid of more than 100000 jobs is refused") {
     json j = minimal();
     j["grid"] = json::parse(R"({"pressure": {"linspace": [1, 10, 100]}, "frequency": {"logspace": [0.1, 1, 100]},
                                "amplitude": {"linspace": [0.1, 1, 11]}})");
-    CHECK(error_of(j) == "grid: 110100 jobs (100 pressures x (100 frequencies > 0 x 11 amplitudes + 1 reference)) "
+    CHECK(error_of(j) == "grid: 110100 jobs (100 pressures x (100 frequencies > 0 x 11 amplitudes + 1 reference) x 1 replicas) "
                          "is more than the limit of 100000");
     j["grid"]["amplitude"] = json{{"linspace", {0.1, 1, 9}}};  // 100 x (100 x 9 + 1) = 90100
     j["scene"] = {{"particles", 10}, {"wall_cells", {6, 6}}};
@@ -323,6 +323,41 @@ TEST_CASE("config: to_json and parse_config round trip") {
     CHECK(a.resolved["grid"]["frequency"] == json{{"logspace", {0.013, 7.1, 6}}});
     CHECK(a.resolved["grid"]["amplitude"] == json::array({0.3, 0.1}));
     CHECK(vibroshear::expand_grid(a).size() == vibroshear::expand_grid(b).size());
+}
+
+TEST_CASE("config: adaptive production (run.target_error, run.max_production)") {
+    const auto off = parse_config(minimal());
+    CHECK(off.run.target_error == 0);
+    // off resolves without them, as before they existed (an earlier sweep's journal resumes)
+    CHECK_FALSE(off.resolved["run"].contains("target_error"));
+    CHECK_FALSE(off.resolved["run"].contains("max_production"));
+
+    json j = minimal();
+    j["run"] = {{"production", 50}, {"target_error", 0.02}};
+    const auto on = parse_config(j);
+    CHECK(on.run.target_error == 0.02);
+    CHECK(on.run.max_production == 200);  // default: 4 x production
+    CHECK(on.resolved["run"]["target_error"] == 0.02);
+    CHECK(on.resolved["run"]["max_production"] == 200);
+    j["run"]["max_production"] = 50;      // equal to production is allowed
+    CHECK(parse_config(j).run.max_production == 50);
+    j["run"]["max_production"] = 123.5;
+    const auto b = parse_config(vibroshear::to_json(parse_config(j)));
+    CHECK(b.run.max_production == 123.5);
+    CHECK(b.run.target_error == 0.02);
+
+    CHECK(error_of(with("/run/target_error", -0.1)) == "run.target_error: -0.1 must be >= 0 (0: off)");
+    CHECK(error_of(with("/run/target_error", "1%")) == "run.target_error: \"1%\" is a string, expected a number");
+    j["run"]["max_production"] = 49;
+    CHECK(error_of(j) == "run.max_production: 49 is shorter than run.production (50)");
+    j["run"]["max_production"] = -1;
+    CHECK(error_of(j) == "run.max_production: -1 must be > 0");
+    CHECK(error_of(with("/run/max_production", 900)) ==
+          "run.max_production: 900 is given but run.target_error is 0 (off): the cap applies to adaptive production "
+          "only; set run.target_error > 0 or remove it");
+    json zero = with("/run/max_production", 900);
+    zero["run"]["target_error"] = 0;
+    CHECK(error_of(zero).starts_with("run.max_production: 900 is given but run.target_error is 0 (off)"));
 }
 
 TEST_CASE("config: describe_changes lists what differs, one line per key") {
@@ -417,6 +452,8 @@ void compare_defaults(const json& schema, const json& resolved, const std::strin
     }
     for (const auto& [key, sub] : props.items()) {
         CAPTURE(key);
+        // adaptive production resolves only when on (see below)
+        if (path == "run" && (key == "target_error" || key == "max_production")) continue;
         CHECK(resolved.contains(key));
     }
 }
@@ -428,6 +465,12 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     const json schema = json::parse(in);
     int compared = 0;
     compare_defaults(schema, parse_config(minimal()).resolved, "", compared);
-    CHECK(compared == 25);  // 9 scene + 5 run + seed + 2 bootstrap + 6 analysis + 2 output
+    CHECK(compared == 26);  // 9 scene + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
+    // Adaptive production, resolved only when on: target_error's default is off, the cap's
+    // 4 x production.
+    const json run = schema["properties"]["run"]["properties"];
+    CHECK(run["target_error"]["default"] == 0);
+    CHECK(parse_config(minimal()).run.target_error == 0);
+    CHECK(parse_config(with("/run/target_error", 0.01)).resolved["run"]["max_production"] == run["max_production"]["default"]);
     CHECK(schema["required"] == json::array({"grid"}));
 }

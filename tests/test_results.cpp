@@ -193,8 +193,8 @@ TEST_CASE("h5: no identifier is left open, also after an exception") {
 
 // A field added to these structs must be added to the job record (job_record.cpp).
 static_assert(sizeof(SceneParams) == 112, "SceneParams changed: store the new field in the job record");
-static_assert(sizeof(RunParams) == 40, "RunParams changed: store the new field in the job record");
-static_assert(sizeof(JobSpec) == 168, "JobSpec changed: store the new field in the job record");
+static_assert(sizeof(RunParams) == 56, "RunParams changed: store the new field in the job record");
+static_assert(sizeof(JobSpec) == 184, "JobSpec changed: store the new field in the job record");
 
 TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     JobOutcome o;
@@ -222,6 +222,8 @@ TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     r.sample_interval = 0.07;
     r.checkpoint_interval = 4.4;
     r.histogram_bins = 17;
+    r.target_error = 0.0123;
+    r.max_production = 99.5;
     o.failed = true;
     o.failure = "non-finite force, \"sphere 12\"";
     o.failure_time = 17.25;
@@ -230,6 +232,7 @@ TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     o.dt = 1.0 / 3000.0;
     o.wall_time = 12.345;
     o.window = 30.0;
+    o.production_stop = "cap reached: mu drifts (3.4 sigma)";
     o.max_overlap = 0.0123;
     for (int k = 0; k < 5; ++k) {
         const double x = 1.0 / (k + 3);
@@ -257,12 +260,14 @@ TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
                         {t.frequency, s.frequency}, {t.amplitude, s.amplitude}, {b.spec.run.transient, r.transient},
                         {b.spec.run.production, r.production}, {b.spec.run.sample_interval, r.sample_interval},
                         {b.spec.run.checkpoint_interval, r.checkpoint_interval}, {b.failure_time, o.failure_time},
+                        {b.spec.run.target_error, r.target_error}, {b.spec.run.max_production, r.max_production},
                         {b.dt, o.dt}, {b.wall_time, o.wall_time}, {b.window, o.window},
                         {b.max_overlap, o.max_overlap}})
         CHECK(same_bits(x, y));
     CHECK(b.spec.run.histogram_bins == r.histogram_bins);
     CHECK(b.failed == o.failed);
     CHECK(b.failure == o.failure);
+    CHECK(b.production_stop == o.production_stop);
     CHECK(b.steps == o.steps);
     CHECK(b.transient_steps == o.transient_steps);
     auto same_series = [](const std::vector<double>& x, const std::vector<double>& y) {
@@ -283,6 +288,31 @@ TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     CHECK(e.failure.empty());
     CHECK_FALSE(e.failed);
     CHECK(e.spec.scene.particles == 3150);
+}
+
+TEST_CASE("job record: one written before adaptive production reads as target off, stopped by its window") {
+    JobOutcome o;
+    o.spec.run.target_error = 0.5;  // removed below, with the cap and production_stop
+    o.spec.run.max_production = 1000;
+    o.production_stop = "target met";
+    const fs::path path = scratch("record_old.h5");
+    write_job_record(path, o);
+    {
+        h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+        for (const char* name : {"run.target_error", "run.max_production", "production_stop"})
+            REQUIRE(H5Adelete(file.get(), name) >= 0);
+    }
+    const JobOutcome b = read_job_record(path);
+    CHECK(b.spec.run.target_error == 0);
+    CHECK(b.spec.run.max_production == 0);
+    CHECK(b.production_stop == "window");
+    o.failed = true;  // a failed job's production did not end by a rule
+    write_job_record(path, o);
+    {
+        h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+        REQUIRE(H5Adelete(file.get(), "production_stop") >= 0);
+    }
+    CHECK(read_job_record(path).production_stop.empty());
 }
 
 TEST_CASE("job record: a file that is not one is refused by name") {
@@ -359,13 +389,14 @@ TEST_CASE("results: every /jobs dataset holds its field, one element per job") {
         for (std::size_t i = 0; i < jobs.size(); ++i) CHECK(same_bits(v[i], get(jobs[i])));
     }
     std::vector<std::uint64_t> ids;
-    std::vector<std::string> hex, reasons;
+    std::vector<std::string> hex, reasons, stops;
     std::vector<std::int64_t> steps, phase, predicted, status, samples;
     std::vector<std::int8_t> reference, steady;
     for (const auto& j : jobs) {
         ids.push_back(j.spec.id);
         hex.push_back(id_hex(j.spec.id));
         reasons.push_back(j.status_reason);
+        stops.push_back(j.production_stop);
         steps.push_back(j.steps);
         samples.push_back(static_cast<std::int64_t>(j.mu.samples));
         phase.push_back(static_cast<int>(j.phase));
@@ -376,6 +407,7 @@ TEST_CASE("results: every /jobs dataset holds its field, one element per job") {
     CHECK(g.open_dataset("id").read<std::uint64_t>() == ids);
     CHECK(g.open_dataset("id_hex").read_strings() == hex);
     CHECK(g.open_dataset("status_reason").read_strings() == reasons);
+    CHECK(g.open_dataset("production_stop").read_strings() == stops);
     CHECK(g.open_dataset("steps").read<std::int64_t>() == steps);
     CHECK(g.open_dataset("samples").read<std::int64_t>() == samples);
     CHECK(g.open_dataset("reference").read<std::int8_t>() == reference);
@@ -453,9 +485,9 @@ TEST_CASE("results: time series are written only when asked") {
     }
 }
 
-TEST_CASE("results: the phase diagram puts each finished job in its cell, NaN elsewhere") {
+TEST_CASE("results: the phase diagram puts each finished point in its cell, NaN elsewhere") {
     const auto sample = make_sample_sweep(false);
-    const auto& jobs = sample.summary.jobs;
+    const auto& points = sample.summary.points;
     const fs::path path = scratch("results_diagram.h5");
     write_results(path, sample.config, sample.summary, sample.outcomes);
     h5::File f = open_results(path);
@@ -476,16 +508,30 @@ TEST_CASE("results: the phase diagram puts each finished job in its cell, NaN el
     const auto gamma = g.open_dataset("Gamma").read<double>();
     const auto phase = g.open_dataset("phase").read<std::int8_t>();
     const auto row = g.open_dataset("job_index").read<std::int64_t>();
+    const auto point_row = g.open_dataset("point_index").read<std::int64_t>();
+    const auto h_mean = g.open_dataset("H_mean").read<double>();
+    const auto sigma_h = g.open_dataset("sigma_H_over_H").read<double>();
+    const auto spread = g.open_dataset("mu_spread").read<double>();
+    const auto steady = g.open_dataset("steady").read<std::int8_t>();
+    const auto predicted = g.open_dataset("phase_predicted").read<std::int8_t>();
+    for (const char* name : {"H_mean", "sigma_H_over_H", "phase_predicted", "steady", "n_replicas", "point_index"})
+        CHECK(g.open_dataset(name).is_attached(g.open_dataset("A"), 2));
     auto cell = [](int ip, int jf, int ka) { return static_cast<std::size_t>((ip * 2 + jf) * 2 + ka); };
-    // finished jobs: rows 1, 2 (drifting still finished), 3, 6
+    // finished points: rows 1, 2 (drifting still finished), 3, 6
     const std::pair<std::size_t, std::size_t> filled[] = {{cell(0, 0, 0), 1}, {cell(0, 0, 1), 2}, {cell(0, 1, 0), 3},
                                                           {cell(1, 1, 1), 6}};
     for (auto [c, i] : filled) {
-        CHECK(same_bits(mu[c], jobs[i].mu.value));
-        CHECK(same_bits(ratio[c], jobs[i].mu_ratio.value));
-        CHECK(same_bits(gamma[c], jobs[i].Gamma));
-        CHECK(phase[c] == static_cast<int>(jobs[i].phase));
-        CHECK(row[c] == static_cast<std::int64_t>(i));
+        CHECK(same_bits(mu[c], points[i].mu.value));
+        CHECK(same_bits(ratio[c], points[i].mu_ratio.value));
+        CHECK(same_bits(gamma[c], points[i].Gamma));
+        CHECK(same_bits(h_mean[c], points[i].H.value));
+        CHECK(same_bits(sigma_h[c], points[i].sigma_H_over_H.value));
+        CHECK(same_bits(spread[c], points[i].mu.spread));
+        CHECK(phase[c] == static_cast<int>(points[i].phase));
+        CHECK(predicted[c] == static_cast<int>(points[i].predicted));
+        CHECK(steady[c] == (points[i].steady ? 1 : 0));
+        CHECK(row[c] == static_cast<std::int64_t>(points[i].jobs.front()));
+        CHECK(point_row[c] == static_cast<std::int64_t>(i));
     }
     // no job at all
     for (std::size_t c : {cell(0, 1, 1), cell(1, 0, 1), cell(1, 1, 0)}) {
@@ -498,15 +544,68 @@ TEST_CASE("results: the phase diagram puts each finished job in its cell, NaN el
     CHECK(std::isnan(mu[cell(1, 0, 0)]));
     CHECK(std::isnan(ratio[cell(1, 0, 0)]));
     CHECK(phase[cell(1, 0, 0)] == -1);
-    CHECK(same_bits(gamma[cell(1, 0, 0)], jobs[5].Gamma));
+    CHECK(same_bits(gamma[cell(1, 0, 0)], points[5].Gamma));
     CHECK(g.open_dataset("status").read<std::int8_t>()[cell(1, 0, 0)] == 2);
     CHECK(row[cell(1, 0, 0)] == 5);
-    // mu0 over p from the reference jobs, rows 0 and 4
+    // mu0 over p from the reference points, rows 0 and 4
     const auto mu0 = g.open_dataset("mu0").read<double>();
     const auto mu0_err = g.open_dataset("mu0_err").read<double>();
-    CHECK(same_bits(mu0[0], jobs[0].mu.value));
-    CHECK(same_bits(mu0[1], jobs[4].mu.value));
-    CHECK(same_bits(mu0_err[1], jobs[4].mu.std_error));
+    CHECK(same_bits(mu0[0], points[0].mu.value));
+    CHECK(same_bits(mu0[1], points[4].mu.value));
+    CHECK(same_bits(mu0_err[1], points[4].mu.std_error));
+    CHECK(g.open_dataset("reference_point").read<std::int64_t>() == std::vector<std::int64_t>{0, 4});
+}
+
+TEST_CASE("results: /points has a row per state point, /jobs its replica and point") {
+    const auto sample = make_sample_sweep(false);
+    const fs::path path = scratch("results_points.h5");
+    write_results(path, sample.config, sample.summary, sample.outcomes);
+    h5::File f = open_results(path);
+    h5::Group g = f.open_group("points");
+    const auto& points = sample.summary.points;
+    const auto mu = g.open_dataset("mu").read<double>();
+    const auto err = g.open_dataset("mu_err").read<double>();
+    const auto spread = g.open_dataset("mu_spread").read<double>();
+    const auto hi = g.open_dataset("mu_ci_high").read<double>();
+    const auto n = g.open_dataset("n_replicas").read<std::int64_t>();
+    const auto finished = g.open_dataset("n_finished").read<std::int64_t>();
+    const auto first = g.open_dataset("first_job").read<std::int64_t>();
+    const auto phase = g.open_dataset("phase").read_enum();
+    REQUIRE(mu.size() == points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        CHECK(same_bits(mu[i], points[i].mu.value));
+        CHECK(same_bits(err[i], points[i].mu.std_error));
+        CHECK(same_bits(spread[i], points[i].mu.spread));
+        CHECK(same_bits(hi[i], points[i].mu.ci_high));
+        CHECK(n[i] == 1);
+        CHECK(finished[i] == points[i].n_finished);
+        CHECK(first[i] == static_cast<std::int64_t>(i));
+        CHECK(phase[i] == static_cast<int>(points[i].phase));
+    }
+    CHECK(phase[5] == -1);  // the failed point: none
+    CHECK(g.open_dataset("phase").enum_type().name_of(3) == "undetermined");
+    CHECK(g.open_dataset("phase").enum_type().name_of(-1) == "none");
+    for (const char* name : {"p", "f", "A", "u", "Gamma", "mu", "mu_err", "mu_spread", "n_replicas", "mu0",
+                             "mu_over_mu0", "H_mean", "sigma_H_over_H", "phase", "steady"})
+        CHECK(g.open_dataset(name).has_attribute("units"));
+    h5::Group jobs = f.open_group("jobs");
+    CHECK(jobs.open_dataset("replica").read<std::int64_t>() == std::vector<std::int64_t>(7, 0));
+    CHECK(jobs.open_dataset("point").read<std::int64_t>() == std::vector<std::int64_t>{0, 1, 2, 3, 4, 5, 6});
+    CHECK(jobs.open_dataset("seed").read<std::uint64_t>()[3] == 103);
+    CHECK(jobs.open_dataset("phase").read_enum()[5] == -1);
+    CHECK(f.open_group("summary").attribute<std::int64_t>("points") == 7);
+    CHECK(f.open_group("summary").attribute<std::int64_t>("phase_undetermined") == 1);
+
+    const fs::path csv = scratch("export_points.csv");
+    export_csv(path, csv, Table::points);
+    std::istringstream text(slurp(csv));
+    std::string header, line;
+    std::getline(text, header);
+    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase,reference,n_replicas,", 0) == 0);
+    CHECK(header.find(",mu_spread,") != std::string::npos);
+    int rows = 0;
+    while (std::getline(text, line)) ++rows;
+    CHECK(rows == 7);
 }
 
 TEST_CASE("export_csv: the header and a row, read from the file") {
@@ -518,7 +617,7 @@ TEST_CASE("export_csv: the header and a row, read from the file") {
     std::istringstream text(slurp(csv));
     std::string header, line;
     std::getline(text, header);
-    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase,id,id_hex,reference,mu_ci_low,", 0) == 0);
+    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase,id,id_hex,reference,replica,point,seed,", 0) == 0);
     CHECK(header.find("status,status_reason,steady,") != std::string::npos);
     CHECK(header.find("H_histogram") == std::string::npos);
     CHECK(header.find("series") == std::string::npos);
@@ -528,8 +627,8 @@ TEST_CASE("export_csv: the header and a row, read from the file") {
     // row 6: p=10 f=2 A=1; unique values u=..., phase 6 % 3 = 0
     const JobSummary& j = sample.summary.jobs[6];
     char expected[200];
-    std::snprintf(expected, sizeof expected, "10,2,1,%.10g,%.10g,%.10g,%.10g,%.10g,no_weakening,%llu,%s,0,", j.u,
-                  j.Gamma, j.mu.value, j.mu.std_error, j.mu0, static_cast<unsigned long long>(j.spec.id),
+    std::snprintf(expected, sizeof expected, "10,2,1,%.10g,%.10g,%.10g,%.10g,%.10g,no_weakening,%llu,%s,0,0,6,106,",
+                  j.u, j.Gamma, j.mu.value, j.mu.std_error, j.mu0, static_cast<unsigned long long>(j.spec.id),
                   id_hex(j.spec.id).c_str());
     CHECK(rows[6].rfind(expected, 0) == 0);
     // the failed job: NaN statistics, its reason quoted, status by name

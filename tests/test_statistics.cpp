@@ -276,3 +276,127 @@ TEST_CASE("moments") {
     CHECK(standard_deviation(x) == near(std::sqrt(5.0 / 3.0), 1e-9));  // sum of squares 5, n - 1 = 3
     CHECK(std::isnan(standard_deviation(std::vector<double>{1.0})));
 }
+
+// --- replicas: an honest error for a series with a slow mode longer than the window ---
+
+namespace {
+
+// A standard normal from two uniforms (Box-Muller).
+double gaussian(Xoshiro256StarStar& rng) {
+    return std::sqrt(-2 * std::log(1 - rng.uniform())) * std::cos(2 * std::numbers::pi * rng.uniform());
+}
+
+// One run's window of n samples with true mean 0: fast AR(1) noise (phi 0.5, unit
+// innovations) plus a slow Ornstein-Uhlenbeck mode of standard deviation 1 whose
+// correlation time (2n samples) is twice the window, started from its stationary
+// distribution, as the dense layer's slow modes are longer than its 300 d/V window.
+std::vector<double> slow_mode_run(std::size_t n, Xoshiro256StarStar& rng) {
+    const double phi_slow = std::exp(-1.0 / (2.0 * static_cast<double>(n)));
+    double slow = gaussian(rng), fast = 0;
+    std::vector<double> x(n);
+    for (double& v : x) {
+        slow = phi_slow * slow + std::sqrt(1 - phi_slow * phi_slow) * gaussian(rng);
+        fast = 0.5 * fast + gaussian(rng);
+        v = slow + fast;
+    }
+    return x;
+}
+
+struct Coverage {
+    double ensemble = 0;  // fraction of ensembles whose combined interval holds the true mean 0
+    double single = 0;    // fraction of single runs whose own bootstrap interval holds it
+};
+
+Coverage coverage(int replicas, int draws, std::uint64_t seed) {
+    Xoshiro256StarStar rng(seed);
+    int ensemble_hits = 0, single_hits = 0, singles = 0;
+    for (int d = 0; d < draws; ++d) {
+        std::vector<Estimate> runs;
+        for (int r = 0; r < replicas; ++r) {
+            const auto x = slow_mode_run(400, rng);
+            runs.push_back(bootstrap_mean(x, {100, 0.95, rng.next()}));
+            single_hits += runs.back().ci_low <= 0 && 0 <= runs.back().ci_high;
+            ++singles;
+        }
+        const EnsembleEstimate e = combine_runs(runs, 0.95);
+        ensemble_hits += e.ci_low <= 0 && 0 <= e.ci_high;
+    }
+    return {static_cast<double>(ensemble_hits) / draws, static_cast<double>(single_hits) / singles};
+}
+
+}  // namespace
+
+TEST_CASE("replicas: with a slow mode longer than the window the combined 95 % interval covers the mean in 95 % of draws, one run's bootstrap does not") {
+    // Binomial standard deviation of a 95 % coverage over 300 draws: 1.3 %; the bounds
+    // are about 3 of those.
+    for (const int replicas : {2, 4, 8}) {
+        CAPTURE(replicas);
+        const Coverage c = coverage(replicas, replicas == 8 ? 200 : 300, 1234 + replicas);
+        MESSAGE("R = " << replicas << ": combined interval covers " << c.ensemble << ", one run's bootstrap " << c.single);
+        CHECK(c.ensemble > 0.91);
+        CHECK(c.ensemble < 0.99);
+        // the single run's block bootstrap sees only the fast noise and a part of the slow mode
+        CHECK(c.single < 0.6);
+    }
+}
+
+TEST_CASE("replicas: combine_runs by hand") {
+    auto run = [](double value, double error) {
+        Estimate e;
+        e.value = value;
+        e.std_error = error;
+        e.ci_low = value - 2 * error;
+        e.ci_high = value + 3 * error;  // asymmetric, as a percentile interval can be
+        return e;
+    };
+    // spread larger than the runs' errors: it decides
+    const std::vector<Estimate> a{run(1.0, 0.01), run(2.0, 0.01), run(3.0, 0.01), run(4.0, 0.01)};
+    const EnsembleEstimate e = combine_runs(a, 0.95);
+    CHECK(e.runs == 4);
+    CHECK(e.value == near(2.5, 1e-15));
+    CHECK(e.spread == near(std::sqrt(5.0 / 3.0), 1e-12));
+    CHECK(e.std_error == near(std::sqrt(5.0 / 3.0 / 4.0), 1e-12));
+    CHECK(e.within_error == near(0.005, 1e-12));
+    CHECK(e.ci_high - e.value == near(3.182446 * e.std_error, 1e-6));  // t(0.975, 3)
+    CHECK(e.value - e.ci_low == near(e.ci_high - e.value, 1e-12));
+    // runs that agree by chance better than their own errors allow: the errors decide
+    const std::vector<Estimate> b{run(1.0, 0.5), run(1.001, 0.5)};
+    const EnsembleEstimate f = combine_runs(b, 0.95);
+    CHECK(f.std_error == near(0.5 / std::sqrt(2.0), 1e-12));
+    CHECK(f.spread == near(0.001 / std::sqrt(2.0), 1e-9));
+    // one run: its own estimate, interval as given
+    const std::vector<Estimate> one{run(0.2, 0.01)};
+    const EnsembleEstimate g = combine_runs(one, 0.95);
+    CHECK(g.value == 0.2);
+    CHECK(g.std_error == 0.01);
+    CHECK(g.ci_low == near(0.18, 1e-15));
+    CHECK(g.ci_high == near(0.23, 1e-15));
+    CHECK(std::isnan(g.spread));
+    // runs without a value (failed) are left out; none left: NaN
+    const std::vector<Estimate> none{run(std::nan(""), 0.1)};
+    CHECK(combine_runs(none, 0.95).runs == 0);
+    CHECK(std::isnan(combine_runs(none, 0.95).value));
+    CHECK(std::isnan(combine_runs(none, 0.95).ci_high));
+    CHECK_THROWS_AS(combine_runs(a, 1.0), std::invalid_argument);
+    CHECK(student_t_quantile(0.975, 1) == near(12.706205, 1e-6));
+    CHECK(student_t_quantile(0.975, 1e6) == near(1.959966, 1e-5));
+}
+
+TEST_CASE("replicas: a drifting run's error is widened by its trend, a steady one is not") {
+    Estimate e;
+    e.value = 0.2;
+    e.std_error = 0.003;
+    e.ci_low = 0.195;
+    e.ci_high = 0.206;
+    DriftCheck d;
+    d.change = 0.03;
+    d.drifting = false;
+    const Estimate same = widen_for_drift(e, d, 0.95);
+    CHECK(same.std_error == e.std_error);
+    CHECK(same.ci_low == e.ci_low);
+    d.drifting = true;
+    const Estimate w = widen_for_drift(e, d, 0.95);
+    CHECK(w.std_error == near(std::sqrt(0.003 * 0.003 + 0.03 * 0.03 / 12), 1e-12));
+    CHECK(w.ci_high - w.value == near(1.959964 * w.std_error, 1e-6));
+    CHECK(w.value - w.ci_low == near(1.959964 * w.std_error, 1e-6));
+}

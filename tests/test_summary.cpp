@@ -103,6 +103,69 @@ bool same(const Estimate& a, const Estimate& b) {
 
 }  // namespace
 
+TEST_CASE("summarise combines replicas into points: mean, spread, honest error, mu0 and phase") {
+    // p = 10: three reference replicas, three vibrated replicas of which one failed.
+    std::vector<JobOutcome> v;
+    const double ref_mu[] = {0.29, 0.30, 0.32};
+    const double vib_mu[] = {0.10, 0.14, 0.0};
+    for (int r = 0; r < 3; ++r) {
+        v.push_back(job(10 + r, 10, 0.0, 0.0, ref_mu[r], 0.2));
+        v.back().spec.replica = r;
+    }
+    for (int r = 0; r < 3; ++r) {
+        v.push_back(job(20 + r, 10, 0.5, 2.0, vib_mu[r], 0.2));
+        v.back().spec.replica = r;
+    }
+    v[5].failed = true;
+    v[5].failure = "non-finite positions";
+    v[5].max_overlap = 0.4;
+    v[5].series = TimeSeries{};
+    // given out of replica order: the point still lists its replicas in order
+    std::swap(v[0], v[1]);
+    const SweepSummary s = summarise(config(), v);
+    REQUIRE(s.points.size() == 2);
+    const PointSummary &ref = s.points[0], &vib = s.points[1];
+    CHECK(ref.jobs == std::vector<std::size_t>{1, 0, 2});
+    CHECK(ref.spec.replica == 0);
+    CHECK(vib.jobs == std::vector<std::size_t>{3, 4, 5});
+    CHECK(ref.n_replicas == 3);
+    CHECK(ref.n_finished == 3);
+    CHECK(vib.n_finished == 2);
+    CHECK(vib.n_failed == 1);
+    CHECK(vib.max_overlap == 0.4);
+    CHECK(vib.status == JobStatus::ok);
+    CHECK(vib.steps == s.jobs[3].steps + s.jobs[4].steps + s.jobs[5].steps);
+
+    // the mean of the replicas, their spread, and the error from the spread (it is larger
+    // than the within-run errors here) with Student's t for the interval
+    double m = 0;
+    for (const std::size_t row : ref.jobs) m += s.jobs[row].mu.value / 3;
+    CHECK(ref.mu.value == near(m, 1e-15));
+    CHECK(ref.mu.spread == near(0.01528, 0.01));
+    CHECK(ref.mu.spread > ref.mu.within_error * std::sqrt(3.0));
+    CHECK(ref.mu.std_error == near(ref.mu.spread / std::sqrt(3.0), 1e-12));
+    CHECK(ref.mu.ci_high - ref.mu.value == near(4.302653 * ref.mu.std_error, 1e-6));  // t(0.975, 2)
+    CHECK(vib.mu.ci_high - vib.mu.value == near(12.706205 * vib.mu.std_error, 1e-6));  // t(0.975, 1)
+
+    // mu0 of every vibrated replica and of the point is the reference point's
+    for (const std::size_t row : vib.jobs) {
+        if (s.jobs[row].status == JobStatus::failed) continue;
+        CHECK(same(s.jobs[row].mu0, ref.mu.value));
+        CHECK(same(s.jobs[row].mu0_err, ref.mu.std_error));
+    }
+    CHECK(same(vib.mu0, ref.mu.value));
+    CHECK(vib.mu_ratio.value == near(vib.mu.value / ref.mu.value, 1e-12));
+    // mu = 0.12 +- 0.02 (t = 12.7: interval down to -0.13) straddles 0.01: undetermined,
+    // while each replica alone (errors of 0.001) is clearly weakening
+    CHECK(vib.phase == Phase::undetermined);
+    CHECK(s.jobs[3].phase == Phase::weakening);
+    CHECK(s.jobs[4].phase == Phase::weakening);
+    CHECK(s.jobs[5].phase == Phase::none);
+    CHECK(ref.phase == Phase::no_weakening);
+    CHECK(s.jobs[0].point == 0);
+    CHECK(s.jobs[5].point == 1);
+}
+
 TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs") {
     const SweepConfig cfg = config();
     const SweepSummary s = summarise(cfg, outcomes());
@@ -162,7 +225,15 @@ TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs
     CHECK(drift.drift_mu.change == near(-0.02, 0.2));
     CHECK(drift.status_reason.rfind("mu drifts by -0.0", 0) == 0);
     CHECK(drift.status_reason.find("over the window (") != std::string::npos);
-    CHECK(drift.phase == Phase::no_weakening);
+    // its honest error adds the trend's spread: sqrt(se^2 + change^2 / 12) = about 0.006
+    CHECK(drift.mu_run.std_error ==
+          near(std::sqrt(drift.mu.std_error * drift.mu.std_error +
+                         drift.drift_mu.change * drift.drift_mu.change / 12),
+               1e-12));
+    CHECK(drift.mu_run.std_error > 2 * drift.mu.std_error);
+    CHECK(weak.mu_run.std_error == weak.mu.std_error);  // steady: unchanged
+    // r = 0.93 with sigma_r = 0.02 straddles 0.9
+    CHECK(drift.phase == Phase::undetermined);
     CHECK(drift.predicted == Phase::no_weakening);
 
     // failed: reason kept, statistics NaN, parameters and bookkeeping kept
@@ -180,18 +251,34 @@ TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs
     CHECK(bad.steps == 123460);
     CHECK(bad.Gamma == near(4 * std::numbers::pi * std::numbers::pi * 2 / 10, 1e-9));
 
-    // no reference at p = 20: no mu0, only superlubric / no weakening possible
+    CHECK(bad.phase == Phase::none);
+
+    // no reference at p = 20: no mu0, only superlubric can be told
     CHECK(lone.status == JobStatus::ok);
     CHECK(std::isnan(lone.mu0));
     CHECK(std::isnan(lone.mu_ratio.value));
     CHECK(std::isnan(lone.energy_penalty));
-    CHECK(lone.phase == Phase::no_weakening);
+    CHECK(lone.phase == Phase::undetermined);
 
     CHECK(s.finished == 4);
     CHECK(s.drifting == 1);
     CHECK(s.failed == 1);
-    CHECK(s.phase_compared == 2);  // jobs 2 and 3
-    CHECK(s.phase_agree == 2);
+    CHECK(s.phase_compared == 1);  // point of job 2
+    CHECK(s.phase_agree == 1);
+    CHECK(s.undetermined == 2);    // points of jobs 3 and 5
+    // one replica each: the points are the jobs
+    REQUIRE(s.points.size() == 5);
+    for (std::size_t i = 0; i < 5; ++i) {
+        CHECK(s.jobs[i].point == i);
+        CHECK(s.points[i].jobs == std::vector<std::size_t>{i});
+        CHECK(same(s.points[i].mu.value, s.jobs[i].mu_run.value));
+        CHECK(same(s.points[i].mu.std_error, s.jobs[i].mu_run.std_error));
+        CHECK(same(s.points[i].mu.ci_high, s.jobs[i].mu_run.ci_high));
+        CHECK(s.points[i].phase == s.jobs[i].phase);
+    }
+    CHECK(s.points[3].status == JobStatus::failed);
+    CHECK(s.points[3].n_failed == 1);
+    CHECK(s.points[3].max_overlap == 0.12);
     // fit over Gamma > 0.2: job 2 (Gamma 1.97) and job 5 (Gamma 0.99)
     CHECK(s.fit.points == 2);
     const double c2 = weak.mu.value * weak.u, c5 = lone.mu.value * lone.u;

@@ -10,6 +10,7 @@ packages=(
   nlohmann-json3-dev                             # config parsing
   libcli11-dev                                   # command line
   doctest-dev                                    # unit and physics tests
+  libboost-dev                                   # Boost.Math (header-only): Student's t quantiles of replica intervals
   python3-numpy python3-h5py python3-matplotlib  # figures (tools/plot_results.py)
   python3-jsonschema                             # config and results schema checks in tests
   python3-xarray python3-h5netcdf                # tests open the phase diagram as a labelled grid
