@@ -106,7 +106,7 @@ std::map<std::string, std::string> contents(const fs::path& file) {
             const h5::Dataset d = g.open_dataset(name);
             std::ostringstream os;
             os.precision(17);
-            if (name == "status_reason" || name == "id_hex") {
+            if (name == "status_reason" || name == "id_hex" || name == "production_stop") {
                 for (const auto& s : d.read_strings()) os << s << ";";
             } else {
                 try {
@@ -119,6 +119,7 @@ std::map<std::string, std::string> contents(const fs::path& file) {
         }
     };
     walk(f.open_group("jobs"), "/jobs");
+    walk(f.open_group("points"), "/points");
     walk(f.open_group("phase_diagram"), "/phase_diagram");
     return out;
 }
@@ -208,7 +209,7 @@ TEST_CASE("snapshots asked for are written as extended XYZ and render like Fig. 
 
 TEST_CASE("1 thread and 2 threads give identical files (apart from timings)") {
     const fs::path dir = scratch("threads");
-    const fs::path config = source_dir / "configs" / "tiny.json";
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["replicas"] = 2; });
     const Run one = run({"sweep", config.string(), "--out", (dir / "one.h5").string(), "--threads", "1"}, dir);
     const Run two = run({"sweep", config.string(), "--out", (dir / "two.h5").string(), "--threads", "2"}, dir);
     REQUIRE(one.status == 0);
@@ -252,6 +253,74 @@ TEST_CASE("a sweep killed with SIGKILL at random moments resumes to exactly the 
     REQUIRE(resumed.status == 0);
     CHECK(kills >= 1);
     check_same(contents(dir / "reference.h5"), contents(out));
+}
+
+TEST_CASE("replicas: independent runs of each state point, combined in /points; replica 0 is the lone run") {
+    const fs::path dir = scratch("replicas");
+    const fs::path one = write_config(dir, [](nlohmann::json& j) { j["grid"]["amplitude"] = {1}; });
+    const fs::path cfg_one = dir / "one.json";
+    fs::rename(one, cfg_one);
+    const fs::path three = write_config(dir, [](nlohmann::json& j) {
+        j["grid"]["amplitude"] = {1};
+        j["run"]["replicas"] = 3;
+    });
+    const Run a = run({"sweep", cfg_one.string(), "--out", (dir / "one.h5").string()}, dir);
+    const Run b = run({"sweep", three.string(), "--out", (dir / "three.h5").string()}, dir);
+    CAPTURE(b.err);
+    REQUIRE(a.status == 0);
+    REQUIRE(b.status == 0);
+    CHECK(b.err.find("12 of 12 jobs finished") != std::string::npos);  // 2 p x (1 + 1) points x 3
+
+    const h5::File f1 = h5::File::open_read(dir / "one.h5");
+    const h5::File f3 = h5::File::open_read(dir / "three.h5");
+    const h5::Group j1 = f1.open_group("jobs"), j3 = f3.open_group("jobs"), pts = f3.open_group("points");
+    const auto ids1 = j1.open_dataset("id").read<std::uint64_t>();
+    const auto ids3 = j3.open_dataset("id").read<std::uint64_t>();
+    const auto replica = j3.open_dataset("replica").read<std::int64_t>();
+    const auto point = j3.open_dataset("point").read<std::int64_t>();
+    const auto seeds = j3.open_dataset("seed").read<std::uint64_t>();
+    const auto mu1 = j1.open_dataset("mu").read<double>();
+    const auto mu3 = j3.open_dataset("mu").read<double>();
+    REQUIRE(ids3.size() == 12);
+    REQUIRE(ids1.size() == 4);
+    for (std::size_t i = 0; i < 12; ++i) {
+        CAPTURE(i);
+        CHECK(replica[i] == static_cast<std::int64_t>(i % 3));
+        CHECK(point[i] == static_cast<std::int64_t>(i / 3));
+        // replica 0 is the job of the sweep without replicas, bit for bit
+        if (i % 3 == 0) {
+            CHECK(ids3[i] == ids1[i / 3]);
+            CHECK(std::memcmp(&mu3[i], &mu1[i / 3], sizeof(double)) == 0);
+        } else {
+            CHECK(ids3[i] != ids3[i - 1]);
+            CHECK(seeds[i] != seeds[i - 1]);
+            CHECK(mu3[i] != mu3[i - 1]);  // another placement, another run
+        }
+    }
+    // /points: the mean of its replicas, their spread, an error at least the spread's
+    const auto mu = pts.open_dataset("mu").read<double>();
+    const auto err = pts.open_dataset("mu_err").read<double>();
+    const auto spread = pts.open_dataset("mu_spread").read<double>();
+    const auto n = pts.open_dataset("n_replicas").read<std::int64_t>();
+    REQUIRE(mu.size() == 4);
+    for (std::size_t k = 0; k < 4; ++k) {
+        CAPTURE(k);
+        const double m = (mu3[3 * k] + mu3[3 * k + 1] + mu3[3 * k + 2]) / 3;
+        double ss = 0;
+        for (int r = 0; r < 3; ++r) ss += (mu3[3 * k + r] - m) * (mu3[3 * k + r] - m);
+        CHECK(mu[k] == doctest::Approx(m).epsilon(1e-14));
+        CHECK(spread[k] == doctest::Approx(std::sqrt(ss / 2)).epsilon(1e-12));
+        CHECK(err[k] >= spread[k] / std::sqrt(3.0) * (1 - 1e-12));
+        CHECK(n[k] == 3);
+    }
+    // the points table exports one row per point
+    const Run e = run({"export", (dir / "three.h5").string(), "--csv", (dir / "points.csv").string(), "--points"}, dir);
+    REQUIRE(e.status == 0);
+    std::istringstream csv(slurp(dir / "points.csv"));
+    std::string line;
+    int rows = -1;
+    while (std::getline(csv, line)) ++rows;
+    CHECK(rows == 4);
 }
 
 TEST_CASE("a resume with a changed config is refused, saying what changed") {
@@ -411,4 +480,171 @@ TEST_CASE("bench: the dense state is saved once, then every timing starts from i
     CHECK(first["H"] == second["H"]);
     CHECK(std::isfinite(second["mu"].get<double>()));
     CHECK(second["H"].get<double>() > 1.0);
+}
+
+// ---- adaptive production (run.target_error, run.max_production) ----
+
+namespace {
+
+// The last job of configs/tiny.json (p = 4, f = 0.5, A = 1: production 4 d/V = 2 periods),
+// with adaptive production as given.
+JobSpec adaptive_job(double target_error, double max_production) {
+    const SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    JobSpec job = expand_grid(config).back();
+    REQUIRE(job.scene.frequency == 0.5);
+    job.run.target_error = target_error;
+    job.run.max_production = max_production;
+    return job;
+}
+
+void check_same_outcome(const JobOutcome& a, const JobOutcome& b) {
+    CHECK(a.steps == b.steps);
+    CHECK(a.window == b.window);
+    CHECK(a.production_stop == b.production_stop);
+    CHECK(a.max_overlap == b.max_overlap);
+    CHECK(a.series.t == b.series.t);
+    CHECK(a.series.mu == b.series.mu);
+    CHECK(a.series.H == b.series.H);
+    CHECK(a.series.power == b.series.power);
+    CHECK(a.series.Fz_top == b.series.Fz_top);
+    CHECK(a.series.Fz_bottom == b.series.Fz_bottom);
+}
+
+}  // namespace
+
+TEST_CASE("adaptive production: decisions at the base window, then every quarter of it in whole periods, to the cap") {
+    JobSpec job = adaptive_job(0.01, 8.0);
+    const Scene scene = make_scene(job.scene);
+    const JobPlan plan = plan_job(scene, job.run);
+    REQUIRE(plan.adaptive);
+    // The samples of a plain job (target off) of this many periods of 2 d/V.
+    const auto periods = [&](int n, const Scene& sc) {
+        RunParams r = job.run;
+        r.production = n / sc.params.frequency;
+        r.target_error = 0;
+        return plan_job(sc, r).samples;
+    };
+    const auto decisions_of = [](const JobPlan& p) {
+        std::vector<std::int64_t> d;
+        for (std::int64_t n = 0; n < p.max_samples; n = p.next_decision(n)) d.push_back(p.next_decision(n));
+        return d;
+    };
+    CHECK(plan.samples == periods(2, scene));
+    CHECK(plan.max_samples == periods(4, scene));  // the cap, 8 d/V, in whole periods
+    CHECK(plan.max_total_steps() == plan.transient_steps + plan.max_samples * plan.steps_per_sample);
+    // extensions of 1 period (a quarter of 2, rounded up)
+    CHECK(decisions_of(plan) == std::vector<std::int64_t>{periods(2, scene), periods(3, scene), periods(4, scene)});
+    CHECK(plan.next_decision(periods(3, scene) - 1) == periods(3, scene));
+    CHECK(plan.next_decision(periods(3, scene)) == periods(4, scene));
+    CHECK(plan.next_decision(plan.max_samples) == plan.max_samples);
+    // 7 periods: extensions of 2 periods, the last one cut at the cap (14 periods)
+    job.run.production = 14.0;
+    job.run.max_production = 28.0;
+    const JobPlan seven = plan_job(scene, job.run);
+    std::vector<std::int64_t> expected;
+    for (int n : {7, 9, 11, 13, 14}) expected.push_back(periods(n, scene));
+    CHECK(decisions_of(seven) == expected);
+    // A cap below production's window is the base window: no extension.
+    job.run.max_production = 14.1;
+    CHECK(decisions_of(plan_job(scene, job.run)) == std::vector<std::int64_t>{periods(7, scene)});
+    // f = 0: in samples, a quarter of the base window
+    job.scene.frequency = 0;
+    job.scene.amplitude = 0;
+    job.run.production = 4.0;
+    job.run.max_production = 6.0;
+    const JobPlan rest = plan_job(make_scene(job.scene), job.run);
+    const std::int64_t base = rest.samples, extension = (base + 3) / 4;
+    CHECK(base == std::llround(4.0 / rest.sample_time));
+    CHECK(rest.max_samples == std::llround(6.0 / rest.sample_time));
+    expected = {base, base + extension};
+    if (base + 2 * extension < rest.max_samples) expected.push_back(base + 2 * extension);
+    expected.push_back(rest.max_samples);
+    CHECK(decisions_of(rest) == expected);
+    // off: the cap is the base window
+    job.run.target_error = 0;
+    const JobPlan off = plan_job(make_scene(job.scene), job.run);
+    CHECK_FALSE(off.adaptive);
+    CHECK(off.max_samples == off.samples);
+    CHECK(off.max_total_steps() == off.total_steps());
+}
+
+TEST_CASE("adaptive production off: the job runs its window, stopped by it, whatever max_production holds") {
+    const JobSpec job = adaptive_job(0.0, 0.0);
+    JobSpec other = job;
+    other.run.max_production = 1e6;  // no effect while target_error is 0
+    const auto a = run_job(job, std::nullopt, {});
+    const auto b = run_job(other, std::nullopt, {});
+    REQUIRE(a);
+    REQUIRE(b);
+    const JobPlan plan = plan_job(make_scene(job.scene), job.run);
+    CHECK(a->production_stop == "window");
+    CHECK(a->window == plan.window);
+    CHECK(a->steps == plan.total_steps());
+    CHECK(a->series.size() == static_cast<std::size_t>(plan.samples));
+    check_same_outcome(*a, *b);
+}
+
+TEST_CASE("adaptive production: an unreachable target runs to the cap; resumed in an extension, bit for bit the same") {
+    const JobSpec job = adaptive_job(1e-9, 8.0);
+    const Scene scene = make_scene(job.scene);
+    const JobPlan plan = plan_job(scene, job.run);
+    std::vector<JobCheckpoint> checkpoints;
+    JobHooks hooks;
+    hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
+    std::int64_t last_total = 0;
+    hooks.progress = [&](std::int64_t, std::int64_t total) { last_total = total; };
+    const auto straight = run_job(job, std::nullopt, hooks);
+    REQUIRE(straight);
+    CAPTURE(straight->production_stop);
+    CHECK(straight->production_stop.starts_with("cap reached: "));
+    CHECK(straight->production_stop.find("error of mean mu") != std::string::npos);
+    CHECK(straight->series.size() == static_cast<std::size_t>(plan.max_samples));
+    CHECK(straight->steps == plan.max_total_steps());
+    CHECK(last_total == plan.max_total_steps());  // the progress hook saw the total grow
+    RunParams at_cap = job.run;
+    at_cap.production = 8.0;
+    at_cap.target_error = 0;
+    CHECK(straight->window == plan_job(scene, at_cap).window);  // the cap in whole periods
+    CHECK(std::abs(straight->window * 0.5 - 4.0) <= 0.5 * plan.sample_time * 0.5);  // 4 periods, to half a sample
+
+    // Stopped (as by a signal) at the first checkpoint of the extensions, then resumed.
+    std::vector<JobCheckpoint> extension;
+    for (const auto& c : checkpoints)
+        if (c.step > plan.total_steps()) extension.push_back(c);
+    REQUIRE(extension.size() >= 3);
+    std::atomic<bool> stop{false};
+    std::optional<JobCheckpoint> saved;
+    JobHooks stopping;
+    stopping.stop = &stop;
+    stopping.checkpoint = [&](const JobCheckpoint& c) {
+        saved = c;
+        if (c.step > plan.total_steps()) stop = true;
+    };
+    CHECK_FALSE(run_job(job, std::nullopt, stopping));
+    REQUIRE(saved);
+    CHECK(saved->step == extension.front().step);
+    const auto fs_path = scratch("adaptive") / "checkpoint.bin";
+    write_checkpoint(fs_path, *saved);
+    const auto resumed = run_job(job, read_checkpoint(fs_path), {});
+    REQUIRE(resumed);
+    check_same_outcome(*resumed, *straight);
+    // ... and from a later extension.
+    for (const JobCheckpoint& c : {extension[extension.size() / 2], extension.back()}) {
+        CAPTURE(c.step);
+        const auto again = run_job(job, c, {});
+        REQUIRE(again);
+        check_same_outcome(*again, *straight);
+    }
+}
+
+TEST_CASE("adaptive production: an easy target is met at the base window or the first extension") {
+    const JobSpec job = adaptive_job(1.0, 16.0);
+    const JobPlan plan = plan_job(make_scene(job.scene), job.run);
+    const auto out = run_job(job, std::nullopt, {});
+    REQUIRE(out);
+    CHECK(out->production_stop == "target met");
+    CAPTURE(out->series.size());
+    CHECK(out->series.size() <= static_cast<std::size_t>(plan.next_decision(plan.samples)));
+    CHECK(out->window == static_cast<double>(out->series.size()) * (plan.steps_per_sample * plan.dt));
+    CHECK(unmet_targets(out->series, 1.0).empty());
 }
