@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Python-side checks of a results file written by tests/make_sample_results:
-tools/validate_results.py accepts it and rejects broken copies, and xarray (engine
-h5netcdf) opens /phase_diagram as a grid labelled by p, f, A.
+tools/validate_results.py accepts it (and a copy turned into a file written before
+replicas and /points existed) and rejects broken copies, and xarray (engine h5netcdf)
+opens /phase_diagram as a grid labelled by p, f, A.
 
 Usage: test_results_python.py SAMPLE.h5 SAMPLE_NO_SERIES.h5 [unittest arguments, e.g. XarrayTests]
 """
@@ -25,6 +26,50 @@ SAMPLE_NO_SERIES = None
 def run_validator(path):
     r = subprocess.run([sys.executable, VALIDATOR, path], capture_output=True, text=True)
     return r.returncode, r.stdout + r.stderr
+
+
+def has_points(path):
+    with h5py.File(path, "r") as h5:
+        return "points" in h5
+
+
+OLD_PHASE = {"no_weakening": 0, "weakening": 1, "superlubric": 2}
+
+
+def to_layout_before_replicas(h5):
+    """Turns a file with /points into one as the sweep wrote it before replicas existed:
+    no /points, no /jobs replica/point/seed/mu_run_err (nor production_stop, of the
+    same time), the three-member phase enum, the earlier /phase_diagram and /summary."""
+    import json
+
+    h5.pop("points", None)
+    jobs = h5["jobs"]
+    for name in ("replica", "point", "seed", "mu_run_err", "production_stop"):
+        jobs.pop(name, None)
+    dt = h5py.enum_dtype(OLD_PHASE, basetype="i1")
+    for name in ("phase", "phase_predicted"):
+        values = np.asarray(jobs[name][()]).astype(np.int8)
+        values[(values < 0) | (values > 2)] = 0  # the placeholder of a failed job
+        attrs = dict(jobs[name].attrs)
+        del jobs[name]
+        ds = jobs.create_dataset(name, data=values, dtype=dt)
+        ds.attrs.update(attrs)
+    config = json.loads(h5.attrs["config"])
+    for key in ("replicas", "target_error", "max_production"):
+        config.get("run", {}).pop(key, None)
+    h5.attrs["config"] = json.dumps(config)
+    pd = h5["phase_diagram"]
+    for name in ("mu_spread", "H_mean", "sigma_H_over_H", "phase_predicted", "steady", "n_replicas",
+                 "point_index", "reference_point"):
+        pd.pop(name, None)
+    phase = pd["phase"][()]
+    phase[phase == 3] = 0
+    pd["phase"][...] = phase
+    pd["phase"].attrs["flag_values"] = np.array([0, 1, 2], dtype=np.int8)
+    pd["phase"].attrs["flag_meanings"] = "no_weakening weakening superlubric"
+    for name in ("points", "replicas", "phase_undetermined"):
+        if name in h5["summary"].attrs:
+            del h5["summary"].attrs[name]
 
 
 class ValidateTests(unittest.TestCase):
@@ -52,6 +97,79 @@ class ValidateTests(unittest.TestCase):
         for path in (SAMPLE, SAMPLE_NO_SERIES):
             code, out = run_validator(path)
             self.assertEqual(code, 0, out)
+
+    def test_file_before_replicas_is_valid(self):
+        code, out = self.broken(to_layout_before_replicas)
+        self.assertEqual(code, 0, out)
+        self.assertIn("written before", out)
+        self.assertIn("replicas", out)
+
+    def require_points(self):
+        if not has_points(SAMPLE):
+            self.skipTest("the sample file has no /points")
+
+    def test_sample_has_the_replicas_layout(self):
+        self.require_points()
+        code, out = run_validator(SAMPLE)
+        self.assertEqual(code, 0, out)
+        self.assertNotIn("replicas", out)  # checked as a file with replicas, not an older one
+
+    def test_missing_points_dataset(self):
+        self.require_points()
+        self.assert_rejected(lambda h5: h5.__delitem__("/points/mu_err"), "missing dataset /points/mu_err")
+        self.assert_rejected(lambda h5: h5.__delitem__("/points/n_replicas"), "missing dataset /points/n_replicas")
+
+    def test_missing_points_group(self):
+        self.require_points()
+        self.assert_rejected(lambda h5: h5.__delitem__("/points"), "missing group /points")
+
+    def test_missing_replica_column(self):
+        self.require_points()
+        self.assert_rejected(lambda h5: h5.__delitem__("/jobs/replica"), "missing dataset /jobs/replica")
+
+    def test_points_disagree_with_jobs(self):
+        self.require_points()
+
+        def edit(h5):
+            n_finished = h5["/points/n_finished"][()]
+            n_finished[0] += 1
+            h5["/points/n_finished"][...] = n_finished
+            first = h5["/points/first_job"][()]
+            first[1] = first[0]
+            h5["/points/first_job"][...] = first
+            h5["/summary"].attrs["points"] = 99
+        self.assert_rejected(edit, "/points/n_finished: row 0", "/points/first_job: row 1",
+                             "/summary@points: 99")
+
+    def test_job_of_no_point(self):
+        self.require_points()
+
+        def edit(h5):
+            point = h5["/jobs/point"][()]
+            point[0] = len(h5["/points/p"])
+            h5["/jobs/point"][...] = point
+        self.assert_rejected(edit, "/jobs/point: rows outside")
+
+    def test_undetermined_phase_is_valid(self):
+        self.require_points()
+
+        def edit(h5):
+            finished = np.flatnonzero(h5["/points/n_finished"][()] > 0)
+            phase = h5["/points/phase"][()]
+            phase[finished[-1]] = 3
+            h5["/points/phase"][...] = phase
+        code, out = self.broken(edit)
+        self.assertEqual(code, 0, out)
+
+    def test_phase_none_only_without_finished_replica(self):
+        self.require_points()
+
+        def edit(h5):
+            finished = np.flatnonzero(h5["/points/n_finished"][()] > 0)
+            phase = h5["/points/phase"][()]
+            phase[finished[0]] = -1
+            h5["/points/phase"][...] = phase
+        self.assert_rejected(edit, "/points/phase: row", "none exactly when no replica finished")
 
     def test_missing_dataset(self):
         self.assert_rejected(lambda h5: h5.__delitem__("/jobs/mu_err"), "missing dataset /jobs/mu_err")
@@ -132,7 +250,9 @@ class XarrayTests(unittest.TestCase):
     def test_phase_diagram_is_a_labelled_grid(self):
         import xarray as xr
         with h5py.File(SAMPLE, "r") as h5:
-            jobs = {k: h5["/jobs"][k][()] for k in ("p", "f", "A", "mu", "mu_over_mu0", "status", "phase")}
+            # The grid holds the state points (/points); a file before replicas: the jobs.
+            table = "/points" if "points" in h5 else "/jobs"
+            jobs = {k: h5[table][k][()] for k in ("p", "f", "A", "mu", "mu_over_mu0", "status", "phase")}
         with xr.open_dataset(SAMPLE, engine="h5netcdf", group="phase_diagram") as ds:
             self.assertEqual(ds["mu"].dims, ("p", "f", "A"))
             self.assertEqual(ds["phase"].dims, ("p", "f", "A"))

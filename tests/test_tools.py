@@ -829,6 +829,128 @@ class PlotPointsTest(unittest.TestCase, ImageChecks):
         self.assertIn("1 point(s) of undetermined phase", proc.stdout)
 
 
+class RealSweepTest(unittest.TestCase, ImageChecks):
+    """The reader and the figures on files the C++ wrote: a tiny sweep with two replicas
+    per point (configs/tiny.json, about a second) and tests/make_sample_results's file.
+    Needs VIBROSHEAR_BIN (the vibroshear program) and VIBROSHEAR_SAMPLE_RESULTS; ctest
+    sets both (tests/tools_tests.cmake), otherwise the tests are skipped."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.bin = os.environ.get("VIBROSHEAR_BIN")
+        cls.sample = os.environ.get("VIBROSHEAR_SAMPLE_RESULTS")
+        if not cls.bin or not os.path.isfile(cls.bin):
+            raise unittest.SkipTest("VIBROSHEAR_BIN is not set to the vibroshear program")
+        cls.vr = load_module(READER, "vibroshear_results")
+        cls.mod = load_module(PLOT, "plot_results")
+        cls.tmp = tempfile.TemporaryDirectory()
+        with open(os.path.join(os.path.dirname(HERE), "configs", "tiny.json")) as fh:
+            config = json.load(fh)
+        config["run"]["replicas"] = 2
+        cls.config = os.path.join(cls.tmp.name, "tiny_replicas.json")
+        with open(cls.config, "w") as fh:
+            json.dump(config, fh)
+        cls.h5 = os.path.join(cls.tmp.name, "tiny.h5")
+        proc = subprocess.run([cls.bin, "sweep", cls.config, "--out", cls.h5, "--threads", "1"],
+                              capture_output=True, text=True, timeout=600)
+        if proc.returncode != 0:
+            raise AssertionError("vibroshear sweep failed:\n" + proc.stdout + proc.stderr)
+        cls.res = cls.vr.load(cls.h5)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_file_is_valid(self):
+        proc = run(os.path.join(TOOLS, "validate_results.py"), self.h5)
+        self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
+
+    def test_points_combine_their_replicas(self):
+        res = self.res
+        pts, jobs = res.points, res.jobs
+        self.assertFalse(res.legacy)
+        self.assertEqual(res.config["run"]["replicas"], 2)
+        self.assertEqual(jobs.n, 2 * pts.n)
+        for k in range(pts.n):
+            rows = res.replicas_of(k)
+            self.assertEqual(list(jobs["replica"][rows]), [0, 1])
+            self.assertEqual(pts["first_job"][k], rows[0])
+            for name in ("p", "f", "A"):
+                self.assertTrue(np.all(jobs[name][rows] == pts[name][k]))
+            done = res.finished_replicas_of(k)
+            self.assertEqual(pts["n_finished"][k], len(done))
+            if len(done):
+                self.assertAlmostEqual(pts["mu"][k], float(np.mean(jobs["mu"][done])), places=12)
+            if len(done) >= 2:
+                self.assertAlmostEqual(pts["mu_spread"][k], float(np.std(jobs["mu"][done], ddof=1)),
+                                       places=12)
+                self.assertGreaterEqual(pts["mu_err"][k], pts["mu_spread"][k] / math.sqrt(len(done)) - 1e-15)
+        self.assertTrue(set(pts["phase"]) <= set(self.vr.PHASE_NAMES.values()))
+        series = res.series(res.replicas_of(1)[1])
+        self.assertEqual(len(series["t"]), len(series["mu"]))
+
+    def test_figures_draw_the_points(self):
+        import matplotlib.pyplot as plt
+
+        res = self.mod.read(self.h5)
+        pts = res.results.points
+        fig = self.mod.fig_mu_vs_u(res, self.mod.pressure_colours(res.pressures()))
+        got = sorted((x, y) for x, y, _ in PlotLogicTest.plotted_points(None, fig))
+        plt.close(fig)
+        want = sorted((pts["u"][k], pts["mu"][k]) for k in range(pts.n)
+                      if pts["n_finished"][k] > 0 and not pts["reference"][k] and pts["u"][k] > 0
+                      and pts["mu"][k] > 0)
+        self.assertEqual(got, want)
+        self.assertGreater(len(want), 0)
+        out = os.path.join(self.tmp.name, "figs")
+        proc = run(PLOT, self.h5, "--out", out, "--dpi", "80")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("%d state point(s), %d job(s) (2 replica(s) each)" % (pts.n, 2 * pts.n), proc.stdout)
+        for name in FIGURES:
+            self.assertTrue(os.path.isfile(os.path.join(out, name + ".png")), name)
+
+    def test_file_before_replicas_reads_as_one_replica_per_point(self):
+        """The same file with /points and the replica columns taken out, as written
+        before replicas existed (replica 1 of each point dropped)."""
+        path = os.path.join(self.tmp.name, "old.h5")
+        keep = np.flatnonzero(self.res.jobs["replica"] == 0)
+        with h5py.File(self.h5, "r") as src, h5py.File(path, "w") as dst:
+            for k, v in src.attrs.items():
+                dst.attrs[k] = v
+            g = dst.create_group("jobs")
+            for name, ds in src["jobs"].items():
+                if isinstance(ds, h5py.Dataset) and name not in ("replica", "point", "seed", "mu_run_err"):
+                    data = ds[()][keep]
+                    if name in ("phase", "phase_predicted"):
+                        data = np.where((data < 0) | (data > 2), 0, data).astype(np.int8)
+                        g.create_dataset(name, data=data,
+                                         dtype=h5py.enum_dtype(PHASE_ENUM_V1, basetype="i1"))
+                    else:
+                        g.create_dataset(name, data=data, dtype=ds.dtype)
+        old = self.vr.load(path)
+        self.assertTrue(old.legacy)
+        self.assertEqual(old.points.n, len(keep))
+        np.testing.assert_array_equal(old.points["mu"], self.res.jobs["mu"][keep])
+        np.testing.assert_array_equal(old.points["n_replicas"], 1)
+        out = os.path.join(self.tmp.name, "figs_old")
+        proc = run(PLOT, path, "--out", out, "--dpi", "80")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("(1 replica(s) each)", proc.stdout)
+
+    def test_sample_file(self):
+        if not self.sample or not os.path.isfile(self.sample):
+            self.skipTest("VIBROSHEAR_SAMPLE_RESULTS is not set")
+        res = self.vr.load(self.sample)
+        pts = res.points
+        failed = np.flatnonzero(pts["status"] == "failed")
+        self.assertTrue(len(failed))
+        self.assertTrue(np.all(pts["phase"][failed] == "none"))
+        self.assertTrue(np.all(pts["n_finished"][failed] == 0))
+        for k in range(pts.n):
+            self.assertEqual(res.replicas_of(k)[0], pts["first_job"][k])
+        self.assertEqual(res.points.n, res.summary.get("points", res.points.n))
+
+
 def matplotlib_rgba(c):
     import matplotlib.colors as mcolors
 

@@ -10,3 +10,12 @@ foreach(case LoaderTest PlotResultsTest PlotLogicTest PlotPointsTest PlotErrorTe
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600
                        ENVIRONMENT "MPLBACKEND=Agg")
 endforeach()
+# The reader and the figures on files the C++ wrote: a tiny sweep with two replicas per
+# point (run by the test, about a second) and make_sample_results's file
+# (tests/results_tests.cmake makes it; fixture results_sample).
+add_test(NAME tools.RealSweepTest
+         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_tools.py -v RealSweepTest
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.RealSweepTest PROPERTIES LABELS "tools" TIMEOUT 600
+                     FIXTURES_REQUIRED results_sample
+                     ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
