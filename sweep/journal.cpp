@@ -37,7 +37,19 @@ Journal::Journal(const fs::path& results, const SweepConfig& config)
         } catch (const std::exception& e) {
             throw std::runtime_error("the journal's config " + config_file.string() + " is unreadable: " + e.what());
         }
-        if (before != config.resolved) {
+        // run.replicas may change: every replica has an identity of its own (replica 0
+        // that of a job without replicas), so the records of the replicas the new config
+        // keeps are reused, those it drops stay in the journal unused, and only added
+        // replicas run. A journal from before replicas existed has none: 1.
+        nlohmann::json same_replicas = before;
+        if (same_replicas.contains("run") && same_replicas["run"].is_object()) {
+            if (!same_replicas["run"].contains("replicas")) same_replicas["run"]["replicas"] = 1;
+            if (config.resolved.contains("run") && config.resolved["run"].contains("replicas"))
+                same_replicas["run"]["replicas"] = config.resolved["run"]["replicas"];
+        }
+        if (before != config.resolved && same_replicas == config.resolved) {
+            for (const auto& line : describe_changes(before, config.resolved)) replicas_change_ += line;
+        } else if (before != config.resolved) {
             std::ostringstream os;
             os << "refusing to resume " << results_.string() << ": the config differs from the one it was started with:";
             for (const auto& line : describe_changes(before, config.resolved)) os << "\n  " << line;
@@ -52,6 +64,7 @@ Journal::Journal(const fs::path& results, const SweepConfig& config)
         if (lock_fd_ >= 0) ::close(lock_fd_);
         throw std::runtime_error("another vibroshear sweep is running on " + results_.string());
     }
+    if (!replicas_change_.empty()) write_file_atomically(config_file, config.resolved.dump(2) + "\n");
 }
 
 Journal::~Journal() {

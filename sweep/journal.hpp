@@ -25,14 +25,20 @@ namespace vibroshear {
 class Journal {
 public:
     // Opens the journal of `results` (creating it for a new sweep). Refuses, with a
-    // message that says what changed, when it was started with another config; refuses
-    // to overwrite a results file that has no journal; refuses a journal in use.
+    // message that says what changed, when it was started with another config (except
+    // for run.replicas, which may change: see replicas_change); refuses to overwrite a
+    // results file that has no journal; refuses a journal in use.
     Journal(const std::filesystem::path& results, const SweepConfig& config);
     ~Journal();
     Journal(const Journal&) = delete;
     Journal& operator=(const Journal&) = delete;
 
     const std::filesystem::path& folder() const { return folder_; }
+
+    // Non-empty when the config differs from the journal's in run.replicas only:
+    // "run.replicas: 1 -> 4". The journal then takes the new config; the finished
+    // replicas it keeps are reused (their identities do not depend on the count).
+    const std::string& replicas_change() const { return replicas_change_; }
     const std::filesystem::path& results() const { return results_; }
 
     // Finished jobs on record, by id.
@@ -51,6 +57,7 @@ public:
 
 private:
     std::filesystem::path results_, folder_;
+    std::string replicas_change_;
     int lock_fd_ = -1;
 };
 

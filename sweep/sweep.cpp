@@ -9,6 +9,7 @@
 #include <deque>
 #include <fstream>
 #include <mutex>
+#include <iostream>
 #include <numeric>
 #include <sstream>
 #include <thread>
@@ -143,6 +144,12 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     const std::vector<JobSpec> jobs = expand_grid(config);
     Journal journal(out, config);
     const auto done = journal.finished();
+    if (!journal.replicas_change().empty()) {
+        std::size_t reused = 0;
+        for (const JobSpec& j : jobs) reused += done.count(j.id);
+        std::cerr << "vibroshear: " << journal.replicas_change() << ": " << reused
+                  << " finished replicas reused, " << (jobs.size() - reused) << " jobs to run\n";
+    }
 
     // Longest first (cost grows as 1/dt ~ sqrt(p)), so that threads finish together;
     // ties in grid order, so the schedule is reproducible.

@@ -321,6 +321,23 @@ TEST_CASE("replicas: independent runs of each state point, combined in /points; 
     int rows = -1;
     while (std::getline(csv, line)) ++rows;
     CHECK(rows == 4);
+
+    // Raising run.replicas on a finished sweep reuses its runs and adds the others: the
+    // file is then that of the sweep run with 3 replicas from the start; lowering it
+    // again gives back the first file.
+    const auto first = contents(dir / "one.h5");
+    fs::copy_file(dir / "one.h5", dir / "grown.h5");
+    fs::copy(dir / "one.h5.journal", dir / "grown.h5.journal", fs::copy_options::recursive);
+    const Run grown = run({"sweep", three.string(), "--out", (dir / "grown.h5").string()}, dir);
+    CAPTURE(grown.err);
+    REQUIRE(grown.status == 0);
+    CHECK(grown.err.find("run.replicas: 1 -> 3: 4 finished replicas reused, 8 jobs to run") != std::string::npos);
+    check_same(contents(dir / "three.h5"), contents(dir / "grown.h5"));
+    const Run shrunk = run({"sweep", cfg_one.string(), "--out", (dir / "grown.h5").string()}, dir);
+    CAPTURE(shrunk.err);
+    REQUIRE(shrunk.status == 0);
+    CHECK(shrunk.err.find("run.replicas: 3 -> 1: 4 finished replicas reused, 0 jobs to run") != std::string::npos);
+    check_same(first, contents(dir / "grown.h5"));
 }
 
 TEST_CASE("a resume with a changed config is refused, saying what changed") {
@@ -584,7 +601,7 @@ TEST_CASE("adaptive production off: the job runs its window, stopped by it, what
     check_same_outcome(*a, *b);
 }
 
-TEST_CASE("adaptive production: an unreachable target runs to the cap; resumed in an extension, bit for bit the same") {
+TEST_CASE("adaptive production: an unreachable target runs to the cap, and a job resumed in an extension ends bit for bit the same") {
     const JobSpec job = adaptive_job(1e-9, 8.0);
     const Scene scene = make_scene(job.scene);
     const JobPlan plan = plan_job(scene, job.run);
