@@ -157,6 +157,9 @@ TEST_CASE("grid: identities differ when any parameter changes") {
         {"sample_interval", [](RunParams& r) { r.sample_interval = 0.1; }},
         {"checkpoint_interval", [](RunParams& r) { r.checkpoint_interval = 10; }},
         {"histogram_bins", [](RunParams& r) { r.histogram_bins = 61; }},
+        {"target_error", [](RunParams& r) { r.target_error = 0.01, r.max_production = 1200; }},
+        {"target_error, other cap", [](RunParams& r) { r.target_error = 0.01, r.max_production = 900; }},
+        {"target_error, other target", [](RunParams& r) { r.target_error = 0.02, r.max_production = 1200; }},
     };
     for (const auto& [name, change] : run_changes) {
         CAPTURE(name);
@@ -170,6 +173,20 @@ TEST_CASE("grid: identities differ when any parameter changes") {
     CHECK(other_seed != base);
     ids.insert(other_seed);
     CHECK(ids.size() == 1 + scene_changes.size() + run_changes.size() + 1);  // all different from each other too
+}
+
+TEST_CASE("grid: adaptive production enters the canonical text only when it is on") {
+    const SceneParams scene;
+    RunParams run;
+    const std::string off = vibroshear::job_canonical_text(scene, run, 1);
+    run.max_production = 999;  // ignored while target_error is 0 (the config refuses it anyway)
+    CHECK(vibroshear::job_canonical_text(scene, run, 1) == off);
+    CHECK(off.find("target_error") == std::string::npos);
+    run.target_error = 0.05;
+    run.max_production = 1200;
+    const std::string on = vibroshear::job_canonical_text(scene, run, 1);
+    CHECK(on.find("run.histogram_bins=60\nrun.target_error=0.050000000000000003\nrun.max_production=1200\nsweep.seed=1\n") !=
+          std::string::npos);
 }
 
 TEST_CASE("grid: per-job seeds are mix64 (splitmix64) of the sweep seed and the identity, and distinct") {
