@@ -171,6 +171,17 @@ class ValidateTests(unittest.TestCase):
             h5["/points/phase"][...] = phase
         self.assert_rejected(edit, "/points/phase: row", "none exactly when no replica finished")
 
+    def test_phase_diagram_cell_of_another_point(self):
+        self.require_points()
+
+        def edit(h5):
+            index = h5["/phase_diagram/point_index"][()]
+            cells = list(zip(*np.nonzero(index >= 0)))
+            a, b = cells[0], cells[1]
+            index[a], index[b] = index[b], index[a]
+            h5["/phase_diagram/point_index"][...] = index
+        self.assert_rejected(edit, "/phase_diagram/point_index: cell")
+
     def test_missing_dataset(self):
         self.assert_rejected(lambda h5: h5.__delitem__("/jobs/mu_err"), "missing dataset /jobs/mu_err")
 

@@ -600,8 +600,9 @@ def report(res, name):
     if len(job_failed) > 6:
         shown += ", and %d more" % (len(job_failed) - 6)
     lost = int((~res.valid).sum())
-    print("%d job(s) failed%s; %d failed point(s) (no replica finished) left out of the figures"
-          % (len(job_failed), (": " + shown) if len(job_failed) else "", lost))
+    print("%d job(s) failed%s" % (len(job_failed), (": " + shown) if len(job_failed) else ""))
+    print("%d failed point(s) (no replica finished): left out of the figures, a grey cross in "
+          "the phase diagram" % lost)
     drifting = int(res.drifting.sum())
     if drifting:
         print("%d drifting point(s) (a finished replica drifts) drawn with hollow markers"

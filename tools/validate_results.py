@@ -207,9 +207,8 @@ class Validator:
             if hist.size and np.min(hist[()]) < 0:
                 self.problem("/jobs/H_histogram: negative counts")
         self.check_series(jobs_group, jobs, n)
-        points = None
         if "/points" in self.h5:
-            points = self.check_points(self.h5["/points"], jobs, n)
+            self.check_points(self.h5["/points"], jobs, n)
         if "/phase_diagram" in self.h5:
             self.check_phase_diagram(self.h5["/phase_diagram"], n)
         if "/summary" in self.h5:
@@ -280,6 +279,35 @@ class Validator:
                 v = found[name][()]
                 if np.any((v < -1) | (v >= rows)):
                     self.problem("/phase_diagram/%s: rows outside -1..%d" % (name, rows - 1))
+        self.check_grid_points(found)
+
+    def check_grid_points(self, found):
+        """Each cell's point_index names a point of /points at the cell's p, f, A, and
+        job_index is that point's first_job."""
+        if "/points" not in self.h5 or "point_index" not in found:
+            return
+        pts = self.h5["/points"]
+        if not all(k in pts for k in ("p", "f", "A")) or not all(k in found for k in ("p", "f", "A")):
+            return
+        index = found["point_index"][()]
+        m = pts["p"].shape[0]
+        if index.ndim != 3 or np.any((index < -1) | (index >= m)):
+            return
+        cols = {k: pts[k][()] for k in ("p", "f", "A")}
+        axes = [found[k][()] for k in ("p", "f", "A")]
+        first = pts["first_job"][()] if "first_job" in pts else None
+        jobs = found["job_index"][()] if "job_index" in found else None
+        for cell in zip(*np.nonzero(index >= 0)):
+            k = index[cell]
+            where = [axes[d][cell[d]] for d in range(3)]
+            if [cols["p"][k], cols["f"][k], cols["A"][k]] != where:
+                self.problem("/phase_diagram/point_index: cell (p=%g, f=%g, A=%g) holds point %d at "
+                             "(p=%g, f=%g, A=%g)" % (tuple(where) + (k, cols["p"][k], cols["f"][k], cols["A"][k])))
+                return
+            if first is not None and jobs is not None and jobs.shape == index.shape and jobs[cell] != first[k]:
+                self.problem("/phase_diagram/job_index: cell (p=%g, f=%g, A=%g) is %d, the first_job of its "
+                             "point %d is %d" % (tuple(where) + (jobs[cell], k, first[k])))
+                return
 
     def check_points(self, group, jobs, n):
         """/points: its datasets, equal lengths, and agreement with /jobs."""
