@@ -32,13 +32,32 @@ double damping_ratio(double restitution) {
     return -l / std::sqrt(std::numbers::pi * std::numbers::pi + l * l);
 }
 
+double predicted_peak_overlap(const SceneParams& p, double k_n) {
+    const double m = std::numbers::pi / 6.0;
+    const double v = 2.0 * std::numbers::pi * p.frequency * p.amplitude;
+    const double approach = (2.0 + p.restitution) * v;
+    const double load_per_wall_sphere = p.pressure * std::sqrt(3.0) / 2.0;
+    return approach * std::sqrt(m / k_n) + load_per_wall_sphere / k_n;
+}
+
+// With x = 1/sqrt(k): F x^2 + a sqrt(m) x = bound, the positive root x gives k = 1/x^2.
+double stiffness_for_overlap(const SceneParams& p) {
+    const double floor = p.stiffness * p.pressure;
+    if (predicted_peak_overlap(p, floor) <= p.max_overlap) return floor;
+    const double m = std::numbers::pi / 6.0;
+    const double b = (2.0 + p.restitution) * 2.0 * std::numbers::pi * p.frequency * p.amplitude * std::sqrt(m);
+    const double F = p.pressure * std::sqrt(3.0) / 2.0;
+    const double x = 2.0 * p.max_overlap / (b + std::sqrt(b * b + 4.0 * F * p.max_overlap));
+    return std::max(floor, 1.0 / (x * x));
+}
+
 double contact_time(double k, double c, double m_eff) {
     const double g = c / (2.0 * m_eff);
     return std::numbers::pi / std::sqrt(k / m_eff - g * g);
 }
 
 Scene make_scene(const SceneParams& p) {
-    for (auto [name, v] : {std::pair{"restitution", p.restitution}, {"friction", p.friction},
+    for (auto [name, v] : {std::pair{"restitution", p.restitution}, {"friction", p.friction}, {"max_overlap", p.max_overlap},
                            {"stiffness", p.stiffness}, {"dt_fraction", p.dt_fraction},
                            {"gravity", p.gravity}, {"initial_packing", p.initial_packing},
                            {"skin", p.skin}, {"pressure", p.pressure}, {"frequency", p.frequency},
@@ -81,7 +100,10 @@ Scene make_scene(const SceneParams& p) {
     s.area = s.Lx * s.Ly;
     s.mass = std::numbers::pi / 6.0;
     s.plane_mass = s.n_wall * s.mass;
-    s.k_n = p.stiffness * p.pressure;
+    if (!(p.max_overlap > 0.0 && p.max_overlap < 0.3))
+        refuse("max_overlap", p.max_overlap, "the bound on the predicted overlap is outside (0, 0.3) d");
+    s.k_n = p.auto_stiffness ? stiffness_for_overlap(p) : p.stiffness * p.pressure;
+    s.predicted_overlap = predicted_peak_overlap(p, s.k_n);
     s.zeta = damping_ratio(p.restitution);
     s.c_pp = 2.0 * s.zeta * std::sqrt(s.k_n * s.mass / 2.0);
     s.c_pw = 2.0 * s.zeta * std::sqrt(s.k_n * s.mass);

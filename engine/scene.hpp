@@ -14,7 +14,9 @@ struct SceneParams {
     int particles = 3150;          // N flowing spheres
     double restitution = 0.9;      // e_n, in (0, 1]
     double friction = 0.0;         // microscopic sliding friction mu_p (only 0 is implemented)
-    double stiffness = 1e4;        // k_n / (p d)
+    double stiffness = 1e4;        // k_n / (p d); with auto_stiffness the least value (the study's 1e4)
+    bool auto_stiffness = false;   // raise k_n just enough that the predicted peak overlap stays under max_overlap
+    double max_overlap = 0.05;     // bound on the predicted peak overlap / d (auto_stiffness target, check warning)
     double dt_fraction = 0.02;     // dt / t_c
     double gravity = 0.0;          // g d / V^2, along -z (0: no gravity term at all)
     int wall_nx = 20;              // wall spheres per row (Lx = nx d)
@@ -37,7 +39,8 @@ struct Scene {
     double area = 0;          // Lx Ly
     double mass = 0;          // m = pi/6 (rho_p d^3)
     double plane_mass = 0;    // M = Nw m
-    double k_n = 0;           // normal stiffness
+    double k_n = 0;           // normal stiffness used (stiffness p d, raised by auto_stiffness)
+    double predicted_overlap = 0;  // predicted peak overlap / d at k_n (predicted_peak_overlap)
     double zeta = 0;          // damping ratio from e_n
     double c_pp = 0;          // dashpot between flowing spheres (m_eff = m/2)
     double c_pw = 0;          // dashpot between a flowing and a wall sphere (m_eff = m)
@@ -53,6 +56,17 @@ struct Scene {
 // Validates params and derives the scene. Throws std::invalid_argument with a
 // message naming the offending parameter and its value.
 Scene make_scene(const SceneParams& params);
+
+// The predicted peak overlap / d of a scene at normal stiffness k_n: the plane's peak
+// speed v = 2 pi f A meets a grain that the plane launched at up to (1 + e) v and that
+// comes back at that speed, an approach of (2 + e) v; a linear spring stops it (m_eff = m
+// against the infinitely heavy plane, the dashpot neglected: an upper bound) within
+// (2 + e) v sqrt(m/k_n). Plus the static overlap of the load on one wall sphere's
+// contact, p (sqrt 3 / 2) d^2 / k_n.
+double predicted_peak_overlap(const SceneParams& params, double k_n);
+
+// The least k_n >= stiffness p d whose predicted peak overlap is at most max_overlap.
+double stiffness_for_overlap(const SceneParams& params);
 
 // zeta = -ln(e) / sqrt(pi^2 + ln(e)^2)
 double damping_ratio(double restitution);

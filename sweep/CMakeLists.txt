@@ -3,7 +3,7 @@
 # Statistics and derived physics: pure functions on numbers.
 add_library(vibroshear_stats STATIC statistics.cpp analysis.cpp summary.cpp)
 target_include_directories(vibroshear_stats PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vibroshear_stats PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Boost::headers vibroshear_warnings)
+target_link_libraries(vibroshear_stats PUBLIC vibroshear_engine Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Boost::headers vibroshear_warnings)
 # Bitwise-reproducible bootstrap across machines: no fused multiply-adds.
 target_compile_options(vibroshear_stats PRIVATE -ffp-contract=off)
 
@@ -14,7 +14,7 @@ target_link_libraries(vibroshear_config PUBLIC vibroshear_engine vibroshear_stat
                       PRIVATE vibroshear_warnings)
 
 # HDF5: RAII wrappers, the results file, job records of the journal, CSV export.
-add_library(vibroshear_results STATIC h5.cpp results_file.cpp job_record.cpp export.cpp)
+add_library(vibroshear_results STATIC h5.cpp results_file.cpp job_record.cpp export.cpp io_error.cpp)
 target_include_directories(vibroshear_results PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_results PUBLIC vibroshear_config vibroshear_stats hdf5::hdf5 hdf5::hdf5_hl
                       PRIVATE vibroshear_warnings)

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -11,11 +12,13 @@
 #include <string>
 #include <vector>
 
+#include "sweep/io_error.hpp"
+
 namespace vibroshear {
 
 namespace {
 
-constexpr char magic[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '1'};
+constexpr char magic[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '3'};  // 02: max_overlap after wall_time; 03: the lists' references and the energy account (SystemState)
 
 std::uint64_t fnv1a(const char* data, std::size_t n) {
     std::uint64_t h = 0xcbf29ce484222325ULL;
@@ -79,36 +82,28 @@ void get_series(Reader& r, TimeSeries& s) {
     for (auto* v : {&s.t, &s.H, &s.mu, &s.Fz_top, &s.Fz_bottom, &s.power, &s.max_overlap}) r.get(*v);
 }
 
-[[noreturn]] void fail(const std::string& what, const std::filesystem::path& p) {
-    throw std::runtime_error(what + " " + p.string() + ": " + std::strerror(errno));
+// What a restored System needs to rebuild its lists as they were, and its energy account.
+void put_lists_and_energy(Writer& w, const SystemState& s) {
+    w.put(s.lists);
+    for (const double v : {s.skin, s.top_wrap, s.bottom_z_ref, s.top_z_ref, s.top_x_ref, s.contact_margin, s.max_overlap})
+        w.put(v);
+    for (const auto* v : {&s.x_ref, &s.y_ref, &s.z_ref, &s.x_contact, &s.y_contact, &s.z_contact}) w.put(*v);
+    w.put(s.contact_builds);
+    w.put(s.energy_on);
+    w.put(s.energy);
 }
+void get_lists_and_energy(Reader& r, SystemState& s) {
+    s.lists = r.get<bool>();
+    for (double* v : {&s.skin, &s.top_wrap, &s.bottom_z_ref, &s.top_z_ref, &s.top_x_ref, &s.contact_margin, &s.max_overlap})
+        *v = r.get<double>();
+    for (auto* v : {&s.x_ref, &s.y_ref, &s.z_ref, &s.x_contact, &s.y_contact, &s.z_contact}) r.get(*v);
+    s.contact_builds = r.get<std::int64_t>();
+    s.energy_on = r.get<bool>();
+    s.energy = r.get<EnergyAccount>();
+}
+
 
 }  // namespace
-
-void write_file_atomically(const std::filesystem::path& path, const std::string& bytes) {
-    const std::filesystem::path tmp = path.string() + ".tmp";
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) fail("cannot create", tmp);
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            ::close(fd);
-            fail("cannot write", tmp);
-        }
-        done += static_cast<std::size_t>(n);
-    }
-    if (::fsync(fd) != 0) { ::close(fd); fail("cannot sync", tmp); }
-    ::close(fd);
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("cannot rename into", path);
-    // Make the rename itself durable.
-    const int dir = ::open(path.parent_path().empty() ? "." : path.parent_path().c_str(), O_RDONLY);
-    if (dir >= 0) {
-        ::fsync(dir);
-        ::close(dir);
-    }
-}
 
 void write_checkpoint(const std::filesystem::path& path, const JobCheckpoint& c) {
     Writer w;
@@ -116,6 +111,7 @@ void write_checkpoint(const std::filesystem::path& path, const JobCheckpoint& c)
     w.put(c.job_id);
     w.put(c.step);
     w.put(c.wall_time);
+    w.put(c.max_overlap);
     w.put(c.partial);
     put_series(w, c.series);
     const SystemState& s = c.state;
@@ -127,6 +123,7 @@ void write_checkpoint(const std::filesystem::path& path, const JobCheckpoint& c)
     w.put(s.Fz_top);
     w.put(s.Fz_bottom);
     w.put(s.rebuilds);
+    put_lists_and_energy(w, s);
     const std::uint64_t sum = fnv1a(w.bytes().data(), w.bytes().size());
     w.put(sum);
     write_file_atomically(path, w.bytes());
@@ -151,6 +148,7 @@ std::optional<JobCheckpoint> read_checkpoint(const std::filesystem::path& path) 
     c.job_id = r.get<std::uint64_t>();
     c.step = r.get<std::int64_t>();
     c.wall_time = r.get<double>();
+    c.max_overlap = r.get<double>();
     c.partial = r.get<StepSums>();
     get_series(r, c.series);
     SystemState& s = c.state;
@@ -162,6 +160,7 @@ std::optional<JobCheckpoint> read_checkpoint(const std::filesystem::path& path) 
     s.Fz_top = r.get<double>();
     s.Fz_bottom = r.get<double>();
     s.rebuilds = r.get<std::int64_t>();
+    get_lists_and_energy(r, s);
     if (!r.done()) throw std::runtime_error("checkpoint " + path.string() + " has trailing bytes");
     return c;
 }

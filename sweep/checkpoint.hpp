@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "engine/system.hpp"
+#include "sweep/io_error.hpp"
 #include "sweep/job.hpp"
 
 namespace vibroshear {
@@ -16,6 +17,7 @@ struct JobCheckpoint {
     std::uint64_t job_id = 0;
     std::int64_t step = 0;         // steps done (transient + production)
     double wall_time = 0.0;        // seconds spent so far
+    double max_overlap = 0.0;      // largest overlap / d over every step so far (transient included)
     StepSums partial;              // sums of the sample interval in progress
     TimeSeries series;             // production samples so far
     SystemState state;
@@ -27,7 +29,6 @@ void write_checkpoint(const std::filesystem::path& path, const JobCheckpoint& ch
 // file when it exists but is damaged or of another format.
 std::optional<JobCheckpoint> read_checkpoint(const std::filesystem::path& path);
 
-// Writes `bytes` to `path` atomically (shared by the journal).
-void write_file_atomically(const std::filesystem::path& path, const std::string& bytes);
+// write_file_atomically (shared by the journal and the job records): sweep/io_error.hpp.
 
 }  // namespace vibroshear

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -106,7 +107,8 @@ long long integer_value(const json& v, const std::string& path, long long lo, lo
     } else {
         const double x = v.get<double>();
         if (!std::isfinite(x) || x != std::floor(x)) fail(path, show(v) + " is not an integer");
-        if (std::fabs(x) > 9e18) fail(path, show(v) + " is too large (at most " + std::to_string(hi) + ")");
+        if (x < static_cast<double>(lo)) fail(path, show(v) + " must be >= " + std::to_string(lo));
+        if (x > 9e18) fail(path, show(v) + " is too large (at most " + std::to_string(hi) + ")");
         n = static_cast<long long>(x);
     }
     if (n > hi) fail(path, show(v) + " is too large (at most " + std::to_string(hi) + ")");
@@ -182,7 +184,7 @@ const auto unit_open_closed = [](double x) { return x > 0 && x <= 1; };
 
 void parse_scene(const json& j, SceneParams& s) {
     const Section sec(j, "scene", {"particles", "restitution", "friction", "stiffness", "dt_fraction", "gravity",
-                                   "wall_cells", "initial_packing", "skin"});
+                                   "wall_cells", "initial_packing", "skin", "max_overlap"});
     s.particles = sec.integer("particles", s.particles, 1);
     s.restitution = sec.num("restitution", s.restitution, unit_open_closed, "is outside (0, 1]");
     s.friction = sec.num("friction", s.friction, non_negative, "must be >= 0");
@@ -190,7 +192,15 @@ void parse_scene(const json& j, SceneParams& s) {
         fail(sec.path("friction"), show(json(s.friction)) +
                                        " is not supported: frictional spheres (friction > 0) are not implemented yet, "
                                        "so friction must be 0");
-    s.stiffness = sec.num("stiffness", s.stiffness, positive, "must be > 0");
+    if (const json* k = sec.find("stiffness"); k && k->is_string()) {
+        if (k->get<std::string>() != "auto")
+            fail(sec.path("stiffness"), show(*k) + " is neither a number (k_n/(p d)) nor \"auto\"");
+        s.auto_stiffness = true;  // from the study's 1e4 p d up, as the predicted overlap needs
+    } else {
+        s.stiffness = sec.num("stiffness", s.stiffness, positive, "must be > 0");
+    }
+    s.max_overlap = sec.num("max_overlap", s.max_overlap, [](double x) { return x > 0 && x < 0.3; },
+                            "is outside (0, 0.3) d (0.3 d is the overlap that fails a job)");
     s.dt_fraction = sec.num("dt_fraction", s.dt_fraction, [](double x) { return x > 0 && x <= 0.1; }, "is outside (0, 0.1]");
     s.gravity = sec.num("gravity", s.gravity, non_negative, "must be >= 0");
     if (const json* w = sec.find("wall_cells")) {
@@ -315,17 +325,95 @@ void parse_grid(const json* j, SweepConfig& c) {
                          " replicas) is more than the limit of " + std::to_string(max_jobs));
 }
 
-// The whole scene at every state point of the grid, checked by the engine itself.
+// Numbers in messages: six significant digits.
+std::string g6(double x) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return buf;
+}
+
+// Bounds on a scene's time step and a job's step counts (every count must fit in int64
+// with room to spare, and a job beyond 1e15 steps would not end anyway).
+constexpr double max_steps = 1e15;        // time steps of any run length
+constexpr double max_dt = 0.1;            // d/V: a sphere at the shear speed moves 0.1 d in a step
+constexpr double max_steps_per_time = 1e12;  // steps per d/V (dt >= 1e-12 d/V)
+// The thinnest layer accepted: N spheres at random close packing (0.64) over the box
+// must be at least this many diameters thick (a layer to shear, not a few loose spheres).
+constexpr double min_layer = 2.0;
+
+// The key to blame for a time step out of bounds, by which of stiffness, pressure and
+// dt_fraction is furthest from the default scene in the direction that moved dt (dt goes
+// as dt_fraction / sqrt(stiffness p)).
+std::string dt_culprit(const SceneParams& s, bool too_long) {
+    const SceneParams d;
+    const double k = s.auto_stiffness ? d.stiffness : s.stiffness;
+    const double r_k = too_long ? std::sqrt(d.stiffness / k) : std::sqrt(k / d.stiffness);
+    const double r_p = too_long ? std::sqrt(1.0 / s.pressure) : std::sqrt(s.pressure / 100.0);
+    const double r_f = too_long ? s.dt_fraction / d.dt_fraction : d.dt_fraction / s.dt_fraction;
+    if (r_p > r_k && r_p > r_f) return "grid.pressure: " + g6(s.pressure);
+    if (r_f > r_k) return "scene.dt_fraction: " + g6(s.dt_fraction);
+    return "scene.stiffness: " + (s.auto_stiffness ? std::string("\"auto\"") : g6(s.stiffness));
+}
+
+// The whole scene at every state point of the grid, checked by the engine itself, then
+// its time step and the step counts of the run lengths.
 void check_scenes(const SweepConfig& c) {
+    bool layer_checked = false;
     auto check = [&](double p, double f, double a) {
         SceneParams s = c.scene;
         s.pressure = p, s.frequency = f, s.amplitude = a;
-        try {
-            (void)make_scene(s);
-        } catch (const std::exception& e) {
-            throw ConfigError("scene." + std::string(e.what()) + " (at pressure " + show(json(p)) + ", frequency " +
-                              show(json(f)) + ", amplitude " + show(json(a)) + ")");
+        const std::string at =
+            " (at pressure " + show(json(p)) + ", frequency " + show(json(f)) + ", amplitude " + show(json(a)) + ")";
+        const auto scene_of = [&at](const SceneParams& params) {
+            try {
+                return make_scene(params);
+            } catch (const std::exception& e) {
+                throw ConfigError("scene." + std::string(e.what()) + at);
+            }
+        };
+        // The time step first (it does not depend on the vibration): a time step too long
+        // is the stiffness's fault, not the frequency's whose period it exceeds.
+        SceneParams still = s;
+        still.frequency = 0.0, still.amplitude = 0.0;
+        const Scene base = scene_of(still);
+        if (!(base.dt <= max_dt))
+            throw ConfigError(dt_culprit(s, true) + " gives a time step dt = " + g6(base.dt) + " d/V (k_n = " +
+                              g6(base.k_n) + "), longer than " + g6(max_dt) +
+                              " d/V: a sphere at the shear speed would move more than " + g6(max_dt) +
+                              " d in one step" + at);
+        if (!layer_checked) {
+            layer_checked = true;
+            const double layer = s.particles * base.mass / (base.area * 0.64);
+            if (layer < min_layer) {
+                const auto least = static_cast<long long>(std::ceil(min_layer * base.area * 0.64 / base.mass));
+                fail("scene.particles", std::to_string(s.particles) + " is too few for a " + std::to_string(s.wall_nx) +
+                                            " x " + std::to_string(s.wall_ny) + " box: the layer would be " +
+                                            g6(layer) + " d thick at random close packing, less than " +
+                                            g6(min_layer) + " d; use at least " + std::to_string(least) +
+                                            " particles (or smaller wall_cells)");
+            }
         }
+        const Scene scene = scene_of(s);
+        if (!(1.0 / scene.dt <= max_steps_per_time))
+            throw ConfigError(dt_culprit(s, false) + " gives a time step dt = " + g6(scene.dt) + " d/V (k_n = " +
+                              g6(scene.k_n) + "): more than " + g6(max_steps_per_time) + " steps per d/V" + at);
+        const RunParams& r = c.run;
+        std::vector<std::pair<const char*, double>> lengths = {
+            {"run.transient", r.transient}, {"run.production", r.production},
+            {"run.checkpoint_interval", r.checkpoint_interval}};
+        if (r.target_error > 0) lengths.emplace_back("run.max_production", r.max_production);
+        const double window = std::max(r.production, r.target_error > 0 ? r.max_production : 0.0);
+        for (const auto& [key, length] : lengths) {
+            const double steps = length / scene.dt;
+            if (!(steps <= max_steps))
+                fail(key, g6(length) + " d/V is " + g6(steps) + " time steps at dt = " + g6(scene.dt) +
+                              " d/V, more than the limit of " + g6(max_steps) + at);
+        }
+        if (!((r.transient + window) / scene.dt <= max_steps))
+            fail(r.transient > window ? "run.transient" : (r.target_error > 0 ? "run.max_production" : "run.production"),
+                 "run.transient + the window = " + g6(r.transient + window) + " d/V is " +
+                     g6((r.transient + window) / scene.dt) + " time steps at dt = " + g6(scene.dt) +
+                     " d/V, more than the limit of " + g6(max_steps) + at);
     };
     for (double p : c.pressure.values) {
         check(p, 0.0, 0.0);
@@ -478,7 +566,8 @@ json to_json(const SweepConfig& c) {
          {{"particles", s.particles},
           {"restitution", s.restitution},
           {"friction", s.friction},
-          {"stiffness", s.stiffness},
+          {"stiffness", s.auto_stiffness ? json("auto") : json(s.stiffness)},
+          {"max_overlap", s.max_overlap},
           {"dt_fraction", s.dt_fraction},
           {"gravity", s.gravity},
           {"wall_cells", {s.wall_nx, s.wall_ny}},

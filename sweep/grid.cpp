@@ -16,7 +16,10 @@ namespace vibroshear {
 namespace {
 
 // One "key=value\n" line; doubles as "%.17g" (round-trip exact), independent of the C locale.
+// -0.0 is written as 0: the two are the same parameter (friction -0.0 runs as 0.0), so
+// they must give one identity. Every other value's text is as before.
 void put(std::string& text, const char* key, double x) {
+    if (x == 0.0) x = 0.0;
     char buf[40];
     const auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 17);
     text += key;
@@ -51,7 +54,8 @@ std::uint64_t fnv1a64(std::string_view text) {
 }
 
 // Fixed key order (sweep/param_fields.hpp): every SceneParams field except seed (which
-// is derived from the identity), every RunParams field (run.target_error and
+// is derived from the identity; scene.auto_stiffness and scene.max_overlap only when
+// auto_stiffness is on), every RunParams field (run.target_error and
 // run.max_production only when target_error > 0: off, they leave the text as it was
 // before they existed), and the sweep seed. Changing
 // this text changes every job's identity, so a results file made by another version is
@@ -62,8 +66,11 @@ std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::ui
         if constexpr (std::is_floating_point_v<std::decay_t<decltype(value)>>) put(t, key, static_cast<double>(value));
         else put(t, key, static_cast<long long>(value));
     };
-    visit_scene(s, [&line](const char* key, const auto& value) {
-        if (std::string_view(key) != "scene.seed") line(key, value);
+    visit_scene(s, [&line, &s](const char* key, const auto& value) {
+        const std::string_view k(key);
+        if (k == "scene.seed") return;
+        if (!s.auto_stiffness && (k == "scene.auto_stiffness" || k == "scene.max_overlap")) return;
+        line(key, value);
     });
     visit_run(r, [&line, &r](const char* key, const auto& value) {
         const std::string_view k(key);

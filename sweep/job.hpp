@@ -70,7 +70,7 @@ struct JobOutcome {
     // was still unmet>" (adaptive: the window reached run.max_production); empty for a
     // job that failed before its window ended.
     std::string production_stop;
-    double max_overlap = 0.0;    // over the whole production window, / d
+    double max_overlap = 0.0;    // largest overlap / d over the whole run: transient, window, and a failure's own
     TimeSeries series;           // production samples
 };
 

@@ -4,6 +4,7 @@
 // back bitwise equal.
 #include "sweep/job_record.hpp"
 
+#include <bit>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -11,6 +12,7 @@
 #include <type_traits>
 
 #include "sweep/h5.hpp"
+#include "sweep/io_error.hpp"
 #include "sweep/param_fields.hpp"
 
 namespace vibroshear {
@@ -23,7 +25,8 @@ constexpr std::int64_t record_version = 1;
 // one (written by an older vibroshear) reads it as the struct's default, which is what
 // that older version ran (replica 0, no adaptive production).
 bool added_later(std::string_view name) {
-    for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop"})
+    for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop",
+                                      "scene.auto_stiffness", "scene.max_overlap"})
         if (n == name) return true;
     return false;
 }
@@ -58,10 +61,59 @@ template <class Series, class F> void visit_series(Series& s, F&& f) {
     f("max_overlap", s.max_overlap);
 }
 
+// The record's checksum: 64-bit FNV-1a over the canonical bytes of every attribute of
+// visit_outcome and every series of visit_series, in their order: for each, its name and
+// a NUL, then the value as little-endian bytes (bool and int as int64, doubles as their
+// IEEE bits, strings as their length then their bytes; a series as its length then its
+// doubles). Stored as the uint64 attribute "checksum"; checked on read.
+class Checksum {
+public:
+    void bytes(const void* data, std::size_t n) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        for (std::size_t i = 0; i < n; ++i) {
+            h_ ^= p[i];
+            h_ *= 0x100000001b3ULL;
+        }
+    }
+    void u64(std::uint64_t v) {
+        unsigned char b[8];
+        for (int i = 0; i < 8; ++i) b[i] = static_cast<unsigned char>(v >> (8 * i));
+        bytes(b, 8);
+    }
+    void name(const char* n) { bytes(n, std::char_traits<char>::length(n) + 1); }
+    template <class V> void field(const char* n, const V& value) {
+        name(n);
+        if constexpr (std::is_same_v<V, bool>) u64(value ? 1 : 0);
+        else if constexpr (std::is_same_v<V, std::string>) u64(value.size()), bytes(value.data(), value.size());
+        else if constexpr (std::is_same_v<V, double>) u64(std::bit_cast<std::uint64_t>(value));
+        else u64(static_cast<std::uint64_t>(value));  // int, int64, uint64
+    }
+    void series(const char* n, const std::vector<double>& v) {
+        name(n);
+        u64(v.size());
+        for (const double x : v) u64(std::bit_cast<std::uint64_t>(x));
+    }
+    std::uint64_t value() const { return h_; }
+
+private:
+    std::uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
+template <class Outcome> std::uint64_t checksum_of(Outcome& o) {
+    Checksum c;
+    visit_outcome(o, [&c](const char* name, const auto& value) { c.field(name, value); });
+    visit_series(o.series, [&c](const char* name, const std::vector<double>& v) { c.series(name, v); });
+    return c.value();
+}
+
 }  // namespace
 
+std::uint64_t job_record_checksum(const JobOutcome& outcome) { return checksum_of(outcome); }
+
 void write_job_record(const std::filesystem::path& path, const JobOutcome& outcome) {
-    h5::File file = h5::File::create(path);
+    // Built in memory, then written out in one piece (sweep/checkpoint.hpp): `path` holds
+    // the whole record or nothing, and a write error names the path and the OS error.
+    h5::File file = h5::File::create_in_memory(path.string());
     file.write_attribute("program", "vibroshear");
     file.write_attribute("record", "job");
     file.write_attribute("record_version", record_version);
@@ -76,7 +128,8 @@ void write_job_record(const std::filesystem::path& path, const JobOutcome& outco
     visit_series(outcome.series, [&series](const char* name, const std::vector<double>& v) {
         series.write<double>(name, v);
     });
-    file.flush();
+    file.write_attribute("checksum", job_record_checksum(outcome));
+    write_file_atomically(path, file.image());
 }
 
 JobOutcome read_job_record(const std::filesystem::path& path) {
@@ -114,6 +167,11 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
     visit_series(outcome.series, [&where, n](const char* name, const std::vector<double>& v) {
         if (v.size() != n) throw std::runtime_error(where + ": series " + name + " is not as long as series t");
     });
+    // Records written since the checksum existed carry it: a changed byte of any field
+    // or series refuses the record. Older ones (no checksum) are read as they are; the
+    // journal still checks their identity (sweep/journal.cpp).
+    if (file.has_attribute("checksum") && file.attribute<std::uint64_t>("checksum") != checksum_of(outcome))
+        throw std::runtime_error(where + ": checksum mismatch: the record was altered or damaged");
     // An older record of a finished job ran the window of run.production.
     if (!file.has_attribute("production_stop") && !outcome.failed) outcome.production_stop = "window";
     return outcome;

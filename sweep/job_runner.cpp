@@ -121,6 +121,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
         sums = resume->partial;
         out.series = resume->series;
         wall = resume->wall_time;
+        out.max_overlap = resume->max_overlap;
     }
     // The samples planned so far: the base window, or the end of the extension a resumed
     // adaptive job is in (a checkpoint at a decision point was written after deciding to go on).
@@ -156,10 +157,13 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
             if (at > step) next = std::min(next, at);
         }
 
-        if (in_production) system.advance(next - step, sums);
-        else {
+        if (in_production) {
+            system.advance(next - step, sums);
+            out.max_overlap = std::max(out.max_overlap, sums.max_overlap);
+        } else {
             StepSums discarded;
             system.advance(next - step, discarded);
+            out.max_overlap = std::max(out.max_overlap, discarded.max_overlap);
         }
         step = next;
 
@@ -168,7 +172,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
             out.failed = true;
             out.failure = h.problem(scene);
             out.failure_time = system.time();
-            for (double v : out.series.max_overlap) out.max_overlap = std::max(out.max_overlap, v);
+            if (std::isfinite(h.max_overlap)) out.max_overlap = std::max(out.max_overlap, h.max_overlap);
             out.steps = step;
             out.wall_time = elapsed();
             return out;
@@ -197,14 +201,14 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
             c.job_id = spec.id;
             c.step = step;
             c.wall_time = elapsed();
+            c.max_overlap = out.max_overlap;
             c.partial = sums;
             c.series = out.series;
-            c.state = system.save();  // rebuilds the lists: done in every run alike
+            c.state = system.save();  // leaves the system as it is: results do not depend on checkpoint_interval
             if (hooks.checkpoint) hooks.checkpoint(c);
             if (hooks.stop && hooks.stop->load()) return std::nullopt;
         }
     }
-    for (double v : out.series.max_overlap) out.max_overlap = std::max(out.max_overlap, v);
     out.steps = step;
     out.wall_time = elapsed();
     if (!plan.adaptive) out.production_stop = "window";

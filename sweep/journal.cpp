@@ -4,12 +4,20 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <mutex>
+#include <tuple>
 #include <sstream>
 #include <stdexcept>
 
 #include "sweep/grid.hpp"
+#include "sweep/io_error.hpp"
 #include "sweep/job_record.hpp"
+#include "sweep/job_runner.hpp"
 #include "sweep/results_file.hpp"
 #include "sweep/summary.hpp"
 
@@ -19,15 +27,80 @@ namespace vibroshear {
 
 fs::path journal_folder(const fs::path& results) { return fs::path(results.string() + ".journal"); }
 
+namespace {
+
+// fs calls that throw filesystem_error, as IoError naming the path and the OS error.
+template <class F> void io(const std::string& what, const fs::path& path, F&& f) {
+    try {
+        f();
+    } catch (const fs::filesystem_error& e) {
+        throw_io_error(what, path, e.code().value());
+    }
+}
+
+// Creates and removes a file in `folder`: its writability, tried rather than assumed
+// (root passes every permission check, a read-only file system or a full disk does not).
+void probe_writable(const fs::path& folder, const std::string& name) {
+    const fs::path probe = folder / name;
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) throw_io_error("cannot create files in", folder, errno);
+    ::close(fd);
+    ::unlink(probe.c_str());
+}
+
+}  // namespace
+
+void check_results_path(const fs::path& results) {
+    std::error_code ec;
+    if (results.empty()) throw std::invalid_argument("--out: the results file name is empty");
+    if (fs::is_directory(results, ec))
+        throw std::invalid_argument("--out " + results.string() + " is a directory: give the results file's name, "
+                                    "e.g. " + (results / "results.h5").string());
+    const fs::path parent = results.parent_path().empty() ? fs::path(".") : results.parent_path();
+    if (!fs::exists(parent, ec))
+        throw std::invalid_argument("--out " + results.string() + ": its folder " + parent.string() +
+                                    " does not exist (create it first)");
+    if (!fs::is_directory(parent, ec))
+        throw std::invalid_argument("--out " + results.string() + ": " + parent.string() + " is not a folder");
+    if (fs::exists(results, ec) && !fs::is_regular_file(results, ec))
+        throw std::invalid_argument("--out " + results.string() + " exists and is not a regular file");
+}
+
 Journal::Journal(const fs::path& results, const SweepConfig& config)
     : results_(results), folder_(journal_folder(results)) {
+    check_results_path(results_);
     const fs::path config_file = folder_ / "config.json";
+    const auto no_journal = [&] {
+        if (!fs::exists(config_file) && fs::exists(results_))
+            throw std::runtime_error(results_.string() + " exists but has no journal (" + folder_.string() +
+                                     "): it was not written by this sweep; refusing to overwrite it");
+    };
+    no_journal();
+    io("cannot create the journal folder", folder_, [&] { fs::create_directories(folder_); });
+    // The lock first: two sweeps started at once on a new --out must not both write config.json.
+    lock_fd_ = ::open((folder_ / "lock").c_str(), O_RDWR | O_CREAT, 0644);
+    if (lock_fd_ < 0) throw_io_error("cannot open the journal's lock", folder_ / "lock", errno);
+    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+        ::close(lock_fd_);
+        lock_fd_ = -1;
+        throw std::runtime_error("another vibroshear sweep is running on " + results_.string());
+    }
+    try {
+        open_locked(config, config_file);
+    } catch (...) {
+        ::flock(lock_fd_, LOCK_UN);
+        ::close(lock_fd_);
+        lock_fd_ = -1;
+        throw;
+    }
+}
+
+void Journal::open_locked(const SweepConfig& config, const fs::path& config_file) {
+    seed_ = config.seed;
     if (!fs::exists(config_file)) {
         if (fs::exists(results_))
             throw std::runtime_error(results_.string() + " exists but has no journal (" + folder_.string() +
                                      "): it was not written by this sweep; refusing to overwrite it");
-        fs::create_directories(folder_ / "jobs");
-        fs::create_directories(folder_ / "checkpoints");
         write_file_atomically(config_file, config.resolved.dump(2) + "\n");
     } else {
         std::ifstream in(config_file);
@@ -41,12 +114,16 @@ Journal::Journal(const fs::path& results, const SweepConfig& config)
         // that of a job without replicas), so the records of the replicas the new config
         // keeps are reused, those it drops stay in the journal unused, and only added
         // replicas run. A journal from before replicas existed has none: 1.
+        // Keys added to the resolved config since a journal may have been started take
+        // their defaults, which is what that older version ran with.
+        for (const auto& [section, key, value] : {std::tuple{"run", "replicas", nlohmann::json(1)},
+                                                  std::tuple{"scene", "max_overlap", nlohmann::json(0.05)}})
+            if (before.contains(section) && before[section].is_object() && !before[section].contains(key))
+                before[section][key] = value;
         nlohmann::json same_replicas = before;
-        if (same_replicas.contains("run") && same_replicas["run"].is_object()) {
-            if (!same_replicas["run"].contains("replicas")) same_replicas["run"]["replicas"] = 1;
-            if (config.resolved.contains("run") && config.resolved["run"].contains("replicas"))
-                same_replicas["run"]["replicas"] = config.resolved["run"]["replicas"];
-        }
+        if (same_replicas.contains("run") && same_replicas["run"].is_object() && config.resolved.contains("run") &&
+            config.resolved["run"].contains("replicas"))
+            same_replicas["run"]["replicas"] = config.resolved["run"]["replicas"];
         if (before != config.resolved && same_replicas == config.resolved) {
             for (const auto& line : describe_changes(before, config.resolved)) replicas_change_ += line;
         } else if (before != config.resolved) {
@@ -56,14 +133,25 @@ Journal::Journal(const fs::path& results, const SweepConfig& config)
             os << "\nrun the changed config into another --out file, or restore the old config";
             throw std::runtime_error(os.str());
         }
-        fs::create_directories(folder_ / "jobs");
-        fs::create_directories(folder_ / "checkpoints");
     }
-    lock_fd_ = ::open((folder_ / "lock").c_str(), O_RDWR | O_CREAT, 0644);
-    if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-        if (lock_fd_ >= 0) ::close(lock_fd_);
-        throw std::runtime_error("another vibroshear sweep is running on " + results_.string());
+    for (const char* sub : {"jobs", "checkpoints"})
+        io("cannot create the journal folder", folder_ / sub, [&] { fs::create_directories(folder_ / sub); });
+    // Temporary files of a killed run (we hold the lock: nobody else is writing them).
+    for (const fs::path& dir : {folder_, folder_ / "jobs", folder_ / "checkpoints"}) {
+        std::error_code ec;
+        for (const auto& entry : fs::directory_iterator(dir, ec))
+            if (entry.path().extension() == ".tmp") fs::remove(entry.path(), ec);
     }
+    {
+        std::error_code ec;
+        fs::remove(results_.string() + ".tmp", ec);
+    }
+    // Writability now rather than after the first job: the results file's folder, the
+    // records' and the checkpoints'.
+    probe_writable(results_.parent_path().empty() ? fs::path(".") : results_.parent_path(),
+                   results_.filename().string() + ".probe.tmp");
+    probe_writable(folder_ / "jobs", "probe.tmp");
+    probe_writable(folder_ / "checkpoints", "probe.tmp");
     if (!replicas_change_.empty()) write_file_atomically(config_file, config.resolved.dump(2) + "\n");
 }
 
@@ -74,31 +162,99 @@ Journal::~Journal() {
     }
 }
 
+void Journal::set_aside(const fs::path& file, const std::string& reason) const {
+    static std::mutex mutex;  // workers (checkpoints) and the writer (records) may both set files aside
+    std::lock_guard lock(mutex);
+    const fs::path dir = folder_ / "rejected";
+    io("cannot create", dir, [&] { fs::create_directories(dir); });
+    fs::path dest = dir / file.filename();
+    for (int k = 1; fs::exists(dest); ++k) dest = dir / (file.filename().string() + "." + std::to_string(k));
+    std::error_code ec;
+    fs::rename(file, dest, ec);
+    if (ec) throw_io_error("cannot move " + file.string() + " aside to", dest, ec.value());
+    std::fprintf(stderr, "\nvibroshear: set aside %s: %s; moved to %s\n", file.string().c_str(), reason.c_str(),
+                 dest.string().c_str());
+}
+
+std::string Journal::record_problem(const fs::path& file, const JobOutcome& o) const {
+    if (file.stem().string() != id_hex(o.spec.id))
+        return "its file name is not the identity of the job it holds (" + id_hex(o.spec.id) + ")";
+    if (job_identity(o.spec.scene, o.spec.run, seed_, o.spec.replica) != o.spec.id)
+        return "its parameters (scene, run, replica) do not give its identity " + id_hex(o.spec.id) +
+               ": the record was altered, or is of another sweep";
+    if (o.spec.scene.seed != job_seed(seed_, o.spec.id)) return "its seed is not its job's";
+    if (o.spec.reference != (o.spec.scene.frequency == 0.0)) return "its reference flag does not match its frequency";
+    return {};
+}
+
 std::map<std::uint64_t, JobOutcome> Journal::finished() const {
     std::map<std::uint64_t, JobOutcome> out;
-    for (const auto& entry : fs::directory_iterator(folder_ / "jobs")) {
-        if (entry.path().extension() != ".h5") continue;  // skips temporary files of a killed write
-        JobOutcome o = read_job_record(entry.path());
-        out.emplace(o.spec.id, std::move(o));
+    std::vector<fs::path> files;
+    io("cannot read the journal folder", folder_ / "jobs", [&] {
+        for (const auto& entry : fs::directory_iterator(folder_ / "jobs"))
+            if (entry.path().extension() == ".h5") files.push_back(entry.path());  // skips temporary files
+    });
+    std::sort(files.begin(), files.end());
+    // A record is trusted only when it reads whole, its checksum holds (records from before
+    // the checksum have none) and its parameters give its identity; any other is set aside
+    // (journal/rejected/) with the reason, and its job runs again. Never fatal.
+    for (const fs::path& file : files) {
+        std::string problem;
+        JobOutcome o;
+        try {
+            o = read_job_record(file);
+            problem = record_problem(file, o);
+        } catch (const std::exception& e) {
+            problem = e.what();
+        }
+        if (problem.empty()) {
+            out.emplace(o.spec.id, std::move(o));
+        } else {
+            set_aside(file, "job record not trusted (" + problem + "); its job runs again");
+        }
     }
     return out;
 }
 
 void Journal::record(const JobOutcome& outcome) {
-    const fs::path final_path = folder_ / "jobs" / (id_hex(outcome.spec.id) + ".h5");
-    const fs::path tmp = folder_ / "jobs" / (id_hex(outcome.spec.id) + ".h5.tmp");
-    write_job_record(tmp, outcome);
-    {
-        const int fd = ::open(tmp.c_str(), O_RDONLY);
-        if (fd >= 0) { ::fsync(fd); ::close(fd); }
-    }
-    fs::rename(tmp, final_path);
+    write_job_record(folder_ / "jobs" / (id_hex(outcome.spec.id) + ".h5"), outcome);  // atomically
     std::error_code ignored;
     fs::remove(folder_ / "checkpoints" / id_hex(outcome.spec.id), ignored);
 }
 
-std::optional<JobCheckpoint> Journal::checkpoint(std::uint64_t id) const {
-    return read_checkpoint(folder_ / "checkpoints" / id_hex(id));
+std::optional<JobCheckpoint> Journal::checkpoint(const JobSpec& job) const {
+    const fs::path file = folder_ / "checkpoints" / id_hex(job.id);
+    std::optional<JobCheckpoint> c;
+    std::string problem;
+    try {
+        c = read_checkpoint(file);
+        if (!c) return std::nullopt;
+        problem = checkpoint_problem(job, *c);
+    } catch (const std::exception& e) {
+        problem = e.what();
+    }
+    if (problem.empty()) return c;
+    set_aside(file, "checkpoint not used (" + problem + "); the job starts over");
+    return std::nullopt;
+}
+
+std::string checkpoint_problem(const JobSpec& job, const JobCheckpoint& c) {
+    if (c.job_id != job.id) return "it is the checkpoint of job " + id_hex(c.job_id) + ", not of " + id_hex(job.id);
+    const std::size_t n = static_cast<std::size_t>(job.scene.particles);
+    const SystemState& s = c.state;
+    for (const auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.fx, &s.fy, &s.fz})
+        if (v->size() != n)
+            return "it holds " + std::to_string(v->size()) + " spheres, the job has " + std::to_string(n);
+    const JobPlan plan = plan_job(make_scene(job.scene), job.run);
+    if (c.step <= 0 || c.step % plan.checkpoint_steps != 0 || c.step >= plan.max_total_steps() || s.step != c.step)
+        return "its step " + std::to_string(c.step) + " is not one of the job's checkpoint steps";
+    const std::int64_t samples =
+        c.step > plan.transient_steps ? (c.step - plan.transient_steps) / plan.steps_per_sample : 0;
+    for (const auto* v : {&c.series.t, &c.series.H, &c.series.mu, &c.series.Fz_top, &c.series.Fz_bottom,
+                          &c.series.power, &c.series.max_overlap})
+        if (static_cast<std::int64_t>(v->size()) != samples)
+            return "it holds " + std::to_string(v->size()) + " samples where its step has " + std::to_string(samples);
+    return {};
 }
 
 void Journal::save_checkpoint(const JobCheckpoint& c) {
@@ -114,12 +270,31 @@ SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vect
     }
     const SweepSummary summary = summarise(config, outcomes);
     const fs::path tmp = results_.string() + ".tmp";
-    write_results(tmp, config, summary, outcomes);
-    {
-        const int fd = ::open(tmp.c_str(), O_RDONLY);
-        if (fd >= 0) { ::fsync(fd); ::close(fd); }
+    // An error writing the file is an I/O error (no space, folder gone...): the temporary
+    // file goes, the previous results file stays as it was.
+    const auto give_up = [&tmp](const std::string& message) {
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        throw IoError(message);
+    };
+    try {
+        injected_io_fault(tmp);
+        write_results(tmp, config, summary, outcomes);
+    } catch (const IoError& e) {
+        give_up(e.what());
+    } catch (const std::exception& e) {
+        give_up("cannot write the results file " + tmp.string() + ": " + e.what());
     }
-    fs::rename(tmp, results_);
+    const int fd = ::open(tmp.c_str(), O_RDONLY);
+    if (fd < 0 || ::fsync(fd) != 0) {
+        const int err = errno;
+        if (fd >= 0) ::close(fd);
+        give_up("cannot sync " + tmp.string() + ": " + std::strerror(err));
+    }
+    ::close(fd);
+    std::error_code ec;
+    fs::rename(tmp, results_, ec);
+    if (ec) give_up("cannot rename " + tmp.string() + " into " + results_.string() + ": " + ec.message());
     return summary;
 }
 

@@ -3,8 +3,14 @@
 //   1  bad input (config, arguments, files): nothing was run
 //   2  the sweep ran, but some jobs failed (see the last line and the results file)
 //   3  interrupted (signal): the same command resumes
+//   4  I/O error (journal or results file not writable, disk full): the sweep stopped
+//      cleanly, no job recorded as failed; the same command resumes once it is fixed
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -13,13 +19,37 @@
 #include "sweep/config.hpp"
 #include "sweep/export.hpp"
 #include "sweep/grid.hpp"
+#include "sweep/io_error.hpp"
 #include "sweep/sweep.hpp"
 
 #include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
 
 namespace {
 
-extern "C" void on_signal(int) { vibroshear::request_stop(); }
+// First signal: stop at the jobs' next checkpoints. Second: abandon the running jobs at
+// once (each loses its progress since its last checkpoint; what is recorded stays).
+// Third: leave at once (every journal and results write is atomic, so nothing is torn).
+extern "C" void on_signal(int) {
+    const int n = vibroshear::request_stop();
+    const auto say = [](const char* text) { [[maybe_unused]] const auto r = ::write(2, text, std::strlen(text)); };
+    if (n == 1) say("\nvibroshear: stopping at the jobs' next checkpoints (again: stop now)\n");
+    else if (n == 2) say("\nvibroshear: stopping now: running jobs lose their progress since their last checkpoint (again: quit at once)\n");
+    else ::_exit(3);
+}
+
+// Option checks whose messages say the rule, not a range of 309 digits.
+CLI::Validator number_rule(bool strictly_positive) {
+    return CLI::Validator(
+        [strictly_positive](std::string& text) -> std::string {
+            char* end = nullptr;
+            const double x = std::strtod(text.c_str(), &end);
+            if (text.empty() || end == nullptr || *end != '\0') return "Value " + text + " is not a number";
+            if (strictly_positive ? !(x > 0) : !(x >= 0))
+                return "Value " + text + (strictly_positive ? " must be > 0" : " must be >= 0");
+            return {};
+        },
+        strictly_positive ? "POSITIVE" : "NONNEGATIVE");
+}
 
 int sweep_command(const std::string& config_file, const std::string& out, int threads, const std::string& progress) {
     using namespace vibroshear;
@@ -42,9 +72,37 @@ int check_command(const std::string& config_file) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
     const auto jobs = expand_grid(config);
+    // The random initial placement, run for every job as the job will run it: a config
+    // that check accepts does not fail at placement.
+    if (const auto bad = check_placements(jobs); !bad.empty())
+        throw ConfigError(config_file + ": scene.initial_packing: " + std::to_string(config.scene.initial_packing) +
+                          " with scene.particles " + std::to_string(config.scene.particles) +
+                          ": the random initial placement fails for " + std::to_string(bad.size()) + " of " +
+                          std::to_string(jobs.size()) + " jobs (first: " + bad.front().reason +
+                          "): lower scene.initial_packing, or use fewer particles or more wall_cells");
     double cost = 0, worst = 0;
     for (const auto& j : jobs) cost += job_cost(j), worst += job_cost_max(j);
     std::cout << config_file << ": valid, " << jobs.size() << " jobs, " << cost << " particle-steps\n";
+    // One line per state point (replicas counted once): the stiffness and time step it
+    // runs with, and its predicted peak overlap against scene.max_overlap.
+    std::cout << "        p         f         A  k_n/(p d)         dt  predicted overlap/d  particle-steps\n";
+    int past = 0;
+    for (const auto& j : jobs) {
+        if (j.replica != 0) continue;
+        const Scene scene = make_scene(j.scene);
+        const bool warn = scene.predicted_overlap > j.scene.max_overlap * (1 + 1e-9);  // auto lands on the bound
+        past += warn ? 1 : 0;
+        char line[200];
+        std::snprintf(line, sizeof line, "%9.4g %9.4g %9.4g %10.4g %10.4g %20.3g %15.4g%s\n", j.scene.pressure,
+                      j.scene.frequency, j.scene.amplitude, scene.k_n / j.scene.pressure, scene.dt,
+                      scene.predicted_overlap, job_cost(j) * config.replicas,
+                      warn ? "  WARNING: past scene.max_overlap" : "");
+        std::cout << line;
+    }
+    if (past > 0)
+        std::cerr << "vibroshear: warning: " << past << " state points have a predicted peak overlap past scene.max_overlap ("
+                  << config.scene.max_overlap << " d): overlaps of that size are not the rigid-grain limit, and "
+                  << "beyond 0.3 d a job fails; set \"stiffness\": \"auto\" to raise k_n where needed\n";
     if (config.run.target_error > 0)  // adaptive production: cost counts the base windows
         std::cout << "adaptive production (run.target_error " << config.run.target_error << "): at most " << worst
                   << " particle-steps if every job runs to run.max_production (" << config.run.max_production
@@ -64,7 +122,7 @@ int main(int argc, char** argv) {
     auto* sweep = app.add_subcommand("sweep", "Run a sweep, or resume it when FILE.h5 exists");
     sweep->add_option("config", config_file, "Sweep config (JSON)")->required()->check(CLI::ExistingFile);
     sweep->add_option("--out", out, "Results file (HDF5)")->required();
-    sweep->add_option("--threads", threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
+    sweep->add_option("--threads", threads, "Threads (default: all cores)")->check(number_rule(false));
     sweep->add_option("--progress", progress, "Progress display on stderr")
         ->check(CLI::IsMember({"auto", "always", "never"}));
 
@@ -79,20 +137,51 @@ int main(int argc, char** argv) {
 
     vibroshear::BenchOptions bench_options;
     auto* bench = app.add_subcommand("bench", "Time the engine on the default scene (one thread)");
-    bench->add_option("--transient", bench_options.transient, "d/V run before timing")->check(CLI::PositiveNumber);
-    bench->add_option("--measure", bench_options.measure, "d/V timed")->check(CLI::PositiveNumber);
-    bench->add_option("--repeats", bench_options.repeats, "timed pieces (fastest reported as ns_per_particle_step, their mean as ns_per_particle_step_mean)")->check(CLI::PositiveNumber);
-    bench->add_option("--particles", bench_options.scene.particles, "N")->check(CLI::PositiveNumber);
-    bench->add_option("--pressure", bench_options.scene.pressure, "p/(rho V^2)")->check(CLI::PositiveNumber);
-    bench->add_option("--frequency", bench_options.scene.frequency, "f d/V")->check(CLI::NonNegativeNumber);
-    bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(CLI::NonNegativeNumber);
-    bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(CLI::NonNegativeNumber);
-    bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(CLI::PositiveNumber);
+    bench->add_option("--transient", bench_options.transient, "d/V run before timing")->check(number_rule(true));
+    bench->add_option("--measure", bench_options.measure, "d/V timed")->check(number_rule(true));
+    bench->add_option("--repeats", bench_options.repeats, "timed pieces (fastest reported as ns_per_particle_step, their mean as ns_per_particle_step_mean)")->check(number_rule(true));
+    bench->add_option("--particles", bench_options.scene.particles, "N")->check(number_rule(true));
+    bench->add_option("--pressure", bench_options.scene.pressure, "p/(rho V^2)")->check(number_rule(true));
+    bench->add_option("--frequency", bench_options.scene.frequency, "f d/V")->check(number_rule(false));
+    bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(number_rule(false));
+    bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(number_rule(false));
+    bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(number_rule(true));
     bench->add_option("--state", bench_options.state,
                       "Checkpoint of the dense state: read if it exists (no transient), else written");
 
-    CLI11_PARSE(app, argc, argv);
+    auto* help = app.add_subcommand("help", "Print this help");
+
     try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        // Exit 1 for every command-line mistake (README: "1 bad input"), with CLI11's message.
+        if (app.get_subcommands().empty()) {
+            if (argc < 2) {
+                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, check, export, bench or help\n";
+            } else {
+                const std::string first = argv[1];
+                if (!first.empty() && first[0] != '-')
+                    std::cerr << "vibroshear: unknown command \"" << first
+                              << "\" (commands: sweep, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
+                else
+                    app.exit(e);
+            }
+        } else {
+            app.exit(e);
+        }
+        return 1;
+    }
+    try {
+        if (*help) {  // the whole program's help (app.help() would give the help command's own)
+            std::cout << app.get_formatter()->make_help(&app, argv[0], CLI::AppFormatMode::Normal);
+            return 0;
+        }
         if (*sweep) return sweep_command(config_file, out, threads, progress);
         if (*exp) {
             vibroshear::export_csv(results, csv,
@@ -104,6 +193,11 @@ int main(int argc, char** argv) {
             std::cout << vibroshear::run_bench(bench_options).dump() << std::endl;
             return 0;
         }
+    } catch (const vibroshear::IoError& e) {
+        std::cerr << "vibroshear: I/O error: " << e.what()
+                  << "\nvibroshear: the sweep stopped; no job was recorded as failed and every finished job "
+                     "recorded is kept: fix the cause and run the same command again to resume\n";
+        return 4;
     } catch (const std::exception& e) {
         std::cerr << "vibroshear: " << e.what() << "\n";
         return 1;

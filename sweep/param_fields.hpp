@@ -24,6 +24,10 @@ void visit_scene(Scene& s, F&& f) {
     f("scene.frequency", s.frequency);
     f("scene.amplitude", s.amplitude);
     f("scene.seed", s.seed);
+    // Auto stiffness: in a job's canonical text only when on (grid.cpp), so that jobs
+    // without it keep the identities they had before these fields existed.
+    f("scene.auto_stiffness", s.auto_stiffness);
+    f("scene.max_overlap", s.max_overlap);
 }
 
 // f(key, field) for each field of a RunParams (const or not).

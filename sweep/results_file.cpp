@@ -146,7 +146,14 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.real("Fz_top", force_units, "mean z force of the grains on the shearing plane", [](J j) { return j.Fz_top; });
     w.real("Fz_bottom", force_units, "mean z force of the grains on the vibrating plane",
            [](J j) { return j.Fz_bottom; });
-    w.real("max_overlap", length_units, "largest overlap over the window, / d", [](J j) { return j.max_overlap; });
+    w.real("max_overlap", length_units,
+           "largest overlap / d reached over the whole run (transient and window; a failed job's up to its failure)",
+           [](J j) { return j.max_overlap; });
+    w.real("predicted_overlap", length_units,
+           "predicted peak overlap / d at k_n: (2 + e_n) 2 pi f A sqrt(m/k_n) + p (sqrt 3/2) / k_n",
+           [](J j) { return j.predicted_overlap; });
+    w.real("k_n", "rho_p V^2 d", "normal stiffness used (scene.stiffness p d, raised by stiffness auto)",
+           [](J j) { return j.k_n; });
     w.enumeration("phase", phase_type(),
                   "phase from this run alone (rule in the config, analysis.phase; none if it failed)",
                   [](J j) { return static_cast<int>(j.phase); });

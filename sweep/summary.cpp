@@ -122,7 +122,7 @@ void measure(JobSummary& js, const JobOutcome& o, const SweepConfig& config, dou
     js.vibration_power = mean(s.power);
     constexpr double V = 1.0;  // shearing speed, the unit of velocity
     js.shear_power = js.mu.value * o.spec.scene.pressure * V * area;
-    js.max_overlap = *std::max_element(s.max_overlap.begin(), s.max_overlap.end());
+    js.max_overlap = std::max(o.max_overlap, *std::max_element(s.max_overlap.begin(), s.max_overlap.end()));
 
     // H/d histogram over the observed range; a constant H gets a unit-wide range.
     const auto [lo, hi] = std::minmax_element(s.H.begin(), s.H.end());
@@ -209,6 +209,9 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
         // Lx Ly = nx d * ny (sqrt 3 / 2) d
         const double area = static_cast<double>(sc.wall_nx) * static_cast<double>(sc.wall_ny) *
                             std::numbers::sqrt3 / 2.0;
+        const Scene scene = make_scene(sc);
+        js.k_n = scene.k_n;
+        js.predicted_overlap = scene.predicted_overlap;
         js.u = velocity_amplitude(sc.frequency, sc.amplitude);
         js.Gamma = vibration_intensity(sc.pressure, sc.frequency, sc.amplitude);
         js.predicted = predicted_phase(sc.pressure, sc.frequency, sc.amplitude);

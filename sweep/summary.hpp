@@ -39,7 +39,9 @@ struct JobSummary {
     double vibration_power = 0;           // time average of -Fz_b v_b
     double vibration_power_estimate = 0;  // p (2/pi) 2 pi f A Lx Ly
     double shear_power = 0;               // mu p V Lx Ly
-    double max_overlap = 0;               // / d
+    double max_overlap = 0;               // / d, largest reached over the whole run
+    double k_n = 0;                       // normal stiffness used (scene.stiffness p d, or raised by auto)
+    double predicted_overlap = 0;         // predicted peak overlap / d at k_n (predicted_peak_overlap)
 
     // derived
     double u = 0, Gamma = 0;

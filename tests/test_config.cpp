@@ -276,7 +276,7 @@ TEST_CASE("config: a grid of more than 100000 jobs is refused") {
     CHECK(error_of(j) == "grid: 110100 jobs (100 pressures x (100 frequencies > 0 x 11 amplitudes + 1 reference) x 1 replicas) "
                          "is more than the limit of 100000");
     j["grid"]["amplitude"] = json{{"linspace", {0.1, 1, 9}}};  // 100 x (100 x 9 + 1) = 90100
-    j["scene"] = {{"particles", 10}, {"wall_cells", {6, 6}}};
+    j["scene"] = {{"particles", 100}, {"wall_cells", {6, 6}}};  // a layer >= 2 d thick in a small box
     CHECK(error_of(j).empty());
 }
 
@@ -424,8 +424,13 @@ TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
     CHECK(vibroshear::expand_grid(vibroshear::load_config(dir / "quick.json")).size() == 2 * (4 * 2 + 1));
     const auto paper = vibroshear::load_config(dir / "paper.json");
     CHECK(vibroshear::expand_grid(paper).size() == 3 * (16 * 5 + 1));
-    // The paper's sweep is the study's: every scene, run and bootstrap setting at the SPEC default.
-    const auto defaults = parse_config(minimal()).resolved;
+    // The paper's sweep is the study's: every scene, run and bootstrap setting at the SPEC
+    // default, but for the stiffness: auto, from the study's 1e4 p d up where the vibration
+    // needs it (the p = 1 corners would overlap by 0.9 d and fail at 1e4).
+    auto defaults = parse_config(minimal()).resolved;
+    CHECK(paper.resolved["scene"]["stiffness"] == "auto");
+    CHECK(paper.scene.stiffness == 1e4);
+    defaults["scene"]["stiffness"] = "auto";
     for (const char* key : {"scene", "run", "bootstrap", "analysis", "output", "seed"}) {
         CAPTURE(key);
         CHECK(paper.resolved[key] == defaults[key]);
@@ -465,7 +470,7 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     const json schema = json::parse(in);
     int compared = 0;
     compare_defaults(schema, parse_config(minimal()).resolved, "", compared);
-    CHECK(compared == 26);  // 9 scene + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
+    CHECK(compared == 27);  // 10 scene (with max_overlap) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
     // Adaptive production, resolved only when on: target_error's default is off, the cap's
     // 4 x production.
     const json run = schema["properties"]["run"]["properties"];

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -255,6 +256,52 @@ TEST_CASE("a sweep killed with SIGKILL at random moments resumes to exactly the 
     check_same(contents(dir / "reference.h5"), contents(out));
 }
 
+TEST_CASE("a job's results do not depend on run.checkpoint_interval, resumed or not") {
+    // The same jobs (same identity and seed: checkpoint_interval stays in the identity,
+    // so two sweeps differing in it differ in their seeds) run with a checkpoint every
+    // 1 d/V and every 0.3 d/V, and resumed from the 0.3 d/V checkpoints: one outcome.
+    const SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    REQUIRE(config.run.checkpoint_interval == 1.0);
+    const auto jobs = expand_grid(config);
+    const auto same = [](const JobOutcome& a, const JobOutcome& b) {
+        CHECK(a.steps == b.steps);
+        CHECK(a.failed == b.failed);
+        CHECK(a.max_overlap == b.max_overlap);
+        CHECK(a.window == b.window);
+        CHECK(a.production_stop == b.production_stop);
+        CHECK(a.series.t == b.series.t);
+        CHECK(a.series.H == b.series.H);
+        CHECK(a.series.mu == b.series.mu);
+        CHECK(a.series.Fz_top == b.series.Fz_top);
+        CHECK(a.series.Fz_bottom == b.series.Fz_bottom);
+        CHECK(a.series.power == b.series.power);
+        CHECK(a.series.max_overlap == b.series.max_overlap);
+    };
+    const fs::path file = scratch("checkpoint_interval") / "checkpoint.bin";
+    for (const std::size_t index : {std::size_t{0}, jobs.size() - 1}) {
+        CAPTURE(index);
+        const JobSpec& every_1 = jobs[index];
+        JobSpec every_03 = every_1;
+        every_03.run.checkpoint_interval = 0.3;
+        const auto a = run_job(every_1, std::nullopt, {});
+        std::vector<JobCheckpoint> checkpoints;
+        JobHooks hooks;
+        hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
+        const auto b = run_job(every_03, std::nullopt, hooks);
+        REQUIRE(a);
+        REQUIRE(b);
+        same(*a, *b);
+        REQUIRE(checkpoints.size() >= 15);
+        for (const std::size_t k : {std::size_t{1}, checkpoints.size() / 2, checkpoints.size() - 2}) {
+            CAPTURE(k);
+            write_checkpoint(file, checkpoints[k]);
+            const auto resumed = run_job(every_03, read_checkpoint(file), {});
+            REQUIRE(resumed);
+            same(*a, *resumed);
+        }
+    }
+}
+
 TEST_CASE("replicas: independent runs of each state point, combined in /points; replica 0 is the lone run") {
     const fs::path dir = scratch("replicas");
     const fs::path one = write_config(dir, [](nlohmann::json& j) { j["grid"]["amplitude"] = {1}; });
@@ -468,6 +515,61 @@ TEST_CASE("where k_n = 1e4 p is too soft for the vibration, the job stops with t
     CHECK(out->failed);
     CHECK(out->failure.find("beyond the bound 0.3 d") != std::string::npos);
     CHECK(out->failure_time > 0.0);
+    // the overlap that failed it is recorded, not only named in the reason
+    CHECK(out->max_overlap > 0.3);
+    // and it was predicted: check warns past scene.max_overlap
+    CHECK(make_scene(corner_job(1, 10, 2, 0.9).scene).predicted_overlap > 1.0);
+}
+
+TEST_CASE("auto stiffness: k_n just large enough for the predicted peak overlap, never below the study's") {
+    SceneParams s;
+    s.pressure = 1;
+    s.frequency = 10;
+    s.amplitude = 2;
+    s.auto_stiffness = true;
+    s.max_overlap = 0.05;
+    const double k = stiffness_for_overlap(s);
+    CHECK(predicted_peak_overlap(s, k) == doctest::Approx(0.05).epsilon(1e-12));
+    CHECK(k > 1e4);
+    // (2 + e) v sqrt(m/k) with v = 2 pi 10 2: about 2.8e7
+    CHECK(k == doctest::Approx(std::numbers::pi / 6 * std::pow(2.9 * 40 * std::numbers::pi / 0.05, 2)).epsilon(1e-3));
+    const Scene scene = make_scene(s);
+    CHECK(scene.k_n == k);
+    CHECK(scene.predicted_overlap == doctest::Approx(0.05).epsilon(1e-12));
+    CHECK(scene.dt < make_scene(SceneParams{}).dt);
+    // a gentle vibration and the plane at rest keep the study's k_n = 1e4 p d
+    s.frequency = 0.1;
+    s.amplitude = 0.1;
+    CHECK(stiffness_for_overlap(s) == 1e4);
+    s.frequency = 0;
+    CHECK(make_scene(s).k_n == 1e4);
+    CHECK(make_scene(s).predicted_overlap == doctest::Approx(std::sqrt(3.0) / 2 / 1e4).epsilon(1e-12));
+    // the identity: auto enters it, off it leaves the identity of the plain job
+    SceneParams plain;
+    SceneParams with = plain;
+    with.max_overlap = 0.07;  // no effect without auto
+    CHECK(job_identity(plain, RunParams{}, 1) == job_identity(with, RunParams{}, 1));
+    with.auto_stiffness = true;
+    CHECK(job_identity(plain, RunParams{}, 1) != job_identity(with, RunParams{}, 1));
+}
+
+TEST_CASE("the p = 1 and p = 100 corners (2 pi f A = 126 V) run with auto stiffness, overlaps near the bound") {
+    for (const double p : {1.0, 100.0}) {
+        CAPTURE(p);
+        JobSpec job = corner_job(p, 10, 2, 0.9);
+        job.scene.auto_stiffness = true;
+        job.run.transient = 0.5;
+        job.run.production = 0.5;
+        const auto out = run_job(job, std::nullopt, {});
+        REQUIRE(out);
+        CAPTURE(out->failure);
+        CHECK(!out->failed);
+        MESSAGE("p = " << p << ": k_n = " << make_scene(job.scene).k_n << ", dt = " << out->dt
+                       << ", max overlap " << out->max_overlap << " d (predicted 0.05 d), " << out->steps << " steps");
+        CHECK(out->max_overlap < 0.06);
+        for (double mu : out->series.mu) CHECK(std::isfinite(mu));
+        for (double H : out->series.H) CHECK(H > 0.0);
+    }
 }
 
 TEST_CASE("bench: the dense state is saved once, then every timing starts from it and measures the same steps") {
@@ -664,4 +766,60 @@ TEST_CASE("adaptive production: an easy target is met at the base window or the 
     CHECK(out->series.size() <= static_cast<std::size_t>(plan.next_decision(plan.samples)));
     CHECK(out->window == static_cast<double>(out->series.size()) * (plan.steps_per_sample * plan.dt));
     CHECK(unmet_targets(out->series, 1.0).empty());
+}
+
+TEST_CASE("adaptive production end to end: check gives the cap's cost; a killed sweep resumes to the same file") {
+    const fs::path dir = scratch("adaptive_sweep");
+    // An unreachable target: every job runs its extensions to the cap, 3 x production.
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["run"]["production"] = 20;
+        j["run"]["target_error"] = 1e-9;
+        j["run"]["max_production"] = 60;
+        j["run"]["checkpoint_interval"] = 0.7;
+    });
+    const Run check = run({"check", config.string()}, dir);
+    REQUIRE(check.status == 0);
+    CHECK(check.err.find(" particle-steps\n") != std::string::npos);
+    CHECK(check.err.find("at most ") != std::string::npos);
+    CHECK(check.err.find("if every job runs to run.max_production (60 d/V)") != std::string::npos);
+
+    const Run reference = run({"sweep", config.string(), "--out", (dir / "reference.h5").string()}, dir);
+    REQUIRE(reference.status == 0);
+    {
+        const h5::File f = h5::File::open_read(dir / "reference.h5");
+        const h5::Group g = f.open_group("jobs");
+        const auto stops = g.open_dataset("production_stop").read_strings();
+        const auto windows = g.open_dataset("window").read<double>();
+        REQUIRE(stops.size() == 6);
+        for (std::size_t i = 0; i < stops.size(); ++i) {
+            CAPTURE(stops[i]);
+            CHECK(stops[i].starts_with("cap reached: "));
+            CHECK(std::abs(windows[i] - 60.0) < 0.05);  // the cap, to within a sample interval
+        }
+    }
+
+    // Killed (-9) as soon as a job's checkpoint lies in its extensions (past the base
+    // window of 20 d/V, about 400 samples), then resumed.
+    const fs::path out = dir / "killed.h5";
+    const fs::path checkpoints = fs::path(out.string() + ".journal") / "checkpoints";
+    const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
+    bool in_extension = false;
+    for (int k = 0; k < 3000 && !in_extension; ++k) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(checkpoints, ec)) {
+            try {
+                const auto c = read_checkpoint(e.path());
+                if (c && c->series.size() > 410) in_extension = true;
+            } catch (const std::exception&) {  // a temporary file: not yet a checkpoint
+            }
+        }
+    }
+    ::kill(pid, SIGKILL);
+    CHECK(wait_for(pid) == -SIGKILL);
+    CHECK(in_extension);
+    const Run resumed = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(resumed.err);
+    REQUIRE(resumed.status == 0);
+    check_same(contents(dir / "reference.h5"), contents(out));
 }
