@@ -195,8 +195,7 @@ void System::rebuild_neighbours() {
 // fast enough to use it up in fewer than about 15 steps (a vibrated gas: at 40 V the
 // scene's 0.2 d lasted 4 steps and the builds took half the time), at most 1 d and what
 // leaves three cells across the box. Only which far pairs are listed depends on it, not
-// a force. A function of positions, velocities and time only, so a restored checkpoint
-// rebuilds with the skin its save() did.
+// a force. A checkpoint keeps the skin in use with the lists' references.
 void System::choose_skin() {
     const double fast = 30.0 * scene_.dt * std::max(max_speed(), plane_speed(top_vz_));
     const double widest = std::min({1.0, 0.99 * scene_.Lx / 3.0 - 1.0, 0.99 * scene_.Ly / 3.0 - 1.0});
@@ -204,18 +203,27 @@ void System::choose_skin() {
 }
 
 void System::build_lists() {
-    list_.build(x_, y_, z_);
-    pack_state();
     x_ref_ = x_; y_ref_ = y_; z_ref_ = z_;
     bottom_z_ref_ = bottom_z_;
     top_z_ref_ = top_z_;
     top_x_ref_ = top_x_;
+    build_from_references();
+    pack_state();
     ++rebuilds_;
+    build_contacts();
+}
+
+// The Verlet list and the wall entries from the references alone (the positions of the
+// spheres, already wrapped and in cell order, and of the planes at the build, and the
+// skin), so that restore() rebuilds exactly the lists a saved system used.
+void System::build_from_references() {
+    list_.build(x_ref_, y_ref_, z_ref_);
 
     // Wall contacts: the wall spheres within d + skin of each sphere, found on the
     // lattice. Each becomes an entry of the sphere's row against the wall sphere's record
     // (see place_walls), with the shift that selects the image found.
     const double rc = 1.0 + skin_, rc2 = rc * rc, Lx = scene_.Lx, Ly = scene_.Ly;
+    const double bottom_z = bottom_z_ref_, top_z = top_z_ref_, top_x = top_x_ref_;
     for (WallPairs* w : {&bottom_, &top_}) {
         w->particle.clear(); w->x.clear(); w->y.clear();
     }
@@ -230,10 +238,10 @@ void System::build_lists() {
     };
     for (int i = 0; i < n_; ++i) {
         oi = static_cast<std::uint32_t>(i) * 32u;
-        const double db = z_[i] - bottom_z_, dt = top_z_ - z_[i];
+        const double db = z_ref_[i] - bottom_z, dt = top_z - z_ref_[i];
         if (std::abs(db) < rc) {
             sites_.clear();
-            lattice_.sites_within(x_[i], y_[i], 0.0, std::sqrt(rc2 - db * db), sites_);
+            lattice_.sites_within(x_ref_[i], y_ref_[i], 0.0, std::sqrt(rc2 - db * db), sites_);
             for (const WallSite& s : sites_) {
                 bottom_.particle.push_back(i); bottom_.x.push_back(s.x); bottom_.y.push_back(s.y);
                 add_entry(s, n_ + s.index, wall_x_[s.index]);
@@ -241,10 +249,10 @@ void System::build_lists() {
         }
         if (std::abs(dt) < rc) {
             sites_.clear();
-            lattice_.sites_within(x_[i], y_[i], top_x_, std::sqrt(rc2 - dt * dt), sites_);
+            lattice_.sites_within(x_ref_[i], y_ref_[i], top_x, std::sqrt(rc2 - dt * dt), sites_);
             for (const WallSite& s : sites_) {
-                top_.particle.push_back(i); top_.x.push_back(s.x - top_x_); top_.y.push_back(s.y);
-                add_entry(s, n_ + nw + s.index, wall_x_[s.index] + top_x_);
+                top_.particle.push_back(i); top_.x.push_back(s.x - top_x); top_.y.push_back(s.y);
+                add_entry(s, n_ + nw + s.index, wall_x_[s.index] + top_x);
             }
         }
     }
@@ -255,7 +263,6 @@ void System::build_lists() {
                   static_cast<std::uint32_t>(i) * 32u);
     verlet_j_.resize(list_.pairs());
     for (std::size_t k = 0; k < list_.pairs(); ++k) verlet_j_[k] = static_cast<std::uint32_t>(list_.partner()[k]) * 32u;
-    build_contacts();
 }
 
 // The wall spheres' records at the current step: position and velocity of their plane
@@ -321,15 +328,20 @@ __attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d&
 // largest displacement of a sphere since the build (run() tracks it against cref_;
 // the build keeps a relative 1e-12 more, against rounding). run() rebuilds the contact
 // list as soon as that bound fails, and every Verlet build rebuilds it. It is a pure
-// function of the positions and the half list at its build, and save() / restore()
-// rebuild both, so resumed runs continue bit for bit.
+// function of the positions, the half list and the margin at its build, which a
+// checkpoint keeps (SystemState), so resumed runs continue bit for bit.
 void System::build_contacts() {
-    const double Lx = scene_.Lx, Ly = scene_.Ly;
     // The margin of this build: contact_margin, or 8 dt speed_bound for fast spheres, so
     // that the list lasts about 3.5 steps however fast they are (with 2 dt speed_bound,
     // valid for one step, a vibrated layer rebuilt it every step: 20 -> 15 ns per
     // particle-step at f = 1, A = 1).
-    contact_built_margin_ = std::max(contact_margin, 8.0 * scene_.dt * speed_bound_);
+    build_contacts(std::max(contact_margin, 8.0 * scene_.dt * speed_bound_));
+}
+
+// The contact list from the Verlet list and the positions in the records, with `margin`.
+void System::build_contacts(double margin) {
+    const double Lx = scene_.Lx, Ly = scene_.Ly;
+    contact_built_margin_ = margin;
     const double reach = 1.0 + contact_built_margin_, reach2 = reach * reach * (1.0 + 1e-12);
     // Sized for the whole half list and the wall entries (+ 8: full-width stores), the
     // pairs filled branch-free: every entry is written, the count advances only for
@@ -787,25 +799,71 @@ void System::advance(std::int64_t steps) {
     advance(steps, sums);
 }
 
-SystemState System::save() {
-    rebuild_neighbours();
-    return {step_, x_, y_, z_, vx_, vy_, vz_, fx_, fy_, fz_, top_z_, top_vz_, Fx_top_, Fz_top_, Fz_bottom_, rebuilds_};
+SystemState System::save() const {
+    SystemState s;
+    s.step = step_;
+    s.x = x_; s.y = y_; s.z = z_; s.vx = vx_; s.vy = vy_; s.vz = vz_; s.fx = fx_; s.fy = fy_; s.fz = fz_;
+    s.top_z = top_z_; s.top_vz = top_vz_;
+    s.Fx_top = Fx_top_; s.Fz_top = Fz_top_; s.Fz_bottom = Fz_bottom_;
+    s.rebuilds = rebuilds_;
+    s.lists = true;
+    s.skin = skin_;
+    s.top_wrap = top_wrap_;
+    s.x_ref = x_ref_; s.y_ref = y_ref_; s.z_ref = z_ref_;
+    s.bottom_z_ref = bottom_z_ref_; s.top_z_ref = top_z_ref_; s.top_x_ref = top_x_ref_;
+    for (auto* v : {&s.x_contact, &s.y_contact, &s.z_contact}) v->resize(n_);
+    for (int i = 0; i < n_; ++i) {
+        s.x_contact[i] = cref_[i][0]; s.y_contact[i] = cref_[i][1]; s.z_contact[i] = cref_[i][2];
+    }
+    s.contact_margin = contact_built_margin_;
+    s.max_overlap = max_overlap_;
+    s.contact_builds = contact_builds_;
+    return s;
 }
 
 void System::restore(const SystemState& s) {
-    if (static_cast<int>(s.x.size()) != n_) throw std::invalid_argument("checkpoint holds a different number of spheres");
+    const auto n = static_cast<std::size_t>(n_);
+    if (s.x.size() != n) throw std::invalid_argument("checkpoint holds a different number of spheres");
+    for (const auto* v : {&s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.fx, &s.fy, &s.fz})
+        if (v->size() != n) throw std::invalid_argument("checkpoint: state arrays of unequal length");
+    if (s.lists)
+        for (const auto* v : {&s.x_ref, &s.y_ref, &s.z_ref, &s.x_contact, &s.y_contact, &s.z_contact})
+            if (v->size() != n) throw std::invalid_argument("checkpoint: list references of the wrong length");
     step_ = s.step;
     x_ = s.x; y_ = s.y; z_ = s.z; vx_ = s.vx; vy_ = s.vy; vz_ = s.vz; fx_ = s.fx; fy_ = s.fy; fz_ = s.fz;
     reset_dashpot_velocities();
     update_speed_bound();
     top_z_ = s.top_z;
     top_vz_ = s.top_vz;
+    top_vz_predicted_ = top_vz_;
     Fx_top_ = s.Fx_top; Fz_top_ = s.Fz_top; Fz_bottom_ = s.Fz_bottom;
+    if (!s.lists) {
+        // A state saved right after a rebuild (the former save()): its positions are
+        // wrapped and in cell order already, so rebuilding gives the lists it had.
+        update_planes();
+        rebuild_neighbours();
+        rebuilds_ = s.rebuilds;
+        return;
+    }
+    top_wrap_ = s.top_wrap;
     update_planes();
-    // The saved positions are wrapped and in cell order already: wrapping and sorting
-    // them again is the identity, so the lists come out as they were at save().
-    rebuild_neighbours();
+    skin_ = s.skin;
+    x_ref_ = s.x_ref; y_ref_ = s.y_ref; z_ref_ = s.z_ref;
+    bottom_z_ref_ = s.bottom_z_ref; top_z_ref_ = s.top_z_ref; top_x_ref_ = s.top_x_ref;
+    // The cells of the Verlet build: its reference positions are in cell order already
+    // (they were sorted then), so sorting them again is the identity.
+    const std::vector<int>& order = list_.sort_by_cell(x_ref_, y_ref_, z_ref_, scene_.Lx, scene_.Ly, 1.0 + skin_);
+    for (int k = 0; k < n_; ++k)
+        if (order[k] != k) throw std::invalid_argument("checkpoint: the list's reference positions are not in cell order");
+    build_from_references();
+    // The contact list from the positions of its own build, then the current ones.
+    pack_state();
+    for (int i = 0; i < n_; ++i) rec_[i].r = Vec4{s.x_contact[i], s.y_contact[i], s.z_contact[i], 0.0};
+    build_contacts(s.contact_margin);
+    for (int i = 0; i < n_; ++i) rec_[i].r = Vec4{x_[i], y_[i], z_[i], 0.0};
+    max_overlap_ = s.max_overlap;
     rebuilds_ = s.rebuilds;
+    contact_builds_ = s.contact_builds;
 }
 
 double System::kinetic_energy() const {

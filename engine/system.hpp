@@ -35,6 +35,35 @@ struct StepSums {
     double max_overlap = 0;  // the largest overlap / d over these steps (a maximum, not a sum)
 };
 
+// The energy account of a run, kept only when asked (System::start_energy_account).
+// The system is the flowing spheres and the shearing plane (its z motion; its x motion
+// is prescribed). What enters it: the work of the vibrating plane's contact forces on
+// the spheres, the work of the load -p Lx Ly on the shearing plane, the work of what
+// holds the shearing plane at V along x (against the spheres' Fx on it), and gravity's.
+// What leaves it: the energy the normal dashpots dissipate. What it holds: the kinetic
+// energy (spheres, shearing plane along z) and the elastic energy of the contacts.
+// The works are summed over each step as the mean of the force at its two ends times
+// the displacement over it (exact for velocity Verlet's kinetic energy); a dashpot's
+// dissipation at a step is its force times the change of the overlap's positive part
+// over the step around it, the quantity whose change gives its impulse
+// (engine/contact_law.hpp): c v_n^2 dt inside a contact, its share in the steps where a
+// contact begins or ends. The balance then closes to O(dt^2) per collision.
+struct EnergyAccount {
+    std::int64_t steps = 0;   // steps accounted
+    double work_bottom = 0;   // of the vibrating plane's contact forces on the spheres
+    double work_load = 0;     // of the load on the shearing plane, -p Lx Ly dz_top
+    double work_shear = 0;    // of the prescribed x motion of the shearing plane, -Fx_top V dt
+    double work_gravity = 0;  // of gravity on the spheres and the shearing plane (0 without)
+    double dissipated = 0;    // by the normal dashpots
+    double kinetic_start = 0, elastic_start = 0;  // held at the account's start
+    double kinetic_end = 0, elastic_end = 0;      // held now (System::energy_account fills them)
+    double input() const { return work_bottom + work_load + work_shear + work_gravity; }
+    // What the balance misses: input - dissipated - (change of kinetic + elastic energy).
+    double imbalance() const {
+        return input() - dissipated - (kinetic_end - kinetic_start) - (elastic_end - elastic_start);
+    }
+};
+
 // Whether the state is still physical (SPEC section 7).
 struct Health {
     bool finite = true;       // every position, velocity and force finite
@@ -45,14 +74,29 @@ struct Health {
     std::string problem(const Scene& s) const;  // empty when ok
 };
 
-// The whole dynamic state, for checkpoints. Saved right after a neighbour rebuild, so
-// that a restored system continues bit for bit as the original (see System::save).
+// The whole dynamic state, for checkpoints: the spheres and planes, and what the lists
+// were built from (their reference positions, skin and margin), so that restore()
+// rebuilds the very lists in use and a restored system continues bit for bit as one
+// never saved. Saving does not touch the system (see System::save).
 struct SystemState {
     std::int64_t step = 0;
     std::vector<double> x, y, z, vx, vy, vz, fx, fy, fz;
     double top_z = 0, top_vz = 0;
     double Fx_top = 0, Fz_top = 0, Fz_bottom = 0;
     std::int64_t rebuilds = 0;
+    // The lists' references. Without them (lists false: a state saved by a version that
+    // rebuilt the lists at save()), restore() rebuilds the lists from x ... z.
+    bool lists = false;
+    double skin = 0;                    // Verlet skin of the lists in use
+    double top_wrap = 0;                // whole periods taken off the shearing plane's x at the last build
+    std::vector<double> x_ref, y_ref, z_ref;   // positions at the last Verlet build (wrapped, in the spheres' order)
+    double bottom_z_ref = 0, top_z_ref = 0, top_x_ref = 0;  // planes at that build
+    std::vector<double> x_contact, y_contact, z_contact;  // positions at the contact list's build
+    double contact_margin = 0;          // the margin of that build
+    double max_overlap = 0;             // largest overlap at the current step
+    std::int64_t contact_builds = 0;
+    bool energy_on = false;             // the energy account is kept
+    EnergyAccount energy;               // its sums so far
 };
 
 class System {
@@ -71,9 +115,10 @@ public:
     // Rebuilds the neighbour lists now (also re-sorts particles spatially).
     void rebuild_neighbours();
 
-    // Checkpoints: save() rebuilds the lists first, restore() rebuilds them from the
-    // saved (already sorted) state without moving anything, so the two agree.
-    SystemState save();
+    // Checkpoints: save() returns the state as it is, without rebuilding or moving
+    // anything (a run with saves is the same as one without); restore() rebuilds the
+    // lists from the saved references, so they are the lists the saved system used.
+    SystemState save() const;
     void restore(const SystemState& state);
 
     const Scene& scene() const { return scene_; }
@@ -143,7 +188,9 @@ private:
     void update_speed_bound();
     void choose_skin();
     void build_lists();  // from the current (wrapped, sorted) positions
+    void build_from_references();  // the Verlet list and wall entries from x_ref_ ... top_x_ref_ and skin_
     void build_contacts();  // the contact list from the Verlet list and the current positions
+    void build_contacts(double margin);  // the same with a given margin
     void permute(const std::vector<int>& order);
 
     Scene scene_;
