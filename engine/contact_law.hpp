@@ -47,6 +47,22 @@ struct LinearSpringDashpot {
     double normal_force(double overlap, double normal_velocity) const {
         return normal_force(simd::Scalar{}, overlap, normal_velocity);
     }
+    // The energy the dashpot dissipates over the step around the sampled instant: its
+    // force (the dashpot part above) times the relative normal displacement over the
+    // step, -v_n dt, as velocity Verlet applies that force over the whole step:
+    //   c (max(0, delta + h) - max(0, delta - h)) (-v_n),  h = -v_n dt/2.
+    // Inside a contact this is c v_n^2 dt; in the step where a contact begins or ends,
+    // the share of the step spent overlapping. Zero out of reach.
+    template <class Ops, class V>
+    V dissipation(const Ops& o, V overlap, V normal_velocity) const {
+        const V zero = o.set1(0.0);
+        const V h = o.mul(o.set1(-0.5 * dt), normal_velocity);
+        const V travel = o.sub(o.max(o.add(overlap, h), zero), o.max(o.sub(overlap, h), zero));
+        return o.mul(o.set1(-c), o.mul(travel, normal_velocity));
+    }
+    double dissipation(double overlap, double normal_velocity) const {
+        return dissipation(simd::Scalar{}, overlap, normal_velocity);
+    }
     // Elastic energy stored in a contact.
     constexpr double elastic_energy(double overlap) const { return 0.5 * k * overlap * overlap; }
 };

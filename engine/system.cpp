@@ -448,8 +448,9 @@ namespace {
 template <class Ops>
 struct EntryForce {
     typename Ops::V gx, gy, gz, overlap, fn;
+    typename Ops::V dissipated;  // by the dashpot over the step (Energy only)
 };
-template <class Ops, class V = typename Ops::V>
+template <bool Energy = false, class Ops, class V = typename Ops::V>
 inline EntryForce<Ops> entry_force(const Ops& o, const LinearSpringDashpot& law, V dx, V dy, V dz, V ux, V uy, V uz) {
     const V r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
     const V inv_r = o.rsqrt(r2);
@@ -457,13 +458,14 @@ inline EntryForce<Ops> entry_force(const Ops& o, const LinearSpringDashpot& law,
     const V nx = o.mul(dx, inv_r), ny = o.mul(dy, inv_r), nz = o.mul(dz, inv_r);
     const V vn = o.add(o.add(o.mul(ux, nx), o.mul(uy, ny)), o.mul(uz, nz));
     const V fn = law.normal_force(o, overlap, vn);
-    return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn};
+    if constexpr (Energy) return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, law.dissipation(o, overlap, vn)};
+    else return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, o.set1(0.0)};
 }
 
 }  // namespace
 
-template <bool Gravity, bool Started>
-void System::compute_forces() {
+template <bool Gravity, bool Started, bool Energy>
+double System::compute_forces() {
     const int n = n_;
     Vec4* __restrict F = force_.data();
     const int nw = lattice_.size();
@@ -487,6 +489,7 @@ void System::compute_forces() {
     //  - Newton: each kept force added to both ends (Newton's third law), in list order,
     //    so the sums are a fixed function of the state and the list.
     // The segment [begin, end) with one law.
+    double dissipated = 0.0;  // by the dashpots over the step (Energy only)
     auto segment = [&](const LinearSpringDashpot law_in, double reach, std::size_t begin, std::size_t end) -> double {
         // Local copies, so that the compiler keeps them in registers: stores through the
         // buffers (vector types may alias anything) would otherwise force reloads.
@@ -519,12 +522,13 @@ void System::compute_forces() {
             const double* ri = rec_at(pi[k]);
             const double* rj = rec_at(pj[k]);
             const EntryForce<simd::Scalar> g =
-                entry_force(simd::Scalar{}, law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
+                entry_force<Energy>(simd::Scalar{}, law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
                             ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
             Gx[kept] = g.gx; Gy[kept] = g.gy; Gz[kept] = g.gz;
             Gi[kept] = pi[k]; Gj[kept] = pj[k];
             ++kept;
             max_overlap = std::max(max_overlap, g.overlap);
+            if constexpr (Energy) dissipated += g.dissipated;
         };
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
         // Eight entries at a time. The reach pass reads the 32-byte position halves of
@@ -534,7 +538,7 @@ void System::compute_forces() {
         const simd::Avx512 o;
         const double reach2 = reach * reach * (1.0 + 1e-12);
         const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
-        __m512d zmax = o.set1(0.0);
+        __m512d zmax = o.set1(0.0), zdiss = o.set1(0.0);
         double* __restrict Ax = reach_.dx.data();
         double* __restrict Ay = reach_.dy.data();
         double* __restrict Az = reach_.dz.data();
@@ -580,8 +584,9 @@ void System::compute_forces() {
                 __m512d ux, uy, uz;
                 transpose8(d, ux, uy, uz);
                 const EntryForce<simd::Avx512> g =
-                    entry_force(o, law, _mm512_loadu_pd(Ax + q), _mm512_loadu_pd(Ay + q), _mm512_loadu_pd(Az + q), ux, uy, uz);
+                    entry_force<Energy>(o, law, _mm512_loadu_pd(Ax + q), _mm512_loadu_pd(Ay + q), _mm512_loadu_pd(Az + q), ux, uy, uz);
                 zmax = o.max(zmax, g.overlap);
+                if constexpr (Energy) zdiss = o.add(zdiss, g.dissipated);
                 const __mmask8 nonzero = _mm512_cmp_pd_mask(g.fn, o.set1(0.0), _CMP_NEQ_UQ);  // NaN kept, to be seen
                 _mm512_storeu_pd(Gx + kept, _mm512_maskz_compress_pd(nonzero, g.gx));
                 _mm512_storeu_pd(Gy + kept, _mm512_maskz_compress_pd(nonzero, g.gy));
@@ -595,6 +600,10 @@ void System::compute_forces() {
         alignas(64) double lanes[8];
         _mm512_store_pd(lanes, zmax);
         for (const double l : lanes) max_overlap = std::max(max_overlap, l);
+        if constexpr (Energy) {
+            _mm512_store_pd(lanes, zdiss);
+            for (const double l : lanes) dissipated += l;
+        }
 #elif defined(__AVX2__)
         // Four entries at a time, every one through the law: each entry's record
         // differences (r_i - r_j and u_i - u_j, as x y z pad) transposed into x, y and z
@@ -611,7 +620,7 @@ void System::compute_forces() {
             z = _mm256_permute2f128_pd(t0, t2, 0x31);
         };
         const __m256d vLx = o.set1(Lx), vLy = o.set1(Ly);
-        __m256d vmax = o.set1(0.0);
+        __m256d vmax = o.set1(0.0), vdiss = o.set1(0.0);
         for (std::size_t b = begin; b < end; b += force_chunk) {
             const std::size_t e = std::min(end, b + force_chunk);
             std::size_t k = b;
@@ -628,8 +637,9 @@ void System::compute_forces() {
                 std::memcpy(&syk, sy + k, 4);
                 dx = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(sxk))), vLx, dx);
                 dy = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(syk))), vLy, dy);
-                const EntryForce<simd::Avx2> g = entry_force(o, law, dx, dy, dz, ux, uy, uz);
+                const EntryForce<simd::Avx2> g = entry_force<Energy>(o, law, dx, dy, dz, ux, uy, uz);
                 vmax = o.max(vmax, g.overlap);
+                if constexpr (Energy) vdiss = o.add(vdiss, g.dissipated);
                 _mm256_storeu_pd(Gx + kept, g.gx);
                 _mm256_storeu_pd(Gy + kept, g.gy);
                 _mm256_storeu_pd(Gz + kept, g.gz);
@@ -643,6 +653,10 @@ void System::compute_forces() {
         alignas(32) double lanes[4];
         _mm256_store_pd(lanes, vmax);
         for (const double l : lanes) max_overlap = std::max(max_overlap, l);
+        if constexpr (Energy) {
+            _mm256_store_pd(lanes, vdiss);
+            for (const double l : lanes) dissipated += l;
+        }
 #else
         (void)reach;
         for (std::size_t b = begin; b < end; b += force_chunk) {
@@ -669,6 +683,7 @@ void System::compute_forces() {
     Fx_top_ = top[0];
     Fz_top_ = top[2];
     max_overlap_ = max_overlap;
+    return dissipated;
 }
 
 // Velocity Verlet. The second half kick of one step and the first of the next use the
@@ -745,12 +760,26 @@ void System::kick() {
     for (int i = 0; i < n_; ++i) vel[i] += h * F[i];
 }
 
-template <bool Gravity>
+template <bool Gravity, bool Energy>
 void System::run(std::int64_t steps, StepSums& sums) {
     if (steps <= 0) return;
     const double dt = scene_.dt;
     const double plane_weight = Gravity ? scene_.plane_mass * scene_.params.gravity : 0.0;
     const double half_inv_M = 0.5 * dt / scene_.plane_mass;
+    // The energy account (EnergyAccount): each step's works from the forces at its two
+    // ends; gravity's from the displacement of the centre of mass over the whole run.
+    EnergyAccount acc;
+    double sum_z_before = 0.0, top_z_before = 0.0;
+    double Fz_bottom_before = 0.0, Fx_top_before = 0.0, bottom_z_before = 0.0, top_z_step = 0.0;
+    if constexpr (Energy) {
+        if constexpr (Gravity)
+            for (int i = 0; i < n_; ++i) sum_z_before += z_[i];
+        top_z_before = top_z_;
+        Fz_bottom_before = Fz_bottom_;
+        Fx_top_before = Fx_top_;
+        bottom_z_before = bottom_z_;
+        top_z_step = top_z_;
+    }
     Drift drift = kick_drift<1, Gravity>();
     for (std::int64_t s = 0; s < steps; ++s) {
         // The particles have been kicked and drifted to t + dt; now the planes.
@@ -772,7 +801,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         } else if (2.0 * moved + dt * speed_bound_ >= contact_built_margin_) {
             build_contacts();
         }
-        compute_forces<Gravity, true>();
+        const double dissipated = compute_forces<Gravity, true, Energy>();
         if (!top_fixed_) top_vz_ += half_inv_M * (Fz_top_ - scene_.load - plane_weight);
 
         sums.steps += 1;
@@ -782,21 +811,68 @@ void System::run(std::int64_t steps, StepSums& sums) {
         sums.Fz_bottom += Fz_bottom_;
         sums.power += -Fz_bottom_ * bottom_vz_;
         sums.max_overlap = std::max(sums.max_overlap, max_overlap_);
+        if constexpr (Energy) {
+            acc.steps += 1;
+            acc.dissipated += dissipated;
+            acc.work_bottom -= 0.5 * (Fz_bottom_before + Fz_bottom_) * (bottom_z_ - bottom_z_before);
+            acc.work_shear -= 0.5 * (Fx_top_before + Fx_top_) * (scene_.params.shear_speed * dt);
+            acc.work_load -= scene_.load * (top_z_ - top_z_step);
+            Fz_bottom_before = Fz_bottom_;
+            Fx_top_before = Fx_top_;
+            bottom_z_before = bottom_z_;
+            top_z_step = top_z_;
+        } else {
+            (void)dissipated;
+        }
         if (s + 1 < steps) drift = kick_drift<2, Gravity>();  // the end of this step and the start of the next
         else kick();
     }
     unpack_state();
+    if constexpr (Energy) {
+        if constexpr (Gravity) {
+            double sum_z = 0.0;
+            for (int i = 0; i < n_; ++i) sum_z += z_[i];
+            acc.work_gravity = -scene_.mass * scene_.params.gravity * (sum_z - sum_z_before) -
+                               plane_weight * (top_z_ - top_z_before);
+        }
+        energy_.steps += acc.steps;
+        energy_.dissipated += acc.dissipated;
+        energy_.work_bottom += acc.work_bottom;
+        energy_.work_shear += acc.work_shear;
+        energy_.work_load += acc.work_load;
+        energy_.work_gravity += acc.work_gravity;
+    }
 }
 
 void System::advance(std::int64_t steps, StepSums& sums) {
     // The effects a scene calls for are chosen here, once, not per contact.
-    if (scene_.params.gravity > 0.0) run<true>(steps, sums);
-    else run<false>(steps, sums);
+    const bool gravity = scene_.params.gravity > 0.0;
+    if (energy_on_) {
+        if (gravity) run<true, true>(steps, sums);
+        else run<false, true>(steps, sums);
+    } else {
+        if (gravity) run<true, false>(steps, sums);
+        else run<false, false>(steps, sums);
+    }
 }
 
 void System::advance(std::int64_t steps) {
     StepSums sums;
     advance(steps, sums);
+}
+
+void System::start_energy_account() {
+    energy_on_ = true;
+    energy_ = {};
+    energy_.kinetic_start = kinetic_energy() + plane_kinetic_energy();
+    energy_.elastic_start = elastic_energy();
+}
+
+EnergyAccount System::energy_account() const {
+    EnergyAccount e = energy_;
+    e.kinetic_end = kinetic_energy() + plane_kinetic_energy();
+    e.elastic_end = elastic_energy();
+    return e;
 }
 
 SystemState System::save() const {
@@ -818,6 +894,8 @@ SystemState System::save() const {
     s.contact_margin = contact_built_margin_;
     s.max_overlap = max_overlap_;
     s.contact_builds = contact_builds_;
+    s.energy_on = energy_on_;
+    s.energy = energy_;
     return s;
 }
 
@@ -837,6 +915,8 @@ void System::restore(const SystemState& s) {
     top_vz_ = s.top_vz;
     top_vz_predicted_ = top_vz_;
     Fx_top_ = s.Fx_top; Fz_top_ = s.Fz_top; Fz_bottom_ = s.Fz_bottom;
+    energy_on_ = s.energy_on;
+    energy_ = s.energy;
     if (!s.lists) {
         // A state saved right after a rebuild (the former save()): its positions are
         // wrapped and in cell order already, so rebuilding gives the lists it had.
@@ -871,6 +951,8 @@ double System::kinetic_energy() const {
     for (int i = 0; i < n_; ++i) sum += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
     return 0.5 * scene_.mass * sum;
 }
+
+double System::plane_kinetic_energy() const { return 0.5 * scene_.plane_mass * top_vz_ * top_vz_; }
 
 double System::elastic_energy() const {
     double e = 0.0;

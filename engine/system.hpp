@@ -44,10 +44,9 @@ struct StepSums {
 // energy (spheres, shearing plane along z) and the elastic energy of the contacts.
 // The works are summed over each step as the mean of the force at its two ends times
 // the displacement over it (exact for velocity Verlet's kinetic energy); a dashpot's
-// dissipation at a step is its force times the change of the overlap's positive part
-// over the step around it, the quantity whose change gives its impulse
-// (engine/contact_law.hpp): c v_n^2 dt inside a contact, its share in the steps where a
-// contact begins or ends. The balance then closes to O(dt^2) per collision.
+// dissipation at a step is its force, applied over the step around the sampled instant,
+// times the relative normal displacement over that step (engine/contact_law.hpp):
+// c v_n^2 dt inside a contact, its share in the steps where a contact begins or ends.
 struct EnergyAccount {
     std::int64_t steps = 0;   // steps accounted
     double work_bottom = 0;   // of the vibrating plane's contact forces on the spheres
@@ -115,6 +114,14 @@ public:
     // Rebuilds the neighbour lists now (also re-sorts particles spatially).
     void rebuild_neighbours();
 
+    // The energy account (EnergyAccount): from this call on, every advance keeps it
+    // (compiled in then, at a cost; off, the steps are those of a system without it),
+    // starting from zero with the energies held now.
+    void start_energy_account();
+    bool energy_account_on() const { return energy_on_; }
+    // Its sums since start_energy_account, with the energies held now as end values.
+    EnergyAccount energy_account() const;
+
     // Checkpoints: save() returns the state as it is, without rebuilding or moving
     // anything (a run with saves is the same as one without); restore() rebuilds the
     // lists from the saved references, so they are the lists the saved system used.
@@ -149,6 +156,7 @@ public:
     std::span<const double> fz() const { return fz_; }
 
     double kinetic_energy() const;   // of the flowing spheres
+    double plane_kinetic_energy() const;  // of the shearing plane's z motion
     double elastic_energy() const;   // stored in every contact (pairs and walls)
     Eigen::Vector3d momentum() const;  // of the flowing spheres
     Health health() const;
@@ -166,7 +174,7 @@ public:
     std::size_t bytes() const;
 
 private:
-    template <bool Gravity>
+    template <bool Gravity, bool Energy>
     void run(std::int64_t steps, StepSums& sums);
     struct Drift {
         double max_c2, max_u2;
@@ -176,9 +184,10 @@ private:
     void kick();
     // The forces of the current state, summed into force_ (unpack_state() copies them
     // into fx_, fy_, fz_). Started: the flowing spheres' slots hold their start value
-    // already (kick_drift puts it there).
-    template <bool Gravity, bool Started>
-    void compute_forces();
+    // already (kick_drift puts it there). Energy: also the dashpots' dissipation over
+    // the step, returned (0 otherwise).
+    template <bool Gravity, bool Started, bool Energy = false>
+    double compute_forces();
     void update_planes();
     bool lists_stale(double max_displacement) const;
     void place_at_random();
@@ -272,6 +281,8 @@ private:
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
     double Fx_top_ = 0, Fz_top_ = 0, Fz_bottom_ = 0, max_overlap_ = 0;
     double skin_ = 0;         // the Verlet skin of the current lists (see choose_skin)
+    bool energy_on_ = false;  // the energy account is kept (start_energy_account)
+    EnergyAccount energy_;    // its sums (the end values filled by energy_account())
     double speed_bound_ = 0;  // largest speed of a flowing sphere at this step (bounds the dashpot's reach)
     double bottom_z_ref_ = 0, top_z_ref_ = 0, top_x_ref_ = 0;  // at the last build
 

@@ -1,0 +1,135 @@
+// The energy account (EnergyAccount): a collision's dissipation is the kinetic energy it
+// loses, a vibrated sheared layer's balance closes, and keeping the account does not
+// change a run.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "helpers.hpp"
+
+using namespace vibroshear;
+using namespace vibroshear::testing;
+
+namespace {
+
+struct Collision {
+    double lost;        // kinetic energy lost
+    double dissipated;  // by the dashpots, as the account counts it
+    double expected;    // (1 - e^2) times the kinetic energy of the relative motion
+    double relative;    // that kinetic energy
+};
+
+// Two spheres head on (relative speed 1, m_eff = m/2), or one onto the resting plane
+// (speed 1, m_eff = m), started a fraction `phase` of a step apart; run until apart.
+Collision collide(const Scene& s, bool wall, double phase) {
+    const WallLattice lat(s.params.wall_nx, s.params.wall_ny);
+    const WallSite w = lat.site(0, 0, 0.0);
+    const ParticleState start =
+        wall ? particles({{{w.x, w.y, 1.1 + phase * s.dt, 0, 0, -1.0}}})
+             : particles({{{5.0, 3.0, 10.0, 0.5, 0, 0}}, {{6.2 + 2 * phase * s.dt, 3.0, 10.0, -0.5, 0, 0}}});
+    System sys(s, start, 20.0, true);
+    sys.start_energy_account();
+    const double ke0 = sys.kinetic_energy();
+    bool touched = false;
+    for (int step = 0; step < 100000; ++step) {
+        sys.advance(1);
+        const bool overlapping = wall ? sys.z()[0] - sys.bottom_z() < 1.0 + 2 * s.dt
+                                      : std::abs(sys.x()[1] - sys.x()[0]) < 1.0 + 2 * s.dt;
+        if (overlapping) touched = true;
+        else if (touched) break;
+    }
+    const EnergyAccount e = sys.energy_account();
+    CHECK(e.input() == 0.0);
+    CHECK(e.elastic_end == 0.0);
+    const double e_n = s.params.restitution;
+    const double relative = wall ? 0.5 * s.mass : 0.5 * (0.5 * s.mass);  // (m_eff / 2) v_rel^2, v_rel = 1
+    return {ke0 - sys.kinetic_energy(), e.dissipated, (1.0 - e_n * e_n) * relative, relative};
+}
+
+constexpr double phases[] = {0.0, 0.15, 0.3, 0.5, 0.7, 0.85};
+
+}  // namespace
+
+TEST_CASE("a collision's dissipation is the kinetic energy it loses, (1 - e^2) of the relative motion's") {
+    for (const bool wall : {false, true}) {
+        for (const double e : {0.1, 0.5, 0.9}) {
+            CAPTURE(wall);
+            CAPTURE(e);
+            // The account's error relative to the energy lost, worst over the phases, at
+            // dt = t_c/50 and t_c/100: small, and falling about as dt^2.
+            double worst[2] = {0.0, 0.0};
+            for (int k = 0; k < 2; ++k) {
+                const Scene s = scene_with(e, k == 0 ? 0.02 : 0.01);
+                for (const double phase : phases) {
+                    const Collision c = collide(s, wall, phase);
+                    CAPTURE(phase);
+                    CHECK(std::abs(c.lost - c.expected) < 0.01 * c.relative);  // restitution within 0.5 %
+                    worst[k] = std::max(worst[k], std::abs(c.dissipated - c.lost) / c.lost);
+                }
+            }
+            CAPTURE(worst[0]);
+            CAPTURE(worst[1]);
+            CHECK(worst[0] < 1e-2);  // O(dt^2): 0.6 % at most (e_n = 0.1) at t_c/50
+            CHECK(worst[1] < worst[0] / 3.0);
+        }
+    }
+}
+
+TEST_CASE("a vibrated sheared layer: work in = dissipated + change of kinetic and elastic energy, to 1 %") {
+    for (const double gravity : {0.0, 0.5}) {
+        CAPTURE(gravity);
+        SceneParams p = vibrated_layer();
+        p.particles = 400;
+        p.gravity = gravity;
+        const Scene scene = make_scene(p);
+        System s(scene);
+        s.advance(std::llround(3.0 / scene.dt));  // compressed and vibrated
+        s.start_energy_account();
+        s.advance(std::llround(4.0 / scene.dt));
+        const EnergyAccount e = s.energy_account();
+        CAPTURE(e.work_bottom);
+        CAPTURE(e.work_shear);
+        CAPTURE(e.work_load);
+        CAPTURE(e.work_gravity);
+        CAPTURE(e.dissipated);
+        CAPTURE(e.kinetic_end - e.kinetic_start);
+        CAPTURE(e.elastic_end - e.elastic_start);
+        CAPTURE(e.imbalance());
+        CHECK(e.steps == std::llround(4.0 / scene.dt));
+        CHECK(e.work_bottom > 0.0);  // the vibration feeds the layer
+        CHECK(e.work_shear > 0.0);   // so does the shear
+        CHECK(e.dissipated > 0.0);
+        CHECK((gravity > 0.0) == (e.work_gravity != 0.0));
+        CHECK(std::abs(e.imbalance()) < 0.01 * e.dissipated);
+    }
+}
+
+TEST_CASE("keeping the account changes nothing in the run, and a checkpoint carries it on bit for bit") {
+    const Scene scene = make_scene(vibrated_layer());
+    System plain(scene), kept(scene);
+    kept.start_energy_account();
+    CHECK(!plain.energy_account_on());
+    CHECK(kept.energy_account_on());
+    StepSums a, b;
+    plain.advance(1500, a);
+    kept.advance(1500, b);
+    bool same = a.H == b.H && a.Fx_top == b.Fx_top && a.power == b.power && plain.top_z() == kept.top_z();
+    for (int i = 0; i < plain.size(); ++i)
+        same = same && plain.x()[i] == kept.x()[i] && plain.vz()[i] == kept.vz()[i] && plain.fz()[i] == kept.fz()[i];
+    CHECK(same);
+    // Saved and restored midway, the account goes on as if never interrupted.
+    System restored(scene);
+    restored.restore(kept.save());
+    CHECK(restored.energy_account_on());
+    kept.advance(700);
+    restored.advance(700);
+    const EnergyAccount x = kept.energy_account(), y = restored.energy_account();
+    CHECK(x.steps == 2200);
+    CHECK(x.steps == y.steps);
+    CHECK(x.dissipated == y.dissipated);
+    CHECK(x.work_bottom == y.work_bottom);
+    CHECK(x.work_shear == y.work_shear);
+    CHECK(x.work_load == y.work_load);
+    CHECK(x.kinetic_end == y.kinetic_end);
+    CHECK(x.elastic_end == y.elastic_end);
+}
