@@ -56,15 +56,14 @@ std::string Progress::line() const {
     std::lock_guard lock(mutex_);
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     int running = 0;
-    double partial = 0.0, grown = cost_grown_;
+    double partial = 0.0;
     for (int s = 0; s < slots_; ++s)
         if (slot_cost_[s] > 0) {
             ++running;
             partial += slot_cost_[s] * slot_fraction_[s];
-            grown += slot_cost_[s] * std::max(0.0, slot_fraction_[s] - 1.0);
         }
     const double done_cost = cost_done_ + partial;
-    const double pending_cost = pending_cost_ + grown;
+    const double pending_cost = estimate_locked();
     const int done = done_before_ + done_;
     std::ostringstream os;
     os << "jobs " << done << "/" << total_ << " done, " << running << " running, " << (total_ - done - running)
@@ -75,6 +74,17 @@ std::string Progress::line() const {
     else if (done_cost >= pending_cost) os << "0:00";
     else os << "?";
     return os.str();
+}
+
+double Progress::estimate_locked() const {
+    double grown = cost_grown_;
+    for (int s = 0; s < slots_; ++s) grown += slot_cost_[s] * std::max(0.0, slot_fraction_[s] - 1.0);
+    return pending_cost_ + grown;
+}
+
+double Progress::estimated_cost() const {
+    std::lock_guard lock(mutex_);
+    return estimate_locked();
 }
 
 void Progress::loop() {

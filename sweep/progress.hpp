@@ -28,9 +28,13 @@ public:
 
     // One line, as displayed (also used by tests).
     std::string line() const;
+    // The cost of this run's jobs as estimated now: the pending jobs' costs plus what the
+    // jobs run so far cost beyond their estimates (adaptive production).
+    double estimated_cost() const;
 
 private:
     void loop();
+    double estimate_locked() const;  // estimated_cost with mutex_ held
 
     const int total_, done_before_, slots_;
     const double pending_cost_;
