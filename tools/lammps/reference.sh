@@ -3,21 +3,37 @@
 # reference for vibroshear's mu and speed. Runs one state point and prints one JSON
 # line: LAMMPS's mu and H over the window, and its speed in the dense state.
 #
-#   tools/lammps/reference.sh [p] [f] [A] [transient] [window]     (defaults 1 0 1 100 100)
+#   tools/lammps/reference.sh [p] [f] [A] [transient] [window] [seed]   (defaults 1 0 1 100 100 1)
 #
-# Speed: the time of the window's run ("Loop time" of the last run) per step, per
-# flowing sphere and per sphere (counting the 480 wall spheres), on one process.
+# The seed (6th argument, or the environment variable SEED when the argument is absent)
+# is the random placement seed of gen_data.py and LAMMPS's `seed` variable; runs with
+# different seeds start from independent random placements (tools/lammps/ensemble.sh).
+#
+# The JSON line: p, f, A, seed, transient, window, mu, mu_err (batch means of this one
+# run: too small, see docs/validation.md), H (mean over the window), samples,
+# wall_seconds (the whole run: placement, transient and window), and the speed: the
+# time of the window's run ("Loop time" of the last run) per step, per flowing sphere
+# and per sphere (counting the 480 wall spheres), on one process.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-p="${1:-1}" f="${2:-0}" A="${3:-1}" tinit="${4:-100}" trun="${5:-100}"
+p="${1:-1}" f="${2:-0}" A="${3:-1}" tinit="${4:-100}" trun="${5:-100}" seed="${6:-${SEED:-1}}"
+[[ "$seed" =~ ^[0-9]+$ && "$seed" -ge 1 ]] || { echo "reference.sh: seed must be a positive integer, got '$seed'" >&2; exit 2; }
+# shear_vib.in resets the timestep between transient and window, and LAMMPS's fix move
+# (the vibration) counts its phase from the timestep: the plane jumps back to z = 0 at the
+# window's start unless the transient is a whole number of periods (f * transient integer).
+/usr/bin/python3 -c "import sys; f, t = float(sys.argv[1]), float(sys.argv[2]); n = f * t
+sys.exit(0 if f == 0 or abs(n - round(n)) < 1e-6 else 1)" "$f" "$tinit" ||
+  echo "reference.sh: warning: f * transient = $f * $tinit is not a whole number of periods: the vibrating plane jumps at the window's start (fix move restarts its phase after reset_timestep)" >&2
 command -v lmp >/dev/null || { echo "lammps is not installed: run tools/setup.sh" >&2; exit 1; }
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-/usr/bin/python3 "$here/gen_data.py" 3150 26 1 init.data >/dev/null
+start=$(date +%s.%N)
+/usr/bin/python3 "$here/gen_data.py" 3150 26 "$seed" init.data >/dev/null
 OMP_NUM_THREADS=1 lmp -in "$here/shear_vib.in" -var p "$p" -var f "$f" -var A "$A" \
-  -var tinit "$tinit" -var trun "$trun" -log log.lammps -screen none
-/usr/bin/python3 - "$p" "$f" "$A" <<'PY'
+  -var tinit "$tinit" -var trun "$trun" -var seed "$seed" -log log.lammps -screen none
+end=$(date +%s.%N)
+/usr/bin/python3 - "$p" "$f" "$A" "$seed" "$tinit" "$trun" "$start" "$end" <<'PY'
 import json, re, sys
 import numpy as np
 d = np.loadtxt("series.txt")
@@ -28,7 +44,10 @@ mu, H = d[:, 2], d[:, 1]
 # error of the mean from batch means (10 batches), the samples being autocorrelated
 b = np.array_split(mu, 10)
 err = np.std([x.mean() for x in b], ddof=1) / np.sqrt(10)
-print(json.dumps({"program": "lammps", "p": float(sys.argv[1]), "f": float(sys.argv[2]), "A": float(sys.argv[3]),
+a = sys.argv
+print(json.dumps({"program": "lammps", "p": float(a[1]), "f": float(a[2]), "A": float(a[3]),
+                  "seed": int(a[4]), "transient": float(a[5]), "window": float(a[6]),
                   "mu": mu.mean(), "mu_err": err, "H": H.mean(), "samples": len(mu),
+                  "wall_seconds": round(float(a[8]) - float(a[7]), 2),
                   "ns_per_particle_step": per_step * 1e9 / 3150, "ns_per_sphere_step": per_step * 1e9 / int(atoms)}))
 PY
