@@ -316,13 +316,19 @@ void parse_grid(const json* j, SweepConfig& c) {
     const std::size_t np = distinct(c.pressure.values, false);
     const std::size_t nf = distinct(c.frequency.values, true);
     const std::size_t na = distinct(c.amplitude.values, false);
+    double combinations = 1;
+    for (const Axis* a : {&c.settings.particles, &c.settings.stiffness, &c.settings.dt_fraction, &c.settings.production})
+        if (!a->values.empty()) combinations *= static_cast<double>(a->values.size());
     const double jobs = static_cast<double>(np) * (static_cast<double>(nf) * static_cast<double>(na) + 1.0) *
-                        static_cast<double>(c.replicas);
+                        static_cast<double>(c.replicas) * combinations;
     if (jobs > static_cast<double>(max_jobs))
         fail("grid", std::to_string(static_cast<unsigned long long>(jobs)) + " jobs (" + std::to_string(np) +
                          " pressures x (" + std::to_string(nf) + " frequencies > 0 x " + std::to_string(na) +
-                         " amplitudes + 1 reference) x " + std::to_string(c.replicas) +
-                         " replicas) is more than the limit of " + std::to_string(max_jobs));
+                         " amplitudes + 1 reference) x " + std::to_string(c.replicas) + " replicas" +
+                         (c.settings.any() ? " x " + std::to_string(static_cast<long long>(combinations)) +
+                                                 " combinations of the setting axes"
+                                           : "") +
+                         ") is more than the limit of " + std::to_string(max_jobs));
 }
 
 // Numbers in messages: six significant digits.
@@ -455,10 +461,121 @@ std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::si
     return {line, pos - line_start + 1};
 }
 
+// The setting keys that accept an axis: each given as a list or a space is parsed as an
+// axis (every value checked like the plain key, by parsing it as one) and replaced by its
+// first value for the plain parse.
+void take_setting_axes(json& j, SweepConfig& c) {
+    struct Key {
+        const char* section;
+        const char* key;
+        Axis SettingAxes::*axis;
+    };
+    for (const Key k : {Key{"scene", "particles", &SettingAxes::particles}, Key{"scene", "stiffness", &SettingAxes::stiffness},
+                        Key{"scene", "dt_fraction", &SettingAxes::dt_fraction},
+                        Key{"run", "production", &SettingAxes::production}}) {
+        if (!j.is_object() || !j.contains(k.section) || !j[k.section].is_object()) continue;
+        json& sec = j[k.section];
+        if (!sec.contains(k.key) || !(sec[k.key].is_array() || sec[k.key].is_object())) continue;
+        const std::string path = std::string(k.section) + "." + k.key;
+        Axis axis = parse_axis(sec[k.key], path, [](double) { return true; }, "");
+        for (std::size_t i = 0; i < axis.values.size(); ++i) {
+            json one = j;
+            for (const char* other : {"particles", "stiffness", "dt_fraction", "production"})
+                if (one[k.section].contains(other) &&
+                    (one[k.section][other].is_array() || one[k.section][other].is_object()))
+                    one[k.section].erase(other);
+            one[k.section][k.key] = axis.values[i];
+            if (std::string_view(k.key) == "particles") {
+                const double n = axis.values[i];
+                if (n != std::floor(n)) fail(path + "[" + std::to_string(i) + "]", show(json(n)) + " is not an integer");
+                one[k.section][k.key] = static_cast<long long>(n);
+            }
+            try {
+                SweepConfig probe;
+                if (std::string_view(k.section) == "scene") parse_scene(one["scene"], probe.scene);
+                else parse_run(one["run"], probe.run, probe.replicas);
+            } catch (const ConfigError& e) {
+                throw ConfigError(std::string(e.what()) + " (value " + std::to_string(i) + " of the axis " + path + ")");
+            }
+        }
+        if (std::string_view(k.key) == "particles")
+            for (double& n : axis.values) n = std::floor(n);
+        sec[k.key] = std::string_view(k.key) == "particles" ? json(static_cast<long long>(axis.values.front()))
+                                                           : json(axis.values.front());
+        c.settings.*(k.axis) = std::move(axis);
+    }
+}
+
+json setting_axis_json(const Axis& a) { return axis_json(a); }
+
 }  // namespace
 
-SweepConfig parse_config(const json& j) {
+std::vector<Settings> setting_combinations(const SweepConfig& c) {
+    auto values = [](const Axis& a, double plain) { return a.values.empty() ? std::vector<double>{plain} : a.values; };
+    const auto ns = values(c.settings.particles, c.scene.particles);
+    const auto ks = values(c.settings.stiffness, c.scene.stiffness);
+    const auto dts = values(c.settings.dt_fraction, c.scene.dt_fraction);
+    const auto ws = values(c.settings.production, c.run.production);
+    const double n_max = *std::max_element(ns.begin(), ns.end());
+    std::vector<Settings> out;
+    for (const double n : ns)
+        for (const double k : ks)
+            for (const double dt : dts)
+                for (const double w : ws) {
+                    Settings s;
+                    s.particles = static_cast<int>(n);
+                    s.wall_nx = c.scene.wall_nx;
+                    s.wall_ny = c.scene.wall_ny;
+                    if (n < n_max) {
+                        const double scale = std::cbrt(n / n_max);
+                        s.wall_nx = std::max(4, static_cast<int>(std::lround(c.scene.wall_nx * scale)));
+                        s.wall_ny = std::max(6, 2 * static_cast<int>(std::lround(c.scene.wall_ny * scale / 2.0)));
+                    }
+                    s.stiffness = k;
+                    s.dt_fraction = dt;
+                    s.production = w;
+                    out.push_back(s);
+                }
+    return out;
+}
+
+void apply_settings(const Settings& s, SceneParams& scene, RunParams& run) {
+    scene.particles = s.particles;
+    scene.wall_nx = s.wall_nx;
+    scene.wall_ny = s.wall_ny;
+    scene.stiffness = s.stiffness;
+    scene.dt_fraction = s.dt_fraction;
+    run.production = s.production;
+}
+
+namespace {
+// Every combination of the settings checked as a scene (check_scenes), naming the
+// combination when one is refused.
+void check_setting_scenes(const SweepConfig& c) {
+    for (const Settings& s : setting_combinations(c)) {
+        SweepConfig t = c;
+        apply_settings(s, t.scene, t.run);
+        if (!c.settings.any()) {
+            check_scenes(t);
+            continue;
+        }
+        try {
+            check_scenes(t);
+        } catch (const ConfigError& e) {
+            std::ostringstream os;
+            os << e.what() << " (with particles " << s.particles << ", wall_cells [" << s.wall_nx << ", " << s.wall_ny
+               << "], stiffness " << s.stiffness << ", dt_fraction " << s.dt_fraction << ", production " << s.production
+               << ")";
+            throw ConfigError(os.str());
+        }
+    }
+}
+}  // namespace
+
+SweepConfig parse_config(const json& given) {
     SweepConfig c;
+    json j = given;
+    take_setting_axes(j, c);
     const Section top(j, "", {"scene", "run", "grid", "seed", "bootstrap", "analysis", "output"});
     if (const json* v = top.find("scene")) parse_scene(*v, c.scene);
     if (const json* v = top.find("run")) parse_run(*v, c.run, c.replicas);
@@ -498,7 +615,7 @@ SweepConfig parse_config(const json& j) {
             }
         }
     }
-    check_scenes(c);
+    check_setting_scenes(c);
     c.resolved = to_json(c);
     return c;
 }
@@ -602,6 +719,12 @@ json to_json(const SweepConfig& c) {
         out["run"]["target_error"] = r.target_error;
         out["run"]["max_production"] = r.max_production;
     }
+    // Settings given as axes resolve as axes.
+    const SettingAxes& x = c.settings;
+    if (!x.particles.values.empty()) out["scene"]["particles"] = setting_axis_json(x.particles);
+    if (!x.stiffness.values.empty()) out["scene"]["stiffness"] = setting_axis_json(x.stiffness);
+    if (!x.dt_fraction.values.empty()) out["scene"]["dt_fraction"] = setting_axis_json(x.dt_fraction);
+    if (!x.production.values.empty()) out["run"]["production"] = setting_axis_json(x.production);
     return out;
 }
 

@@ -49,12 +49,34 @@ struct OutputParams {
     std::vector<double> snapshot_times;  // d/V from the start of production; empty: none
 };
 
+// Numerical settings given as sweep axes (scene.particles, scene.stiffness,
+// scene.dt_fraction, run.production: each a list, linspace or logspace instead of a
+// number), for studies of accuracy against cost. An empty axis: the setting is the
+// scene's or run's single value.
+struct SettingAxes {
+    Axis particles, stiffness, dt_fraction, production;
+    bool any() const {
+        return !particles.values.empty() || !stiffness.values.empty() || !dt_fraction.values.empty() ||
+               !production.values.empty();
+    }
+};
+
+// One combination of the settings, as a job runs it. With a particles axis, the walls
+// (scene.wall_cells) are those of the axis's largest N, and a smaller N gets walls scaled
+// by s = (N / N_max)^(1/3) (nx = round(nx s) at least 4, ny = the even number nearest
+// ny s, at least 6), so the layer keeps its aspect H/Lx.
+struct Settings {
+    int particles = 0, wall_nx = 0, wall_ny = 0;
+    double stiffness = 0, dt_fraction = 0, production = 0;
+};
+
 struct SweepConfig {
     SceneParams scene;     // scene defaults; pressure, frequency, amplitude, seed are set per job
     RunParams run;
     Axis pressure, frequency, amplitude;
     std::uint64_t seed = 1;
     int replicas = 1;      // run.replicas: independent runs (seeds, placements) per state point
+    SettingAxes settings;  // numerical settings given as axes (empty: none)
     BootstrapParams bootstrap;
     AnalysisParams analysis;
     OutputParams output;
@@ -68,6 +90,13 @@ struct ConfigError : std::runtime_error {
 };
 
 SweepConfig parse_config(const nlohmann::json& j);
+
+// Every combination of the setting axes, in the order particles, stiffness, dt_fraction,
+// production (the last varying fastest); one combination (the scene's own values) when
+// there are no setting axes.
+std::vector<Settings> setting_combinations(const SweepConfig& c);
+// The scene and run of a combination.
+void apply_settings(const Settings& settings, SceneParams& scene, RunParams& run);
 SweepConfig load_config(const std::filesystem::path& file);  // adds the file name to errors
 
 // The config as JSON with every default filled in; parse_config(to_json(c)) == c.

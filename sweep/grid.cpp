@@ -97,34 +97,49 @@ std::string id_hex(std::uint64_t id) {
 
 std::vector<JobSpec> expand_grid(const SweepConfig& config) {
     std::vector<JobSpec> jobs;
-    auto add = [&](double p, double f, double a, bool reference) {
-        for (int replica = 0; replica < config.replicas; ++replica) {
-            JobSpec j;
-            j.scene = config.scene;
-            j.scene.pressure = p;
-            j.scene.frequency = f;
-            j.scene.amplitude = a;
-            j.run = config.run;
-            j.reference = reference;
-            j.replica = replica;
-            j.id = job_identity(j.scene, j.run, config.seed, replica);
-            j.scene.seed = job_seed(config.seed, j.id);
-            jobs.push_back(j);
+    const std::vector<Settings> combinations = setting_combinations(config);
+    std::vector<std::size_t> combination_of;  // per job, for the order
+    for (std::size_t c = 0; c < combinations.size(); ++c) {
+        SceneParams scene = config.scene;
+        RunParams run = config.run;
+        apply_settings(combinations[c], scene, run);
+        auto add = [&](double p, double f, double a, bool reference) {
+            for (int replica = 0; replica < config.replicas; ++replica) {
+                JobSpec j;
+                j.scene = scene;
+                j.scene.pressure = p;
+                j.scene.frequency = f;
+                j.scene.amplitude = a;
+                j.run = run;
+                j.reference = reference;
+                j.replica = replica;
+                j.id = job_identity(j.scene, j.run, config.seed, replica);
+                j.scene.seed = job_seed(config.seed, j.id);
+                jobs.push_back(j);
+                combination_of.push_back(c);
+            }
+        };
+        for (const double p : config.pressure.values) {
+            add(p, 0.0, 0.0, true);
+            for (const double f : config.frequency.values)
+                if (f != 0.0)
+                    for (const double a : config.amplitude.values) add(p, f, a, false);
         }
-    };
-    for (const double p : config.pressure.values) {
-        add(p, 0.0, 0.0, true);
-        for (const double f : config.frequency.values)
-            if (f != 0.0)
-                for (const double a : config.amplitude.values) add(p, f, a, false);
     }
-    std::stable_sort(jobs.begin(), jobs.end(), [](const JobSpec& x, const JobSpec& y) {
-        return std::make_tuple(x.scene.pressure, !x.reference, x.scene.frequency, x.scene.amplitude, x.replica) <
-               std::make_tuple(y.scene.pressure, !y.reference, y.scene.frequency, y.scene.amplitude, y.replica);
-    });
+    std::vector<std::size_t> order(jobs.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    auto key = [&](std::size_t i) {
+        const JobSpec& x = jobs[i];
+        return std::make_tuple(combination_of[i], x.scene.pressure, !x.reference, x.scene.frequency, x.scene.amplitude,
+                               x.replica);
+    };
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+    std::vector<JobSpec> sorted;
+    sorted.reserve(jobs.size());
     std::unordered_set<std::uint64_t> seen;
-    std::erase_if(jobs, [&seen](const JobSpec& j) { return !seen.insert(j.id).second; });
-    return jobs;
+    for (const std::size_t i : order)
+        if (seen.insert(jobs[i].id).second) sorted.push_back(jobs[i]);
+    return sorted;
 }
 
 }  // namespace vibroshear

@@ -17,7 +17,9 @@ namespace vibroshear {
 // Each state point gives config.replicas jobs (replica 0 .. R-1), each with its own
 // identity and seed, hence its own initial placement. Jobs are ordered by pressure,
 // then frequency, then amplitude, the reference point first within its pressure, the
-// replicas of a state point next to each other in replica order.
+// replicas of a state point next to each other in replica order. With setting axes
+// (SettingAxes) the whole grid is expanded for every combination of the settings, the
+// combinations outermost (setting_combinations' order).
 std::vector<JobSpec> expand_grid(const SweepConfig& config);
 
 // Stable identity of a job: a 64-bit FNV-1a hash of the canonical text of every

@@ -95,6 +95,24 @@ private:
     const std::vector<Row>& jobs_;
 };
 
+// The numerical settings of a job or point (the setting axes of the config vary them).
+template <class Row> void write_settings(TableWriter<Row>& w) {
+    using R = const Row&;
+    w.template integer<std::int64_t>("particles", none, "flowing spheres N", [](R x) { return x.spec.scene.particles; });
+    w.template integer<std::int64_t>("wall_nx", none, "wall spheres per row (Lx = nx d)",
+                                     [](R x) { return x.spec.scene.wall_nx; });
+    w.template integer<std::int64_t>("wall_ny", none, "rows of wall spheres (Ly = ny sqrt(3)/2 d)",
+                                     [](R x) { return x.spec.scene.wall_ny; });
+    w.real("stiffness", none, "k_n/(p d) configured (with auto_stiffness the least; k_n used: /jobs/k_n)",
+           [](R x) { return x.spec.scene.stiffness; });
+    w.template integer<std::int8_t>("auto_stiffness", none, "1 when scene.stiffness is auto",
+                                    [](R x) { return x.spec.scene.auto_stiffness ? 1 : 0; });
+    w.real("dt_fraction", none, "time step as a fraction of the contact time, dt/t_c",
+           [](R x) { return x.spec.scene.dt_fraction; });
+    w.real("production", time_units, "production window asked for (run.production)",
+           [](R x) { return x.spec.run.production; });
+}
+
 void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     using J = const JobSummary&;
     TableWriter<JobSummary> w(g, jobs);
@@ -112,6 +130,7 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.integer<std::int64_t>("point", none, "row of its state point in /points", [](J j) { return j.point; });
     w.integer<std::uint64_t>("seed", none, "the job's own seed (initial placement, bootstrap streams)",
                              [](J j) { return j.spec.scene.seed; });
+    write_settings(w);
     w.real("u", velocity_units, "velocity amplitude u = 2 pi f A / V", [](J j) { return j.u; });
     w.real("Gamma", none, "vibration intensity Gamma = rho_p d A (2 pi f)^2 / p", [](J j) { return j.Gamma; });
     w.real("mu", none, "macroscopic friction: mean of mu(t) = -Fx_top/(p Lx Ly) over the window",
@@ -256,6 +275,7 @@ void write_points_table(h5::Group& g, const std::vector<PointSummary>& points) {
                            [](P x) { return x.spec.reference ? 1 : 0; });
     w.real("u", velocity_units, "velocity amplitude u = 2 pi f A / V", [](P x) { return x.u; });
     w.real("Gamma", none, "vibration intensity Gamma = rho_p d A (2 pi f)^2 / p", [](P x) { return x.Gamma; });
+    write_settings(w);
     w.integer<std::int64_t>("n_replicas", none, "jobs (independent runs) of the point", [](P x) { return x.n_replicas; });
     w.integer<std::int64_t>("n_finished", none, "replicas that ran their whole window (ok or drifting)",
                             [](P x) { return x.n_finished; });
@@ -305,6 +325,36 @@ void write_points_table(h5::Group& g, const std::vector<PointSummary>& points) {
     w.real("wall_time", "s", "seconds of computing of all replicas", [](P x) { return x.wall_time; });
 }
 
+// A numerical setting that varies between points (a setting axis of the config): a
+// leading dimension of /phase_diagram.
+struct SettingDim {
+    const char* name;
+    const char* units;
+    const char* description;
+    double (*get)(const JobSpec&);
+    std::vector<double> values;
+};
+
+std::vector<SettingDim> setting_dims(const std::vector<PointSummary>& points) {
+    std::vector<SettingDim> all = {
+        {"particles", none, "flowing spheres N (setting axis scene.particles; walls scaled with it)",
+         [](const JobSpec& j) { return static_cast<double>(j.scene.particles); }, {}},
+        {"stiffness", none, "k_n/(p d) (setting axis scene.stiffness)", [](const JobSpec& j) { return j.scene.stiffness; },
+         {}},
+        {"dt_fraction", none, "dt/t_c (setting axis scene.dt_fraction)", [](const JobSpec& j) { return j.scene.dt_fraction; },
+         {}},
+        {"production", time_units, "production window asked for (setting axis run.production)",
+         [](const JobSpec& j) { return j.run.production; }, {}},
+    };
+    std::vector<SettingDim> varying;
+    for (SettingDim& d : all) {
+        for (const auto& pt : points) d.values.push_back(d.get(pt.spec));
+        d.values = sorted_unique(d.values);
+        if (d.values.size() > 1) varying.push_back(std::move(d));
+    }
+    return varying;
+}
+
 void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) {
     std::vector<double> ps, fs, as;
     for (const auto& pt : points) {
@@ -317,7 +367,16 @@ void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) 
     ps = sorted_unique(ps);
     fs = sorted_unique(fs);
     as = sorted_unique(as);
-    const std::size_t np = ps.size(), nf = fs.size(), na = as.size(), cells = np * nf * na;
+    const std::vector<SettingDim> dims = setting_dims(points);
+    std::size_t combos = 1;
+    for (const SettingDim& d : dims) combos *= d.values.size();
+    // The row-major index of a point's settings over the leading dimensions.
+    auto combo_of = [&dims](const JobSpec& j) {
+        std::size_t k = 0;
+        for (const SettingDim& d : dims) k = k * d.values.size() + index_of(d.values, d.get(j));
+        return k;
+    };
+    const std::size_t np = ps.size() * combos, nf = fs.size(), na = as.size(), cells = np * nf * na;
 
     std::vector<double> mu(cells, nan), mu_err(cells, nan), spread(cells, nan), ratio(cells, nan), ratio_err(cells, nan);
     std::vector<double> gamma(cells, nan), u(cells, nan), eps(cells, nan), h_mean(cells, nan), sigma_h(cells, nan);
@@ -328,10 +387,10 @@ void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) 
 
     for (std::size_t i = 0; i < points.size(); ++i) {
         const PointSummary& pt = points[i];
-        const std::size_t ip = index_of(ps, pt.spec.scene.pressure);
+        const std::size_t ip = combo_of(pt.spec) * ps.size() + index_of(ps, pt.spec.scene.pressure);
         if (pt.spec.scene.frequency == 0.0) {
             if (reference_point[ip] >= 0)
-                throw std::runtime_error("results: two f = 0 points at p = " + std::to_string(ps[ip]));
+                throw std::runtime_error("results: two f = 0 points at p = " + std::to_string(pt.spec.scene.pressure));
             reference_point[ip] = static_cast<std::int64_t>(i);
             reference_row[ip] = static_cast<std::int64_t>(pt.jobs.front());
             if (pt.n_finished > 0) {
@@ -373,15 +432,24 @@ void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) 
         ds.make_scale(name);
         return ds;
     };
+    std::vector<h5::Dataset> leading;
+    for (const SettingDim& d : dims) leading.push_back(scale(d.name, d.values, d.units, d.description));
     h5::Dataset sp = scale("p", ps, pressure_units, "distinct pressures of the grid, sorted");
     h5::Dataset sf = scale("f", fs, frequency_units, "distinct non-zero frequencies, sorted");
     h5::Dataset sa = scale("A", as, length_units, "distinct amplitudes of vibrated points, sorted");
-    const std::vector<hsize_t> shape{np, nf, na};
+    std::vector<hsize_t> shape, p_shape;
+    for (const SettingDim& d : dims) shape.push_back(d.values.size());
+    shape.push_back(ps.size());
+    p_shape = shape;
+    shape.push_back(nf);
+    shape.push_back(na);
+    const unsigned lead = static_cast<unsigned>(dims.size());
     auto grid = [&](h5::Dataset ds, const char* units, const char* description) {
         describe(ds, units, description);
-        ds.attach_scale(sp, 0);
-        ds.attach_scale(sf, 1);
-        ds.attach_scale(sa, 2);
+        for (unsigned k = 0; k < lead; ++k) ds.attach_scale(leading[k], k);
+        ds.attach_scale(sp, lead);
+        ds.attach_scale(sf, lead + 1);
+        ds.attach_scale(sa, lead + 2);
         return ds;
     };
     auto flags = [](h5::Dataset ds, std::span<const std::int8_t> values, const char* meanings) {
@@ -416,13 +484,14 @@ void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) 
 
     auto over_p = [&](h5::Dataset ds, const char* units, const char* description) {
         describe(ds, units, description);
-        ds.attach_scale(sp, 0);
+        for (unsigned k = 0; k < lead; ++k) ds.attach_scale(leading[k], k);
+        ds.attach_scale(sp, lead);
     };
-    over_p(g.write<double>("mu0", mu0), none, "mu of the f = 0 reference point (NaN if none finished or missing)");
-    over_p(g.write<double>("mu0_err", mu0_err), none, "standard error of mu0");
-    over_p(g.write<std::int64_t>("reference_index", reference_row), none,
+    over_p(g.write<double>("mu0", mu0, p_shape), none, "mu of the f = 0 reference point (NaN if none finished or missing)");
+    over_p(g.write<double>("mu0_err", mu0_err, p_shape), none, "standard error of mu0");
+    over_p(g.write<std::int64_t>("reference_index", reference_row, p_shape), none,
            "row of the reference point's first replica in /jobs, -1 where none");
-    over_p(g.write<std::int64_t>("reference_point", reference_point), none,
+    over_p(g.write<std::int64_t>("reference_point", reference_point, p_shape), none,
            "row of the reference point in /points, -1 where none");
 }
 

@@ -10,7 +10,8 @@
 // - A state point's replicas are combined by combine_runs (sweep/statistics.hpp) over
 //   the replicas that finished; a point none of whose replicas finished has NaN
 //   statistics and phase none.
-// - mu0 comes from the first reference point (f = 0) with exactly the same pressure,
+// - mu0 comes from the first reference point (f = 0) with exactly the same pressure
+//   and numerical settings (particles, walls, stiffness, dt_fraction, production),
 //   its replicas combined, drifting or not; NaN if none of them finished. For the
 //   reference point itself mu/mu0 is identically 1 (error 0) and its phase is
 //   "no weakening" by definition; a reference replica's mu/mu0 is its mu over that
@@ -135,14 +136,21 @@ void measure(JobSummary& js, const JobOutcome& o, const SweepConfig& config, dou
     js.hist_counts = histogram(s.H, js.hist_lo, js.hist_hi, config.run.histogram_bins);
 }
 
-// The state points of the jobs: replicas share (p, f, A, reference); a point's row is
-// that of its first replica among the jobs, its replicas in replica order.
+// The numerical settings a job ran with (the setting axes of the config): points of
+// different settings are different points, and each has the reference of its own settings.
+auto settings_key(const JobSpec& j) {
+    return std::make_tuple(j.scene.particles, j.scene.wall_nx, j.scene.wall_ny, j.scene.stiffness,
+                           j.scene.auto_stiffness, j.scene.dt_fraction, j.run.production);
+}
+
+// The state points of the jobs: replicas share (settings, p, f, A, reference); a point's
+// row is that of its first replica among the jobs, its replicas in replica order.
 void group_points(SweepSummary& sweep) {
-    std::map<std::tuple<double, double, double, bool>, std::size_t> index;
+    std::map<std::tuple<decltype(settings_key(JobSpec{})), double, double, double, bool>, std::size_t> index;
     for (std::size_t row = 0; row < sweep.jobs.size(); ++row) {
         JobSummary& js = sweep.jobs[row];
         const SceneParams& sc = js.spec.scene;
-        const auto key = std::make_tuple(sc.pressure, sc.frequency, sc.amplitude, js.spec.reference);
+        const auto key = std::make_tuple(settings_key(js.spec), sc.pressure, sc.frequency, sc.amplitude, js.spec.reference);
         auto [it, added] = index.try_emplace(key, sweep.points.size());
         if (added) {
             PointSummary pt;
@@ -250,17 +258,19 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
     const double confidence = config.bootstrap.confidence;
     for (PointSummary& pt : sweep.points) combine_point(pt, sweep.jobs, confidence);
 
-    // mu0 of each pressure: the first reference point with exactly that pressure.
-    auto reference_of = [&](double pressure) -> const PointSummary* {
+    // mu0 of each pressure: the first reference point with exactly that pressure and settings.
+    auto reference_of = [&](const JobSpec& spec) -> const PointSummary* {
         for (const PointSummary& r : sweep.points)
-            if (r.spec.reference && r.spec.scene.pressure == pressure) return &r;
+            if (r.spec.reference && r.spec.scene.pressure == spec.scene.pressure &&
+                settings_key(r.spec) == settings_key(spec))
+                return &r;
         return nullptr;
     };
     const double eta = config.analysis.efficiency;
     const PhaseRule& rule = config.analysis.phase;
     for (PointSummary& pt : sweep.points) {
         const SceneParams& sc = pt.spec.scene;
-        const PointSummary* ref = reference_of(sc.pressure);
+        const PointSummary* ref = reference_of(pt.spec);
         const bool usable = ref != nullptr && ref->n_finished > 0;
         pt.mu0 = usable ? ref->mu.value : nan;
         pt.mu0_err = usable ? ref->mu.std_error : nan;

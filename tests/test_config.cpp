@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -478,4 +479,52 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     CHECK(parse_config(minimal()).run.target_error == 0);
     CHECK(parse_config(with("/run/target_error", 0.01)).resolved["run"]["max_production"] == run["max_production"]["default"]);
     CHECK(schema["required"] == json::array({"grid"}));
+}
+
+TEST_CASE("config: numerical settings as axes expand the grid for every combination") {
+    json j = minimal();
+    j["grid"] = json::parse(R"({"pressure": [1, 10], "frequency": [0, 0.5], "amplitude": [1]})");
+    j["scene"]["particles"] = {800, 3150};
+    j["scene"]["wall_cells"] = {20, 12};
+    j["scene"]["dt_fraction"] = json::parse(R"({"logspace": [0.01, 0.04, 3]})");
+    j["run"]["production"] = {50, 100};
+    j["run"]["replicas"] = 2;
+    const vibroshear::SweepConfig c = parse_config(j);
+    CHECK(c.settings.any());
+    CHECK(c.settings.particles.values == std::vector<double>{800, 3150});
+    CHECK(c.settings.dt_fraction.values.size() == 3);
+    // the resolved config keeps the axes as written, and parses back to the same
+    CHECK(c.resolved["scene"]["particles"] == json({800, 3150}));
+    CHECK(c.resolved["scene"]["dt_fraction"] == json::parse(R"({"logspace": [0.01, 0.04, 3]})"));
+    CHECK(c.resolved["run"]["production"] == json({50, 100}));
+    CHECK(parse_config(c.resolved).resolved == c.resolved);
+    const auto combos = vibroshear::setting_combinations(c);
+    REQUIRE(combos.size() == 2 * 3 * 2);
+    // the smaller N gets walls scaled by (800/3150)^(1/3) = 0.634: 13 x 8
+    CHECK(combos.front().particles == 800);
+    CHECK(combos.front().wall_nx == 13);
+    CHECK(combos.front().wall_ny == 8);
+    CHECK(combos.back().particles == 3150);
+    CHECK(combos.back().wall_nx == 20);
+    CHECK(combos.back().wall_ny == 12);
+    const auto jobs = vibroshear::expand_grid(c);
+    CHECK(jobs.size() == 12 * 2 * 2 * 2);  // combinations x pressures x (reference + 1) x replicas
+    // the combinations outermost, each with its own reference points and identities
+    CHECK(jobs[0].scene.particles == 800);
+    CHECK(jobs[0].reference);
+    CHECK(jobs[0].run.production == 50);
+    CHECK(jobs[8].run.production == 100);
+    std::set<std::uint64_t> ids;
+    for (const auto& job : jobs) ids.insert(job.id);
+    CHECK(ids.size() == jobs.size());
+    // a plain config gets exactly its scene's values
+    CHECK(vibroshear::setting_combinations(parse_config(minimal())).size() == 1);
+    // a bad value of an axis is named with its place in the axis
+    CHECK(error_of(with("/scene/dt_fraction", {0.02, 0.5})).find("scene.dt_fraction: 0.5 is outside (0, 0.1]") !=
+          std::string::npos);
+    CHECK(error_of(with("/scene/dt_fraction", {0.02, 0.5})).find("value 1 of the axis scene.dt_fraction") !=
+          std::string::npos);
+    CHECK(error_of(with("/scene/particles", {800, 1000.5})).find("scene.particles[1]: 1000.5 is not an integer") !=
+          std::string::npos);
+    CHECK(error_of(with("/scene/stiffness", json::parse(R"({"logspace": [1e2, 1e5, 4]})"))) == "");
 }

@@ -299,7 +299,8 @@ TEST_CASE("job record: one written before adaptive production reads as target of
     write_job_record(path, o);
     {
         h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
-        for (const char* name : {"run.target_error", "run.max_production", "production_stop"})
+        // (records of that age had no checksum either)
+        for (const char* name : {"run.target_error", "run.max_production", "production_stop", "checksum"})
             REQUIRE(H5Adelete(file.get(), name) >= 0);
     }
     const JobOutcome b = read_job_record(path);
@@ -311,6 +312,7 @@ TEST_CASE("job record: one written before adaptive production reads as target of
     {
         h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
         REQUIRE(H5Adelete(file.get(), "production_stop") >= 0);
+        REQUIRE(H5Adelete(file.get(), "checksum") >= 0);
     }
     CHECK(read_job_record(path).production_stop.empty());
 }
@@ -601,7 +603,7 @@ TEST_CASE("results: /points has a row per state point, /jobs its replica and poi
     std::istringstream text(slurp(csv));
     std::string header, line;
     std::getline(text, header);
-    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase,reference,n_replicas,", 0) == 0);
+    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase,reference,particles,wall_nx,wall_ny,stiffness,auto_stiffness,dt_fraction,production,n_replicas,", 0) == 0);
     CHECK(header.find(",mu_spread,") != std::string::npos);
     int rows = 0;
     while (std::getline(text, line)) ++rows;
@@ -617,7 +619,7 @@ TEST_CASE("export_csv: the header and a row, read from the file") {
     std::istringstream text(slurp(csv));
     std::string header, line;
     std::getline(text, header);
-    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase,id,id_hex,reference,replica,point,seed,", 0) == 0);
+    CHECK(header.rfind("p,f,A,u,Gamma,mu,mu_err,mu0,phase,id,id_hex,reference,replica,point,seed,particles,wall_nx,", 0) == 0);
     CHECK(header.find("status,status_reason,steady,") != std::string::npos);
     CHECK(header.find("H_histogram") == std::string::npos);
     CHECK(header.find("series") == std::string::npos);

@@ -25,6 +25,7 @@
 #include "sweep/grid.hpp"
 #include "sweep/h5.hpp"
 #include "sweep/job_runner.hpp"
+#include "sweep/progress.hpp"
 
 namespace fs = std::filesystem;
 using namespace vibroshear;
@@ -385,6 +386,38 @@ TEST_CASE("replicas: independent runs of each state point, combined in /points; 
     REQUIRE(shrunk.status == 0);
     CHECK(shrunk.err.find("run.replicas: 3 -> 1: 4 finished replicas reused, 0 jobs to run") != std::string::npos);
     check_same(first, contents(dir / "grown.h5"));
+}
+
+TEST_CASE("setting axes: each combination its own points and reference, a leading dimension of the phase diagram") {
+    const fs::path dir = scratch("settings");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["scene"]["dt_fraction"] = {0.02, 0.03};
+        j["grid"]["amplitude"] = {1};
+    });
+    const Run r = run({"sweep", config.string(), "--out", (dir / "s.h5").string()}, dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    const h5::File f = h5::File::open_read(dir / "s.h5");
+    const h5::Group pts = f.open_group("points"), g = f.open_group("phase_diagram");
+    const auto dtf = pts.open_dataset("dt_fraction").read<double>();
+    const auto mu = pts.open_dataset("mu").read<double>();
+    const auto mu0 = pts.open_dataset("mu0").read<double>();
+    REQUIRE(dtf.size() == 8);  // 2 settings x 2 pressures x (reference + 1)
+    CHECK(dtf == std::vector<double>{0.02, 0.02, 0.02, 0.02, 0.03, 0.03, 0.03, 0.03});
+    // each vibrated point's mu0 is the reference of its own settings and pressure
+    CHECK(mu0[1] == mu[0]);
+    CHECK(mu0[3] == mu[2]);
+    CHECK(mu0[5] == mu[4]);
+    CHECK(mu0[7] == mu[6]);
+    CHECK(mu[0] != mu[4]);  // another time step, another run
+    CHECK(g.open_dataset("dt_fraction").read<double>() == std::vector<double>{0.02, 0.03});
+    CHECK(g.open_dataset("mu").dims() == std::vector<hsize_t>{2, 2, 1, 1});
+    CHECK(g.open_dataset("mu0").dims() == std::vector<hsize_t>{2, 2});
+    const auto grid_mu = g.open_dataset("mu").read<double>();
+    CHECK(grid_mu[0] == mu[1]);  // dt 0.02, p = 1
+    CHECK(grid_mu[3] == mu[7]);  // dt 0.03, p = 4
+    CHECK(g.open_dataset("mu").is_attached(g.open_dataset("dt_fraction"), 0));
+    CHECK(g.open_dataset("mu").is_attached(g.open_dataset("A"), 3));
 }
 
 TEST_CASE("a resume with a changed config is refused, saying what changed") {
@@ -822,4 +855,21 @@ TEST_CASE("adaptive production end to end: check gives the cap's cost; a killed 
     CAPTURE(resumed.err);
     REQUIRE(resumed.status == 0);
     check_same(contents(dir / "reference.h5"), contents(out));
+}
+
+TEST_CASE("progress: a job that runs past its estimated cost (adaptive production) grows the estimate") {
+    Progress p(3, 0, 300.0, 2, ProgressMode::never);
+    p.started(0, 100.0);
+    p.started(1, 200.0);
+    p.advanced(0, 0.5);
+    p.advanced(1, 1.0);
+    CHECK(p.estimated_cost() == 300.0);
+    p.advanced(0, 1.5);  // half its estimate again
+    CHECK(p.estimated_cost() == 350.0);
+    p.finished(0, false);
+    CHECK(p.estimated_cost() == 350.0);
+    p.finished(1, false);
+    p.started(0, 0.0);
+    CHECK(p.estimated_cost() == 350.0);
+    CHECK(p.line().starts_with("jobs 2/3 done"));
 }
