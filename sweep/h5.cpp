@@ -554,6 +554,25 @@ File File::open_read(const std::filesystem::path& path) {
                 name);
 }
 
+File File::create_in_memory(const std::string& name) {
+    quiet_errors();
+    const std::string what = "cannot create the in-memory HDF5 file " + name;
+    Handle fcpl(check_id(H5Pcreate(H5P_FILE_CREATE), what), H5Pclose);
+    check_status(H5Pset_link_creation_order(fcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED), what);
+    Handle fapl(check_id(H5Pcreate(H5P_FILE_ACCESS), what), H5Pclose);
+    check_status(H5Pset_fapl_core(fapl.get(), 64 * 1024, false), what);
+    return File(Handle(check_id(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), what), H5Fclose), name);
+}
+
+std::string File::image() {
+    flush();
+    const ssize_t n = H5Fget_file_image(id(), nullptr, 0);
+    if (n < 0) fail("cannot take the image of " + file());
+    std::string bytes(static_cast<std::size_t>(n), '\0');
+    if (H5Fget_file_image(id(), bytes.data(), bytes.size()) != n) fail("cannot take the image of " + file());
+    return bytes;
+}
+
 void File::flush() { check_status(H5Fflush(id(), H5F_SCOPE_GLOBAL), "cannot flush " + file()); }
 
 // ---- explicit instantiations ----

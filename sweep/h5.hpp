@@ -204,6 +204,10 @@ class File : public Location {
 public:
     static File create(const std::filesystem::path& path);     // truncates
     static File open_read(const std::filesystem::path& path);  // read-only
+    // A file held in memory only (HDF5's core driver, no backing store); `name` is for
+    // messages. image() gives its bytes, a complete HDF5 file to write out as one piece.
+    static File create_in_memory(const std::string& name);
+    std::string image();
     void flush();
 
 private:

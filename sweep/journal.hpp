@@ -4,7 +4,10 @@
 //   config.json        the resolved config the sweep was started with
 //   jobs/<id>.h5       one record per finished job (written to a temporary name, renamed)
 //   checkpoints/<id>   the last checkpoint of each running job (atomic, checksummed)
-//   lock               held (flock) while a sweep runs, so two cannot share a file
+//   lock               held (flock) while a sweep runs, so two cannot share a file; taken
+//                      before config.json is written
+//   rejected/          records and checkpoints set aside as not trustworthy (damaged, altered,
+//                      another job's), each with its reason said on stderr; kept for inspection
 //
 // The results file is a pure function of the config and the job records: it is rebuilt
 // from them, written to a temporary name and renamed, so it is never half-written.
@@ -13,6 +16,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "sweep/checkpoint.hpp"
@@ -41,12 +45,19 @@ public:
     const std::string& replicas_change() const { return replicas_change_; }
     const std::filesystem::path& results() const { return results_; }
 
-    // Finished jobs on record, by id.
+    // Finished jobs on record, by id. A record that does not read whole, fails its
+    // checksum, or whose parameters do not give its identity (job_identity with the sweep
+    // seed) is moved to rejected/ with the reason on stderr, and left out: its job runs again.
     std::map<std::uint64_t, JobOutcome> finished() const;
-    void record(const JobOutcome& outcome);  // atomically; then drops the job's checkpoint
+    // Atomically (temporary file, fsync, rename); then drops the job's checkpoint. Throws
+    // IoError when it cannot write.
+    void record(const JobOutcome& outcome);
 
-    std::optional<JobCheckpoint> checkpoint(std::uint64_t id) const;
-    void save_checkpoint(const JobCheckpoint& checkpoint);
+    // The job's last checkpoint, if any and if it is the job's (checkpoint_problem): a
+    // damaged or foreign one is moved to rejected/ with the reason, and nullopt returned
+    // (the job starts over; not a failure).
+    std::optional<JobCheckpoint> checkpoint(const JobSpec& job) const;
+    void save_checkpoint(const JobCheckpoint& checkpoint);  // atomically; IoError when it cannot
 
     std::filesystem::path snapshot_folder() const { return folder_ / "snapshots"; }
 
@@ -56,10 +67,25 @@ public:
     SweepSummary rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs) const;
 
 private:
+    void open_locked(const SweepConfig& config, const std::filesystem::path& config_file);
+    std::string record_problem(const std::filesystem::path& file, const JobOutcome& outcome) const;
+    // Moves a journal file to rejected/ (a numbered name if taken) and says so on stderr.
+    void set_aside(const std::filesystem::path& file, const std::string& reason) const;
+
     std::filesystem::path results_, folder_;
+    std::uint64_t seed_ = 0;
     std::string replicas_change_;
     int lock_fd_ = -1;
 };
+
+// Why a checkpoint cannot continue `job` ("it is the checkpoint of job ..., not of ...",
+// another number of spheres, a step that is not one of the job's checkpoint steps, samples
+// that do not match its step); empty when it can.
+std::string checkpoint_problem(const JobSpec& job, const JobCheckpoint& checkpoint);
+
+// Refuses (std::invalid_argument naming the path) a results path that is a directory,
+// whose folder does not exist or is not a folder, or that exists and is not a file.
+void check_results_path(const std::filesystem::path& results);
 
 // The journal folder of a results file.
 std::filesystem::path journal_folder(const std::filesystem::path& results);

@@ -16,6 +16,7 @@
 
 #include "engine/system.hpp"
 #include "sweep/grid.hpp"
+#include "sweep/io_error.hpp"
 #include "sweep/job_runner.hpp"
 #include "sweep/journal.hpp"
 #include "sweep/snapshot.hpp"
@@ -27,7 +28,31 @@ namespace vibroshear {
 
 namespace {
 
-std::atomic<bool> stop_requested{false};
+std::atomic<bool> stop_requested{false};  // stop at the jobs' next checkpoints
+std::atomic<int> stop_signals{0};          // signals received: 2 or more abandons running jobs at once
+
+// Thrown from a job's progress hook to abandon it at once (a second Ctrl-C, or an I/O
+// error elsewhere): it loses only its progress since its last checkpoint. Not a
+// std::exception, so that nothing mistakes it for a job failure.
+struct AbandonJob {};
+
+// The first I/O error of the sweep (workers' checkpoints, the writer's records and results).
+class FirstError {
+public:
+    void set(std::exception_ptr e) {
+        std::lock_guard lock(mutex_);
+        if (!error_) error_ = std::move(e);
+        stop_requested = true;
+    }
+    std::exception_ptr get() {
+        std::lock_guard lock(mutex_);
+        return error_;
+    }
+
+private:
+    std::mutex mutex_;
+    std::exception_ptr error_;
+};
 
 std::string describe(const JobSpec& j) {
     std::ostringstream os;
@@ -39,9 +64,16 @@ std::string describe(const JobSpec& j) {
 // The one thread that writes HDF5: job records and the rebuilt results file.
 class Writer {
 public:
-    Writer(Journal& journal, const SweepConfig& config, const std::vector<JobSpec>& jobs, double interval)
-        : journal_(journal), config_(config), jobs_(jobs), interval_(interval), thread_([this] { loop(); }) {}
-    ~Writer() { finish(); }
+    Writer(Journal& journal, const SweepConfig& config, const std::vector<JobSpec>& jobs, double interval,
+           FirstError& io_error)
+        : journal_(journal), config_(config), jobs_(jobs), interval_(interval), io_error_(io_error),
+          thread_([this] { loop(); }) {}
+    ~Writer() {
+        try {
+            finish();
+        } catch (...) {  // already kept in io_error_
+        }
+    }
 
     void push(JobOutcome outcome) {
         {
@@ -77,6 +109,13 @@ private:
             batch.swap(queue_);
             const bool ending = done_;
             lock.unlock();
+            // After an error nothing more is written: the outcomes not recorded keep their
+            // checkpoints (a record drops its job's checkpoint only once written), so their
+            // jobs continue from there when the sweep is resumed.
+            if (error_) {
+                if (ending) return;
+                continue;
+            }
             try {
                 for (const JobOutcome& o : batch) journal_.record(o);
                 dirty = dirty || !batch.empty();
@@ -93,6 +132,7 @@ private:
                 }
             } catch (...) {
                 if (!error_) error_ = std::current_exception();
+                io_error_.set(error_);  // the workers stop too
             }
             if (ending) return;
         }
@@ -102,6 +142,7 @@ private:
     const SweepConfig& config_;
     const std::vector<JobSpec>& jobs_;
     const double interval_;
+    FirstError& io_error_;
     std::mutex mutex_;
     std::condition_variable wake_;
     std::deque<JobOutcome> queue_;
@@ -113,7 +154,10 @@ private:
 
 }  // namespace
 
-void request_stop() { stop_requested = true; }
+int request_stop() {
+    stop_requested = true;
+    return ++stop_signals;
+}
 
 double job_cost(const JobSpec& job) {
     const Scene s = make_scene(job.scene);
@@ -125,9 +169,26 @@ double job_cost_max(const JobSpec& job) {
     return static_cast<double>(plan_job(s, job.run).max_total_steps()) * job.scene.particles;
 }
 
+std::vector<PlacementProblem> check_placements(const std::vector<JobSpec>& jobs, int threads) {
+    std::vector<std::string> reasons(jobs.size());
+    const auto n = static_cast<std::int64_t>(jobs.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_max_threads())
+    for (std::int64_t k = 0; k < n; ++k) {
+        try {
+            const System system(make_scene(jobs[k].scene));  // places the spheres as the job will
+        } catch (const std::exception& e) {
+            reasons[k] = e.what();
+        }
+    }
+    std::vector<PlacementProblem> out;
+    for (std::size_t k = 0; k < jobs.size(); ++k)
+        if (!reasons[k].empty()) out.push_back({jobs[k], describe(jobs[k]) + ": " + reasons[k]});
+    return out;
+}
+
 std::string SweepReport::summary_line() const {
     std::ostringstream os;
-    os << "vibroshear: " << (jobs - failed) << " of " << jobs << " jobs finished";
+    os << "vibroshear: " << finished << " of " << jobs << " jobs finished";
     if (already_done > 0) os << " (" << already_done << " from an earlier run)";
     if (drifting > 0) os << ", " << drifting << " not steady (flagged drifting)";
     if (failed > 0) os << ", " << failed << " failed";
@@ -141,7 +202,8 @@ std::string SweepReport::summary_line() const {
 
 SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const SweepOptions& options) {
     stop_requested = false;
-    const std::vector<JobSpec> jobs = expand_grid(config);
+    stop_signals = 0;
+    const std::vector<JobSpec> jobs = options.select_jobs ? options.select_jobs(expand_grid(config)) : expand_grid(config);
     Journal journal(out, config);
     const auto done = journal.finished();
     if (!journal.replicas_change().empty()) {
@@ -169,12 +231,17 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
 
     const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
     SweepSummary final_summary;
+    FirstError io_error;
     {
-        Writer writer(journal, config, jobs, options.rebuild_interval);
+        Writer writer(journal, config, jobs, options.rebuild_interval, io_error);
         Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress);
         std::atomic<int> ran{0};
         const auto n_pending = static_cast<std::int64_t>(pending.size());
-        if (!config.output.snapshot_times.empty()) fs::create_directories(snapshot_folder(out));
+        if (!config.output.snapshot_times.empty()) {
+            std::error_code ec;
+            fs::create_directories(snapshot_folder(out), ec);
+            if (ec) throw_io_error("cannot create the snapshot folder", snapshot_folder(out), ec.value());
+        }
 
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
         for (std::int64_t q = 0; q < n_pending; ++q) {
@@ -185,12 +252,8 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
             JobOutcome outcome;
             bool stopped = false;
             try {
-                std::optional<JobCheckpoint> resume;
-                try {
-                    resume = journal.checkpoint(job.id);
-                } catch (const std::exception& e) {
-                    std::fprintf(stderr, "\nvibroshear: %s: starting the job over\n", e.what());
-                }
+                // Only the job's own checkpoint: a damaged or foreign one is set aside.
+                const std::optional<JobCheckpoint> resume = journal.checkpoint(job);
                 JobHooks hooks;
                 hooks.checkpoint = [&](const JobCheckpoint& c) { journal.save_checkpoint(c); };
                 // The fraction of the job's estimated cost (its base window): beyond 1 while
@@ -198,22 +261,28 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 const double base_steps = cost[pending[q]] / static_cast<double>(job.scene.particles);
                 hooks.progress = [&progress, slot, base_steps](std::int64_t step, std::int64_t) {
                     progress.advanced(slot, static_cast<double>(step) / base_steps);
+                    if (stop_signals.load() >= 2) throw AbandonJob{};
                 };
                 hooks.snapshot_times = config.output.snapshot_times;
                 hooks.snapshot = [&](const System& system, double t) {
                     write_snapshot(snapshot_path(out, job.id, t), system, t);
                 };
                 hooks.stop = &stop_requested;
-                auto result = run_job(job, resume, hooks);
+                auto result = options.run_job ? options.run_job(job, resume, hooks) : run_job(job, resume, hooks);
                 if (result) outcome = std::move(*result);
                 else stopped = true;
+            } catch (const AbandonJob&) {
+                stopped = true;
+            } catch (const IoError&) {  // not the job's fault: the sweep stops, the job resumes later
+                io_error.set(std::current_exception());
+                stopped = true;
             } catch (const std::exception& e) {
                 outcome = {};
                 outcome.spec = job;
                 outcome.failed = true;
                 outcome.failure = e.what();
             }
-            progress.finished(slot, outcome.failed);
+            progress.finished(slot, !stopped && outcome.failed);
             if (!stopped) {
                 ++ran;
                 writer.push(std::move(outcome));
@@ -221,9 +290,14 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
         }
         report.ran = ran;
         report.interrupted = stop_requested.load();
-        writer.finish();
+        try {
+            writer.finish();
+        } catch (...) {
+            io_error.set(std::current_exception());
+        }
         final_summary = writer.summary();
     }
+    if (const std::exception_ptr e = io_error.get()) std::rethrow_exception(e);
 
     // The counts come from the summary the final results file was written from.
     const SweepSummary& summary = final_summary;
@@ -232,6 +306,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
         if (s.status == JobStatus::drifting) ++report.drifting;
     }
     report.failed = summary.failed;
+    report.finished = static_cast<int>(summary.jobs.size()) - summary.failed;
     report.phase_compared = summary.phase_compared;
     report.phase_agree = summary.phase_agree;
     report.phase_undetermined = summary.undetermined;

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,15 +13,25 @@
 
 namespace vibroshear {
 
+struct JobCheckpoint;  // sweep/checkpoint.hpp
+struct JobHooks;       // sweep/job_runner.hpp
+
 struct SweepOptions {
     int threads = 0;  // 0: OpenMP's default (all cores)
     ProgressMode progress = ProgressMode::automatic;
     double rebuild_interval = 30.0;  // seconds between rebuilds of the results file while running
+    // Hooks of sweep/distributed.cpp (empty in a plain sweep). select_jobs: the jobs this run
+    // owns, from the grid's (a --shard's share). run_job: runs one job in place of run_job of
+    // sweep/job_runner.hpp (the MPI farm sends it to a free slot on some rank).
+    std::function<std::vector<JobSpec>(std::vector<JobSpec>)> select_jobs;
+    std::function<std::optional<JobOutcome>(const JobSpec&, const std::optional<JobCheckpoint>&, const JobHooks&)>
+        run_job;
 };
 
 struct SweepReport {
     int jobs = 0;             // in the grid
     int already_done = 0;     // found in the journal
+    int finished = 0;         // on record and not failed (in the results file), over the whole sweep
     int ran = 0;              // finished in this run
     int failed = 0, drifting = 0;  // over the whole sweep
     int phase_compared = 0, phase_agree = 0;  // points whose measured phase is determined, against eqs. 2 and 3
@@ -29,8 +41,21 @@ struct SweepReport {
     std::string summary_line() const;
 };
 
-// Runs (or resumes) the sweep into `out`. Throws on config, journal or I/O errors.
+// Runs (or resumes) the sweep into `out`. Throws on config or journal errors, and IoError
+// (sweep/io_error.hpp) when the journal or the results file cannot be written: the sweep
+// then stops cleanly (running jobs at their next checkpoint or at once, none recorded as
+// failed, everything recorded kept) and resumes once the cause is fixed.
 SweepReport run_sweep(const SweepConfig& config, const std::filesystem::path& out, const SweepOptions& options);
+
+// The random initial placement of each job (engine/system.cpp: without overlap, at
+// scene.initial_packing, from the job's own seed), run as the job would run it: the jobs
+// whose placement fails, each with "p=.. f=.. A=..: <the engine's reason>". Deterministic
+// (a job's seed is a function of its identity). Used by `vibroshear check`.
+struct PlacementProblem {
+    JobSpec job;
+    std::string reason;
+};
+std::vector<PlacementProblem> check_placements(const std::vector<JobSpec>& jobs, int threads = 0);
 
 // Cost of a job in the progress display's model: steps x particles. An adaptive job
 // (run.target_error > 0) is counted at its base window (run.production); the display's
@@ -39,7 +64,10 @@ double job_cost(const JobSpec& job);
 // The most a job can cost: its window at run.max_production when adaptive, else job_cost.
 double job_cost_max(const JobSpec& job);
 
-// Asks a running sweep to stop at its jobs' next checkpoints (from a signal handler).
-void request_stop();
+// Asks a running sweep to stop (async-signal-safe, from a signal handler); returns how
+// many times it was asked. The first time its jobs stop at their next checkpoints; from
+// the second on, running jobs are abandoned at once (each loses only its progress since its
+// last checkpoint), finished ones are still recorded and the results file rebuilt.
+int request_stop();
 
 }  // namespace vibroshear
