@@ -19,6 +19,13 @@ find_package(CLI11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math: Student's t quantiles
 find_package(OpenMP REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C HL)
+# MPI (docs/cluster.md): `mpirun -np R vibroshear sweep ...` farms jobs over ranks. On when an
+# MPI is found (Debian: libopenmpi-dev); without it the build is the plain one.
+find_package(MPI QUIET COMPONENTS C)
+option(VIBROSHEAR_MPI "Build the MPI job farm (needs an MPI, e.g. libopenmpi-dev)" ${MPI_C_FOUND})
+if(VIBROSHEAR_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+endif()
 
 add_library(vibroshear_warnings INTERFACE)
 target_compile_options(vibroshear_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)

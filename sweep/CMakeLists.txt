@@ -26,6 +26,14 @@ add_library(vibroshear_sweep STATIC job_runner.cpp checkpoint.cpp journal.cpp sw
 target_include_directories(vibroshear_sweep PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_sweep PUBLIC vibroshear_results vibroshear_engine OpenMP::OpenMP_CXX
                       PRIVATE vibroshear_warnings vibroshear_arch)
+# Shards, their merge and the MPI farm (docs/cluster.md).
+target_sources(vibroshear_sweep PRIVATE distributed.cpp merge.cpp)
+if(VIBROSHEAR_MPI)
+  target_link_libraries(vibroshear_sweep PUBLIC MPI::MPI_C)
+  # The C API only (OpenMPI's mpi.h would pull in the removed C++ bindings).
+  set_source_files_properties(distributed.cpp PROPERTIES COMPILE_DEFINITIONS
+                              "VIBROSHEAR_HAVE_MPI=1;OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
+endif()
 
 add_executable(vibroshear main.cpp)
 target_link_libraries(vibroshear PRIVATE vibroshear_sweep CLI11::CLI11 vibroshear_warnings)

@@ -17,9 +17,11 @@
 
 #include "sweep/bench.hpp"
 #include "sweep/config.hpp"
+#include "sweep/distributed.hpp"
 #include "sweep/export.hpp"
 #include "sweep/grid.hpp"
 #include "sweep/io_error.hpp"
+#include "sweep/merge.hpp"
 #include "sweep/sweep.hpp"
 
 #include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
@@ -51,7 +53,8 @@ CLI::Validator number_rule(bool strictly_positive) {
         strictly_positive ? "POSITIVE" : "NONNEGATIVE");
 }
 
-int sweep_command(const std::string& config_file, const std::string& out, int threads, const std::string& progress) {
+int sweep_command(const std::string& config_file, const std::string& out, int threads, const std::string& progress,
+                  const std::string& shard) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
     SweepOptions options;
@@ -61,10 +64,29 @@ int sweep_command(const std::string& config_file, const std::string& out, int th
                                              : ProgressMode::automatic;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    const SweepReport report = run_sweep(config, out, options);
+    // A --shard's share, an MPI run (under mpirun), or the plain sweep: sweep/distributed.hpp.
+    const std::optional<SweepReport> ran =
+        run_sweep_distributed(config, out, options, shard.empty() ? Shard{} : parse_shard(shard));
+    if (!ran) return 0;  // an MPI worker rank: rank 0 reports
+    const SweepReport& report = *ran;
     for (const auto& f : report.failures) std::cerr << "vibroshear: failed: " << f << "\n";
     std::cerr << report.summary_line() << "\n";
     if (report.interrupted) return 3;
+    return report.failed > 0 ? 2 : 0;
+}
+
+// vibroshear merge OUT.h5 SHARD.h5...: 0 every job finished, 2 some failed, 3 some missing
+// (the file holds what the shards have, as an interrupted sweep's does).
+int merge_command(const std::string& out, const std::vector<std::string>& shards) {
+    using namespace vibroshear;
+    const MergeReport report = merge_shards(out, std::vector<std::filesystem::path>(shards.begin(), shards.end()));
+    for (const auto& w : report.warnings) std::cerr << "vibroshear merge: warning: " << w << "\n";
+    const std::size_t shown = std::min<std::size_t>(report.missing.size(), 20);
+    for (std::size_t k = 0; k < shown; ++k) std::cerr << "vibroshear merge: missing: " << report.missing[k] << "\n";
+    if (report.missing.size() > shown)
+        std::cerr << "vibroshear merge: ... and " << report.missing.size() - shown << " more missing\n";
+    std::cerr << report.summary_line() << "\n";
+    if (!report.missing.empty()) return 3;
     return report.failed > 0 ? 2 : 0;
 }
 
@@ -117,7 +139,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.set_version_flag("--version", std::string(VIBROSHEAR_VERSION) + " (" + VIBROSHEAR_GIT_COMMIT + ")");
 
-    std::string config_file, out, progress = "auto", results, csv;
+    std::string config_file, out, progress = "auto", results, csv, shard;
     int threads = 0;
     auto* sweep = app.add_subcommand("sweep", "Run a sweep, or resume it when FILE.h5 exists");
     sweep->add_option("config", config_file, "Sweep config (JSON)")->required()->check(CLI::ExistingFile);
@@ -125,6 +147,14 @@ int main(int argc, char** argv) {
     sweep->add_option("--threads", threads, "Threads (default: all cores)")->check(number_rule(false));
     sweep->add_option("--progress", progress, "Progress display on stderr")
         ->check(CLI::IsMember({"auto", "always", "never"}));
+    sweep->add_option("--shard", shard,
+                      "Run only the I-th of N cost-balanced shares of the jobs (I/N, I from 1 to N) into --out and "
+                      "its own journal; join the shards with `vibroshear merge`");
+
+    std::vector<std::string> shard_files;
+    auto* merge = app.add_subcommand("merge", "Join the results files of --shard runs into one results file");
+    merge->add_option("out", out, "Results file to write (HDF5), with its journal")->required();
+    merge->add_option("shards", shard_files, "The shards' results files (each next to its .journal)")->required();
 
     auto* exp = app.add_subcommand("export", "Export the phase-diagram table of a results file");
     exp->add_option("results", results, "Results file (HDF5)")->required()->check(CLI::ExistingFile);
@@ -163,12 +193,12 @@ int main(int argc, char** argv) {
         // Exit 1 for every command-line mistake (README: "1 bad input"), with CLI11's message.
         if (app.get_subcommands().empty()) {
             if (argc < 2) {
-                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, check, export, bench or help\n";
+                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, merge, check, export, bench or help\n";
             } else {
                 const std::string first = argv[1];
                 if (!first.empty() && first[0] != '-')
                     std::cerr << "vibroshear: unknown command \"" << first
-                              << "\" (commands: sweep, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
+                              << "\" (commands: sweep, merge, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
                 else
                     app.exit(e);
             }
@@ -182,7 +212,8 @@ int main(int argc, char** argv) {
             std::cout << app.get_formatter()->make_help(&app, argv[0], CLI::AppFormatMode::Normal);
             return 0;
         }
-        if (*sweep) return sweep_command(config_file, out, threads, progress);
+        if (*sweep) return sweep_command(config_file, out, threads, progress, shard);
+        if (*merge) return merge_command(out, shard_files);
         if (*exp) {
             vibroshear::export_csv(results, csv,
                                    points_table ? vibroshear::Table::points : vibroshear::Table::jobs);

@@ -39,3 +39,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 vibroshear_test(test_sweep
   SOURCES test_sweep.cpp
   LIBS vibroshear_sweep)
+# Shards, merge and the MPI farm (the MPI cases skip, with a message, without MPI or mpirun).
+vibroshear_test(test_distributed
+  SOURCES test_distributed.cpp
+  LIBS vibroshear_sweep)

@@ -16,6 +16,9 @@ packages=(
   python3-xarray python3-h5netcdf                # tests open the phase diagram as a labelled grid
   lammps                                         # outside reference (tools/lammps_reference.sh)
   hyperfine                                      # whole-command timing in benchmarks
+  openmpi-bin libopenmpi-dev                     # MPI: mpirun and the library of the MPI job farm (docs/cluster.md)
+  slurm-wlm                                      # Slurm (slurmctld, slurmd, sbatch): tools/slurm/local_cluster.sh runs the batch scripts for real
+  munge                                          # Slurm's authentication daemon, needed by the one-node Slurm of tools/slurm/
 )
 
 missing=()

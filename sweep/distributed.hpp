@@ -1,0 +1,65 @@
+// Beyond one workstation (docs/cluster.md):
+//
+// - Shards: `vibroshear sweep CONFIG --out SHARD.h5 --shard I/N` runs the I-th of N
+//   cost-balanced shares of the jobs into its own results file and journal (whose
+//   config.json is the sweep's config with "shard": "I/N" added, so a shard resumes
+//   like any sweep and refuses another share); `vibroshear merge` (sweep/merge.hpp)
+//   joins the shards' job records into the one results file.
+// - MPI (built with VIBROSHEAR_MPI): under mpirun with more than one rank, rank 0 owns
+//   the journal and the results file and runs the ordinary sweep (sweep/sweep.cpp) whose
+//   jobs, longest first, go to free slots on every rank (rank 0's own threads included):
+//   one job per thread, --threads threads per rank. A worker rank runs the job with
+//   run_job and sends its outcome back as the bytes of its job record; rank 0 records it.
+//   Workers write their jobs' checkpoints straight into the journal folder (a file
+//   system shared by all ranks is assumed), so a killed MPI job resumes from them. A
+//   rank that stops answering (no heartbeat for VIBROSHEAR_MPI_TIMEOUT seconds, default
+//   60) is dropped: its running jobs go to other slots and continue from their last
+//   checkpoints. Same results file, bit for bit apart from wall times, as the plain sweep.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sweep/config.hpp"
+#include "sweep/sweep.hpp"
+
+namespace vibroshear {
+
+// Shard I of N, I from 1 to N. count == 0: no sharding.
+struct Shard {
+    int index = 0, count = 0;
+    bool any() const { return count > 0; }
+    std::string text() const;  // "I/N"
+};
+// "I/N" with 1 <= I <= N; std::invalid_argument with the rule otherwise.
+Shard parse_shard(const std::string& text);
+
+// The key of the shard spec in a shard's resolved config (journal and results file).
+inline constexpr const char* shard_config_key = "shard";
+
+// The shard (1..count) of every job of `jobs` (the grid's, in grid order): jobs sorted by
+// cost (job_cost: steps x particles) longest first, ties in grid order, as the sweep
+// schedules them; each given in turn to the least loaded shard so far, ties to the lowest
+// index (greedy longest processing time). Deterministic: a function of the grid alone.
+std::vector<int> shard_assignment(const std::vector<JobSpec>& jobs, int count);
+// The jobs of one shard, in grid order.
+std::vector<JobSpec> shard_jobs(const std::vector<JobSpec>& jobs, const Shard& shard);
+// The config a shard runs with: `config` with "shard": "I/N" in its resolved JSON.
+SweepConfig shard_config(const SweepConfig& config, const Shard& shard);
+
+// True when the environment says an MPI launcher (mpirun, srun --mpi) started this process.
+bool mpi_launched();
+// True when built with MPI (CMake option VIBROSHEAR_MPI).
+bool built_with_mpi();
+
+// The sweep as `vibroshear sweep` asks for it: a shard's, an MPI run's (under mpirun with
+// more than one rank), or the plain sweep (run_sweep). Returns the report on the process
+// that owns the results file; nullopt on MPI worker ranks (rank 0 reports for all).
+// Throws as run_sweep does; refuses to run under mpirun with several ranks when built
+// without MPI (each rank would run the whole sweep).
+std::optional<SweepReport> run_sweep_distributed(const SweepConfig& config, const std::filesystem::path& out,
+                                                 SweepOptions options, const Shard& shard);
+
+}  // namespace vibroshear
