@@ -96,12 +96,15 @@ int check_command(const std::string& config_file) {
     const auto jobs = expand_grid(config);
     // The random initial placement, run for every job as the job will run it: a config
     // that check accepts does not fail at placement.
-    if (const auto bad = check_placements(jobs); !bad.empty())
-        throw ConfigError(config_file + ": scene.initial_packing: " + std::to_string(config.scene.initial_packing) +
+    if (const auto bad = check_placements(jobs); !bad.empty()) {
+        char packing[32];
+        std::snprintf(packing, sizeof packing, "%.6g", config.scene.initial_packing);
+        throw ConfigError(config_file + ": scene.initial_packing: " + packing +
                           " with scene.particles " + std::to_string(config.scene.particles) +
                           ": the random initial placement fails for " + std::to_string(bad.size()) + " of " +
                           std::to_string(jobs.size()) + " jobs (first: " + bad.front().reason +
                           "): lower scene.initial_packing, or use fewer particles or more wall_cells");
+    }
     double cost = 0, worst = 0;
     for (const auto& j : jobs) cost += job_cost(j), worst += job_cost_max(j);
     std::cout << config_file << ": valid, " << jobs.size() << " jobs, " << cost << " particle-steps\n";
@@ -226,7 +229,7 @@ int main(int argc, char** argv) {
         }
     } catch (const vibroshear::IoError& e) {
         std::cerr << "vibroshear: I/O error: " << e.what()
-                  << "\nvibroshear: the sweep stopped; no job was recorded as failed and every finished job "
+                  << "\nvibroshear: the sweep stopped; no job was recorded as a failure and every finished job "
                      "recorded is kept: fix the cause and run the same command again to resume\n";
         return 4;
     } catch (const std::exception& e) {

@@ -39,6 +39,11 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 vibroshear_test(test_sweep
   SOURCES test_sweep.cpp
   LIBS vibroshear_sweep)
+# Faults a new user meets (issue 10; docs/reliability.md), end to end through the executable.
+vibroshear_test(test_faults
+  SOURCES test_faults.cpp
+  LIBS vibroshear_sweep)
+add_dependencies(test_faults vibroshear)
 # Shards, merge and the MPI farm (the MPI cases skip, with a message, without MPI or mpirun).
 vibroshear_test(test_distributed
   SOURCES test_distributed.cpp
