@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -358,6 +359,55 @@ TEST_CASE("a killed MPI job resumes: mpirun and its ranks killed with SIGKILL, r
     CAPTURE(again.err);
     REQUIRE(again.status == 0);
     CHECK(again.err.find("6 of 6 jobs finished") != std::string::npos);
+    REQUIRE(run({"sweep", config.string(), "--out", (dir / "plain.h5").string(), "--progress", "never"}, dir).status ==
+            0);
+    check_same(contents(dir / "plain.h5"), contents(out));
+}
+
+TEST_CASE("a rank that dies: the others finish its jobs from its checkpoints (mpirun --enable-recovery)") {
+    const std::string mpirun = find_mpirun();
+    if (mpirun.empty()) {
+        const std::string why = built_with_mpi() ? "skipped: mpirun not found" : "skipped: built without MPI (VIBROSHEAR_MPI=OFF)";
+        MESSAGE(why);
+        return;
+    }
+    const fs::path dir = scratch("mpi_rank_dies");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["run"]["production"] = 30;
+        j["run"]["checkpoint_interval"] = 0.5;
+    });
+    const fs::path out = dir / "mpi.h5";
+    // Without --enable-recovery OpenMPI ends the whole job when a rank dies (then a rerun
+    // resumes, as above); with it the others go on, and rank 0 drops the silent rank after
+    // VIBROSHEAR_MPI_TIMEOUT seconds.
+    std::vector<std::string> args{"--enable-recovery", "-x", "VIBROSHEAR_MPI_TIMEOUT=3"};
+    for (const auto& a : mpirun_args(3, {"sweep", config.string(), "--out", out.string(), "--threads", "1",
+                                         "--progress", "never"}))
+        args.push_back(a);
+    const pid_t pid = spawn(mpirun, args, dir / "run.txt");
+    const fs::path checkpoints = fs::path(out.string() + ".journal") / "checkpoints";
+    const auto start = std::chrono::steady_clock::now();
+    pid_t victim = 0;
+    while (victim == 0 && std::chrono::steady_clock::now() - start < std::chrono::seconds(60)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        std::error_code ec;
+        bool any = false;
+        for (const auto& e : fs::directory_iterator(checkpoints, ec)) any = any || e.path().extension() != ".tmp";
+        if (!any) continue;
+        for (pid_t p : descendants(pid)) {
+            std::string env = slurp(fs::path("/proc") / std::to_string(p) / "environ");
+            std::replace(env.begin(), env.end(), '\0', '\n');
+            if (env.find("\nOMPI_COMM_WORLD_RANK=1\n") != std::string::npos) victim = p;
+        }
+    }
+    REQUIRE(victim != 0);
+    ::kill(victim, SIGKILL);
+    const int status = wait_for(pid);
+    const std::string err = slurp(dir / "run.txt");
+    CAPTURE(err);
+    CHECK(status == 0);
+    CHECK(err.find("MPI rank 1 lost") != std::string::npos);
+    CHECK(err.find("6 of 6 jobs finished") != std::string::npos);
     REQUIRE(run({"sweep", config.string(), "--out", (dir / "plain.h5").string(), "--progress", "never"}, dir).status ==
             0);
     check_same(contents(dir / "plain.h5"), contents(out));
