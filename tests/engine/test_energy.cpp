@@ -133,3 +133,86 @@ TEST_CASE("keeping the account changes nothing in the run, and a checkpoint carr
     CHECK(x.kinetic_end == y.kinetic_end);
     CHECK(x.elastic_end == y.elastic_end);
 }
+
+namespace {
+
+// A corner scene of the study's grid, small (300 spheres, 8 x 6 walls).
+SceneParams corner(double p, double f, double A, double e) {
+    SceneParams s;
+    s.particles = 300;
+    s.wall_nx = 8;
+    s.wall_ny = 6;
+    s.pressure = p;
+    s.frequency = f;
+    s.amplitude = A;
+    s.restitution = e;
+    return s;
+}
+
+// Runs `transient` d/V, then keeps the account over `window` d/V: finite, every sphere
+// between the planes, and the balance closed to 1 % of what flows through.
+void check_window(System& s, double transient, double window) {
+    const double dt = s.scene().dt;
+    s.advance(std::llround(transient / dt));
+    s.start_energy_account();
+    s.advance(std::llround(window / dt));
+    const Health h = s.health();
+    CHECK(h.finite);
+    CHECK(h.escaped == 0);
+    const EnergyAccount e = s.energy_account();
+    const double flow = std::max(std::abs(e.input()), e.dissipated);
+    CAPTURE(e.input());
+    CAPTURE(e.dissipated);
+    CAPTURE(e.kinetic_end - e.kinetic_start);
+    CAPTURE(e.elastic_end - e.elastic_start);
+    CAPTURE(e.imbalance() / flow);
+    CHECK(flow > 0.0);
+    CHECK(std::abs(e.imbalance()) < 0.01 * flow);
+}
+
+}  // namespace
+
+TEST_CASE("the hard corners stay finite, keep every sphere between the planes and close their energy balance") {
+    SUBCASE("p = 100, f = 10, A = 2 (the plane at 126 V), e_n = 0.9, 0.05 and 1") {
+        for (const double e : {0.9, 0.05, 1.0}) {
+            CAPTURE(e);
+            System s(make_scene(corner(100, 10, 2, e)));
+            check_window(s, 0.3, 0.2);  // two periods
+        }
+    }
+    SUBCASE("p = 1, f = 10, A = 2 with auto stiffness") {
+        SceneParams p = corner(1, 10, 2, 0.9);
+        p.auto_stiffness = true;
+        System s(make_scene(p));
+        check_window(s, 0.1, 0.1);  // one period (k_n = 3e6 p d: 160 000 steps per d/V)
+    }
+    SUBCASE("a very dilute layer: 30 spheres, f = 1, A = 1") {
+        SceneParams p = corner(1, 1, 1, 0.9);
+        p.particles = 30;
+        System s(make_scene(p));
+        check_window(s, 2.0, 4.0);
+    }
+    SUBCASE("a jammed start: 300 spheres packed at 0.5 with overlaps up to 0.15 d, from t = 0") {
+        const Scene scene = make_scene(corner(1, 1, 0.5, 0.9));
+        // Random sequential placement with centres at least 0.85 d apart (periodic in x, y).
+        Random rng(7);
+        ParticleState start;
+        while (start.x.size() < 300) {
+            const double x = rng.uniform(0, scene.Lx), y = rng.uniform(0, scene.Ly), z = rng.uniform(0.55, 7.45);
+            bool free = true;
+            for (std::size_t j = 0; j < start.x.size() && free; ++j) {
+                double dx = x - start.x[j], dy = y - start.y[j];
+                dx -= scene.Lx * std::round(dx / scene.Lx);
+                dy -= scene.Ly * std::round(dy / scene.Ly);
+                const double dz = z - start.z[j];
+                free = dx * dx + dy * dy + dz * dz >= 0.85 * 0.85;
+            }
+            if (!free) continue;
+            start.x.push_back(x); start.y.push_back(y); start.z.push_back(z);
+            start.vx.push_back(0.0); start.vy.push_back(0.0); start.vz.push_back(0.0);
+        }
+        System s(scene, start, 8.0);
+        CHECK(s.elastic_energy() > 0.0);
+        check_window(s, 0.0, 3.0);
+    }
+}
