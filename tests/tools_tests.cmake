@@ -19,3 +19,4 @@ add_test(NAME tools.RealSweepTest
 set_tests_properties(tools.RealSweepTest PROPERTIES LABELS "tools" TIMEOUT 600
                      FIXTURES_REQUIRED results_sample
                      ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
+add_test(NAME tools.AccuracyTool COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_accuracy_tool.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
