@@ -353,11 +353,13 @@ TEST_CASE("fault 2: a checkpoint of another job, or of another N, is discarded a
 
 // ---- 3. I/O errors ----
 
-TEST_CASE("fault 3: a disk full under the records, the checkpoints or the results file stops the sweep cleanly; it resumes once fixed") {
+TEST_CASE("fault 3: a disk full under the records, the checkpoints or the results file, or a folder not writable, stops the sweep cleanly; it resumes once fixed") {
     const fs::path dir = scratch("io");
     const fs::path config = write_config(dir, [](json& j) { j["run"]["checkpoint_interval"] = 0.5; });
     const auto& reference = reference_of(config, dir);
-    for (const std::string where : {"jobs/", "checkpoints/", "s.h5.tmp"}) {
+    for (const auto& [where, error] : std::vector<std::pair<std::string, std::string>>{
+             {"jobs/", "No space left on device"}, {"checkpoints/", "No space left on device"},
+             {"s.h5.tmp", "No space left on device"}, {"jobs/:EACCES", "Permission denied"}}) {
         CAPTURE(where);
         const fs::path out = dir / "s.h5";
         fs::remove_all(journal_folder(out));
@@ -368,8 +370,8 @@ TEST_CASE("fault 3: a disk full under the records, the checkpoints or the result
         CAPTURE(r.err);
         CHECK(r.status == 4);
         CHECK(r.err.find("vibroshear: I/O error: cannot write ") != std::string::npos);
-        CHECK(r.err.find(where) != std::string::npos);
-        CHECK(r.err.find(": No space left on device") != std::string::npos);
+        CHECK(r.err.find(where.substr(0, where.find(':'))) != std::string::npos);
+        CHECK(r.err.find(": " + error) != std::string::npos);
         CHECK(r.err.find("run the same command again to resume") != std::string::npos);
         CHECK(r.err.find("HDF5") == std::string::npos);  // no raw error stack
         CHECK(r.err.find("failed") == std::string::npos);
@@ -550,7 +552,10 @@ TEST_CASE("fault 10: after Ctrl-C the last line counts the finished jobs; a seco
     });
     const fs::path out = dir / "s.h5";
     const pid_t pid = spawn({"sweep", config.string(), "--out", out.string(), "--threads", "1"}, dir / "run.txt");
-    std::this_thread::sleep_for(std::chrono::milliseconds(700));
+    // The handlers are in place once the journal exists (the config is parsed before it).
+    for (int k = 0; k < 200 && !fs::exists(journal_folder(out) / "config.json"); ++k)
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
     ::kill(pid, SIGINT);
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     const auto second = std::chrono::steady_clock::now();
