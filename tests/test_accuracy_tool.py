@@ -61,7 +61,7 @@ DT_LADDER = {
 }
 
 
-def write_results(path, ladder, replicas=3, with_points=True, with_settings=True):
+def write_results(path, ladder, replicas=3, with_points=True, with_settings=True, walls=None):
     """A results file in the layout of results_schema/ (the columns the tool reads)."""
     prow, jrow = [], []
     for (p, f, A), settings in ladder.items():
@@ -124,8 +124,9 @@ def write_results(path, ladder, replicas=3, with_points=True, with_settings=True
             pts["particles"] = np.array([s[0][2] for s in sets], dtype=np.int64)
             pts["production"] = np.array([s[0][3] for s in sets], dtype=float)
             pts["auto_stiffness"] = np.zeros(n, dtype=np.int8)
-            pts["wall_nx"] = np.full(n, 12, dtype=np.int64)
-            pts["wall_ny"] = np.full(n, 8, dtype=np.int64)
+            walls = walls or {}
+            pts["wall_nx"] = np.array([walls.get(s[0][2], (12, 8))[0] for s in sets], dtype=np.int64)
+            pts["wall_ny"] = np.array([walls.get(s[0][2], (12, 8))[1] for s in sets], dtype=np.int64)
     return path
 
 
@@ -192,8 +193,14 @@ class AccuracyToolTest(unittest.TestCase):
         # rule refuses it, the errors rule accepts it, both refuses it.
         for rule, expect in (("relative", False), ("errors", True), ("both", False)):
             rows = self.rows(self.k_file, tolerance=0.01, rule=rule)
-            self.assertEqual(self.find(rows, (1.0, 0.0, 0.0), stiffness=1e4)["mu"]["within"],
-                             expect, rule)
+            mu = self.find(rows, (1.0, 0.0, 0.0), stiffness=1e4)["mu"]
+            self.assertEqual(mu["within"], expect, rule)
+            # outside T but within 2 combined errors: unresolved, not a departure
+            self.assertEqual(mu["verdict"], "yes" if expect else "unresolved", rule)
+        rows = self.rows(self.k_file)
+        self.assertEqual(self.find(rows, (1.0, 0.0, 0.0), stiffness=1e2)["mu"]["verdict"], "no")
+        self.assertEqual(self.find(rows, (1.0, 0.3, 1.0), stiffness=1e2)["mu"]["verdict"],
+                         "failed")
 
     def test_cheapest_within_tolerance(self):
         rows = self.rows(self.k_file)
@@ -274,6 +281,22 @@ class AccuracyToolTest(unittest.TestCase):
         res = run_tool(path)
         self.assertEqual(res.returncode, 2)
         self.assertIn("flat.h5: no setting axis varies", res.stderr)
+
+    def test_particles_ladder_compares_H_per_wall_area(self):
+        # N = 400 in 9 x 6 walls against N = 800 in 12 x 8: H scaled by (54/96) (800/400)
+        ladder = {(1.0, 0.0, 0.0): [
+            ((1e4, 0.02, 400, 100), 0.21, 0.005, 8.9, 0.05, 0.02, 0.002, 50.0),
+            ((1e4, 0.02, 800, 100), 0.20, 0.005, 10.0, 0.05, 0.012, 0.001, 100.0)]}
+        path = write_results(os.path.join(self.tmp.name, "n.h5"), ladder,
+                             walls={400: (9, 6), 800: (12, 8)})
+        rows = self.rows(path)
+        small = [r for r in rows if r["particles"] == 400][0]
+        self.assertAlmostEqual(small["H_scale"], 54 / 96 * 2)
+        self.assertAlmostEqual(small["H_mean"]["x"], 8.9 * 1.125)
+        self.assertAlmostEqual(small["H_mean"]["err"], 0.05 * 1.125)
+        self.assertAlmostEqual(small["H_mean"]["diff"], 0.0125)
+        self.assertTrue(small["H_mean"]["within"])
+        self.assertEqual([r["particles"] for r in rows if r["reference"]], [800])
 
     def test_markdown_and_answers(self):
         ladders, rows = acc.analyse([self.k_file], 0.05, "relative")

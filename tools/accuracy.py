@@ -20,7 +20,10 @@ are each compared with their own reference; the tool says whether they share it.
 
 For each state point and setting it reports, per observable (mu, H_mean,
 sigma_H_over_H, with the errors of /points, which come from the spread between
-replicas), the value and its error, |x - x_ref|, that difference in combined errors
+replicas), the value and its error (H_mean of a smaller layer in its smaller box,
+the particles ladder, is compared at the reference's grains per wall area:
+H_bar (nx ny / (nx ny)_ref) (N_ref / N), column H_scale of the CSV; sigma_H/H_bar is
+compared as it is, its change with N being the finite-size effect itself), |x - x_ref|, that difference in combined errors
 sqrt(err^2 + err_ref^2), the steps and the CPU time (the sum of the replicas'
 wall_time: one job runs on one core, so these are seconds of one core; on a shared
 machine they include the time the job waited for it), and a verdict:
@@ -29,7 +32,8 @@ machine they include the time the job waited for it), and a verdict:
   errors     |x - x_ref| <= 2 sqrt(err^2 + err_ref^2)
   both       both of them (the default rule is relative)
 
-Both checks are always in the table and the CSV; --rule picks the one used for the
+A setting outside T |x_ref| but within 2 combined errors is "unresolved": these
+replicas cannot tell whether it is within T. Both checks are always in the table and the CSV; --rule picks the one used for the
 verdict and for "cheapest setting within tolerance" (the setting of least CPU time
 whose verdict holds, per state point and observable, and for all three together).
 The errors rule alone passes anything whose error bars are wide: read it with the
@@ -233,9 +237,17 @@ def make_row(lad, li, i, r0, key, tolerance, rule):
     )
     for a in AXIS_NAMES:
         row[a] = float(lad.values[a][i])
+    # H grows with the layer's grains per wall area: a smaller N in a smaller box is
+    # compared at the reference's grains per area, H (nx ny / (nx ny)_ref) (N_ref / N).
+    nw = float(pts.column("wall_nx", 1)[i]) * float(pts.column("wall_ny", 1)[i])
+    nw_ref = float(pts.column("wall_nx", 1)[r0]) * float(pts.column("wall_ny", 1)[r0])
+    h_scale = (nw / nw_ref) * (lad.values["particles"][r0] / lad.values["particles"][i])
+    row["H_scale"] = float(h_scale)
     for col, ecol, _, _, _ in OBSERVABLES:
         x, e = float(pts.column(col)[i]), float(pts.column(ecol)[i])
         xr, er = float(pts.column(col)[r0]), float(pts.column(ecol)[r0])
+        if col == "H_mean":
+            x, e = x * h_scale, e * h_scale
         d = abs(x - xr)
         comb = math.hypot(e, er) if (np.isfinite(e) and np.isfinite(er)) else float("nan")
         if i == r0:
@@ -247,9 +259,17 @@ def make_row(lad, li, i, r0, key, tolerance, rule):
         with np.errstate(divide="ignore", invalid="ignore"):
             rel = d / abs(xr) if finite and xr != 0 else float("nan")
             sig = d / comb if finite and comb > 0 else (0.0 if i == r0 else float("nan"))
+        if not finite:
+            verdict = "failed"
+        elif within:
+            verdict = "yes"
+        elif err_ok and not rel_ok:
+            verdict = "unresolved"   # beyond T, but within the noise: the data cannot tell
+        else:
+            verdict = "no"
         row[col] = dict(x=x, err=e, ref=xr, ref_err=er, diff=d if finite else float("nan"),
                         rel=rel, comb=comb, sigmas=sig, rel_ok=rel_ok, err_ok=err_ok,
-                        within=bool(within), finite=bool(finite))
+                        within=bool(within), finite=bool(finite), verdict=verdict)
     return row
 
 
@@ -283,7 +303,10 @@ def markdown(ladders, rows, tolerance, rule):
                % (tolerance, rule, {
                    "relative": "|x - x_ref| <= T |x_ref|",
                    "errors": "|x - x_ref| <= %g combined errors" % ERROR_SIGMAS,
-                   "both": "|x - x_ref| <= T |x_ref| and <= %g combined errors" % ERROR_SIGMAS}[rule]))
+                   "both": "|x - x_ref| <= T |x_ref| and <= %g combined errors" % ERROR_SIGMAS}[rule])
+               + " ok?: yes; **no** (outside the rule and beyond %g combined errors: a real "
+               "departure); unresolved (beyond T |x_ref| but within %g combined errors: these "
+               "replicas cannot tell)." % (ERROR_SIGMAS, ERROR_SIGMAS))
     out.append("")
     for state in states_of(rows):
         for li, lad in enumerate(ladders):
@@ -314,7 +337,8 @@ def markdown(ladders, rows, tolerance, rule):
                     else:
                         cells.append("%s (%.1f)" % (fmt_g(o["diff"], 2), o["sigmas"])
                                      if np.isfinite(o["sigmas"]) else fmt_g(o["diff"], 2))
-                        cells.append("yes" if o["within"] else "**no**")
+                        cells.append({"yes": "yes", "no": "**no**",
+                                      "unresolved": "unresolved"}[o["verdict"]])
                 out.append("| " + " | ".join(cells) + " |")
             out.append("")
     return "\n".join(out)
@@ -335,8 +359,15 @@ def answers(rows, tolerance, rule):
             what = "%s (%s ladder, %s)" % (best["setting"], best["ladder"], best["file"])
             if best["reference"]:
                 what += ", the reference itself: nothing cheaper is within tolerance"
-            lines.append("    %-10s %s: %.0f s of one core, %.2f x its reference's %.0f s"
-                         % (name, what, best["cpu"], ratio, best["cpu_ref"]))
+            line = "    %-10s %s: %.0f s of one core, %.2f x its reference's %.0f s" % (
+                name, what, best["cpu"], ratio, best["cpu_ref"])
+            if len(obs) == 1 and rule != "errors":
+                o = best[obs[0]]
+                if np.isfinite(o["ref_err"]) and o["ref_err"] > tolerance * abs(o["ref"]):
+                    line += ("  [the reference's own error is %.0f %% of it, more than T: "
+                             "these replicas cannot resolve T]"
+                             % (100 * o["ref_err"] / abs(o["ref"])))
+            lines.append(line)
     return "\n".join(lines)
 
 
@@ -362,7 +393,7 @@ def shared_reference_note(ladders, rows):
 CSV_HEAD = ["file", "ladder", "p", "f", "A", "Gamma", "reference", "setting",
             "stiffness", "auto_stiffness", "dt_fraction", "particles", "wall_nx", "wall_ny",
             "production", "n_replicas", "n_finished", "status", "steps", "particle_steps",
-            "cpu_seconds"]
+            "cpu_seconds", "H_scale"]
 
 
 def write_csv(path, rows, rule):
@@ -370,7 +401,7 @@ def write_csv(path, rows, rule):
     for col, _, _, _, _ in OBSERVABLES:
         head += [col, col + "_err", col + "_ref", col + "_ref_err", col + "_abs_diff",
                  col + "_rel_diff", col + "_diff_sigmas", col + "_within_relative",
-                 col + "_within_errors", col + "_within"]
+                 col + "_within_errors", col + "_within", col + "_verdict"]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["# rule for *_within: %s" % rule])
@@ -380,13 +411,14 @@ def write_csv(path, rows, rule):
                     r["reference"], r["setting"], r["stiffness"], r["auto_stiffness"],
                     r["dt_fraction"], int(r["particles"]), r["wall_nx"], r["wall_ny"],
                     r["production"], r["n_replicas"], r["n_finished"], r["status"],
-                    int(r["steps"]), "%.6g" % r["particle_steps"], "%.2f" % r["cpu"]]
+                    int(r["steps"]), "%.6g" % r["particle_steps"], "%.2f" % r["cpu"],
+                    "%.6g" % r["H_scale"]]
             for col, _, _, _, _ in OBSERVABLES:
                 o = r[col]
                 line += ["%.6g" % o["x"], "%.6g" % o["err"], "%.6g" % o["ref"],
                          "%.6g" % o["ref_err"], "%.6g" % o["diff"], "%.6g" % o["rel"],
                          "%.4g" % o["sigmas"], int(o["rel_ok"]), int(o["err_ok"]),
-                         int(o["within"])]
+                         int(o["within"]), o["verdict"]]
             w.writerow(line)
 
 
@@ -426,7 +458,7 @@ def figure(plt, ladders, rows, obs, tolerance, rule):
     for c, state in enumerate(states):
         sel = [r for r in rows if r["state"] == state]
         top, bottom = axes[0][c], axes[1][c]
-        cpus = [r["cpu"] for r in sel]
+        cpus = [r["cpu"] for r in sel if np.isfinite(r[col]["x"])]
         xlo, xhi = log_range(cpus, pad=1.6, decades=1.0)
         refs = [r for r in sel if r["reference"]]
         tol_values = sorted({tolerance * abs(r[col]["ref"]) for r in refs
