@@ -801,7 +801,7 @@ TEST_CASE("adaptive production: an easy target is met at the base window or the 
     CHECK(unmet_targets(out->series, 1.0).empty());
 }
 
-TEST_CASE("adaptive production end to end: check gives the cap's cost; a killed sweep resumes to the same file") {
+TEST_CASE("adaptive production end to end: check gives the cap's cost, and a sweep killed in an extension resumes to the same file") {
     const fs::path dir = scratch("adaptive_sweep");
     // An unreachable target: every job runs its extensions to the cap, 3 x production.
     const fs::path config = write_config(dir, [](nlohmann::json& j) {
