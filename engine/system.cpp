@@ -760,6 +760,33 @@ void System::kick() {
     for (int i = 0; i < n_; ++i) vel[i] += h * F[i];
 }
 
+// The shearing plane's half kicks and drift, with every rounding written out (no
+// contraction into FMAs left to the compiler): inlined, the compiler's choice of which
+// products it fused followed the code around them, so that a run keeping the energy
+// account drifted from one without it in the last bits. Written as the compiler had
+// compiled them before (so runs are bit for bit those of before): fused, but without
+// fusing the first half kick and the drift under gravity.
+template <bool Gravity>
+[[gnu::optimize("fp-contract=off")]] void System::plane_kick_drift(double half_inv_M, double plane_weight) {
+    if constexpr (Gravity) {
+        const double kick = half_inv_M * ((Fz_top_ - scene_.load) - plane_weight);
+        top_vz_ += kick;
+        top_vz_predicted_ = top_vz_ + kick;
+        top_z_ += scene_.dt * top_vz_;
+    } else {
+        const double force = Fz_top_ - scene_.load;
+        top_vz_ = std::fma(half_inv_M, force, top_vz_);
+        top_vz_predicted_ = std::fma(half_inv_M, force, top_vz_);
+        top_z_ = std::fma(scene_.dt, top_vz_, top_z_);
+    }
+}
+
+template <bool Gravity>
+[[gnu::optimize("fp-contract=off")]] void System::plane_kick(double half_inv_M, double plane_weight) {
+    const double force = Gravity ? (Fz_top_ - scene_.load) - plane_weight : Fz_top_ - scene_.load;
+    top_vz_ = std::fma(half_inv_M, force, top_vz_);
+}
+
 template <bool Gravity, bool Energy>
 void System::run(std::int64_t steps, StepSums& sums) {
     if (steps <= 0) return;
@@ -783,12 +810,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
     Drift drift = kick_drift<1, Gravity>();
     for (std::int64_t s = 0; s < steps; ++s) {
         // The particles have been kicked and drifted to t + dt; now the planes.
-        if (!top_fixed_) {
-            const double kick = half_inv_M * (Fz_top_ - scene_.load - plane_weight);
-            top_vz_ += kick;
-            top_vz_predicted_ = top_vz_ + kick;
-            top_z_ += dt * top_vz_;
-        }
+        if (!top_fixed_) plane_kick_drift<Gravity>(half_inv_M, plane_weight);
         ++step_;
         update_planes();
         speed_bound_ = std::sqrt(drift.max_u2);
@@ -802,7 +824,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
             build_contacts();
         }
         const double dissipated = compute_forces<Gravity, true, Energy>();
-        if (!top_fixed_) top_vz_ += half_inv_M * (Fz_top_ - scene_.load - plane_weight);
+        if (!top_fixed_) plane_kick<Gravity>(half_inv_M, plane_weight);
 
         sums.steps += 1;
         sums.H += top_z_ - bottom_z_;

@@ -182,6 +182,10 @@ private:
     template <int Kicks, bool Gravity>
     Drift kick_drift();
     void kick();
+    template <bool Gravity>
+    void plane_kick_drift(double half_inv_M, double plane_weight);  // the shearing plane's first half kick and drift
+    template <bool Gravity>
+    void plane_kick(double half_inv_M, double plane_weight);        // and its second half kick
     // The forces of the current state, summed into force_ (unpack_state() copies them
     // into fx_, fy_, fz_). Started: the flowing spheres' slots hold their start value
     // already (kick_drift puts it there). Energy: also the dashpots' dissipation over

@@ -105,18 +105,41 @@ TEST_CASE("a vibrated sheared layer: work in = dissipated + change of kinetic an
 }
 
 TEST_CASE("keeping the account changes nothing in the run, and a checkpoint carries it on bit for bit") {
+    // With and without gravity, a vibrated layer and a fast gas (wide skin and margin).
+    for (const double gravity : {0.5, 0.0}) {
+        for (const bool gas : {true, false}) {
+            CAPTURE(gravity);
+            CAPTURE(gas);
+            SceneParams p = vibrated_layer();
+            p.gravity = gravity;
+            if (gas) {
+                p.particles = 600;
+                p.stiffness = 1e4;
+                p.frequency = 2.0;
+                p.amplitude = 2.0;
+            }
+            const Scene scene = make_scene(p);
+            System plain(scene), kept(scene);
+            kept.start_energy_account();
+            StepSums a, b;
+            for (int block = 0; block < 6; ++block) {
+                plain.advance(1000, a);
+                kept.advance(1000, b);
+            }
+            bool same = a.H == b.H && a.Fx_top == b.Fx_top && a.power == b.power && plain.top_z() == kept.top_z() &&
+                        plain.top_vz() == kept.top_vz() && plain.rebuilds() == kept.rebuilds() &&
+                        plain.contact_builds() == kept.contact_builds();
+            for (int i = 0; i < plain.size(); ++i)
+                same = same && plain.x()[i] == kept.x()[i] && plain.vz()[i] == kept.vz()[i] && plain.fz()[i] == kept.fz()[i];
+            CHECK(same);
+        }
+    }
     const Scene scene = make_scene(vibrated_layer());
-    System plain(scene), kept(scene);
+    System kept(scene);
     kept.start_energy_account();
-    CHECK(!plain.energy_account_on());
     CHECK(kept.energy_account_on());
-    StepSums a, b;
-    plain.advance(1500, a);
-    kept.advance(1500, b);
-    bool same = a.H == b.H && a.Fx_top == b.Fx_top && a.power == b.power && plain.top_z() == kept.top_z();
-    for (int i = 0; i < plain.size(); ++i)
-        same = same && plain.x()[i] == kept.x()[i] && plain.vz()[i] == kept.vz()[i] && plain.fz()[i] == kept.fz()[i];
-    CHECK(same);
+    CHECK(!System(scene).energy_account_on());
+    kept.advance(1500);
     // Saved and restored midway, the account goes on as if never interrupted.
     System restored(scene);
     restored.restore(kept.save());
