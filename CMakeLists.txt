@@ -26,6 +26,7 @@ option(VIBROSHEAR_MPI "Build the MPI job farm (needs an MPI, e.g. libopenmpi-dev
 if(VIBROSHEAR_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
 endif()
+message(STATUS "vibroshear: MPI job farm (VIBROSHEAR_MPI): ${VIBROSHEAR_MPI}")
 
 add_library(vibroshear_warnings INTERFACE)
 target_compile_options(vibroshear_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)

@@ -599,10 +599,14 @@ SweepConfig parse_config(const json& given) {
         a.fit_gamma_min = sec.num("fit_gamma_min", a.fit_gamma_min, non_negative, "must be >= 0");
     }
     if (const json* v = top.find("output")) {
-        const Section sec(*v, "output", {"time_series", "snapshots"});
+        const Section sec(*v, "output", {"time_series", "snapshots", "energy"});
         if (const json* t = sec.find("time_series")) {
             if (!t->is_boolean()) wrong_type(*t, sec.path("time_series"), "a boolean");
             c.output.time_series = t->get<bool>();
+        }
+        if (const json* e = sec.find("energy")) {
+            if (!e->is_boolean()) wrong_type(*e, sec.path("energy"), "a boolean");
+            c.output.energy = e->get<bool>();
         }
         if (const json* s = sec.find("snapshots")) {
             const std::string p = sec.path("snapshots");
@@ -712,6 +716,8 @@ json to_json(const SweepConfig& c) {
           {"fit_gamma_min", a.fit_gamma_min}}},
         {"output", {{"time_series", c.output.time_series}, {"snapshots", c.output.snapshot_times}}},
     };
+    // The energy account likewise only when on.
+    if (c.output.energy) out["output"]["energy"] = true;
     // Adaptive production only when on: a config without it resolves as it did before these
     // keys existed, so the journal of an earlier sweep still resumes (and the cap given with
     // target_error 0 is an error).

@@ -47,6 +47,7 @@ struct AnalysisParams {
 struct OutputParams {
     bool time_series = true;            // per-job time series in the results file
     std::vector<double> snapshot_times;  // d/V from the start of production; empty: none
+    bool energy = false;                 // the energy account of each job's window (/jobs energy_*)
 };
 
 // Numerical settings given as sweep axes (scene.particles, scene.stiffness,

@@ -363,7 +363,8 @@ public:
         return s;
     }
 
-    // Tells every live worker to leave (after serve()).
+    // Tells every live worker to leave (after serve()). Nothing is sent to a dropped rank:
+    // a send to a dead process would never complete, and MPI_Finalize would wait for it.
     void quit_all() {
         for (std::size_t r = 1; r < alive_.size(); ++r)
             if (alive_[r]) {
@@ -557,6 +558,7 @@ void run_worker(const SweepConfig& config, const fs::path& out, int threads) {
                     if (slot.abandon || worker_abandon) throw Abandon{};
                 };
                 hooks.snapshot_times = config.output.snapshot_times;
+                hooks.energy = config.output.energy;
                 hooks.snapshot = [&](const System& system, double t) {
                     write_snapshot(snapshot_path(out, id, t), system, t);
                 };
@@ -648,6 +650,7 @@ void run_worker(const SweepConfig& config, const fs::path& out, int threads) {
     {
         std::lock_guard lock(mutex);
         quitting = true;
+        for (auto& s : slots) s->stop = true;  // (none should be running: rank 0 waited for them)
     }
     wake.notify_all();
     for (auto& t : pool) t.join();

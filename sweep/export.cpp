@@ -80,7 +80,9 @@ void export_csv(const std::filesystem::path& results, const std::filesystem::pat
     std::vector<std::string> names = leading_columns;
     for (const auto& name : jobs.members()) {
         if (std::find(names.begin(), names.end(), name) != names.end() || !jobs.is_dataset(name)) continue;
-        if (jobs.open_dataset(name).dims().size() == 1) names.push_back(name);  // scalar per job; not the histogram
+        const h5::Dataset ds = jobs.open_dataset(name);
+        // scalar per row; not the histogram, nor the dimension scales (row and bin indices)
+        if (ds.dims().size() == 1 && !ds.is_scale()) names.push_back(name);
     }
 
     std::vector<std::vector<std::string>> columns;

@@ -53,6 +53,22 @@ struct TimeSeries {
     std::size_t size() const { return t.size(); }
 };
 
+// The energy account of a job's production window (output.energy; engine/system.hpp,
+// EnergyAccount): the system is the spheres and the shearing plane's z motion.
+struct JobEnergy {
+    bool on = false;            // kept (output.energy); the other fields are 0 otherwise
+    double work_bottom = 0.0;   // of the vibrating plane's contact forces on the spheres
+    double work_load = 0.0;     // of the load p Lx Ly on the shearing plane
+    double work_shear = 0.0;    // of what holds the shearing plane at V along x
+    double work_gravity = 0.0;  // of gravity (0 without)
+    double dissipated = 0.0;    // by the normal dashpots
+    double kinetic_change = 0.0;  // of the spheres and the shearing plane, over the window
+    double elastic_change = 0.0;  // of the contacts, over the window
+    double input() const { return work_bottom + work_load + work_shear + work_gravity; }
+    // (input - dissipated - kinetic_change - elastic_change) / max(|input|, dissipated)
+    double balance_error() const;
+};
+
 // What running one job produced, before any statistics. This is what the journal
 // keeps: the results file is rebuilt from these records alone.
 struct JobOutcome {
@@ -71,6 +87,7 @@ struct JobOutcome {
     // job that failed before its window ended.
     std::string production_stop;
     double max_overlap = 0.0;    // largest overlap / d over the whole run: transient, window, and a failure's own
+    JobEnergy energy;            // over the production window (up to a failure), when asked
     TimeSeries series;           // production samples
 };
 

@@ -51,6 +51,18 @@ template <class Outcome, class F> void visit_outcome(Outcome& o, F&& f) {
     f("max_overlap", o.max_overlap);
 }
 
+// The energy account (output.energy): in a record only when it was kept, so that the
+// records and checksums of jobs without it are those of before it existed.
+template <class Energy, class F> void visit_energy(Energy& e, F&& f) {
+    f("energy.work_bottom", e.work_bottom);
+    f("energy.work_load", e.work_load);
+    f("energy.work_shear", e.work_shear);
+    f("energy.work_gravity", e.work_gravity);
+    f("energy.dissipated", e.dissipated);
+    f("energy.kinetic_change", e.kinetic_change);
+    f("energy.elastic_change", e.elastic_change);
+}
+
 template <class Series, class F> void visit_series(Series& s, F&& f) {
     f("t", s.t);
     f("H", s.H);
@@ -102,6 +114,7 @@ private:
 template <class Outcome> std::uint64_t checksum_of(Outcome& o) {
     Checksum c;
     visit_outcome(o, [&c](const char* name, const auto& value) { c.field(name, value); });
+    if (o.energy.on) visit_energy(o.energy, [&c](const char* name, const auto& value) { c.field(name, value); });
     visit_series(o.series, [&c](const char* name, const std::vector<double>& v) { c.series(name, v); });
     return c.value();
 }
@@ -124,6 +137,8 @@ void write_job_record(const std::filesystem::path& path, const JobOutcome& outco
         else if constexpr (std::is_same_v<V, std::string>) file.write_attribute(name, std::string_view(value));
         else file.write_attribute(name, value);  // double, int64, uint64
     });
+    if (outcome.energy.on)
+        visit_energy(outcome.energy, [&file](const char* name, double value) { file.write_attribute(name, value); });
     h5::Group series = file.create_group("series");
     visit_series(outcome.series, [&series](const char* name, const std::vector<double>& v) {
         series.write<double>(name, v);
@@ -159,6 +174,9 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
             value = file.attribute<V>(name);
         }
     });
+    outcome.energy.on = file.has_attribute("energy.dissipated");
+    if (outcome.energy.on)
+        visit_energy(outcome.energy, [&file](const char* name, double& value) { value = file.attribute<double>(name); });
     h5::Group series = file.open_group("series");
     visit_series(outcome.series, [&series](const char* name, std::vector<double>& v) {
         v = series.open_dataset(name).read<double>();

@@ -84,6 +84,11 @@ std::string unmet_targets(const TimeSeries& s, double target_error) {
     return unmet;
 }
 
+double JobEnergy::balance_error() const {
+    const double flow = std::max(std::abs(input()), dissipated);
+    return flow > 0.0 ? (input() - dissipated - kinetic_change - elastic_change) / flow : 0.0;
+}
+
 namespace {
 
 void push_sample(TimeSeries& s, const StepSums& sums, double t, const Scene& scene) {
@@ -138,6 +143,13 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
 
     auto start = clock::now();
     auto elapsed = [&] { return wall + std::chrono::duration<double>(clock::now() - start).count(); };
+    // The energy account over the production window (a checkpoint carries it on).
+    const auto take_energy = [&] {
+        if (!system.energy_account_on()) return;
+        const EnergyAccount e = system.energy_account();
+        out.energy = {true, e.work_bottom, e.work_load, e.work_shear, e.work_gravity, e.dissipated,
+                      e.kinetic_end - e.kinetic_start, e.elastic_end - e.elastic_start};
+    };
 
     while (step < total) {
         // Advance to the next event: a sample boundary (also paced through the transient,
@@ -158,6 +170,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
         }
 
         if (in_production) {
+            if (hooks.energy && !system.energy_account_on()) system.start_energy_account();
             system.advance(next - step, sums);
             out.max_overlap = std::max(out.max_overlap, sums.max_overlap);
         } else {
@@ -175,6 +188,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
             if (std::isfinite(h.max_overlap)) out.max_overlap = std::max(out.max_overlap, h.max_overlap);
             out.steps = step;
             out.wall_time = elapsed();
+            take_energy();
             return out;
         }
         if (in_production && (step - plan.transient_steps) % plan.steps_per_sample == 0 && sums.steps > 0) {
@@ -211,6 +225,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
     }
     out.steps = step;
     out.wall_time = elapsed();
+    take_energy();
     if (!plan.adaptive) out.production_stop = "window";
     out.window = static_cast<double>(planned) * (static_cast<double>(plan.steps_per_sample) * plan.dt);
     return out;

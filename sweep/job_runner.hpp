@@ -81,6 +81,7 @@ struct JobHooks {
     std::function<void(const System&, double production_time)> snapshot;
     std::vector<double> snapshot_times;  // d/V from the start of production
     const std::atomic<bool>* stop = nullptr;  // set: stop at the next checkpoint step and return nullopt
+    bool energy = false;  // keep the energy account over the production window (output.energy)
 };
 
 // Runs (or continues from `resume`) the job. Returns its outcome, or nullopt when

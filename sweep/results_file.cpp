@@ -30,6 +30,7 @@ constexpr const char* frequency_units = "V/d";
 constexpr const char* velocity_units = "V";
 constexpr const char* force_units = "rho_p V^2 d^2";
 constexpr const char* power_units = "rho_p V^3 d^2";
+constexpr const char* energy_units = "rho_p V^2 d^3";
 
 const h5::EnumType& phase_type() {
     static const h5::EnumType type{
@@ -173,6 +174,31 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
            [](J j) { return j.predicted_overlap; });
     w.real("k_n", "rho_p V^2 d", "normal stiffness used (scene.stiffness p d, raised by stiffness auto)",
            [](J j) { return j.k_n; });
+    // The energy account, only when asked (output.energy): NaN for a job without it.
+    if (std::any_of(jobs.begin(), jobs.end(), [](J j) { return j.energy.on; })) {
+        const auto energy = [](double (*get)(const JobEnergy&)) {
+            return [get](J j) { return j.energy.on ? get(j.energy) : std::numeric_limits<double>::quiet_NaN(); };
+        };
+        w.real("energy_work_bottom", energy_units, "work of the vibrating plane's contact forces on the grains over the window",
+               energy([](const JobEnergy& e) { return e.work_bottom; }));
+        w.real("energy_work_load", energy_units, "work of the load p Lx Ly on the shearing plane over the window",
+               energy([](const JobEnergy& e) { return e.work_load; }));
+        w.real("energy_work_shear", energy_units, "work of the drive holding the shearing plane at V along x over the window",
+               energy([](const JobEnergy& e) { return e.work_shear; }));
+        w.real("energy_work_gravity", energy_units, "work of gravity on the grains and the shearing plane over the window",
+               energy([](const JobEnergy& e) { return e.work_gravity; }));
+        w.real("energy_in", energy_units, "energy given to grains + shearing plane: the sum of the four works",
+               energy([](const JobEnergy& e) { return e.input(); }));
+        w.real("energy_dissipated", energy_units, "energy dissipated by the normal dashpots over the window",
+               energy([](const JobEnergy& e) { return e.dissipated; }));
+        w.real("energy_kinetic_change", energy_units, "change of the kinetic energy (grains, shearing plane along z)",
+               energy([](const JobEnergy& e) { return e.kinetic_change; }));
+        w.real("energy_elastic_change", energy_units, "change of the elastic energy of the contacts",
+               energy([](const JobEnergy& e) { return e.elastic_change; }));
+        w.real("energy_balance_error", none,
+               "(energy_in - energy_dissipated - kinetic and elastic changes) / max(|energy_in|, energy_dissipated)",
+               energy([](const JobEnergy& e) { return e.balance_error(); }));
+    }
     w.enumeration("phase", phase_type(),
                   "phase from this run alone (rule in the config, analysis.phase; none if it failed)",
                   [](J j) { return static_cast<int>(j.phase); });
@@ -223,6 +249,12 @@ void write_histogram(h5::Group& g, const std::vector<JobSummary>& jobs, int conf
              "counts of H(t)/d per job (row) in equal bins between H_hist_lo and H_hist_hi of that job; "
              "edges H_hist_lo + k (H_hist_hi - H_hist_lo) / bins; all 0 for a job without samples");
     ds.write_attribute("bins", static_cast<std::int64_t>(bins));
+    std::vector<std::int64_t> bin_index(bins);
+    for (std::size_t b = 0; b < bins; ++b) bin_index[b] = static_cast<std::int64_t>(b);
+    h5::Dataset bin = g.write<std::int64_t>("H_bin", bin_index);
+    describe(bin, none, "bin index of H_histogram (dimension scale of its second dimension)");
+    bin.make_scale("H_bin");
+    ds.attach_scale(bin, 1);
 }
 
 void write_series(h5::Group& jobs_group, const std::vector<JobSummary>& jobs, const std::vector<JobOutcome>& outcomes) {
@@ -245,13 +277,20 @@ void write_series(h5::Group& jobs_group, const std::vector<JobSummary>& jobs, co
             h5::Dataset ds = g.write<double>(name, v);
             describe(ds, units, description);
         };
-        put("t", s.t, time_units, "end time of each sample interval, from the start of production");
+        {
+            h5::Dataset t = g.write<double>("t", s.t);
+            describe(t, time_units, "end time of each sample interval, from the start of production");
+            t.make_scale("t");
+        }
         put("H", s.H, length_units, "plane separation, averaged over the sample interval");
         put("mu", s.mu, none, "-Fx_top / (p Lx Ly), averaged over the sample interval");
         put("Fz_top", s.Fz_top, force_units, "z force of the grains on the shearing plane");
         put("Fz_bottom", s.Fz_bottom, force_units, "z force of the grains on the vibrating plane");
         put("power", s.power, power_units, "power the vibrating plane gives the grains, -Fz_b v_b");
         put("max_overlap", s.max_overlap, length_units, "largest overlap / d in the sample interval");
+        const h5::Dataset t = g.open_dataset("t");
+        for (const char* name : {"H", "mu", "Fz_top", "Fz_bottom", "power", "max_overlap"})
+            g.open_dataset(name).attach_scale(t, 0);
     }
 }
 
@@ -495,6 +534,25 @@ void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) 
            "row of the reference point in /points, -1 where none");
 }
 
+// The row index 0 .. n-1 of a table as its dimension scale `name`, attached to every
+// one-dimensional dataset of length n and to the first dimension of the 2-D ones, so that
+// netCDF readers (xarray, pandas through it) open the group as one table.
+void index_scale(h5::Group& g, const char* name, std::size_t n, const char* description) {
+    std::vector<std::int64_t> index(n);
+    for (std::size_t i = 0; i < n; ++i) index[i] = static_cast<std::int64_t>(i);
+    const std::vector<std::string> members = g.members();
+    h5::Dataset scale = g.write<std::int64_t>(name, index);
+    describe(scale, none, description);
+    scale.make_scale(name);
+    for (const std::string& m : members) {
+        if (!g.is_dataset(m)) continue;
+        h5::Dataset ds = g.open_dataset(m);
+        if (ds.is_scale()) continue;
+        const auto dims = ds.dims();
+        if (!dims.empty() && dims.size() <= 2 && dims[0] == n) ds.attach_scale(scale, 0);
+    }
+}
+
 void write_summary(h5::Group& g, const SweepConfig& config, const SweepSummary& summary) {
     g.write_attribute("description", "sweep-level results: fit of mu = c/u over the points, job and point counts");
     g.write_attribute("fit_c", summary.fit.c);
@@ -529,11 +587,13 @@ void write_results(const std::filesystem::path& path, const SweepConfig& config,
     jobs.write_attribute("description", "one element per job, in grid order");
     write_job_table(jobs, summary.jobs);
     write_histogram(jobs, summary.jobs, config.run.histogram_bins);
+    index_scale(jobs, "job", summary.jobs.size(), "row index of the job (dimension scale of the table)");
     if (config.output.time_series) write_series(jobs, summary.jobs, outcomes);
 
     h5::Group points = file.create_group("points");
     points.write_attribute("description", "one element per state point (its replicas combined), in grid order");
     write_points_table(points, summary.points);
+    index_scale(points, "point", summary.points.size(), "row index of the state point (dimension scale of the table)");
 
     h5::Group diagram = file.create_group("phase_diagram");
     write_phase_diagram(diagram, summary.points);

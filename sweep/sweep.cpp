@@ -264,6 +264,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                     if (stop_signals.load() >= 2) throw AbandonJob{};
                 };
                 hooks.snapshot_times = config.output.snapshot_times;
+                hooks.energy = config.output.energy;
                 hooks.snapshot = [&](const System& system, double t) {
                     write_snapshot(snapshot_path(out, job.id, t), system, t);
                 };

@@ -7,6 +7,14 @@ target_link_libraries(vibroshear_test_main PUBLIC doctest::doctest)
 # One executable per tier/module; each test case is its own ctest test.
 function(vibroshear_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  # ctest splits a discovered test name at ';' and then runs no case for it, yet reports
+  # it passed: refuse such names.
+  foreach(source ${T_SOURCES})
+    file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/${source} cases REGEX "TEST_CASE\\(\"[^\"]*;")
+    if(cases)
+      message(FATAL_ERROR "${source}: a TEST_CASE name with ';' (ctest would never run it): ${cases}")
+    endif()
+  endforeach()
   add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:vibroshear_test_main>)
   target_link_libraries(${name} PRIVATE doctest::doctest ${T_LIBS} vibroshear_arch)
   target_compile_definitions(${name} PRIVATE

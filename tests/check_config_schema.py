@@ -27,7 +27,9 @@ def walk_objects(node, path, problems):
                 problems.append(f"{where}: no description")
             if "type" not in sub and "oneOf" not in sub:
                 problems.append(f"{where}: no type")
-            required = where == "grid" or where.startswith("grid.")
+            # grid axes are required; the linspace/logspace keys of an axis form (under a
+            # oneOf) belong to the form, not to the config: no defaults either
+            required = where == "grid" or where.startswith("grid.") or "(oneOf" in where
             if not required and "default" not in sub:
                 problems.append(f"{where}: no default")
             walk_objects(sub, where, problems)

@@ -261,7 +261,7 @@ TEST_CASE("3 shards merged give the plain sweep's file, and the plain command fi
     CHECK(twice.err.find("0 records copied from the shards, 6 already merged") != std::string::npos);
 }
 
-TEST_CASE("merge refuses shards of different sweeps, naming the difference; reports missing jobs") {
+TEST_CASE("merge refuses shards of different sweeps, naming the difference - reports missing jobs") {
     const fs::path dir = scratch("merge_refuse");
     const fs::path other = write_config(dir, [](nlohmann::json& j) { j["seed"] = 2; });
     REQUIRE(run({"sweep", tiny.string(), "--out", (dir / "a.h5").string(), "--shard", "1/2"}, dir).status == 0);
@@ -380,7 +380,7 @@ TEST_CASE("a rank that dies: the others finish its jobs from its checkpoints (mp
     // Without --enable-recovery OpenMPI ends the whole job when a rank dies (then a rerun
     // resumes, as above); with it the others go on, and rank 0 drops the silent rank after
     // VIBROSHEAR_MPI_TIMEOUT seconds.
-    std::vector<std::string> args{"--enable-recovery", "-x", "VIBROSHEAR_MPI_TIMEOUT=3"};
+    std::vector<std::string> args{"--enable-recovery", "-x", "VIBROSHEAR_MPI_TIMEOUT=5"};
     for (const auto& a : mpirun_args(3, {"sweep", config.string(), "--out", out.string(), "--threads", "1",
                                          "--progress", "never"}))
         args.push_back(a);

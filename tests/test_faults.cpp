@@ -353,7 +353,7 @@ TEST_CASE("fault 2: a checkpoint of another job, or of another N, is discarded a
 
 // ---- 3. I/O errors ----
 
-TEST_CASE("fault 3: a disk full under the records, the checkpoints or the results file, or a folder not writable, stops the sweep cleanly; it resumes once fixed") {
+TEST_CASE("fault 3: a disk full under the records, the checkpoints or the results file, or a folder not writable, stops the sweep cleanly - it resumes once fixed") {
     const fs::path dir = scratch("io");
     const fs::path config = write_config(dir, [](json& j) { j["run"]["checkpoint_interval"] = 0.5; });
     const auto& reference = reference_of(config, dir);
@@ -488,7 +488,7 @@ TEST_CASE("fault 6: the key at fault is named, with readable numbers") {
 
 // ---- 7. -0.0 ----
 
-TEST_CASE("fault 7: -0.0 and 0.0 give one job identity; other values' identities are unchanged") {
+TEST_CASE("fault 7: -0.0 and 0.0 give one job identity - other values' identities are unchanged") {
     SceneParams s;
     RunParams r;
     const std::uint64_t id = job_identity(s, r, 1);
@@ -543,7 +543,7 @@ TEST_CASE("fault 9: a results path that is a directory, or in no folder, is refu
 
 // ---- 10. Ctrl-C ----
 
-TEST_CASE("fault 10: after Ctrl-C the last line counts the finished jobs; a second Ctrl-C stops at once") {
+TEST_CASE("fault 10: after Ctrl-C the last line counts the finished jobs - a second Ctrl-C stops at once") {
     const fs::path dir = scratch("interrupt");
     // Jobs of several seconds with no checkpoint before their end: one Ctrl-C would wait for it.
     const fs::path config = write_config(dir, [](json& j) {
@@ -575,7 +575,7 @@ TEST_CASE("fault 10: after Ctrl-C the last line counts the finished jobs; a seco
 
 // ---- 11. command-line mistakes ----
 
-TEST_CASE("fault 11: command-line mistakes exit with 1 and CLI11's message; ranges are readable; help works") {
+TEST_CASE("fault 11: command-line mistakes exit with 1 and CLI11's message - ranges are readable - help works") {
     const fs::path dir = scratch("cli");
     for (const std::vector<std::string>& args :
          std::vector<std::vector<std::string>>{{}, {"frobnicate"}, {"sweep"}, {"sweep", "no_such.json", "--out", "x.h5"},

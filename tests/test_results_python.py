@@ -285,6 +285,28 @@ class XarrayTests(unittest.TestCase):
             self.assertEqual(int(np.isnan(ds["mu"].values).sum()), ds["mu"].size - finished)
             self.assertEqual(ds["mu"].attrs["units"], "1")
 
+    def test_tables_and_series_open_in_one_call(self):
+        # /jobs and /points are tables over a dimension scale (job, point); each series
+        # has t as its dimension scale, so xarray labels it by time.
+        import xarray as xr
+        with h5py.File(SAMPLE, "r") as h5:
+            n_jobs = len(h5["jobs/p"])
+            n_points = len(h5["points/p"])
+            first = h5["jobs/id_hex"][0].decode()
+            t = h5["jobs/series/" + first + "/t"][()]
+        with xr.open_dataset(SAMPLE, engine="h5netcdf", group="jobs") as jobs:
+            self.assertEqual(jobs["mu"].dims, ("job",))
+            self.assertEqual(jobs.sizes["job"], n_jobs)
+            self.assertEqual(jobs["H_histogram"].dims[0], "job")
+            frame = jobs[["p", "f", "A", "mu", "replica", "point"]].to_dataframe()
+            self.assertEqual(len(frame), n_jobs)
+        with xr.open_dataset(SAMPLE, engine="h5netcdf", group="points") as points:
+            self.assertEqual(points["mu_err"].dims, ("point",))
+            self.assertEqual(points.sizes["point"], n_points)
+        with xr.open_dataset(SAMPLE, engine="h5netcdf", group="jobs/series/" + first) as series:
+            self.assertEqual(series["mu"].dims, ("t",))
+            np.testing.assert_array_equal(series["t"].values, t)
+
 
 if __name__ == "__main__":
     if len(sys.argv) < 3:

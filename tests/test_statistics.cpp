@@ -96,7 +96,7 @@ TEST_CASE("integrated autocorrelation time of AR(1) is (1 + phi) / (2 (1 - phi))
     CHECK(integrated_autocorrelation_time(constant) == 0.5);
 }
 
-TEST_CASE("block bootstrap error of an AR(1) mean matches the long-run error; the naive one does not") {
+TEST_CASE("block bootstrap error of an AR(1) mean matches the long-run error - the naive one does not") {
     const std::size_t n = 20000;
     for (double phi : {0.5, 0.8, 0.9}) {
         const double analytic = 1.0 / (1.0 - phi) / std::sqrt(static_cast<double>(n));

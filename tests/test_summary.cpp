@@ -325,7 +325,7 @@ TEST_CASE("summarise is a deterministic function of config and outcomes, seeded 
     CHECK(d.jobs[0].H.std_error != d.jobs[0].mu.std_error);
 }
 
-TEST_CASE("summarise: a constant H gets a unit-wide histogram; inconsistent series are rejected") {
+TEST_CASE("summarise: a constant H gets a unit-wide histogram - inconsistent series are rejected") {
     SweepConfig cfg = config();
     auto in = outcomes();
     for (double& h : in[1].series.H) h = 24.0;

@@ -137,7 +137,7 @@ void check_same(const std::map<std::string, std::string>& a, const std::map<std:
 
 }  // namespace
 
-TEST_CASE("a tiny sweep runs end to end; its file passes the schema; export writes the table") {
+TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export writes the table") {
     const fs::path dir = scratch("end_to_end");
     const fs::path out = dir / "tiny.h5";
     const Run r = run({"sweep", (source_dir / "configs" / "tiny.json").string(), "--out", out.string()}, dir);
@@ -303,7 +303,7 @@ TEST_CASE("a job's results do not depend on run.checkpoint_interval, resumed or 
     }
 }
 
-TEST_CASE("replicas: independent runs of each state point, combined in /points; replica 0 is the lone run") {
+TEST_CASE("replicas: independent runs of each state point, combined in /points - replica 0 is the lone run") {
     const fs::path dir = scratch("replicas");
     const fs::path one = write_config(dir, [](nlohmann::json& j) { j["grid"]["amplitude"] = {1}; });
     const fs::path cfg_one = dir / "one.json";

@@ -32,6 +32,12 @@ DEFAULT_LAYOUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.par
 SERIES = "/jobs/series/<id_hex>"
 
 
+def other_dimension_scale(obj, table_scale):
+    """A dimension scale of a dimension other than the table's rows (e.g. /jobs/H_bin)."""
+    return (isinstance(obj, h5py.Dataset) and h5py.h5ds.is_scale(obj.id)
+            and obj.name.rsplit("/", 1)[-1] != table_scale)
+
+
 def as_text(value):
     """An attribute or string element as str (h5py gives str or bytes)."""
     if isinstance(value, bytes):
@@ -198,6 +204,8 @@ class Validator:
         jobs = self.check_datasets(jobs_group, "/jobs", groups["/jobs"])
         n = self.sizes.get("jobs")
         for name, obj in jobs_group.items():  # every one-per-job dataset, required or extra
+            if other_dimension_scale(obj, "job"):
+                continue  # e.g. H_bin, the scale of H_histogram's bins
             if isinstance(obj, h5py.Dataset) and obj.ndim == 1 and n is not None and obj.shape[0] != n:
                 self.problem("/jobs/%s: %d elements, /jobs/id has %d" % (name, obj.shape[0], n))
         if "H_histogram" in jobs:
@@ -317,6 +325,8 @@ class Validator:
         if m is None:
             return found
         for name, obj in group.items():
+            if other_dimension_scale(obj, "point"):
+                continue
             if isinstance(obj, h5py.Dataset) and obj.ndim == 1 and obj.shape[0] != m:
                 self.problem("/points/%s: %d elements, /points/p has %d" % (name, obj.shape[0], m))
         if n is None or "point" not in jobs or "replica" not in jobs:

@@ -190,6 +190,8 @@ def _read_table(h5, path, group_name, required, length_of):
     for name, ds in group.items():
         if not isinstance(ds, h5py.Dataset):
             continue
+        if h5py.h5ds.is_scale(ds.id) and ds.shape[0] != n:
+            continue  # the scale of another dimension (H_bin: the histogram's bins)
         if ds.ndim == 0 or ds.shape[0] != n:
             raise ResultsError("%s: %s/%s has %s rows, %s/%s has %d"
                                % (path, where, name, ds.shape[0] if ds.ndim else "no", where,

@@ -72,7 +72,7 @@ TEST_CASE("the vibrating plane follows z_b = A sin(2 pi f t)") {
     }
 }
 
-TEST_CASE("gravity: a free sphere falls at g; without gravity the same sphere stays at rest") {
+TEST_CASE("gravity: a free sphere falls at g - without gravity the same sphere stays at rest") {
     SceneParams sp;
     sp.gravity = 0.5;
     sp.shear_speed = 0.0;
