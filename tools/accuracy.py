@@ -81,6 +81,7 @@ OBSERVABLES = [
     ("sigma_H_over_H", "sigma_H_over_H_err", "sigma_H", r"$\sigma_H/\bar{H}$", "sigma_H/H"),
 ]
 RULES = ("relative", "errors", "both")
+LABEL_OFFSETS = [(4, 3), (4, -9), (-4, 3), (-4, -9), (4, 8), (-4, 8)]
 ERROR_SIGMAS = 2.0
 
 LADDER_STYLES = [
@@ -452,7 +453,7 @@ def figure(plt, ladders, rows, obs, tolerance, rule):
     col, ecol, _, label, short = obs
     states = states_of(rows)
     k = len(states)
-    fig, axes = plt.subplots(2, k, figsize=(3.5 * k + 0.6, 6.2), squeeze=False,
+    fig, axes = plt.subplots(2, k, figsize=(4.3 * k + 0.6, 6.6), squeeze=False,
                              sharex="col")
     handles = {}
     for c, state in enumerate(states):
@@ -484,8 +485,8 @@ def figure(plt, ladders, rows, obs, tolerance, rule):
                       mfc="white" if hollow else style["color"], mec=style["color"])
             if r["reference"]:
                 top.axvline(r["cpu"], color=style["color"], ls=":", lw=1.0, zorder=1)
-                bottom.errorbar([r["cpu"]], [o["err"]], **dict(kw, ms=8.5, mew=1.3, mec="black"))
-                bottom.annotate("ref", (r["cpu"], o["err"]), xytext=(5, -9),
+                bottom.errorbar([r["cpu"]], [o["err"]], **dict(kw, ms=10, mew=2.0))
+                bottom.annotate("ref", (r["cpu"], o["err"]), xytext=(6, -10),
                                 textcoords="offset points", fontsize=7, color="0.3")
                 top.annotate("ref " + r["setting"], (r["cpu"], 1), xycoords=("data", "axes fraction"),
                              xytext=(-3, -4), textcoords="offset points", fontsize=6.5,
@@ -499,45 +500,45 @@ def figure(plt, ladders, rows, obs, tolerance, rule):
                 else:
                     top.errorbar([r["cpu"]], [tlo * 1.3], marker="v", ls="none",
                                  color=style["color"], zorder=3)
-                top.annotate(r["setting"], (r["cpu"], max(d, tlo * 1.3)), xytext=(4, 3),
-                             textcoords="offset points", fontsize=6.5, color="0.25")
+                dx, dy = LABEL_OFFSETS[r["ladder_index"] % len(LABEL_OFFSETS)]
+                top.annotate(r["setting"], (r["cpu"], max(d, tlo * 1.3)), xytext=(dx, dy),
+                             textcoords="offset points", fontsize=6.5, color=style["color"],
+                             ha="left" if dx > 0 else "right")
                 bottom.errorbar([r["cpu"]], [o["err"]], **kw)
             handles.setdefault(lad.ladder, plt.Line2D([], [], ls="none", marker=style["marker"],
                                                       color=style["color"], label=lad.ladder + " ladder"))
-        # one line per distinct tolerance (ladders whose references agree within 5 % share it)
-        lines = []
-        for t in tol_values:
-            if not lines or t > lines[-1] * 1.05:
-                lines.append(t)
+        # one line: T |x_ref| of the ladders' references (their median when several; each
+        # ladder's verdicts use its own)
+        lines = [float(np.median(tol_values))] if tol_values else []
         for t in lines:
             for ax in (top, bottom):
                 ax.axhline(t, color="#cc3311", ls="--", lw=1.0, zorder=2)
             top.annotate("T |x$_{ref}$|", (xlo, t), xytext=(3, 2),
                          textcoords="offset points", fontsize=7, color="#cc3311")
-        if failed:
-            top.text(0.03, 0.97, "failed (no replica finished):\n" + ", ".join(failed),
-                     transform=top.transAxes, ha="left", va="top", fontsize=7, color="#aa0000")
         for ax, (lo, hi) in ((top, (tlo, thi)), (bottom, (blo, bhi))):
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlim(xlo, xhi)
             ax.set_ylim(lo, hi)
             ax.grid(True, which="major", color="0.92", lw=0.6)
-        top.set_title(state_label(*state, gamma=sel[0]["Gamma"], tex=True))
+        title = state_label(*state, gamma=sel[0]["Gamma"], tex=True)
+        if failed:
+            title += "\nfailed (no replica finished): " + ", ".join(failed)
+        top.set_title(title)
         bottom.set_xlabel("CPU time (s of one core, replicas summed)")
         if c == 0:
-            top.set_ylabel("|%s - %s$_{ref}$|" % (label, label.strip("$").join("$$")))
+            top.set_ylabel("|%s - reference|" % label)
             bottom.set_ylabel("error bar of %s" % label)
     fig.suptitle("%s against cost: top, distance from the reference (bar: combined error; "
                  "\u25bc at the bottom: equal to it)\nbottom, the error bar itself. "
                  "Tolerance T = %g (%s rule)" % (short, tolerance, rule), fontsize=9)
     fig.legend(handles=list(handles.values()) + [
-        plt.Line2D([], [], color="#cc3311", ls="--", label="tolerance T |x_ref|"),
+        plt.Line2D([], [], color="#cc3311", ls="--", label="tolerance T |x_ref| (median of the references)"),
         plt.Line2D([], [], color="0.4", ls=":", label="reference's CPU time"),
         plt.Line2D([], [], color="0.4", marker="o", mfc="white", ls="none",
                    label="hollow: a replica drifts"),
-        plt.Line2D([], [], color="0.6", marker="o", mec="black", ms=8, ls="none",
-                   label="reference")],
+        plt.Line2D([], [], color="0.5", marker="o", ms=9, mew=2.0, ls="none",
+                   label="reference (large)")],
         loc="lower center", ncol=min(6, len(handles) + 3), bbox_to_anchor=(0.5, 0.0),
         frameon=False)
     fig.tight_layout(rect=(0, 0.05, 1, 0.97), h_pad=0.6)
