@@ -8,14 +8,12 @@ error paths (no /points, no setting that varies).
 
 import csv
 import importlib.util
-import io
 import math
 import os
 import subprocess
 import sys
 import tempfile
 import unittest
-from contextlib import redirect_stdout
 
 import numpy as np
 import h5py
@@ -63,7 +61,7 @@ DT_LADDER = {
 
 def write_results(path, ladder, replicas=3, with_points=True, with_settings=True, walls=None):
     """A results file in the layout of results_schema/ (the columns the tool reads)."""
-    prow, jrow = [], []
+    prow = []
     for (p, f, A), settings in ladder.items():
         for s in settings:
             prow.append(((p, f, A), s))
@@ -74,7 +72,6 @@ def write_results(path, ladder, replicas=3, with_points=True, with_settings=True
         status_t = h5py.enum_dtype(STATUS_ENUM, basetype="i1")
         phase_t = h5py.enum_dtype(PHASE_ENUM, basetype="i1")
         n = len(prow)
-        nj = n * replicas
         jobs = h5.create_group("jobs")
         cols = {k: [] for k in ("p", "f", "A", "mu", "mu_err", "point", "replica", "status",
                                 "wall_time", "steps", "stiffness", "dt_fraction", "particles",
@@ -297,6 +294,21 @@ class AccuracyToolTest(unittest.TestCase):
         self.assertAlmostEqual(small["H_mean"]["diff"], 0.0125)
         self.assertTrue(small["H_mean"]["within"])
         self.assertEqual([r["particles"] for r in rows if r["reference"]], [800])
+
+    def test_product_of_two_axes(self):
+        # one sweep with stiffness x dt_fraction: the reference is (1e4, t_c/100)
+        ladder = {(1.0, 0.0, 0.0): [
+            ((k, dt, 800, 100), 0.2 + 0.01 * (k == 1e3), 0.004, 12.0, 0.02, 0.012, 0.001,
+             10.0 * math.sqrt(k / 1e3) * 0.02 / dt)
+            for k in (1e3, 1e4) for dt in (0.02, 0.01)]}
+        path = write_results(os.path.join(self.tmp.name, "product.h5"), ladder)
+        ladders, rows = acc.analyse([path], 0.02, "relative")
+        self.assertEqual(ladders[0].varying, ["stiffness", "dt_fraction"])
+        ref = [r for r in rows if r["reference"]]
+        self.assertEqual([(r["stiffness"], r["dt_fraction"]) for r in ref], [(1e4, 0.01)])
+        self.assertEqual(ref[0]["setting"], "k=1e4, dt=t_c/100")
+        best = acc.cheapest(rows, (1.0, 0.0, 0.0), ["mu"])
+        self.assertEqual((best["stiffness"], best["dt_fraction"]), (1e4, 0.02))
 
     def test_markdown_and_answers(self):
         ladders, rows = acc.analyse([self.k_file], 0.05, "relative")
