@@ -327,7 +327,7 @@ def markdown(ladders, rows, tolerance, rule):
             for r in sel:
                 cells = [r["setting"] + (" (ref)" if r["reference"] else ""),
                          "%d/%d" % (r["n_finished"], r["n_replicas"]),
-                         "%.3g" % r["particle_steps"], "%.0f" % r["cpu"]]
+                         "%.3g" % r["particle_steps"], "%.3g" % r["cpu"]]
                 for col, _, _, _, _ in OBSERVABLES:
                     o = r[col]
                     cells.append(fmt_pm(o["x"], o["err"]))
@@ -360,7 +360,7 @@ def answers(rows, tolerance, rule):
             what = "%s (%s ladder, %s)" % (best["setting"], best["ladder"], best["file"])
             if best["reference"]:
                 what += ", the reference itself: nothing cheaper is within tolerance"
-            line = "    %-10s %s: %.0f s of one core, %.2f x its reference's %.0f s" % (
+            line = "    %-10s %s: %.3g s of one core, %.2f x its reference's %.3g s" % (
                 name, what, best["cpu"], ratio, best["cpu_ref"])
             if len(obs) == 1 and rule != "errors":
                 o = best[obs[0]]
