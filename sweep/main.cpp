@@ -7,6 +7,7 @@
 //      cleanly, no job recorded as failed; the same command resumes once it is fixed
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -179,6 +180,18 @@ int main(int argc, char** argv) {
     bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(number_rule(false));
     bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(number_rule(false));
     bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(number_rule(true));
+    std::string bench_stiffness;
+    bench->add_option("--stiffness", bench_stiffness, "k_n/(p d), or auto (default: 1e4)")
+        ->check([](const std::string& v) -> std::string {
+            if (v == "auto") return "";
+            try {
+                std::size_t used = 0;
+                const double x = std::stod(v, &used);
+                if (used == v.size() && x > 0 && std::isfinite(x)) return "";
+            } catch (const std::exception&) {
+            }
+            return "Value " + v + " is neither a stiffness > 0 nor auto";
+        });
     bench->add_option("--state", bench_options.state,
                       "Checkpoint of the dense state: read if it exists (no transient), else written");
 
@@ -224,6 +237,8 @@ int main(int argc, char** argv) {
         }
         if (*check) return check_command(config_file);
         if (*bench) {
+            if (bench_stiffness == "auto") bench_options.scene.auto_stiffness = true;
+            else if (!bench_stiffness.empty()) bench_options.scene.stiffness = std::stod(bench_stiffness);
             std::cout << vibroshear::run_bench(bench_options).dump() << std::endl;
             return 0;
         }
