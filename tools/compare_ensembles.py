@@ -238,7 +238,7 @@ def main(argv=None):
     def g(x, d=4):
         return "-" if not math.isfinite(x) else f"{x:.{d}f}"
 
-    mu_rows, h_rows, err_rows, csv_rows = [], [], [], []
+    mu_rows, h_rows, err_rows, time_rows, csv_rows = [], [], [], [], []
     any_differ = False
     for k in both:
         vr, lr = list(vs_runs[k].values()), list(lmp_runs[k].values())
@@ -265,6 +265,8 @@ def main(argv=None):
         vdrift = sum(1 for r in vr if r["status"] == 1)
         vwall = float(np.nansum([r["wall_seconds"] for r in vr]))
         lwall = float(np.nansum([r["wall_seconds"] for r in lr]))
+        time_rows.append(pkey + [str(vmu[0]), g(vwall, 0), g(vwall / vmu[0], 0), str(lmu[0]), g(lwall, 0),
+                                 g(lwall / lmu[0], 0), g((lwall / lmu[0]) / (vwall / vmu[0]), 1) if vwall > 0 else "-"])
         csv_rows.append({
             "p": k[0], "f": k[1], "A": k[2],
             "vs_windows": windows(vr), "vs_n": vmu[0], "vs_drifting": vdrift,
@@ -294,6 +296,9 @@ def main(argv=None):
     print(f"\n## Single-run error bars against the spread between runs (mu)\n")
     print(md_table(["p", "f", "A", "vs mean single-run err", "vs sd between runs", "ratio",
                     "lmp mean single-run err", "lmp sd between runs", "ratio"], err_rows))
+    print(f"\n## Machine time (wall seconds: vibroshear /jobs/wall_time, LAMMPS wall_seconds)\n")
+    print(md_table(["p", "f", "A", "vs R", "vs total s", "vs s per run", "lmp R", "lmp total s", "lmp s per run",
+                    "lmp/vs per run"], time_rows))
     print(f"\nVerdict: \"agree\" when |diff| <= {SIGMAS:g} combined standard errors "
           f"sqrt(se_vs^2 + se_lmp^2), se = sd/sqrt(R).")
     if args.runs:
@@ -310,6 +315,16 @@ def main(argv=None):
                                  g(r["wall_seconds"], 1)])
         print(md_table(["p", "f", "A", "program", "file", "seed", "replica", "mu", "mu_err (single run)", "H",
                         "status", "wall s"], rows))
+    if only_vs or only_lmp:
+        print("\n## State points run by one program only (no comparison)\n")
+        rows = []
+        for side, keys, runs in (("vibroshear", only_vs, vs_runs), ("lammps", only_lmp, lmp_runs)):
+            for k in keys:
+                rs = list(runs[k].values())
+                m, hh = ensemble(rs, "mu"), ensemble(rs, "H")
+                rows.append([fmt_num(k[0]), fmt_num(k[1]), fmt_num(k[2]), side, str(m[0]), g(m[1]), g(m[2]), g(m[3]),
+                             g(hh[1], 3), g(hh[2], 3), str(sum(1 for r in rs if r["status"] == 1))])
+        print(md_table(["p", "f", "A", "program", "R", "mu", "sd", "se", "H", "H sd", "drifting"], rows))
     for k in only_vs:
         notes.append(f"p={k[0]:g} f={k[1]:g} A={k[2]:g}: only in the vibroshear files ({len(vs_runs[k])} runs)")
     for k in only_lmp:
