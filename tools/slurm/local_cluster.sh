@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # A one-node Slurm on this machine (munged, slurmctld, slurmd; generated slurm.conf under
 # $SLURM_LOCAL, loopback only, NodeName=localhost CPUs=2), and the shipped batch scripts run
-# on it for real: tools/slurm/sweep_mpi.sbatch (2 MPI ranks) and tools/slurm/sweep_array.sbatch
+# on it for real: tools/slurm/sweep_mpi.sbatch (2 MPI ranks, by mpirun and by srun --mpi=pmix)
+# and tools/slurm/sweep_array.sbatch
 # (3 shards, then the merge) on configs/tiny.json, each output checked against a plain sweep.
 # Everything started here is stopped at exit. Needs root (slurmd), the packages of
 # tools/setup.sh, and a vibroshear built with MPI:
 #
 #   bash tools/slurm/local_cluster.sh [build/vibroshear]
 #
-# Exit 0 when both outputs equal the plain sweep's (apart from wall times).
+# Exit 0 when the three outputs equal the plain sweep's (apart from wall times).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 vibroshear=$(readlink -f "${1:-$root/build/vibroshear}")
@@ -93,6 +94,13 @@ sbatch --wait --nodes=1 --ntasks=2 --ntasks-per-node=2 --cpus-per-task=1 --time=
 t1=$(date +%s.%N)
 echo "local_cluster: sweep_mpi.sbatch done in $(echo "$t1 - $t0" | bc) s:"; cat "$run"/mpi-*.out
 
+LAUNCH=srun sbatch --wait --nodes=1 --ntasks=2 --ntasks-per-node=2 --cpus-per-task=1 --time=10 \
+  --output="$run/srun-%j.out" "$root/tools/slurm/sweep_mpi.sbatch" "$config" "$run/srun.h5"
+t1b=$(date +%s.%N)
+echo "local_cluster: sweep_mpi.sbatch with LAUNCH=srun (srun --mpi=pmix) done in $(echo "$t1b - $t1" | bc) s:"
+cat "$run"/srun-*.out
+t1=$t1b
+
 WAIT=1 bash "$root/tools/slurm/sweep_array.sbatch" "$config" "$run/array.h5" 3 --cpus-per-task=1 --time=10 \
   --chdir="$run"
 t2=$(date +%s.%N)
@@ -100,7 +108,7 @@ echo "local_cluster: sweep_array.sbatch (3 shards + merge) done in $(echo "$t2 -
 cat "$run"/vibroshear-shard-*.out "$run"/vibroshear-merge-*.out
 
 status=0
-for f in mpi.h5 array.h5; do
+for f in mpi.h5 srun.h5 array.h5; do
   if /usr/bin/python3 "$root/tools/slurm/same_results.py" plain.h5 "$f"; then
     echo "local_cluster: $f equals the plain sweep"
   else

@@ -9,8 +9,9 @@
 # on a file system every node sees). Size it with the #SBATCH lines below or on the sbatch
 # command line (it wins): one task per node, --cpus-per-task = the node's cores.
 #
-# Environment: VIBROSHEAR (the executable, default build/vibroshear, built with MPI), MPIRUN
-# (default mpirun), MPIRUN_ARGS (extra mpirun options, e.g. --allow-run-as-root).
+# Environment: VIBROSHEAR (the executable, default build/vibroshear, built with MPI); LAUNCH
+# (mpirun, the default, or srun: `srun --mpi=pmix`, SRUN_MPI to change the plugin); MPIRUN
+# (default mpirun) and MPIRUN_ARGS (extra mpirun options, e.g. --allow-run-as-root).
 #SBATCH --job-name=vibroshear-mpi
 #SBATCH --nodes=4
 #SBATCH --ntasks-per-node=1
@@ -27,8 +28,13 @@ threads=${SLURM_CPUS_PER_TASK:-1}
 ranks=${SLURM_NTASKS:-1}
 export OMP_NUM_THREADS=$threads
 echo "vibroshear MPI sweep: $ranks ranks x $threads threads on ${SLURM_JOB_NODELIST:-this node}: $config -> $out"
-# OpenMPI's mpirun reads the allocation from Slurm; --bind-to none leaves each rank's
-# threads on its task's cores (Slurm already confines the task to them).
-# shellcheck disable=SC2086
-${MPIRUN:-mpirun} ${MPIRUN_ARGS:-} -np "$ranks" --map-by "ppr:${SLURM_NTASKS_PER_NODE:-1}:node" --bind-to none \
-  "$vibroshear" sweep "$config" --out "$out" --threads "$threads" --progress never
+if [ "${LAUNCH:-mpirun}" = srun ]; then
+  # Slurm starts the ranks itself (PMIx), one per task, each on its task's cores.
+  srun --mpi="${SRUN_MPI:-pmix}" "$vibroshear" sweep "$config" --out "$out" --threads "$threads" --progress never
+else
+  # OpenMPI's mpirun reads the allocation from Slurm; --bind-to none leaves each rank's
+  # threads on its task's cores (Slurm already confines the task to them).
+  # shellcheck disable=SC2086
+  ${MPIRUN:-mpirun} ${MPIRUN_ARGS:-} -np "$ranks" --map-by "ppr:${SLURM_NTASKS_PER_NODE:-1}:node" --bind-to none \
+    "$vibroshear" sweep "$config" --out "$out" --threads "$threads" --progress never
+fi
