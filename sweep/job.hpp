@@ -2,6 +2,8 @@
 // and the row a results file holds for it.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -66,7 +68,10 @@ struct JobEnergy {
     double elastic_change = 0.0;  // of the contacts, over the window
     double input() const { return work_bottom + work_load + work_shear + work_gravity; }
     // (input - dissipated - kinetic_change - elastic_change) / max(|input|, dissipated)
-    double balance_error() const;
+    double balance_error() const {
+        const double flow = std::max(std::abs(input()), dissipated);
+        return flow > 0.0 ? (input() - dissipated - kinetic_change - elastic_change) / flow : 0.0;
+    }
 };
 
 // What running one job produced, before any statistics. This is what the journal

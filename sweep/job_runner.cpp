@@ -84,11 +84,6 @@ std::string unmet_targets(const TimeSeries& s, double target_error) {
     return unmet;
 }
 
-double JobEnergy::balance_error() const {
-    const double flow = std::max(std::abs(input()), dissipated);
-    return flow > 0.0 ? (input() - dissipated - kinetic_change - elastic_change) / flow : 0.0;
-}
-
 namespace {
 
 void push_sample(TimeSeries& s, const StepSums& sums, double t, const Scene& scene) {

@@ -230,6 +230,7 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
         js.steps = o.steps;
         js.dt = o.dt;
         js.wall_time = o.wall_time;
+        js.energy = o.energy;
         js.mu.samples = o.series.size();
 
         if (o.failed) {

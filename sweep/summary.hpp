@@ -40,6 +40,7 @@ struct JobSummary {
     double vibration_power_estimate = 0;  // p (2/pi) 2 pi f A Lx Ly
     double shear_power = 0;               // mu p V Lx Ly
     double max_overlap = 0;               // / d, largest reached over the whole run
+    JobEnergy energy;                     // the window's energy account, as run (output.energy)
     double k_n = 0;                       // normal stiffness used (scene.stiffness p d, or raised by auto)
     double predicted_overlap = 0;         // predicted peak overlap / d at k_n (predicted_peak_overlap)
 

@@ -142,7 +142,7 @@ TEST_CASE("config: unknown keys are named, with the closest known key") {
     CHECK(error_of(with("/grid/pressure", json{{"linspsce", {1, 2, 2}}})) ==
           R"(unknown key "grid.pressure.linspsce" (did you mean "linspace"?))");
     // Nothing close: the known keys are listed instead.
-    CHECK(error_of(with("/output/zzzzzzzzzzzz", 1)) == R"(unknown key "output.zzzzzzzzzzzz" (known keys: "time_series" "snapshots"))");
+    CHECK(error_of(with("/output/zzzzzzzzzzzz", 1)) == R"(unknown key "output.zzzzzzzzzzzz" (known keys: "time_series" "snapshots" "energy"))");
 }
 
 TEST_CASE("config: wrong types are named with the value and the type expected") {
@@ -460,6 +460,7 @@ void compare_defaults(const json& schema, const json& resolved, const std::strin
         CAPTURE(key);
         // adaptive production resolves only when on (see below)
         if (path == "run" && (key == "target_error" || key == "max_production")) continue;
+        if (path == "output" && key == "energy") continue;  // likewise the energy account
         CHECK(resolved.contains(key));
     }
 }

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -300,6 +301,74 @@ TEST_CASE("a job's results do not depend on run.checkpoint_interval, resumed or 
             REQUIRE(resumed);
             same(*a, *resumed);
         }
+    }
+}
+
+TEST_CASE("output.energy: each job's balance closes to 1 %, the rest of the file is bit for bit the one without it") {
+    const fs::path dir = scratch("energy");
+    const fs::path with = write_config(dir, [](nlohmann::json& j) { j["output"]["energy"] = true; });
+    const Run on = run({"sweep", with.string(), "--out", (dir / "on.h5").string()}, dir);
+    CAPTURE(on.err);
+    REQUIRE(on.status == 0);
+    const Run off = run({"sweep", (source_dir / "configs" / "tiny.json").string(), "--out", (dir / "off.h5").string()}, dir);
+    REQUIRE(off.status == 0);
+    const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "validate_results.py").string() + " " +
+                                (dir / "on.h5").string() + " > " + (dir / "validate.txt").string() + " 2>&1")
+                                   .c_str());
+    CAPTURE(slurp(dir / "validate.txt"));
+    CHECK(rc == 0);
+    auto a = contents(dir / "on.h5");
+    const auto b = contents(dir / "off.h5");
+    {
+        const h5::File f = h5::File::open_read(dir / "on.h5");
+        const h5::Group g = f.open_group("jobs");
+        const auto error = g.open_dataset("energy_balance_error").read<double>();
+        const auto in = g.open_dataset("energy_in").read<double>();
+        const auto dissipated = g.open_dataset("energy_dissipated").read<double>();
+        REQUIRE(error.size() == 6);
+        for (std::size_t i = 0; i < error.size(); ++i) {
+            CAPTURE(i);
+            CAPTURE(error[i]);
+            CHECK(std::abs(error[i]) < 0.01);
+            CHECK(in[i] > 0.0);
+            CHECK(dissipated[i] > 0.0);
+        }
+        const auto names = h5::File::open_read(dir / "off.h5").open_group("jobs").members();
+        CHECK(std::find(names.begin(), names.end(), "energy_in") == names.end());  // nothing written unless asked
+    }
+    for (auto it = a.begin(); it != a.end();)
+        it = it->first.starts_with("/jobs/energy_") && it->first != "/jobs/energy_penalty" ? a.erase(it) : std::next(it);
+    check_same(a, b);
+}
+
+TEST_CASE("the energy account of a job resumed from a checkpoint is that of the job run straight through") {
+    const SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    const JobSpec job = expand_grid(config).back();
+    JobHooks hooks;
+    hooks.energy = true;
+    std::vector<JobCheckpoint> checkpoints;
+    hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
+    const auto straight = run_job(job, std::nullopt, hooks);
+    REQUIRE(straight);
+    REQUIRE(straight->energy.on);
+    CHECK(std::abs(straight->energy.balance_error()) < 0.01);
+    const auto plain = run_job(job, std::nullopt, {});
+    REQUIRE(plain);
+    CHECK(!plain->energy.on);
+    CHECK(plain->series.mu == straight->series.mu);
+    const fs::path file = scratch("energy_resume") / "checkpoint.bin";
+    hooks.checkpoint = nullptr;
+    for (const std::size_t k : {std::size_t{0}, checkpoints.size() - 1}) {  // in the transient, in the window
+        CAPTURE(k);
+        write_checkpoint(file, checkpoints[k]);
+        const auto resumed = run_job(job, read_checkpoint(file), hooks);
+        REQUIRE(resumed);
+        CHECK(resumed->energy.on);
+        CHECK(resumed->energy.dissipated == straight->energy.dissipated);
+        CHECK(resumed->energy.work_bottom == straight->energy.work_bottom);
+        CHECK(resumed->energy.work_shear == straight->energy.work_shear);
+        CHECK(resumed->energy.kinetic_change == straight->energy.kinetic_change);
+        CHECK(resumed->energy.elastic_change == straight->energy.elastic_change);
     }
 }
 
