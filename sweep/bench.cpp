@@ -37,6 +37,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
     const std::int64_t steps = steps_of(options.measure / std::max(1, options.repeats));
     double best = std::numeric_limits<double>::infinity(), total = 0.0;
     StepSums sums;
+    if (options.energy) system.start_energy_account();
     const std::int64_t rebuilds_before = system.rebuilds(), contact_builds_before = system.contact_builds();
     for (int r = 0; r < std::max(1, options.repeats); ++r) {
         const auto start = std::chrono::steady_clock::now();
@@ -48,7 +49,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
     const double per_step = best / static_cast<double>(steps);
     const double n = scene.params.particles;
     const double pairs = static_cast<double>(system.neighbours().pairs());
-    return {
+    nlohmann::json result = {
         {"ns_per_particle_step", per_step * 1e9 / n},
         {"ns_per_particle_step_mean", total / static_cast<double>(std::max(1, options.repeats) * steps) * 1e9 / n},
         {"ns_per_sphere_step", per_step * 1e9 / (n + 2.0 * scene.n_wall)},
@@ -71,7 +72,13 @@ nlohmann::json run_bench(const BenchOptions& options) {
         {"system_bytes", system.bytes()},
         {"verlet_skin", system.skin()},
         {"threads", 1},
+        {"energy", options.energy},
     };
+    if (options.energy) {
+        const EnergyAccount e = system.energy_account();
+        result["energy_balance_error"] = e.imbalance() / std::max(std::abs(e.input()), e.dissipated);
+    }
+    return result;
 }
 
 }  // namespace vibroshear

@@ -17,6 +17,7 @@ struct BenchOptions {
     int repeats = 3;           // timed pieces; the fastest is reported (the machine is shared)
     std::string state;         // if set: a checkpoint file of the dense state, read when it exists
                                // (the transient is skipped), written after the transient otherwise
+    bool energy = false;       // keep the energy account over the timed steps (what it costs)
 };
 
 // Runs the benchmark; returns the JSON object printed as the last line.

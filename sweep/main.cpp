@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
     bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(number_rule(false));
     bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(number_rule(false));
     bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(number_rule(true));
+    bench->add_flag("--energy", bench_options.energy, "keep the energy account while timing (its cost; its balance as energy_balance_error)");
     std::string bench_stiffness;
     bench->add_option("--stiffness", bench_stiffness, "k_n/(p d), or auto (default: 1e4)")
         ->check([](const std::string& v) -> std::string {
