@@ -30,74 +30,18 @@
 #include "sweep/journal.hpp"
 #include "sweep/sweep.hpp"
 
+#include "cli_helpers.hpp"
+
 namespace fs = std::filesystem;
 using namespace vibroshear;
 using nlohmann::json;
+using namespace vibroshear::testing;
 
 namespace {
 
-const fs::path source_dir = VIBROSHEAR_SOURCE_DIR;
-const fs::path executable = fs::path(VIBROSHEAR_BINARY_DIR) / "vibroshear";
-
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / ("faults_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-struct Run {
-    int status = 0;
-    std::string err;  // stdout and stderr
-};
-
-// Runs the executable; `env` ("NAME=value") is added to its environment.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& err_file, const std::string& env = "") {
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-        std::vector<char*> argv;
-        std::string exe = executable.string();
-        argv.push_back(exe.data());
-        std::vector<std::string> copy = args;
-        for (auto& a : copy) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        const int fd = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        ::dup2(fd, 2);
-        ::dup2(fd, 1);
-        if (!env.empty()) ::putenv(const_cast<char*>(env.c_str()));
-        ::execv(exe.c_str(), argv.data());
-        ::_exit(127);
-    }
-    return pid;
-}
-int wait_for(pid_t pid) {
-    int st = 0;
-    ::waitpid(pid, &st, 0);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -WTERMSIG(st);
-}
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-Run run(const std::vector<std::string>& args, const fs::path& dir, const std::string& env = "") {
-    const fs::path err = dir / "stderr.txt";
-    Run r;
-    r.status = wait_for(spawn(args, err, env));
-    r.err = slurp(err);
-    return r;
-}
+fs::path scratch(const std::string& name) { return scratch_folder("faults_" + name); }
 
 json tiny() { return json::parse(std::ifstream(source_dir / "configs" / "tiny.json")); }
-
-fs::path write_config(const fs::path& dir, const std::function<void(json&)>& change, const std::string& name = "config.json") {
-    json j = tiny();
-    change(j);
-    const fs::path p = dir / name;
-    std::ofstream(p) << j.dump(2);
-    return p;
-}
 
 std::string config_error(const json& j) {
     try {
@@ -111,47 +55,6 @@ std::string config_error(const json& j) {
 json with(json j, const std::string& pointer, const json& value) {
     j[json::json_pointer(pointer)] = value;
     return j;
-}
-
-// Every dataset of /jobs (series included) as text with full precision, except timings.
-std::map<std::string, std::string> contents(const fs::path& file) {
-    std::map<std::string, std::string> out;
-    const h5::File f = h5::File::open_read(file);
-    std::function<void(const h5::Location&, const std::string&)> walk = [&](const h5::Location& g,
-                                                                           const std::string& prefix) {
-        for (const std::string& name : g.members()) {
-            if (name == "wall_time") continue;
-            const std::string path = prefix + "/" + name;
-            if (g.is_group(name)) {
-                walk(g.open_group(name), path);
-                continue;
-            }
-            const h5::Dataset d = g.open_dataset(name);
-            std::ostringstream os;
-            os.precision(17);
-            try {
-                for (double v : d.read<double>()) os << v << ";";
-            } catch (const std::runtime_error&) {
-                try {
-                    for (const auto& s : d.read_strings()) os << s << ";";
-                } catch (const std::runtime_error&) {
-                    for (auto v : d.read_enum()) os << v << ";";
-                }
-            }
-            out[path] = os.str();
-        }
-    };
-    walk(f.open_group("jobs"), "/jobs");
-    return out;
-}
-
-void check_same(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b) {
-    REQUIRE(a.size() == b.size());
-    for (const auto& [k, v] : a) {
-        CAPTURE(k);
-        REQUIRE(b.count(k) == 1);
-        CHECK(v == b.at(k));
-    }
 }
 
 std::vector<fs::path> files_in(const fs::path& dir) {

@@ -8,7 +8,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -26,115 +25,18 @@
 #include "sweep/grid.hpp"
 #include "sweep/h5.hpp"
 #include "sweep/job_runner.hpp"
+
+#include "cli_helpers.hpp"
 #include "sweep/progress.hpp"
 
 namespace fs = std::filesystem;
 using namespace vibroshear;
 
+using namespace vibroshear::testing;
+
 namespace {
 
-const fs::path source_dir = VIBROSHEAR_SOURCE_DIR;
-const fs::path executable = fs::path(VIBROSHEAR_BINARY_DIR) / "vibroshear";
-
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / name;
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-// Runs the executable with arguments; returns its exit status (or -signal).
-struct Run {
-    int status = 0;
-    std::string err;
-};
-pid_t spawn(const std::vector<std::string>& args, const fs::path& err_file) {
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-        std::vector<char*> argv;
-        std::string exe = executable.string();
-        argv.push_back(exe.data());
-        std::vector<std::string> copy = args;
-        for (auto& a : copy) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        const int fd = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        ::dup2(fd, 2);
-        ::dup2(fd, 1);
-        ::execv(exe.c_str(), argv.data());
-        ::_exit(127);
-    }
-    return pid;
-}
-int wait_for(pid_t pid) {
-    int st = 0;
-    ::waitpid(pid, &st, 0);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -WTERMSIG(st);
-}
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-Run run(const std::vector<std::string>& args, const fs::path& dir) {
-    const fs::path err = dir / "stderr.txt";
-    Run r;
-    r.status = wait_for(spawn(args, err));
-    r.err = slurp(err);
-    return r;
-}
-
-// A config derived from configs/tiny.json, with changes.
-fs::path write_config(const fs::path& dir, const std::function<void(nlohmann::json&)>& change) {
-    nlohmann::json j = nlohmann::json::parse(std::ifstream(source_dir / "configs" / "tiny.json"));
-    change(j);
-    const fs::path p = dir / "config.json";
-    std::ofstream(p) << j.dump(2);
-    return p;
-}
-
-// Every dataset of /jobs and the series, as text with full precision, except timings.
-std::map<std::string, std::string> contents(const fs::path& file) {
-    std::map<std::string, std::string> out;
-    const h5::File f = h5::File::open_read(file);
-    std::function<void(const h5::Location&, const std::string&)> walk = [&](const h5::Location& g,
-                                                                           const std::string& prefix) {
-        for (const std::string& name : g.members()) {
-            if (name == "wall_time") continue;
-            const std::string path = prefix + "/" + name;
-            if (g.is_group(name)) {
-                walk(g.open_group(name), path);
-                continue;
-            }
-            const h5::Dataset d = g.open_dataset(name);
-            std::ostringstream os;
-            os.precision(17);
-            if (name == "status_reason" || name == "id_hex" || name == "production_stop") {
-                for (const auto& s : d.read_strings()) os << s << ";";
-            } else {
-                try {
-                    for (double v : d.read<double>()) os << v << ";";
-                } catch (const std::runtime_error&) {  // an enumeration
-                    for (auto v : d.read_enum()) os << v << ";";
-                }
-            }
-            out[path] = os.str();
-        }
-    };
-    walk(f.open_group("jobs"), "/jobs");
-    walk(f.open_group("points"), "/points");
-    walk(f.open_group("phase_diagram"), "/phase_diagram");
-    return out;
-}
-
-void check_same(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b) {
-    REQUIRE(a.size() == b.size());
-    for (const auto& [k, v] : a) {
-        CAPTURE(k);
-        REQUIRE(b.count(k) == 1);
-        CHECK(v == b.at(k));
-    }
-}
+fs::path scratch(const std::string& name) { return scratch_folder(name); }
 
 }  // namespace
 
@@ -232,16 +134,32 @@ TEST_CASE("a sweep killed with SIGKILL at random moments resumes to exactly the 
 
     const fs::path out = dir / "killed.h5";
     std::mt19937 rng(std::random_device{}());
-    std::uniform_int_distribution<int> delay_ms(30, 400);
+    std::uniform_int_distribution<int> delay_ms(0, 200);
+    const fs::path checkpoint_dir = fs::path(out.string() + ".journal") / "checkpoints";
+    // The newest checkpoint's time (or the epoch): a kill waits until this run has written
+    // one more, so that it lands inside a job however slow the machine is, then a random
+    // moment later.
+    auto newest = [&] {
+        auto t = fs::file_time_type::min();
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(checkpoint_dir, ec)) {
+            const auto when = fs::last_write_time(e.path(), ec);  // a temporary may vanish meanwhile
+            if (!ec) t = std::max(t, when);
+        }
+        return t;
+    };
     int kills = 0;
     for (int attempt = 0; attempt < 3; ++attempt) {
+        const auto before = newest();
         const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
+        for (int waited = 0; waited < 60000 && newest() <= before; waited += 5)
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
         const int ms = delay_ms(rng);
         std::this_thread::sleep_for(std::chrono::milliseconds(ms));
         if (::kill(pid, SIGKILL) == 0) {
             const int st = wait_for(pid);
             if (st == -SIGKILL) ++kills;
-            MESSAGE("killed after " << ms << " ms");
+            MESSAGE("killed " << ms << " ms after a new checkpoint");
         } else {
             wait_for(pid);
         }
