@@ -218,7 +218,13 @@ public:
         if (provided < MPI_THREAD_SERIALIZED)
             throw std::runtime_error("MPI: the library does not support MPI_THREAD_SERIALIZED");
     }
-    ~MpiSession() { MPI_Finalize(); }
+    // After a rank was lost MPI_Finalize would wait for ever for the dead process (it
+    // synchronises every rank): the live ones then leave without it, once everything is
+    // written (mpirun --enable-recovery still ends the job; without recovery nobody gets here).
+    ~MpiSession() {
+        if (!skip_finalize) MPI_Finalize();
+    }
+    bool skip_finalize = false;
     MpiSession(const MpiSession&) = delete;
     MpiSession& operator=(const MpiSession&) = delete;
     int rank = 0, size = 1;
@@ -355,6 +361,8 @@ public:
         wake_.notify_all();
     }
 
+    bool any_lost() const { return std::find(alive_.begin(), alive_.end(), false) != alive_.end(); }
+
     // "jobs started per rank: 2 2 2" (for the log).
     std::string dispatch_line() {
         std::lock_guard lock(mutex_);
@@ -366,10 +374,11 @@ public:
     // Tells every live worker to leave (after serve()). Nothing is sent to a dropped rank:
     // a send to a dead process would never complete, and MPI_Finalize would wait for it.
     void quit_all() {
+        const Bytes lost{static_cast<char>(any_lost() ? 1 : 0)};
         for (std::size_t r = 1; r < alive_.size(); ++r)
             if (alive_[r]) {
                 try {
-                    send(static_cast<int>(r), tag_quit, {});
+                    send(static_cast<int>(r), tag_quit, lost);
                 } catch (const std::exception&) {
                 }
             }
@@ -496,7 +505,8 @@ extern "C" void on_worker_signal(int) {
 
 struct Abandon {};
 
-void run_worker(const SweepConfig& config, const fs::path& out, int threads) {
+// Returns true when rank 0 said a rank was lost (then MPI_Finalize must be skipped).
+bool run_worker(const SweepConfig& config, const fs::path& out, int threads) {
     std::signal(SIGINT, on_worker_signal);
     std::signal(SIGTERM, on_worker_signal);
     std::map<std::uint64_t, JobSpec> jobs;
@@ -516,7 +526,7 @@ void run_worker(const SweepConfig& config, const fs::path& out, int threads) {
     std::condition_variable wake;
     std::deque<std::uint64_t> queue;
     std::deque<std::pair<int, Bytes>> replies;
-    bool quitting = false;
+    bool quitting = false, lost_ranks = false;
 
     const auto work = [&](std::size_t k) {
         Slot& slot = *slots[k];
@@ -595,6 +605,7 @@ void run_worker(const SweepConfig& config, const fs::path& out, int threads) {
                 busy = true;
                 const int tag = m->first.MPI_TAG;
                 if (tag == tag_quit) {
+                    lost_ranks = !m->second.empty() && m->second[0] != 0;
                     running = false;
                     break;
                 }
@@ -654,6 +665,7 @@ void run_worker(const SweepConfig& config, const fs::path& out, int threads) {
     }
     wake.notify_all();
     for (auto& t : pool) t.join();
+    return lost_ranks;
 }
 
 // The resolved config and output path, hashed: every rank must run the same sweep.
@@ -675,7 +687,7 @@ std::optional<SweepReport> run_mpi(const SweepConfig& config, const fs::path& ou
     check(MPI_Gather(&mine, sizeof(Hello), MPI_BYTE, all.data(), sizeof(Hello), MPI_BYTE, 0, MPI_COMM_WORLD),
           "gather");
     if (mpi.rank != 0) {
-        run_worker(config, out, threads);
+        mpi.skip_finalize = run_worker(config, out, threads);
         return std::nullopt;
     }
 
@@ -721,6 +733,7 @@ std::optional<SweepReport> run_mpi(const SweepConfig& config, const fs::path& ou
         if (!error) std::cerr << farm.dispatch_line() << "\n";
     }
     farm.quit_all();
+    mpi.skip_finalize = farm.any_lost();
     if (error) std::rethrow_exception(error);
     return report;
 }

@@ -73,6 +73,10 @@ int wait_for(pid_t pid) {
     ::waitpid(pid, &st, 0);
     return WIFEXITED(st) ? WEXITSTATUS(st) : -WTERMSIG(st);
 }
+// As wait_for, but gives up after `seconds`: then kills the process and everything below it
+// (a hung MPI job must not hang the test suite) and returns -1000.
+int wait_at_most(pid_t pid, int seconds);
+
 struct Run {
     int status = 0;
     std::string err;
@@ -166,6 +170,20 @@ std::vector<pid_t> descendants(pid_t root) {
         for (auto [a, b] = children.equal_range(p); a != b; ++a) out.push_back(a->second), todo.push_back(a->second);
     }
     return out;
+}
+
+int wait_at_most(pid_t pid, int seconds) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+        int st = 0;
+        if (::waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : -WTERMSIG(st);
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    const std::vector<pid_t> below = descendants(pid);
+    ::kill(pid, SIGKILL);
+    for (pid_t p : below) ::kill(p, SIGKILL);
+    wait_for(pid);
+    return -1000;
 }
 
 // mpirun on the PATH, when the build has MPI; empty otherwise (the MPI tests then skip).
@@ -402,7 +420,7 @@ TEST_CASE("a rank that dies: the others finish its jobs from its checkpoints (mp
     }
     REQUIRE(victim != 0);
     ::kill(victim, SIGKILL);
-    const int status = wait_for(pid);
+    const int status = wait_at_most(pid, 180);  // -1000: it hung (and was killed)
     const std::string err = slurp(dir / "run.txt");
     CAPTURE(err);
     CHECK(status == 0);
