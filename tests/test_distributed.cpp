@@ -26,8 +26,14 @@
 #include "sweep/h5.hpp"
 #include "sweep/sweep.hpp"
 
+#include "cli_helpers.hpp"
+
 namespace fs = std::filesystem;
 using namespace vibroshear;
+using vibroshear::testing::check_same;
+using vibroshear::testing::contents;
+using vibroshear::testing::slurp;
+using vibroshear::testing::write_config;
 
 namespace {
 
@@ -42,14 +48,6 @@ fs::path scratch(const std::string& name) {
     return dir;
 }
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-// Runs `program` (the executable when empty) with arguments, in its own process group.
 pid_t spawn(const std::string& program, const std::vector<std::string>& args, const fs::path& err_file) {
     const pid_t pid = ::fork();
     if (pid == 0) {
@@ -87,58 +85,6 @@ Run run(const std::vector<std::string>& args, const fs::path& dir, const std::st
     r.status = wait_for(spawn(program, args, err));
     r.err = slurp(err);
     return r;
-}
-
-fs::path write_config(const fs::path& dir, const std::function<void(nlohmann::json&)>& change) {
-    nlohmann::json j = nlohmann::json::parse(std::ifstream(tiny));
-    change(j);
-    const fs::path p = dir / "config.json";
-    std::ofstream(p) << j.dump(2);
-    return p;
-}
-
-// Every dataset of /jobs, /points and /phase_diagram as text with full precision, apart
-// from wall times (as tests/test_sweep.cpp compares files).
-std::map<std::string, std::string> contents(const fs::path& file) {
-    std::map<std::string, std::string> out;
-    const h5::File f = h5::File::open_read(file);
-    std::function<void(const h5::Location&, const std::string&)> walk = [&](const h5::Location& g,
-                                                                           const std::string& prefix) {
-        for (const std::string& name : g.members()) {
-            if (name == "wall_time") continue;
-            const std::string path = prefix + "/" + name;
-            if (g.is_group(name)) {
-                walk(g.open_group(name), path);
-                continue;
-            }
-            const h5::Dataset d = g.open_dataset(name);
-            std::ostringstream os;
-            os.precision(17);
-            if (name == "status_reason" || name == "id_hex" || name == "production_stop") {
-                for (const auto& s : d.read_strings()) os << s << ";";
-            } else {
-                try {
-                    for (double v : d.read<double>()) os << v << ";";
-                } catch (const std::runtime_error&) {  // an enumeration
-                    for (auto v : d.read_enum()) os << v << ";";
-                }
-            }
-            out[path] = os.str();
-        }
-    };
-    walk(f.open_group("jobs"), "/jobs");
-    walk(f.open_group("points"), "/points");
-    walk(f.open_group("phase_diagram"), "/phase_diagram");
-    return out;
-}
-
-void check_same(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b) {
-    REQUIRE(a.size() == b.size());
-    for (const auto& [k, v] : a) {
-        CAPTURE(k);
-        REQUIRE(b.count(k) == 1);
-        CHECK(v == b.at(k));
-    }
 }
 
 int count_records(const fs::path& results) {
