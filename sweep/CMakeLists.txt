@@ -19,6 +19,16 @@ target_include_directories(vibroshear_results PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_results PUBLIC vibroshear_config vibroshear_stats hdf5::hdf5 hdf5::hdf5_hl
                       PRIVATE vibroshear_warnings)
 target_link_libraries(vibroshear_results PRIVATE vibroshear_version_info)
+# The build, recorded in every results file (root attribute build).
+if(VIBROSHEAR_ARCH)
+  set(_vibroshear_march "-march=${VIBROSHEAR_ARCH}")
+elseif(VIBROSHEAR_NATIVE)
+  set(_vibroshear_march "-march=native")
+else()
+  set(_vibroshear_march "no -march")
+endif()
+target_compile_definitions(vibroshear_results PRIVATE
+  VIBROSHEAR_BUILD="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}, ${_vibroshear_march}, MPI ${VIBROSHEAR_MPI}")
 add_dependencies(vibroshear_results vibroshear_version)
 
 # Running jobs: one job with checkpoints, the journal, the OpenMP scheduler, progress.

@@ -23,6 +23,7 @@
 #include "sweep/grid.hpp"
 #include "sweep/io_error.hpp"
 #include "sweep/merge.hpp"
+#include "sweep/results_file.hpp"
 #include "sweep/sweep.hpp"
 
 #include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
@@ -139,6 +140,11 @@ int check_command(const std::string& config_file) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    {
+        std::string line;
+        for (int i = 0; i < argc; ++i) line += (i ? " " : "") + std::string(argv[i]);
+        vibroshear::set_provenance_command_line(line);
+    }
     CLI::App app{"vibroshear: parameter sweeps of DEM simulations of vibrated granular shear flows"};
     app.require_subcommand(1);
     app.set_version_flag("--version", std::string(VIBROSHEAR_VERSION) + " (" + VIBROSHEAR_GIT_COMMIT + ")");

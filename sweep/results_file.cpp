@@ -2,7 +2,10 @@
 // tools/validate_results.py, in results_schema/results_layout.json.
 #include "sweep/results_file.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -573,6 +576,39 @@ void write_summary(h5::Group& g, const SweepConfig& config, const SweepSummary& 
 
 }  // namespace
 
+namespace {
+
+struct Provenance {
+    std::string command_line;
+    int threads = 0;
+};
+
+Provenance& provenance() {
+    static Provenance p;
+    return p;
+}
+
+// "2026-12-16T17:50:03Z"
+std::string utc_now() {
+    const std::time_t now = std::time(nullptr);
+    std::tm utc{};
+    ::gmtime_r(&now, &utc);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &utc);
+    return buf;
+}
+
+std::string host_name() {
+    char buf[256] = {};
+    if (::gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+    return buf;
+}
+
+}  // namespace
+
+void set_provenance_command_line(std::string command_line) { provenance().command_line = std::move(command_line); }
+void set_provenance_threads(int threads) { provenance().threads = threads; }
+
 void write_results(const std::filesystem::path& path, const SweepConfig& config, const SweepSummary& summary,
                    const std::vector<JobOutcome>& outcomes) {
     h5::File file = h5::File::create(path);
@@ -582,6 +618,11 @@ void write_results(const std::filesystem::path& path, const SweepConfig& config,
     file.write_attribute("config", config.resolved.dump(2));
     file.write_attribute("units", units_text);
     file.write_attribute("layout_version", static_cast<std::int64_t>(results_layout_version));
+    file.write_attribute("created", utc_now());
+    file.write_attribute("host", host_name());
+    file.write_attribute("command_line", provenance().command_line);
+    file.write_attribute("threads", static_cast<std::int64_t>(provenance().threads));
+    file.write_attribute("build", VIBROSHEAR_BUILD);
 
     h5::Group jobs = file.create_group("jobs");
     jobs.write_attribute("description", "one element per job, in grid order");

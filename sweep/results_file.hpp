@@ -18,6 +18,12 @@ class File;
 // Version of the layout written (root attribute layout_version).
 inline constexpr int results_layout_version = 1;
 
+// Provenance of this process, written as root attributes of every results file it
+// writes (with the time of writing, the host and the build): the command line (set once
+// by main) and the threads the sweep runs (set by run_sweep; 0 when unknown).
+void set_provenance_command_line(std::string command_line);
+void set_provenance_threads(int threads);
+
 // Writes the whole results file at `path` (overwriting it). Callers that must never
 // leave a half-written file write to a temporary name and rename (see journal.hpp).
 void write_results(const std::filesystem::path& path, const SweepConfig& config,

@@ -20,6 +20,7 @@
 #include "sweep/job_runner.hpp"
 #include "sweep/journal.hpp"
 #include "sweep/snapshot.hpp"
+#include "sweep/results_file.hpp"
 #include "sweep/summary.hpp"
 
 namespace fs = std::filesystem;
@@ -230,6 +231,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     report.already_done = static_cast<int>(jobs.size() - pending.size());
 
     const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    set_provenance_threads(threads);
     SweepSummary final_summary;
     FirstError io_error;
     {

@@ -454,6 +454,22 @@ TEST_CASE("results: root attributes, summary and the stored config") {
         CHECK(s.attribute<std::int64_t>("phase_agree") == 2);
     }
     CHECK(read_results_config(path) == sample.config.resolved);
+    {
+        // provenance: when, where, what command, which build
+        set_provenance_command_line("vibroshear sweep c.json --out x.h5");
+        set_provenance_threads(2);
+        write_results(path, sample.config, sample.summary, sample.outcomes);
+        h5::File f = open_results(path);
+        const std::string created = f.string_attribute("created");
+        CHECK(created.size() == 20);
+        CHECK(created[4] == '-');
+        CHECK(created[10] == 'T');
+        CHECK(created.back() == 'Z');
+        CHECK_FALSE(f.string_attribute("host").empty());
+        CHECK(f.string_attribute("command_line") == "vibroshear sweep c.json --out x.h5");
+        CHECK(f.attribute<std::int64_t>("threads") == 2);
+        CHECK(f.string_attribute("build").find(", MPI ") != std::string::npos);
+    }
     const fs::path record = scratch("results_root_record.h5");
     write_job_record(record, sample.outcomes[0]);
     CHECK_THROWS_WITH(read_results_config(record), doctest::Contains("is not a vibroshear results file"));
