@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -97,14 +98,23 @@ void export_csv(const std::filesystem::path& results, const std::filesystem::pat
                                      names[0] + " has " + std::to_string(rows));
     }
 
+    const auto write = [&](std::ostream& out) {
+        for (std::size_t c = 0; c < names.size(); ++c) out << (c ? "," : "") << quote_if_needed(names[c]);
+        out << '\n';
+        for (std::size_t r = 0; r < rows; ++r) {
+            for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c][r];
+            out << '\n';
+        }
+    };
+    if (csv == "-") {  // standard output, for pipes
+        write(std::cout);
+        std::cout.flush();
+        if (!std::cout) throw std::runtime_error("cannot write the table to standard output");
+        return;
+    }
     std::ofstream out(csv, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + csv.string());
-    for (std::size_t c = 0; c < names.size(); ++c) out << (c ? "," : "") << quote_if_needed(names[c]);
-    out << '\n';
-    for (std::size_t r = 0; r < rows; ++r) {
-        for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c][r];
-        out << '\n';
-    }
+    write(out);
     out.close();
     if (!out) throw std::runtime_error("cannot write " + csv.string());
 }

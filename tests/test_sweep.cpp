@@ -61,6 +61,11 @@ TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export wr
     int rows = 0;
     while (std::getline(csv, line)) ++rows;
     CHECK(rows == 6);
+    // --csv - writes the same table to standard output, and no file named "-"
+    const Run piped = run({"export", out.string(), "--csv", "-"}, dir);
+    REQUIRE(piped.status == 0);
+    CHECK(piped.err == slurp(dir / "table.csv"));
+    CHECK_FALSE(fs::exists(fs::current_path() / "-"));  // where a file named "-" would land
     // Every figure, drawn from this sweep's file by the one figure command.
     const fs::path figures = dir / "figures";
     const int plotted = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "plot_results.py").string() + " " +
