@@ -506,8 +506,6 @@ void take_setting_axes(json& j, SweepConfig& c) {
     }
 }
 
-json setting_axis_json(const Axis& a) { return axis_json(a); }
-
 }  // namespace
 
 std::vector<Settings> setting_combinations(const SweepConfig& c) {
@@ -727,10 +725,10 @@ json to_json(const SweepConfig& c) {
     }
     // Settings given as axes resolve as axes.
     const SettingAxes& x = c.settings;
-    if (!x.particles.values.empty()) out["scene"]["particles"] = setting_axis_json(x.particles);
-    if (!x.stiffness.values.empty()) out["scene"]["stiffness"] = setting_axis_json(x.stiffness);
-    if (!x.dt_fraction.values.empty()) out["scene"]["dt_fraction"] = setting_axis_json(x.dt_fraction);
-    if (!x.production.values.empty()) out["run"]["production"] = setting_axis_json(x.production);
+    if (!x.particles.values.empty()) out["scene"]["particles"] = axis_json(x.particles);
+    if (!x.stiffness.values.empty()) out["scene"]["stiffness"] = axis_json(x.stiffness);
+    if (!x.dt_fraction.values.empty()) out["scene"]["dt_fraction"] = axis_json(x.dt_fraction);
+    if (!x.production.values.empty()) out["run"]["production"] = axis_json(x.production);
     return out;
 }
 

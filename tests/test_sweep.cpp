@@ -38,6 +38,22 @@ namespace {
 
 fs::path scratch(const std::string& name) { return scratch_folder(name); }
 
+// Two outcomes of one job the same, bit for bit: how it ended, its window, every series.
+void check_same_outcome(const JobOutcome& a, const JobOutcome& b) {
+    CHECK(a.steps == b.steps);
+    CHECK(a.failed == b.failed);
+    CHECK(a.max_overlap == b.max_overlap);
+    CHECK(a.window == b.window);
+    CHECK(a.production_stop == b.production_stop);
+    CHECK(a.series.t == b.series.t);
+    CHECK(a.series.H == b.series.H);
+    CHECK(a.series.mu == b.series.mu);
+    CHECK(a.series.Fz_top == b.series.Fz_top);
+    CHECK(a.series.Fz_bottom == b.series.Fz_bottom);
+    CHECK(a.series.power == b.series.power);
+    CHECK(a.series.max_overlap == b.series.max_overlap);
+}
+
 }  // namespace
 
 TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export writes the table") {
@@ -188,20 +204,6 @@ TEST_CASE("a job's results do not depend on run.checkpoint_interval, resumed or 
     const SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
     REQUIRE(config.run.checkpoint_interval == 1.0);
     const auto jobs = expand_grid(config);
-    const auto same = [](const JobOutcome& a, const JobOutcome& b) {
-        CHECK(a.steps == b.steps);
-        CHECK(a.failed == b.failed);
-        CHECK(a.max_overlap == b.max_overlap);
-        CHECK(a.window == b.window);
-        CHECK(a.production_stop == b.production_stop);
-        CHECK(a.series.t == b.series.t);
-        CHECK(a.series.H == b.series.H);
-        CHECK(a.series.mu == b.series.mu);
-        CHECK(a.series.Fz_top == b.series.Fz_top);
-        CHECK(a.series.Fz_bottom == b.series.Fz_bottom);
-        CHECK(a.series.power == b.series.power);
-        CHECK(a.series.max_overlap == b.series.max_overlap);
-    };
     const fs::path file = scratch("checkpoint_interval") / "checkpoint.bin";
     for (const std::size_t index : {std::size_t{0}, jobs.size() - 1}) {
         CAPTURE(index);
@@ -215,14 +217,14 @@ TEST_CASE("a job's results do not depend on run.checkpoint_interval, resumed or 
         const auto b = run_job(every_03, std::nullopt, hooks);
         REQUIRE(a);
         REQUIRE(b);
-        same(*a, *b);
+        check_same_outcome(*a, *b);
         REQUIRE(checkpoints.size() >= 15);
         for (const std::size_t k : {std::size_t{1}, checkpoints.size() / 2, checkpoints.size() - 2}) {
             CAPTURE(k);
             write_checkpoint(file, checkpoints[k]);
             const auto resumed = run_job(every_03, read_checkpoint(file), {});
             REQUIRE(resumed);
-            same(*a, *resumed);
+            check_same_outcome(*a, *resumed);
         }
     }
 }
@@ -639,19 +641,6 @@ JobSpec adaptive_job(double target_error, double max_production) {
     job.run.target_error = target_error;
     job.run.max_production = max_production;
     return job;
-}
-
-void check_same_outcome(const JobOutcome& a, const JobOutcome& b) {
-    CHECK(a.steps == b.steps);
-    CHECK(a.window == b.window);
-    CHECK(a.production_stop == b.production_stop);
-    CHECK(a.max_overlap == b.max_overlap);
-    CHECK(a.series.t == b.series.t);
-    CHECK(a.series.mu == b.series.mu);
-    CHECK(a.series.H == b.series.H);
-    CHECK(a.series.power == b.series.power);
-    CHECK(a.series.Fz_top == b.series.Fz_top);
-    CHECK(a.series.Fz_bottom == b.series.Fz_bottom);
 }
 
 }  // namespace
