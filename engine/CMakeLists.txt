@@ -3,6 +3,7 @@ add_library(vibroshear_engine STATIC
   scene.cpp
   wall_lattice.cpp
   neighbour_list.cpp
+  contact_list.cpp
   system.cpp
 )
 target_include_directories(vibroshear_engine PUBLIC ${PROJECT_SOURCE_DIR})

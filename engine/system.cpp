@@ -227,14 +227,13 @@ void System::build_from_references() {
     for (WallPairs* w : {&bottom_, &top_}) {
         w->particle.clear(); w->x.clear(); w->y.clear();
     }
-    wall_i_.clear(); wall_j_.clear(); wall_sx_.clear(); wall_sy_.clear();
+    verlet_.clear_walls();
     const int nw = lattice_.size();
     std::uint32_t oi = 0;
     auto add_entry = [&](const WallSite& s, int record, double record_x) {
-        wall_i_.push_back(oi);
-        wall_j_.push_back(static_cast<std::uint32_t>(record) * 32u);
-        wall_sx_.push_back(static_cast<std::int8_t>(-std::lround((s.x - record_x) / Lx)));
-        wall_sy_.push_back(static_cast<std::int8_t>(-std::lround((s.y - wall_y_[s.index]) / Ly)));
+        verlet_.add_wall(oi, static_cast<std::uint32_t>(record) * 32u,
+                         static_cast<std::int8_t>(-std::lround((s.x - record_x) / Lx)),
+                         static_cast<std::int8_t>(-std::lround((s.y - wall_y_[s.index]) / Ly)));
     };
     for (int i = 0; i < n_; ++i) {
         oi = static_cast<std::uint32_t>(i) * 32u;
@@ -257,12 +256,7 @@ void System::build_from_references() {
         }
     }
     // The half list in the flat form of the contact list, which build_contacts filters.
-    verlet_i_.resize(list_.pairs());
-    for (int i = 0; i < n_; ++i)
-        std::fill(verlet_i_.begin() + list_.first()[i], verlet_i_.begin() + list_.first()[i + 1],
-                  static_cast<std::uint32_t>(i) * 32u);
-    verlet_j_.resize(list_.pairs());
-    for (std::size_t k = 0; k < list_.pairs(); ++k) verlet_j_[k] = static_cast<std::uint32_t>(list_.partner()[k]) * 32u;
+    verlet_.set_pairs(list_, n_);
 }
 
 // The wall spheres' records at the current step: position and velocity of their plane
@@ -280,39 +274,6 @@ void System::place_walls() {
     }
 }
 
-namespace {
-
-// A sphere's record (position at +0, dashpot velocity at +4) from its offset o = 32 i
-// in the contact and Verlet lists: the records are 64 bytes, the offsets count 32.
-template <class Record>
-inline const double* record_at(const Record* records, std::uint32_t o) {
-    static_assert(sizeof(Record) == 64);
-    return reinterpret_cast<const double*>(reinterpret_cast<const char*>(records) + 2 * std::size_t{o});
-}
-
-}  // namespace
-
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-namespace {
-
-// Eight x y z 0 vectors (one per entry) into x, y and z registers of the eight, with
-// 128-bit inserts, in-lane unpacks and two-source permutes.
-__attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d& x, __m512d& y, __m512d& z) {
-    const __m512d d01 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1);  // x0 y0 z0 0 x1 y1 z1 0
-    const __m512d d23 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1);
-    const __m512d d45 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1);
-    const __m512d d67 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1);
-    const __m512d a = _mm512_unpacklo_pd(d01, d23), b = _mm512_unpacklo_pd(d45, d67);  // x0 x2 z0 z2 x1 x3 z1 z3
-    const __m512d c = _mm512_unpackhi_pd(d01, d23), e = _mm512_unpackhi_pd(d45, d67);  // y0 y2 0 0 y1 y3 0 0
-    const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), third = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
-    x = _mm512_permutex2var_pd(a, first, b);
-    y = _mm512_permutex2var_pd(c, first, e);
-    z = _mm512_permutex2var_pd(a, third, b);
-}
-
-}  // namespace
-#endif
-
 // The contact list: a second level below the Verlet list, which the force passes run
 // over: the half list's entries (pairs closer than d + skin at the Verlet build) that
 // were closer than d + contact_margin at its own build, in the half list's order (about
@@ -323,7 +284,7 @@ __attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d&
 // half-step reach, r < d + dt speed_bound (|v_n| <= 2 speed_bound; contact_law.hpp); a
 // left-out pair then yields a force of exactly zero. A pair left out was at least
 // d + margin apart at the build (margin: contact_margin, or 8 dt speed_bound if larger,
-// see contact_built_margin_), so it cannot be within reach while
+// see ContactList::margin), so it cannot be within reach while
 // 2 max_displacement + dt speed_bound < margin, max_displacement being the
 // largest displacement of a sphere since the build (run() tracks it against cref_;
 // the build keeps a relative 1e-12 more, against rounding). run() rebuilds the contact
@@ -338,83 +299,10 @@ void System::build_contacts() {
     build_contacts(std::max(contact_margin, 8.0 * scene_.dt * speed_bound_));
 }
 
-// The contact list from the Verlet list and the positions in the records, with `margin`.
+// The contact list from the Verlet entries and the positions in the records, with `margin`.
 void System::build_contacts(double margin) {
-    const double Lx = scene_.Lx, Ly = scene_.Ly;
-    contact_built_margin_ = margin;
-    const double reach = 1.0 + contact_built_margin_, reach2 = reach * reach * (1.0 + 1e-12);
-    // Sized for the whole half list and the wall entries (+ 8: full-width stores), the
-    // pairs filled branch-free: every entry is written, the count advances only for
-    // those kept.
-    const std::size_t pairs = list_.pairs(), walls = wall_j_.size(), size = pairs + walls + 8;
-    if (contact_i_.size() < size) {
-        for (auto* v : {&contact_i_, &contact_j_}) {
-            if (v->capacity() < size) v->reserve(size + size / 8);  // not the doubling of resize
-            v->resize(size);
-        }
-        for (auto* v : {&contact_sx_, &contact_sy_}) {
-            if (v->capacity() < size) v->reserve(size + size / 8);
-            v->resize(size);
-        }
-    }
-    const std::uint32_t* __restrict vi = verlet_i_.data();
-    const std::uint32_t* __restrict vj = verlet_j_.data();
-    const std::int8_t* __restrict sx = list_.shift_x().data();
-    const std::int8_t* __restrict sy = list_.shift_y().data();
-    // The positions from the pair records (equal to x_, y_, z_).
+    contact_.build(verlet_, rec_.data(), scene_.Lx, scene_.Ly, margin, false);
     const PairRecord* __restrict P = rec_.data();
-    std::uint32_t* __restrict ci = contact_i_.data();
-    std::uint32_t* __restrict cj = contact_j_.data();
-    std::int8_t* __restrict csx = contact_sx_.data();
-    std::int8_t* __restrict csy = contact_sy_.data();
-    std::size_t c = 0, k = 0;
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-    // Eight entries at a time: positions from the records' 32-byte halves, transposed;
-    // the kept entries packed with register-form compresses.
-    {
-        const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly), zreach2 = _mm512_set1_pd(reach2);
-        for (; k + 8 <= pairs; k += 8) {
-            __m256d d[8];
-            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(record_at(P, vi[k + q])), _mm256_load_pd(record_at(P, vj[k + q])));
-            __m512d dx, dy, dz;
-            transpose8(d, dx, dy, dz);
-            const __m512i s8x = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)));
-            const __m512i s8y = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)));
-            dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8x)), zLx, dx);
-            dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8y)), zLy, dy);
-            const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-            const __mmask8 keep = _mm512_cmp_pd_mask(r2, zreach2, _CMP_LT_OQ);
-            const __m256i oi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vi + k));
-            const __m256i oj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vj + k));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(ci + c), _mm256_maskz_compress_epi32(keep, oi));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(cj + c), _mm256_maskz_compress_epi32(keep, oj));
-            _mm_storel_epi64(reinterpret_cast<__m128i*>(csx + c), _mm512_cvtepi32_epi8(_mm512_maskz_compress_epi32(keep, s8x)));
-            _mm_storel_epi64(reinterpret_cast<__m128i*>(csy + c), _mm512_cvtepi32_epi8(_mm512_maskz_compress_epi32(keep, s8y)));
-            c += static_cast<std::size_t>(__builtin_popcount(keep));
-        }
-    }
-#endif
-    for (; k < pairs; ++k) {
-        const double* ri = record_at(P, vi[k]);
-        const double* rj = record_at(P, vj[k]);
-        const double dx = ri[0] - rj[0] + sx[k] * Lx;
-        const double dy = ri[1] - rj[1] + sy[k] * Ly;
-        const double dz = ri[2] - rj[2];
-        ci[c] = vi[k];
-        cj[c] = vj[k];
-        csx[c] = sx[k];
-        csy[c] = sy[k];
-        c += (std::fma(dz, dz, std::fma(dy, dy, dx * dx)) < reach2) ? 1 : 0;
-    }
-    // Then every wall entry: the Verlet criterion keeps them exact.
-    wall_begin_ = c;
-    std::copy(wall_i_.begin(), wall_i_.end(), ci + c);
-    std::copy(wall_j_.begin(), wall_j_.end(), cj + c);
-    std::copy(wall_sx_.begin(), wall_sx_.end(), csx + c);
-    std::copy(wall_sy_.begin(), wall_sy_.end(), csy + c);
-    c += walls;
-    contacts_ = c;
-    ++contact_builds_;
     // The reference of run()'s displacement check, and how far it lies from the Verlet
     // list's (run() bounds a sphere's displacement since the Verlet build by its
     // displacement since this build plus this distance).
@@ -440,30 +328,6 @@ bool System::lists_stale(double max_displacement) const {
     return max_displacement + std::max(bottom, top) + 0.5 * dt * (speed_bound_ + plane_speed(top_vz_predicted_)) >= skin;
 }
 
-namespace {
-
-// The force of a register (or one) of listed entries, on their first spheres (-g on the
-// second), from the differences of the two ends' positions (d, shifts applied) and
-// dashpot velocities (u): the pair geometry and the law, written once for every width.
-template <class Ops>
-struct EntryForce {
-    typename Ops::V gx, gy, gz, overlap, fn;
-    typename Ops::V dissipated;  // by the dashpot over the step (Energy only)
-};
-template <bool Energy = false, class Ops, class V = typename Ops::V>
-inline EntryForce<Ops> entry_force(const Ops& o, const LinearSpringDashpot& law, V dx, V dy, V dz, V ux, V uy, V uz) {
-    const V r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
-    const V inv_r = o.rsqrt(r2);
-    const V overlap = o.sub(o.set1(1.0), o.mul(r2, inv_r));
-    const V nx = o.mul(dx, inv_r), ny = o.mul(dy, inv_r), nz = o.mul(dz, inv_r);
-    const V vn = o.add(o.add(o.mul(ux, nx), o.mul(uy, ny)), o.mul(uz, nz));
-    const V fn = law.normal_force(o, overlap, vn);
-    if constexpr (Energy) return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, law.dissipation(o, overlap, vn)};
-    else return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, o.set1(0.0)};
-}
-
-}  // namespace
-
 template <bool Gravity, bool Started, bool Energy>
 double System::compute_forces() {
     const int n = n_;
@@ -475,203 +339,18 @@ double System::compute_forces() {
     for (int w = n; w < n + 2 * nw; ++w) F[w] = Vec4{0.0, 0.0, 0.0, 0.0};
     place_walls();
     const double Lx = scene_.Lx, Ly = scene_.Ly;
-    // Every entry of the flat contact list (entry k: sphere contact_i_[k] against sphere
-    // or wall sphere contact_j_[k], the entries that can be in reach, see
-    // build_contacts), in two segments, the pairs of flowing spheres [0, wall_begin_)
-    // and the wall entries after them (a wall sphere is infinitely heavy: the dashpot of
-    // m_eff = m, not m/2), each in chunks of force_chunk entries. A chunk goes through
-    // up to three passes, branch-free, the results kept in L1-sized buffers:
-    //  - reach (AVX-512 only): the entries within the half-step reach of a force now,
-    //    r < 1 + dt max|u_i - u_j| / 2, with their position differences. In the dense
-    //    state about 30 % of the contact list; the others would give exactly zero (see
-    //    contact_law.hpp).
-    //  - force: the law for those entries; the nonzero forces are kept, in list order.
-    //  - Newton: each kept force added to both ends (Newton's third law), in list order,
-    //    so the sums are a fixed function of the state and the list.
-    // The segment [begin, end) with one law.
+    // Every entry of the contact list in two segments (engine/pair_loop.hpp), the pairs
+    // of flowing spheres [0, wall_begin) and the wall entries after them, each with its
+    // law (a wall sphere is infinitely heavy: the dashpot of m_eff = m, not m/2).
     double dissipated = 0.0;  // by the dashpots over the step (Energy only)
-    auto segment = [&](const LinearSpringDashpot law_in, double reach, std::size_t begin, std::size_t end) -> double {
-        // Local copies, so that the compiler keeps them in registers: stores through the
-        // buffers (vector types may alias anything) would otherwise force reloads.
-        const LinearSpringDashpot law = law_in;
-        std::int8_t const* __restrict sx = contact_sx_.data();
-        std::int8_t const* __restrict sy = contact_sy_.data();
-        std::uint32_t const* __restrict pi = contact_i_.data();
-        std::uint32_t const* __restrict pj = contact_j_.data();
-        double* __restrict Gx = kept_.gx.data();
-        double* __restrict Gy = kept_.gy.data();
-        double* __restrict Gz = kept_.gz.data();
-        std::uint32_t* __restrict Gi = kept_.i.data();
-        std::uint32_t* __restrict Gj = kept_.j.data();
-        const PairRecord* __restrict P = rec_.data();
-        Vec4* __restrict slots = force_.data();
-        auto rec_at = [P](std::uint32_t o) { return record_at(P, o); };
-        auto force_at = [slots](std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(slots) + o); };
-        std::size_t kept = 0;  // entries in the kept buffers
-        double max_overlap = 0.0;
-        auto newton_pass = [&]() __attribute__((always_inline)) {
-            for (std::size_t q = 0; q < kept; ++q) {
-                const Vec4 g = {Gx[q], Gy[q], Gz[q], 0.0};
-                *force_at(Gi[q]) += g;
-                *force_at(Gj[q]) -= g;
-            }
-            kept = 0;
-        };
-        // One entry, any processor.
-        [[maybe_unused]] auto entry = [&](std::size_t k) __attribute__((always_inline)) {
-            const double* ri = rec_at(pi[k]);
-            const double* rj = rec_at(pj[k]);
-            const EntryForce<simd::Scalar> g =
-                entry_force<Energy>(simd::Scalar{}, law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
-                            ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
-            Gx[kept] = g.gx; Gy[kept] = g.gy; Gz[kept] = g.gz;
-            Gi[kept] = pi[k]; Gj[kept] = pj[k];
-            ++kept;
-            max_overlap = std::max(max_overlap, g.overlap);
-            if constexpr (Energy) dissipated += g.dissipated;
-        };
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-        // Eight entries at a time. The reach pass reads the 32-byte position halves of
-        // the records, the force pass the dashpot halves: each 8 x 4 block is turned
-        // into x, y, z registers of the eight entries with 128-bit inserts, in-lane
-        // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
-        const simd::Avx512 o;
-        const double reach2 = reach * reach * (1.0 + 1e-12);
-        const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
-        __m512d zmax = o.set1(0.0), zdiss = o.set1(0.0);
-        double* __restrict Ax = reach_.dx.data();
-        double* __restrict Ay = reach_.dy.data();
-        double* __restrict Az = reach_.dz.data();
-        std::uint32_t* __restrict Ai = reach_.i.data();
-        std::uint32_t* __restrict Aj = reach_.j.data();
-        for (std::size_t b = begin; b < end; b += force_chunk) {
-            const std::size_t e = std::min(end, b + force_chunk);
-            // Reach pass.
-            std::size_t m = 0, k = b;
-            for (; k + 8 <= e; k += 8) {
-                __m256d d[8];
-                for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
-                __m512d dx, dy, dz;
-                transpose8(d, dx, dy, dz);
-                // Periodic images (s L is exact, so the fused form rounds as s L + d).
-                dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
-                dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
-                const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
-                const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
-                // Register-form compresses (the memory form is microcoded and slow on AMD).
-                _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
-                _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
-                _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
-                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Ai + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + k))));
-                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Aj + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + k))));
-                m += static_cast<std::size_t>(__builtin_popcount(in));
-            }
-            for (; k < e; ++k) {
-                const double* ri = rec_at(pi[k]);
-                const double* rj = rec_at(pj[k]);
-                const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
-                Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k];
-                m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
-            }
-            // Padding to a whole register: two ends at rest two diameters apart (zero force).
-            for (; m % 8 != 0; ++m) {
-                Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0;
-            }
-            // Force pass.
-            for (std::size_t q = 0; q < m; q += 8) {
-                __m256d d[8];
-                for (int t = 0; t < 8; ++t) d[t] = _mm256_sub_pd(_mm256_load_pd(rec_at(Ai[q + t]) + 4), _mm256_load_pd(rec_at(Aj[q + t]) + 4));
-                __m512d ux, uy, uz;
-                transpose8(d, ux, uy, uz);
-                const EntryForce<simd::Avx512> g =
-                    entry_force<Energy>(o, law, _mm512_loadu_pd(Ax + q), _mm512_loadu_pd(Ay + q), _mm512_loadu_pd(Az + q), ux, uy, uz);
-                zmax = o.max(zmax, g.overlap);
-                if constexpr (Energy) zdiss = o.add(zdiss, g.dissipated);
-                const __mmask8 nonzero = _mm512_cmp_pd_mask(g.fn, o.set1(0.0), _CMP_NEQ_UQ);  // NaN kept, to be seen
-                _mm512_storeu_pd(Gx + kept, _mm512_maskz_compress_pd(nonzero, g.gx));
-                _mm512_storeu_pd(Gy + kept, _mm512_maskz_compress_pd(nonzero, g.gy));
-                _mm512_storeu_pd(Gz + kept, _mm512_maskz_compress_pd(nonzero, g.gz));
-                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
-                _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
-                kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
-            }
-            newton_pass();
-        }
-        alignas(64) double lanes[8];
-        _mm512_store_pd(lanes, zmax);
-        for (const double l : lanes) max_overlap = std::max(max_overlap, l);
-        if constexpr (Energy) {
-            _mm512_store_pd(lanes, zdiss);
-            for (const double l : lanes) dissipated += l;
-        }
-#elif defined(__AVX2__)
-        // Four entries at a time, every one through the law: each entry's record
-        // differences (r_i - r_j and u_i - u_j, as x y z pad) transposed into x, y and z
-        // registers of the four (contiguous loads and shuffles, no gathers).
-        (void)reach;
-        const simd::Avx2 o;
-        auto transpose = [](__m256d d0, __m256d d1, __m256d d2, __m256d d3, __m256d& x, __m256d& y, __m256d& z) __attribute__((always_inline)) {
-            const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
-            const __m256d t1 = _mm256_unpackhi_pd(d0, d1);  // y0 y1 w0 w1
-            const __m256d t2 = _mm256_unpacklo_pd(d2, d3);  // x2 x3 z2 z3
-            const __m256d t3 = _mm256_unpackhi_pd(d2, d3);  // y2 y3 w2 w3
-            x = _mm256_permute2f128_pd(t0, t2, 0x20);
-            y = _mm256_permute2f128_pd(t1, t3, 0x20);
-            z = _mm256_permute2f128_pd(t0, t2, 0x31);
-        };
-        const __m256d vLx = o.set1(Lx), vLy = o.set1(Ly);
-        __m256d vmax = o.set1(0.0), vdiss = o.set1(0.0);
-        for (std::size_t b = begin; b < end; b += force_chunk) {
-            const std::size_t e = std::min(end, b + force_chunk);
-            std::size_t k = b;
-            for (; k + 4 <= e; k += 4) {
-                const double *ri0 = rec_at(pi[k]), *ri1 = rec_at(pi[k + 1]), *ri2 = rec_at(pi[k + 2]), *ri3 = rec_at(pi[k + 3]);
-                const double *rj0 = rec_at(pj[k]), *rj1 = rec_at(pj[k + 1]), *rj2 = rec_at(pj[k + 2]), *rj3 = rec_at(pj[k + 3]);
-                __m256d dx, dy, dz, ux, uy, uz;
-                transpose(o.sub(_mm256_load_pd(ri0), _mm256_load_pd(rj0)), o.sub(_mm256_load_pd(ri1), _mm256_load_pd(rj1)),
-                          o.sub(_mm256_load_pd(ri2), _mm256_load_pd(rj2)), o.sub(_mm256_load_pd(ri3), _mm256_load_pd(rj3)), dx, dy, dz);
-                transpose(o.sub(_mm256_load_pd(ri0 + 4), _mm256_load_pd(rj0 + 4)), o.sub(_mm256_load_pd(ri1 + 4), _mm256_load_pd(rj1 + 4)),
-                          o.sub(_mm256_load_pd(ri2 + 4), _mm256_load_pd(rj2 + 4)), o.sub(_mm256_load_pd(ri3 + 4), _mm256_load_pd(rj3 + 4)), ux, uy, uz);
-                std::int32_t sxk, syk;
-                std::memcpy(&sxk, sx + k, 4);
-                std::memcpy(&syk, sy + k, 4);
-                dx = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(sxk))), vLx, dx);
-                dy = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(syk))), vLy, dy);
-                const EntryForce<simd::Avx2> g = entry_force<Energy>(o, law, dx, dy, dz, ux, uy, uz);
-                vmax = o.max(vmax, g.overlap);
-                if constexpr (Energy) vdiss = o.add(vdiss, g.dissipated);
-                _mm256_storeu_pd(Gx + kept, g.gx);
-                _mm256_storeu_pd(Gy + kept, g.gy);
-                _mm256_storeu_pd(Gz + kept, g.gz);
-                std::memcpy(Gi + kept, pi + k, 4 * sizeof(std::uint32_t));
-                std::memcpy(Gj + kept, pj + k, 4 * sizeof(std::uint32_t));
-                kept += 4;
-            }
-            for (; k < e; ++k) entry(k);
-            newton_pass();
-        }
-        alignas(32) double lanes[4];
-        _mm256_store_pd(lanes, vmax);
-        for (const double l : lanes) max_overlap = std::max(max_overlap, l);
-        if constexpr (Energy) {
-            _mm256_store_pd(lanes, vdiss);
-            for (const double l : lanes) dissipated += l;
-        }
-#else
-        (void)reach;
-        for (std::size_t b = begin; b < end; b += force_chunk) {
-            const std::size_t e = std::min(end, b + force_chunk);
-            for (std::size_t k = b; k < e; ++k) entry(k);
-            newton_pass();
-        }
-#endif
-        return max_overlap;
+    auto segment = [&](const LinearSpringDashpot law, double reach, std::size_t begin, std::size_t end) {
+        return pair_segment<Energy>(law, contact_, begin, end, reach, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
     };
     // The half-step reach of a force (contact_law.hpp: |h| = dt |v_n| / 2): between two
     // flowing spheres |v_n| <= 2 max|u|, against a wall sphere max|u| + its plane's speed.
     const double max_overlap = std::max(
-        segment(pair_law_, 1.0 + scene_.dt * speed_bound_, 0, wall_begin_),
-        segment(wall_law_, 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed(top_vz_predicted_)), wall_begin_, contacts_));
+        segment(pair_law_, 1.0 + scene_.dt * speed_bound_, 0, contact_.wall_begin),
+        segment(wall_law_, 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed(top_vz_predicted_)), contact_.wall_begin, contact_.size));
 
     // The grains' forces on the planes: the sums over their wall spheres' slots.
     Vec4 bottom = {0.0, 0.0, 0.0, 0.0}, top = {0.0, 0.0, 0.0, 0.0};
@@ -820,7 +499,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         if (lists_stale(moved + contact_offset_)) {
             unpack_state();
             rebuild_neighbours();  // and the contact list
-        } else if (2.0 * moved + dt * speed_bound_ >= contact_built_margin_) {
+        } else if (2.0 * moved + dt * speed_bound_ >= contact_.margin) {
             build_contacts();
         }
         const double dissipated = compute_forces<Gravity, true, Energy>();
@@ -913,9 +592,9 @@ SystemState System::save() const {
     for (int i = 0; i < n_; ++i) {
         s.x_contact[i] = cref_[i][0]; s.y_contact[i] = cref_[i][1]; s.z_contact[i] = cref_[i][2];
     }
-    s.contact_margin = contact_built_margin_;
+    s.contact_margin = contact_.margin;
     s.max_overlap = max_overlap_;
-    s.contact_builds = contact_builds_;
+    s.contact_builds = contact_.builds;
     s.energy_on = energy_on_;
     s.energy = energy_;
     return s;
@@ -965,7 +644,7 @@ void System::restore(const SystemState& s) {
     for (int i = 0; i < n_; ++i) rec_[i].r = Vec4{x_[i], y_[i], z_[i], 0.0};
     max_overlap_ = s.max_overlap;
     rebuilds_ = s.rebuilds;
-    contact_builds_ = s.contact_builds;
+    contact_.builds = s.contact_builds;
 }
 
 double System::kinetic_energy() const {
@@ -1027,11 +706,7 @@ std::size_t System::bytes() const {
         b += v->capacity() * sizeof(double);
     b += rec_.capacity() * sizeof(PairRecord);
     b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
-    b += (kept_.gx.capacity() * 3) * sizeof(double) + (kept_.i.capacity() * 2) * sizeof(std::uint32_t);
-    b += (verlet_i_.capacity() + verlet_j_.capacity() + wall_i_.capacity() + wall_j_.capacity()) * sizeof(std::uint32_t) + wall_sx_.capacity() +
-         wall_sy_.capacity() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);
-    b += (contact_i_.capacity() + contact_j_.capacity()) * sizeof(std::uint32_t);
-    b += contact_sx_.capacity() + contact_sy_.capacity();
+    b += buffers_.bytes() + verlet_.bytes() + contact_.bytes() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);
     b += (bottom_.particle.capacity() + top_.particle.capacity()) * sizeof(int);
     b += (list_.first().capacity() + list_.partner().capacity()) * sizeof(int);
     b += list_.shift_x().capacity() + list_.shift_y().capacity();

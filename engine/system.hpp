@@ -12,7 +12,10 @@
 #include <Eigen/Core>
 
 #include "engine/contact_law.hpp"
+#include "engine/contact_list.hpp"
 #include "engine/neighbour_list.hpp"
+#include "engine/pair_loop.hpp"
+#include "engine/records.hpp"
 #include "engine/scene.hpp"
 #include "engine/wall_lattice.hpp"
 
@@ -142,8 +145,8 @@ public:
     double Fz_bottom() const { return Fz_bottom_; }
     std::int64_t rebuilds() const { return rebuilds_; }
     double skin() const { return skin_; }  // the Verlet skin of the current lists (/ d)
-    std::int64_t contact_builds() const { return contact_builds_; }  // contact-list builds (with and between rebuilds)
-    std::size_t contacts() const { return contacts_; }  // entries of the contact list now
+    std::int64_t contact_builds() const { return contact_.builds; }  // contact-list builds (with and between rebuilds)
+    std::size_t contacts() const { return contact_.size; }  // entries of the contact list now
 
     std::span<const double> x() const { return x_; }
     std::span<const double> y() const { return y_; }
@@ -213,7 +216,6 @@ private:
     bool top_fixed_ = false;
     std::int64_t step_ = 0;
     std::int64_t rebuilds_ = 0;
-    std::int64_t contact_builds_ = 0;
 
     // Two forms of the spheres' state. Outside run() the arrays x_ ... fz_ hold it (the
     // public view, the lists' builds, checkpoints, health). Inside run() the per-sphere
@@ -223,15 +225,6 @@ private:
     std::vector<double> x_, y_, z_, vx_, vy_, vz_, fx_, fy_, fz_;
     std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last Verlet build
 
-    // Four doubles x y z 0 in one 32-byte slot (a 256-bit register): with the pad lane
-    // zero, a sphere's vector is one load and one store, and the pad never enters a result.
-    using Vec4 = double __attribute__((vector_size(32)));
-    // What the pair loop reads of one sphere, in one 64-byte cache line: its position and
-    // the velocity its dashpots see (the predicted full-step velocity, see run()). A pair
-    // then touches two cache lines instead of six gathers from separate arrays.
-    struct alignas(64) PairRecord {
-        Vec4 r, u;
-    };
     // Flowing spheres first, then the vibrating plane's wall spheres, then the shearing
     // plane's (n_ + 2 lattice_.size() records; see place_walls).
     std::vector<PairRecord> rec_;
@@ -244,42 +237,15 @@ private:
     void unpack_state();  // x_ ... fz_ from the records
     void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
 
-    // The contact list: the entries of the half list closer than 1 + contact_margin at
-    // its build, in the half list's order, then every wall entry, in the flat form the
-    // force and Newton passes read. See build_contacts for why it is exact.
+    // The contact list (engine/contact_list.hpp) below the Verlet entries; see
+    // build_contacts for why it is exact.
     // In d. Measured on the dense state (bench): 0.0125-0.02 about equal, 0.015 best;
     // smaller rebuilds too often, larger keeps too many pairs.
     static constexpr double contact_margin = 0.015;
-    std::vector<std::uint32_t> contact_i_, contact_j_;    // sphere offsets 32 i, 32 j
-    std::vector<std::int8_t> contact_sx_, contact_sy_;    // periodic shifts
-    std::size_t wall_begin_ = 0;                          // the entries from here on are wall entries
-    // The half list in the same flat form (its shifts are the list's own), and the wall
-    // entries of the last Verlet build (sphere against wall-sphere record), which every
-    // contact-list build appends whole.
-    std::vector<std::uint32_t> verlet_i_, verlet_j_;
-    std::vector<std::uint32_t> wall_i_, wall_j_;
-    std::vector<std::int8_t> wall_sx_, wall_sy_;
-    double contact_built_margin_ = 0;                     // the margin of the last build (see build_contacts)
-    double contact_offset_ = 0;                           // largest distance of cref_ from x_ref_ (see run())
-    std::size_t contacts_ = 0;                            // entries in use (the arrays are sized for the half list and every wall entry)
-
-    // The nonzero pair forces of a chunk of force_chunk entries, between the force pass
-    // and the Newton pass (see compute_forces): reused every chunk, so they stay in L1.
-    static constexpr std::size_t force_chunk = 256;
-    struct KeptForces {
-        std::vector<double> gx, gy, gz;   // force on the entry's first sphere
-        std::vector<std::uint32_t> i, j;  // the entry's offsets
-        explicit KeptForces(std::size_t n) : gx(n), gy(n), gz(n), i(n), j(n) {}
-    };
-    KeptForces kept_{force_chunk + 8};  // + 8: the last block's full-width stores
-    // The entries of a chunk within reach of a force now, between the reach pass and the
-    // force pass: their ends' offsets and position differences.
-    struct InReach {
-        std::vector<double> dx, dy, dz;
-        std::vector<std::uint32_t> i, j;
-        explicit InReach(std::size_t n) : dx(n), dy(n), dz(n), i(n), j(n) {}
-    };
-    InReach reach_{force_chunk + 8};
+    VerletEntries verlet_;     // the entries of the last Verlet build
+    ContactList contact_;      // the entries the force passes run over
+    double contact_offset_ = 0;  // largest distance of cref_ from x_ref_ (see run())
+    PairBuffers buffers_;      // the pair loop's chunk buffers
 
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;

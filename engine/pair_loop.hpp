@@ -1,0 +1,261 @@
+// The pair loop, written once over the contact law: every entry of a segment of the
+// contact list (engine/contact_list.hpp) through the law, the forces added to both ends
+// (Newton's third law) in list order, so the sums are a fixed function of the state and
+// the list. A law is a small value type (engine/contact_law.hpp) evaluated at any vector
+// width: normal_force(ops, overlap, v_n) and dissipation(ops, overlap, v_n); a law with
+// tangential friction (FrictionalContact) goes through frictional_segment, which also
+// keeps the per-contact history and the torques.
+//
+// A segment goes in chunks of force_chunk entries through up to three passes,
+// branch-free, the results kept in L1-sized buffers (PairBuffers):
+//  - reach (AVX-512 only): the entries within the half-step reach of a force now,
+//    r < reach = 1 + dt max|u_i - u_j| / 2, with their position differences. In the
+//    dense state about 30 % of the contact list; the others would give exactly zero
+//    (see contact_law.hpp).
+//  - force: the law for those entries; the nonzero forces are kept, in list order.
+//  - Newton: each kept force added to both ends, in list order.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "engine/contact_law.hpp"
+#include "engine/contact_list.hpp"
+#include "engine/records.hpp"
+#include "engine/simd.hpp"
+
+namespace vibroshear {
+
+// The entries of a chunk between its passes, reused every chunk so they stay in L1.
+struct PairBuffers {
+    static constexpr std::size_t force_chunk = 256;
+    // The nonzero pair forces of a chunk, between the force pass and the Newton pass.
+    struct KeptForces {
+        std::vector<double> gx, gy, gz;   // force on the entry's first sphere
+        std::vector<std::uint32_t> i, j;  // the entry's offsets
+        explicit KeptForces(std::size_t n) : gx(n), gy(n), gz(n), i(n), j(n) {}
+    };
+    // The entries within reach of a force now, between the reach pass and the force
+    // pass: their ends' offsets and position differences.
+    struct InReach {
+        std::vector<double> dx, dy, dz;
+        std::vector<std::uint32_t> i, j;
+        explicit InReach(std::size_t n) : dx(n), dy(n), dz(n), i(n), j(n) {}
+    };
+    KeptForces kept{force_chunk + 8};  // + 8: the last block's full-width stores
+    InReach reach{force_chunk + 8};
+    std::size_t bytes() const {
+        return (kept.gx.capacity() * 3 + reach.dx.capacity() * 3) * sizeof(double) +
+               (kept.i.capacity() * 2 + reach.i.capacity() * 2) * sizeof(std::uint32_t);
+    }
+};
+
+// The force of a register (or one) of listed entries, on their first spheres (-g on the
+// second), from the differences of the two ends' positions (d, shifts applied) and
+// dashpot velocities (u): the pair geometry and the law, written once for every width.
+template <class Ops>
+struct EntryForce {
+    typename Ops::V gx, gy, gz, overlap, fn;
+    typename Ops::V dissipated;  // by the dashpot over the step (Energy only)
+};
+template <bool Energy = false, class Ops, class Law, class V = typename Ops::V>
+inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V dz, V ux, V uy, V uz) {
+    const V r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
+    const V inv_r = o.rsqrt(r2);
+    const V overlap = o.sub(o.set1(1.0), o.mul(r2, inv_r));
+    const V nx = o.mul(dx, inv_r), ny = o.mul(dy, inv_r), nz = o.mul(dz, inv_r);
+    const V vn = o.add(o.add(o.mul(ux, nx), o.mul(uy, ny)), o.mul(uz, nz));
+    const V fn = law.normal_force(o, overlap, vn);
+    if constexpr (Energy) return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, law.dissipation(o, overlap, vn)};
+    else return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, o.set1(0.0)};
+}
+
+// The entries [begin, end) of `contacts` with one normal law, on the records' positions
+// and dashpot velocities; forces summed into `forces` (one slot per record). `reach`:
+// the half-step reach of a force for these entries. Returns the largest overlap; adds
+// the dashpots' dissipation over the step to `dissipated` (Energy only).
+template <bool Energy, class Law>
+double pair_segment(const Law law_in, const ContactList& contacts, std::size_t begin, std::size_t end, double reach,
+                    const PairRecord* records, Vec4* forces, PairBuffers& buffers, double Lx, double Ly,
+                    double& dissipated) {
+    constexpr std::size_t force_chunk = PairBuffers::force_chunk;
+    // Local copies, so that the compiler keeps them in registers: stores through the
+    // buffers (vector types may alias anything) would otherwise force reloads.
+    const Law law = law_in;
+    std::int8_t const* __restrict sx = contacts.sx.data();
+    std::int8_t const* __restrict sy = contacts.sy.data();
+    std::uint32_t const* __restrict pi = contacts.i.data();
+    std::uint32_t const* __restrict pj = contacts.j.data();
+    double* __restrict Gx = buffers.kept.gx.data();
+    double* __restrict Gy = buffers.kept.gy.data();
+    double* __restrict Gz = buffers.kept.gz.data();
+    std::uint32_t* __restrict Gi = buffers.kept.i.data();
+    std::uint32_t* __restrict Gj = buffers.kept.j.data();
+    const PairRecord* __restrict P = records;
+    Vec4* __restrict slots = forces;
+    auto rec_at = [P](std::uint32_t o) { return record_at(P, o); };
+    auto force_at = [slots](std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(slots) + o); };
+    std::size_t kept = 0;  // entries in the kept buffers
+    double max_overlap = 0.0;
+    auto newton_pass = [&]() __attribute__((always_inline)) {
+        for (std::size_t q = 0; q < kept; ++q) {
+            const Vec4 g = {Gx[q], Gy[q], Gz[q], 0.0};
+            *force_at(Gi[q]) += g;
+            *force_at(Gj[q]) -= g;
+        }
+        kept = 0;
+    };
+    // One entry, any processor.
+    [[maybe_unused]] auto entry = [&](std::size_t k) __attribute__((always_inline)) {
+        const double* ri = rec_at(pi[k]);
+        const double* rj = rec_at(pj[k]);
+        const EntryForce<simd::Scalar> g =
+            entry_force<Energy>(simd::Scalar{}, law, ri[0] - rj[0] + sx[k] * Lx, ri[1] - rj[1] + sy[k] * Ly, ri[2] - rj[2],
+                        ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
+        Gx[kept] = g.gx; Gy[kept] = g.gy; Gz[kept] = g.gz;
+        Gi[kept] = pi[k]; Gj[kept] = pj[k];
+        ++kept;
+        max_overlap = std::max(max_overlap, g.overlap);
+        if constexpr (Energy) dissipated += g.dissipated;
+    };
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+    // Eight entries at a time. The reach pass reads the 32-byte position halves of
+    // the records, the force pass the dashpot halves: each 8 x 4 block is turned
+    // into x, y, z registers of the eight entries with 128-bit inserts, in-lane
+    // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
+    const simd::Avx512 o;
+    const double reach2 = reach * reach * (1.0 + 1e-12);
+    const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
+    __m512d zmax = o.set1(0.0), zdiss = o.set1(0.0);
+    double* __restrict Ax = buffers.reach.dx.data();
+    double* __restrict Ay = buffers.reach.dy.data();
+    double* __restrict Az = buffers.reach.dz.data();
+    std::uint32_t* __restrict Ai = buffers.reach.i.data();
+    std::uint32_t* __restrict Aj = buffers.reach.j.data();
+    for (std::size_t b = begin; b < end; b += force_chunk) {
+        const std::size_t e = std::min(end, b + force_chunk);
+        // Reach pass.
+        std::size_t m = 0, k = b;
+        for (; k + 8 <= e; k += 8) {
+            __m256d d[8];
+            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
+            __m512d dx, dy, dz;
+            transpose8(d, dx, dy, dz);
+            // Periodic images (s L is exact, so the fused form rounds as s L + d).
+            dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
+            dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
+            const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
+            const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
+            // Register-form compresses (the memory form is microcoded and slow on AMD).
+            _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
+            _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
+            _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Ai + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + k))));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Aj + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + k))));
+            m += static_cast<std::size_t>(__builtin_popcount(in));
+        }
+        for (; k < e; ++k) {
+            const double* ri = rec_at(pi[k]);
+            const double* rj = rec_at(pj[k]);
+            const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
+            Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k];
+            m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
+        }
+        // Padding to a whole register: two ends at rest two diameters apart (zero force).
+        for (; m % 8 != 0; ++m) {
+            Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0;
+        }
+        // Force pass.
+        for (std::size_t q = 0; q < m; q += 8) {
+            __m256d d[8];
+            for (int t = 0; t < 8; ++t) d[t] = _mm256_sub_pd(_mm256_load_pd(rec_at(Ai[q + t]) + 4), _mm256_load_pd(rec_at(Aj[q + t]) + 4));
+            __m512d ux, uy, uz;
+            transpose8(d, ux, uy, uz);
+            const EntryForce<simd::Avx512> g =
+                entry_force<Energy>(o, law, _mm512_loadu_pd(Ax + q), _mm512_loadu_pd(Ay + q), _mm512_loadu_pd(Az + q), ux, uy, uz);
+            zmax = o.max(zmax, g.overlap);
+            if constexpr (Energy) zdiss = o.add(zdiss, g.dissipated);
+            const __mmask8 nonzero = _mm512_cmp_pd_mask(g.fn, o.set1(0.0), _CMP_NEQ_UQ);  // NaN kept, to be seen
+            _mm512_storeu_pd(Gx + kept, _mm512_maskz_compress_pd(nonzero, g.gx));
+            _mm512_storeu_pd(Gy + kept, _mm512_maskz_compress_pd(nonzero, g.gy));
+            _mm512_storeu_pd(Gz + kept, _mm512_maskz_compress_pd(nonzero, g.gz));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
+            kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
+        }
+        newton_pass();
+    }
+    alignas(64) double lanes[8];
+    _mm512_store_pd(lanes, zmax);
+    for (const double l : lanes) max_overlap = std::max(max_overlap, l);
+    if constexpr (Energy) {
+        _mm512_store_pd(lanes, zdiss);
+        for (const double l : lanes) dissipated += l;
+    }
+#elif defined(__AVX2__)
+    // Four entries at a time, every one through the law: each entry's record
+    // differences (r_i - r_j and u_i - u_j, as x y z pad) transposed into x, y and z
+    // registers of the four (contiguous loads and shuffles, no gathers).
+    (void)reach;
+    const simd::Avx2 o;
+    auto transpose = [](__m256d d0, __m256d d1, __m256d d2, __m256d d3, __m256d& x, __m256d& y, __m256d& z) __attribute__((always_inline)) {
+        const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
+        const __m256d t1 = _mm256_unpackhi_pd(d0, d1);  // y0 y1 w0 w1
+        const __m256d t2 = _mm256_unpacklo_pd(d2, d3);  // x2 x3 z2 z3
+        const __m256d t3 = _mm256_unpackhi_pd(d2, d3);  // y2 y3 w2 w3
+        x = _mm256_permute2f128_pd(t0, t2, 0x20);
+        y = _mm256_permute2f128_pd(t1, t3, 0x20);
+        z = _mm256_permute2f128_pd(t0, t2, 0x31);
+    };
+    const __m256d vLx = o.set1(Lx), vLy = o.set1(Ly);
+    __m256d vmax = o.set1(0.0), vdiss = o.set1(0.0);
+    for (std::size_t b = begin; b < end; b += force_chunk) {
+        const std::size_t e = std::min(end, b + force_chunk);
+        std::size_t k = b;
+        for (; k + 4 <= e; k += 4) {
+            const double *ri0 = rec_at(pi[k]), *ri1 = rec_at(pi[k + 1]), *ri2 = rec_at(pi[k + 2]), *ri3 = rec_at(pi[k + 3]);
+            const double *rj0 = rec_at(pj[k]), *rj1 = rec_at(pj[k + 1]), *rj2 = rec_at(pj[k + 2]), *rj3 = rec_at(pj[k + 3]);
+            __m256d dx, dy, dz, ux, uy, uz;
+            transpose(o.sub(_mm256_load_pd(ri0), _mm256_load_pd(rj0)), o.sub(_mm256_load_pd(ri1), _mm256_load_pd(rj1)),
+                      o.sub(_mm256_load_pd(ri2), _mm256_load_pd(rj2)), o.sub(_mm256_load_pd(ri3), _mm256_load_pd(rj3)), dx, dy, dz);
+            transpose(o.sub(_mm256_load_pd(ri0 + 4), _mm256_load_pd(rj0 + 4)), o.sub(_mm256_load_pd(ri1 + 4), _mm256_load_pd(rj1 + 4)),
+                      o.sub(_mm256_load_pd(ri2 + 4), _mm256_load_pd(rj2 + 4)), o.sub(_mm256_load_pd(ri3 + 4), _mm256_load_pd(rj3 + 4)), ux, uy, uz);
+            std::int32_t sxk, syk;
+            std::memcpy(&sxk, sx + k, 4);
+            std::memcpy(&syk, sy + k, 4);
+            dx = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(sxk))), vLx, dx);
+            dy = o.fmadd(_mm256_cvtepi32_pd(_mm_cvtepi8_epi32(_mm_cvtsi32_si128(syk))), vLy, dy);
+            const EntryForce<simd::Avx2> g = entry_force<Energy>(o, law, dx, dy, dz, ux, uy, uz);
+            vmax = o.max(vmax, g.overlap);
+            if constexpr (Energy) vdiss = o.add(vdiss, g.dissipated);
+            _mm256_storeu_pd(Gx + kept, g.gx);
+            _mm256_storeu_pd(Gy + kept, g.gy);
+            _mm256_storeu_pd(Gz + kept, g.gz);
+            std::memcpy(Gi + kept, pi + k, 4 * sizeof(std::uint32_t));
+            std::memcpy(Gj + kept, pj + k, 4 * sizeof(std::uint32_t));
+            kept += 4;
+        }
+        for (; k < e; ++k) entry(k);
+        newton_pass();
+    }
+    alignas(32) double lanes[4];
+    _mm256_store_pd(lanes, vmax);
+    for (const double l : lanes) max_overlap = std::max(max_overlap, l);
+    if constexpr (Energy) {
+        _mm256_store_pd(lanes, vdiss);
+        for (const double l : lanes) dissipated += l;
+    }
+#else
+    (void)reach;
+    for (std::size_t b = begin; b < end; b += force_chunk) {
+        const std::size_t e = std::min(end, b + force_chunk);
+        for (std::size_t k = b; k < e; ++k) entry(k);
+        newton_pass();
+    }
+#endif
+    return max_overlap;
+}
+
+}  // namespace vibroshear

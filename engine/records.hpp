@@ -1,0 +1,57 @@
+// What the force passes read and write per sphere, shared by the system (state and
+// integration), the contact list (engine/contact_list.hpp) and the pair loop
+// (engine/pair_loop.hpp).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
+namespace vibroshear {
+
+// Four doubles x y z 0 in one 32-byte slot (a 256-bit register): with the pad lane
+// zero, a sphere's vector is one load and one store, and the pad never enters a result.
+using Vec4 = double __attribute__((vector_size(32)));
+
+// What the pair loop reads of one sphere, in one 64-byte cache line: its position and
+// the velocity its dashpots see (the predicted full-step velocity, see System::run). A
+// pair then touches two cache lines instead of six gathers from separate arrays.
+// Flowing spheres first, then the vibrating plane's wall spheres, then the shearing
+// plane's.
+struct alignas(64) PairRecord {
+    Vec4 r, u;
+};
+
+// A record's doubles (position at +0, dashpot velocity at +4) from its offset o = 32 i
+// in the contact and Verlet lists: the records are 64 bytes, the offsets count 32.
+inline const double* record_at(const PairRecord* records, std::uint32_t o) {
+    static_assert(sizeof(PairRecord) == 64);
+    return reinterpret_cast<const double*>(reinterpret_cast<const char*>(records) + 2 * std::size_t{o});
+}
+// The slot of a per-record array of Vec4 (forces, torques, spins) at the same offset.
+inline Vec4* slot_at(Vec4* slots, std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(slots) + o); }
+inline const Vec4* slot_at(const Vec4* slots, std::uint32_t o) {
+    return reinterpret_cast<const Vec4*>(reinterpret_cast<const char*>(slots) + o);
+}
+
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+// Eight x y z 0 vectors (one per entry) into x, y and z registers of the eight, with
+// 128-bit inserts, in-lane unpacks and two-source permutes.
+__attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d& x, __m512d& y, __m512d& z) {
+    const __m512d d01 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1);  // x0 y0 z0 0 x1 y1 z1 0
+    const __m512d d23 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1);
+    const __m512d d45 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1);
+    const __m512d d67 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1);
+    const __m512d a = _mm512_unpacklo_pd(d01, d23), b = _mm512_unpacklo_pd(d45, d67);  // x0 x2 z0 z2 x1 x3 z1 z3
+    const __m512d c = _mm512_unpackhi_pd(d01, d23), e = _mm512_unpackhi_pd(d45, d67);  // y0 y2 0 0 y1 y3 0 0
+    const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), third = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+    x = _mm512_permutex2var_pd(a, first, b);
+    y = _mm512_permutex2var_pd(c, first, e);
+    z = _mm512_permutex2var_pd(a, third, b);
+}
+#endif
+
+}  // namespace vibroshear
