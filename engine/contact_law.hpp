@@ -2,6 +2,9 @@
 // width (engine/simd.hpp). The force kernels call it on 1, 4 or 8 pairs at a time.
 #pragma once
 
+#include <cmath>
+
+#include "engine/records.hpp"
 #include "engine/simd.hpp"
 
 namespace vibroshear {
@@ -65,6 +68,56 @@ struct LinearSpringDashpot {
     }
     // Elastic energy stored in a contact.
     constexpr double elastic_energy(double overlap) const { return 0.5 * k * overlap * overlap; }
+};
+
+}  // namespace vibroshear
+
+namespace vibroshear {
+
+// Cundall-Strack tangential spring with history and a tangential dashpot, capped by
+// Coulomb's limit (SPEC section 2), as LAMMPS's gran/hooke/history:
+//   xi <- xi rotated onto the tangent plane (its length kept) + v_t dt,
+//   F_t = -k_t xi - c_t v_t;  if |F_t| > mu |F_n|: F_t <- mu |F_n| F_t/|F_t| and
+//   xi <- -(F_t + c_t v_t)/k_t (the spring stretched only as far as sliding allows).
+// v_t is the tangential relative velocity of the two contact points,
+//   v_c = u_i - u_j + n x (R_i w_i + R_j w_j),  v_t = v_c - (v_c . n) n,
+// from the dashpot velocities u and spins w (both the predicted full-step values), and
+// n = (r_i - r_j)/|r_i - r_j|. xi is i's displacement relative to j; the force on i is
+// F_n n + F_t, the torque on each sphere -R n x F_t. A contact exists while the spheres
+// overlap; its xi starts from zero.
+struct TangentialSpring {
+    double k = 0;   // k_t
+    double c = 0;   // c_t
+    double mu = 0;  // mu_p
+    double dt = 0;
+
+    struct Result {
+        Vec4 force;  // F_t on i
+        Vec4 xi;     // the new history
+        double dissipated;  // by the dashpot and sliding over the step: -F_t . v_t dt - (change of 1/2 k_t xi^2)
+    };
+    // xi: the contact's history (zero for a new contact); n: the unit normal; vc: the
+    // contact points' relative velocity; fn: the normal force's magnitude along n.
+    Result evaluate(Vec4 xi, Vec4 n, Vec4 vc, double fn) const {
+        const auto dot = [](Vec4 a, Vec4 b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
+        const double before = dot(xi, xi);
+        const double along = dot(xi, n);
+        if (along != 0.0) {
+            xi -= along * n;
+            const double after = dot(xi, xi);
+            if (after > 0.0) xi *= std::sqrt(before / after);
+        }
+        const Vec4 vt = vc - dot(vc, n) * n;
+        xi += dt * vt;
+        Vec4 f = -k * xi - c * vt;
+        const double limit = mu * std::abs(fn), f2 = dot(f, f);
+        if (f2 > limit * limit) {
+            f *= limit / std::sqrt(f2);
+            xi = -(f + c * vt) / k;
+        }
+        return {f, xi, -dot(f, vt) * dt - 0.5 * k * (dot(xi, xi) - before)};
+    }
+    double elastic_energy(Vec4 xi) const { return 0.5 * k * ((xi[0] * xi[0] + xi[1] * xi[1]) + xi[2] * xi[2]); }
 };
 
 }  // namespace vibroshear

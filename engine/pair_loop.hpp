@@ -258,4 +258,58 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     return max_overlap;
 }
 
+
+// Frictional entries (TangentialSpring beside the normal law), one at a time: the
+// normal law and geometry as in pair_segment, and for overlapping entries the
+// tangential force from the contact's history (`history`, one Vec4 per Verlet entry
+// named by contacts.source: xi in x y z, in the pad the step it was last updated).
+// A history counts only if updated at the previous step (`step` - 1): a contact that
+// was broken, even for a step, starts again from zero. Torques summed into `torques`
+// and forces into `forces` (one slot per record; the wall records' torques are not
+// used); `spins`: the predicted spins, zero for wall records.
+template <bool Energy, class Law>
+double frictional_segment(const Law law, const TangentialSpring tangential, const ContactList& contacts, std::size_t begin,
+                          std::size_t end, double reach, const PairRecord* records, const Vec4* spins, Vec4* forces,
+                          Vec4* torques, Vec4* history, double step, double Lx, double Ly, double& dissipated) {
+    const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0;
+    const auto dot = [](Vec4 a, Vec4 b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
+    const auto cross = [](Vec4 a, Vec4 b) {
+        return Vec4{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0], 0.0};
+    };
+    double max_overlap = 0.0;
+    for (std::size_t k = begin; k < end; ++k) {
+        const std::uint32_t oi = contacts.i[k], oj = contacts.j[k];
+        const double* ri = record_at(records, oi);
+        const double* rj = record_at(records, oj);
+        const Vec4 d = {ri[0] - rj[0] + contacts.sx[k] * Lx, ri[1] - rj[1] + contacts.sy[k] * Ly, ri[2] - rj[2], 0.0};
+        const double r2 = dot(d, d);
+        if (r2 >= reach2) continue;  // exactly zero force (a NaN goes on, to be seen)
+        const double inv_r = 1.0 / std::sqrt(r2);
+        const double overlap = 1.0 - r2 * inv_r;
+        const Vec4 n = d * inv_r;
+        const Vec4 u = {ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6], 0.0};
+        const double vn = dot(u, n);
+        const double fn = law.normal_force(overlap, vn);
+        if constexpr (Energy) dissipated += law.dissipation(overlap, vn);
+        Vec4 f = fn * n;
+        max_overlap = std::max(max_overlap, overlap);
+        if (overlap > 0.0) {
+            Vec4& h = history[contacts.source[k]];
+            const Vec4 xi = h[3] == previous ? Vec4{h[0], h[1], h[2], 0.0} : Vec4{0.0, 0.0, 0.0, 0.0};
+            // R_i w_i + R_j w_j with R = d/2.
+            const Vec4 w = 0.5 * (*slot_at(spins, oi) + *slot_at(spins, oj));
+            const TangentialSpring::Result t = tangential.evaluate(xi, n, u + cross(n, w), fn);
+            h = Vec4{t.xi[0], t.xi[1], t.xi[2], step};
+            f += t.force;
+            const Vec4 torque = -0.5 * cross(n, t.force);
+            *slot_at(torques, oi) += torque;
+            *slot_at(torques, oj) += torque;
+            if constexpr (Energy) dissipated += t.dissipated;
+        }
+        *slot_at(forces, oi) += f;
+        *slot_at(forces, oj) -= f;
+    }
+    return max_overlap;
+}
+
 }  // namespace vibroshear

@@ -66,9 +66,9 @@ Scene make_scene(const SceneParams& p) {
     if (p.particles < 1) refuse("particles", p.particles, "needs at least one flowing sphere");
     if (!(p.restitution > 0.0 && p.restitution <= 1.0)) refuse("restitution", p.restitution, "is outside (0, 1]");
     if (p.friction < 0.0) refuse("friction", p.friction, "must be >= 0");
-    if (p.friction > 0.0)
-        refuse("friction", p.friction,
-               "frictional spheres (mu_p > 0) are not implemented yet; only mu_p = 0 is available");
+    require_finite("tangential_stiffness", p.tangential_stiffness);
+    if (!(p.tangential_stiffness > 0.0 && p.tangential_stiffness <= 1.0))
+        refuse("tangential_stiffness", p.tangential_stiffness, "k_t/k_n is outside (0, 1]");
     if (!(p.stiffness > 0.0)) refuse("stiffness", p.stiffness, "k_n/(p d) must be > 0");
     if (!(p.dt_fraction > 0.0 && p.dt_fraction <= 0.1))
         refuse("dt_fraction", p.dt_fraction, "dt/t_c is outside (0, 0.1]");
@@ -109,6 +109,12 @@ Scene make_scene(const SceneParams& p) {
     s.c_pw = 2.0 * s.zeta * std::sqrt(s.k_n * s.mass);
     s.contact_time = contact_time(s.k_n, s.c_pp, s.mass / 2.0);
     s.dt = s.contact_time * p.dt_fraction;
+    if (p.friction > 0.0) {
+        s.k_t = p.tangential_stiffness * s.k_n;
+        s.ct_pp = 0.5 * s.c_pp;
+        s.ct_pw = 0.5 * s.c_pw;
+        s.inertia = s.mass / 10.0;
+    }
     s.load = p.pressure * s.area;
     s.omega = 2.0 * std::numbers::pi * p.frequency;
     s.max_overlap = 0.3;

@@ -13,7 +13,8 @@ struct SceneParams {
     // --- scene (SPEC section 1 and 2) ---
     int particles = 3150;          // N flowing spheres
     double restitution = 0.9;      // e_n, in (0, 1]
-    double friction = 0.0;         // microscopic sliding friction mu_p (only 0 is implemented)
+    double friction = 0.0;         // microscopic sliding friction mu_p (0: frictionless, no history, torque or rotation)
+    double tangential_stiffness = 2.0 / 7.0;  // k_t / k_n (with friction)
     double stiffness = 1e4;        // k_n / (p d); with auto_stiffness the least value (the study's 1e4)
     bool auto_stiffness = false;   // raise k_n just enough that the predicted peak overlap stays under max_overlap
     double max_overlap = 0.05;     // bound on the predicted peak overlap / d (auto_stiffness target, check warning)
@@ -46,6 +47,10 @@ struct Scene {
     double c_pw = 0;          // dashpot between a flowing and a wall sphere (m_eff = m)
     double contact_time = 0;  // t_c of two flowing spheres
     double dt = 0;            // time step = t_c * dt_fraction
+    // With friction (params.friction > 0; SPEC section 2):
+    double k_t = 0;           // tangential stiffness k_t = tangential_stiffness k_n
+    double ct_pp = 0, ct_pw = 0;  // tangential dashpots, c_n / 2 of each kind (LAMMPS's gamma_t = gamma_n / 2)
+    double inertia = 0;       // moment of inertia of a sphere, m d^2 / 10
     double load = 0;          // p Lx Ly, the force pressing the shearing plane down
     double initial_height = 0;  // H at t = 0 (from N and initial_packing)
     double omega = 0;           // 2 pi f

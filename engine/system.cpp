@@ -5,6 +5,7 @@
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
+#include <limits>
 #include <unordered_map>
 
 #include "engine/random.hpp"
@@ -25,7 +26,9 @@ std::string Health::problem(const Scene& s) const {
 
 System::System(const Scene& scene)
     : scene_(scene), lattice_(scene.params.wall_nx, scene.params.wall_ny),
-      pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt}, n_(scene.params.particles) {
+      pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt}, n_(scene.params.particles),
+      friction_(scene.params.friction > 0.0), pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
+      wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt} {
     top_z_ = scene_.initial_height;
     place_at_random();
     start();
@@ -34,7 +37,9 @@ System::System(const Scene& scene)
 System::System(const Scene& scene, ParticleState initial, double top_z, bool top_fixed)
     : scene_(scene), lattice_(scene.params.wall_nx, scene.params.wall_ny),
       pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt},
-      n_(static_cast<int>(initial.x.size())), top_fixed_(top_fixed) {
+      n_(static_cast<int>(initial.x.size())), top_fixed_(top_fixed), friction_(scene.params.friction > 0.0),
+      pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
+      wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt} {
     for (auto* v : {&initial.y, &initial.z, &initial.vx, &initial.vy, &initial.vz})
         if (static_cast<int>(v->size()) != n_) throw std::invalid_argument("ParticleState: arrays of unequal length");
     x_ = std::move(initial.x);
@@ -59,12 +64,25 @@ void System::start() {
     }
     update_planes();
     reset_dashpot_velocities();
+    if (friction_) {
+        tag_.resize(n_);
+        for (int i = 0; i < n_; ++i) tag_[i] = i;
+        omega_.assign(n_, Vec4{0.0, 0.0, 0.0, 0.0});
+        spin_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
+        torque_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
+    }
     top_vz_predicted_ = top_vz_;
     update_speed_bound();
     rebuild_neighbours();
-    if (scene_.params.gravity > 0) compute_forces<true, false>();
-    else compute_forces<false, false>();
+    compute_forces_now<false>();
     unpack_state();
+}
+
+template <bool Started>
+double System::compute_forces_now() {
+    const bool gravity = scene_.params.gravity > 0;
+    if (friction_) return gravity ? compute_forces<true, Started, false, true>() : compute_forces<false, Started, false, true>();
+    return gravity ? compute_forces<true, Started, false, false>() : compute_forces<false, Started, false, false>();
 }
 
 // Random sequential placement without overlap, centres 1 d away from both planes.
@@ -173,6 +191,60 @@ void System::permute(const std::vector<int>& order) {
         for (int k = 0; k < n_; ++k) tmp[k] = rec_[order[k]].u[c];
         for (int k = 0; k < n_; ++k) rec_[k].u[c] = tmp[k];
     }
+    if (friction_) {
+        std::vector<int> tags(n_);
+        std::vector<Vec4> omega(n_), spin(n_);
+        for (int k = 0; k < n_; ++k) {
+            tags[k] = tag_[order[k]];
+            omega[k] = omega_[order[k]];
+            spin[k] = spin_[order[k]];
+        }
+        tag_.swap(tags);
+        omega_.swap(omega);
+        std::copy(spin.begin(), spin.end(), spin_.begin());
+    }
+}
+
+// Verlet entry e's key (see ContactHistory) from its spheres' tags; swapped: its ends
+// are (b, a), so its xi is minus the keyed one.
+std::uint64_t System::entry_key(std::size_t e, bool& swapped) const {
+    const std::size_t pairs = verlet_.pairs();
+    swapped = false;
+    if (e < pairs) {
+        const auto a = static_cast<std::uint64_t>(tag_[verlet_.pair_i[e] / 32u]);
+        const auto b = static_cast<std::uint64_t>(tag_[verlet_.pair_j[e] / 32u]);
+        swapped = b < a;
+        return swapped ? (b << 32 | a) : (a << 32 | b);
+    }
+    const auto a = static_cast<std::uint64_t>(tag_[verlet_.wall_i[e - pairs] / 32u]);
+    const auto record = static_cast<std::uint64_t>(verlet_.wall_j[e - pairs] / 32u) - static_cast<std::uint64_t>(n_);
+    return a << 32 | (std::uint64_t{1} << 31) | record;
+}
+
+System::HistoryMap System::history_by_key() const {
+    HistoryMap out;
+    const double live = static_cast<double>(step_) - 1.0;
+    for (std::size_t e = 0; e < history_.size(); ++e) {
+        if (!(history_[e][3] >= live)) continue;
+        bool swapped;
+        const std::uint64_t key = entry_key(e, swapped);
+        Vec4 h = history_[e];
+        if (swapped) h = Vec4{-h[0], -h[1], -h[2], h[3]};
+        out.emplace(key, h);
+    }
+    return out;
+}
+
+void System::set_histories(const HistoryMap& by_key) {
+    history_.assign(verlet_.size(), Vec4{0.0, 0.0, 0.0, -std::numeric_limits<double>::infinity()});
+    if (by_key.empty()) return;
+    for (std::size_t e = 0; e < history_.size(); ++e) {
+        bool swapped;
+        const auto it = by_key.find(entry_key(e, swapped));
+        if (it == by_key.end()) continue;
+        const Vec4 h = it->second;
+        history_[e] = swapped ? Vec4{-h[0], -h[1], -h[2], h[3]} : h;
+    }
 }
 
 void System::rebuild_neighbours() {
@@ -187,8 +259,11 @@ void System::rebuild_neighbours() {
     top_wrap_ = Lx * std::floor(vt / Lx);
     top_x_ = vt - top_wrap_;
     choose_skin();
+    HistoryMap histories;
+    if (friction_) histories = history_by_key();
     permute(list_.sort_by_cell(x_, y_, z_, Lx, Ly, 1.0 + skin_));
     build_lists();
+    if (friction_) set_histories(histories);
 }
 
 // The Verlet skin of the next build: the scene's, or wider where spheres or planes are
@@ -301,7 +376,7 @@ void System::build_contacts() {
 
 // The contact list from the Verlet entries and the positions in the records, with `margin`.
 void System::build_contacts(double margin) {
-    contact_.build(verlet_, rec_.data(), scene_.Lx, scene_.Ly, margin, false);
+    contact_.build(verlet_, rec_.data(), scene_.Lx, scene_.Ly, margin, friction_);
     const PairRecord* __restrict P = rec_.data();
     // The reference of run()'s displacement check, and how far it lies from the Verlet
     // list's (run() bounds a sphere's displacement since the Verlet build by its
@@ -328,7 +403,7 @@ bool System::lists_stale(double max_displacement) const {
     return max_displacement + std::max(bottom, top) + 0.5 * dt * (speed_bound_ + plane_speed(top_vz_predicted_)) >= skin;
 }
 
-template <bool Gravity, bool Started, bool Energy>
+template <bool Gravity, bool Started, bool Energy, bool Friction>
 double System::compute_forces() {
     const int n = n_;
     Vec4* __restrict F = force_.data();
@@ -337,20 +412,37 @@ double System::compute_forces() {
     if constexpr (!Started)
         for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, weight, 0.0};
     for (int w = n; w < n + 2 * nw; ++w) F[w] = Vec4{0.0, 0.0, 0.0, 0.0};
+    if constexpr (Friction) {
+        // The flowing spheres' torque slots were reset by spin_kick (Started).
+        for (int w = Started ? n : 0; w < n + 2 * nw; ++w) torque_[w] = Vec4{0.0, 0.0, 0.0, 0.0};
+    }
     place_walls();
     const double Lx = scene_.Lx, Ly = scene_.Ly;
     // Every entry of the contact list in two segments (engine/pair_loop.hpp), the pairs
     // of flowing spheres [0, wall_begin) and the wall entries after them, each with its
     // law (a wall sphere is infinitely heavy: the dashpot of m_eff = m, not m/2).
     double dissipated = 0.0;  // by the dashpots over the step (Energy only)
-    auto segment = [&](const LinearSpringDashpot law, double reach, std::size_t begin, std::size_t end) {
-        return pair_segment<Energy>(law, contact_, begin, end, reach, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
-    };
     // The half-step reach of a force (contact_law.hpp: |h| = dt |v_n| / 2): between two
     // flowing spheres |v_n| <= 2 max|u|, against a wall sphere max|u| + its plane's speed.
-    const double max_overlap = std::max(
-        segment(pair_law_, 1.0 + scene_.dt * speed_bound_, 0, contact_.wall_begin),
-        segment(wall_law_, 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed(top_vz_predicted_)), contact_.wall_begin, contact_.size));
+    const double pair_reach = 1.0 + scene_.dt * speed_bound_;
+    const double wall_reach = 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed(top_vz_predicted_));
+    double max_overlap = 0.0;
+    if constexpr (Friction) {
+        auto segment = [&](const LinearSpringDashpot law, const TangentialSpring tangential, double reach, std::size_t begin,
+                           std::size_t end) {
+            return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
+                                              force_.data(), torque_.data(), history_.data(), static_cast<double>(step_), Lx,
+                                              Ly, dissipated);
+        };
+        const double pairs = segment(pair_law_, pair_tangential_, pair_reach, 0, contact_.wall_begin);
+        max_overlap = std::max(pairs, segment(wall_law_, wall_tangential_, wall_reach, contact_.wall_begin, contact_.size));
+    } else {
+        auto segment = [&](const LinearSpringDashpot law, double reach, std::size_t begin, std::size_t end) {
+            return pair_segment<Energy>(law, contact_, begin, end, reach, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
+        };
+        max_overlap = std::max(segment(pair_law_, pair_reach, 0, contact_.wall_begin),
+                               segment(wall_law_, wall_reach, contact_.wall_begin, contact_.size));
+    }
 
     // The grains' forces on the planes: the sums over their wall spheres' slots.
     Vec4 bottom = {0.0, 0.0, 0.0, 0.0}, top = {0.0, 0.0, 0.0, 0.0};
@@ -466,7 +558,27 @@ template <bool Gravity>
     top_vz_ = std::fma(half_inv_M, force, top_vz_);
 }
 
-template <bool Gravity, bool Energy>
+template <int Kicks>
+void System::spin_kick() {
+    const double h = 0.5 * scene_.dt / scene_.inertia;
+    Vec4* __restrict omega = omega_.data();
+    Vec4* __restrict spin = spin_.data();
+    Vec4* __restrict torque = torque_.data();
+    for (int i = 0; i < n_; ++i) {
+        const Vec4 t = torque[i];
+        Vec4 w = omega[i] + h * t;
+        if constexpr (Kicks == 0) {
+            omega[i] = w;  // the last half kick of a run: the torque stays for the next run's first
+            continue;
+        }
+        if constexpr (Kicks == 2) w += h * t;
+        omega[i] = w;
+        spin[i] = w + h * t;
+        torque[i] = Vec4{0.0, 0.0, 0.0, 0.0};
+    }
+}
+
+template <bool Gravity, bool Energy, bool Friction>
 void System::run(std::int64_t steps, StepSums& sums) {
     if (steps <= 0) return;
     const double dt = scene_.dt;
@@ -487,6 +599,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         top_z_step = top_z_;
     }
     Drift drift = kick_drift<1, Gravity>();
+    if constexpr (Friction) spin_kick<1>();
     for (std::int64_t s = 0; s < steps; ++s) {
         // The particles have been kicked and drifted to t + dt; now the planes.
         if (!top_fixed_) plane_kick_drift<Gravity>(half_inv_M, plane_weight);
@@ -502,7 +615,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         } else if (2.0 * moved + dt * speed_bound_ >= contact_.margin) {
             build_contacts();
         }
-        const double dissipated = compute_forces<Gravity, true, Energy>();
+        const double dissipated = compute_forces<Gravity, true, Energy, Friction>();
         if (!top_fixed_) plane_kick<Gravity>(half_inv_M, plane_weight);
 
         sums.steps += 1;
@@ -525,8 +638,13 @@ void System::run(std::int64_t steps, StepSums& sums) {
         } else {
             (void)dissipated;
         }
-        if (s + 1 < steps) drift = kick_drift<2, Gravity>();  // the end of this step and the start of the next
-        else kick();
+        if (s + 1 < steps) {
+            drift = kick_drift<2, Gravity>();  // the end of this step and the start of the next
+            if constexpr (Friction) spin_kick<2>();
+        } else {
+            kick();
+            if constexpr (Friction) spin_kick<0>();
+        }
     }
     unpack_state();
     if constexpr (Energy) {
@@ -548,12 +666,16 @@ void System::run(std::int64_t steps, StepSums& sums) {
 void System::advance(std::int64_t steps, StepSums& sums) {
     // The effects a scene calls for are chosen here, once, not per contact.
     const bool gravity = scene_.params.gravity > 0.0;
-    if (energy_on_) {
-        if (gravity) run<true, true>(steps, sums);
-        else run<false, true>(steps, sums);
+    auto with = [&]<bool Energy, bool Friction>() {
+        if (gravity) run<true, Energy, Friction>(steps, sums);
+        else run<false, Energy, Friction>(steps, sums);
+    };
+    if (friction_) {
+        if (energy_on_) with.template operator()<true, true>();
+        else with.template operator()<false, true>();
     } else {
-        if (gravity) run<true, false>(steps, sums);
-        else run<false, false>(steps, sums);
+        if (energy_on_) with.template operator()<true, false>();
+        else with.template operator()<false, false>();
     }
 }
 
@@ -566,12 +688,14 @@ void System::start_energy_account() {
     energy_on_ = true;
     energy_ = {};
     energy_.kinetic_start = kinetic_energy() + plane_kinetic_energy();
+    if (friction_) energy_.kinetic_start += rotational_energy();
     energy_.elastic_start = elastic_energy();
 }
 
 EnergyAccount System::energy_account() const {
     EnergyAccount e = energy_;
     e.kinetic_end = kinetic_energy() + plane_kinetic_energy();
+    if (friction_) e.kinetic_end += rotational_energy();
     e.elastic_end = elastic_energy();
     return e;
 }
@@ -597,7 +721,35 @@ SystemState System::save() const {
     s.contact_builds = contact_.builds;
     s.energy_on = energy_on_;
     s.energy = energy_;
+    if (friction_) {
+        s.tag = tag_;
+        for (auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) v->resize(n_);
+        for (int i = 0; i < n_; ++i) {
+            s.wx[i] = omega_[i][0]; s.wy[i] = omega_[i][1]; s.wz[i] = omega_[i][2];
+            s.tx[i] = torque_[i][0]; s.ty[i] = torque_[i][1]; s.tz[i] = torque_[i][2];
+        }
+        for (const ContactHistory& h : histories()) {
+            s.history_key.push_back(h.key);
+            s.history_x.push_back(h.x); s.history_y.push_back(h.y); s.history_z.push_back(h.z);
+        }
+    }
     return s;
+}
+
+// The live histories: those updated at this step (a system between runs: its last
+// force evaluation was at this step).
+std::vector<System::ContactHistory> System::histories() const {
+    std::vector<ContactHistory> out;
+    if (!friction_) return out;
+    for (const auto& [key, h] : history_by_key())
+        if (h[3] == static_cast<double>(step_)) out.push_back({key, h[0], h[1], h[2]});
+    std::sort(out.begin(), out.end(), [](const ContactHistory& a, const ContactHistory& b) { return a.key < b.key; });
+    return out;
+}
+
+Eigen::Vector3d System::spin(int i) const {
+    if (!friction_) return Eigen::Vector3d::Zero();
+    return {omega_[i][0], omega_[i][1], omega_[i][2]};
 }
 
 void System::restore(const SystemState& s) {
@@ -608,6 +760,22 @@ void System::restore(const SystemState& s) {
     if (s.lists)
         for (const auto* v : {&s.x_ref, &s.y_ref, &s.z_ref, &s.x_contact, &s.y_contact, &s.z_contact})
             if (v->size() != n) throw std::invalid_argument("checkpoint: list references of the wrong length");
+    if (friction_) {
+        if (!s.lists) throw std::invalid_argument("checkpoint: a frictional state needs its lists' references");
+        if (s.tag.size() != n) throw std::invalid_argument("checkpoint: a frictional scene, but the state holds no spins (saved without friction?)");
+        for (const auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz})
+            if (v->size() != n) throw std::invalid_argument("checkpoint: spin or torque arrays of the wrong length");
+        for (const auto* v : {&s.history_x, &s.history_y, &s.history_z})
+            if (v->size() != s.history_key.size()) throw std::invalid_argument("checkpoint: contact histories of unequal length");
+        tag_ = s.tag;
+        for (int i = 0; i < n_; ++i) {
+            omega_[i] = Vec4{s.wx[i], s.wy[i], s.wz[i], 0.0};
+            torque_[i] = Vec4{s.tx[i], s.ty[i], s.tz[i], 0.0};
+            spin_[i] = omega_[i];  // set again from the torques by the next run's first half kick
+        }
+    } else if (!s.tag.empty()) {
+        throw std::invalid_argument("checkpoint: a frictional state, but the scene is frictionless");
+    }
     step_ = s.step;
     x_ = s.x; y_ = s.y; z_ = s.z; vx_ = s.vx; vy_ = s.vy; vz_ = s.vz; fx_ = s.fx; fy_ = s.fy; fz_ = s.fz;
     reset_dashpot_velocities();
@@ -642,6 +810,12 @@ void System::restore(const SystemState& s) {
     for (int i = 0; i < n_; ++i) rec_[i].r = Vec4{s.x_contact[i], s.y_contact[i], s.z_contact[i], 0.0};
     build_contacts(s.contact_margin);
     for (int i = 0; i < n_; ++i) rec_[i].r = Vec4{x_[i], y_[i], z_[i], 0.0};
+    if (friction_) {
+        HistoryMap by_key;
+        for (std::size_t k = 0; k < s.history_key.size(); ++k)
+            by_key.emplace(s.history_key[k], Vec4{s.history_x[k], s.history_y[k], s.history_z[k], static_cast<double>(step_)});
+        set_histories(by_key);
+    }
     max_overlap_ = s.max_overlap;
     rebuilds_ = s.rebuilds;
     contact_.builds = s.contact_builds;
@@ -651,6 +825,12 @@ double System::kinetic_energy() const {
     double sum = 0.0;
     for (int i = 0; i < n_; ++i) sum += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
     return 0.5 * scene_.mass * sum;
+}
+
+double System::rotational_energy() const {
+    double spins = 0.0;
+    for (const Vec4& w : omega_) spins += (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
+    return 0.5 * scene_.inertia * spins;
 }
 
 double System::plane_kinetic_energy() const { return 0.5 * scene_.plane_mass * top_vz_ * top_vz_; }
@@ -677,6 +857,8 @@ double System::elastic_energy() const {
     };
     walls(bottom_, 0.0, bottom_z_);
     walls(top_, top_x_, top_z_);
+    // The tangential springs (the same k_t against flowing and wall spheres).
+    for (const ContactHistory& h : histories()) e += pair_tangential_.elastic_energy(Vec4{h.x, h.y, h.z, 0.0});
     return e;
 }
 
@@ -706,6 +888,7 @@ std::size_t System::bytes() const {
         b += v->capacity() * sizeof(double);
     b += rec_.capacity() * sizeof(PairRecord);
     b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
+    b += (tag_.capacity() * sizeof(int)) + (omega_.capacity() + spin_.capacity() + torque_.capacity() + history_.capacity()) * sizeof(Vec4);
     b += buffers_.bytes() + verlet_.bytes() + contact_.bytes() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);
     b += (bottom_.particle.capacity() + top_.particle.capacity()) * sizeof(int);
     b += (list_.first().capacity() + list_.partner().capacity()) * sizeof(int);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -99,6 +100,13 @@ struct SystemState {
     std::int64_t contact_builds = 0;
     bool energy_on = false;             // the energy account is kept
     EnergyAccount energy;               // its sums so far
+    // Frictional spheres only (empty without friction): each sphere's tag (its index at
+    // the start, which names it in contact keys), its spin, and every contact's history.
+    std::vector<int> tag;
+    std::vector<double> wx, wy, wz;     // spins
+    std::vector<double> tx, ty, tz;     // torques of the last force evaluation
+    std::vector<std::uint64_t> history_key;   // System::ContactHistory::key
+    std::vector<double> history_x, history_y, history_z;
 };
 
 class System {
@@ -158,10 +166,23 @@ public:
     std::span<const double> fy() const { return fy_; }
     std::span<const double> fz() const { return fz_; }
 
-    double kinetic_energy() const;   // of the flowing spheres
+    double kinetic_energy() const;   // of the flowing spheres' translation
+    double rotational_energy() const;  // of their spins (zero without friction)
     double plane_kinetic_energy() const;  // of the shearing plane's z motion
     double elastic_energy() const;   // stored in every contact (pairs and walls)
     Eigen::Vector3d momentum() const;  // of the flowing spheres
+
+    // Frictional spheres (scene.friction > 0).
+    bool frictional() const { return friction_; }
+    Eigen::Vector3d spin(int i) const;  // angular velocity of sphere i (zero without friction)
+    // The tangential history of every contact now: key (tags a < b of two spheres,
+    // a << 32 | b, with xi of a relative to b; or a sphere's tag << 32 | 2^31 + the wall
+    // sphere's record, bottom plane's first), sorted by key.
+    struct ContactHistory {
+        std::uint64_t key;
+        double x, y, z;
+    };
+    std::vector<ContactHistory> histories() const;
     Health health() const;
 
     // Introspection for tests: the lists as built.
@@ -177,7 +198,7 @@ public:
     std::size_t bytes() const;
 
 private:
-    template <bool Gravity, bool Energy>
+    template <bool Gravity, bool Energy, bool Friction>
     void run(std::int64_t steps, StepSums& sums);
     struct Drift {
         double max_c2, max_u2;
@@ -185,6 +206,8 @@ private:
     template <int Kicks, bool Gravity>
     Drift kick_drift();
     void kick();
+    template <int Kicks>
+    void spin_kick();  // the spins' half kicks (Kicks 1 or 2), the predicted spins, torques reset
     template <bool Gravity>
     void plane_kick_drift(double half_inv_M, double plane_weight);  // the shearing plane's first half kick and drift
     template <bool Gravity>
@@ -193,8 +216,10 @@ private:
     // into fx_, fy_, fz_). Started: the flowing spheres' slots hold their start value
     // already (kick_drift puts it there). Energy: also the dashpots' dissipation over
     // the step, returned (0 otherwise).
-    template <bool Gravity, bool Started, bool Energy = false>
+    template <bool Gravity, bool Started, bool Energy, bool Friction>
     double compute_forces();
+    template <bool Started>
+    double compute_forces_now();  // compute_forces for this scene's effects, no energy account
     void update_planes();
     bool lists_stale(double max_displacement) const;
     void place_at_random();
@@ -208,6 +233,12 @@ private:
     void build_contacts();  // the contact list from the Verlet list and the current positions
     void build_contacts(double margin);  // the same with a given margin
     void permute(const std::vector<int>& order);
+    // Histories across a Verlet build: keyed by tags before it, put back on the new
+    // entries after it (a contact's history belongs to its two spheres, not to an entry).
+    using HistoryMap = std::unordered_map<std::uint64_t, Vec4>;
+    HistoryMap history_by_key() const;   // the live histories (updated at this step or the one before)
+    void set_histories(const HistoryMap& by_key);
+    std::uint64_t entry_key(std::size_t e, bool& swapped) const;  // of Verlet entry e
 
     Scene scene_;
     WallLattice lattice_;
@@ -246,6 +277,15 @@ private:
     ContactList contact_;      // the entries the force passes run over
     double contact_offset_ = 0;  // largest distance of cref_ from x_ref_ (see run())
     PairBuffers buffers_;      // the pair loop's chunk buffers
+
+    // Frictional spheres only (scene.friction > 0); empty otherwise.
+    bool friction_ = false;
+    TangentialSpring pair_tangential_, wall_tangential_;
+    std::vector<int> tag_;       // each sphere's index at the start (follows the re-sorts)
+    std::vector<Vec4> omega_;    // spins of the flowing spheres
+    std::vector<Vec4> spin_;     // predicted spins per record (walls zero), as the dashpot velocities
+    std::vector<Vec4> torque_;   // torques being summed, per record
+    std::vector<Vec4> history_;  // per Verlet entry: xi, and in the pad the step of its last update
 
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
