@@ -81,8 +81,11 @@ namespace vibroshear {
 //   xi <- -(F_t + c_t v_t)/k_t (the spring stretched only as far as sliding allows).
 // v_t is the tangential relative velocity of the two contact points,
 //   v_c = u_i - u_j + n x (R_i w_i + R_j w_j),  v_t = v_c - (v_c . n) n,
-// from the dashpot velocities u and spins w (both the predicted full-step values), and
-// n = (r_i - r_j)/|r_i - r_j|. xi is i's displacement relative to j; the force on i is
+// n = (r_i - r_j)/|r_i - r_j|. The dashpot takes it from the predicted full-step
+// velocities and spins (as the normal dashpot); the spring's stretch from the half-step
+// ones, the velocities of the drift that brought the spheres here: with the full-step
+// ones the stretch would lead the motion by half a step, a spurious damping that took
+// 5 % off the tangential restitution at dt = t_c/50 (tests/engine/test_friction.cpp). xi is i's displacement relative to j; the force on i is
 // F_n n + F_t, the torque on each sphere -R n x F_t. A contact exists while the spheres
 // overlap; its xi starts from zero.
 struct TangentialSpring {
@@ -96,9 +99,13 @@ struct TangentialSpring {
         Vec4 xi;     // the new history
         double dissipated;  // by the dashpot and sliding over the step: -F_t . v_t dt - (change of 1/2 k_t xi^2)
     };
-    // xi: the contact's history (zero for a new contact); n: the unit normal; vc: the
-    // contact points' relative velocity; fn: the normal force's magnitude along n.
-    Result evaluate(Vec4 xi, Vec4 n, Vec4 vc, double fn) const {
+    // xi: the contact's history (zero for a new contact); n: the unit normal; vc, vc_drift:
+    // the contact points' relative velocity, predicted and of the drift; fn: the normal
+    // force's magnitude along n; elapsed: the time the contact has moved over since the
+    // last step, dt, or for a new contact the time since it began, overlap / |v_n| (at
+    // most dt), so that its spring does not start stretched by v_t dt whatever the
+    // instant of impact.
+    Result evaluate(Vec4 xi, Vec4 n, Vec4 vc, Vec4 vc_drift, double fn, double elapsed) const {
         const auto dot = [](Vec4 a, Vec4 b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
         const double before = dot(xi, xi);
         const double along = dot(xi, n);
@@ -108,7 +115,7 @@ struct TangentialSpring {
             if (after > 0.0) xi *= std::sqrt(before / after);
         }
         const Vec4 vt = vc - dot(vc, n) * n;
-        xi += dt * vt;
+        xi += elapsed * (vc_drift - dot(vc_drift, n) * n);
         Vec4 f = -k * xi - c * vt;
         const double limit = mu * std::abs(fn), f2 = dot(f, f);
         if (f2 > limit * limit) {

@@ -266,11 +266,13 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
 // A history counts only if updated at the previous step (`step` - 1): a contact that
 // was broken, even for a step, starts again from zero. Torques summed into `torques`
 // and forces into `forces` (one slot per record; the wall records' torques are not
-// used); `spins`: the predicted spins, zero for wall records.
+// used); `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and
+// spins of the last drift (half-step), per record (zero spins for wall records).
 template <bool Energy, class Law>
 double frictional_segment(const Law law, const TangentialSpring tangential, const ContactList& contacts, std::size_t begin,
-                          std::size_t end, double reach, const PairRecord* records, const Vec4* spins, Vec4* forces,
-                          Vec4* torques, Vec4* history, double step, double Lx, double Ly, double& dissipated) {
+                          std::size_t end, double reach, const PairRecord* records, const Vec4* spins, const Vec4* drift,
+                          const Vec4* drift_spins, Vec4* forces, Vec4* torques, Vec4* history, double step, double Lx,
+                          double Ly, double& dissipated) {
     const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0;
     const auto dot = [](Vec4 a, Vec4 b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
     const auto cross = [](Vec4 a, Vec4 b) {
@@ -295,10 +297,15 @@ double frictional_segment(const Law law, const TangentialSpring tangential, cons
         max_overlap = std::max(max_overlap, overlap);
         if (overlap > 0.0) {
             Vec4& h = history[contacts.source[k]];
-            const Vec4 xi = h[3] == previous ? Vec4{h[0], h[1], h[2], 0.0} : Vec4{0.0, 0.0, 0.0, 0.0};
+            const bool live = h[3] == previous;
+            const Vec4 xi = live ? Vec4{h[0], h[1], h[2], 0.0} : Vec4{0.0, 0.0, 0.0, 0.0};
+            const double dt = tangential.dt, elapsed = live || vn >= 0.0 ? dt : std::min(dt, overlap / -vn);
             // R_i w_i + R_j w_j with R = d/2.
             const Vec4 w = 0.5 * (*slot_at(spins, oi) + *slot_at(spins, oj));
-            const TangentialSpring::Result t = tangential.evaluate(xi, n, u + cross(n, w), fn);
+            const Vec4 w_drift = 0.5 * (*slot_at(drift_spins, oi) + *slot_at(drift_spins, oj));
+            const Vec4 u_drift = *slot_at(drift, oi) - *slot_at(drift, oj);
+            const TangentialSpring::Result t =
+                tangential.evaluate(xi, n, u + cross(n, w), u_drift + cross(n, w_drift), fn, elapsed);
             h = Vec4{t.xi[0], t.xi[1], t.xi[2], step};
             f += t.force;
             const Vec4 torque = -0.5 * cross(n, t.force);

@@ -67,7 +67,7 @@ void System::start() {
     if (friction_) {
         tag_.resize(n_);
         for (int i = 0; i < n_; ++i) tag_[i] = i;
-        omega_.assign(n_, Vec4{0.0, 0.0, 0.0, 0.0});
+        omega_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
         spin_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
         torque_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
     }
@@ -161,7 +161,7 @@ void System::reset_dashpot_velocities() {
 
 void System::pack_state() {
     rec_.resize(n_ + 2 * lattice_.size());
-    vel_.resize(n_);
+    vel_.resize(n_ + 2 * lattice_.size());  // the wall records' entries: their planes' drift velocities (friction only)
     force_.resize(n_ + 2 * lattice_.size());
     cref_.resize(n_);
     for (int i = 0; i < n_; ++i) {
@@ -200,7 +200,7 @@ void System::permute(const std::vector<int>& order) {
             spin[k] = spin_[order[k]];
         }
         tag_.swap(tags);
-        omega_.swap(omega);
+        std::copy(omega.begin(), omega.end(), omega_.begin());
         std::copy(spin.begin(), spin.end(), spin_.begin());
     }
 }
@@ -347,6 +347,16 @@ void System::place_walls() {
         top[w].r = Vec4{wall_x_[w] + top_x_, wall_y_[w], top_z_, 0.0};
         top[w].u = ut;
     }
+    if (friction_) {
+        // The planes' velocities over the last drift (the tangential springs' stretch).
+        const double t = time() - 0.5 * scene_.dt, a = scene_.params.amplitude, om = scene_.omega;
+        const Vec4 vb = {0.0, 0.0, om > 0.0 ? a * om * std::cos(om * t) : 0.0, 0.0};
+        const Vec4 vt = {scene_.params.shear_speed, 0.0, top_vz_, 0.0};
+        for (int w = 0; w < nw; ++w) {
+            vel_[n_ + w] = vb;
+            vel_[n_ + nw + w] = vt;
+        }
+    }
 }
 
 // The contact list: a second level below the Verlet list, which the force passes run
@@ -431,8 +441,8 @@ double System::compute_forces() {
         auto segment = [&](const LinearSpringDashpot law, const TangentialSpring tangential, double reach, std::size_t begin,
                            std::size_t end) {
             return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
-                                              force_.data(), torque_.data(), history_.data(), static_cast<double>(step_), Lx,
-                                              Ly, dissipated);
+                                              vel_.data(), omega_.data(), force_.data(), torque_.data(), history_.data(),
+                                              static_cast<double>(step_), Lx, Ly, dissipated);
         };
         const double pairs = segment(pair_law_, pair_tangential_, pair_reach, 0, contact_.wall_begin);
         max_overlap = std::max(pairs, segment(wall_law_, wall_tangential_, wall_reach, contact_.wall_begin, contact_.size));
@@ -829,7 +839,7 @@ double System::kinetic_energy() const {
 
 double System::rotational_energy() const {
     double spins = 0.0;
-    for (const Vec4& w : omega_) spins += (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
+    for (const Vec4& w : std::span(omega_).first(omega_.empty() ? 0 : n_)) spins += (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
     return 0.5 * scene_.inertia * spins;
 }
 

@@ -18,7 +18,9 @@ namespace vibroshear {
 
 namespace {
 
-constexpr char magic[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '3'};  // 02: max_overlap after wall_time; 03: the lists' references and the energy account (SystemState)
+// 02: max_overlap after wall_time; 03: the lists' references and the energy account
+// (SystemState); 04: the frictional state (tags, spins, torques, contact histories).
+constexpr char magic[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '4'};
 
 std::uint64_t fnv1a(const char* data, std::size_t n) {
     std::uint64_t h = 0xcbf29ce484222325ULL;
@@ -36,9 +38,11 @@ public:
         static_assert(std::is_trivially_copyable_v<T>);
         out_.append(reinterpret_cast<const char*>(&v), sizeof(T));
     }
-    void put(const std::vector<double>& v) {
+    template <class T>
+    void put(const std::vector<T>& v) {
+        static_assert(std::is_trivially_copyable_v<T>);
         put(static_cast<std::uint64_t>(v.size()));
-        out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+        out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
     }
     std::string& bytes() { return out_; }
 
@@ -57,12 +61,13 @@ public:
         pos_ += sizeof(T);
         return v;
     }
-    void get(std::vector<double>& v) {
+    template <class T>
+    void get(std::vector<T>& v) {
         const auto n = get<std::uint64_t>();
-        need(n * sizeof(double));
+        if (n > (in_.size() - pos_) / sizeof(T)) need(in_.size() + 1);  // truncated (and no overflow in n sizeof(T))
         v.resize(n);
-        std::memcpy(v.data(), in_.data() + pos_, n * sizeof(double));
-        pos_ += n * sizeof(double);
+        std::memcpy(v.data(), in_.data() + pos_, n * sizeof(T));
+        pos_ += n * sizeof(T);
     }
     bool done() const { return pos_ == in_.size(); }
 
@@ -91,6 +96,11 @@ void put_lists_and_energy(Writer& w, const SystemState& s) {
     w.put(s.contact_builds);
     w.put(s.energy_on);
     w.put(s.energy);
+    // The frictional state (empty arrays without friction).
+    w.put(s.tag);
+    for (const auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) w.put(*v);
+    w.put(s.history_key);
+    for (const auto* v : {&s.history_x, &s.history_y, &s.history_z}) w.put(*v);
 }
 void get_lists_and_energy(Reader& r, SystemState& s) {
     s.lists = r.get<bool>();
@@ -100,6 +110,10 @@ void get_lists_and_energy(Reader& r, SystemState& s) {
     s.contact_builds = r.get<std::int64_t>();
     s.energy_on = r.get<bool>();
     s.energy = r.get<EnergyAccount>();
+    r.get(s.tag);
+    for (auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) r.get(*v);
+    r.get(s.history_key);
+    for (auto* v : {&s.history_x, &s.history_y, &s.history_z}) r.get(*v);
 }
 
 

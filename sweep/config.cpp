@@ -183,15 +183,13 @@ const auto non_negative = [](double x) { return x >= 0; };
 const auto unit_open_closed = [](double x) { return x > 0 && x <= 1; };
 
 void parse_scene(const json& j, SceneParams& s) {
-    const Section sec(j, "scene", {"particles", "restitution", "friction", "stiffness", "dt_fraction", "gravity",
-                                   "wall_cells", "initial_packing", "skin", "max_overlap"});
+    const Section sec(j, "scene", {"particles", "restitution", "friction", "tangential_stiffness", "stiffness", "dt_fraction",
+                                   "gravity", "wall_cells", "initial_packing", "skin", "max_overlap"});
     s.particles = sec.integer("particles", s.particles, 1);
     s.restitution = sec.num("restitution", s.restitution, unit_open_closed, "is outside (0, 1]");
     s.friction = sec.num("friction", s.friction, non_negative, "must be >= 0");
-    if (s.friction > 0)
-        fail(sec.path("friction"), show(json(s.friction)) +
-                                       " is not supported: frictional spheres (friction > 0) are not implemented yet, "
-                                       "so friction must be 0");
+    s.tangential_stiffness = sec.num("tangential_stiffness", s.tangential_stiffness, unit_open_closed,
+                                     "k_t/k_n is outside (0, 1]");
     if (const json* k = sec.find("stiffness"); k && k->is_string()) {
         if (k->get<std::string>() != "auto")
             fail(sec.path("stiffness"), show(*k) + " is neither a number (k_n/(p d)) nor \"auto\"");
@@ -685,6 +683,7 @@ json to_json(const SweepConfig& c) {
          {{"particles", s.particles},
           {"restitution", s.restitution},
           {"friction", s.friction},
+          {"tangential_stiffness", s.tangential_stiffness},
           {"stiffness", s.auto_stiffness ? json("auto") : json(s.stiffness)},
           {"max_overlap", s.max_overlap},
           {"dt_fraction", s.dt_fraction},

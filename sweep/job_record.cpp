@@ -26,7 +26,7 @@ constexpr std::int64_t record_version = 1;
 // that older version ran (replica 0, no adaptive production).
 bool added_later(std::string_view name) {
     for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop",
-                                      "scene.auto_stiffness", "scene.max_overlap"})
+                                      "scene.auto_stiffness", "scene.max_overlap", "scene.tangential_stiffness"})
         if (n == name) return true;
     return false;
 }

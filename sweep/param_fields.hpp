@@ -28,6 +28,8 @@ void visit_scene(Scene& s, F&& f) {
     // without it keep the identities they had before these fields existed.
     f("scene.auto_stiffness", s.auto_stiffness);
     f("scene.max_overlap", s.max_overlap);
+    // Tangential stiffness: in a job's canonical text only with friction (grid.cpp).
+    f("scene.tangential_stiffness", s.tangential_stiffness);
 }
 
 // f(key, field) for each field of a RunParams (const or not).

@@ -209,11 +209,13 @@ TEST_CASE("config: out-of-range values are named with their range") {
     }
 }
 
-TEST_CASE("config: frictional spheres are refused with the reason") {
-    CHECK(error_of(with("/scene/friction", 0.3)) ==
-          "scene.friction: 0.3 is not supported: frictional spheres (friction > 0) are not implemented yet, "
-          "so friction must be 0");
-    CHECK(error_of(with("/scene/friction", 0.0)).empty());
+TEST_CASE("config: frictional spheres and their tangential stiffness") {
+    CHECK(error_of(with("/scene/friction", 0.3)).empty());
+    CHECK(parse_config(with("/scene/friction", 0.3)).scene.friction == 0.3);
+    CHECK(parse_config(minimal()).scene.tangential_stiffness == 2.0 / 7.0);
+    CHECK(parse_config(with("/scene/tangential_stiffness", 0.5)).scene.tangential_stiffness == 0.5);
+    CHECK(error_of(with("/scene/tangential_stiffness", 0.0)) == "scene.tangential_stiffness: 0 k_t/k_n is outside (0, 1]");
+    CHECK(error_of(with("/scene/tangential_stiffness", 2)) == "scene.tangential_stiffness: 2 k_t/k_n is outside (0, 1]");
 }
 
 TEST_CASE("config: axes as lists, linspaces and logspaces") {
@@ -472,7 +474,7 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     const json schema = json::parse(in);
     int compared = 0;
     compare_defaults(schema, parse_config(minimal()).resolved, "", compared);
-    CHECK(compared == 27);  // 10 scene (with max_overlap) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
+    CHECK(compared == 28);  // 11 scene (with max_overlap, tangential_stiffness) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
     // Adaptive production, resolved only when on: target_error's default is off, the cap's
     // 4 x production.
     const json run = schema["properties"]["run"]["properties"];

@@ -192,9 +192,9 @@ TEST_CASE("h5: no identifier is left open, also after an exception") {
 }
 
 // A field added to these structs must be added to the job record (job_record.cpp).
-static_assert(sizeof(SceneParams) == 128, "SceneParams changed: store the new field in the job record");
+static_assert(sizeof(SceneParams) == 136, "SceneParams changed: store the new field in the job record");
 static_assert(sizeof(RunParams) == 56, "RunParams changed: store the new field in the job record");
-static_assert(sizeof(JobSpec) == 200, "JobSpec changed: store the new field in the job record");
+static_assert(sizeof(JobSpec) == 208, "JobSpec changed: store the new field in the job record");
 
 TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     JobOutcome o;

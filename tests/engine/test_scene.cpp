@@ -75,8 +75,12 @@ TEST_CASE("impossible scenes are refused, naming the value") {
     p.particles = 0;
     CHECK(contains(refusal(p), "particles = 0"));
     p = {};
+    p.friction = -0.5;
+    CHECK(contains(refusal(p), "friction = -0.5"));
+    p = {};
     p.friction = 0.5;
-    CHECK(contains(refusal(p), "friction = 0.5"));
+    p.tangential_stiffness = 0.0;
+    CHECK(contains(refusal(p), "tangential_stiffness = 0"));
     p = {};
     p.wall_ny = 7;
     CHECK(contains(refusal(p), "wall_cells[1] = 7"));
