@@ -143,6 +143,16 @@ TEST_CASE("1 thread and 2 threads give identical files (apart from timings)") {
     check_same(contents(dir / "one.h5"), contents(dir / "two.h5"));
 }
 
+TEST_CASE("frictional spheres: 1 thread and 2 threads give identical files (apart from timings)") {
+    const fs::path dir = scratch("threads_friction");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { j["scene"]["friction"] = 0.5; });
+    const Run one = run({"sweep", config.string(), "--out", (dir / "one.h5").string(), "--threads", "1"}, dir);
+    const Run two = run({"sweep", config.string(), "--out", (dir / "two.h5").string(), "--threads", "2"}, dir);
+    REQUIRE(one.status == 0);
+    REQUIRE(two.status == 0);
+    check_same(contents(dir / "one.h5"), contents(dir / "two.h5"));
+}
+
 TEST_CASE("a sweep killed with SIGKILL at random moments resumes to exactly the uninterrupted results") {
     const fs::path dir = scratch("kill");
     // Longer jobs than tiny.json so that kills land inside jobs, between checkpoints.
@@ -485,6 +495,34 @@ TEST_CASE("a job continued from a checkpoint ends bit for bit as one run straigh
     }
 }
 
+TEST_CASE("a frictional job continued from a checkpoint file ends bit for bit as one run straight through") {
+    SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    config.scene.friction = 0.5;
+    const auto jobs = expand_grid(config);
+    const JobSpec& job = jobs.back();
+    REQUIRE(job.scene.friction == 0.5);
+    const auto straight = run_job(job, std::nullopt, {});
+    REQUIRE(straight);
+    std::vector<JobCheckpoint> checkpoints;
+    JobHooks hooks;
+    hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
+    REQUIRE(run_job(job, std::nullopt, hooks));
+    REQUIRE(checkpoints.size() >= 3);
+    for (std::size_t k : {std::size_t{1}, checkpoints.size() - 1}) {
+        REQUIRE(!checkpoints[k].state.history_key.empty());
+        const auto fs_path = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / "frictional_checkpoint.bin";
+        fs::create_directories(fs_path.parent_path());
+        write_checkpoint(fs_path, checkpoints[k]);
+        const auto resumed = run_job(job, read_checkpoint(fs_path), {});
+        REQUIRE(resumed);
+        CAPTURE(k);
+        CHECK(resumed->steps == straight->steps);
+        CHECK(resumed->series.mu == straight->series.mu);
+        CHECK(resumed->series.H == straight->series.H);
+        CHECK(resumed->series.t == straight->series.t);
+    }
+}
+
 TEST_CASE("the production window spans whole vibration periods") {
     SceneParams p;
     p.frequency = 0.3;
@@ -530,6 +568,21 @@ TEST_CASE("the hard corners of the grid run without blow-up where k_n = 1e4 p ke
         CAPTURE(out->failure);
         CHECK(!out->failed);
         CHECK(out->max_overlap < bound);
+        for (double mu : out->series.mu) CHECK(std::isfinite(mu));
+        for (double H : out->series.H) CHECK(H > 0.0);
+    }
+}
+
+TEST_CASE("frictional spheres in the hard corner (p = 100, f = 10, A = 2) run without blow-up") {
+    for (double mu_p : {0.5, 2.0}) {
+        CAPTURE(mu_p);
+        JobSpec job = corner_job(100, 10, 2, 0.9);
+        job.scene.friction = mu_p;
+        const auto out = run_job(job, std::nullopt, {});
+        REQUIRE(out);
+        CAPTURE(out->failure);
+        CHECK(!out->failed);
+        CHECK(out->max_overlap < 0.15);
         for (double mu : out->series.mu) CHECK(std::isfinite(mu));
         for (double H : out->series.H) CHECK(H > 0.0);
     }

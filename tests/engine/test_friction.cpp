@@ -229,7 +229,7 @@ TEST_CASE("friction: a frictionless scene keeps no history, spin or torque") {
     CHECK(f.bytes() > a.bytes());
 }
 
-TEST_CASE("friction: the sheared frictional layer spins, rubs harder and closes its energy balance") {
+TEST_CASE("friction: the sheared frictional layer spins and closes its energy balance") {
     const Scene scene = make_scene(frictional_layer());
     System s(scene);
     s.advance(std::llround(2.0 / scene.dt));
