@@ -76,10 +76,10 @@ private:
 };
 
 void put_series(Writer& w, const TimeSeries& s) {
-    for (const auto* v : {&s.t, &s.H, &s.mu, &s.Fz_top, &s.Fz_bottom, &s.power, &s.max_overlap}) w.put(*v);
+    for (const SeriesField& f : series_fields) w.put(s.*f.member);
 }
 void get_series(Reader& r, TimeSeries& s) {
-    for (auto* v : {&s.t, &s.H, &s.mu, &s.Fz_top, &s.Fz_bottom, &s.power, &s.max_overlap}) r.get(*v);
+    for (const SeriesField& f : series_fields) r.get(s.*f.member);
 }
 
 // What a restored System needs to rebuild its lists as they were, and its energy account.

@@ -34,36 +34,31 @@ void injected_io_fault(const std::filesystem::path& path) {
         throw_io_error("cannot write", path, fault.second);
 }
 
-void write_file_atomically(const std::filesystem::path& path, const std::string& bytes) {
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path& tmp)>& write) {
     const std::filesystem::path tmp = path.string() + ".tmp";
-    injected_io_fault(tmp);
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) throw_io_error("cannot create", tmp, errno);
-    // On any failure the temporary file goes: no 0-byte or half-written file is left.
-    const auto give_up = [&](const char* what) {
-        const int err = errno;
-        ::close(fd);
-        ::unlink(tmp.c_str());
-        throw_io_error(what, tmp, err);
-    };
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            give_up("cannot write");
-        }
-        done += static_cast<std::size_t>(n);
+    const auto discard = [&tmp] { ::unlink(tmp.c_str()); };
+    try {
+        injected_io_fault(tmp);
+        write(tmp);
+    } catch (const IoError&) {
+        discard();
+        throw;
+    } catch (const std::exception& e) {
+        discard();
+        throw IoError("cannot write " + tmp.string() + ": " + e.what());
     }
-    if (::fsync(fd) != 0) give_up("cannot sync");
-    if (::close(fd) != 0) {
+    const int fd = ::open(tmp.c_str(), O_RDONLY);
+    if (fd < 0 || ::fsync(fd) != 0) {
         const int err = errno;
-        ::unlink(tmp.c_str());
-        throw_io_error("cannot write", tmp, err);
+        if (fd >= 0) ::close(fd);
+        discard();
+        throw_io_error("cannot sync", tmp, err);
     }
+    ::close(fd);
     if (std::rename(tmp.c_str(), path.c_str()) != 0) {
         const int err = errno;
-        ::unlink(tmp.c_str());
+        discard();
         throw_io_error("cannot rename " + tmp.string() + " into", path, err);
     }
     // Make the rename itself durable.
@@ -72,6 +67,25 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
         ::fsync(dir);
         ::close(dir);
     }
+}
+
+void write_file_atomically(const std::filesystem::path& path, const std::string& bytes) {
+    write_atomically(path, [&bytes](const std::filesystem::path& tmp) {
+        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (fd < 0) throw_io_error("cannot create", tmp, errno);
+        std::size_t done = 0;
+        while (done < bytes.size()) {
+            const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+            if (n < 0) {
+                if (errno == EINTR) continue;
+                const int err = errno;
+                ::close(fd);
+                throw_io_error("cannot write", tmp, err);
+            }
+            done += static_cast<std::size_t>(n);
+        }
+        if (::close(fd) != 0) throw_io_error("cannot write", tmp, errno);
+    });
 }
 
 }  // namespace vibroshear

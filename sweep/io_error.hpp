@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -25,9 +26,17 @@ struct IoError : std::runtime_error {
 // normal use; read once.
 void injected_io_fault(const std::filesystem::path& path);
 
-// Writes `bytes` to `path` atomically: to `path`.tmp, fsync, rename, fsync of the folder.
-// `path` then holds either its previous content or `bytes`; on failure the temporary file
-// is removed and IoError names the path and the OS error.
+// The one atomic write of the program (job records, checkpoints, the journal's config,
+// the results file, CSV tables, snapshots): `write(tmp)` writes the whole new content to
+// the temporary file tmp = `path`.tmp (in whatever way it likes: raw bytes, the HDF5
+// library, a stream); then tmp is fsync'ed and renamed over `path`, and the folder
+// fsync'ed. `path` holds either its previous content or the new one, never a part. On any
+// failure (an exception from `write`, a failed sync or rename) the temporary file is
+// removed and IoError names the path and the cause. Honours injected_io_fault(tmp).
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path& tmp)>& write);
+
+// write_atomically with `bytes` as the content.
 void write_file_atomically(const std::filesystem::path& path, const std::string& bytes);
 
 }  // namespace vibroshear

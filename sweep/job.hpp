@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -43,7 +44,9 @@ enum class JobStatus : int {
     failed = 2,    // stopped: non-finite values, overlap beyond bound, sphere through a plane
 };
 
-// One time series of samples; every vector has the same length.
+// One time series of samples; every vector has the same length. Its fields, with their
+// units and meanings, are listed once in series_fields below: the job records, the
+// checkpoints, the results file and the checks all go through that table.
 struct TimeSeries {
     std::vector<double> t;          // end time of each sample interval, d/V, from the start of production
     std::vector<double> H;          // plane separation, d
@@ -54,6 +57,34 @@ struct TimeSeries {
     std::vector<double> max_overlap;  // largest overlap / d seen in the interval
     std::size_t size() const { return t.size(); }
 };
+
+// One field of TimeSeries: its name (in job records and the results file), the member,
+// its units (spelled as in results_schema/README.md) and its meaning.
+struct SeriesField {
+    const char* name;
+    std::vector<double> TimeSeries::*member;
+    const char* units;
+    const char* description;
+};
+
+// Every field of TimeSeries, in this order (the checkpoint format and the job records'
+// checksum depend on it: append, never reorder). t comes first: the others are over it.
+inline constexpr std::array<SeriesField, 7> series_fields{{
+    {"t", &TimeSeries::t, "d/V", "end time of each sample interval, from the start of production"},
+    {"H", &TimeSeries::H, "d", "plane separation, averaged over the sample interval"},
+    {"mu", &TimeSeries::mu, "1", "-Fx_top / (p Lx Ly), averaged over the sample interval"},
+    {"Fz_top", &TimeSeries::Fz_top, "rho_p V^2 d^2", "z force of the grains on the shearing plane"},
+    {"Fz_bottom", &TimeSeries::Fz_bottom, "rho_p V^2 d^2", "z force of the grains on the vibrating plane"},
+    {"power", &TimeSeries::power, "rho_p V^3 d^2", "power the vibrating plane gives the grains, -Fz_b v_b"},
+    {"max_overlap", &TimeSeries::max_overlap, "d", "largest overlap / d in the sample interval"},
+}};
+
+// The first field of `s` whose length differs from that of s.t (nullptr when they agree).
+inline const SeriesField* unequal_series_field(const TimeSeries& s) {
+    for (const SeriesField& f : series_fields)
+        if ((s.*f.member).size() != s.t.size()) return &f;
+    return nullptr;
+}
 
 // The energy account of a job's production window (output.energy; engine/system.hpp,
 // EnergyAccount): the system is the spheres and the shearing plane's z motion.

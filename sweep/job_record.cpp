@@ -63,14 +63,9 @@ template <class Energy, class F> void visit_energy(Energy& e, F&& f) {
     f("energy.elastic_change", e.elastic_change);
 }
 
+// The series: the fields of sweep/job.hpp's series_fields, in their order.
 template <class Series, class F> void visit_series(Series& s, F&& f) {
-    f("t", s.t);
-    f("H", s.H);
-    f("mu", s.mu);
-    f("Fz_top", s.Fz_top);
-    f("Fz_bottom", s.Fz_bottom);
-    f("power", s.power);
-    f("max_overlap", s.max_overlap);
+    for (const SeriesField& field : series_fields) f(field.name, s.*field.member);
 }
 
 // The record's checksum: 64-bit FNV-1a over the canonical bytes of every attribute of

@@ -250,10 +250,10 @@ std::string checkpoint_problem(const JobSpec& job, const JobCheckpoint& c) {
         return "its step " + std::to_string(c.step) + " is not one of the job's checkpoint steps";
     const std::int64_t samples =
         c.step > plan.transient_steps ? (c.step - plan.transient_steps) / plan.steps_per_sample : 0;
-    for (const auto* v : {&c.series.t, &c.series.H, &c.series.mu, &c.series.Fz_top, &c.series.Fz_bottom,
-                          &c.series.power, &c.series.max_overlap})
-        if (static_cast<std::int64_t>(v->size()) != samples)
-            return "it holds " + std::to_string(v->size()) + " samples where its step has " + std::to_string(samples);
+    for (const SeriesField& f : series_fields)
+        if (const std::size_t got = (c.series.*f.member).size(); static_cast<std::int64_t>(got) != samples)
+            return "it holds " + std::to_string(got) + " samples of " + f.name + " where its step has " +
+                   std::to_string(samples);
     return {};
 }
 
@@ -269,32 +269,17 @@ SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vect
         if (it != done.end()) outcomes.push_back(it->second);
     }
     const SweepSummary summary = summarise(config, outcomes);
-    const fs::path tmp = results_.string() + ".tmp";
     // An error writing the file is an I/O error (no space, folder gone...): the temporary
     // file goes, the previous results file stays as it was.
-    const auto give_up = [&tmp](const std::string& message) {
-        std::error_code ec;
-        fs::remove(tmp, ec);
-        throw IoError(message);
-    };
-    try {
-        injected_io_fault(tmp);
-        write_results(tmp, config, summary, outcomes);
-    } catch (const IoError& e) {
-        give_up(e.what());
-    } catch (const std::exception& e) {
-        give_up("cannot write the results file " + tmp.string() + ": " + e.what());
-    }
-    const int fd = ::open(tmp.c_str(), O_RDONLY);
-    if (fd < 0 || ::fsync(fd) != 0) {
-        const int err = errno;
-        if (fd >= 0) ::close(fd);
-        give_up("cannot sync " + tmp.string() + ": " + std::strerror(err));
-    }
-    ::close(fd);
-    std::error_code ec;
-    fs::rename(tmp, results_, ec);
-    if (ec) give_up("cannot rename " + tmp.string() + " into " + results_.string() + ": " + ec.message());
+    write_atomically(results_, [&](const fs::path& tmp) {
+        try {
+            write_results(tmp, config, summary, outcomes);
+        } catch (const IoError&) {
+            throw;
+        } catch (const std::exception& e) {
+            throw IoError("cannot write the results file " + tmp.string() + ": " + e.what());
+        }
+    });
     return summary;
 }
 

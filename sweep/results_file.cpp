@@ -270,30 +270,20 @@ void write_series(h5::Group& jobs_group, const std::vector<JobSummary>& jobs, co
         auto found = by_id.find(jobs[i].spec.id);
         if (found == by_id.end()) throw std::runtime_error("results: no outcome for job " + hex + " (its time series)");
         const TimeSeries& s = found->second->series;
-        const std::size_t n = s.t.size();
-        if (s.H.size() != n || s.mu.size() != n || s.Fz_top.size() != n || s.Fz_bottom.size() != n ||
-            s.power.size() != n || s.max_overlap.size() != n)
+        if (unequal_series_field(s) != nullptr)
             throw std::runtime_error("results: time series of job " + hex + " have unequal lengths");
         h5::Group g = series.create_group(hex);
         g.write_attribute("job_index", static_cast<std::int64_t>(i));
-        auto put = [&g](const char* name, const std::vector<double>& v, const char* units, const char* description) {
-            h5::Dataset ds = g.write<double>(name, v);
-            describe(ds, units, description);
-        };
-        {
-            h5::Dataset t = g.write<double>("t", s.t);
-            describe(t, time_units, "end time of each sample interval, from the start of production");
-            t.make_scale("t");
+        // The fields of sweep/job.hpp's series_fields; t is the dimension scale of the others.
+        h5::Dataset t = g.write<double>(series_fields[0].name, s.*series_fields[0].member);
+        describe(t, series_fields[0].units, series_fields[0].description);
+        t.make_scale("t");
+        for (std::size_t k = 1; k < series_fields.size(); ++k) {
+            const SeriesField& f = series_fields[k];
+            h5::Dataset ds = g.write<double>(f.name, s.*f.member);
+            describe(ds, f.units, f.description);
+            ds.attach_scale(t, 0);
         }
-        put("H", s.H, length_units, "plane separation, averaged over the sample interval");
-        put("mu", s.mu, none, "-Fx_top / (p Lx Ly), averaged over the sample interval");
-        put("Fz_top", s.Fz_top, force_units, "z force of the grains on the shearing plane");
-        put("Fz_bottom", s.Fz_bottom, force_units, "z force of the grains on the vibrating plane");
-        put("power", s.power, power_units, "power the vibrating plane gives the grains, -Fz_b v_b");
-        put("max_overlap", s.max_overlap, length_units, "largest overlap / d in the sample interval");
-        const h5::Dataset t = g.open_dataset("t");
-        for (const char* name : {"H", "mu", "Fz_top", "Fz_bottom", "power", "max_overlap"})
-            g.open_dataset(name).attach_scale(t, 0);
     }
 }
 

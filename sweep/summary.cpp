@@ -56,19 +56,10 @@ DriftCheck nan_drift() {
 
 void check_series(const JobOutcome& o) {
     const TimeSeries& s = o.series;
-    const std::size_t n = s.size();
-    auto same = [&](const std::vector<double>& v, const char* name) {
-        if (v.size() != n)
-            throw std::invalid_argument("summarise: job " + std::to_string(o.spec.id) + " has " +
-                                        std::to_string(v.size()) + " samples of " + name + " for " +
-                                        std::to_string(n) + " times");
-    };
-    same(s.H, "H");
-    same(s.mu, "mu");
-    same(s.Fz_top, "Fz_top");
-    same(s.Fz_bottom, "Fz_bottom");
-    same(s.power, "power");
-    same(s.max_overlap, "max_overlap");
+    if (const SeriesField* f = unequal_series_field(s))
+        throw std::invalid_argument("summarise: job " + std::to_string(o.spec.id) + " has " +
+                                    std::to_string((s.*f->member).size()) + " samples of " + f->name + " for " +
+                                    std::to_string(s.size()) + " times");
 }
 
 // "mu drifts by -0.012 over the window (4.1 sigma)"

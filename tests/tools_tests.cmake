@@ -20,3 +20,13 @@ set_tests_properties(tools.RealSweepTest PROPERTIES LABELS "tools" TIMEOUT 600
                      FIXTURES_REQUIRED results_sample
                      ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
 add_test(NAME tools.AccuracyTool COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_accuracy_tool.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# The CSV export read back with numpy.genfromtxt, pandas and the csv module, value by value
+# against the results file (a tiny sweep run by the test; make_sample_results's file for a
+# failure reason with a comma and quotes).
+foreach(case TinySweepCsvTest SampleCsvTest)
+  add_test(NAME tools.${case}
+           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_csv_export.py -v ${case}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600 FIXTURES_REQUIRED results_sample
+                       ENVIRONMENT "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
+endforeach()

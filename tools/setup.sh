@@ -14,6 +14,8 @@ packages=(
   python3-numpy python3-h5py python3-matplotlib  # figures (tools/plot_results.py)
   python3-jsonschema                             # config and results schema checks in tests
   python3-xarray python3-h5netcdf                # tests open the phase diagram as a labelled grid
+  python3-pandas                                 # tests read the CSV tables as pandas does
+  python3-ase                                    # tests read the snapshots (extended XYZ) as ASE does
   lammps                                         # outside reference (tools/lammps_reference.sh)
   hyperfine                                      # whole-command timing in benchmarks
   openmpi-bin libopenmpi-dev                     # MPI: mpirun and the library of the MPI job farm (docs/cluster.md)
