@@ -11,6 +11,7 @@
 #include <fstream>
 #include <mutex>
 #include <tuple>
+#include <unordered_set>
 #include <sstream>
 #include <stdexcept>
 
@@ -26,6 +27,13 @@ namespace fs = std::filesystem;
 namespace vibroshear {
 
 fs::path journal_folder(const fs::path& results) { return fs::path(results.string() + ".journal"); }
+
+std::string describe_job(const JobSpec& j) {
+    std::ostringstream os;
+    os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude;
+    if (j.replica > 0) os << " replica " << j.replica;
+    return os.str();
+}
 
 namespace {
 
@@ -46,6 +54,41 @@ void probe_writable(const fs::path& folder, const std::string& name) {
     if (fd < 0) throw_io_error("cannot create files in", folder, errno);
     ::close(fd);
     ::unlink(probe.c_str());
+}
+
+// A changed config may grow a sweep: run.replicas and the grid's axes may change when
+// every job of the old config (its replicas the new one keeps) is a job of the new one,
+// identity for identity (sweep/grid.hpp), so its record is reused as it is. Anything else
+// alters or drops finished jobs. Empty when the change is such a growth, else why not.
+std::string growth_problem(nlohmann::json before, const SweepConfig& config) {
+    nlohmann::json same_grid = before;
+    for (const char* section : {"grid", "run"})
+        if (!same_grid.contains(section) || !same_grid[section].is_object() || !config.resolved.contains(section))
+            return "(only more grid points or replicas can be added to a sweep)";
+    same_grid["grid"] = config.resolved["grid"];
+    if (config.resolved["run"].contains("replicas")) same_grid["run"]["replicas"] = config.resolved["run"]["replicas"];
+    if (same_grid != config.resolved)
+        return "(only more grid points or replicas can be added to a sweep: a change of any other key alters the "
+               "jobs already run)";
+    SweepConfig old;
+    try {
+        if (before.is_object()) before.erase("shard");  // a --shard's journal (sweep/distributed.hpp, shard_config_key)
+        old = parse_config(before);
+    } catch (const std::exception& e) {
+        return std::string("(the journal's config does not parse: ") + e.what() + ")";
+    }
+    std::unordered_set<std::uint64_t> now;
+    for (const JobSpec& j : expand_grid(config)) now.insert(j.id);
+    std::vector<std::string> dropped;
+    for (const JobSpec& j : expand_grid(old))
+        if (j.replica < config.replicas && !now.count(j.id)) {
+            dropped.push_back(describe_job(j));
+        }
+    if (dropped.empty()) return {};
+    std::string text = "(the new grid lacks " + std::to_string(dropped.size()) + " job(s) of the old one: ";
+    for (std::size_t k = 0; k < dropped.size() && k < 5; ++k) text += (k ? "; " : "") + dropped[k];
+    if (dropped.size() > 5) text += "; ...";
+    return text + "; a sweep can grow, not shrink)";
 }
 
 }  // namespace
@@ -85,6 +128,13 @@ Journal::Journal(const fs::path& results, const SweepConfig& config)
         lock_fd_ = -1;
         throw std::runtime_error("another vibroshear sweep is running on " + results_.string());
     }
+    // Who holds it, for `vibroshear status` from another shell: "<pid> <host>".
+    {
+        const std::string owner = std::to_string(::getpid()) + " " + host_name() + "\n";
+        if (::ftruncate(lock_fd_, 0) == 0) {
+            [[maybe_unused]] const auto written = ::pwrite(lock_fd_, owner.data(), owner.size(), 0);
+        }
+    }
     try {
         open_locked(config, config_file);
     } catch (...) {
@@ -120,22 +170,28 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
                                                   std::tuple{"scene", "max_overlap", nlohmann::json(0.05)}})
             if (before.contains(section) && before[section].is_object() && !before[section].contains(key))
                 before[section][key] = value;
-        nlohmann::json same_replicas = before;
-        if (same_replicas.contains("run") && same_replicas["run"].is_object() && config.resolved.contains("run") &&
-            config.resolved["run"].contains("replicas"))
-            same_replicas["run"]["replicas"] = config.resolved["run"]["replicas"];
-        if (before != config.resolved && same_replicas == config.resolved) {
-            for (const auto& line : describe_changes(before, config.resolved)) replicas_change_ += line;
-        } else if (before != config.resolved) {
-            std::ostringstream os;
-            os << "refusing to resume " << results_.string() << ": the config differs from the one it was started with:";
-            for (const auto& line : describe_changes(before, config.resolved)) os << "\n  " << line;
-            os << "\nrun the changed config into another --out file, or restore the old config";
-            throw std::runtime_error(os.str());
+        if (before != config.resolved) {
+            const std::vector<std::string> changes = describe_changes(before, config.resolved);
+            const std::string problem = growth_problem(before, config);
+            if (!problem.empty()) {
+                std::ostringstream os;
+                os << "refusing to resume " << results_.string()
+                   << ": the config differs from the one it was started with:";
+                for (const auto& line : changes) os << "\n  " << line;
+                os << "\n" << problem
+                   << "\nrun the changed config into another --out file, or restore the old config";
+                throw std::runtime_error(os.str());
+            }
+            for (const auto& line : changes) growth_ += (growth_.empty() ? "" : "; ") + line;
         }
     }
-    for (const char* sub : {"jobs", "checkpoints"})
+    for (const char* sub : {"jobs", "checkpoints", "running"})
         io("cannot create the journal folder", folder_ / sub, [&] { fs::create_directories(folder_ / sub); });
+    // Marks of jobs that a killed run had started (we hold the lock: none of them runs).
+    {
+        std::error_code ec;
+        for (const auto& entry : fs::directory_iterator(folder_ / "running", ec)) fs::remove(entry.path(), ec);
+    }
     // Temporary files of a killed run (we hold the lock: nobody else is writing them).
     for (const fs::path& dir : {folder_, folder_ / "jobs", folder_ / "checkpoints"}) {
         std::error_code ec;
@@ -152,7 +208,7 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
                    results_.filename().string() + ".probe.tmp");
     probe_writable(folder_ / "jobs", "probe.tmp");
     probe_writable(folder_ / "checkpoints", "probe.tmp");
-    if (!replicas_change_.empty()) write_file_atomically(config_file, config.resolved.dump(2) + "\n");
+    if (!growth_.empty()) write_file_atomically(config_file, config.resolved.dump(2) + "\n");
 }
 
 Journal::~Journal() {
@@ -220,6 +276,11 @@ void Journal::record(const JobOutcome& outcome) {
     write_job_record(folder_ / "jobs" / (id_hex(outcome.spec.id) + ".h5"), outcome);  // atomically
     std::error_code ignored;
     fs::remove(folder_ / "checkpoints" / id_hex(outcome.spec.id), ignored);
+    fs::remove(folder_ / "running" / id_hex(outcome.spec.id), ignored);
+}
+
+void Journal::mark_running(const JobSpec& job) {
+    write_file_atomically(folder_ / "running" / id_hex(job.id), describe_job(job) + "\n");
 }
 
 std::optional<JobCheckpoint> Journal::checkpoint(const JobSpec& job) const {

@@ -5,7 +5,8 @@
 //   jobs/<id>.h5       one record per finished job (written to a temporary name, renamed)
 //   checkpoints/<id>   the last checkpoint of each running job (atomic, checksummed)
 //   lock               held (flock) while a sweep runs, so two cannot share a file; taken
-//                      before config.json is written
+//                      before config.json is written; holds "<pid> <host>" of its holder
+//   running/<id>       a mark per job started and not yet recorded (its point, one line)
 //   rejected/          records and checkpoints set aside as not trustworthy (damaged, altered,
 //                      another job's), each with its reason said on stderr; kept for inspection
 //
@@ -39,10 +40,14 @@ public:
 
     const std::filesystem::path& folder() const { return folder_; }
 
-    // Non-empty when the config differs from the journal's in run.replicas only:
-    // "run.replicas: 1 -> 4". The journal then takes the new config; the finished
-    // replicas it keeps are reused (their identities do not depend on the count).
-    const std::string& replicas_change() const { return replicas_change_; }
+    // Non-empty when the config grows the journal's sweep: it differs in run.replicas or in
+    // the grid's axes only, and every job of the journal's config (of the replicas the new
+    // one keeps) is a job of the new one, identity for identity. The changes, "key: old ->
+    // new" joined by "; ". The journal then takes the new config; the finished jobs are
+    // reused as they are (their identities do not depend on the grid or the replica count),
+    // records of dropped replicas stay unused. Any other change is refused, listing every
+    // changed key with its old and new value.
+    const std::string& growth() const { return growth_; }
     const std::filesystem::path& results() const { return results_; }
 
     // Finished jobs on record, by id. A record that does not read whole, fails its
@@ -58,6 +63,9 @@ public:
     // (the job starts over; not a failure).
     std::optional<JobCheckpoint> checkpoint(const JobSpec& job) const;
     void save_checkpoint(const JobCheckpoint& checkpoint);  // atomically; IoError when it cannot
+    // Marks the job as started (running/<id>, which says its point); record() drops the
+    // mark, a new run on the journal drops those a killed run left. For `vibroshear status`.
+    void mark_running(const JobSpec& job);
 
     std::filesystem::path snapshot_folder() const { return folder_ / "snapshots"; }
 
@@ -74,7 +82,7 @@ private:
 
     std::filesystem::path results_, folder_;
     std::uint64_t seed_ = 0;
-    std::string replicas_change_;
+    std::string growth_;
     int lock_fd_ = -1;
 };
 
@@ -86,6 +94,9 @@ std::string checkpoint_problem(const JobSpec& job, const JobCheckpoint& checkpoi
 // Refuses (std::invalid_argument naming the path) a results path that is a directory,
 // whose folder does not exist or is not a folder, or that exists and is not a file.
 void check_results_path(const std::filesystem::path& results);
+
+// "p=1 f=0.5 A=1" and " replica k" for k > 0: a job's point, in messages.
+std::string describe_job(const JobSpec& job);
 
 // The journal folder of a results file.
 std::filesystem::path journal_folder(const std::filesystem::path& results);

@@ -588,13 +588,13 @@ std::string utc_now() {
     return buf;
 }
 
+}  // namespace
+
 std::string host_name() {
     char buf[256] = {};
     if (::gethostname(buf, sizeof buf - 1) != 0) return "unknown";
     return buf;
 }
-
-}  // namespace
 
 void set_provenance_command_line(std::string command_line) { provenance().command_line = std::move(command_line); }
 void set_provenance_threads(int threads) { provenance().threads = threads; }

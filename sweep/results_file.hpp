@@ -37,4 +37,7 @@ nlohmann::json read_results_config(const std::filesystem::path& path);
 // vibroshear (root attribute program) or of another layout_version.
 h5::File open_results(const std::filesystem::path& path);
 
+// This machine's host name (gethostname; "unknown" when it has none).
+std::string host_name();
+
 }  // namespace vibroshear

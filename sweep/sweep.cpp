@@ -55,12 +55,7 @@ private:
     std::exception_ptr error_;
 };
 
-std::string describe(const JobSpec& j) {
-    std::ostringstream os;
-    os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude;
-    if (j.replica > 0) os << " replica " << j.replica;
-    return os.str();
-}
+const auto describe = describe_job;
 
 // The one thread that writes HDF5: job records and the rebuilt results file.
 class Writer {
@@ -207,11 +202,11 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     const std::vector<JobSpec> jobs = options.select_jobs ? options.select_jobs(expand_grid(config)) : expand_grid(config);
     Journal journal(out, config);
     const auto done = journal.finished();
-    if (!journal.replicas_change().empty()) {
+    if (!journal.growth().empty()) {
         std::size_t reused = 0;
         for (const JobSpec& j : jobs) reused += done.count(j.id);
-        std::cerr << "vibroshear: " << journal.replicas_change() << ": " << reused
-                  << " finished replicas reused, " << (jobs.size() - reused) << " jobs to run\n";
+        std::cerr << "vibroshear: config changes that keep every finished job (" << journal.growth() << "): " << reused
+                  << " finished jobs reused, " << (jobs.size() - reused) << " jobs to run\n";
     }
 
     // Longest first (cost grows as 1/dt ~ sqrt(p)), so that threads finish together;
@@ -251,6 +246,11 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
             const JobSpec& job = jobs[pending[q]];
             const int slot = omp_get_thread_num();
             progress.started(slot, cost[pending[q]]);
+            try {
+                journal.mark_running(job);
+            } catch (const IoError&) {
+                io_error.set(std::current_exception());
+            }
             JobOutcome outcome;
             bool stopped = false;
             try {

@@ -25,6 +25,7 @@
 #include "sweep/grid.hpp"
 #include "sweep/h5.hpp"
 #include "sweep/job_runner.hpp"
+#include "sweep/journal.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep/progress.hpp"
@@ -373,12 +374,12 @@ TEST_CASE("replicas: independent runs of each state point, combined in /points -
     const Run grown = run({"sweep", three.string(), "--out", (dir / "grown.h5").string()}, dir);
     CAPTURE(grown.err);
     REQUIRE(grown.status == 0);
-    CHECK(grown.err.find("run.replicas: 1 -> 3: 4 finished replicas reused, 8 jobs to run") != std::string::npos);
+    CHECK(grown.err.find("config changes that keep every finished job (run.replicas: 1 -> 3): 4 finished jobs reused, 8 jobs to run") != std::string::npos);
     check_same(contents(dir / "three.h5"), contents(dir / "grown.h5"));
     const Run shrunk = run({"sweep", cfg_one.string(), "--out", (dir / "grown.h5").string()}, dir);
     CAPTURE(shrunk.err);
     REQUIRE(shrunk.status == 0);
-    CHECK(shrunk.err.find("run.replicas: 3 -> 1: 4 finished replicas reused, 0 jobs to run") != std::string::npos);
+    CHECK(shrunk.err.find("config changes that keep every finished job (run.replicas: 3 -> 1): 4 finished jobs reused, 0 jobs to run") != std::string::npos);
     check_same(first, contents(dir / "grown.h5"));
 }
 
@@ -419,12 +420,56 @@ TEST_CASE("a resume with a changed config is refused, saying what changed") {
     const fs::path out = dir / "s.h5";
     const fs::path config = write_config(dir, [](nlohmann::json&) {});
     REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
-    write_config(dir, [](nlohmann::json& j) { j["grid"]["pressure"] = {1, 4, 8}; });
+    // A change that alters the jobs already run: refused, every changed key with its values.
+    write_config(dir, [](nlohmann::json& j) {
+        j["grid"]["pressure"] = {1, 4, 8};
+        j["scene"]["restitution"] = 0.8;
+    });
     const Run r = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(r.err);
     CHECK(r.status == 1);
     CHECK(r.err.find("differs from the one it was started with") != std::string::npos);
     CHECK(r.err.find("grid.pressure: [1, 4] -> [1, 4, 8]") != std::string::npos);
-    CAPTURE(r.err);
+    CHECK(r.err.find("scene.restitution: 0.9 -> 0.8") != std::string::npos);
+    CHECK(r.err.find("a change of any other key alters the jobs already run") != std::string::npos);
+    // A grid that drops finished points: refused, naming them.
+    write_config(dir, [](nlohmann::json& j) { j["grid"]["amplitude"] = {1}; });
+    const Run shrunk = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(shrunk.err);
+    CHECK(shrunk.status == 1);
+    CHECK(shrunk.err.find("grid.amplitude: [0.5, 1] -> [1]") != std::string::npos);
+    CHECK(shrunk.err.find("the new grid lacks 2 job(s) of the old one: p=1 f=0.5 A=0.5; p=4 f=0.5 A=0.5") !=
+          std::string::npos);
+}
+
+TEST_CASE("a sweep grows: an added frequency reuses every finished job bit for bit and runs only the new ones") {
+    const fs::path dir = scratch("grow");
+    const fs::path out = dir / "grown.h5";
+    const fs::path small = write_config(dir, [](nlohmann::json&) {}, "small.json");
+    const fs::path big = write_config(dir, [](nlohmann::json& j) { j["grid"]["frequency"] = {0.5, 1}; }, "big.json");
+    REQUIRE(run({"sweep", small.string(), "--out", out.string()}, dir).status == 0);
+    // The records of the small sweep, byte for byte.
+    std::map<std::string, std::string> records;
+    for (const auto& e : fs::directory_iterator(journal_folder(out) / "jobs"))
+        records[e.path().filename().string()] = slurp(e.path());
+    REQUIRE(records.size() == 6);  // 2 pressures x (reference + 2 amplitudes)
+    const Run grown = run({"sweep", big.string(), "--out", out.string()}, dir);
+    CAPTURE(grown.err);
+    REQUIRE(grown.status == 0);
+    CHECK(grown.err.find("config changes that keep every finished job (grid.frequency: [0.5] -> [0.5, 1]): 6 finished jobs reused, 4 jobs to run") !=
+          std::string::npos);
+    CHECK(grown.err.find("10 of 10 jobs finished (6 from an earlier run)") != std::string::npos);
+    for (const auto& [name, bytes] : records) {
+        CAPTURE(name);
+        CHECK(slurp(journal_folder(out) / "jobs" / name) == bytes);  // not run again
+    }
+    // The grown file is the one a fresh run of the bigger config writes.
+    REQUIRE(run({"sweep", big.string(), "--out", (dir / "fresh.h5").string()}, dir).status == 0);
+    check_same(contents(dir / "fresh.h5"), contents(out));
+    // The same command again: nothing changes, nothing runs.
+    const Run again = run({"sweep", big.string(), "--out", out.string()}, dir);
+    CHECK(again.status == 0);
+    CHECK(again.err.find("config changes") == std::string::npos);
 }
 
 TEST_CASE("a job that fails is recorded with its reason and the sweep carries on") {
