@@ -213,6 +213,7 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
 
 Journal::~Journal() {
     if (lock_fd_ >= 0) {
+        [[maybe_unused]] const int cleared = ::ftruncate(lock_fd_, 0);  // no holder any more
         ::flock(lock_fd_, LOCK_UN);
         ::close(lock_fd_);
     }

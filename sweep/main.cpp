@@ -24,6 +24,7 @@
 #include "sweep/io_error.hpp"
 #include "sweep/merge.hpp"
 #include "sweep/results_file.hpp"
+#include "sweep/status.hpp"
 #include "sweep/sweep.hpp"
 
 #include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
@@ -147,6 +148,8 @@ int main(int argc, char** argv) {
     }
     CLI::App app{"vibroshear: parameter sweeps of DEM simulations of vibrated granular shear flows"};
     app.require_subcommand(1);
+    // Every option's help shows its default ("[auto]", "[0]"); subcommands inherit this.
+    app.option_defaults()->always_capture_default();
     app.set_version_flag("--version", std::string(VIBROSHEAR_VERSION) + " (" + VIBROSHEAR_GIT_COMMIT + ")");
 
     std::string config_file, out, progress = "auto", results, csv, shard;
@@ -202,6 +205,13 @@ int main(int argc, char** argv) {
     bench->add_option("--state", bench_options.state,
                       "Checkpoint of the dense state: read if it exists (no transient), else written");
 
+    std::string status_of;
+    auto* status = app.add_subcommand(
+        "status", "Say what a sweep has done: jobs finished, failed, running, interrupted and left (from its journal; "
+                  "safe while the sweep runs)");
+    status->add_option("results", status_of, "Results file of the sweep (OUT.h5) or its journal (OUT.h5.journal)")
+        ->required();
+
     auto* help = app.add_subcommand("help", "Print this help");
 
     try {
@@ -216,12 +226,12 @@ int main(int argc, char** argv) {
         // Exit 1 for every command-line mistake (README: "1 bad input"), with CLI11's message.
         if (app.get_subcommands().empty()) {
             if (argc < 2) {
-                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, merge, check, export, bench or help\n";
+                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, status, merge, check, export, bench or help\n";
             } else {
                 const std::string first = argv[1];
                 if (!first.empty() && first[0] != '-')
                     std::cerr << "vibroshear: unknown command \"" << first
-                              << "\" (commands: sweep, merge, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
+                              << "\" (commands: sweep, status, merge, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
                 else
                     app.exit(e);
             }
@@ -231,8 +241,8 @@ int main(int argc, char** argv) {
         return 1;
     }
     try {
-        if (*help) {  // the whole program's help (app.help() would give the help command's own)
-            std::cout << app.get_formatter()->make_help(&app, argv[0], CLI::AppFormatMode::Normal);
+        if (*help) {  // the whole program's help, every command's options with their defaults
+            std::cout << app.get_formatter()->make_help(&app, argv[0], CLI::AppFormatMode::All);
             return 0;
         }
         if (*sweep) return sweep_command(config_file, out, threads, progress, shard);
@@ -243,6 +253,10 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*check) return check_command(config_file);
+        if (*status) {
+            std::cout << vibroshear::sweep_status(status_of).text();
+            return 0;
+        }
         if (*bench) {
             if (bench_stiffness == "auto") bench_options.scene.auto_stiffness = true;
             else if (!bench_stiffness.empty()) bench_options.scene.stiffness = std::stod(bench_stiffness);

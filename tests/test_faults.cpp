@@ -496,6 +496,10 @@ TEST_CASE("fault 11: command-line mistakes exit with 1 and CLI11's message - ran
     CHECK(help.status == 0);
     CHECK(help.err.find("Subcommands:") != std::string::npos);
     CHECK(help.err.find("sweep") != std::string::npos);
+    // every command with its options and their defaults
+    CHECK(help.err.find("status") != std::string::npos);
+    CHECK(help.err.find("--progress TEXT:{auto,always,never}=auto") != std::string::npos);
+    CHECK(help.err.find("--transient FLOAT:POSITIVE=100") != std::string::npos);
     const Run bench_help = run({"bench", "--help"}, dir);
     CHECK(bench_help.status == 0);
     CHECK_FALSE(std::regex_search(bench_help.err, std::regex("[0-9]{20}")));

@@ -472,6 +472,50 @@ TEST_CASE("a sweep grows: an added frequency reuses every finished job bit for b
     CHECK(again.err.find("config changes") == std::string::npos);
 }
 
+TEST_CASE("status: from another shell while a sweep runs, after a kill, and once it is done") {
+    const fs::path dir = scratch("status");
+    const fs::path out = dir / "s.h5";
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["run"]["production"] = 40;
+        j["run"]["checkpoint_interval"] = 0.5;
+    });
+    // No journal yet: a clear error.
+    const Run none = run({"status", out.string()}, dir);
+    CHECK(none.status == 1);
+    CHECK(none.err.find("no journal") != std::string::npos);
+
+    const pid_t sweep = spawn({"sweep", config.string(), "--out", out.string(), "--threads", "1"}, dir / "sweep.txt");
+    // Poll until the running job has a checkpoint.
+    Run seen;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < until) {
+        seen = run({"status", out.string()}, dir);
+        if (seen.err.find("1 running") != std::string::npos && seen.err.find("checkpoint at") != std::string::npos) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    CAPTURE(seen.err);
+    CHECK(seen.status == 0);
+    CHECK(seen.err.find("s.h5: 6 jobs: ") != std::string::npos);
+    CHECK(seen.err.find("1 running") != std::string::npos);
+    CHECK(seen.err.find("a sweep is running on it (pid " + std::to_string(sweep)) != std::string::npos);
+    CHECK(seen.err.find("  running     p=") != std::string::npos);
+    ::kill(sweep, SIGKILL);
+    wait_for(sweep);
+
+    // Killed: the started job is interrupted, with its checkpoint; the journal path works too.
+    const Run killed = run({"status", journal_folder(out).string()}, dir);
+    CAPTURE(killed.err);
+    CHECK(killed.err.find("0 running, 1 interrupted") != std::string::npos);
+    CHECK(killed.err.find("no sweep is running on it: the same sweep command resumes it") != std::string::npos);
+    CHECK(killed.err.find("  interrupted p=") != std::string::npos);
+
+    REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
+    const Run done = run({"status", out.string()}, dir);
+    CAPTURE(done.err);
+    CHECK(done.err.find("s.h5: 6 jobs: 6 finished, 0 failed, 0 running, 0 interrupted, 0 left") != std::string::npos);
+    CHECK(done.err.find("no sweep is running on it\n") != std::string::npos);
+}
+
 TEST_CASE("a job that fails is recorded with its reason and the sweep carries on") {
     const fs::path dir = scratch("failure");
     const fs::path out = dir / "s.h5";
