@@ -57,7 +57,7 @@ CLI::Validator number_rule(bool strictly_positive) {
 }
 
 int sweep_command(const std::string& config_file, const std::string& out, int threads, const std::string& progress,
-                  const std::string& shard) {
+                  double progress_interval, const std::string& shard) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
     SweepOptions options;
@@ -65,6 +65,7 @@ int sweep_command(const std::string& config_file, const std::string& out, int th
     options.progress = progress == "always" ? ProgressMode::always
                        : progress == "never" ? ProgressMode::never
                                              : ProgressMode::automatic;
+    options.progress_interval = progress_interval;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     // A --shard's share, an MPI run (under mpirun), or the plain sweep: sweep/distributed.hpp.
@@ -158,8 +159,14 @@ int main(int argc, char** argv) {
     sweep->add_option("config", config_file, "Sweep config (JSON)")->required()->check(CLI::ExistingFile);
     sweep->add_option("--out", out, "Results file (HDF5)")->required();
     sweep->add_option("--threads", threads, "Threads (default: all cores)")->check(number_rule(false));
-    sweep->add_option("--progress", progress, "Progress display on stderr")
+    sweep->add_option("--progress", progress,
+                      "Progress on stderr: a live line on a terminal; elsewhere one line per finished job and the "
+                      "summary every --progress-interval seconds (never: none)")
         ->check(CLI::IsMember({"auto", "always", "never"}));
+    double progress_interval = 300;
+    sweep->add_option("--progress-interval", progress_interval,
+                      "Seconds between summary lines when stderr is not a terminal")
+        ->check(number_rule(true));
     sweep->add_option("--shard", shard,
                       "Run only the I-th of N cost-balanced shares of the jobs (I/N, I from 1 to N) into --out and "
                       "its own journal; join the shards with `vibroshear merge`");
@@ -245,7 +252,7 @@ int main(int argc, char** argv) {
             std::cout << app.get_formatter()->make_help(&app, argv[0], CLI::AppFormatMode::All);
             return 0;
         }
-        if (*sweep) return sweep_command(config_file, out, threads, progress, shard);
+        if (*sweep) return sweep_command(config_file, out, threads, progress, progress_interval, shard);
         if (*merge) return merge_command(out, shard_files);
         if (*exp) {
             vibroshear::export_csv(results, csv,

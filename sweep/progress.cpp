@@ -18,17 +18,20 @@ std::string format_duration(double seconds) {
     return buf;
 }
 
-Progress::Progress(int total_jobs, int already_done, double pending_cost, int slots, ProgressMode mode)
+Progress::Progress(int total_jobs, int already_done, double pending_cost, int slots, ProgressMode mode,
+                   double interval)
     : total_(total_jobs), done_before_(already_done), slots_(slots), pending_cost_(pending_cost),
-      active_(mode == ProgressMode::always || (mode == ProgressMode::automatic && ::isatty(STDERR_FILENO))),
+      live_(mode != ProgressMode::never && ::isatty(STDERR_FILENO)),
+      lines_(mode != ProgressMode::never && !::isatty(STDERR_FILENO)), interval_(interval),
       start_(std::chrono::steady_clock::now()), slot_cost_(slots, 0.0), slot_fraction_(slots, 0.0) {
-    if (active_) thread_ = std::thread([this] { loop(); });
+    if (live_ || lines_) thread_ = std::thread([this] { loop(); });
 }
 
 Progress::~Progress() {
     stop_ = true;
     if (thread_.joinable()) thread_.join();
-    if (active_) std::fprintf(stderr, "\r%s\n", line().c_str());
+    if (live_) std::fprintf(stderr, "\r%s\n", line().c_str());
+    if (lines_) std::fprintf(stderr, "%s\n", stamped(line()).c_str());
 }
 
 void Progress::started(int slot, double cost) {
@@ -42,7 +45,17 @@ void Progress::advanced(int slot, double fraction) {
     slot_fraction_[slot] = fraction;
 }
 
-void Progress::finished(int slot, bool failed) {
+std::string Progress::stamped(const std::string& text) const {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    return "vibroshear [" + format_duration(elapsed) + "] " + text;
+}
+
+void Progress::finished(int slot, bool failed, const std::string& what) {
+    if (lines_ && !what.empty()) {
+        const std::string text = stamped(what) + "\n";
+        std::fputs(text.c_str(), stderr);
+        std::fflush(stderr);
+    }
     std::lock_guard lock(mutex_);
     cost_done_ += slot_cost_[slot] * std::max(1.0, slot_fraction_[slot]);
     cost_grown_ += slot_cost_[slot] * std::max(0.0, slot_fraction_[slot] - 1.0);
@@ -88,10 +101,23 @@ double Progress::estimated_cost() const {
 }
 
 void Progress::loop() {
+    if (live_) {
+        while (!stop_) {
+            std::fprintf(stderr, "\r%s   ", line().c_str());
+            std::fflush(stderr);
+            for (int i = 0; i < 10 && !stop_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+        return;
+    }
+    // Line mode: the summary every interval_ seconds (the end's comes from the destructor).
+    auto next = std::chrono::steady_clock::now() + std::chrono::duration<double>(interval_);
     while (!stop_) {
-        std::fprintf(stderr, "\r%s   ", line().c_str());
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (std::chrono::steady_clock::now() < next || stop_) continue;
+        const std::string text = stamped(line()) + "\n";
+        std::fputs(text.c_str(), stderr);
         std::fflush(stderr);
-        for (int i = 0; i < 10 && !stop_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        next += std::chrono::duration<double>(interval_);
     }
 }
 

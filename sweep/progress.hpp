@@ -1,5 +1,9 @@
-// The live progress display of a sweep, on stderr: jobs done / running / left, elapsed
-// time and an ETA from a cost model (steps x particles). Quiet when stderr is not a terminal.
+// The progress of a sweep, on stderr: jobs done / running / left, elapsed time and an ETA
+// from a cost model (steps x particles). On a terminal a live line redrawn in place (\r);
+// elsewhere (a batch log, a pipe, a file) line mode: one line per finished job, its point,
+// replica, mu, status and time, and the summary line every `interval` seconds and at the
+// end, each ending in \n, never a \r. --progress always: the display even off a terminal
+// (in line mode there); never: nothing.
 #pragma once
 
 #include <atomic>
@@ -17,14 +21,16 @@ enum class ProgressMode { automatic, always, never };
 class Progress {
 public:
     // `costs`: the cost of every pending job; `slots`: threads that run jobs.
-    Progress(int total_jobs, int already_done, double pending_cost, int slots, ProgressMode mode);
+    Progress(int total_jobs, int already_done, double pending_cost, int slots, ProgressMode mode,
+             double interval = 300.0);
     ~Progress();  // stops the display
 
     void started(int slot, double cost);
     // Done fraction of the job in this slot's estimated cost; above 1 when the job runs
     // longer than estimated (adaptive production): the excess is added to the total.
     void advanced(int slot, double fraction);
-    void finished(int slot, bool failed);
+    // `what`: the job's line in line mode ("p=1 f=0.5 A=1 r0: mu 0.0523, ok, 1.2 s").
+    void finished(int slot, bool failed, const std::string& what = {});
 
     // One line, as displayed (also used by tests).
     std::string line() const;
@@ -34,11 +40,14 @@ public:
 
 private:
     void loop();
+    std::string stamped(const std::string& text) const;  // "vibroshear [elapsed] text"
     double estimate_locked() const;  // estimated_cost with mutex_ held
 
     const int total_, done_before_, slots_;
     const double pending_cost_;
-    const bool active_;
+    const bool live_;    // the redrawn line (a terminal)
+    const bool lines_;   // line mode (not a terminal)
+    const double interval_;
     std::chrono::steady_clock::time_point start_;
     mutable std::mutex mutex_;
     int done_ = 0, failed_ = 0;

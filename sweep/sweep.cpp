@@ -20,6 +20,7 @@
 #include "sweep/job_runner.hpp"
 #include "sweep/journal.hpp"
 #include "sweep/snapshot.hpp"
+#include "sweep/statistics.hpp"
 #include "sweep/results_file.hpp"
 #include "sweep/summary.hpp"
 
@@ -56,6 +57,28 @@ private:
 };
 
 const auto describe = describe_job;
+
+// A finished job in the progress's line mode: "p=1 f=0.5 A=1 r0: mu 0.0523, ok, 1.2 s"
+// (drifting by the sweep's drift test; failed with its reason).
+std::string job_line(const JobOutcome& o, const SweepConfig& config) {
+    const JobSpec& j = o.spec;
+    std::ostringstream os;
+    os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude << " r" << j.replica
+       << ": ";
+    char buf[64];
+    if (o.failed || o.series.size() == 0) {
+        os << "failed (" << (o.failed ? o.failure : std::string("no samples")) << ")";
+    } else {
+        const TimeSeries& s = o.series;
+        const bool drifting = check_drift(s.t, s.mu, config.analysis.drift_sigmas).drifting ||
+                              check_drift(s.t, s.H, config.analysis.drift_sigmas).drifting;
+        std::snprintf(buf, sizeof buf, "mu %.4g, ", mean(s.mu));
+        os << buf << (drifting ? "drifting" : "ok");
+    }
+    std::snprintf(buf, sizeof buf, ", %.3g s", o.wall_time);
+    os << buf;
+    return os.str();
+}
 
 // The one thread that writes HDF5: job records and the rebuilt results file.
 class Writer {
@@ -231,7 +254,8 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     FirstError io_error;
     {
         Writer writer(journal, config, jobs, options.rebuild_interval, io_error);
-        Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress);
+        Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress,
+                          options.progress_interval);
         std::atomic<int> ran{0};
         const auto n_pending = static_cast<std::int64_t>(pending.size());
         if (!config.output.snapshot_times.empty()) {
@@ -285,7 +309,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 outcome.failed = true;
                 outcome.failure = e.what();
             }
-            progress.finished(slot, !stopped && outcome.failed);
+            progress.finished(slot, !stopped && outcome.failed, stopped ? std::string() : job_line(outcome, config));
             if (!stopped) {
                 ++ran;
                 writer.push(std::move(outcome));

@@ -19,6 +19,7 @@ struct JobHooks;       // sweep/job_runner.hpp
 struct SweepOptions {
     int threads = 0;  // 0: OpenMP's default (all cores)
     ProgressMode progress = ProgressMode::automatic;
+    double progress_interval = 300.0;  // seconds between summary lines off a terminal (line mode)
     double rebuild_interval = 30.0;  // seconds between rebuilds of the results file while running
     // Hooks of sweep/distributed.cpp (empty in a plain sweep). select_jobs: the jobs this run
     // owns, from the grid's (a --shard's share). run_job: runs one job in place of run_job of

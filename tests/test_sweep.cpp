@@ -17,6 +17,7 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <regex>
 #include <sstream>
 #include <thread>
 
@@ -514,6 +515,38 @@ TEST_CASE("status: from another shell while a sweep runs, after a kill, and once
     CAPTURE(done.err);
     CHECK(done.err.find("s.h5: 6 jobs: 6 finished, 0 failed, 0 running, 0 interrupted, 0 left") != std::string::npos);
     CHECK(done.err.find("no sweep is running on it\n") != std::string::npos);
+}
+
+TEST_CASE("progress off a terminal: one line per finished job and the summary every interval, no carriage return") {
+    const fs::path dir = scratch("progress_lines");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["production"] = 40; });
+    for (const char* mode : {"auto", "always"}) {
+        CAPTURE(mode);
+        const Run r = run({"sweep", config.string(), "--out", (dir / (std::string(mode) + ".h5")).string(), "--threads",
+                           "1", "--progress", mode, "--progress-interval", "0.1"},
+                          dir);
+        CAPTURE(r.err);
+        REQUIRE(r.status == 0);
+        CHECK(r.err.find('\r') == std::string::npos);
+        std::istringstream lines(r.err);
+        std::string line;
+        int job_lines = 0, summaries = 0;
+        while (std::getline(lines, line)) {
+            if (line.rfind("vibroshear [", 0) != 0) continue;
+            if (line.find("] p=") != std::string::npos) {
+                ++job_lines;
+                CHECK(std::regex_search(line, std::regex(R"(\] p=[0-9.]+ f=[0-9.]+ A=[0-9.]+ r0: mu -?[0-9.e+-]+, (ok|drifting), [0-9.e+-]+ s$)")));
+            }
+            if (line.find("] jobs ") != std::string::npos) ++summaries;
+        }
+        CHECK(job_lines == 6);
+        CHECK(summaries >= 2);  // at least one on the way, and the last
+        CHECK(r.err.find("jobs 6/6 done, 0 running, 0 left") != std::string::npos);
+        // The last line is still the sweep's summary.
+        CHECK(r.err.find("vibroshear: 6 of 6 jobs finished") != std::string::npos);
+    }
+    const Run quiet = run({"sweep", config.string(), "--out", (dir / "never.h5").string(), "--progress", "never"}, dir);
+    CHECK(quiet.err.find("vibroshear [") == std::string::npos);
 }
 
 TEST_CASE("a job that fails is recorded with its reason and the sweep carries on") {
