@@ -13,6 +13,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <map>
+#include <thread>
+#include <algorithm>
+#include <functional>
 
 #include <CLI/CLI.hpp>
 
@@ -94,7 +98,11 @@ int merge_command(const std::string& out, const std::vector<std::string>& shards
     return report.failed > 0 ? 2 : 0;
 }
 
-int check_command(const std::string& config_file) {
+// The estimate's default: ns per flowing particle-step of `vibroshear bench` (dense sheared
+// default state, one thread) on this project's 2-core machine (README, "Speed": 20.6-20.9).
+constexpr double bench_ns_per_particle_step = 20.0;
+
+int check_command(const std::string& config_file, int threads, double ns_per_particle_step) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
     const auto jobs = expand_grid(config);
@@ -132,6 +140,58 @@ int check_command(const std::string& config_file) {
         std::cerr << "vibroshear: warning: " << past << " state points have a predicted peak overlap past scene.max_overlap ("
                   << config.scene.max_overlap << " d): overlaps of that size are not the rigid-grain limit, and "
                   << "beyond 0.3 d a job fails; set \"stiffness\": \"auto\" to raise k_n where needed\n";
+    // The estimate: jobs longest first on `threads` slots, each taking cost x ns (as the sweep
+    // schedules them), so the wall time is that schedule's end, not just the sum / threads.
+    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<double> costs;
+    std::map<double, std::pair<int, double>> by_pressure;  // p -> jobs, particle-steps
+    for (const auto& j : jobs) {
+        costs.push_back(job_cost(j));
+        auto& [n, c] = by_pressure[j.scene.pressure];
+        ++n;
+        c += costs.back();
+    }
+    std::sort(costs.begin(), costs.end(), std::greater<>());
+    std::vector<double> slot(static_cast<std::size_t>(threads), 0.0);
+    for (const double c : costs) *std::min_element(slot.begin(), slot.end()) += c;
+    const double seconds_per_step = ns_per_particle_step * 1e-9;
+    const double wall_hours = *std::max_element(slot.begin(), slot.end()) * seconds_per_step / 3600;
+    char line[300];
+    std::snprintf(line, sizeof line,
+                  "estimate: %.3g hours on %d threads (%.3g core-hours) at %.3g ns per particle-step%s\n",
+                  wall_hours, threads, cost * seconds_per_step / 3600, ns_per_particle_step,
+                  ns_per_particle_step == bench_ns_per_particle_step
+                      ? " (an estimate: vibroshear bench's dense default state on this project's 2-core machine; "
+                        "time yours with `vibroshear bench` and pass --ns-per-particle-step)"
+                      : " (an estimate, from --ns-per-particle-step)");
+    std::cout << line;
+    std::cout << "cost by pressure:\n        p   jobs   particle-steps   share   core-hours\n";
+    for (const auto& [p, v] : by_pressure) {
+        std::snprintf(line, sizeof line, "%9.4g %6d %16.4g %6.1f %% %12.3g\n", p, v.first, v.second,
+                      cost > 0 ? 100 * v.second / cost : 0.0, v.second * seconds_per_step / 3600);
+        std::cout << line;
+    }
+    // Jobs predicted to fail: a predicted peak overlap beyond the failure bound (Scene::max_overlap).
+    std::vector<std::string> doomed;
+    int doomed_jobs = 0;
+    for (const auto& j : jobs) {
+        const Scene scene = make_scene(j.scene);
+        if (!(scene.predicted_overlap > scene.max_overlap)) continue;
+        ++doomed_jobs;
+        if (j.replica != 0) continue;
+        std::snprintf(line, sizeof line,
+                      "p=%g f=%g A=%g: predicted peak overlap %.3g d beyond the failure bound %.3g d (k_n/(p d) %.4g; "
+                      "raise scene.stiffness or set it to \"auto\")",
+                      j.scene.pressure, j.scene.frequency, j.scene.amplitude, scene.predicted_overlap,
+                      scene.max_overlap, scene.k_n / j.scene.pressure);
+        doomed.emplace_back(line);
+    }
+    if (doomed.empty()) {
+        std::cout << "jobs predicted to fail: none\n";
+    } else {
+        std::cout << "jobs predicted to fail: " << doomed_jobs << " (" << doomed.size() << " state points)\n";
+        for (const auto& d : doomed) std::cout << "  " << d << "\n";
+    }
     if (config.run.target_error > 0)  // adaptive production: cost counts the base windows
         std::cout << "adaptive production (run.target_error " << config.run.target_error << "): at most " << worst
                   << " particle-steps if every job runs to run.max_production (" << config.run.max_production
@@ -182,8 +242,15 @@ int main(int argc, char** argv) {
     bool points_table = false;
     exp->add_flag("--points", points_table, "One row per state point (replicas combined) instead of one per job");
 
-    auto* check = app.add_subcommand("check", "Validate a sweep config and count its jobs");
+    auto* check = app.add_subcommand(
+        "check", "Validate a sweep config: its jobs, their cost, an estimate of the hours, the jobs predicted to fail");
     check->add_option("config", config_file, "Sweep config (JSON)")->required()->check(CLI::ExistingFile);
+    int check_threads = 0;
+    double ns_per_particle_step = bench_ns_per_particle_step;
+    check->add_option("--threads", check_threads, "Threads of the estimate (0: all cores)")->check(number_rule(false));
+    check->add_option("--ns-per-particle-step", ns_per_particle_step,
+                      "Engine speed of the estimate (default: the bench on this project's machine)")
+        ->check(number_rule(true));
 
     vibroshear::BenchOptions bench_options;
     auto* bench = app.add_subcommand("bench", "Time the engine on the default scene (one thread)");
@@ -259,7 +326,7 @@ int main(int argc, char** argv) {
                                    points_table ? vibroshear::Table::points : vibroshear::Table::jobs);
             return 0;
         }
-        if (*check) return check_command(config_file);
+        if (*check) return check_command(config_file, check_threads, ns_per_particle_step);
         if (*status) {
             std::cout << vibroshear::sweep_status(status_of).text();
             return 0;

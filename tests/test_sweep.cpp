@@ -549,6 +549,36 @@ TEST_CASE("progress off a terminal: one line per finished job and the summary ev
     CHECK(quiet.err.find("vibroshear [") == std::string::npos);
 }
 
+TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs predicted to fail and why") {
+    const fs::path dir = scratch("check_estimate");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["grid"]["frequency"] = {0.5, 10};
+        j["grid"]["amplitude"] = {2};
+    });
+    const Run r = run({"check", config.string(), "--threads", "1", "--ns-per-particle-step", "1000"}, dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    std::smatch m;
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(valid, 6 jobs, ([0-9.e+]+) particle-steps)")));
+    const double steps = std::stod(m[1]);
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 threads)")));
+    CHECK(std::stod(m[1]) == doctest::Approx(steps * 1e-6 / 3600).epsilon(0.01));  // one thread: the sum
+    CHECK(r.err.find("(an estimate, from --ns-per-particle-step)") != std::string::npos);
+    // per pressure: p = 4 costs twice p = 1 (dt ~ 1/sqrt(p k_n) with k_n ~ p)
+    CHECK(std::regex_search(r.err, std::regex(R"(\n +1 +3 +[0-9.e+]+ +33\.3 % )")));
+    CHECK(std::regex_search(r.err, std::regex(R"(\n +4 +3 +[0-9.e+]+ +66\.7 % )")));
+    // k_n = 1e3 p d is far too soft for f = 10, A = 2: predicted overlaps past 0.3 d
+    CHECK(r.err.find("jobs predicted to fail: 3 (3 state points)") != std::string::npos);
+    CHECK(r.err.find("  p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d") != std::string::npos);
+    CHECK(r.err.find("  p=4 f=0.5 A=2") == std::string::npos);  // 0.209 d: warned of, not predicted to fail
+    // two threads: the longest-first schedule's end
+    const Run two = run({"check", config.string(), "--threads", "2"}, dir);
+    CHECK(two.err.find("hours on 2 threads") != std::string::npos);
+    CHECK(two.err.find("at 20 ns per particle-step (an estimate: vibroshear bench") != std::string::npos);
+    const Run tiny = run({"check", write_config(dir, [](nlohmann::json&) {}, "tiny.json").string()}, dir);
+    CHECK(tiny.err.find("jobs predicted to fail: none") != std::string::npos);
+}
+
 TEST_CASE("a job that fails is recorded with its reason and the sweep carries on") {
     const fs::path dir = scratch("failure");
     const fs::path out = dir / "s.h5";
