@@ -28,6 +28,7 @@
 #include "sweep/io_error.hpp"
 #include "sweep/merge.hpp"
 #include "sweep/results_file.hpp"
+#include "sweep/snapshot.hpp"
 #include "sweep/status.hpp"
 #include "sweep/sweep.hpp"
 
@@ -116,6 +117,11 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
                           ": the random initial placement fails for " + std::to_string(bad.size()) + " of " +
                           std::to_string(jobs.size()) + " jobs (first: " + bad.front().reason +
                           "): lower scene.initial_packing, or use fewer particles or more wall_cells");
+    }
+    try {
+        check_snapshot_times(config, jobs);
+    } catch (const ConfigError& e) {
+        throw ConfigError(config_file + ": " + e.what());
     }
     double cost = 0, worst = 0;
     for (const auto& j : jobs) cost += job_cost(j), worst += job_cost_max(j);

@@ -1,17 +1,38 @@
-// Snapshots of a job in extended XYZ, which OVITO and ParaView open: the flowing
-// spheres and the wall spheres of both planes (species grain, top, bottom).
+// Snapshots of a job: one extended XYZ trajectory per job (results_schema/README.md,
+// "Snapshots"), which ASE, OVITO and ParaView read: one frame per snapshot time, the
+// flowing spheres and the wall spheres of both planes as element-like species
+// (Si grains, B the vibrating bottom plane, Ti the shearing top plane; the comment line
+// says so), with the box as Lattice and Origin.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 
 #include "engine/system.hpp"
+#include "sweep/config.hpp"
+#include "sweep/job.hpp"
 
 namespace vibroshear {
 
+// Species of the three roles.
+inline constexpr const char* grain_species = "Si";
+inline constexpr const char* bottom_species = "B";
+inline constexpr const char* top_species = "Ti";
+
 std::filesystem::path snapshot_folder(const std::filesystem::path& results);  // FILE.h5.snapshots/
-std::filesystem::path snapshot_path(const std::filesystem::path& results, std::uint64_t job_id, double t);
-// Writes the snapshot (atomically). t: time from the start of production, d/V.
-void write_snapshot(const std::filesystem::path& path, const System& system, double t);
+// FILE.h5.snapshots/p1_f0.3_A1_r0.xyz: the job's point and replica; with setting axes
+// (`with_settings`) also its settings, _N150_k1000_dt0.02_w300 (particles, stiffness,
+// dt_fraction, production), so that no two jobs share a name.
+std::filesystem::path snapshot_path(const std::filesystem::path& results, const JobSpec& job, bool with_settings);
+// Adds the frame at production time t to the trajectory at `path` (atomically: the file
+// holds its frames before t, then this one; a frame at t or later, left by a run that was
+// killed and resumed from an earlier checkpoint, is replaced).
+void write_snapshot(const std::filesystem::path& path, const System& system, const JobSpec& job, double t);
+
+// Refuses (ConfigError naming output.snapshots[i] and its value) a snapshot time past the
+// production window of some job (the window rounded to whole periods; with adaptive
+// production the cap's): no frame would ever be written.
+void check_snapshot_times(const SweepConfig& config, const std::vector<JobSpec>& jobs);
 
 }  // namespace vibroshear

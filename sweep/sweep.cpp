@@ -223,6 +223,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     stop_requested = false;
     stop_signals = 0;
     const std::vector<JobSpec> jobs = options.select_jobs ? options.select_jobs(expand_grid(config)) : expand_grid(config);
+    check_snapshot_times(config, jobs);  // before the journal: a refused config leaves nothing
     Journal journal(out, config);
     const auto done = journal.finished();
     if (!journal.growth().empty()) {
@@ -292,7 +293,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 hooks.snapshot_times = config.output.snapshot_times;
                 hooks.energy = config.output.energy;
                 hooks.snapshot = [&](const System& system, double t) {
-                    write_snapshot(snapshot_path(out, job.id, t), system, t);
+                    write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, t);
                 };
                 hooks.stop = &stop_requested;
                 auto result = options.run_job ? options.run_job(job, resume, hooks) : run_job(job, resume, hooks);

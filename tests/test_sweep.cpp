@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -30,6 +31,7 @@
 
 #include "cli_helpers.hpp"
 #include "sweep/progress.hpp"
+#include "sweep/snapshot.hpp"
 
 namespace fs = std::filesystem;
 using namespace vibroshear;
@@ -116,18 +118,37 @@ TEST_CASE("snapshots asked for are written as extended XYZ and render like Fig. 
     });
     const fs::path out = dir / "s.h5";
     REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
-    std::vector<fs::path> snaps;
-    for (const auto& e : fs::directory_iterator(fs::path(out.string() + ".snapshots"))) snaps.push_back(e.path());
-    CHECK(snaps.size() == 4);  // 2 jobs x 2 times
+    // One trajectory per job, named by its point, with a frame per time.
+    std::vector<std::string> snaps;
+    for (const auto& e : fs::directory_iterator(snapshot_folder(out))) snaps.push_back(e.path().filename().string());
+    std::sort(snaps.begin(), snaps.end());
+    CHECK(snaps == std::vector<std::string>{"p1_f0.5_A1_r0.xyz", "p1_f0_A0_r0.xyz"});
     REQUIRE(!snaps.empty());
-    std::ifstream in(snaps.front());
-    std::string count, header;
+    std::ifstream in(snapshot_folder(out) / snaps.front());
+    std::string count, header, line;
     std::getline(in, count);
     std::getline(in, header);
     CHECK(std::stoi(count) == 150 + 2 * 36);
     CHECK(header.find("Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3") != std::string::npos);
+    CHECK(header.find(" Origin=\"0 0 ") != std::string::npos);
+    CHECK(header.find(" Time=0 ") != std::string::npos);
+    CHECK(header.find("species_roles=\"Si grain, B vibrating plane (bottom), Ti shearing plane (top)\"") !=
+          std::string::npos);
+    int frames = 1;
+    while (std::getline(in, line))
+        if (line == count) ++frames;
+    CHECK(frames == 2);
+    // A time past the window is refused by check (and by sweep), naming the key and value.
+    const fs::path late = write_config(dir, [](nlohmann::json& j) { j["output"]["snapshots"] = {1.0, 4.5}; }, "late.json");
+    const Run refused = run({"check", late.string()}, dir);
+    CAPTURE(refused.err);
+    CHECK(refused.status == 1);
+    CHECK(refused.err.find("output.snapshots[1]: 4.5 d/V is past the production window of p=1 f=0 A=0 (3.98") !=
+          std::string::npos);
+    CHECK(run({"sweep", late.string(), "--out", (dir / "late.h5").string()}, dir).status == 1);
+    CHECK_FALSE(fs::exists(dir / "late.h5.journal"));
     const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "render_snapshot.py").string() + " " +
-                                snaps.front().string() + " --out " + (dir / "snap.png").string() + " > " +
+                                (snapshot_folder(out) / snaps.front()).string() + " --out " + (dir / "snap.png").string() + " > " +
                                 (dir / "render.txt").string() + " 2>&1")
                                    .c_str());
     CAPTURE(slurp(dir / "render.txt"));

@@ -1,11 +1,13 @@
 #!/usr/bin/python3
 """Render one vibroshear snapshot (extended XYZ) as a 3D perspective picture.
 
-    /usr/bin/python3 tools/render_snapshot.py SNAP.xyz --out SNAP.png [--dpi N]
+    /usr/bin/python3 tools/render_snapshot.py SNAP.xyz --out SNAP.png [--frame K] [--dpi N]
 
-The snapshot holds, per sphere, its species (grain, top = shearing plane,
-bottom = vibrating plane), position, radius and velocity, in units of d; its
-comment line carries the periodic box (Lattice), the time and p, f, A. The
+The snapshot (a job's trajectory, one frame per snapshot time; results_schema/README.md,
+"Snapshots") holds, per sphere, its species (Si grain, Ti shearing plane on top, B
+vibrating plane at the bottom; files of older versions: grain, top, bottom), position,
+radius and velocity, in units of d; each frame's comment line carries the periodic box
+(Lattice, Origin), the time and p, f, A. --frame picks the frame (default: the last). The
 picture shows the periodic box with the grains and both planes in three colours,
 each sphere drawn as a disc sized to its diameter at its depth in the perspective
 view and darkened with distance from the viewer.
@@ -32,6 +34,9 @@ SPECIES_COLOUR = {
     "top": "#c8372d",     # shearing plane
     "bottom": "#2f6fb5",  # vibrating plane
 }
+# Element-like species of the files (sweep/snapshot.hpp) and their roles.
+SPECIES_ROLE = {"Si": "grain", "Ti": "top", "B": "bottom",
+                "grain": "grain", "top": "top", "bottom": "bottom"}
 SPECIES_LABEL = {
     "grain": "grains",
     "top": "shearing plane (moves at $V$ along $x$)",
@@ -72,47 +77,67 @@ def parse_properties(text):
     return cols, start
 
 
-def read_snapshot(path):
+def read_frames(path):
+    """Every frame of an extended XYZ file: a list of (count, comment, body lines)."""
     if not os.path.exists(path):
         raise SnapshotError("no such file")
     with open(path, "r", encoding="utf-8", errors="replace") as fh:
         lines = fh.read().splitlines()
     if len(lines) < 2:
         raise SnapshotError("too short for an extended XYZ file")
+    frames, i = [], 0
+    while i < len(lines):
+        if not lines[i].strip():
+            i += 1
+            continue
+        try:
+            n = int(lines[i].strip())
+        except ValueError:
+            raise SnapshotError("line %d must be the number of spheres, found %r" % (i + 1, lines[i][:40]))
+        if i + 1 >= len(lines):
+            raise SnapshotError("line %d: a frame without its comment line" % (i + 1))
+        body = lines[i + 2:i + 2 + n]
+        if len(body) < n:
+            raise SnapshotError("line %d announces %d spheres, the file holds %d" % (i + 1, n, len(body)))
+        frames.append((n, lines[i + 1], body, i + 3))
+        i += 2 + n
+    return frames
+
+
+def read_snapshot(path, frame=-1):
+    frames = read_frames(path)
     try:
-        n = int(lines[0].strip())
-    except ValueError:
-        raise SnapshotError("line 1 must be the number of spheres, found %r" % lines[0][:40])
-    info = parse_comment(lines[1])
+        n, comment, body, first_line = frames[frame]
+    except IndexError:
+        raise SnapshotError("no frame %d (the file has %d)" % (frame, len(frames)))
+    info = parse_comment(comment)
     cols, width = parse_properties(info.get("Properties", "species:S:1:pos:R:3"))
     for need in ("species", "pos"):
         if need not in cols:
             raise SnapshotError("Properties lacks %r" % need)
-    body = [ln for ln in lines[2:] if ln.strip()]
-    if len(body) < n:
-        raise SnapshotError("line 1 announces %d spheres, the file holds %d" % (n, len(body)))
     species = np.empty(n, dtype=object)
     pos = np.empty((n, 3))
     radius = np.full(n, 0.5)
     s0 = cols["species"][0]
     p0 = cols["pos"][0]
     r0 = cols["radius"][0] if "radius" in cols else None
-    for i, ln in enumerate(body[:n]):
+    for i, ln in enumerate(body):
         fields = ln.split()
         if len(fields) < width:
             raise SnapshotError("line %d: %d columns, Properties needs %d"
-                                % (i + 3, len(fields), width))
+                                % (first_line + i, len(fields), width))
         species[i] = fields[s0]
         try:
             pos[i] = [float(v) for v in fields[p0:p0 + 3]]
             if r0 is not None:
                 radius[i] = float(fields[r0])
         except ValueError:
-            raise SnapshotError("line %d: not a number" % (i + 3))
-    unknown = sorted(set(species) - set(SPECIES_COLOUR))
+            raise SnapshotError("line %d: not a number" % (first_line + i))
+    unknown = sorted(set(species) - set(SPECIES_ROLE))
     if unknown:
-        raise SnapshotError("unknown species %s (expected grain, top, bottom)"
+        raise SnapshotError("unknown species %s (expected Si, B, Ti, or grain, top, bottom)"
                             % ", ".join(map(repr, unknown)))
+    species = np.array([SPECIES_ROLE[s] for s in species], dtype=object)
     if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(radius) & (radius > 0)):
         raise SnapshotError("non-finite position or non-positive radius")
     box = None
@@ -124,7 +149,7 @@ def read_snapshot(path):
         if len(lat) != 9:
             raise SnapshotError("Lattice needs 9 numbers")
         box = (lat[0], lat[4], lat[8])
-    return dict(species=species, pos=pos, radius=radius, box=box, info=info)
+    return dict(species=species, pos=pos, radius=radius, box=box, info=info, frames=len(frames))
 
 
 def fmt_num(text):
@@ -261,13 +286,14 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description="Render a vibroshear snapshot to PNG.")
     parser.add_argument("snapshot", help="extended XYZ snapshot")
     parser.add_argument("--out", help="PNG to write (default: SNAPSHOT with .png)")
+    parser.add_argument("--frame", type=int, default=-1, help="frame of the trajectory (default: the last)")
     parser.add_argument("--dpi", type=int, default=300)
     parser.add_argument("--elev", type=float, default=16.0, help="view elevation, degrees")
     parser.add_argument("--azim", type=float, default=-62.0, help="view azimuth, degrees")
     args = parser.parse_args(argv)
     out = args.out or os.path.splitext(args.snapshot)[0] + ".png"
     try:
-        snap = read_snapshot(args.snapshot)
+        snap = read_snapshot(args.snapshot, args.frame)
     except SnapshotError as exc:
         print("render_snapshot: error: %s: %s" % (args.snapshot, exc), file=sys.stderr)
         return 2
