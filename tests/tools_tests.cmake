@@ -30,3 +30,9 @@ foreach(case TinySweepCsvTest SampleCsvTest)
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600 FIXTURES_REQUIRED results_sample
                        ENVIRONMENT "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
 endforeach()
+# A real sweep's snapshots read with ASE (skips, saying so, without python3-ase).
+add_test(NAME tools.SnapshotAseTest
+         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_snapshots_ase.py -v
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.SnapshotAseTest PROPERTIES LABELS "tools" TIMEOUT 600
+                     ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")

@@ -191,7 +191,7 @@ def render(snap, out, dpi=300, elev=16.0, azim=-62.0):
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_zlim(z0, z_hi)
-    ax.set_box_aspect((x1 - x0, y1 - y0, z_hi - z0), zoom=1.15)
+    ax.set_box_aspect((x1 - x0, y1 - y0, z_hi - z0), zoom=0.95)  # room for the axis labels
     ax.xaxis.set_major_locator(matplotlib.ticker.MultipleLocator(5))
     ax.yaxis.set_major_locator(matplotlib.ticker.MultipleLocator(5))
     ax.zaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5, integer=True))
@@ -269,16 +269,16 @@ def render(snap, out, dpi=300, elev=16.0, azim=-62.0):
     if "A" in info:
         parts.append("$A/d = %s$" % fmt_num(info["A"]))
     counts = {s: int((species == s).sum()) for s in SPECIES_COLOUR}
-    if parts:
-        ax.set_title(",  ".join(parts), fontsize=10, pad=-45)
+    if parts:  # above the axes, clear of the arrow of V
+        fig.suptitle(",  ".join(parts), fontsize=10, y=0.99)
     handles = [Line2D([], [], ls="none", marker="o", ms=8, mfc=SPECIES_COLOUR[s],
                       mec="0.25", mew=0.5, label="%s (%d)" % (SPECIES_LABEL[s], counts[s]))
                for s in ("top", "grain", "bottom") if counts[s]]
-    # In the empty upper left of the figure, clear of the 3D axes' tick labels.
-    fig.legend(handles=handles, loc="upper left", ncol=1, frameon=False,
-               bbox_to_anchor=(0.0, 0.93), handletextpad=0.3)
-    fig.subplots_adjust(left=0.0, right=0.97, bottom=0.08, top=1.0)
-    fig.savefig(out, dpi=dpi, bbox_inches="tight", pad_inches=0.05)
+    # Below the 3D axes, outside them: it covers neither the planes nor the axis labels.
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False,
+               bbox_to_anchor=(0.5, -0.04), handletextpad=0.3, columnspacing=1.2)
+    fig.subplots_adjust(left=0.02, right=0.95, bottom=0.16, top=0.93)
+    fig.savefig(out, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
     plt.close(fig)
 
 
