@@ -20,6 +20,7 @@
 #include "sweep/job_runner.hpp"
 #include "sweep/journal.hpp"
 #include "sweep/snapshot.hpp"
+#include "sweep/statistics.hpp"
 #include "sweep/results_file.hpp"
 #include "sweep/summary.hpp"
 
@@ -55,10 +56,27 @@ private:
     std::exception_ptr error_;
 };
 
-std::string describe(const JobSpec& j) {
+const auto describe = describe_job;
+
+// A finished job in the progress's line mode: "p=1 f=0.5 A=1 r0: mu 0.0523, ok, 1.2 s"
+// (drifting by the sweep's drift test; failed with its reason).
+std::string job_line(const JobOutcome& o, const SweepConfig& config) {
+    const JobSpec& j = o.spec;
     std::ostringstream os;
-    os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude;
-    if (j.replica > 0) os << " replica " << j.replica;
+    os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude << " r" << j.replica
+       << ": ";
+    char buf[64];
+    if (o.failed || o.series.size() == 0) {
+        os << "failed (" << (o.failed ? o.failure : std::string("no samples")) << ")";
+    } else {
+        const TimeSeries& s = o.series;
+        const bool drifting = check_drift(s.t, s.mu, config.analysis.drift_sigmas).drifting ||
+                              check_drift(s.t, s.H, config.analysis.drift_sigmas).drifting;
+        std::snprintf(buf, sizeof buf, "mu %.4g, ", mean(s.mu));
+        os << buf << (drifting ? "drifting" : "ok");
+    }
+    std::snprintf(buf, sizeof buf, ", %.3g s", o.wall_time);
+    os << buf;
     return os.str();
 }
 
@@ -205,13 +223,14 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     stop_requested = false;
     stop_signals = 0;
     const std::vector<JobSpec> jobs = options.select_jobs ? options.select_jobs(expand_grid(config)) : expand_grid(config);
+    check_snapshot_times(config, jobs);  // before the journal: a refused config leaves nothing
     Journal journal(out, config);
     const auto done = journal.finished();
-    if (!journal.replicas_change().empty()) {
+    if (!journal.growth().empty()) {
         std::size_t reused = 0;
         for (const JobSpec& j : jobs) reused += done.count(j.id);
-        std::cerr << "vibroshear: " << journal.replicas_change() << ": " << reused
-                  << " finished replicas reused, " << (jobs.size() - reused) << " jobs to run\n";
+        std::cerr << "vibroshear: config changes that keep every finished job (" << journal.growth() << "): " << reused
+                  << " finished jobs reused, " << (jobs.size() - reused) << " jobs to run\n";
     }
 
     // Longest first (cost grows as 1/dt ~ sqrt(p)), so that threads finish together;
@@ -236,7 +255,8 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     FirstError io_error;
     {
         Writer writer(journal, config, jobs, options.rebuild_interval, io_error);
-        Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress);
+        Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress,
+                          options.progress_interval);
         std::atomic<int> ran{0};
         const auto n_pending = static_cast<std::int64_t>(pending.size());
         if (!config.output.snapshot_times.empty()) {
@@ -251,6 +271,11 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
             const JobSpec& job = jobs[pending[q]];
             const int slot = omp_get_thread_num();
             progress.started(slot, cost[pending[q]]);
+            try {
+                journal.mark_running(job);
+            } catch (const IoError&) {
+                io_error.set(std::current_exception());
+            }
             JobOutcome outcome;
             bool stopped = false;
             try {
@@ -268,7 +293,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 hooks.snapshot_times = config.output.snapshot_times;
                 hooks.energy = config.output.energy;
                 hooks.snapshot = [&](const System& system, double t) {
-                    write_snapshot(snapshot_path(out, job.id, t), system, t);
+                    write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, t);
                 };
                 hooks.stop = &stop_requested;
                 auto result = options.run_job ? options.run_job(job, resume, hooks) : run_job(job, resume, hooks);
@@ -285,7 +310,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 outcome.failed = true;
                 outcome.failure = e.what();
             }
-            progress.finished(slot, !stopped && outcome.failed);
+            progress.finished(slot, !stopped && outcome.failed, stopped ? std::string() : job_line(outcome, config));
             if (!stopped) {
                 ++ran;
                 writer.push(std::move(outcome));

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -17,6 +18,7 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <regex>
 #include <sstream>
 #include <thread>
 
@@ -25,9 +27,11 @@
 #include "sweep/grid.hpp"
 #include "sweep/h5.hpp"
 #include "sweep/job_runner.hpp"
+#include "sweep/journal.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep/progress.hpp"
+#include "sweep/snapshot.hpp"
 
 namespace fs = std::filesystem;
 using namespace vibroshear;
@@ -114,18 +118,37 @@ TEST_CASE("snapshots asked for are written as extended XYZ and render like Fig. 
     });
     const fs::path out = dir / "s.h5";
     REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
-    std::vector<fs::path> snaps;
-    for (const auto& e : fs::directory_iterator(fs::path(out.string() + ".snapshots"))) snaps.push_back(e.path());
-    CHECK(snaps.size() == 4);  // 2 jobs x 2 times
+    // One trajectory per job, named by its point, with a frame per time.
+    std::vector<std::string> snaps;
+    for (const auto& e : fs::directory_iterator(snapshot_folder(out))) snaps.push_back(e.path().filename().string());
+    std::sort(snaps.begin(), snaps.end());
+    CHECK(snaps == std::vector<std::string>{"p1_f0.5_A1_r0.xyz", "p1_f0_A0_r0.xyz"});
     REQUIRE(!snaps.empty());
-    std::ifstream in(snaps.front());
-    std::string count, header;
+    std::ifstream in(snapshot_folder(out) / snaps.front());
+    std::string count, header, line;
     std::getline(in, count);
     std::getline(in, header);
     CHECK(std::stoi(count) == 150 + 2 * 36);
     CHECK(header.find("Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3") != std::string::npos);
+    CHECK(header.find(" Origin=\"0 0 ") != std::string::npos);
+    CHECK(header.find(" Time=0 ") != std::string::npos);
+    CHECK(header.find("species_roles=\"Si grain, B vibrating plane (bottom), Ti shearing plane (top)\"") !=
+          std::string::npos);
+    int frames = 1;
+    while (std::getline(in, line))
+        if (line == count) ++frames;
+    CHECK(frames == 2);
+    // A time past the window is refused by check (and by sweep), naming the key and value.
+    const fs::path late = write_config(dir, [](nlohmann::json& j) { j["output"]["snapshots"] = {1.0, 4.5}; }, "late.json");
+    const Run refused = run({"check", late.string()}, dir);
+    CAPTURE(refused.err);
+    CHECK(refused.status == 1);
+    CHECK(refused.err.find("output.snapshots[1]: 4.5 d/V is past the production window of p=1 f=0 A=0 (3.98") !=
+          std::string::npos);
+    CHECK(run({"sweep", late.string(), "--out", (dir / "late.h5").string()}, dir).status == 1);
+    CHECK_FALSE(fs::exists(dir / "late.h5.journal"));
     const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "render_snapshot.py").string() + " " +
-                                snaps.front().string() + " --out " + (dir / "snap.png").string() + " > " +
+                                (snapshot_folder(out) / snaps.front()).string() + " --out " + (dir / "snap.png").string() + " > " +
                                 (dir / "render.txt").string() + " 2>&1")
                                    .c_str());
     CAPTURE(slurp(dir / "render.txt"));
@@ -383,12 +406,12 @@ TEST_CASE("replicas: independent runs of each state point, combined in /points -
     const Run grown = run({"sweep", three.string(), "--out", (dir / "grown.h5").string()}, dir);
     CAPTURE(grown.err);
     REQUIRE(grown.status == 0);
-    CHECK(grown.err.find("run.replicas: 1 -> 3: 4 finished replicas reused, 8 jobs to run") != std::string::npos);
+    CHECK(grown.err.find("config changes that keep every finished job (run.replicas: 1 -> 3): 4 finished jobs reused, 8 jobs to run") != std::string::npos);
     check_same(contents(dir / "three.h5"), contents(dir / "grown.h5"));
     const Run shrunk = run({"sweep", cfg_one.string(), "--out", (dir / "grown.h5").string()}, dir);
     CAPTURE(shrunk.err);
     REQUIRE(shrunk.status == 0);
-    CHECK(shrunk.err.find("run.replicas: 3 -> 1: 4 finished replicas reused, 0 jobs to run") != std::string::npos);
+    CHECK(shrunk.err.find("config changes that keep every finished job (run.replicas: 3 -> 1): 4 finished jobs reused, 0 jobs to run") != std::string::npos);
     check_same(first, contents(dir / "grown.h5"));
 }
 
@@ -429,12 +452,162 @@ TEST_CASE("a resume with a changed config is refused, saying what changed") {
     const fs::path out = dir / "s.h5";
     const fs::path config = write_config(dir, [](nlohmann::json&) {});
     REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
-    write_config(dir, [](nlohmann::json& j) { j["grid"]["pressure"] = {1, 4, 8}; });
+    // A change that alters the jobs already run: refused, every changed key with its values.
+    write_config(dir, [](nlohmann::json& j) {
+        j["grid"]["pressure"] = {1, 4, 8};
+        j["scene"]["restitution"] = 0.8;
+    });
     const Run r = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(r.err);
     CHECK(r.status == 1);
     CHECK(r.err.find("differs from the one it was started with") != std::string::npos);
     CHECK(r.err.find("grid.pressure: [1, 4] -> [1, 4, 8]") != std::string::npos);
+    CHECK(r.err.find("scene.restitution: 0.9 -> 0.8") != std::string::npos);
+    CHECK(r.err.find("a change of any other key alters the jobs already run") != std::string::npos);
+    // A grid that drops finished points: refused, naming them.
+    write_config(dir, [](nlohmann::json& j) { j["grid"]["amplitude"] = {1}; });
+    const Run shrunk = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(shrunk.err);
+    CHECK(shrunk.status == 1);
+    CHECK(shrunk.err.find("grid.amplitude: [0.5, 1] -> [1]") != std::string::npos);
+    CHECK(shrunk.err.find("the new grid lacks 2 job(s) of the old one: p=1 f=0.5 A=0.5; p=4 f=0.5 A=0.5") !=
+          std::string::npos);
+}
+
+TEST_CASE("a sweep grows: an added frequency reuses every finished job bit for bit and runs only the new ones") {
+    const fs::path dir = scratch("grow");
+    const fs::path out = dir / "grown.h5";
+    const fs::path small = write_config(dir, [](nlohmann::json&) {}, "small.json");
+    const fs::path big = write_config(dir, [](nlohmann::json& j) { j["grid"]["frequency"] = {0.5, 1}; }, "big.json");
+    REQUIRE(run({"sweep", small.string(), "--out", out.string()}, dir).status == 0);
+    // The records of the small sweep, byte for byte.
+    std::map<std::string, std::string> records;
+    for (const auto& e : fs::directory_iterator(journal_folder(out) / "jobs"))
+        records[e.path().filename().string()] = slurp(e.path());
+    REQUIRE(records.size() == 6);  // 2 pressures x (reference + 2 amplitudes)
+    const Run grown = run({"sweep", big.string(), "--out", out.string()}, dir);
+    CAPTURE(grown.err);
+    REQUIRE(grown.status == 0);
+    CHECK(grown.err.find("config changes that keep every finished job (grid.frequency: [0.5] -> [0.5, 1]): 6 finished jobs reused, 4 jobs to run") !=
+          std::string::npos);
+    CHECK(grown.err.find("10 of 10 jobs finished (6 from an earlier run)") != std::string::npos);
+    for (const auto& [name, bytes] : records) {
+        CAPTURE(name);
+        CHECK(slurp(journal_folder(out) / "jobs" / name) == bytes);  // not run again
+    }
+    // The grown file is the one a fresh run of the bigger config writes.
+    REQUIRE(run({"sweep", big.string(), "--out", (dir / "fresh.h5").string()}, dir).status == 0);
+    check_same(contents(dir / "fresh.h5"), contents(out));
+    // The same command again: nothing changes, nothing runs.
+    const Run again = run({"sweep", big.string(), "--out", out.string()}, dir);
+    CHECK(again.status == 0);
+    CHECK(again.err.find("config changes") == std::string::npos);
+}
+
+TEST_CASE("status: from another shell while a sweep runs, after a kill, and once it is done") {
+    const fs::path dir = scratch("status");
+    const fs::path out = dir / "s.h5";
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["run"]["production"] = 40;
+        j["run"]["checkpoint_interval"] = 0.5;
+    });
+    // No journal yet: a clear error.
+    const Run none = run({"status", out.string()}, dir);
+    CHECK(none.status == 1);
+    CHECK(none.err.find("no journal") != std::string::npos);
+
+    const pid_t sweep = spawn({"sweep", config.string(), "--out", out.string(), "--threads", "1"}, dir / "sweep.txt");
+    // Poll until the running job has a checkpoint.
+    Run seen;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < until) {
+        seen = run({"status", out.string()}, dir);
+        if (seen.err.find("1 running") != std::string::npos && seen.err.find("checkpoint at") != std::string::npos) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    CAPTURE(seen.err);
+    CHECK(seen.status == 0);
+    CHECK(seen.err.find("s.h5: 6 jobs: ") != std::string::npos);
+    CHECK(seen.err.find("1 running") != std::string::npos);
+    CHECK(seen.err.find("a sweep is running on it (pid " + std::to_string(sweep)) != std::string::npos);
+    CHECK(seen.err.find("  running     p=") != std::string::npos);
+    ::kill(sweep, SIGKILL);
+    wait_for(sweep);
+
+    // Killed: the started job is interrupted, with its checkpoint; the journal path works too.
+    const Run killed = run({"status", journal_folder(out).string()}, dir);
+    CAPTURE(killed.err);
+    CHECK(killed.err.find("0 running, 1 interrupted") != std::string::npos);
+    CHECK(killed.err.find("no sweep is running on it: the same sweep command resumes it") != std::string::npos);
+    CHECK(killed.err.find("  interrupted p=") != std::string::npos);
+
+    REQUIRE(run({"sweep", config.string(), "--out", out.string()}, dir).status == 0);
+    const Run done = run({"status", out.string()}, dir);
+    CAPTURE(done.err);
+    CHECK(done.err.find("s.h5: 6 jobs: 6 finished, 0 failed, 0 running, 0 interrupted, 0 left") != std::string::npos);
+    CHECK(done.err.find("no sweep is running on it\n") != std::string::npos);
+}
+
+TEST_CASE("progress off a terminal: one line per finished job and the summary every interval, no carriage return") {
+    const fs::path dir = scratch("progress_lines");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["production"] = 40; });
+    for (const char* mode : {"auto", "always"}) {
+        CAPTURE(mode);
+        const Run r = run({"sweep", config.string(), "--out", (dir / (std::string(mode) + ".h5")).string(), "--threads",
+                           "1", "--progress", mode, "--progress-interval", "0.1"},
+                          dir);
+        CAPTURE(r.err);
+        REQUIRE(r.status == 0);
+        CHECK(r.err.find('\r') == std::string::npos);
+        std::istringstream lines(r.err);
+        std::string line;
+        int job_lines = 0, summaries = 0;
+        while (std::getline(lines, line)) {
+            if (line.rfind("vibroshear [", 0) != 0) continue;
+            if (line.find("] p=") != std::string::npos) {
+                ++job_lines;
+                CHECK(std::regex_search(line, std::regex(R"(\] p=[0-9.]+ f=[0-9.]+ A=[0-9.]+ r0: mu -?[0-9.e+-]+, (ok|drifting), [0-9.e+-]+ s$)")));
+            }
+            if (line.find("] jobs ") != std::string::npos) ++summaries;
+        }
+        CHECK(job_lines == 6);
+        CHECK(summaries >= 2);  // at least one on the way, and the last
+        CHECK(r.err.find("jobs 6/6 done, 0 running, 0 left") != std::string::npos);
+        // The last line is still the sweep's summary.
+        CHECK(r.err.find("vibroshear: 6 of 6 jobs finished") != std::string::npos);
+    }
+    const Run quiet = run({"sweep", config.string(), "--out", (dir / "never.h5").string(), "--progress", "never"}, dir);
+    CHECK(quiet.err.find("vibroshear [") == std::string::npos);
+}
+
+TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs predicted to fail and why") {
+    const fs::path dir = scratch("check_estimate");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["grid"]["frequency"] = {0.5, 10};
+        j["grid"]["amplitude"] = {2};
+    });
+    const Run r = run({"check", config.string(), "--threads", "1", "--ns-per-particle-step", "1000"}, dir);
     CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    std::smatch m;
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(valid, 6 jobs, ([0-9.e+]+) particle-steps)")));
+    const double steps = std::stod(m[1]);
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 threads)")));
+    CHECK(std::stod(m[1]) == doctest::Approx(steps * 1e-6 / 3600).epsilon(0.01));  // one thread: the sum
+    CHECK(r.err.find("(an estimate, from --ns-per-particle-step)") != std::string::npos);
+    // per pressure: p = 4 costs twice p = 1 (dt ~ 1/sqrt(p k_n) with k_n ~ p)
+    CHECK(std::regex_search(r.err, std::regex(R"(\n +1 +3 +[0-9.e+]+ +33\.3 % )")));
+    CHECK(std::regex_search(r.err, std::regex(R"(\n +4 +3 +[0-9.e+]+ +66\.7 % )")));
+    // k_n = 1e3 p d is far too soft for f = 10, A = 2: predicted overlaps past 0.3 d
+    CHECK(r.err.find("jobs predicted to fail: 3 (3 state points)") != std::string::npos);
+    CHECK(r.err.find("  p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d") != std::string::npos);
+    CHECK(r.err.find("  p=4 f=0.5 A=2") == std::string::npos);  // 0.209 d: warned of, not predicted to fail
+    // two threads: the longest-first schedule's end
+    const Run two = run({"check", config.string(), "--threads", "2"}, dir);
+    CHECK(two.err.find("hours on 2 threads") != std::string::npos);
+    CHECK(two.err.find("at 20 ns per particle-step (an estimate: vibroshear bench") != std::string::npos);
+    const Run tiny = run({"check", write_config(dir, [](nlohmann::json&) {}, "tiny.json").string()}, dir);
+    CHECK(tiny.err.find("jobs predicted to fail: none") != std::string::npos);
 }
 
 TEST_CASE("a job that fails is recorded with its reason and the sweep carries on") {
