@@ -73,6 +73,8 @@ nlohmann::json run_bench(const BenchOptions& options) {
         {"verlet_skin", system.skin()},
         {"threads", 1},
         {"energy", options.energy},
+        {"friction", scene.params.friction},
+        {"gravity", scene.params.gravity},
     };
     if (options.energy) {
         const EnergyAccount e = system.energy_account();

@@ -268,6 +268,7 @@ int main(int argc, char** argv) {
     bench->add_option("--frequency", bench_options.scene.frequency, "f d/V")->check(number_rule(false));
     bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(number_rule(false));
     bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(number_rule(false));
+    bench->add_option("--friction", bench_options.scene.friction, "mu_p: frictional spheres (their cost)")->check(number_rule(false));
     bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(number_rule(true));
     bench->add_flag("--energy", bench_options.energy, "keep the energy account while timing (its cost; its balance as energy_balance_error)");
     std::string bench_stiffness;
