@@ -94,9 +94,18 @@ struct TangentialSpring {
     double mu = 0;  // mu_p
     double dt = 0;
 
+    // Three doubles, for one contact (the scalar pair loop keeps them in registers).
+    struct V3 {
+        double x, y, z;
+        friend V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+        friend V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+        friend V3 operator*(double s, V3 a) { return {s * a.x, s * a.y, s * a.z}; }
+        friend double dot(V3 a, V3 b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+        friend V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+    };
     struct Result {
-        Vec4 force;  // F_t on i
-        Vec4 xi;     // the new history
+        V3 force;  // F_t on i
+        V3 xi;     // the new history
         double dissipated;  // by the dashpot and sliding over the step: -F_t . v_t dt - (change of 1/2 k_t xi^2)
     };
     // xi: the contact's history (zero for a new contact); n: the unit normal; vc, vc_drift:
@@ -105,26 +114,29 @@ struct TangentialSpring {
     // last step, dt, or for a new contact the time since it began, overlap / |v_n| (at
     // most dt), so that its spring does not start stretched by v_t dt whatever the
     // instant of impact.
-    Result evaluate(Vec4 xi, Vec4 n, Vec4 vc, Vec4 vc_drift, double fn, double elapsed) const {
-        const auto dot = [](Vec4 a, Vec4 b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
+    Result evaluate(V3 xi, V3 n, V3 vc, V3 vc_drift, double fn, double elapsed) const {
         const double before = dot(xi, xi);
         const double along = dot(xi, n);
+        // Onto the tangent plane, the length kept: |xi - (xi.n) n|^2 = before - along^2, so
+        // the factor is (1 - q)^(-1/2), q = along^2/before; q is the square of the normal's
+        // turn since the last step (about 1e-8 in the dense flow), where the series to q^2
+        // is exact to rounding; a larger turn takes the square root.
         if (along != 0.0) {
-            xi -= along * n;
-            const double after = dot(xi, xi);
-            if (after > 0.0) xi *= std::sqrt(before / after);
+            xi = xi - along * n;
+            const double q = along * along / before;
+            xi = (q < 1e-4 ? 1.0 + q * (0.5 + 0.375 * q) : 1.0 / std::sqrt(1.0 - q)) * xi;
         }
-        const Vec4 vt = vc - dot(vc, n) * n;
-        xi += elapsed * (vc_drift - dot(vc_drift, n) * n);
-        Vec4 f = -k * xi - c * vt;
+        const V3 vt = vc - dot(vc, n) * n;
+        xi = xi + elapsed * (vc_drift - dot(vc_drift, n) * n);
+        V3 f = -k * xi - c * vt;
         const double limit = mu * std::abs(fn), f2 = dot(f, f);
         if (f2 > limit * limit) {
-            f *= limit / std::sqrt(f2);
-            xi = -(f + c * vt) / k;
+            f = (limit / std::sqrt(f2)) * f;
+            xi = (-1.0 / k) * (f + c * vt);
         }
         return {f, xi, -dot(f, vt) * dt - 0.5 * k * (dot(xi, xi) - before)};
     }
-    double elastic_energy(Vec4 xi) const { return 0.5 * k * ((xi[0] * xi[0] + xi[1] * xi[1]) + xi[2] * xi[2]); }
+    double elastic_energy(V3 xi) const { return 0.5 * k * dot(xi, xi); }
 };
 
 }  // namespace vibroshear

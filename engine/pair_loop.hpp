@@ -273,48 +273,53 @@ double frictional_segment(const Law law, const TangentialSpring tangential, cons
                           std::size_t end, double reach, const PairRecord* records, const Vec4* spins, const Vec4* drift,
                           const Vec4* drift_spins, Vec4* forces, Vec4* torques, Vec4* history, double step, double Lx,
                           double Ly, double& dissipated) {
+    using V3 = TangentialSpring::V3;
     const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0;
-    const auto dot = [](Vec4 a, Vec4 b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
-    const auto cross = [](Vec4 a, Vec4 b) {
-        return Vec4{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0], 0.0};
-    };
+    const auto v3 = [](const Vec4& a) { return V3{a[0], a[1], a[2]}; };
     double max_overlap = 0.0;
+    const std::uint32_t* __restrict ci = contacts.i.data();
+    const std::uint32_t* __restrict cj = contacts.j.data();
+    const std::int8_t* __restrict csx = contacts.sx.data();
+    const std::int8_t* __restrict csy = contacts.sy.data();
+    const std::uint32_t* __restrict source = contacts.source.data();
     for (std::size_t k = begin; k < end; ++k) {
-        const std::uint32_t oi = contacts.i[k], oj = contacts.j[k];
+        const std::uint32_t oi = ci[k], oj = cj[k];
         const double* ri = record_at(records, oi);
         const double* rj = record_at(records, oj);
-        const Vec4 d = {ri[0] - rj[0] + contacts.sx[k] * Lx, ri[1] - rj[1] + contacts.sy[k] * Ly, ri[2] - rj[2], 0.0};
+        const V3 d = {ri[0] - rj[0] + csx[k] * Lx, ri[1] - rj[1] + csy[k] * Ly, ri[2] - rj[2]};
         const double r2 = dot(d, d);
         if (r2 >= reach2) continue;  // exactly zero force (a NaN goes on, to be seen)
         const double inv_r = 1.0 / std::sqrt(r2);
         const double overlap = 1.0 - r2 * inv_r;
-        const Vec4 n = d * inv_r;
-        const Vec4 u = {ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6], 0.0};
+        const V3 n = inv_r * d;
+        const V3 u = {ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]};
         const double vn = dot(u, n);
         const double fn = law.normal_force(overlap, vn);
         if constexpr (Energy) dissipated += law.dissipation(overlap, vn);
-        Vec4 f = fn * n;
+        V3 f = fn * n;
         max_overlap = std::max(max_overlap, overlap);
         if (overlap > 0.0) {
-            Vec4& h = history[contacts.source[k]];
+            Vec4& h = history[source[k]];
             const bool live = h[3] == previous;
-            const Vec4 xi = live ? Vec4{h[0], h[1], h[2], 0.0} : Vec4{0.0, 0.0, 0.0, 0.0};
+            const V3 xi = live ? v3(h) : V3{0.0, 0.0, 0.0};
             const double dt = tangential.dt, elapsed = live || vn >= 0.0 ? dt : std::min(dt, overlap / -vn);
             // R_i w_i + R_j w_j with R = d/2.
-            const Vec4 w = 0.5 * (*slot_at(spins, oi) + *slot_at(spins, oj));
-            const Vec4 w_drift = 0.5 * (*slot_at(drift_spins, oi) + *slot_at(drift_spins, oj));
-            const Vec4 u_drift = *slot_at(drift, oi) - *slot_at(drift, oj);
+            const V3 w = 0.5 * (v3(*slot_at(spins, oi)) + v3(*slot_at(spins, oj)));
+            const V3 w_drift = 0.5 * (v3(*slot_at(drift_spins, oi)) + v3(*slot_at(drift_spins, oj)));
+            const V3 u_drift = v3(*slot_at(drift, oi)) - v3(*slot_at(drift, oj));
             const TangentialSpring::Result t =
                 tangential.evaluate(xi, n, u + cross(n, w), u_drift + cross(n, w_drift), fn, elapsed);
-            h = Vec4{t.xi[0], t.xi[1], t.xi[2], step};
-            f += t.force;
-            const Vec4 torque = -0.5 * cross(n, t.force);
-            *slot_at(torques, oi) += torque;
-            *slot_at(torques, oj) += torque;
+            h = Vec4{t.xi.x, t.xi.y, t.xi.z, step};
+            f = f + t.force;
+            const V3 torque = -0.5 * cross(n, t.force);
+            const Vec4 tq = {torque.x, torque.y, torque.z, 0.0};
+            *slot_at(torques, oi) += tq;
+            *slot_at(torques, oj) += tq;
             if constexpr (Energy) dissipated += t.dissipated;
         }
-        *slot_at(forces, oi) += f;
-        *slot_at(forces, oj) -= f;
+        const Vec4 fv = {f.x, f.y, f.z, 0.0};
+        *slot_at(forces, oi) += fv;
+        *slot_at(forces, oj) -= fv;
     }
     return max_overlap;
 }

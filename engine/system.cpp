@@ -440,9 +440,16 @@ double System::compute_forces() {
     if constexpr (Friction) {
         auto segment = [&](const LinearSpringDashpot law, const TangentialSpring tangential, double reach, std::size_t begin,
                            std::size_t end) {
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+            return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
+                                                     vel_.data(), omega_.data(), force_.data(), torque_.data(),
+                                                     history_.data(), static_cast<double>(step_), Lx, Ly, friction_buffers_,
+                                                     dissipated);
+#else
             return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
                                               vel_.data(), omega_.data(), force_.data(), torque_.data(), history_.data(),
                                               static_cast<double>(step_), Lx, Ly, dissipated);
+#endif
         };
         const double pairs = segment(pair_law_, pair_tangential_, pair_reach, 0, contact_.wall_begin);
         max_overlap = std::max(pairs, segment(wall_law_, wall_tangential_, wall_reach, contact_.wall_begin, contact_.size));
@@ -868,7 +875,7 @@ double System::elastic_energy() const {
     walls(bottom_, 0.0, bottom_z_);
     walls(top_, top_x_, top_z_);
     // The tangential springs (the same k_t against flowing and wall spheres).
-    for (const ContactHistory& h : histories()) e += pair_tangential_.elastic_energy(Vec4{h.x, h.y, h.z, 0.0});
+    for (const ContactHistory& h : histories()) e += pair_tangential_.elastic_energy({h.x, h.y, h.z});
     return e;
 }
 

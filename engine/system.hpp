@@ -14,6 +14,7 @@
 
 #include "engine/contact_law.hpp"
 #include "engine/contact_list.hpp"
+#include "engine/frictional_avx512.hpp"
 #include "engine/neighbour_list.hpp"
 #include "engine/pair_loop.hpp"
 #include "engine/records.hpp"
@@ -277,6 +278,9 @@ private:
     ContactList contact_;      // the entries the force passes run over
     double contact_offset_ = 0;  // largest distance of cref_ from x_ref_ (see run())
     PairBuffers buffers_;      // the pair loop's chunk buffers
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+    FrictionBuffers friction_buffers_;  // the frictional pair loop's (engine/frictional_avx512.hpp)
+#endif
 
     // Frictional spheres only (scene.friction > 0); empty otherwise.
     bool friction_ = false;

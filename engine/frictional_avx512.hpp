@@ -1,0 +1,262 @@
+// The frictional pair loop with AVX-512: the same law as frictional_segment
+// (engine/pair_loop.hpp: a normal law and a TangentialSpring, per-contact history,
+// torques), eight entries at a time, in the passes of pair_segment:
+//  - reach: the entries within the half-step reach of a force, compressed with their
+//    position differences and the Verlet entry of their history;
+//  - force: normal and tangential force, torque and new history of eight entries at a
+//    time, the branches of the scalar law as masks (a new contact, a sliding one); the
+//    records, spins and drift velocities of both ends turned into x, y, z registers by
+//    transposes (no gathers); the histories of the overlapping entries written back;
+//  - Newton: each kept force and torque added to both ends, in list order.
+// Used when the processor has AVX-512 (System::compute_forces); otherwise
+// frictional_segment, one entry at a time. The two agree to rounding (the sums run in
+// another order and the tangent-plane rescaling is the exact square root here, its
+// series there), not bit for bit: results are reproducible on one build.
+#pragma once
+
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "engine/contact_law.hpp"
+#include "engine/contact_list.hpp"
+#include "engine/records.hpp"
+#include "engine/simd.hpp"
+
+namespace vibroshear {
+
+// The chunk buffers of the frictional loop, reused every chunk so they stay in L1.
+struct FrictionBuffers {
+    static constexpr std::size_t chunk = 256;
+    std::vector<double> dx, dy, dz;          // in reach: position differences
+    std::vector<std::uint32_t> i, j, src;    // in reach: ends, and the entry's history slot
+    std::vector<double> gx, gy, gz, tx, ty, tz;  // kept: force on i, torque on each end
+    std::vector<std::uint32_t> ki, kj;       // kept: ends
+    FrictionBuffers()
+        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), gx(chunk + 8),
+          gy(chunk + 8), gz(chunk + 8), tx(chunk + 8), ty(chunk + 8), tz(chunk + 8), ki(chunk + 8), kj(chunk + 8) {}
+    std::size_t bytes() const { return (9 * (chunk + 8)) * sizeof(double) + 5 * (chunk + 8) * sizeof(std::uint32_t); }
+};
+
+template <bool Energy, class Law>
+double frictional_segment_avx512(const Law law, const TangentialSpring tangential, const ContactList& contacts,
+                                 std::size_t begin, std::size_t end, double reach, const PairRecord* records,
+                                 const Vec4* spins, const Vec4* drift, const Vec4* drift_spins, Vec4* forces, Vec4* torques,
+                                 Vec4* history, double step, double Lx, double Ly, FrictionBuffers& buf,
+                                 double& dissipated) {
+    using V = __m512d;
+    const simd::Avx512 o;
+    const std::int8_t* __restrict sx = contacts.sx.data();
+    const std::int8_t* __restrict sy = contacts.sy.data();
+    const std::uint32_t* __restrict pi = contacts.i.data();
+    const std::uint32_t* __restrict pj = contacts.j.data();
+    const std::uint32_t* __restrict ps = contacts.source.data();
+    const PairRecord* __restrict P = records;
+    double* __restrict Ax = buf.dx.data();
+    double* __restrict Ay = buf.dy.data();
+    double* __restrict Az = buf.dz.data();
+    std::uint32_t* __restrict Ai = buf.i.data();
+    std::uint32_t* __restrict Aj = buf.j.data();
+    std::uint32_t* __restrict As = buf.src.data();
+    double* __restrict Gx = buf.gx.data();
+    double* __restrict Gy = buf.gy.data();
+    double* __restrict Gz = buf.gz.data();
+    double* __restrict Tx = buf.tx.data();
+    double* __restrict Ty = buf.ty.data();
+    double* __restrict Tz = buf.tz.data();
+    std::uint32_t* __restrict Gi = buf.ki.data();
+    std::uint32_t* __restrict Gj = buf.kj.data();
+    auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
+    const double reach2 = reach * reach * (1.0 + 1e-12);
+    const V zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2), zero = o.set1(0.0), half = o.set1(0.5);
+    const V k_t = o.set1(tangential.k), c_t = o.set1(tangential.c), mu = o.set1(tangential.mu), dt = o.set1(tangential.dt);
+    const V inv_k = o.set1(-1.0 / tangential.k), previous = o.set1(step - 1.0), one = o.set1(1.0);
+    V zmax = zero, zdiss = zero;
+    // Eight Vec4 of the two ends combined (a - b, or a + b), as x, y, z registers.
+    auto ends = [](const Vec4* slots, const std::uint32_t* ii, const std::uint32_t* jj, bool sum, V& x, V& y, V& z)
+        __attribute__((always_inline)) {
+        __m256d d[8];
+        for (int t = 0; t < 8; ++t) {
+            const __m256d a = _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, ii[t])));
+            const __m256d b = _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, jj[t])));
+            d[t] = sum ? _mm256_add_pd(a, b) : _mm256_sub_pd(a, b);
+        }
+        transpose8(d, x, y, z);
+    };
+    auto dot = [&o](V ax, V ay, V az, V bx, V by, V bz) __attribute__((always_inline)) {
+        return o.add(o.add(o.mul(ax, bx), o.mul(ay, by)), o.mul(az, bz));
+    };
+    // A component of a cross product: a d - b c ((n x w)_x = crossc(n_y, n_z, w_y, w_z)).
+    auto crossc = [&o](V a, V b, V c, V d) __attribute__((always_inline)) { return o.sub(o.mul(a, d), o.mul(b, c)); };
+    for (std::size_t b = begin; b < end; b += FrictionBuffers::chunk) {
+        const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
+        // Reach pass.
+        std::size_t m = 0, k = b;
+        for (; k + 8 <= e; k += 8) {
+            __m256d d[8];
+            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
+            V dx, dy, dz;
+            transpose8(d, dx, dy, dz);
+            dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
+            dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
+            const V r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
+            const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
+            _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
+            _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
+            _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
+            auto pack = [&](std::uint32_t* to, const std::uint32_t* from) __attribute__((always_inline)) {
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m),
+                                    _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k))));
+            };
+            pack(Ai, pi);
+            pack(Aj, pj);
+            pack(As, ps);
+            m += static_cast<std::size_t>(__builtin_popcount(in));
+        }
+        for (; k < e; ++k) {
+            const double* ri = rec_at(pi[k]);
+            const double* rj = rec_at(pj[k]);
+            const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
+            Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k]; As[m] = ps[k];
+            m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
+        }
+        // Padding to a whole register: two ends at rest two diameters apart (no force, no contact).
+        for (; m % 8 != 0; ++m) {
+            Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0; As[m] = 0;
+        }
+        // Force pass.
+        std::size_t kept = 0;
+        for (std::size_t q = 0; q < m; q += 8) {
+            const V dx = _mm512_loadu_pd(Ax + q), dy = _mm512_loadu_pd(Ay + q), dz = _mm512_loadu_pd(Az + q);
+            V ux, uy, uz;
+            {
+                __m256d d[8];
+                for (int t = 0; t < 8; ++t) d[t] = _mm256_sub_pd(_mm256_load_pd(rec_at(Ai[q + t]) + 4), _mm256_load_pd(rec_at(Aj[q + t]) + 4));
+                transpose8(d, ux, uy, uz);
+            }
+            const V r2 = dot(dx, dy, dz, dx, dy, dz);
+            const V inv_r = o.rsqrt(r2);
+            const V overlap = o.sub(one, o.mul(r2, inv_r));
+            const V nx = o.mul(dx, inv_r), ny = o.mul(dy, inv_r), nz = o.mul(dz, inv_r);
+            const V vn = dot(ux, uy, uz, nx, ny, nz);
+            const V fn = law.normal_force(o, overlap, vn);
+            zmax = o.max(zmax, overlap);
+            if constexpr (Energy) zdiss = o.add(zdiss, law.dissipation(o, overlap, vn));
+            const __mmask8 touching = _mm512_cmp_pd_mask(overlap, zero, _CMP_GT_OQ);
+            V fx = o.mul(fn, nx), fy = o.mul(fn, ny), fz = o.mul(fn, nz);
+            V tqx = zero, tqy = zero, tqz = zero;
+            if (touching) {
+                // The histories of the eight (x y z and the step of the last update).
+                alignas(64) double hx[8], hy[8], hz[8], hs[8];
+                for (int t = 0; t < 8; ++t) {
+                    const Vec4 h = history[As[q + t]];
+                    hx[t] = h[0]; hy[t] = h[1]; hz[t] = h[2]; hs[t] = h[3];
+                }
+                const __mmask8 live = _mm512_cmp_pd_mask(_mm512_load_pd(hs), previous, _CMP_EQ_OQ) & touching;
+                V xx = _mm512_maskz_mov_pd(live, _mm512_load_pd(hx)), xy = _mm512_maskz_mov_pd(live, _mm512_load_pd(hy)),
+                  xz = _mm512_maskz_mov_pd(live, _mm512_load_pd(hz));
+                // Onto the tangent plane, the length kept.
+                const V before = dot(xx, xy, xz, xx, xy, xz);
+                const V along = dot(xx, xy, xz, nx, ny, nz);
+                xx = o.fnmadd(along, nx, xx);
+                xy = o.fnmadd(along, ny, xy);
+                xz = o.fnmadd(along, nz, xz);
+                const __mmask8 stretched = _mm512_cmp_pd_mask(before, zero, _CMP_GT_OQ);
+                const V after = dot(xx, xy, xz, xx, xy, xz);
+                const V scale = _mm512_mask_sqrt_pd(one, stretched & _mm512_cmp_pd_mask(after, zero, _CMP_GT_OQ),
+                                                    _mm512_div_pd(before, after));
+                xx = o.mul(xx, scale);
+                xy = o.mul(xy, scale);
+                xz = o.mul(xz, scale);
+                // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
+                V wx, wy, wz, dux, duy, duz, dwx, dwy, dwz;
+                ends(spins, Ai + q, Aj + q, true, wx, wy, wz);
+                ends(drift, Ai + q, Aj + q, false, dux, duy, duz);
+                ends(drift_spins, Ai + q, Aj + q, true, dwx, dwy, dwz);
+                wx = o.mul(half, wx); wy = o.mul(half, wy); wz = o.mul(half, wz);
+                dwx = o.mul(half, dwx); dwy = o.mul(half, dwy); dwz = o.mul(half, dwz);
+                // v_c = u + n x w
+                V cx = o.add(ux, crossc(ny, nz, wy, wz)), cy = o.add(uy, crossc(nz, nx, wz, wx)),
+                  cz = o.add(uz, crossc(nx, ny, wx, wy));
+                V ex = o.add(dux, crossc(ny, nz, dwy, dwz)), ey = o.add(duy, crossc(nz, nx, dwz, dwx)),
+                  ez = o.add(duz, crossc(nx, ny, dwx, dwy));
+                const V cn = dot(cx, cy, cz, nx, ny, nz), en = dot(ex, ey, ez, nx, ny, nz);
+                const V vtx = o.fnmadd(cn, nx, cx), vty = o.fnmadd(cn, ny, cy), vtz = o.fnmadd(cn, nz, cz);
+                // A new contact moved since it began (overlap / |v_n|, at most dt); a live one dt.
+                const __mmask8 approaching = _mm512_cmp_pd_mask(vn, zero, _CMP_LT_OQ);
+                const V since = _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn)));
+                const V elapsed = _mm512_mask_mov_pd(dt, static_cast<__mmask8>(~live & approaching), since);
+                xx = o.fmadd(elapsed, o.fnmadd(en, nx, ex), xx);
+                xy = o.fmadd(elapsed, o.fnmadd(en, ny, ey), xy);
+                xz = o.fmadd(elapsed, o.fnmadd(en, nz, ez), xz);
+                // F_t = -k xi - c v_t, capped at mu |F_n|.
+                V gx = o.fnmadd(k_t, xx, o.mul(o.sub(zero, c_t), vtx)), gy = o.fnmadd(k_t, xy, o.mul(o.sub(zero, c_t), vty)),
+                  gz = o.fnmadd(k_t, xz, o.mul(o.sub(zero, c_t), vtz));
+                const V limit = o.mul(mu, _mm512_abs_pd(fn));
+                const V f2 = dot(gx, gy, gz, gx, gy, gz);
+                const __mmask8 sliding = _mm512_cmp_pd_mask(f2, o.mul(limit, limit), _CMP_GT_OQ) & touching;
+                if (sliding) {
+                    const V cut = _mm512_div_pd(limit, _mm512_sqrt_pd(f2));
+                    gx = _mm512_mask_mul_pd(gx, sliding, gx, cut);
+                    gy = _mm512_mask_mul_pd(gy, sliding, gy, cut);
+                    gz = _mm512_mask_mul_pd(gz, sliding, gz, cut);
+                    xx = _mm512_mask_mul_pd(xx, sliding, inv_k, o.fmadd(c_t, vtx, gx));
+                    xy = _mm512_mask_mul_pd(xy, sliding, inv_k, o.fmadd(c_t, vty, gy));
+                    xz = _mm512_mask_mul_pd(xz, sliding, inv_k, o.fmadd(c_t, vtz, gz));
+                }
+                gx = _mm512_maskz_mov_pd(touching, gx);
+                gy = _mm512_maskz_mov_pd(touching, gy);
+                gz = _mm512_maskz_mov_pd(touching, gz);
+                if constexpr (Energy) {
+                    const V work = o.mul(dot(gx, gy, gz, vtx, vty, vtz), dt);
+                    const V stored = o.mul(o.mul(half, k_t), o.sub(dot(xx, xy, xz, xx, xy, xz), before));
+                    zdiss = _mm512_mask_sub_pd(zdiss, touching, zdiss, o.add(work, stored));
+                }
+                // The new histories of the touching entries.
+                _mm512_store_pd(hx, xx);
+                _mm512_store_pd(hy, xy);
+                _mm512_store_pd(hz, xz);
+                for (int t = 0; t < 8; ++t)
+                    if (touching >> t & 1) history[As[q + t]] = Vec4{hx[t], hy[t], hz[t], step};
+                fx = o.add(fx, gx);
+                fy = o.add(fy, gy);
+                fz = o.add(fz, gz);
+                // torque = -R n x F_t, R = 1/2, on both ends.
+                const V mhalf = o.set1(-0.5);
+                tqx = o.mul(mhalf, crossc(ny, nz, gy, gz));
+                tqy = o.mul(mhalf, crossc(nz, nx, gz, gx));
+                tqz = o.mul(mhalf, crossc(nx, ny, gx, gy));
+            }
+            const __mmask8 nonzero = _mm512_cmp_pd_mask(fn, zero, _CMP_NEQ_UQ) | touching;  // NaN kept, to be seen
+            auto keep = [&](double* to, V v) __attribute__((always_inline)) { _mm512_storeu_pd(to + kept, _mm512_maskz_compress_pd(nonzero, v)); };
+            keep(Gx, fx); keep(Gy, fy); keep(Gz, fz);
+            keep(Tx, tqx); keep(Ty, tqy); keep(Tz, tqz);
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
+            kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
+        }
+        // Newton pass.
+        for (std::size_t t = 0; t < kept; ++t) {
+            const Vec4 g = {Gx[t], Gy[t], Gz[t], 0.0}, tq = {Tx[t], Ty[t], Tz[t], 0.0};
+            *slot_at(forces, Gi[t]) += g;
+            *slot_at(forces, Gj[t]) -= g;
+            *slot_at(torques, Gi[t]) += tq;
+            *slot_at(torques, Gj[t]) += tq;
+        }
+    }
+    alignas(64) double lanes[8];
+    double max_overlap = 0.0;
+    _mm512_store_pd(lanes, zmax);
+    for (const double l : lanes) max_overlap = std::max(max_overlap, l);
+    if constexpr (Energy) {
+        _mm512_store_pd(lanes, zdiss);
+        for (const double l : lanes) dissipated += l;
+    }
+    return max_overlap;
+}
+
+}  // namespace vibroshear
+
+#endif
