@@ -6,6 +6,9 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <vector>
+
+#include <omp.h>
 
 #include "engine/system.hpp"
 #include "sweep/checkpoint.hpp"
@@ -38,6 +41,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
     double best = std::numeric_limits<double>::infinity(), total = 0.0;
     StepSums sums;
     if (options.energy) system.start_energy_account();
+    const SystemState timed_start = system.save();  // the state every timing starts from
     const std::int64_t rebuilds_before = system.rebuilds(), contact_builds_before = system.contact_builds();
     for (int r = 0; r < std::max(1, options.repeats); ++r) {
         const auto start = std::chrono::steady_clock::now();
@@ -79,6 +83,34 @@ nlohmann::json run_bench(const BenchOptions& options) {
     if (options.energy) {
         const EnergyAccount e = system.energy_account();
         result["energy_balance_error"] = e.imbalance() / std::max(std::abs(e.input()), e.dissipated);
+    }
+    // N independent systems at once, one per thread (as a sweep runs them), each from the
+    // same start and timed over the same steps: whether they slow each other (shared
+    // caches, memory bandwidth). parallel_efficiency = the lone system's ns per
+    // particle-step over the mean of theirs (1: no loss per core).
+    if (options.threads > 1) {
+        std::vector<double> ns(static_cast<std::size_t>(options.threads));
+#pragma omp parallel num_threads(options.threads)
+        {
+            const int t = omp_get_thread_num();
+            System own(scene);
+            own.restore(timed_start);
+            double own_best = std::numeric_limits<double>::infinity();
+#pragma omp barrier
+            for (int r = 0; r < std::max(1, options.repeats); ++r) {
+                const auto start = std::chrono::steady_clock::now();
+                own.advance(steps);
+                const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
+                own_best = std::min(own_best, elapsed.count());
+            }
+            ns[static_cast<std::size_t>(t)] = own_best / static_cast<double>(steps) * 1e9 / n;
+        }
+        double mean = 0.0;
+        for (const double x : ns) mean += x / static_cast<double>(ns.size());
+        result["threads"] = options.threads;
+        result["ns_per_particle_step_parallel"] = mean;
+        result["ns_per_particle_step_each"] = ns;
+        result["parallel_efficiency"] = result["ns_per_particle_step"].get<double>() / mean;
     }
     return result;
 }

@@ -18,6 +18,7 @@ struct BenchOptions {
     std::string state;         // if set: a checkpoint file of the dense state, read when it exists
                                // (the transient is skipped), written after the transient otherwise
     bool energy = false;       // keep the energy account over the timed steps (what it costs)
+    int threads = 1;           // > 1: also N independent systems at once, one per thread (their speed per core)
 };
 
 // Runs the benchmark; returns the JSON object printed as the last line.

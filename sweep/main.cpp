@@ -259,7 +259,7 @@ int main(int argc, char** argv) {
         ->check(number_rule(true));
 
     vibroshear::BenchOptions bench_options;
-    auto* bench = app.add_subcommand("bench", "Time the engine on the default scene (one thread)");
+    auto* bench = app.add_subcommand("bench", "Time the engine on the default scene (one thread, or --threads N systems at once)");
     bench->add_option("--transient", bench_options.transient, "d/V run before timing")->check(number_rule(true));
     bench->add_option("--measure", bench_options.measure, "d/V timed")->check(number_rule(true));
     bench->add_option("--repeats", bench_options.repeats, "timed pieces (fastest reported as ns_per_particle_step, their mean as ns_per_particle_step_mean)")->check(number_rule(true));
@@ -270,6 +270,9 @@ int main(int argc, char** argv) {
     bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(number_rule(false));
     bench->add_option("--friction", bench_options.scene.friction, "mu_p: frictional spheres (their cost)")->check(number_rule(false));
     bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(number_rule(true));
+    bench->add_option("--threads", bench_options.threads,
+                      "N > 1: after the lone system, N independent systems at once, one per thread (parallel_efficiency)")
+        ->check(number_rule(true));
     bench->add_flag("--energy", bench_options.energy, "keep the energy account while timing (its cost; its balance as energy_balance_error)");
     std::string bench_stiffness;
     bench->add_option("--stiffness", bench_stiffness, "k_n/(p d), or auto (default: 1e4)")

@@ -854,6 +854,25 @@ TEST_CASE("bench: the dense state is saved once, then every timing starts from i
     CHECK(second["H"].get<double>() > 1.0);
 }
 
+TEST_CASE("bench --threads 2: two independent systems at once, each timed over the same steps from the same state") {
+    BenchOptions b;
+    b.scene.particles = 400;
+    b.transient = 1.0;
+    b.measure = 0.2;
+    b.repeats = 1;
+    b.threads = 2;
+    const nlohmann::json r = run_bench(b);
+    REQUIRE(r.contains("ns_per_particle_step_parallel"));
+    CHECK(r["threads"] == 2);
+    CHECK(r["ns_per_particle_step_each"].size() == 2);
+    for (const auto& x : r["ns_per_particle_step_each"]) CHECK(x.get<double>() > 0.0);
+    const double efficiency = r["parallel_efficiency"].get<double>();
+    CHECK(efficiency == doctest::Approx(r["ns_per_particle_step"].get<double>() / r["ns_per_particle_step_parallel"].get<double>()));
+    CHECK(efficiency > 0.0);
+    b.threads = 1;
+    CHECK(!run_bench(b).contains("parallel_efficiency"));
+}
+
 // ---- adaptive production (run.target_error, run.max_production) ----
 
 namespace {
