@@ -22,6 +22,7 @@
 
 #include "engine/contact_law.hpp"
 #include "engine/contact_list.hpp"
+#include "engine/pair_loop.hpp"
 #include "engine/records.hpp"
 #include "engine/simd.hpp"
 
@@ -48,11 +49,6 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                                  double& dissipated) {
     using V = __m512d;
     const simd::Avx512 o;
-    const std::int8_t* __restrict sx = contacts.sx.data();
-    const std::int8_t* __restrict sy = contacts.sy.data();
-    const std::uint32_t* __restrict pi = contacts.i.data();
-    const std::uint32_t* __restrict pj = contacts.j.data();
-    const std::uint32_t* __restrict ps = contacts.source.data();
     const PairRecord* __restrict P = records;
     double* __restrict Ax = buf.dx.data();
     double* __restrict Ay = buf.dy.data();
@@ -70,7 +66,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     std::uint32_t* __restrict Gj = buf.kj.data();
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
     const double reach2 = reach * reach * (1.0 + 1e-12);
-    const V zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2), zero = o.set1(0.0), half = o.set1(0.5);
+    const V zero = o.set1(0.0), half = o.set1(0.5);
     const V k_t = o.set1(tangential.k), c_t = o.set1(tangential.c), mu = o.set1(tangential.mu), dt = o.set1(tangential.dt);
     const V inv_k = o.set1(-1.0 / tangential.k), previous = o.set1(step - 1.0), one = o.set1(1.0);
     V zmax = zero, zdiss = zero;
@@ -92,40 +88,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     auto crossc = [&o](V a, V b, V c, V d) __attribute__((always_inline)) { return o.sub(o.mul(a, d), o.mul(b, c)); };
     for (std::size_t b = begin; b < end; b += FrictionBuffers::chunk) {
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
-        // Reach pass.
-        std::size_t m = 0, k = b;
-        for (; k + 8 <= e; k += 8) {
-            __m256d d[8];
-            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
-            V dx, dy, dz;
-            transpose8(d, dx, dy, dz);
-            dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
-            dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
-            const V r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
-            const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
-            _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
-            _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
-            _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
-            auto pack = [&](std::uint32_t* to, const std::uint32_t* from) __attribute__((always_inline)) {
-                _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m),
-                                    _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k))));
-            };
-            pack(Ai, pi);
-            pack(Aj, pj);
-            pack(As, ps);
-            m += static_cast<std::size_t>(__builtin_popcount(in));
-        }
-        for (; k < e; ++k) {
-            const double* ri = rec_at(pi[k]);
-            const double* rj = rec_at(pj[k]);
-            const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
-            Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k]; As[m] = ps[k];
-            m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
-        }
-        // Padding to a whole register: two ends at rest two diameters apart (no force, no contact).
-        for (; m % 8 != 0; ++m) {
-            Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0; As[m] = 0;
-        }
+        const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As);
         // Force pass.
         std::size_t kept = 0;
         for (std::size_t q = 0; q < m; q += 8) {

@@ -72,6 +72,67 @@ inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V d
     else return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, o.set1(0.0)};
 }
 
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+// The reach pass of the chunk [b, e) of `contacts`, eight entries at a time: the entries
+// within the half-step reach (r^2 < reach2, NaN included, to be seen) compressed into
+// the buffers with their position differences (and, WithSource, their history slots),
+// padded to a whole register with two ends at rest two diameters apart (zero force, no
+// contact). Returns the padded count. The positions come from the records' 32-byte
+// halves, turned into x, y, z registers by transposes (contiguous loads, no gathers).
+template <bool WithSource>
+__attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& contacts, std::size_t b, std::size_t e,
+                                                             const PairRecord* __restrict P, double Lx, double Ly,
+                                                             double reach2, double* __restrict Ax, double* __restrict Ay,
+                                                             double* __restrict Az, std::uint32_t* __restrict Ai,
+                                                             std::uint32_t* __restrict Aj, std::uint32_t* __restrict As) {
+    const simd::Avx512 o;
+    const std::int8_t* __restrict sx = contacts.sx.data();
+    const std::int8_t* __restrict sy = contacts.sy.data();
+    const std::uint32_t* __restrict pi = contacts.i.data();
+    const std::uint32_t* __restrict pj = contacts.j.data();
+    const std::uint32_t* __restrict ps = WithSource ? contacts.source.data() : nullptr;
+    auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
+    const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
+    std::size_t m = 0, k = b;
+    for (; k + 8 <= e; k += 8) {
+        __m256d d[8];
+        for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
+        __m512d dx, dy, dz;
+        transpose8(d, dx, dy, dz);
+        // Periodic images (s L is exact, so the fused form rounds as s L + d).
+        dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
+        dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
+        const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
+        const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
+        // Register-form compresses (the memory form is microcoded and slow on AMD).
+        _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
+        _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
+        _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
+        auto pack = [&](std::uint32_t* __restrict to, const std::uint32_t* __restrict from) __attribute__((always_inline)) {
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m),
+                                _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k))));
+        };
+        pack(Ai, pi);
+        pack(Aj, pj);
+        if constexpr (WithSource) pack(As, ps);
+        m += static_cast<std::size_t>(__builtin_popcount(in));
+    }
+    for (; k < e; ++k) {
+        const double* ri = rec_at(pi[k]);
+        const double* rj = rec_at(pj[k]);
+        const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
+        Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k];
+        if constexpr (WithSource) As[m] = ps[k];
+        m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
+    }
+    for (; m % 8 != 0; ++m) {
+        Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0;
+        if constexpr (WithSource) As[m] = 0;
+    }
+    return m;
+}
+#endif
+
 // The entries [begin, end) of `contacts` with one normal law, on the records' positions
 // and dashpot velocities; forces summed into `forces` (one slot per record). `reach`:
 // the half-step reach of a force for these entries. Returns the largest overlap; adds
@@ -127,7 +188,6 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
     const simd::Avx512 o;
     const double reach2 = reach * reach * (1.0 + 1e-12);
-    const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
     __m512d zmax = o.set1(0.0), zdiss = o.set1(0.0);
     double* __restrict Ax = buffers.reach.dx.data();
     double* __restrict Ay = buffers.reach.dy.data();
@@ -136,37 +196,7 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     std::uint32_t* __restrict Aj = buffers.reach.j.data();
     for (std::size_t b = begin; b < end; b += force_chunk) {
         const std::size_t e = std::min(end, b + force_chunk);
-        // Reach pass.
-        std::size_t m = 0, k = b;
-        for (; k + 8 <= e; k += 8) {
-            __m256d d[8];
-            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
-            __m512d dx, dy, dz;
-            transpose8(d, dx, dy, dz);
-            // Periodic images (s L is exact, so the fused form rounds as s L + d).
-            dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
-            dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
-            const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
-            const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
-            // Register-form compresses (the memory form is microcoded and slow on AMD).
-            _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
-            _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
-            _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Ai + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pi + k))));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Aj + m), _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pj + k))));
-            m += static_cast<std::size_t>(__builtin_popcount(in));
-        }
-        for (; k < e; ++k) {
-            const double* ri = rec_at(pi[k]);
-            const double* rj = rec_at(pj[k]);
-            const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
-            Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k];
-            m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
-        }
-        // Padding to a whole register: two ends at rest two diameters apart (zero force).
-        for (; m % 8 != 0; ++m) {
-            Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0;
-        }
+        const std::size_t m = reach_pass<false>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, nullptr);
         // Force pass.
         for (std::size_t q = 0; q < m; q += 8) {
             __m256d d[8];

@@ -642,10 +642,11 @@ TEST_CASE("a job that fails is recorded with its reason and the sweep carries on
     CHECK(finished >= 4);
 }
 
-TEST_CASE("a job continued from a checkpoint ends bit for bit as one run straight through") {
-    SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
-    const auto jobs = expand_grid(config);
-    const JobSpec& job = jobs.back();
+namespace {
+
+// A job resumed from its first, middle and last checkpoint, each through a checkpoint
+// file, ends bit for bit as the job run straight through. Returns the checkpoints.
+std::vector<JobCheckpoint> check_resumes_bit_for_bit(const JobSpec& job, const std::string& file_name) {
     const auto straight = run_job(job, std::nullopt, {});
     REQUIRE(straight);
     std::vector<JobCheckpoint> checkpoints;
@@ -654,7 +655,7 @@ TEST_CASE("a job continued from a checkpoint ends bit for bit as one run straigh
     REQUIRE(run_job(job, std::nullopt, hooks));
     REQUIRE(checkpoints.size() >= 3);
     for (std::size_t k : {std::size_t{0}, checkpoints.size() / 2, checkpoints.size() - 1}) {
-        const auto fs_path = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / "checkpoint.bin";
+        const auto fs_path = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / file_name;
         fs::create_directories(fs_path.parent_path());
         write_checkpoint(fs_path, checkpoints[k]);
         const auto resumed = run_job(job, read_checkpoint(fs_path), {});
@@ -666,34 +667,23 @@ TEST_CASE("a job continued from a checkpoint ends bit for bit as one run straigh
         CHECK(resumed->series.power == straight->series.power);
         CHECK(resumed->series.t == straight->series.t);
     }
+    return checkpoints;
+}
+
+}  // namespace
+
+TEST_CASE("a job continued from a checkpoint ends bit for bit as one run straight through") {
+    SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    check_resumes_bit_for_bit(expand_grid(config).back(), "checkpoint.bin");
 }
 
 TEST_CASE("a frictional job continued from a checkpoint file ends bit for bit as one run straight through") {
     SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
     config.scene.friction = 0.5;
-    const auto jobs = expand_grid(config);
-    const JobSpec& job = jobs.back();
+    const JobSpec job = expand_grid(config).back();
     REQUIRE(job.scene.friction == 0.5);
-    const auto straight = run_job(job, std::nullopt, {});
-    REQUIRE(straight);
-    std::vector<JobCheckpoint> checkpoints;
-    JobHooks hooks;
-    hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
-    REQUIRE(run_job(job, std::nullopt, hooks));
-    REQUIRE(checkpoints.size() >= 3);
-    for (std::size_t k : {std::size_t{1}, checkpoints.size() - 1}) {
-        REQUIRE(!checkpoints[k].state.history_key.empty());
-        const auto fs_path = fs::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / "frictional_checkpoint.bin";
-        fs::create_directories(fs_path.parent_path());
-        write_checkpoint(fs_path, checkpoints[k]);
-        const auto resumed = run_job(job, read_checkpoint(fs_path), {});
-        REQUIRE(resumed);
-        CAPTURE(k);
-        CHECK(resumed->steps == straight->steps);
-        CHECK(resumed->series.mu == straight->series.mu);
-        CHECK(resumed->series.H == straight->series.H);
-        CHECK(resumed->series.t == straight->series.t);
-    }
+    const auto checkpoints = check_resumes_bit_for_bit(job, "frictional_checkpoint.bin");
+    CHECK(!checkpoints[checkpoints.size() / 2].state.history_key.empty());  // the histories went through the file
 }
 
 TEST_CASE("the production window spans whole vibration periods") {
