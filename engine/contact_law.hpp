@@ -70,6 +70,69 @@ struct LinearSpringDashpot {
     constexpr double elastic_energy(double overlap) const { return 0.5 * k * overlap * overlap; }
 };
 
+// Hertzian spring-dashpot with a velocity-independent restitution (Tsuji, Tanaka and
+// Ishida 1992), on the same overlap and normal velocity:
+//   F_n = k delta^(3/2) - c delta^(1/4) v_n,  c = alpha sqrt(k m_eff),
+// k = k_h (force / length^(3/2)), alpha a number that depends on e_n only. With
+// x = delta / L and time in T, L = v T, T = (m_eff/k)^(2/5) v^(-1/5) (v the impact speed),
+// every collision is the same dimensionless one,
+//   x'' = -x^(3/2) - alpha x^(1/4) x',  x(0) = 0, x'(0) = 1,
+// so its restitution is e(alpha) whatever the speed, and its duration t_c = T tau_c(alpha)
+// (undamped: tau_c = 2 (5/4)^(2/5) Gamma(7/5) sqrt(pi) / Gamma(9/10) = 3.21807, so
+// t_c = 3.21807 (m_eff/k)^(2/5) v^(-1/5): faster impacts are shorter). alpha is found
+// for the requested e_n by solving that collision numerically (hertz_damping in
+// engine/scene.hpp) once per scene; one instance per kind of contact (m_eff = m/2
+// between flowing spheres, m against a wall sphere), so every contact has restitution
+// e_n. No clipping of the (slightly attractive) force at the end of a contact, as in
+// the linear law: the restitution is that of the collision above.
+//
+// Time discretisation as the linear law's: the spring sampled at the instant, the
+// dashpot's impulse over the step [t - dt/2, t + dt/2] taken as the change of
+// c G(delta) across it, G(delta) = (4/5) max(0, delta)^(5/4) (so that dG/dt = delta^(1/4)
+// d delta/dt), the overlap extrapolated with its rate -v_n:
+//   F_dashpot = (c/dt) (G(delta + h) - G(delta - h)),  h = -v_n dt/2.
+// Inside a contact this is -c delta^(1/4) v_n to O(dt^2); in the step where a contact
+// begins or ends, the part of the impulse that step deserves. Exactly zero out of reach,
+// delta <= -|h|, as the linear law (the contact list relies on it).
+struct HertzSpringDashpot {
+    double k = 0;   // stiffness k_h
+    double c = 0;   // dashpot prefactor c_h = alpha sqrt(k_h m_eff)
+    double dt = 0;  // time step
+
+    // delta^(5/4) of a non-negative delta.
+    template <class Ops, class V>
+    static V five_quarters(const Ops& o, V x) { return o.mul(x, o.sqrt(o.sqrt(x))); }
+
+    template <class Ops, class V>
+    V normal_force(const Ops& o, V overlap, V normal_velocity) const {
+        const V zero = o.set1(0.0);
+        const V h = o.mul(o.set1(-0.5 * dt), normal_velocity);
+        const V ahead = o.max(o.add(overlap, h), zero), behind = o.max(o.sub(overlap, h), zero);
+        const V inside = o.max(overlap, zero);
+        const V spring = o.mul(o.set1(k), o.mul(inside, o.sqrt(inside)));
+        const V dashpot = o.mul(o.set1(0.8 * c / dt), o.sub(five_quarters(o, ahead), five_quarters(o, behind)));
+        return o.add(spring, dashpot);
+    }
+    double normal_force(double overlap, double normal_velocity) const {
+        return normal_force(simd::Scalar{}, overlap, normal_velocity);
+    }
+    // The dashpot's force above times the relative normal displacement over the step,
+    // -v_n dt: c (G(delta + h) - G(delta - h)) (-v_n); c delta^(1/4) v_n^2 dt inside a contact.
+    template <class Ops, class V>
+    V dissipation(const Ops& o, V overlap, V normal_velocity) const {
+        const V zero = o.set1(0.0);
+        const V h = o.mul(o.set1(-0.5 * dt), normal_velocity);
+        const V ahead = o.max(o.add(overlap, h), zero), behind = o.max(o.sub(overlap, h), zero);
+        const V travel = o.sub(five_quarters(o, ahead), five_quarters(o, behind));
+        return o.mul(o.set1(-0.8 * c), o.mul(travel, normal_velocity));
+    }
+    double dissipation(double overlap, double normal_velocity) const {
+        return dissipation(simd::Scalar{}, overlap, normal_velocity);
+    }
+    // Elastic energy stored in a contact: the integral of k delta^(3/2), 2/5 k delta^(5/2).
+    double elastic_energy(double overlap) const { return 0.4 * k * overlap * overlap * std::sqrt(overlap); }
+};
+
 }  // namespace vibroshear
 
 namespace vibroshear {

@@ -1,5 +1,6 @@
 #include "engine/scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -27,6 +28,85 @@ constexpr double max_initial_height = 1000.0;
 
 }  // namespace
 
+const char* contact_law_name(ContactLaw law) {
+    switch (law) {
+        case ContactLaw::linear: return "linear";
+        case ContactLaw::hertz: return "hertz";
+    }
+    return "unknown";
+}
+
+HertzCollision hertz_collision(double alpha, double h) {
+    // In time the force's x^(1/4) is not smooth where the contact begins and ends (a
+    // fixed-step integrator converges there only as h^(3/2)). With x = y^4 and the clock
+    // dt = 4 y^3 ds the collision is a polynomial system, smooth throughout:
+    //   dy/ds = v,  dv/ds = -4 y^9 - 4 alpha y^4 v,  dt/ds = 4 y^3   (v = dx/dt),
+    // from y = 0, v = 1, t = 0 until y is back at 0; RK4 in s converges as h^4.
+    constexpr double longest = 1e3;
+    struct D {
+        double y, v, t;
+    };
+    const auto rate = [alpha](const D& d) {
+        const double y3 = d.y * d.y * d.y, y4 = y3 * d.y;
+        return D{d.v, -4.0 * y4 * (y4 * d.y + alpha * d.v), 4.0 * y3};
+    };
+    const auto at = [](const D& d, const D& r, double f) { return D{d.y + f * r.y, d.v + f * r.v, d.t + f * r.t}; };
+    D d{0.0, 1.0, 0.0};
+    for (double s = 0.0; s < longest; s += h) {
+        const D k1 = rate(d), k2 = rate(at(d, k1, 0.5 * h)), k3 = rate(at(d, k2, 0.5 * h)), k4 = rate(at(d, k3, h));
+        const D next{d.y + h / 6.0 * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),
+                     d.v + h / 6.0 * (k1.v + 2.0 * k2.v + 2.0 * k3.v + k4.v),
+                     d.t + h / 6.0 * (k1.t + 2.0 * k2.t + 2.0 * k3.t + k4.t)};
+        if (next.y <= 0.0 && s > 0.0) {
+            // Back at y = 0 within this step, where v and t hardly change (their rates vanish
+            // as y^3): linear interpolation.
+            const double f = d.y / (d.y - next.y);
+            return {-(d.v + f * (next.v - d.v)), d.t + f * (next.t - d.t)};
+        }
+        d = next;
+    }
+    return {0.0, d.t};  // no rebound within the longest collision considered
+}
+
+double hertz_damping(double restitution) {
+    if (restitution >= 1.0) return 0.0;
+    // e(alpha) falls from 1 at alpha = 0 to 0; bracket the root, then regula falsi with
+    // the Illinois halving, which keeps the bracket and converges superlinearly.
+    double lo = 0.0, e_lo = 1.0 - restitution;
+    double hi = 1.0, e_hi = hertz_collision(hi).restitution - restitution;
+    while (e_hi > 0.0) {
+        lo = hi;
+        e_lo = e_hi;
+        hi *= 2.0;
+        e_hi = hertz_collision(hi).restitution - restitution;
+    }
+    int side = 0;
+    for (int iter = 0; iter < 200 && hi - lo > 1e-14 * hi; ++iter) {
+        const double mid = (lo * e_hi - hi * e_lo) / (e_hi - e_lo);
+        const double e_mid = hertz_collision(mid).restitution - restitution;
+        if ((e_mid > 0.0) == (e_lo > 0.0)) {
+            lo = mid;
+            e_lo = e_mid;
+            if (side == -1) e_hi *= 0.5;
+            side = -1;
+        } else {
+            hi = mid;
+            e_hi = e_mid;
+            if (side == 1) e_lo *= 0.5;
+            side = 1;
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
+double hertz_contact_time(double k_h, double alpha, double m_eff, double v) {
+    return hertz_collision(alpha).duration * std::pow(m_eff / k_h, 0.4) * std::pow(v, -0.2);
+}
+
+double configured_stiffness(const SceneParams& p) {
+    return p.contact_law == ContactLaw::hertz ? std::pow(p.stiffness, 1.5) * p.pressure : p.stiffness * p.pressure;
+}
+
 double damping_ratio(double restitution) {
     const double l = std::log(restitution);
     return -l / std::sqrt(std::numbers::pi * std::numbers::pi + l * l);
@@ -37,13 +117,25 @@ double predicted_peak_overlap(const SceneParams& p, double k_n) {
     const double v = 2.0 * std::numbers::pi * p.frequency * p.amplitude;
     const double approach = (2.0 + p.restitution) * v;
     const double load_per_wall_sphere = p.pressure * std::sqrt(3.0) / 2.0;
+    if (p.contact_law == ContactLaw::hertz)
+        return std::pow(1.25 * m * approach * approach / k_n, 0.4) + std::pow(load_per_wall_sphere / k_n, 2.0 / 3.0);
     return approach * std::sqrt(m / k_n) + load_per_wall_sphere / k_n;
 }
 
 // With x = 1/sqrt(k): F x^2 + a sqrt(m) x = bound, the positive root x gives k = 1/x^2.
+// Hertz: the predicted overlap falls with k_h; bisection on log k_h.
 double stiffness_for_overlap(const SceneParams& p) {
-    const double floor = p.stiffness * p.pressure;
+    const double floor = configured_stiffness(p);
     if (predicted_peak_overlap(p, floor) <= p.max_overlap) return floor;
+    if (p.contact_law == ContactLaw::hertz) {
+        double lo = floor, hi = 2.0 * floor;
+        while (predicted_peak_overlap(p, hi) > p.max_overlap) lo = hi, hi *= 2.0;
+        for (int iter = 0; iter < 200 && hi - lo > 1e-13 * hi; ++iter) {
+            const double mid = std::sqrt(lo * hi);
+            (predicted_peak_overlap(p, mid) > p.max_overlap ? lo : hi) = mid;
+        }
+        return hi;
+    }
     const double m = std::numbers::pi / 6.0;
     const double b = (2.0 + p.restitution) * 2.0 * std::numbers::pi * p.frequency * p.amplitude * std::sqrt(m);
     const double F = p.pressure * std::sqrt(3.0) / 2.0;
@@ -102,17 +194,36 @@ Scene make_scene(const SceneParams& p) {
     s.plane_mass = s.n_wall * s.mass;
     if (!(p.max_overlap > 0.0 && p.max_overlap < 0.3))
         refuse("max_overlap", p.max_overlap, "the bound on the predicted overlap is outside (0, 0.3) d");
-    s.k_n = p.auto_stiffness ? stiffness_for_overlap(p) : p.stiffness * p.pressure;
+    if (p.contact_law != ContactLaw::linear && p.contact_law != ContactLaw::hertz)
+        refuse("contact_law", static_cast<int>(p.contact_law), "is neither linear (0) nor hertz (1)");
+    const bool hertz = p.contact_law == ContactLaw::hertz;
+    s.k_n = p.auto_stiffness ? stiffness_for_overlap(p) : configured_stiffness(p);
     s.predicted_overlap = predicted_peak_overlap(p, s.k_n);
     s.zeta = damping_ratio(p.restitution);
-    s.c_pp = 2.0 * s.zeta * std::sqrt(s.k_n * s.mass / 2.0);
-    s.c_pw = 2.0 * s.zeta * std::sqrt(s.k_n * s.mass);
-    s.contact_time = contact_time(s.k_n, s.c_pp, s.mass / 2.0);
+    // The stiffness of a linear spring as stiff as this contact: k_n, or Hertz's secant
+    // stiffness at the overlap delta_0 under a force p d^2, k_h delta_0^(1/2) =
+    // k_h^(2/3) p^(1/3) (= stiffness p d without auto stiffness).
+    const double k_linear = hertz ? std::cbrt(s.k_n * s.k_n * p.pressure) : s.k_n;
+    const double c_linear_pp = 2.0 * s.zeta * std::sqrt(k_linear * s.mass / 2.0);
+    const double c_linear_pw = 2.0 * s.zeta * std::sqrt(k_linear * s.mass);
+    if (hertz) {
+        // dt from the contact time of two flowing spheres meeting at the relative normal
+        // speed V (= 1): an impact at speed v lasts (V/v)^(1/5) as long, so a plane at
+        // 126 V gives contacts 0.38 as long (19 steps at dt = t_c/50).
+        s.hertz_alpha = hertz_damping(p.restitution);
+        s.c_pp = s.hertz_alpha * std::sqrt(s.k_n * s.mass / 2.0);
+        s.c_pw = s.hertz_alpha * std::sqrt(s.k_n * s.mass);
+        s.contact_time = hertz_contact_time(s.k_n, s.hertz_alpha, s.mass / 2.0, 1.0);
+    } else {
+        s.c_pp = c_linear_pp;
+        s.c_pw = c_linear_pw;
+        s.contact_time = contact_time(s.k_n, s.c_pp, s.mass / 2.0);
+    }
     s.dt = s.contact_time * p.dt_fraction;
     if (p.friction > 0.0) {
-        s.k_t = p.tangential_stiffness * s.k_n;
-        s.ct_pp = 0.5 * s.c_pp;
-        s.ct_pw = 0.5 * s.c_pw;
+        s.k_t = p.tangential_stiffness * k_linear;
+        s.ct_pp = 0.5 * c_linear_pp;
+        s.ct_pw = 0.5 * c_linear_pw;
         s.inertia = s.mass / 10.0;
     }
     s.load = p.pressure * s.area;

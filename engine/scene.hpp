@@ -8,14 +8,23 @@
 
 namespace vibroshear {
 
+// The normal contact law (engine/contact_law.hpp), chosen once per scene.
+enum class ContactLaw : int {
+    linear = 0,  // linear spring-dashpot (SPEC section 2): k_n = stiffness p d
+    hertz = 1,   // Hertzian spring-dashpot with velocity-independent restitution: k_h = stiffness^(3/2) p d^(1/2)
+};
+const char* contact_law_name(ContactLaw law);  // "linear", "hertz"
+
 // What a user chooses for one simulation: the scene and its state point.
 struct SceneParams {
     // --- scene (SPEC section 1 and 2) ---
     int particles = 3150;          // N flowing spheres
     double restitution = 0.9;      // e_n, in (0, 1]
+    ContactLaw contact_law = ContactLaw::linear;  // the normal law
     double friction = 0.0;         // microscopic sliding friction mu_p (0: frictionless, no history, torque or rotation)
     double tangential_stiffness = 2.0 / 7.0;  // k_t / k_n (with friction)
-    double stiffness = 1e4;        // k_n / (p d); with auto_stiffness the least value (the study's 1e4)
+    double stiffness = 1e4;        // k_n / (p d); with auto_stiffness the least value (the study's 1e4). Hertz: the
+                                   // same number d / delta_0, delta_0 the overlap under a force p d^2 (Scene::k_n)
     bool auto_stiffness = false;   // raise k_n just enough that the predicted peak overlap stays under max_overlap
     double max_overlap = 0.05;     // bound on the predicted peak overlap / d (auto_stiffness target, check warning)
     double dt_fraction = 0.02;     // dt / t_c
@@ -40,16 +49,22 @@ struct Scene {
     double area = 0;          // Lx Ly
     double mass = 0;          // m = pi/6 (rho_p d^3)
     double plane_mass = 0;    // M = Nw m
-    double k_n = 0;           // normal stiffness used (stiffness p d, raised by auto_stiffness)
+    // Normal stiffness used (raised by auto_stiffness): linear, k_n = stiffness p d (force
+    // per length); Hertz, k_h = stiffness^(3/2) p d^(1/2) (force per length^(3/2)), so that
+    // under a force p d^2 both laws overlap by delta_0 = d / stiffness and the Hertz
+    // contact's secant stiffness there, k_h delta_0^(1/2), is the linear k_n.
+    double k_n = 0;
     double predicted_overlap = 0;  // predicted peak overlap / d at k_n (predicted_peak_overlap)
-    double zeta = 0;          // damping ratio from e_n
-    double c_pp = 0;          // dashpot between flowing spheres (m_eff = m/2)
+    double zeta = 0;          // damping ratio from e_n (linear law; with Hertz, of the tangential dashpot)
+    double hertz_alpha = 0;   // Hertz: c_h = alpha sqrt(k_h m_eff) for restitution e_n (hertz_damping)
+    double c_pp = 0;          // dashpot between flowing spheres (m_eff = m/2): c_n, or Hertz's c_h
     double c_pw = 0;          // dashpot between a flowing and a wall sphere (m_eff = m)
-    double contact_time = 0;  // t_c of two flowing spheres
+    double contact_time = 0;  // t_c of two flowing spheres (Hertz: at the relative impact speed V)
     double dt = 0;            // time step = t_c * dt_fraction
     // With friction (params.friction > 0; SPEC section 2):
-    double k_t = 0;           // tangential stiffness k_t = tangential_stiffness k_n
-    double ct_pp = 0, ct_pw = 0;  // tangential dashpots, c_n / 2 of each kind (LAMMPS's gamma_t = gamma_n / 2)
+    double k_t = 0;           // tangential stiffness k_t = tangential_stiffness k_n (Hertz: of the secant k_h delta_0^(1/2))
+    double ct_pp = 0, ct_pw = 0;  // tangential dashpots, c_n / 2 of each kind (LAMMPS's gamma_t = gamma_n / 2;
+                                  // Hertz: of the linear c_n at that secant stiffness)
     double inertia = 0;       // moment of inertia of a sphere, m d^2 / 10
     double load = 0;          // p Lx Ly, the force pressing the shearing plane down
     double initial_height = 0;  // H at t = 0 (from N and initial_packing)
@@ -62,20 +77,40 @@ struct Scene {
 // message naming the offending parameter and its value.
 Scene make_scene(const SceneParams& params);
 
-// The predicted peak overlap / d of a scene at normal stiffness k_n: the plane's peak
-// speed v = 2 pi f A meets a grain that the plane launched at up to (1 + e) v and that
-// comes back at that speed, an approach of (2 + e) v; a linear spring stops it (m_eff = m
-// against the infinitely heavy plane, the dashpot neglected: an upper bound) within
-// (2 + e) v sqrt(m/k_n). Plus the static overlap of the load on one wall sphere's
-// contact, p (sqrt 3 / 2) d^2 / k_n.
+// The predicted peak overlap / d of a scene at normal stiffness k_n (Hertz: k_h): the
+// plane's peak speed v = 2 pi f A meets a grain that the plane launched at up to (1 + e) v
+// and that comes back at that speed, an approach of (2 + e) v; the spring stops it
+// (m_eff = m against the infinitely heavy plane, the dashpot neglected: an upper bound)
+// within (2 + e) v sqrt(m/k_n) (Hertz: (5 m ((2 + e) v)^2 / (4 k_h))^(2/5)). Plus the
+// static overlap of the load on one wall sphere's contact, F = p (sqrt 3 / 2) d^2:
+// F / k_n (Hertz: (F / k_h)^(2/3)).
 double predicted_peak_overlap(const SceneParams& params, double k_n);
 
-// The least k_n >= stiffness p d whose predicted peak overlap is at most max_overlap.
+// The least stiffness at or above the configured one (k_n >= stiffness p d, Hertz
+// k_h >= stiffness^(3/2) p d^(1/2)) whose predicted peak overlap is at most max_overlap.
 double stiffness_for_overlap(const SceneParams& params);
+// The configured normal stiffness of the scene's law: stiffness p d, or Hertz's
+// stiffness^(3/2) p d^(1/2).
+double configured_stiffness(const SceneParams& params);
 
 // zeta = -ln(e) / sqrt(pi^2 + ln(e)^2)
 double damping_ratio(double restitution);
 // t_c = pi / sqrt(k/m_eff - (c/(2 m_eff))^2)
 double contact_time(double k, double c, double m_eff);
+
+// The dimensionless Hertz collision x'' = -x^(3/2) - alpha x^(1/4) x', x(0) = 0,
+// x'(0) = 1 (engine/contact_law.hpp), integrated until x returns to zero (RK4 at step h
+// of a smooth reformulation, scene.cpp: converges as h^4, 1e-13 at h = 1e-3): its
+// restitution -x'(end) and duration tau_c.
+struct HertzCollision {
+    double restitution, duration;
+};
+HertzCollision hertz_collision(double alpha, double h = 1e-3);
+// The alpha whose collision has restitution e (in (0, 1]; 0 for e = 1), to 1e-12 in e
+// (regula falsi, Illinois, on a bracket of alpha).
+double hertz_damping(double restitution);
+// Hertz contact time of an impact at relative normal speed v:
+// tau_c(alpha) (m_eff/k_h)^(2/5) v^(-1/5).
+double hertz_contact_time(double k_h, double alpha, double m_eff, double v);
 
 }  // namespace vibroshear

@@ -37,6 +37,7 @@ struct Scalar {
     static V fmadd(V a, V b, V c) { return std::fma(a, b, c); }
     static V fnmadd(V a, V b, V c) { return std::fma(-a, b, c); }
     static V rsqrt(V a) { return 1.0 / std::sqrt(a); }
+    static V sqrt(V a) { return std::sqrt(a); }
 };
 
 #if defined(__AVX2__)
@@ -49,6 +50,7 @@ struct Avx2 {
     static V max(V a, V b) { return _mm256_max_pd(a, b); }
     static V fmadd(V a, V b, V c) { return _mm256_fmadd_pd(a, b, c); }
     static V fnmadd(V a, V b, V c) { return _mm256_fnmadd_pd(a, b, c); }
+    static V sqrt(V a) { return _mm256_sqrt_pd(a); }
 #if defined(__AVX512VL__)
     static V rsqrt(V a) { return refine_rsqrt(Avx2{}, a, _mm256_rsqrt14_pd(a)); }
 #else
@@ -67,6 +69,7 @@ struct Avx512 {
     static V max(V a, V b) { return _mm512_max_pd(a, b); }
     static V fmadd(V a, V b, V c) { return _mm512_fmadd_pd(a, b, c); }
     static V fnmadd(V a, V b, V c) { return _mm512_fnmadd_pd(a, b, c); }
+    static V sqrt(V a) { return _mm512_sqrt_pd(a); }
     static V rsqrt(V a) { return refine_rsqrt(Avx512{}, a, _mm512_rsqrt14_pd(a)); }
 };
 #endif

@@ -26,8 +26,9 @@ std::string Health::problem(const Scene& s) const {
 
 System::System(const Scene& scene)
     : scene_(scene), lattice_(scene.params.wall_nx, scene.params.wall_ny),
-      pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt}, n_(scene.params.particles),
-      friction_(scene.params.friction > 0.0), pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
+      pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt},
+      hertz_(scene.params.contact_law == ContactLaw::hertz), pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
+      wall_hertz_{scene.k_n, scene.c_pw, scene.dt}, n_(scene.params.particles), friction_(scene.params.friction > 0.0), pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
       wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt} {
     top_z_ = scene_.initial_height;
     place_at_random();
@@ -37,7 +38,8 @@ System::System(const Scene& scene)
 System::System(const Scene& scene, ParticleState initial, double top_z, bool top_fixed)
     : scene_(scene), lattice_(scene.params.wall_nx, scene.params.wall_ny),
       pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt},
-      n_(static_cast<int>(initial.x.size())), top_fixed_(top_fixed), friction_(scene.params.friction > 0.0),
+      hertz_(scene.params.contact_law == ContactLaw::hertz), pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
+      wall_hertz_{scene.k_n, scene.c_pw, scene.dt}, n_(static_cast<int>(initial.x.size())), top_fixed_(top_fixed), friction_(scene.params.friction > 0.0),
       pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
       wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt} {
     for (auto* v : {&initial.y, &initial.z, &initial.vx, &initial.vy, &initial.vz})
@@ -81,8 +83,12 @@ void System::start() {
 template <bool Started>
 double System::compute_forces_now() {
     const bool gravity = scene_.params.gravity > 0;
-    if (friction_) return gravity ? compute_forces<true, Started, false, true>() : compute_forces<false, Started, false, true>();
-    return gravity ? compute_forces<true, Started, false, false>() : compute_forces<false, Started, false, false>();
+    auto with = [&]<class Law>() {
+        if (friction_)
+            return gravity ? compute_forces<true, Started, false, true, Law>() : compute_forces<false, Started, false, true, Law>();
+        return gravity ? compute_forces<true, Started, false, false, Law>() : compute_forces<false, Started, false, false, Law>();
+    };
+    return hertz_ ? with.template operator()<HertzSpringDashpot>() : with.template operator()<LinearSpringDashpot>();
 }
 
 // Random sequential placement without overlap, centres 1 d away from both planes.
@@ -413,7 +419,7 @@ bool System::lists_stale(double max_displacement) const {
     return max_displacement + std::max(bottom, top) + 0.5 * dt * (speed_bound_ + plane_speed(top_vz_predicted_)) >= skin;
 }
 
-template <bool Gravity, bool Started, bool Energy, bool Friction>
+template <bool Gravity, bool Started, bool Energy, bool Friction, class Law>
 double System::compute_forces() {
     const int n = n_;
     Vec4* __restrict F = force_.data();
@@ -437,21 +443,22 @@ double System::compute_forces() {
     const double pair_reach = 1.0 + scene_.dt * speed_bound_;
     const double wall_reach = 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed(top_vz_predicted_));
     double max_overlap = 0.0;
+    const auto [pair_law, wall_law] = laws<Law>();
     if constexpr (Friction) {
-        auto segment = [&](const LinearSpringDashpot law, const TangentialSpring tangential, double reach, std::size_t begin,
+        auto segment = [&](const Law law, const TangentialSpring tangential, double reach, std::size_t begin,
                            std::size_t end) {
             return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
                                               vel_.data(), omega_.data(), force_.data(), torque_.data(), history_.data(),
                                               static_cast<double>(step_), Lx, Ly, dissipated);
         };
-        const double pairs = segment(pair_law_, pair_tangential_, pair_reach, 0, contact_.wall_begin);
-        max_overlap = std::max(pairs, segment(wall_law_, wall_tangential_, wall_reach, contact_.wall_begin, contact_.size));
+        const double pairs = segment(pair_law, pair_tangential_, pair_reach, 0, contact_.wall_begin);
+        max_overlap = std::max(pairs, segment(wall_law, wall_tangential_, wall_reach, contact_.wall_begin, contact_.size));
     } else {
-        auto segment = [&](const LinearSpringDashpot law, double reach, std::size_t begin, std::size_t end) {
+        auto segment = [&](const Law law, double reach, std::size_t begin, std::size_t end) {
             return pair_segment<Energy>(law, contact_, begin, end, reach, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
         };
-        max_overlap = std::max(segment(pair_law_, pair_reach, 0, contact_.wall_begin),
-                               segment(wall_law_, wall_reach, contact_.wall_begin, contact_.size));
+        max_overlap = std::max(segment(pair_law, pair_reach, 0, contact_.wall_begin),
+                               segment(wall_law, wall_reach, contact_.wall_begin, contact_.size));
     }
 
     // The grains' forces on the planes: the sums over their wall spheres' slots.
@@ -588,7 +595,7 @@ void System::spin_kick() {
     }
 }
 
-template <bool Gravity, bool Energy, bool Friction>
+template <bool Gravity, bool Energy, bool Friction, class Law>
 void System::run(std::int64_t steps, StepSums& sums) {
     if (steps <= 0) return;
     const double dt = scene_.dt;
@@ -625,7 +632,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         } else if (2.0 * moved + dt * speed_bound_ >= contact_.margin) {
             build_contacts();
         }
-        const double dissipated = compute_forces<Gravity, true, Energy, Friction>();
+        const double dissipated = compute_forces<Gravity, true, Energy, Friction, Law>();
         if (!top_fixed_) plane_kick<Gravity>(half_inv_M, plane_weight);
 
         sums.steps += 1;
@@ -676,16 +683,20 @@ void System::run(std::int64_t steps, StepSums& sums) {
 void System::advance(std::int64_t steps, StepSums& sums) {
     // The effects a scene calls for are chosen here, once, not per contact.
     const bool gravity = scene_.params.gravity > 0.0;
-    auto with = [&]<bool Energy, bool Friction>() {
-        if (gravity) run<true, Energy, Friction>(steps, sums);
-        else run<false, Energy, Friction>(steps, sums);
+    auto with = [&]<bool Energy, bool Friction, class Law>() {
+        if (gravity) run<true, Energy, Friction, Law>(steps, sums);
+        else run<false, Energy, Friction, Law>(steps, sums);
+    };
+    auto with_law = [&]<bool Energy, bool Friction>() {
+        if (hertz_) with.template operator()<Energy, Friction, HertzSpringDashpot>();
+        else with.template operator()<Energy, Friction, LinearSpringDashpot>();
     };
     if (friction_) {
-        if (energy_on_) with.template operator()<true, true>();
-        else with.template operator()<false, true>();
+        if (energy_on_) with_law.template operator()<true, true>();
+        else with_law.template operator()<false, true>();
     } else {
-        if (energy_on_) with.template operator()<true, false>();
-        else with.template operator()<false, false>();
+        if (energy_on_) with_law.template operator()<true, false>();
+        else with_law.template operator()<false, false>();
     }
 }
 
@@ -845,6 +856,11 @@ double System::rotational_energy() const {
 
 double System::plane_kinetic_energy() const { return 0.5 * scene_.plane_mass * top_vz_ * top_vz_; }
 
+double System::contact_energy(bool wall, double overlap) const {
+    if (hertz_) return (wall ? wall_hertz_ : pair_hertz_).elastic_energy(overlap);
+    return (wall ? wall_law_ : pair_law_).elastic_energy(overlap);
+}
+
 double System::elastic_energy() const {
     double e = 0.0;
     const auto& first = list_.first();
@@ -855,14 +871,14 @@ double System::elastic_energy() const {
             const double dy = y_[i] - y_[j] + list_.shift_y()[k] * scene_.Ly;
             const double dz = z_[i] - z_[j];
             const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            if (r < 1.0) e += pair_law_.elastic_energy(1.0 - r);
+            if (r < 1.0) e += contact_energy(false, 1.0 - r);
         }
     auto walls = [&](const WallPairs& w, double wx0, double wz) {
         for (std::size_t k = 0; k < w.particle.size(); ++k) {
             const int i = w.particle[k];
             const double dx = x_[i] - (w.x[k] + wx0), dy = y_[i] - w.y[k], dz = z_[i] - wz;
             const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            if (r < 1.0) e += wall_law_.elastic_energy(1.0 - r);
+            if (r < 1.0) e += contact_energy(true, 1.0 - r);
         }
     };
     walls(bottom_, 0.0, bottom_z_);

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <unordered_map>
 #include <vector>
 
@@ -198,7 +200,7 @@ public:
     std::size_t bytes() const;
 
 private:
-    template <bool Gravity, bool Energy, bool Friction>
+    template <bool Gravity, bool Energy, bool Friction, class Law>
     void run(std::int64_t steps, StepSums& sums);
     struct Drift {
         double max_c2, max_u2;
@@ -215,9 +217,17 @@ private:
     // The forces of the current state, summed into force_ (unpack_state() copies them
     // into fx_, fy_, fz_). Started: the flowing spheres' slots hold their start value
     // already (kick_drift puts it there). Energy: also the dashpots' dissipation over
-    // the step, returned (0 otherwise).
-    template <bool Gravity, bool Started, bool Energy, bool Friction>
+    // the step, returned (0 otherwise). Law: the normal law's type (LinearSpringDashpot
+    // or HertzSpringDashpot), the scene's, chosen once per run as the other effects.
+    template <bool Gravity, bool Started, bool Energy, bool Friction, class Law>
     double compute_forces();
+    // The pair and wall instances of a law.
+    template <class Law>
+    std::pair<Law, Law> laws() const {
+        if constexpr (std::is_same_v<Law, HertzSpringDashpot>) return {pair_hertz_, wall_hertz_};
+        else return {pair_law_, wall_law_};
+    }
+    double contact_energy(bool wall, double overlap) const;  // elastic energy of a normal contact
     template <bool Started>
     double compute_forces_now();  // compute_forces for this scene's effects, no energy account
     void update_planes();
@@ -243,6 +253,8 @@ private:
     Scene scene_;
     WallLattice lattice_;
     LinearSpringDashpot pair_law_, wall_law_;
+    bool hertz_ = false;  // the scene's normal law is Hertz's (then these two are in use)
+    HertzSpringDashpot pair_hertz_, wall_hertz_;
     int n_ = 0;
     bool top_fixed_ = false;
     std::int64_t step_ = 0;

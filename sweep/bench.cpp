@@ -74,6 +74,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
         {"threads", 1},
         {"energy", options.energy},
         {"friction", scene.params.friction},
+        {"contact_law", contact_law_name(scene.params.contact_law)},
         {"gravity", scene.params.gravity},
     };
     if (options.energy) {

@@ -184,8 +184,15 @@ const auto unit_open_closed = [](double x) { return x > 0 && x <= 1; };
 
 void parse_scene(const json& j, SceneParams& s) {
     const Section sec(j, "scene", {"particles", "restitution", "friction", "tangential_stiffness", "stiffness", "dt_fraction",
-                                   "gravity", "wall_cells", "initial_packing", "skin", "max_overlap"});
+                                   "gravity", "wall_cells", "initial_packing", "skin", "max_overlap", "contact_law"});
     s.particles = sec.integer("particles", s.particles, 1);
+    if (const json* law = sec.find("contact_law")) {
+        const std::string p = sec.path("contact_law");
+        if (!law->is_string()) wrong_type(*law, p, "a string, \"linear\" or \"hertz\"");
+        if (*law == "linear") s.contact_law = ContactLaw::linear;
+        else if (*law == "hertz") s.contact_law = ContactLaw::hertz;
+        else fail(p, show(*law) + " is not a contact law: use \"linear\" or \"hertz\"");
+    }
     s.restitution = sec.num("restitution", s.restitution, unit_open_closed, "is outside (0, 1]");
     s.friction = sec.num("friction", s.friction, non_negative, "must be >= 0");
     s.tangential_stiffness = sec.num("tangential_stiffness", s.tangential_stiffness, unit_open_closed,
@@ -682,6 +689,7 @@ json to_json(const SweepConfig& c) {
         {"scene",
          {{"particles", s.particles},
           {"restitution", s.restitution},
+          {"contact_law", contact_law_name(s.contact_law)},
           {"friction", s.friction},
           {"tangential_stiffness", s.tangential_stiffness},
           {"stiffness", s.auto_stiffness ? json("auto") : json(s.stiffness)},

@@ -26,7 +26,8 @@ constexpr std::int64_t record_version = 1;
 // that older version ran (replica 0, no adaptive production).
 bool added_later(std::string_view name) {
     for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop",
-                                      "scene.auto_stiffness", "scene.max_overlap", "scene.tangential_stiffness"})
+                                      "scene.auto_stiffness", "scene.max_overlap", "scene.tangential_stiffness",
+                                      "scene.contact_law"})
         if (n == name) return true;
     return false;
 }
@@ -89,6 +90,14 @@ public:
     }
     void name(const char* n) { bytes(n, std::char_traits<char>::length(n) + 1); }
     template <class V> void field(const char* n, const V& value) {
+        // The normal law at its default (linear) is left out, so that a record of a linear
+        // job has the checksum it had before the law could be chosen.
+        if constexpr (std::is_same_v<V, ContactLaw>) {
+            if (value == ContactLaw::linear) return;
+            name(n);
+            u64(static_cast<std::uint64_t>(value));
+            return;
+        }
         name(n);
         if constexpr (std::is_same_v<V, bool>) u64(value ? 1 : 0);
         else if constexpr (std::is_same_v<V, std::string>) u64(value.size()), bytes(value.data(), value.size());
@@ -129,6 +138,7 @@ void write_job_record(const std::filesystem::path& path, const JobOutcome& outco
         using V = std::decay_t<decltype(value)>;
         if constexpr (std::is_same_v<V, bool>) file.write_attribute(name, std::int64_t{value ? 1 : 0});
         else if constexpr (std::is_same_v<V, int>) file.write_attribute(name, std::int64_t{value});
+        else if constexpr (std::is_same_v<V, ContactLaw>) file.write_attribute(name, std::string_view(contact_law_name(value)));
         else if constexpr (std::is_same_v<V, std::string>) file.write_attribute(name, std::string_view(value));
         else file.write_attribute(name, value);  // double, int64, uint64
     });
@@ -165,6 +175,11 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
             }
         } else if constexpr (std::is_same_v<V, std::string>) {
             value = file.string_attribute(name);
+        } else if constexpr (std::is_same_v<V, ContactLaw>) {
+            const std::string law = file.string_attribute(name);
+            if (law == "linear") value = ContactLaw::linear;
+            else if (law == "hertz") value = ContactLaw::hertz;
+            else throw std::runtime_error(where + ": attribute " + name + " is \"" + law + "\", not a contact law");
         } else {
             value = file.attribute<V>(name);
         }

@@ -168,7 +168,8 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
         // their defaults, which is what that older version ran with.
         for (const auto& [section, key, value] : {std::tuple{"run", "replicas", nlohmann::json(1)},
                                                   std::tuple{"scene", "max_overlap", nlohmann::json(0.05)},
-                                                  std::tuple{"scene", "tangential_stiffness", nlohmann::json(2.0 / 7.0)}})
+                                                  std::tuple{"scene", "tangential_stiffness", nlohmann::json(2.0 / 7.0)},
+                                                  std::tuple{"scene", "contact_law", nlohmann::json("linear")}})
             if (before.contains(section) && before[section].is_object() && !before[section].contains(key))
                 before[section][key] = value;
         if (before != config.resolved) {

@@ -269,6 +269,9 @@ int main(int argc, char** argv) {
     bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(number_rule(false));
     bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(number_rule(false));
     bench->add_option("--friction", bench_options.scene.friction, "mu_p: frictional spheres (their cost)")->check(number_rule(false));
+    std::string bench_law = "linear";
+    bench->add_option("--contact-law", bench_law, "normal contact law: linear or hertz (its cost)")
+        ->check(CLI::IsMember({"linear", "hertz"}));
     bench->add_option("--skin", bench_options.scene.skin, "Verlet skin / d")->check(number_rule(true));
     bench->add_flag("--energy", bench_options.energy, "keep the energy account while timing (its cost; its balance as energy_balance_error)");
     std::string bench_stiffness;
@@ -341,6 +344,7 @@ int main(int argc, char** argv) {
         if (*bench) {
             if (bench_stiffness == "auto") bench_options.scene.auto_stiffness = true;
             else if (!bench_stiffness.empty()) bench_options.scene.stiffness = std::stod(bench_stiffness);
+            if (bench_law == "hertz") bench_options.scene.contact_law = vibroshear::ContactLaw::hertz;
             std::cout << vibroshear::run_bench(bench_options).dump() << std::endl;
             return 0;
         }

@@ -30,6 +30,9 @@ void visit_scene(Scene& s, F&& f) {
     f("scene.max_overlap", s.max_overlap);
     // Tangential stiffness: in a job's canonical text only with friction (grid.cpp).
     f("scene.tangential_stiffness", s.tangential_stiffness);
+    // The normal law: in a job's canonical text only when not linear (grid.cpp), and in
+    // a record's checksum likewise (job_record.cpp).
+    f("scene.contact_law", s.contact_law);
 }
 
 // f(key, field) for each field of a RunParams (const or not).

@@ -173,9 +173,11 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
            "largest overlap / d reached over the whole run (transient and window; a failed job's up to its failure)",
            [](J j) { return j.max_overlap; });
     w.real("predicted_overlap", length_units,
-           "predicted peak overlap / d at k_n: (2 + e_n) 2 pi f A sqrt(m/k_n) + p (sqrt 3/2) / k_n",
+           "predicted peak overlap / d at k_n: (2 + e_n) 2 pi f A sqrt(m/k_n) + p (sqrt 3/2) / k_n (hertz: "
+           "(5 m ((2 + e_n) 2 pi f A)^2 / (4 k_h))^(2/5) + (p (sqrt 3/2) / k_h)^(2/3))",
            [](J j) { return j.predicted_overlap; });
-    w.real("k_n", "rho_p V^2 d", "normal stiffness used (scene.stiffness p d, raised by stiffness auto)",
+    w.real("k_n", "rho_p V^2 d", "normal stiffness used, raised by stiffness auto: linear k_n = scene.stiffness p d; with scene.contact_law "
+           "hertz k_h = scene.stiffness^(3/2) p d^(1/2) (units rho_p V^2 d^(1/2))",
            [](J j) { return j.k_n; });
     // The energy account, only when asked (output.energy): NaN for a job without it.
     if (std::any_of(jobs.begin(), jobs.end(), [](J j) { return j.energy.on; })) {

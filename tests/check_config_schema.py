@@ -54,6 +54,8 @@ def bad_configs(base):
         edit("restitution > 1", lambda c: c["scene"].update(restitution=1.5)),
         edit("restitution 0", lambda c: c["scene"].update(restitution=0)),
         edit("negative friction", lambda c: c["scene"].update(friction=-0.3)),
+        edit("unknown contact law", lambda c: c["scene"].update(contact_law="hooke")),
+        edit("contact law not a string", lambda c: c["scene"].update(contact_law=1)),
         edit("tangential_stiffness 0", lambda c: c["scene"].update(friction=0.3, tangential_stiffness=0)),
         edit("particles 0", lambda c: c["scene"].update(particles=0)),
         edit("particles not integer", lambda c: c["scene"].update(particles=10.5)),

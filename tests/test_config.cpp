@@ -218,6 +218,19 @@ TEST_CASE("config: frictional spheres and their tangential stiffness") {
     CHECK(error_of(with("/scene/tangential_stiffness", 2)) == "scene.tangential_stiffness: 2 k_t/k_n is outside (0, 1]");
 }
 
+TEST_CASE("config: the contact law, linear by default or hertz, and errors naming key and value") {
+    CHECK(parse_config(minimal()).scene.contact_law == vibroshear::ContactLaw::linear);
+    CHECK(parse_config(minimal()).resolved["scene"]["contact_law"] == "linear");
+    CHECK(parse_config(with("/scene/contact_law", "linear")).scene.contact_law == vibroshear::ContactLaw::linear);
+    const vibroshear::SweepConfig hertz = parse_config(with("/scene/contact_law", "hertz"));
+    CHECK(hertz.scene.contact_law == vibroshear::ContactLaw::hertz);
+    CHECK(hertz.resolved["scene"]["contact_law"] == "hertz");
+    CHECK(error_of(with("/scene/contact_law", "hooke")) ==
+          "scene.contact_law: \"hooke\" is not a contact law: use \"linear\" or \"hertz\"");
+    CHECK(error_of(with("/scene/contact_law", 1)).find("scene.contact_law") == 0);
+    CHECK(error_of(with("/scene/contact_law", 1)).find("\"linear\" or \"hertz\"") != std::string::npos);
+}
+
 TEST_CASE("config: axes as lists, linspaces and logspaces") {
     json j = minimal();
     j["grid"] = json::parse(R"({"pressure": {"linspace": [1, 2, 5]}, "frequency": {"logspace": [0.01, 10, 4]},
@@ -474,7 +487,7 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     const json schema = json::parse(in);
     int compared = 0;
     compare_defaults(schema, parse_config(minimal()).resolved, "", compared);
-    CHECK(compared == 28);  // 11 scene (with max_overlap, tangential_stiffness) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
+    CHECK(compared == 29);  // 12 scene (with max_overlap, tangential_stiffness, contact_law) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
     // Adaptive production, resolved only when on: target_error's default is off, the cap's
     // 4 x production.
     const json run = schema["properties"]["run"]["properties"];

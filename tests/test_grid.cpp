@@ -141,6 +141,7 @@ TEST_CASE("grid: identities differ when any parameter changes") {
         {"frequency", [](SceneParams& s) { s.frequency = 0.1; }},
         {"amplitude", [](SceneParams& s) { s.amplitude = 0.1; }},
         {"pressure by one ulp", [](SceneParams& s) { s.pressure = std::nextafter(1.0, 2.0); }},
+        {"contact_law", [](SceneParams& s) { s.contact_law = vibroshear::ContactLaw::hertz; }},
     };
     std::set<std::uint64_t> ids{base};
     for (const auto& [name, change] : scene_changes) {
@@ -187,6 +188,17 @@ TEST_CASE("grid: adaptive production enters the canonical text only when it is o
     const std::string on = vibroshear::job_canonical_text(scene, run, 1);
     CHECK(on.find("run.histogram_bins=60\nrun.target_error=0.050000000000000003\nrun.max_production=1200\nsweep.seed=1\n") !=
           std::string::npos);
+}
+
+TEST_CASE("grid: the contact law enters the canonical text only when it is not linear") {
+    SceneParams scene;
+    const RunParams run;
+    const std::string linear = vibroshear::job_canonical_text(scene, run, 1);
+    CHECK(linear.find("contact_law") == std::string::npos);  // the identities of before it existed
+    scene.contact_law = vibroshear::ContactLaw::hertz;
+    const std::string hertz = vibroshear::job_canonical_text(scene, run, 1);
+    CHECK(hertz.find("scene.tangential_stiffness") == std::string::npos);
+    CHECK(hertz.find("\nscene.contact_law=1\nrun.transient=") != std::string::npos);
 }
 
 TEST_CASE("grid: per-job seeds are mix64 (splitmix64) of the sweep seed and the identity, and distinct") {

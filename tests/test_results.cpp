@@ -197,9 +197,9 @@ TEST_CASE("h5: no identifier is left open, also after an exception") {
 }
 
 // A field added to these structs must be added to the job record (job_record.cpp).
-static_assert(sizeof(SceneParams) == 136, "SceneParams changed: store the new field in the job record");
+static_assert(sizeof(SceneParams) == 144, "SceneParams changed: store the new field in the job record");
 static_assert(sizeof(RunParams) == 56, "RunParams changed: store the new field in the job record");
-static_assert(sizeof(JobSpec) == 208, "JobSpec changed: store the new field in the job record");
+static_assert(sizeof(JobSpec) == 216, "JobSpec changed: store the new field in the job record");
 
 TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     JobOutcome o;
@@ -320,6 +320,32 @@ TEST_CASE("job record: one written before adaptive production reads as target of
         REQUIRE(H5Adelete(file.get(), "checksum") >= 0);
     }
     CHECK(read_job_record(path).production_stop.empty());
+}
+
+TEST_CASE("job record: the contact law round trips, and a record from before it existed reads as linear, checksum and all") {
+    JobOutcome o;
+    o.spec.scene.contact_law = ContactLaw::hertz;
+    const fs::path path = scratch("record_law.h5");
+    write_job_record(path, o);
+    CHECK(read_job_record(path).spec.scene.contact_law == ContactLaw::hertz);
+    // A linear job's record: its checksum leaves the law out (it is the checksum of a
+    // record of before), so without the attribute, as an older vibroshear wrote it, it
+    // still reads.
+    o.spec.scene.contact_law = ContactLaw::linear;
+    write_job_record(path, o);
+    {
+        h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+        REQUIRE(H5Adelete(file.get(), "scene.contact_law") >= 0);
+    }
+    CHECK(read_job_record(path).spec.scene.contact_law == ContactLaw::linear);
+    // A Hertz record whose law was taken away no longer matches its checksum.
+    o.spec.scene.contact_law = ContactLaw::hertz;
+    write_job_record(path, o);
+    {
+        h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+        REQUIRE(H5Adelete(file.get(), "scene.contact_law") >= 0);
+    }
+    CHECK_THROWS_WITH(read_job_record(path), doctest::Contains("checksum mismatch"));
 }
 
 TEST_CASE("job record: a file that is not one is refused by name") {
