@@ -107,6 +107,11 @@ double configured_stiffness(const SceneParams& p) {
     return p.contact_law == ContactLaw::hertz ? std::pow(p.stiffness, 1.5) * p.pressure : p.stiffness * p.pressure;
 }
 
+double stiffness_setting(const Scene& s) {
+    const double k = s.k_n / s.params.pressure;
+    return s.params.contact_law == ContactLaw::hertz ? std::cbrt(k * k) : k;
+}
+
 double damping_ratio(double restitution) {
     const double l = std::log(restitution);
     return -l / std::sqrt(std::numbers::pi * std::numbers::pi + l * l);

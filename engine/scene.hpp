@@ -92,6 +92,9 @@ double stiffness_for_overlap(const SceneParams& params);
 // The configured normal stiffness of the scene's law: stiffness p d, or Hertz's
 // stiffness^(3/2) p d^(1/2).
 double configured_stiffness(const SceneParams& params);
+// The k_n a scene uses as scene.stiffness counts it: k_n/(p d), or Hertz's
+// (k_h/(p d^(1/2)))^(2/3) (the configured stiffness, or what auto raised it to).
+double stiffness_setting(const Scene& scene);
 
 // zeta = -ln(e) / sqrt(pi^2 + ln(e)^2)
 double damping_ratio(double restitution);

@@ -128,7 +128,8 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
     std::cout << config_file << ": valid, " << jobs.size() << " jobs, " << cost << " particle-steps\n";
     // One line per state point (replicas counted once): the stiffness and time step it
     // runs with, and its predicted peak overlap against scene.max_overlap.
-    std::cout << "        p         f         A  k_n/(p d)         dt  predicted overlap/d  particle-steps\n";
+    // (stiffness: as scene.stiffness counts it, k_n/(p d) or with Hertz (k_h/(p d^(1/2)))^(2/3))
+    std::cout << "        p         f         A  stiffness         dt  predicted overlap/d  particle-steps\n";
     int past = 0;
     for (const auto& j : jobs) {
         if (j.replica != 0) continue;
@@ -137,7 +138,7 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         past += warn ? 1 : 0;
         char line[200];
         std::snprintf(line, sizeof line, "%9.4g %9.4g %9.4g %10.4g %10.4g %20.3g %15.4g%s\n", j.scene.pressure,
-                      j.scene.frequency, j.scene.amplitude, scene.k_n / j.scene.pressure, scene.dt,
+                      j.scene.frequency, j.scene.amplitude, stiffness_setting(scene), scene.dt,
                       scene.predicted_overlap, job_cost(j) * config.replicas,
                       warn ? "  WARNING: past scene.max_overlap" : "");
         std::cout << line;
@@ -186,10 +187,10 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         ++doomed_jobs;
         if (j.replica != 0) continue;
         std::snprintf(line, sizeof line,
-                      "p=%g f=%g A=%g: predicted peak overlap %.3g d beyond the failure bound %.3g d (k_n/(p d) %.4g; "
+                      "p=%g f=%g A=%g: predicted peak overlap %.3g d beyond the failure bound %.3g d (stiffness %.4g; "
                       "raise scene.stiffness or set it to \"auto\")",
                       j.scene.pressure, j.scene.frequency, j.scene.amplitude, scene.predicted_overlap,
-                      scene.max_overlap, scene.k_n / j.scene.pressure);
+                      scene.max_overlap, stiffness_setting(scene));
         doomed.emplace_back(line);
     }
     if (doomed.empty()) {

@@ -145,6 +145,45 @@ TEST_CASE("hertz: restitution e_n at every impact speed, between spheres and aga
     }
 }
 
+TEST_CASE("hertz: the peak overlap of an impact is (5 m_eff v^2 / (4 k_h))^(2/5), and auto stiffness keeps the prediction at its bound") {
+    const Scene s = hertz_scene(1.0, 0.005);
+    const double m = std::numbers::pi / 6.0;
+    for (const double v : speeds) {
+        CAPTURE(v);
+        // Onto the plane (m_eff = m), undamped: the largest overlap the system saw.
+        const WallLattice lat(s.params.wall_nx, s.params.wall_ny);
+        const WallSite w = lat.site(0, 0, 0.0);
+        System sys(s, particles({{{w.x, w.y, 1.0 + 5.0 * v * s.dt, 0, 0, -v}}}), 20.0, true);
+        StepSums sums;
+        sys.advance(std::llround(3.0 * hertz_contact_time(s.k_n, 0.0, m, v) / s.dt), sums);
+        CHECK(sums.max_overlap == doctest::Approx(std::pow(1.25 * m * v * v / s.k_n, 0.4)).epsilon(1e-4));
+    }
+    // The scene's prediction: the approach (2 + e) 2 pi f A stopped by the Hertz spring,
+    // plus the static overlap of the load on one wall sphere, (p (sqrt 3/2) / k_h)^(2/3).
+    SceneParams p;
+    p.contact_law = ContactLaw::hertz;
+    p.pressure = 1.0;
+    p.frequency = 10.0;
+    p.amplitude = 2.0;
+    p.dt_fraction = 0.02;
+    const double k_h = std::pow(1e4, 1.5), approach = 2.9 * 2.0 * std::numbers::pi * 20.0;
+    const double expected = std::pow(1.25 * m * approach * approach / k_h, 0.4) + std::pow(std::sqrt(3.0) / 2.0 / k_h, 2.0 / 3.0);
+    CHECK(predicted_peak_overlap(p, k_h) == doctest::Approx(expected).epsilon(1e-12));
+    CHECK(make_scene(p).predicted_overlap == doctest::Approx(expected).epsilon(1e-12));
+    CHECK(expected > p.max_overlap);  // too soft for the corner at 1e4
+    p.auto_stiffness = true;
+    const Scene raised = make_scene(p);
+    CHECK(raised.k_n > k_h);
+    CHECK(raised.predicted_overlap == doctest::Approx(p.max_overlap).epsilon(1e-9));
+    CHECK(raised.predicted_overlap <= p.max_overlap);
+    CHECK(stiffness_setting(raised) == doctest::Approx(std::cbrt(raised.k_n * raised.k_n)));
+    CHECK(stiffness_setting(make_scene(SceneParams{.contact_law = ContactLaw::hertz, .pressure = 4.0})) == doctest::Approx(1e4));
+    // Where 1e4 is enough, auto keeps it.
+    p.frequency = 0.0;
+    p.amplitude = 0.0;
+    CHECK(make_scene(p).k_n == doctest::Approx(k_h));
+}
+
 TEST_CASE("hertz: a collision's dissipation is the kinetic energy it loses") {
     for (const bool wall : {false, true}) {
         for (const double e : {0.1, 0.5, 0.9}) {
