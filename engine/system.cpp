@@ -863,12 +863,11 @@ double System::rotational_energy() const {
 
 double System::plane_kinetic_energy() const { return 0.5 * scene_.plane_mass * top_vz_ * top_vz_; }
 
-double System::contact_energy(bool wall, double overlap) const {
-    if (hertz_) return (wall ? wall_hertz_ : pair_hertz_).elastic_energy(overlap);
-    return (wall ? wall_law_ : pair_law_).elastic_energy(overlap);
-}
-
-double System::elastic_energy() const {
+// Elastic energy of the normal contacts with the scene's law (a template, so that each
+// law's sum is the loop it always was), then of the tangential springs.
+template <class Law>
+double System::normal_elastic_energy() const {
+    const auto [pair_law, wall_law] = laws<Law>();
     double e = 0.0;
     const auto& first = list_.first();
     for (int i = 0; i < n_; ++i)
@@ -878,14 +877,14 @@ double System::elastic_energy() const {
             const double dy = y_[i] - y_[j] + list_.shift_y()[k] * scene_.Ly;
             const double dz = z_[i] - z_[j];
             const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            if (r < 1.0) e += contact_energy(false, 1.0 - r);
+            if (r < 1.0) e += pair_law.elastic_energy(1.0 - r);
         }
     auto walls = [&](const WallPairs& w, double wx0, double wz) {
         for (std::size_t k = 0; k < w.particle.size(); ++k) {
             const int i = w.particle[k];
             const double dx = x_[i] - (w.x[k] + wx0), dy = y_[i] - w.y[k], dz = z_[i] - wz;
             const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            if (r < 1.0) e += contact_energy(true, 1.0 - r);
+            if (r < 1.0) e += wall_law.elastic_energy(1.0 - r);
         }
     };
     walls(bottom_, 0.0, bottom_z_);
@@ -893,6 +892,10 @@ double System::elastic_energy() const {
     // The tangential springs (the same k_t against flowing and wall spheres).
     for (const ContactHistory& h : histories()) e += pair_tangential_.elastic_energy({h.x, h.y, h.z});
     return e;
+}
+
+double System::elastic_energy() const {
+    return hertz_ ? normal_elastic_energy<HertzSpringDashpot>() : normal_elastic_energy<LinearSpringDashpot>();
 }
 
 Eigen::Vector3d System::momentum() const {

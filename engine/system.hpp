@@ -228,7 +228,8 @@ private:
         if constexpr (std::is_same_v<Law, HertzSpringDashpot>) return {pair_hertz_, wall_hertz_};
         else return {pair_law_, wall_law_};
     }
-    double contact_energy(bool wall, double overlap) const;  // elastic energy of a normal contact
+    template <class Law>
+    double normal_elastic_energy() const;  // elastic_energy() with the scene's normal law
     template <bool Started>
     double compute_forces_now();  // compute_forces for this scene's effects, no energy account
     void update_planes();
