@@ -439,7 +439,8 @@ TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
     CHECK(tiny.bootstrap.resamples == 200);
     CHECK(vibroshear::expand_grid(vibroshear::load_config(dir / "quick.json")).size() == 2 * (4 * 2 + 1));
     const auto paper = vibroshear::load_config(dir / "paper.json");
-    CHECK(vibroshear::expand_grid(paper).size() == 3 * (16 * 5 + 1));
+    CHECK(vibroshear::expand_grid(paper).size() == 5 * (16 * 5 + 1));  // the study's five pressures (SPEC section 5)
+    CHECK(paper.pressure.values == std::vector<double>{1, 5, 10, 50, 100});
     // The paper's sweep is the study's: every scene, run and bootstrap setting at the SPEC
     // default, but for the stiffness: auto, from the study's 1e4 p d up where the vibration
     // needs it (the p = 1 corners would overlap by 0.9 d and fail at 1e4).
