@@ -37,12 +37,12 @@ std::size_t ContactList::bytes() const {
 
 // Exactness (the caller's part, System::run): a listed pair interacts only while it
 // overlaps or is within the dashpot's half-step reach; a pair left out was at least
-// d + margin apart at the build, so the list holds every pair that can interact while
+// d + margin apart at the build (d: the largest contact distance, `contact`), so the list holds every pair that can interact while
 // twice the largest displacement since the build plus that reach stays below the margin.
 void ContactList::build(const VerletEntries& verlet, const PairRecord* records, double Lx, double Ly, double margin_in,
-                        bool with_sources) {
+                        bool with_sources, double contact) {
     margin = margin_in;
-    const double reach = 1.0 + margin, reach2 = reach * reach * (1.0 + 1e-12);
+    const double reach = contact + margin, reach2 = reach * reach * (1.0 + 1e-12);
     // Sized for the whole half list and the wall entries (+ 8: full-width stores), the
     // pairs filled branch-free: every entry is written, the count advances only for
     // those kept.

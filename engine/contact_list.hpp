@@ -44,11 +44,12 @@ struct ContactList {
     double margin = 0;                   // the margin of the last build
     std::int64_t builds = 0;
 
-    // The entries of `verlet` whose pairs are closer than 1 + margin in the records'
-    // positions, then every wall entry; with_sources: also `source`. A pure function of
-    // the records' positions, the Verlet entries and the margin.
+    // The entries of `verlet` whose pairs are closer than contact + margin in the records'
+    // positions (contact: the largest contact distance of a pair, d without dispersity),
+    // then every wall entry; with_sources: also `source`. A pure function of the records'
+    // positions, the Verlet entries, the margin and the contact distance.
     void build(const VerletEntries& verlet, const PairRecord* records, double Lx, double Ly, double margin,
-               bool with_sources);
+               bool with_sources, double contact = 1.0);
     std::size_t bytes() const;
 };
 

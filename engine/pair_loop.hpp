@@ -259,6 +259,54 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
 }
 
 
+// Sizes of the spheres, for scenes with size dispersity (SceneParams::dispersity): per
+// record (offset o names record o / 32) its radius and inverse mass (0 for a wall sphere,
+// infinitely heavy for the contact), and the dashpots per sqrt(m_eff): each pair's are
+// c_unit sqrt(m_eff) and ct_unit sqrt(m_eff), m_eff = 1 / (1/m_i + 1/m_j), so that
+// every contact has restitution e_n.
+struct PairSizes {
+    const double* radius = nullptr;
+    const double* inv_mass = nullptr;
+    double c_unit = 0, ct_unit = 0;
+    double contact(std::uint32_t oi, std::uint32_t oj) const { return radius[oi >> 5] + radius[oj >> 5]; }
+    double sqrt_m_eff(std::uint32_t oi, std::uint32_t oj) const {
+        return std::sqrt(1.0 / (inv_mass[oi >> 5] + inv_mass[oj >> 5]));
+    }
+};
+
+// The entries [begin, end) of a scene with size dispersity, frictionless, one at a time
+// (the overlap R_i + R_j - r and each pair's dashpot, PairSizes): as pair_segment, in
+// list order. `reach`: 1 + the half-step reach of a force beyond contact.
+template <bool Energy, class Law>
+double dispersed_segment(const Law law_in, const PairSizes& sizes, const ContactList& contacts, std::size_t begin,
+                         std::size_t end, double reach, const PairRecord* records, Vec4* forces, double Lx, double Ly,
+                         double& dissipated) {
+    const double beyond = reach - 1.0;
+    double max_overlap = 0.0;
+    for (std::size_t k = begin; k < end; ++k) {
+        const std::uint32_t oi = contacts.i[k], oj = contacts.j[k];
+        const double* ri = record_at(records, oi);
+        const double* rj = record_at(records, oj);
+        const double dx = ri[0] - rj[0] + contacts.sx[k] * Lx, dy = ri[1] - rj[1] + contacts.sy[k] * Ly, dz = ri[2] - rj[2];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        const double contact = sizes.contact(oi, oj), out = contact + beyond;
+        if (r2 >= out * out * (1.0 + 1e-12)) continue;  // exactly zero force (a NaN goes on, to be seen)
+        const double inv_r = 1.0 / std::sqrt(r2);
+        const double overlap = contact - r2 * inv_r;
+        const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
+        const double vn = (ri[4] - rj[4]) * nx + (ri[5] - rj[5]) * ny + (ri[6] - rj[6]) * nz;
+        Law law = law_in;
+        law.c = sizes.c_unit * sizes.sqrt_m_eff(oi, oj);
+        const double fn = law.normal_force(overlap, vn);
+        if constexpr (Energy) dissipated += law.dissipation(overlap, vn);
+        const Vec4 f = {fn * nx, fn * ny, fn * nz, 0.0};
+        *slot_at(forces, oi) += f;
+        *slot_at(forces, oj) -= f;
+        max_overlap = std::max(max_overlap, overlap);
+    }
+    return max_overlap;
+}
+
 // Frictional entries (TangentialSpring beside the normal law), one at a time: the
 // normal law and geometry as in pair_segment, and for overlapping entries the
 // tangential force from the contact's history (`history`, one Vec4 per Verlet entry
@@ -268,12 +316,16 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
 // and forces into `forces` (one slot per record; the wall records' torques are not
 // used); `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and
 // spins of the last drift (half-step), per record (zero spins for wall records).
-template <bool Energy, class Law>
-double frictional_segment(const Law law, const TangentialSpring tangential, const ContactList& contacts, std::size_t begin,
+//
+// Dispersed (size dispersity, `sizes`): the overlap R_i + R_j - r, each pair's dashpots
+// (PairSizes), R_i w_i + R_j w_j in the contact points' velocity and the torques
+// -R n x F_t of each sphere's own radius.
+template <bool Energy, class Law, bool Dispersed = false>
+double frictional_segment(const Law law_in, const TangentialSpring tangential_in, const ContactList& contacts, std::size_t begin,
                           std::size_t end, double reach, const PairRecord* records, const Vec4* spins, const Vec4* drift,
                           const Vec4* drift_spins, Vec4* forces, Vec4* torques, Vec4* history, double step, double Lx,
-                          double Ly, double& dissipated) {
-    const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0;
+                          double Ly, double& dissipated, const PairSizes& sizes = {}) {
+    const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0, beyond = reach - 1.0;
     const auto dot = [](Vec4 a, Vec4 b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
     const auto cross = [](Vec4 a, Vec4 b) {
         return Vec4{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0], 0.0};
@@ -285,9 +337,21 @@ double frictional_segment(const Law law, const TangentialSpring tangential, cons
         const double* rj = record_at(records, oj);
         const Vec4 d = {ri[0] - rj[0] + contacts.sx[k] * Lx, ri[1] - rj[1] + contacts.sy[k] * Ly, ri[2] - rj[2], 0.0};
         const double r2 = dot(d, d);
-        if (r2 >= reach2) continue;  // exactly zero force (a NaN goes on, to be seen)
+        Law law = law_in;
+        TangentialSpring tangential = tangential_in;
+        double contact = 1.0;
+        if constexpr (Dispersed) {
+            contact = sizes.contact(oi, oj);
+            const double out = contact + beyond;
+            if (r2 >= out * out * (1.0 + 1e-12)) continue;
+            const double root_m = sizes.sqrt_m_eff(oi, oj);
+            law.c = sizes.c_unit * root_m;
+            tangential.c = sizes.ct_unit * root_m;
+        } else {
+            if (r2 >= reach2) continue;  // exactly zero force (a NaN goes on, to be seen)
+        }
         const double inv_r = 1.0 / std::sqrt(r2);
-        const double overlap = 1.0 - r2 * inv_r;
+        const double overlap = contact - r2 * inv_r;
         const Vec4 n = d * inv_r;
         const Vec4 u = {ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6], 0.0};
         const double vn = dot(u, n);
@@ -300,17 +364,32 @@ double frictional_segment(const Law law, const TangentialSpring tangential, cons
             const bool live = h[3] == previous;
             const Vec4 xi = live ? Vec4{h[0], h[1], h[2], 0.0} : Vec4{0.0, 0.0, 0.0, 0.0};
             const double dt = tangential.dt, elapsed = live || vn >= 0.0 ? dt : std::min(dt, overlap / -vn);
-            // R_i w_i + R_j w_j with R = d/2.
-            const Vec4 w = 0.5 * (*slot_at(spins, oi) + *slot_at(spins, oj));
-            const Vec4 w_drift = 0.5 * (*slot_at(drift_spins, oi) + *slot_at(drift_spins, oj));
+            // R_i w_i + R_j w_j (with R = d/2 for all: 0.5 (w_i + w_j)).
+            [[maybe_unused]] double Ri = 0.5, Rj = 0.5;
+            Vec4 w, w_drift;
+            if constexpr (Dispersed) {
+                Ri = sizes.radius[oi >> 5];
+                Rj = sizes.radius[oj >> 5];
+                w = Ri * *slot_at(spins, oi) + Rj * *slot_at(spins, oj);
+                w_drift = Ri * *slot_at(drift_spins, oi) + Rj * *slot_at(drift_spins, oj);
+            } else {
+                w = 0.5 * (*slot_at(spins, oi) + *slot_at(spins, oj));
+                w_drift = 0.5 * (*slot_at(drift_spins, oi) + *slot_at(drift_spins, oj));
+            }
             const Vec4 u_drift = *slot_at(drift, oi) - *slot_at(drift, oj);
             const TangentialSpring::Result t =
                 tangential.evaluate(xi, n, u + cross(n, w), u_drift + cross(n, w_drift), fn, elapsed);
             h = Vec4{t.xi[0], t.xi[1], t.xi[2], step};
             f += t.force;
-            const Vec4 torque = -0.5 * cross(n, t.force);
-            *slot_at(torques, oi) += torque;
-            *slot_at(torques, oj) += torque;
+            if constexpr (Dispersed) {
+                const Vec4 arm = -cross(n, t.force);
+                *slot_at(torques, oi) += Ri * arm;
+                *slot_at(torques, oj) += Rj * arm;
+            } else {
+                const Vec4 torque = -0.5 * cross(n, t.force);
+                *slot_at(torques, oi) += torque;
+                *slot_at(torques, oj) += torque;
+            }
             if constexpr (Energy) dissipated += t.dissipated;
         }
         *slot_at(forces, oi) += f;

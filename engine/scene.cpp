@@ -117,8 +117,11 @@ double damping_ratio(double restitution) {
     return -l / std::sqrt(std::numbers::pi * std::numbers::pi + l * l);
 }
 
+// The heaviest flowing sphere's mass (the one that overlaps most in a given impact).
+static double heaviest_mass(const SceneParams& p) { return std::numbers::pi / 6.0 * std::pow(1.0 + 0.5 * p.dispersity, 3); }
+
 double predicted_peak_overlap(const SceneParams& p, double k_n) {
-    const double m = std::numbers::pi / 6.0;
+    const double m = heaviest_mass(p);
     const double v = 2.0 * std::numbers::pi * p.frequency * p.amplitude;
     const double approach = (2.0 + p.restitution) * v;
     const double load_per_wall_sphere = p.pressure * std::sqrt(3.0) / 2.0;
@@ -141,7 +144,7 @@ double stiffness_for_overlap(const SceneParams& p) {
         }
         return hi;
     }
-    const double m = std::numbers::pi / 6.0;
+    const double m = heaviest_mass(p);
     const double b = (2.0 + p.restitution) * 2.0 * std::numbers::pi * p.frequency * p.amplitude * std::sqrt(m);
     const double F = p.pressure * std::sqrt(3.0) / 2.0;
     const double x = 2.0 * p.max_overlap / (b + std::sqrt(b * b + 4.0 * F * p.max_overlap));
@@ -178,9 +181,14 @@ Scene make_scene(const SceneParams& p) {
     if (!(p.initial_packing > 0.0 && p.initial_packing <= 0.4))
         refuse("initial_packing", p.initial_packing, "is outside (0, 0.4]: random placement jams near 0.38");
 
+    require_finite("dispersity", p.dispersity);
+    if (!(p.dispersity >= 0.0 && p.dispersity <= 1.0))
+        refuse("dispersity", p.dispersity, "the width of the diameters' distribution is outside [0, 1] d");
     Scene s;
     s.params = p;
-    s.cutoff = 1.0 + p.skin;
+    s.min_diameter = 1.0 - 0.5 * p.dispersity;
+    s.max_diameter = 1.0 + 0.5 * p.dispersity;
+    s.cutoff = s.max_diameter + p.skin;
     if (p.wall_ny < 2 || p.wall_ny % 2 != 0)
         refuse("wall_cells[1]", p.wall_ny, "the number of rows must be even and >= 2 for a periodic hexagonal plane");
     s.Lx = p.wall_nx;
@@ -211,6 +219,9 @@ Scene make_scene(const SceneParams& p) {
     const double k_linear = hertz ? std::cbrt(s.k_n * s.k_n * p.pressure) : s.k_n;
     const double c_linear_pp = 2.0 * s.zeta * std::sqrt(k_linear * s.mass / 2.0);
     const double c_linear_pw = 2.0 * s.zeta * std::sqrt(k_linear * s.mass);
+    // The contact time, and so dt, of the shortest contact: two of the smallest spheres
+    // (m_eff = m/2 without dispersity).
+    const double lightest_pair = s.mass * std::pow(s.min_diameter, 3) / 2.0;
     if (hertz) {
         // dt from the contact time of two flowing spheres meeting at the relative normal
         // speed V (= 1): an impact at speed v lasts (V/v)^(1/5) as long, so a plane at
@@ -218,11 +229,13 @@ Scene make_scene(const SceneParams& p) {
         s.hertz_alpha = hertz_damping(p.restitution);
         s.c_pp = s.hertz_alpha * std::sqrt(s.k_n * s.mass / 2.0);
         s.c_pw = s.hertz_alpha * std::sqrt(s.k_n * s.mass);
-        s.contact_time = hertz_contact_time(s.k_n, s.hertz_alpha, s.mass / 2.0, 1.0);
+        s.contact_time = hertz_contact_time(s.k_n, s.hertz_alpha, lightest_pair, 1.0);
     } else {
         s.c_pp = c_linear_pp;
         s.c_pw = c_linear_pw;
-        s.contact_time = contact_time(s.k_n, s.c_pp, s.mass / 2.0);
+        s.contact_time = p.dispersity > 0.0
+                             ? contact_time(s.k_n, 2.0 * s.zeta * std::sqrt(s.k_n * lightest_pair), lightest_pair)
+                             : contact_time(s.k_n, s.c_pp, s.mass / 2.0);
     }
     s.dt = s.contact_time * p.dt_fraction;
     if (p.friction > 0.0) {
@@ -241,7 +254,8 @@ Scene make_scene(const SceneParams& p) {
 
     // Initial layer: centres between 1 d above the lower plane and 1 d below the upper one,
     // at the requested packing fraction of the slab between the planes.
-    const double sphere_volume = p.particles * s.mass;  // rho_p = 1
+    // (With dispersity the mean volume: <d^3> = 1 + w^2/4 for diameters uniform in 1 +- w/2.)
+    const double sphere_volume = p.particles * s.mass * (p.dispersity > 0.0 ? 1.0 + 0.25 * p.dispersity * p.dispersity : 1.0);
     s.initial_height = 1.0 + sphere_volume / (s.area * p.initial_packing);
     if (s.initial_height > max_initial_height) {
         std::ostringstream os;

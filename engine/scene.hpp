@@ -31,6 +31,8 @@ struct SceneParams {
     double gravity = 0.0;          // g d / V^2, along -z (0: no gravity term at all)
     int wall_nx = 20;              // wall spheres per row (Lx = nx d)
     int wall_ny = 12;              // rows (Ly = ny sqrt(3)/2 d), even
+    double dispersity = 0.0;       // width w of the flowing spheres' diameters, uniform in [1 - w/2, 1 + w/2] d
+                                   // (0: all d; the planes' spheres are always d); in [0, 1]
     double initial_packing = 0.3;  // packing fraction of the random initial placement
     double skin = 0.2;             // Verlet skin / d, the least (System::choose_skin widens it for fast states)
     double shear_speed = 1.0;      // V of the shearing plane; 1 by the choice of units (0: layer at rest, for tests)
@@ -69,7 +71,9 @@ struct Scene {
     double load = 0;          // p Lx Ly, the force pressing the shearing plane down
     double initial_height = 0;  // H at t = 0 (from N and initial_packing)
     double omega = 0;           // 2 pi f
-    double cutoff = 0;          // d + skin
+    double cutoff = 0;          // largest contact distance + skin: max_diameter + skin
+    // Size dispersity (params.dispersity > 0): the extreme diameters of the flowing spheres.
+    double min_diameter = 1, max_diameter = 1;
     double max_overlap = 0;     // an overlap beyond this (/ d) is a numerical failure
 };
 

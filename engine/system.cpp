@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 #include <limits>
@@ -29,7 +30,7 @@ System::System(const Scene& scene)
       pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt},
       hertz_(scene.params.contact_law == ContactLaw::hertz), pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
       wall_hertz_{scene.k_n, scene.c_pw, scene.dt}, n_(scene.params.particles), friction_(scene.params.friction > 0.0), pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
-      wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt} {
+      wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt}, dispersed_(scene.params.dispersity > 0.0) {
     top_z_ = scene_.initial_height;
     place_at_random();
     start();
@@ -41,9 +42,20 @@ System::System(const Scene& scene, ParticleState initial, double top_z, bool top
       hertz_(scene.params.contact_law == ContactLaw::hertz), pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
       wall_hertz_{scene.k_n, scene.c_pw, scene.dt}, n_(static_cast<int>(initial.x.size())), top_fixed_(top_fixed), friction_(scene.params.friction > 0.0),
       pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
-      wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt} {
+      wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt}, dispersed_(scene.params.dispersity > 0.0) {
     for (auto* v : {&initial.y, &initial.z, &initial.vx, &initial.vy, &initial.vz})
         if (static_cast<int>(v->size()) != n_) throw std::invalid_argument("ParticleState: arrays of unequal length");
+    if (dispersed_) {
+        if (static_cast<int>(initial.d.size()) != n_)
+            throw std::invalid_argument("ParticleState: a scene with size dispersity needs every sphere's diameter");
+        for (const double d : initial.d)
+            if (!(d >= scene.min_diameter && d <= scene.max_diameter))
+                throw std::invalid_argument("ParticleState: a diameter " + std::to_string(d) + " outside the scene's [" +
+                                            std::to_string(scene.min_diameter) + ", " + std::to_string(scene.max_diameter) + "]");
+        diameter_ = std::move(initial.d);
+    } else if (!initial.d.empty()) {
+        throw std::invalid_argument("ParticleState: diameters given, but the scene has no size dispersity");
+    }
     x_ = std::move(initial.x);
     y_ = std::move(initial.y);
     z_ = std::move(initial.z);
@@ -83,21 +95,54 @@ void System::start() {
 template <bool Started>
 double System::compute_forces_now() {
     const bool gravity = scene_.params.gravity > 0;
-    auto with = [&]<class Law>() {
+    auto with = [&]<class Law, bool D>() {
         if (friction_)
-            return gravity ? compute_forces<true, Started, false, true, Law>() : compute_forces<false, Started, false, true, Law>();
-        return gravity ? compute_forces<true, Started, false, false, Law>() : compute_forces<false, Started, false, false, Law>();
+            return gravity ? compute_forces<true, Started, false, true, Law, D>() : compute_forces<false, Started, false, true, Law, D>();
+        return gravity ? compute_forces<true, Started, false, false, Law, D>() : compute_forces<false, Started, false, false, Law, D>();
     };
-    return hertz_ ? with.template operator()<HertzSpringDashpot>() : with.template operator()<LinearSpringDashpot>();
+    if (dispersed_)
+        return hertz_ ? with.template operator()<HertzSpringDashpot, true>() : with.template operator()<LinearSpringDashpot, true>();
+    return hertz_ ? with.template operator()<HertzSpringDashpot, false>() : with.template operator()<LinearSpringDashpot, false>();
 }
 
-// Random sequential placement without overlap, centres 1 d away from both planes.
+// Each sphere's mass, kicks and inertia from its diameter, and the per-record radii and
+// inverse masses of the pair loop (the wall spheres: d, infinitely heavy).
+void System::set_sizes() {
+    const int records = n_ + 2 * lattice_.size();
+    mass_.resize(n_);
+    half_kick_.resize(n_);
+    half_spin_kick_.resize(n_);
+    record_radius_.assign(records, 0.5);
+    record_inv_mass_.assign(records, 0.0);
+    for (int i = 0; i < n_; ++i) {
+        const double d = diameter_[i];
+        mass_[i] = scene_.mass * d * d * d;
+        half_kick_[i] = 0.5 * scene_.dt / mass_[i];
+        half_spin_kick_[i] = 0.5 * scene_.dt / (mass_[i] * d * d / 10.0);
+        record_radius_[i] = 0.5 * d;
+        record_inv_mass_[i] = 1.0 / mass_[i];
+    }
+    const double root_m = std::sqrt(scene_.mass);
+    sizes_ = {record_radius_.data(), record_inv_mass_.data(), scene_.c_pw / root_m, scene_.ct_pw / root_m};
+}
+
+// Random sequential placement without overlap, centres 1 d away from both planes (with
+// size dispersity: at least 1 d and out of contact with the wall spheres). With size
+// dispersity the diameters are drawn first, uniform in [1 - w/2, 1 + w/2], from the same
+// generator, and the spheres placed largest first.
 void System::place_at_random() {
     Random rng(scene_.params.seed);
-    const double Lx = scene_.Lx, Ly = scene_.Ly, zlo = 1.0, zhi = top_z_ - 1.0;
+    const double Lx = scene_.Lx, Ly = scene_.Ly, widest = scene_.max_diameter;
     x_.clear(); y_.clear(); z_.clear();
-    // Hash grid of unit cells for the overlap test.
-    const int gx = static_cast<int>(Lx), gy = static_cast<int>(Ly);
+    if (dispersed_) {
+        diameter_.resize(n_);
+        for (double& d : diameter_) d = rng.uniform(scene_.min_diameter, scene_.max_diameter);
+        // Largest first: random sequential placement jams later that way (the small ones
+        // fill the gaps the large ones leave).
+        std::sort(diameter_.begin(), diameter_.end(), std::greater<>());
+    }
+    // Hash grid of cells at least the widest sphere across for the overlap test.
+    const int gx = static_cast<int>(Lx / widest), gy = static_cast<int>(Ly / widest);
     auto key = [&](int cx, int cy, int cz) {
         return (static_cast<std::int64_t>(cz) * gy + ((cy % gy) + gy) % gy) * gx + ((cx % gx) + gx) % gx;
     };
@@ -112,10 +157,13 @@ void System::place_at_random() {
                << " without overlap in the initial height " << top_z_ << " d";
             throw std::invalid_argument(os.str());
         }
-        const double px = rng.uniform(0.0, Lx), py = rng.uniform(0.0, Ly), pz = rng.uniform(zlo, zhi);
+        const int k = static_cast<int>(x_.size());
+        const double dk = dispersed_ ? diameter_[k] : 1.0;
+        const double clear = dispersed_ ? std::max(1.0, 0.5 * (1.0 + dk)) : 1.0;
+        const double px = rng.uniform(0.0, Lx), py = rng.uniform(0.0, Ly), pz = rng.uniform(clear, top_z_ - clear);
         const int cx = std::min(static_cast<int>(px / cell_x), gx - 1);
         const int cy = std::min(static_cast<int>(py / cell_y), gy - 1);
-        const int cz = static_cast<int>(pz);
+        const int cz = static_cast<int>(pz / widest);
         bool free = true;
         for (int dz = -1; dz <= 1 && free; ++dz)
             for (int dy = -1; dy <= 1 && free; ++dy)
@@ -127,7 +175,8 @@ void System::place_at_random() {
                         rx -= Lx * std::round(rx / Lx);
                         ry -= Ly * std::round(ry / Ly);
                         const double rz = pz - z_[j];
-                        if (rx * rx + ry * ry + rz * rz < 1.0) { free = false; break; }
+                        const double contact = dispersed_ ? 0.5 * (dk + diameter_[j]) : 1.0;
+                        if (rx * rx + ry * ry + rz * rz < contact * contact) { free = false; break; }
                     }
                 }
         if (!free) continue;
@@ -166,6 +215,7 @@ void System::reset_dashpot_velocities() {
 }
 
 void System::pack_state() {
+    if (dispersed_) set_sizes();  // in the spheres' current order
     rec_.resize(n_ + 2 * lattice_.size());
     vel_.resize(n_ + 2 * lattice_.size());  // the wall records' entries: their planes' drift velocities (friction only)
     force_.resize(n_ + 2 * lattice_.size());
@@ -196,6 +246,10 @@ void System::permute(const std::vector<int>& order) {
     for (int c = 0; c < 3; ++c) {
         for (int k = 0; k < n_; ++k) tmp[k] = rec_[order[k]].u[c];
         for (int k = 0; k < n_; ++k) rec_[k].u[c] = tmp[k];
+    }
+    if (dispersed_) {
+        for (int k = 0; k < n_; ++k) tmp[k] = diameter_[order[k]];
+        diameter_.swap(tmp);
     }
     if (friction_) {
         std::vector<int> tags(n_);
@@ -267,7 +321,7 @@ void System::rebuild_neighbours() {
     choose_skin();
     HistoryMap histories;
     if (friction_) histories = history_by_key();
-    permute(list_.sort_by_cell(x_, y_, z_, Lx, Ly, 1.0 + skin_));
+    permute(list_.sort_by_cell(x_, y_, z_, Lx, Ly, scene_.max_diameter + skin_));
     build_lists();
     if (friction_) set_histories(histories);
 }
@@ -279,7 +333,8 @@ void System::rebuild_neighbours() {
 // a force. A checkpoint keeps the skin in use with the lists' references.
 void System::choose_skin() {
     const double fast = 30.0 * scene_.dt * std::max(max_speed(), plane_speed(top_vz_));
-    const double widest = std::min({1.0, 0.99 * scene_.Lx / 3.0 - 1.0, 0.99 * scene_.Ly / 3.0 - 1.0});
+    const double widest =
+        std::min({1.0, 0.99 * scene_.Lx / 3.0 - scene_.max_diameter, 0.99 * scene_.Ly / 3.0 - scene_.max_diameter});
     skin_ = std::max(scene_.params.skin, std::min(fast, widest));
 }
 
@@ -303,7 +358,8 @@ void System::build_from_references() {
     // Wall contacts: the wall spheres within d + skin of each sphere, found on the
     // lattice. Each becomes an entry of the sphere's row against the wall sphere's record
     // (see place_walls), with the shift that selects the image found.
-    const double rc = 1.0 + skin_, rc2 = rc * rc, Lx = scene_.Lx, Ly = scene_.Ly;
+    // (The largest contact distance against a wall sphere: (d_max + d)/2, d without dispersity.)
+    const double rc = 0.5 * (scene_.max_diameter + 1.0) + skin_, rc2 = rc * rc, Lx = scene_.Lx, Ly = scene_.Ly;
     const double bottom_z = bottom_z_ref_, top_z = top_z_ref_, top_x = top_x_ref_;
     for (WallPairs* w : {&bottom_, &top_}) {
         w->particle.clear(); w->x.clear(); w->y.clear();
@@ -392,7 +448,7 @@ void System::build_contacts() {
 
 // The contact list from the Verlet entries and the positions in the records, with `margin`.
 void System::build_contacts(double margin) {
-    contact_.build(verlet_, rec_.data(), scene_.Lx, scene_.Ly, margin, friction_);
+    contact_.build(verlet_, rec_.data(), scene_.Lx, scene_.Ly, margin, friction_, scene_.max_diameter);
     const PairRecord* __restrict P = rec_.data();
     // The reference of run()'s displacement check, and how far it lies from the Verlet
     // list's (run() bounds a sphere's displacement since the Verlet build by its
@@ -419,14 +475,18 @@ bool System::lists_stale(double max_displacement) const {
     return max_displacement + std::max(bottom, top) + 0.5 * dt * (speed_bound_ + plane_speed(top_vz_predicted_)) >= skin;
 }
 
-template <bool Gravity, bool Started, bool Energy, bool Friction, class Law>
+template <bool Gravity, bool Started, bool Energy, bool Friction, class Law, bool Dispersed>
 double System::compute_forces() {
     const int n = n_;
     Vec4* __restrict F = force_.data();
     const int nw = lattice_.size();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
-    if constexpr (!Started)
-        for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, weight, 0.0};
+    if constexpr (!Started) {
+        if constexpr (Dispersed)
+            for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
+        else
+            for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, weight, 0.0};
+    }
     for (int w = n; w < n + 2 * nw; ++w) F[w] = Vec4{0.0, 0.0, 0.0, 0.0};
     if constexpr (Friction) {
         // The flowing spheres' torque slots were reset by spin_kick (Started).
@@ -447,15 +507,19 @@ double System::compute_forces() {
     if constexpr (Friction) {
         auto segment = [&](const Law law, const TangentialSpring tangential, double reach, std::size_t begin,
                            std::size_t end) {
-            return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
+            return frictional_segment<Energy, Law, Dispersed>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
                                               vel_.data(), omega_.data(), force_.data(), torque_.data(), history_.data(),
-                                              static_cast<double>(step_), Lx, Ly, dissipated);
+                                              static_cast<double>(step_), Lx, Ly, dissipated, sizes_);
         };
         const double pairs = segment(pair_law, pair_tangential_, pair_reach, 0, contact_.wall_begin);
         max_overlap = std::max(pairs, segment(wall_law, wall_tangential_, wall_reach, contact_.wall_begin, contact_.size));
     } else {
         auto segment = [&](const Law law, double reach, std::size_t begin, std::size_t end) {
-            return pair_segment<Energy>(law, contact_, begin, end, reach, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
+            if constexpr (Dispersed)
+                return dispersed_segment<Energy>(law, sizes_, contact_, begin, end, reach, rec_.data(), force_.data(), Lx, Ly,
+                                                 dissipated);
+            else
+                return pair_segment<Energy>(law, contact_, begin, end, reach, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
         };
         max_overlap = std::max(segment(pair_law, pair_reach, 0, contact_.wall_begin),
                                segment(wall_law, wall_reach, contact_.wall_begin, contact_.size));
@@ -480,7 +544,7 @@ double System::compute_forces() {
 // velocity, the predicted full-step velocity v(t + dt) ~ v(t + dt/2) + dt/2 F(t)/m, and
 // the two maxima the list checks need (returned: squared displacement since the
 // contact list's build, squared dashpot speed).
-template <int Kicks, bool Gravity>
+template <int Kicks, bool Gravity, bool Dispersed>
 System::Drift System::kick_drift() {
     const double dt = scene_.dt, h = 0.5 * dt / scene_.mass;
     // The force slots, once read, start the next force sum (the weight, or zero).
@@ -491,12 +555,19 @@ System::Drift System::kick_drift() {
     const Vec4* __restrict ref = cref_.data();
     // One sphere: returns its squared displacement since the contact list's build and
     // its squared dashpot speed, as x y z 0 vectors of squares.
+    // (With dispersity each sphere's own dt/(2 m_i) and weight.)
     auto sphere = [&](int i, Vec4& e2, Vec4& u2) __attribute__((always_inline)) {
         const Vec4 f = F[i];
-        F[i] = start;
-        Vec4 v = vel[i] + h * f;
-        if constexpr (Kicks == 2) v += h * f;
-        const Vec4 u = v + h * f;
+        double hi = h;
+        if constexpr (Dispersed) {
+            hi = half_kick_[i];
+            F[i] = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
+        } else {
+            F[i] = start;
+        }
+        Vec4 v = vel[i] + hi * f;
+        if constexpr (Kicks == 2) v += hi * f;
+        const Vec4 u = v + hi * f;
         const Vec4 r = rec[i].r + dt * v;
         vel[i] = v;
         rec[i].r = r;
@@ -541,11 +612,15 @@ System::Drift System::kick_drift() {
     return {max_c2, max_u2};
 }
 
+template <bool Dispersed>
 void System::kick() {
     const double h = 0.5 * scene_.dt / scene_.mass;
     Vec4* __restrict vel = vel_.data();
     const Vec4* __restrict F = force_.data();
-    for (int i = 0; i < n_; ++i) vel[i] += h * F[i];
+    if constexpr (Dispersed)
+        for (int i = 0; i < n_; ++i) vel[i] += half_kick_[i] * F[i];
+    else
+        for (int i = 0; i < n_; ++i) vel[i] += h * F[i];
 }
 
 // The shearing plane's half kicks and drift, with every rounding written out (no
@@ -575,14 +650,16 @@ template <bool Gravity>
     top_vz_ = std::fma(half_inv_M, force, top_vz_);
 }
 
-template <int Kicks>
+template <int Kicks, bool Dispersed>
 void System::spin_kick() {
-    const double h = 0.5 * scene_.dt / scene_.inertia;
+    const double h0 = 0.5 * scene_.dt / scene_.inertia;
     Vec4* __restrict omega = omega_.data();
     Vec4* __restrict spin = spin_.data();
     Vec4* __restrict torque = torque_.data();
     for (int i = 0; i < n_; ++i) {
         const Vec4 t = torque[i];
+        double h = h0;
+        if constexpr (Dispersed) h = half_spin_kick_[i];
         Vec4 w = omega[i] + h * t;
         if constexpr (Kicks == 0) {
             omega[i] = w;  // the last half kick of a run: the torque stays for the next run's first
@@ -595,7 +672,7 @@ void System::spin_kick() {
     }
 }
 
-template <bool Gravity, bool Energy, bool Friction, class Law>
+template <bool Gravity, bool Energy, bool Friction, class Law, bool Dispersed>
 void System::run(std::int64_t steps, StepSums& sums) {
     if (steps <= 0) return;
     const double dt = scene_.dt;
@@ -608,15 +685,15 @@ void System::run(std::int64_t steps, StepSums& sums) {
     double Fz_bottom_before = 0.0, Fx_top_before = 0.0, bottom_z_before = 0.0, top_z_step = 0.0;
     if constexpr (Energy) {
         if constexpr (Gravity)
-            for (int i = 0; i < n_; ++i) sum_z_before += z_[i];
+            for (int i = 0; i < n_; ++i) sum_z_before += Dispersed ? mass_[i] * z_[i] : z_[i];
         top_z_before = top_z_;
         Fz_bottom_before = Fz_bottom_;
         Fx_top_before = Fx_top_;
         bottom_z_before = bottom_z_;
         top_z_step = top_z_;
     }
-    Drift drift = kick_drift<1, Gravity>();
-    if constexpr (Friction) spin_kick<1>();
+    Drift drift = kick_drift<1, Gravity, Dispersed>();
+    if constexpr (Friction) spin_kick<1, Dispersed>();
     for (std::int64_t s = 0; s < steps; ++s) {
         // The particles have been kicked and drifted to t + dt; now the planes.
         if (!top_fixed_) plane_kick_drift<Gravity>(half_inv_M, plane_weight);
@@ -632,7 +709,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         } else if (2.0 * moved + dt * speed_bound_ >= contact_.margin) {
             build_contacts();
         }
-        const double dissipated = compute_forces<Gravity, true, Energy, Friction, Law>();
+        const double dissipated = compute_forces<Gravity, true, Energy, Friction, Law, Dispersed>();
         if (!top_fixed_) plane_kick<Gravity>(half_inv_M, plane_weight);
 
         sums.steps += 1;
@@ -656,19 +733,20 @@ void System::run(std::int64_t steps, StepSums& sums) {
             (void)dissipated;
         }
         if (s + 1 < steps) {
-            drift = kick_drift<2, Gravity>();  // the end of this step and the start of the next
-            if constexpr (Friction) spin_kick<2>();
+            drift = kick_drift<2, Gravity, Dispersed>();  // the end of this step and the start of the next
+            if constexpr (Friction) spin_kick<2, Dispersed>();
         } else {
-            kick();
-            if constexpr (Friction) spin_kick<0>();
+            kick<Dispersed>();
+            if constexpr (Friction) spin_kick<0, Dispersed>();
         }
     }
     unpack_state();
     if constexpr (Energy) {
         if constexpr (Gravity) {
             double sum_z = 0.0;
-            for (int i = 0; i < n_; ++i) sum_z += z_[i];
-            acc.work_gravity = -scene_.mass * scene_.params.gravity * (sum_z - sum_z_before) -
+            for (int i = 0; i < n_; ++i) sum_z += Dispersed ? mass_[i] * z_[i] : z_[i];
+            // (With dispersity the sums are of m_i z_i, the mass already in them.)
+            acc.work_gravity = -(Dispersed ? 1.0 : scene_.mass) * scene_.params.gravity * (sum_z - sum_z_before) -
                                plane_weight * (top_z_ - top_z_before);
         }
         energy_.steps += acc.steps;
@@ -683,13 +761,18 @@ void System::run(std::int64_t steps, StepSums& sums) {
 void System::advance(std::int64_t steps, StepSums& sums) {
     // The effects a scene calls for are chosen here, once, not per contact.
     const bool gravity = scene_.params.gravity > 0.0;
-    auto with = [&]<bool Energy, bool Friction, class Law>() {
-        if (gravity) run<true, Energy, Friction, Law>(steps, sums);
-        else run<false, Energy, Friction, Law>(steps, sums);
+    auto with_sizes = [&]<bool Energy, bool Friction, class Law>() {
+        if (dispersed_) {
+            if (gravity) run<true, Energy, Friction, Law, true>(steps, sums);
+            else run<false, Energy, Friction, Law, true>(steps, sums);
+        } else {
+            if (gravity) run<true, Energy, Friction, Law, false>(steps, sums);
+            else run<false, Energy, Friction, Law, false>(steps, sums);
+        }
     };
     auto with_law = [&]<bool Energy, bool Friction>() {
-        if (hertz_) with.template operator()<Energy, Friction, HertzSpringDashpot>();
-        else with.template operator()<Energy, Friction, LinearSpringDashpot>();
+        if (hertz_) with_sizes.template operator()<Energy, Friction, HertzSpringDashpot>();
+        else with_sizes.template operator()<Energy, Friction, LinearSpringDashpot>();
     };
     if (friction_) {
         if (energy_on_) with_law.template operator()<true, true>();
@@ -742,6 +825,7 @@ SystemState System::save() const {
     s.contact_builds = contact_.builds;
     s.energy_on = energy_on_;
     s.energy = energy_;
+    if (dispersed_) s.diameter = diameter_;
     if (friction_) {
         s.tag = tag_;
         for (auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) v->resize(n_);
@@ -797,6 +881,12 @@ void System::restore(const SystemState& s) {
     } else if (!s.tag.empty()) {
         throw std::invalid_argument("checkpoint: a frictional state, but the scene is frictionless");
     }
+    if (dispersed_) {
+        if (s.diameter.size() != n) throw std::invalid_argument("checkpoint: a scene with size dispersity, but the state holds no diameters");
+        diameter_ = s.diameter;  // in the saved spheres' order (pack_state sets the masses from them)
+    } else if (!s.diameter.empty()) {
+        throw std::invalid_argument("checkpoint: a state with size dispersity, but the scene has none");
+    }
     step_ = s.step;
     x_ = s.x; y_ = s.y; z_ = s.z; vx_ = s.vx; vy_ = s.vy; vz_ = s.vz; fx_ = s.fx; fy_ = s.fy; fz_ = s.fz;
     reset_dashpot_velocities();
@@ -822,7 +912,7 @@ void System::restore(const SystemState& s) {
     bottom_z_ref_ = s.bottom_z_ref; top_z_ref_ = s.top_z_ref; top_x_ref_ = s.top_x_ref;
     // The cells of the Verlet build: its reference positions are in cell order already
     // (they were sorted then), so sorting them again is the identity.
-    const std::vector<int>& order = list_.sort_by_cell(x_ref_, y_ref_, z_ref_, scene_.Lx, scene_.Ly, 1.0 + skin_);
+    const std::vector<int>& order = list_.sort_by_cell(x_ref_, y_ref_, z_ref_, scene_.Lx, scene_.Ly, scene_.max_diameter + skin_);
     for (int k = 0; k < n_; ++k)
         if (order[k] != k) throw std::invalid_argument("checkpoint: the list's reference positions are not in cell order");
     build_from_references();
@@ -844,12 +934,23 @@ void System::restore(const SystemState& s) {
 
 double System::kinetic_energy() const {
     double sum = 0.0;
+    if (dispersed_) {
+        for (int i = 0; i < n_; ++i) sum += mass_[i] * (vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i]);
+        return 0.5 * sum;
+    }
     for (int i = 0; i < n_; ++i) sum += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
     return 0.5 * scene_.mass * sum;
 }
 
 double System::rotational_energy() const {
     double spins = 0.0;
+    if (dispersed_ && !omega_.empty()) {
+        for (int i = 0; i < n_; ++i) {
+            const Vec4& w = omega_[i];
+            spins += mass_[i] * diameter_[i] * diameter_[i] / 10.0 * ((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
+        }
+        return 0.5 * spins;
+    }
     for (const Vec4& w : std::span(omega_).first(omega_.empty() ? 0 : n_)) spins += (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
     return 0.5 * scene_.inertia * spins;
 }
@@ -871,14 +972,16 @@ double System::elastic_energy() const {
             const double dy = y_[i] - y_[j] + list_.shift_y()[k] * scene_.Ly;
             const double dz = z_[i] - z_[j];
             const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            if (r < 1.0) e += contact_energy(false, 1.0 - r);
+            const double contact = dispersed_ ? 0.5 * (diameter_[i] + diameter_[j]) : 1.0;
+            if (r < contact) e += contact_energy(false, contact - r);
         }
     auto walls = [&](const WallPairs& w, double wx0, double wz) {
         for (std::size_t k = 0; k < w.particle.size(); ++k) {
             const int i = w.particle[k];
             const double dx = x_[i] - (w.x[k] + wx0), dy = y_[i] - w.y[k], dz = z_[i] - wz;
             const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            if (r < 1.0) e += contact_energy(true, 1.0 - r);
+            const double contact = dispersed_ ? 0.5 * (diameter_[i] + 1.0) : 1.0;
+            if (r < contact) e += contact_energy(true, contact - r);
         }
     };
     walls(bottom_, 0.0, bottom_z_);
@@ -890,6 +993,10 @@ double System::elastic_energy() const {
 
 Eigen::Vector3d System::momentum() const {
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    if (dispersed_) {
+        for (int i = 0; i < n_; ++i) p += mass_[i] * Eigen::Vector3d(vx_[i], vy_[i], vz_[i]);
+        return p;
+    }
     for (int i = 0; i < n_; ++i) p += Eigen::Vector3d(vx_[i], vy_[i], vz_[i]);
     return scene_.mass * p;
 }
@@ -915,6 +1022,8 @@ std::size_t System::bytes() const {
     b += rec_.capacity() * sizeof(PairRecord);
     b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
     b += (tag_.capacity() * sizeof(int)) + (omega_.capacity() + spin_.capacity() + torque_.capacity() + history_.capacity()) * sizeof(Vec4);
+    for (const auto* v : {&diameter_, &mass_, &half_kick_, &half_spin_kick_, &record_radius_, &record_inv_mass_})
+        b += v->capacity() * sizeof(double);
     b += buffers_.bytes() + verlet_.bytes() + contact_.bytes() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);
     b += (bottom_.particle.capacity() + top_.particle.capacity()) * sizeof(int);
     b += (list_.first().capacity() + list_.partner().capacity()) * sizeof(int);

@@ -25,8 +25,11 @@
 namespace vibroshear {
 
 // Positions and velocities of the flowing spheres (one entry per sphere).
+// d: their diameters, for a scene with size dispersity only (each within the scene's
+// [min_diameter, max_diameter]); empty otherwise.
 struct ParticleState {
     std::vector<double> x, y, z, vx, vy, vz;
+    std::vector<double> d;
 };
 
 // Sums over steps of the per-step measurements (SPEC section 3). A sample is the
@@ -109,6 +112,8 @@ struct SystemState {
     std::vector<double> tx, ty, tz;     // torques of the last force evaluation
     std::vector<std::uint64_t> history_key;   // System::ContactHistory::key
     std::vector<double> history_x, history_y, history_z;
+    // Size dispersity only (empty without): each sphere's diameter, in the spheres' order.
+    std::vector<double> diameter;
 };
 
 class System {
@@ -168,6 +173,10 @@ public:
     std::span<const double> fy() const { return fy_; }
     std::span<const double> fz() const { return fz_; }
 
+    // Size dispersity: each sphere's diameter (empty without) and mass.
+    std::span<const double> diameters() const { return diameter_; }
+    double mass(int i) const { return dispersed_ ? mass_[i] : scene_.mass; }
+
     double kinetic_energy() const;   // of the flowing spheres' translation
     double rotational_energy() const;  // of their spins (zero without friction)
     double plane_kinetic_energy() const;  // of the shearing plane's z motion
@@ -200,15 +209,16 @@ public:
     std::size_t bytes() const;
 
 private:
-    template <bool Gravity, bool Energy, bool Friction, class Law>
+    template <bool Gravity, bool Energy, bool Friction, class Law, bool Dispersed>
     void run(std::int64_t steps, StepSums& sums);
     struct Drift {
         double max_c2, max_u2;
     };
-    template <int Kicks, bool Gravity>
+    template <int Kicks, bool Gravity, bool Dispersed>
     Drift kick_drift();
+    template <bool Dispersed>
     void kick();
-    template <int Kicks>
+    template <int Kicks, bool Dispersed>
     void spin_kick();  // the spins' half kicks (Kicks 1 or 2), the predicted spins, torques reset
     template <bool Gravity>
     void plane_kick_drift(double half_inv_M, double plane_weight);  // the shearing plane's first half kick and drift
@@ -219,7 +229,7 @@ private:
     // already (kick_drift puts it there). Energy: also the dashpots' dissipation over
     // the step, returned (0 otherwise). Law: the normal law's type (LinearSpringDashpot
     // or HertzSpringDashpot), the scene's, chosen once per run as the other effects.
-    template <bool Gravity, bool Started, bool Energy, bool Friction, class Law>
+    template <bool Gravity, bool Started, bool Energy, bool Friction, class Law, bool Dispersed>
     double compute_forces();
     // The pair and wall instances of a law.
     template <class Law>
@@ -298,6 +308,18 @@ private:
     std::vector<Vec4> spin_;     // predicted spins per record (walls zero), as the dashpot velocities
     std::vector<Vec4> torque_;   // torques being summed, per record
     std::vector<Vec4> history_;  // per Verlet entry: xi, and in the pad the step of its last update
+
+    // Size dispersity only (scene.params.dispersity > 0); empty otherwise. Each flowing
+    // sphere's diameter (follows the re-sorts), mass m_i = pi/6 d_i^3, and what the kicks
+    // use of them; per record (walls: d, infinitely heavy) the radius and inverse mass the
+    // pair loop reads (sizes_), refreshed by pack_state.
+    bool dispersed_ = false;
+    std::vector<double> diameter_, mass_;
+    std::vector<double> half_kick_;       // dt / (2 m_i)
+    std::vector<double> half_spin_kick_;  // dt / (2 I_i), I_i = m_i d_i^2 / 10 (friction)
+    std::vector<double> record_radius_, record_inv_mass_;
+    PairSizes sizes_;
+    void set_sizes();  // mass_ ... sizes_ from diameter_
 
     double bottom_z_ = 0, bottom_vz_ = 0;
     double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;

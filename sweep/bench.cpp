@@ -75,6 +75,7 @@ nlohmann::json run_bench(const BenchOptions& options) {
         {"energy", options.energy},
         {"friction", scene.params.friction},
         {"contact_law", contact_law_name(scene.params.contact_law)},
+        {"dispersity", scene.params.dispersity},
         {"gravity", scene.params.gravity},
     };
     if (options.energy) {

@@ -19,8 +19,10 @@ namespace vibroshear {
 namespace {
 
 // 02: max_overlap after wall_time; 03: the lists' references and the energy account
-// (SystemState); 04: the frictional state (tags, spins, torques, contact histories).
-constexpr char magic[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '4'};
+// (SystemState); 04: the frictional state (tags, spins, torques, contact histories); 05: the
+// diameters (size dispersity). A 04 checkpoint is read as one without dispersity.
+constexpr char magic[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '5'};
+constexpr char magic_04[8] = {'V', 'S', 'C', 'K', 'P', 'T', '0', '4'};
 
 std::uint64_t fnv1a(const char* data, std::size_t n) {
     std::uint64_t h = 0xcbf29ce484222325ULL;
@@ -101,8 +103,9 @@ void put_lists_and_energy(Writer& w, const SystemState& s) {
     for (const auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) w.put(*v);
     w.put(s.history_key);
     for (const auto* v : {&s.history_x, &s.history_y, &s.history_z}) w.put(*v);
+    w.put(s.diameter);  // (empty without size dispersity)
 }
-void get_lists_and_energy(Reader& r, SystemState& s) {
+void get_lists_and_energy(Reader& r, SystemState& s, bool with_diameters) {
     s.lists = r.get<bool>();
     for (double* v : {&s.skin, &s.top_wrap, &s.bottom_z_ref, &s.top_z_ref, &s.top_x_ref, &s.contact_margin, &s.max_overlap})
         *v = r.get<double>();
@@ -114,6 +117,7 @@ void get_lists_and_energy(Reader& r, SystemState& s) {
     for (auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) r.get(*v);
     r.get(s.history_key);
     for (auto* v : {&s.history_x, &s.history_y, &s.history_z}) r.get(*v);
+    if (with_diameters) r.get(s.diameter);
 }
 
 
@@ -149,7 +153,9 @@ std::optional<JobCheckpoint> read_checkpoint(const std::filesystem::path& path) 
     std::ostringstream buffer;
     buffer << in.rdbuf();
     const std::string bytes = buffer.str();
-    if (bytes.size() < sizeof(magic) + sizeof(std::uint64_t) || std::memcmp(bytes.data(), magic, sizeof(magic)) != 0)
+    const bool v04 = bytes.size() >= sizeof(magic_04) && std::memcmp(bytes.data(), magic_04, sizeof(magic_04)) == 0;
+    if (bytes.size() < sizeof(magic) + sizeof(std::uint64_t) ||
+        (!v04 && std::memcmp(bytes.data(), magic, sizeof(magic)) != 0))
         throw std::runtime_error("checkpoint " + path.string() + " is not a vibroshear checkpoint");
     const std::size_t body = bytes.size() - sizeof(std::uint64_t);
     std::uint64_t stored;
@@ -174,7 +180,7 @@ std::optional<JobCheckpoint> read_checkpoint(const std::filesystem::path& path) 
     s.Fz_top = r.get<double>();
     s.Fz_bottom = r.get<double>();
     s.rebuilds = r.get<std::int64_t>();
-    get_lists_and_energy(r, s);
+    get_lists_and_energy(r, s, !v04);
     if (!r.done()) throw std::runtime_error("checkpoint " + path.string() + " has trailing bytes");
     return c;
 }

@@ -184,7 +184,8 @@ const auto unit_open_closed = [](double x) { return x > 0 && x <= 1; };
 
 void parse_scene(const json& j, SceneParams& s) {
     const Section sec(j, "scene", {"particles", "restitution", "friction", "tangential_stiffness", "stiffness", "dt_fraction",
-                                   "gravity", "wall_cells", "initial_packing", "skin", "max_overlap", "contact_law"});
+                                   "gravity", "wall_cells", "initial_packing", "skin", "max_overlap", "contact_law",
+                                   "dispersity"});
     s.particles = sec.integer("particles", s.particles, 1);
     if (const json* law = sec.find("contact_law")) {
         const std::string p = sec.path("contact_law");
@@ -218,6 +219,19 @@ void parse_scene(const json& j, SceneParams& s) {
     }
     s.initial_packing = sec.num("initial_packing", s.initial_packing, [](double x) { return x > 0 && x <= 0.4; },
                                 "is outside (0, 0.4]");
+    // Size dispersity: {"distribution": "uniform", "width": w}, diameters uniform in
+    // [1 - w/2, 1 + w/2] d (w = 0: all d).
+    if (const json* v = sec.find("dispersity")) {
+        const std::string p = sec.path("dispersity");
+        if (!v->is_object()) wrong_type(*v, p, "an object {\"distribution\": \"uniform\", \"width\": w}");
+        const Section dis(*v, p, {"distribution", "width"});
+        if (const json* d = dis.find("distribution")) {
+            if (!d->is_string()) wrong_type(*d, dis.path("distribution"), "a string, \"uniform\"");
+            if (*d != "uniform") fail(dis.path("distribution"), show(*d) + " is not a distribution: use \"uniform\"");
+        }
+        s.dispersity = dis.num("width", s.dispersity, [](double x) { return x >= 0 && x <= 1; },
+                               "is outside [0, 1] (diameters uniform in [1 - w/2, 1 + w/2] d)");
+    }
     s.skin = sec.num("skin", s.skin, unit_open_closed, "is outside (0, 1]");
 }
 
@@ -690,6 +704,7 @@ json to_json(const SweepConfig& c) {
          {{"particles", s.particles},
           {"restitution", s.restitution},
           {"contact_law", contact_law_name(s.contact_law)},
+          {"dispersity", {{"distribution", "uniform"}, {"width", s.dispersity}}},
           {"friction", s.friction},
           {"tangential_stiffness", s.tangential_stiffness},
           {"stiffness", s.auto_stiffness ? json("auto") : json(s.stiffness)},

@@ -56,7 +56,7 @@ std::uint64_t fnv1a64(std::string_view text) {
 // Fixed key order (sweep/param_fields.hpp): every SceneParams field except seed (which
 // is derived from the identity; scene.auto_stiffness and scene.max_overlap only when
 // auto_stiffness is on, scene.tangential_stiffness only with friction, scene.contact_law only
-// when not linear, as its number: hertz 1), every RunParams field (run.target_error and
+// when not linear, as its number: hertz 1, scene.dispersity only when > 0), every RunParams field (run.target_error and
 // run.max_production only when target_error > 0: off, they leave the text as it was
 // before they existed), and the sweep seed. Changing
 // this text changes every job's identity, so a results file made by another version is
@@ -73,6 +73,7 @@ std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::ui
         if (!s.auto_stiffness && (k == "scene.auto_stiffness" || k == "scene.max_overlap")) return;
         if (!(s.friction > 0) && k == "scene.tangential_stiffness") return;
         if (s.contact_law == ContactLaw::linear && k == "scene.contact_law") return;
+        if (!(s.dispersity > 0) && k == "scene.dispersity") return;
         line(key, value);
     });
     visit_run(r, [&line, &r](const char* key, const auto& value) {

@@ -27,7 +27,7 @@ constexpr std::int64_t record_version = 1;
 bool added_later(std::string_view name) {
     for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop",
                                       "scene.auto_stiffness", "scene.max_overlap", "scene.tangential_stiffness",
-                                      "scene.contact_law"})
+                                      "scene.contact_law", "scene.dispersity"})
         if (n == name) return true;
     return false;
 }
@@ -90,14 +90,17 @@ public:
     }
     void name(const char* n) { bytes(n, std::char_traits<char>::length(n) + 1); }
     template <class V> void field(const char* n, const V& value) {
-        // The normal law at its default (linear) is left out, so that a record of a linear
-        // job has the checksum it had before the law could be chosen.
+        // Fields added since the checksum existed are left out at their defaults (the
+        // linear law, no dispersity), so that a record of a job without them has the
+        // checksum it had before they could be chosen.
         if constexpr (std::is_same_v<V, ContactLaw>) {
             if (value == ContactLaw::linear) return;
             name(n);
             u64(static_cast<std::uint64_t>(value));
             return;
         }
+        if constexpr (std::is_same_v<V, double>)
+            if (std::string_view(n) == "scene.dispersity" && value == 0.0) return;
         name(n);
         if constexpr (std::is_same_v<V, bool>) u64(value ? 1 : 0);
         else if constexpr (std::is_same_v<V, std::string>) u64(value.size()), bytes(value.data(), value.size());

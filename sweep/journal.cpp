@@ -169,7 +169,9 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
         for (const auto& [section, key, value] : {std::tuple{"run", "replicas", nlohmann::json(1)},
                                                   std::tuple{"scene", "max_overlap", nlohmann::json(0.05)},
                                                   std::tuple{"scene", "tangential_stiffness", nlohmann::json(2.0 / 7.0)},
-                                                  std::tuple{"scene", "contact_law", nlohmann::json("linear")}})
+                                                  std::tuple{"scene", "contact_law", nlohmann::json("linear")},
+                                                  std::tuple{"scene", "dispersity",
+                                                             nlohmann::json{{"distribution", "uniform"}, {"width", 0.0}}}})
             if (before.contains(section) && before[section].is_object() && !before[section].contains(key))
                 before[section][key] = value;
         if (before != config.resolved) {

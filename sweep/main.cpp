@@ -270,6 +270,9 @@ int main(int argc, char** argv) {
     bench->add_option("--amplitude", bench_options.scene.amplitude, "A/d")->check(number_rule(false));
     bench->add_option("--gravity", bench_options.scene.gravity, "g d/V^2")->check(number_rule(false));
     bench->add_option("--friction", bench_options.scene.friction, "mu_p: frictional spheres (their cost)")->check(number_rule(false));
+    bench->add_option("--dispersity", bench_options.scene.dispersity,
+                      "width w of the diameters, uniform in [1 - w/2, 1 + w/2] d (its cost)")
+        ->check(CLI::Range(0.0, 1.0));
     std::string bench_law = "linear";
     bench->add_option("--contact-law", bench_law, "normal contact law: linear or hertz (its cost)")
         ->check(CLI::IsMember({"linear", "hertz"}));

@@ -33,6 +33,8 @@ void visit_scene(Scene& s, F&& f) {
     // The normal law: in a job's canonical text only when not linear (grid.cpp), and in
     // a record's checksum likewise (job_record.cpp).
     f("scene.contact_law", s.contact_law);
+    // Size dispersity: likewise only when on (> 0).
+    f("scene.dispersity", s.dispersity);
 }
 
 // f(key, field) for each field of a RunParams (const or not).

@@ -31,7 +31,7 @@ vibroshear_test(test_engine
   SOURCES engine/test_contact.cpp engine/test_neighbours.cpp engine/test_forces.cpp engine/test_conservation.cpp
           engine/test_planes.cpp engine/test_scene.cpp engine/test_checkpoint.cpp engine/test_energy.cpp
           engine/test_friction.cpp
-          engine/test_hertz.cpp
+          engine/test_hertz.cpp engine/test_dispersity.cpp
   LIBS vibroshear_engine)
 vibroshear_test(test_stats
   SOURCES test_statistics.cpp test_analysis.cpp test_summary.cpp

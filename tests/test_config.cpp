@@ -231,6 +231,21 @@ TEST_CASE("config: the contact law, linear by default or hertz, and errors namin
     CHECK(error_of(with("/scene/contact_law", 1)).find("\"linear\" or \"hertz\"") != std::string::npos);
 }
 
+TEST_CASE("config: size dispersity, off by default, and errors naming key and value") {
+    CHECK(parse_config(minimal()).scene.dispersity == 0.0);
+    CHECK(parse_config(minimal()).resolved["scene"]["dispersity"] == json::parse(R"({"distribution": "uniform", "width": 0.0})"));
+    const vibroshear::SweepConfig c = parse_config(with("/scene/dispersity", json::parse(R"({"distribution": "uniform", "width": 0.4})")));
+    CHECK(c.scene.dispersity == 0.4);
+    CHECK(c.resolved["scene"]["dispersity"]["width"] == 0.4);
+    CHECK(parse_config(with("/scene/dispersity", json::parse(R"({"width": 0.2})"))).scene.dispersity == 0.2);
+    CHECK(error_of(with("/scene/dispersity", json::parse(R"({"width": 1.5})"))) ==
+          "scene.dispersity.width: 1.5 is outside [0, 1] (diameters uniform in [1 - w/2, 1 + w/2] d)");
+    CHECK(error_of(with("/scene/dispersity", json::parse(R"({"distribution": "lognormal"})"))) ==
+          "scene.dispersity.distribution: \"lognormal\" is not a distribution: use \"uniform\"");
+    CHECK(error_of(with("/scene/dispersity", 0.2)).find("scene.dispersity") == 0);
+    CHECK(error_of(with("/scene/dispersity", json::parse(R"({"widht": 0.2})"))).find("unknown key \"scene.dispersity.widht\"") == 0);
+}
+
 TEST_CASE("config: axes as lists, linspaces and logspaces") {
     json j = minimal();
     j["grid"] = json::parse(R"({"pressure": {"linspace": [1, 2, 5]}, "frequency": {"logspace": [0.01, 10, 4]},
@@ -487,7 +502,7 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     const json schema = json::parse(in);
     int compared = 0;
     compare_defaults(schema, parse_config(minimal()).resolved, "", compared);
-    CHECK(compared == 29);  // 12 scene (with max_overlap, tangential_stiffness, contact_law) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
+    CHECK(compared == 31);  // 14 scene (with max_overlap, tangential_stiffness, contact_law, dispersity's 2) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
     // Adaptive production, resolved only when on: target_error's default is off, the cap's
     // 4 x production.
     const json run = schema["properties"]["run"]["properties"];

@@ -142,6 +142,7 @@ TEST_CASE("grid: identities differ when any parameter changes") {
         {"amplitude", [](SceneParams& s) { s.amplitude = 0.1; }},
         {"pressure by one ulp", [](SceneParams& s) { s.pressure = std::nextafter(1.0, 2.0); }},
         {"contact_law", [](SceneParams& s) { s.contact_law = vibroshear::ContactLaw::hertz; }},
+        {"dispersity", [](SceneParams& s) { s.dispersity = 0.3; }},
     };
     std::set<std::uint64_t> ids{base};
     for (const auto& [name, change] : scene_changes) {
@@ -190,7 +191,7 @@ TEST_CASE("grid: adaptive production enters the canonical text only when it is o
           std::string::npos);
 }
 
-TEST_CASE("grid: the contact law enters the canonical text only when it is not linear") {
+TEST_CASE("grid: the contact law and the dispersity enter the canonical text only when not at their defaults") {
     SceneParams scene;
     const RunParams run;
     const std::string linear = vibroshear::job_canonical_text(scene, run, 1);
@@ -199,6 +200,11 @@ TEST_CASE("grid: the contact law enters the canonical text only when it is not l
     const std::string hertz = vibroshear::job_canonical_text(scene, run, 1);
     CHECK(hertz.find("scene.tangential_stiffness") == std::string::npos);
     CHECK(hertz.find("\nscene.contact_law=1\nrun.transient=") != std::string::npos);
+    // Size dispersity likewise, only when on.
+    CHECK(linear.find("dispersity") == std::string::npos);
+    scene.dispersity = 0.5;
+    CHECK(vibroshear::job_canonical_text(scene, run, 1).find("\nscene.contact_law=1\nscene.dispersity=0.5\nrun.transient=") !=
+          std::string::npos);
 }
 
 TEST_CASE("grid: per-job seeds are mix64 (splitmix64) of the sweep seed and the identity, and distinct") {

@@ -197,9 +197,9 @@ TEST_CASE("h5: no identifier is left open, also after an exception") {
 }
 
 // A field added to these structs must be added to the job record (job_record.cpp).
-static_assert(sizeof(SceneParams) == 144, "SceneParams changed: store the new field in the job record");
+static_assert(sizeof(SceneParams) == 152, "SceneParams changed: store the new field in the job record");
 static_assert(sizeof(RunParams) == 56, "RunParams changed: store the new field in the job record");
-static_assert(sizeof(JobSpec) == 216, "JobSpec changed: store the new field in the job record");
+static_assert(sizeof(JobSpec) == 224, "JobSpec changed: store the new field in the job record");
 
 TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     JobOutcome o;
@@ -322,12 +322,15 @@ TEST_CASE("job record: one written before adaptive production reads as target of
     CHECK(read_job_record(path).production_stop.empty());
 }
 
-TEST_CASE("job record: the contact law round trips, and a record from before it existed reads as linear, checksum and all") {
+TEST_CASE("job record: the contact law and dispersity round trip, and a record from before them reads as linear and monodisperse, checksum and all") {
     JobOutcome o;
     o.spec.scene.contact_law = ContactLaw::hertz;
+    o.spec.scene.dispersity = 0.35;
     const fs::path path = scratch("record_law.h5");
     write_job_record(path, o);
     CHECK(read_job_record(path).spec.scene.contact_law == ContactLaw::hertz);
+    CHECK(read_job_record(path).spec.scene.dispersity == 0.35);
+    o.spec.scene.dispersity = 0.0;
     // A linear job's record: its checksum leaves the law out (it is the checksum of a
     // record of before), so without the attribute, as an older vibroshear wrote it, it
     // still reads.
@@ -336,8 +339,10 @@ TEST_CASE("job record: the contact law round trips, and a record from before it 
     {
         h5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
         REQUIRE(H5Adelete(file.get(), "scene.contact_law") >= 0);
+        REQUIRE(H5Adelete(file.get(), "scene.dispersity") >= 0);
     }
     CHECK(read_job_record(path).spec.scene.contact_law == ContactLaw::linear);
+    CHECK(read_job_record(path).spec.scene.dispersity == 0.0);
     // A Hertz record whose law was taken away no longer matches its checksum.
     o.spec.scene.contact_law = ContactLaw::hertz;
     write_job_record(path, o);
