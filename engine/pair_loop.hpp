@@ -4,7 +4,9 @@
 // the list. A law is a small value type (engine/contact_law.hpp) evaluated at any vector
 // width: normal_force(ops, overlap, v_n) and dissipation(ops, overlap, v_n); a law with
 // tangential friction (FrictionalContact) goes through frictional_segment, which also
-// keeps the per-contact history and the torques.
+// keeps the per-contact history and the torques; a scene with size dispersity through
+// dispersed_segment (or frictional_segment with Dispersed), scalar loops with each pair's
+// radii and m_eff (PairSizes).
 //
 // A segment goes in chunks of force_chunk entries through up to three passes,
 // branch-free, the results kept in L1-sized buffers (PairBuffers):

@@ -83,7 +83,8 @@ void write_snapshot(const std::filesystem::path& path, const System& s, const Jo
     auto wrap = [](double v, double L) { return v - L * std::floor(v / L); };
     for (int i = 0; i < s.size(); ++i)
         os << grain_species << ' ' << wrap(s.x()[i], sc.Lx) << ' ' << wrap(s.y()[i], sc.Ly) << ' ' << s.z()[i]
-           << " 0.5 " << s.vx()[i] << ' ' << s.vy()[i] << ' ' << s.vz()[i] << "\n";
+           << ' ' << (s.diameters().empty() ? 0.5 : 0.5 * s.diameters()[i]) << ' ' << s.vx()[i] << ' ' << s.vy()[i]
+           << ' ' << s.vz()[i] << "\n";
     const double vb = sc.omega * sc.params.amplitude * std::cos(sc.omega * s.time());
     for (int j = 0; j < lat.ny(); ++j)
         for (int i = 0; i < lat.nx(); ++i) {

@@ -262,6 +262,34 @@ TEST_CASE("a job's results do not depend on run.checkpoint_interval, resumed or 
     }
 }
 
+TEST_CASE("a Hertz job with size dispersity resumed from its checkpoint files is the job run straight through") {
+    SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    config.scene.contact_law = ContactLaw::hertz;
+    config.scene.dispersity = 0.4;
+    const JobSpec job = expand_grid(config).back();
+    std::vector<JobCheckpoint> checkpoints;
+    JobHooks hooks;
+    hooks.energy = true;
+    hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
+    const auto straight = run_job(job, std::nullopt, hooks);
+    REQUIRE(straight);
+    CHECK(!straight->failed);
+    CHECK(std::abs(straight->energy.balance_error()) < 0.01);
+    REQUIRE(checkpoints.size() >= 3);
+    CHECK(checkpoints[0].state.diameter.size() == static_cast<std::size_t>(config.scene.particles));
+    const fs::path file = scratch("hertz_dispersed") / "checkpoint.bin";
+    hooks.checkpoint = nullptr;
+    for (const std::size_t k : {std::size_t{0}, checkpoints.size() - 1}) {
+        CAPTURE(k);
+        write_checkpoint(file, checkpoints[k]);
+        CHECK(read_checkpoint(file)->state.diameter == checkpoints[k].state.diameter);
+        const auto resumed = run_job(job, read_checkpoint(file), hooks);
+        REQUIRE(resumed);
+        check_same_outcome(*straight, *resumed);
+        CHECK(resumed->energy.dissipated == straight->energy.dissipated);
+    }
+}
+
 TEST_CASE("output.energy: each job's balance closes to 1 %, the rest of the file is bit for bit the one without it") {
     const fs::path dir = scratch("energy");
     const fs::path with = write_config(dir, [](nlohmann::json& j) { j["output"]["energy"] = true; });
