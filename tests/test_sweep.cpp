@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <functional>
 #include <map>
 #include <numbers>
@@ -288,6 +289,47 @@ TEST_CASE("a Hertz job with size dispersity resumed from its checkpoint files is
         check_same_outcome(*straight, *resumed);
         CHECK(resumed->energy.dissipated == straight->energy.dissipated);
     }
+}
+
+TEST_CASE("a checkpoint of format 04 (before the diameters) still resumes a job without dispersity") {
+    const SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    const JobSpec job = expand_grid(config).back();
+    std::vector<JobCheckpoint> checkpoints;
+    JobHooks hooks;
+    hooks.checkpoint = [&](const JobCheckpoint& c) { checkpoints.push_back(c); };
+    const auto straight = run_job(job, std::nullopt, hooks);
+    REQUIRE(straight);
+    REQUIRE(checkpoints.size() >= 2);
+    const fs::path file = scratch("checkpoint_04") / "checkpoint.bin";
+    write_checkpoint(file, checkpoints[checkpoints.size() / 2]);
+    // As format 04 wrote it: its magic, no diameter array (an empty one is its length,
+    // 8 bytes of zero, before the trailing checksum), and the checksum of those bytes.
+    std::string bytes;
+    {
+        std::ifstream in(file, std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    REQUIRE(bytes.size() > 24);
+    REQUIRE(bytes.compare(0, 8, "VSCKPT05") == 0);
+    REQUIRE(bytes.compare(bytes.size() - 16, 8, std::string(8, '\0')) == 0);
+    bytes[7] = '4';
+    bytes.erase(bytes.size() - 16);
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (const char c : bytes) {
+        h ^= static_cast<unsigned char>(c);
+        h *= 0x100000001b3ULL;
+    }
+    bytes.append(reinterpret_cast<const char*>(&h), sizeof h);
+    {
+        std::ofstream out(file, std::ios::binary | std::ios::trunc);
+        out << bytes;
+    }
+    const auto old = read_checkpoint(file);
+    REQUIRE(old);
+    CHECK(old->state.diameter.empty());
+    const auto resumed = run_job(job, old, {});
+    REQUIRE(resumed);
+    check_same_outcome(*straight, *resumed);
 }
 
 TEST_CASE("output.energy: each job's balance closes to 1 %, the rest of the file is bit for bit the one without it") {
