@@ -102,6 +102,18 @@ TEST_CASE("hertz: the dimensionless collision: tau_c = 3.21807 undamped, and the
     CHECK(s.c_pw == doctest::Approx(s.hertz_alpha * std::sqrt(s.k_n * m)));
     CHECK(s.contact_time == doctest::Approx(hertz_collision(s.hertz_alpha).duration * std::pow(m / 2 / s.k_n, 0.4)));
     CHECK(s.dt == doctest::Approx(0.02 * s.contact_time));
+    // With friction: the tangential spring and dashpot of the linear law at the secant
+    // stiffness k_h delta_0^(1/2) = stiffness p d (here p = 2: k_h = 2e6).
+    SceneParams f;
+    f.contact_law = ContactLaw::hertz;
+    f.friction = 0.3;
+    f.pressure = 2.0;
+    const Scene sf = make_scene(f);
+    CHECK(sf.k_n == doctest::Approx(2e6));
+    CHECK(sf.k_t == doctest::Approx(2.0 / 7.0 * 2e4));
+    CHECK(sf.ct_pp == doctest::Approx(0.5 * 2.0 * sf.zeta * std::sqrt(2e4 * m / 2)));
+    CHECK(sf.ct_pw == doctest::Approx(0.5 * 2.0 * sf.zeta * std::sqrt(2e4 * m)));
+    CHECK(sf.inertia == doctest::Approx(m / 10));
 }
 
 TEST_CASE("hertz: an undamped collision lasts t_c = 3.21807 (m_eff/k_h)^(2/5) v^(-1/5) and returns its speed") {
