@@ -61,7 +61,7 @@ struct Scene {
     double hertz_alpha = 0;   // Hertz: c_h = alpha sqrt(k_h m_eff) for restitution e_n (hertz_damping)
     double c_pp = 0;          // dashpot between flowing spheres (m_eff = m/2): c_n, or Hertz's c_h
     double c_pw = 0;          // dashpot between a flowing and a wall sphere (m_eff = m)
-    double contact_time = 0;  // t_c of two flowing spheres (Hertz: at the relative impact speed V)
+    double contact_time = 0;  // t_c of two flowing spheres, the smallest with dispersity (Hertz: at the relative impact speed V)
     double dt = 0;            // time step = t_c * dt_fraction
     // With friction (params.friction > 0; SPEC section 2):
     double k_t = 0;           // tangential stiffness k_t = tangential_stiffness k_n (Hertz: of the secant k_h delta_0^(1/2))
