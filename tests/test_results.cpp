@@ -355,6 +355,19 @@ TEST_CASE("job record: the contact law and dispersity round trip, and a record f
     CHECK_THROWS_WITH(read_job_record(path), doctest::Contains("checksum mismatch"));
 }
 
+TEST_CASE("job record: the checksum of a job with every new field at its default is the one records had before them") {
+    // Pinned: computed by vibroshear at 45ea51c (before friction, Hertz and dispersity)
+    // for this outcome. A field added to the record enters the checksum only away from
+    // its default, or every record written before it would fail its check on resume.
+    JobOutcome o;
+    o.steps = 12345;
+    o.series.t = {0.05, 0.1};
+    o.series.mu = {0.2, 0.21};
+    CHECK(job_record_checksum(o) == 12466413328736849205ULL);
+    o.spec.scene.friction = 0.5;  // a frictional job has its own
+    CHECK(job_record_checksum(o) != 12466413328736849205ULL);
+}
+
 TEST_CASE("job record: a file that is not one is refused by name") {
     const fs::path path = scratch("not_a_record.h5");
     { h5::File f = h5::File::create(path); }
