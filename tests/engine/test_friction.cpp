@@ -1,91 +1,24 @@
 // Frictional spheres (SPEC section 2): the Cundall-Strack contact against analytic
 // results, and its history through the system's list builds, re-sorts and checkpoints.
 //
-// The analytic cases are a sphere on a flat plane: one contact through the pair loop
-// (frictional_segment) whose partner record stays right below the sphere, so that the
-// normal is vertical and the contact point is that of a plane, integrated with velocity
-// Verlet as System does (spins included).
+// The analytic cases are a sphere on a flat plane (sphere_on_plane.hpp).
 #include <doctest/doctest.h>
 
 #include <cmath>
 #include <numbers>
 
-#include "engine/pair_loop.hpp"
 #include "helpers.hpp"
+#include "sphere_on_plane.hpp"
 
 using namespace vibroshear;
 using namespace vibroshear::testing;
 
-namespace {
-
-struct SphereOnPlane {
-    double m = std::numbers::pi / 6.0, inertia = m / 10.0, g = 0.0, dt = 0.0;
-    LinearSpringDashpot normal;
-    TangentialSpring tangential;
-    Vec4 x{}, v{}, w{};              // centre, velocity, spin
-    std::vector<PairRecord> rec = std::vector<PairRecord>(2);
-    std::vector<Vec4> force = std::vector<Vec4>(2), torque = std::vector<Vec4>(2), spin = std::vector<Vec4>(2);
-    std::vector<Vec4> drift = std::vector<Vec4>(2), drift_spin = std::vector<Vec4>(2);
-    std::vector<Vec4> history = std::vector<Vec4>(1, Vec4{0, 0, 0, -1e300});
-    ContactList contact;
-    std::int64_t step = 0;
-    Vec4 f{}, t{};  // force and torque of the last evaluation
-
-    // k_n, e_n against the (infinitely heavy) plane, mu_p; k_t = 2/7 k_n and c_t = c_n/2
-    // unless given.
-    SphereOnPlane(double k_n, double restitution, double mu, double gravity, double c_t_fraction = 0.5, double dt_divisor = 50.0) : g(gravity) {
-        const double c = 2.0 * damping_ratio(restitution) * std::sqrt(k_n * m);
-        dt = contact_time(k_n, c, m) / dt_divisor;
-        normal = {k_n, c, dt};
-        tangential = {2.0 / 7.0 * k_n, c_t_fraction * c, mu, dt};
-        contact.i = {0};
-        contact.j = {32};
-        contact.sx = {0};
-        contact.sy = {0};
-        contact.source = {0};
-        contact.wall_begin = 0;
-        contact.size = 1;
-    }
-    // u, s: the predicted velocity and spin; the drift's are v and w.
-    void evaluate(Vec4 u, Vec4 s) {
-        rec[0].r = x;
-        rec[0].u = u;
-        rec[1].r = Vec4{x[0], x[1], -0.5, 0.0};  // the plane z = 0 below the sphere
-        rec[1].u = Vec4{0, 0, 0, 0};
-        spin[0] = s;
-        drift[0] = v;
-        drift_spin[0] = w;
-        force[0] = force[1] = torque[0] = torque[1] = Vec4{0, 0, 0, 0};
-        double dissipated = 0.0;
-        frictional_segment<false>(normal, tangential, contact, 0, 1, 1.0 + dt * 10.0, rec.data(), spin.data(), drift.data(),
-                                  drift_spin.data(), force.data(), torque.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
-        f = force[0] + Vec4{0, 0, -m * g, 0};
-        t = torque[0];
-    }
-    void start() { evaluate(v, w); }
-    void advance(double time) {
-        const auto steps = std::llround(time / dt);
-        for (std::int64_t s = 0; s < steps; ++s) {
-            v += 0.5 * dt / m * f;
-            w += 0.5 * dt / inertia * t;
-            x += dt * v;
-            ++step;
-            evaluate(v + 0.5 * dt / m * f, w + 0.5 * dt / inertia * t);
-            v += 0.5 * dt / m * f;
-            w += 0.5 * dt / inertia * t;
-        }
-    }
-    // Resting on the plane: at the static overlap m g / k_n.
-    void rest_at(double x0) { x = Vec4{x0, 0.0, 0.5 - m * g / normal.k, 0.0}; }
-};
-
-}  // namespace
 
 TEST_CASE("friction: a sphere with backspin slides to rest where Coulomb friction stops it") {
     // v0 along x with backspin w0 R = -5/2 v0: friction mu g decelerates both together,
     // so the sphere stops (v = w = 0) after v0/(mu g), having slid v0^2 / (2 mu g).
     const double mu = 0.3, g = 1.0, v0 = 1.0;
-    SphereOnPlane s(1e4, 0.5, mu, g);
+    auto s = linear_on_plane(1e4, 0.5, mu, g);
     s.rest_at(0.0);
     s.v = Vec4{v0, 0, 0, 0};
     s.w = Vec4{0, -2.5 * v0 / 0.5, 0, 0};
@@ -102,7 +35,7 @@ TEST_CASE("friction: a sphere thrown without spin slides, then rolls without sli
     // Sliding: dv/dt = -mu g, dw/dt = mu g m R / I, until v = w R at t* = 2 v0 / (7 mu g);
     // then v = 5/7 v0 for good (no rolling resistance).
     const double mu = 0.3, g = 1.0, v0 = 1.0, R = 0.5;
-    SphereOnPlane s(1e4, 0.5, mu, g);
+    auto s = linear_on_plane(1e4, 0.5, mu, g);
     s.rest_at(0.0);
     s.v = Vec4{v0, 0, 0, 0};
     s.start();
@@ -124,7 +57,7 @@ TEST_CASE("friction: oblique impacts, sliding and sticking, against the known ta
         // centre loses mu (1 + e_n) |v_n| of its tangential speed and spins up by
         // 5/2 of that over R.
         const double mu = 0.1, e = 0.9;
-        SphereOnPlane s(1e4, e, mu, 0.0);
+        auto s = linear_on_plane(1e4, e, mu, 0.0);
         s.x = Vec4{0.0, 0.0, 0.5 + 0.01, 0.0};
         s.v = Vec4{2.0, 0.0, -1.0, 0.0};
         s.start();
@@ -140,7 +73,7 @@ TEST_CASE("friction: oblique impacts, sliding and sticking, against the known ta
         // frequency sqrt(k_t (1/m + R^2/I)) = sqrt(7/2 k_t/m), equal to the normal one for
         // k_t = 2/7 k_n: the contact lasts half a tangential period, which reverses the
         // contact point's velocity (tangential restitution beta = 1).
-        SphereOnPlane s(1e4, 1.0, 10.0, 0.0, 0.0);
+        auto s = linear_on_plane(1e4, 1.0, 10.0, 0.0, 0.0);
         s.x = Vec4{0.0, 0.0, 0.5 + 0.01, 0.0};
         s.v = Vec4{0.3, 0.0, -1.0, 0.0};
         s.start();

@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "engine/pair_loop.hpp"
+#include "sphere_on_plane.hpp"
 #include "helpers.hpp"
 
 using namespace vibroshear;
@@ -245,49 +246,17 @@ TEST_CASE("hertz: friction: an oblique impact sliding throughout loses mu (1 + e
     // A sphere onto a flat plane (one contact through frictional_segment, the plane's
     // record right below the sphere), as in test_friction.cpp, with the Hertz normal law;
     // the Coulomb limit mu |F_n| on it.
-    const double m = std::numbers::pi / 6.0, inertia = m / 10.0, R = 0.5, mu = 0.1, e = 0.9;
+    const double m = std::numbers::pi / 6.0, R = 0.5, mu = 0.1, e = 0.9;
     const Scene s = hertz_scene(e, 0.005);
     const double dt = s.dt;
     const HertzSpringDashpot normal{s.k_n, s.c_pw, dt};
     const TangentialSpring tangential{2.0 / 7.0 * 1e4, 0.5 * 2.0 * damping_ratio(e) * std::sqrt(1e4 * m), mu, dt};
-    std::vector<PairRecord> rec(2);
-    std::vector<Vec4> force(2), torque(2), spin(2), drift(2), drift_spin(2), history(1, Vec4{0, 0, 0, -1e300});
-    ContactList contact;
-    contact.i = {0};
-    contact.j = {32};
-    contact.sx = {0};
-    contact.sy = {0};
-    contact.source = {0};
-    contact.wall_begin = 0;
-    contact.size = 1;
-    Vec4 x{0.0, 0.0, 0.5 + 0.01, 0.0}, v{2.0, 0.0, -1.0, 0.0}, w{}, f{}, t{};
-    std::int64_t step = 0;
-    auto evaluate = [&](Vec4 u, Vec4 sp) {
-        rec[0].r = x;
-        rec[0].u = u;
-        rec[1].r = Vec4{x[0], x[1], -0.5, 0.0};
-        rec[1].u = Vec4{0, 0, 0, 0};
-        spin[0] = sp;
-        drift[0] = v;
-        drift_spin[0] = w;
-        force[0] = force[1] = torque[0] = torque[1] = Vec4{0, 0, 0, 0};
-        double dissipated = 0.0;
-        frictional_segment<false>(normal, tangential, contact, 0, 1, 1.0 + dt * 10.0, rec.data(), spin.data(), drift.data(),
-                                  drift_spin.data(), force.data(), torque.data(), history.data(), static_cast<double>(step),
-                                  1e9, 1e9, dissipated);
-        f = force[0];
-        t = torque[0];
-    };
-    evaluate(v, w);
-    for (std::int64_t k = 0; k < std::llround(0.2 / dt); ++k) {
-        v += 0.5 * dt / m * f;
-        w += 0.5 * dt / inertia * t;
-        x += dt * v;
-        ++step;
-        evaluate(v + 0.5 * dt / m * f, w + 0.5 * dt / inertia * t);
-        v += 0.5 * dt / m * f;
-        w += 0.5 * dt / inertia * t;
-    }
+    SphereOnPlane<HertzSpringDashpot> sphere(normal, tangential, 0.0);
+    sphere.x = Vec4{0.0, 0.0, 0.5 + 0.01, 0.0};
+    sphere.v = Vec4{2.0, 0.0, -1.0, 0.0};
+    sphere.start();
+    sphere.advance(0.2);
+    const Vec4 x = sphere.x, v = sphere.v, w = sphere.w;
     CHECK(x[2] > 0.5);  // left the plane
     CAPTURE(v[0]);
     CAPTURE(v[2]);

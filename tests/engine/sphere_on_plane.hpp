@@ -1,0 +1,85 @@
+// A sphere on a flat plane for the contact tests: one contact through the pair loop
+// (frictional_segment) whose partner record stays right below the sphere, so that the
+// normal is vertical and the contact point is that of a plane, integrated with velocity
+// Verlet as System does (spins included). Any normal law beside a TangentialSpring.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <vector>
+
+#include "engine/pair_loop.hpp"
+#include "engine/scene.hpp"
+
+namespace vibroshear::testing {
+
+template <class Normal>
+struct SphereOnPlane {
+    double m = std::numbers::pi / 6.0, inertia = m / 10.0, g = 0.0, dt = 0.0;
+    Normal normal;
+    TangentialSpring tangential;
+    Vec4 x{}, v{}, w{};              // centre, velocity, spin
+    std::vector<PairRecord> rec = std::vector<PairRecord>(2);
+    std::vector<Vec4> force = std::vector<Vec4>(2), torque = std::vector<Vec4>(2), spin = std::vector<Vec4>(2);
+    std::vector<Vec4> drift = std::vector<Vec4>(2), drift_spin = std::vector<Vec4>(2);
+    std::vector<Vec4> history = std::vector<Vec4>(1, Vec4{0, 0, 0, -1e300});
+    ContactList contact;
+    std::int64_t step = 0;
+    Vec4 f{}, t{};  // force and torque of the last evaluation
+
+    // A normal law against the (infinitely heavy) plane and a tangential spring, both at
+    // the time step dt; gravity g along -z.
+    SphereOnPlane(Normal n, TangentialSpring t, double gravity) : g(gravity), dt(n.dt), normal(n), tangential(t) {
+        contact.i = {0};
+        contact.j = {32};
+        contact.sx = {0};
+        contact.sy = {0};
+        contact.source = {0};
+        contact.wall_begin = 0;
+        contact.size = 1;
+    }
+    // u, s: the predicted velocity and spin; the drift's are v and w.
+    void evaluate(Vec4 u, Vec4 s) {
+        rec[0].r = x;
+        rec[0].u = u;
+        rec[1].r = Vec4{x[0], x[1], -0.5, 0.0};  // the plane z = 0 below the sphere
+        rec[1].u = Vec4{0, 0, 0, 0};
+        spin[0] = s;
+        drift[0] = v;
+        drift_spin[0] = w;
+        force[0] = force[1] = torque[0] = torque[1] = Vec4{0, 0, 0, 0};
+        double dissipated = 0.0;
+        frictional_segment<false>(normal, tangential, contact, 0, 1, 1.0 + dt * 10.0, rec.data(), spin.data(), drift.data(),
+                                  drift_spin.data(), force.data(), torque.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
+        f = force[0] + Vec4{0, 0, -m * g, 0};
+        t = torque[0];
+    }
+    void start() { evaluate(v, w); }
+    void advance(double time) {
+        const auto steps = std::llround(time / dt);
+        for (std::int64_t s = 0; s < steps; ++s) {
+            v += 0.5 * dt / m * f;
+            w += 0.5 * dt / inertia * t;
+            x += dt * v;
+            ++step;
+            evaluate(v + 0.5 * dt / m * f, w + 0.5 * dt / inertia * t);
+            v += 0.5 * dt / m * f;
+            w += 0.5 * dt / inertia * t;
+        }
+    }
+    // Resting on the plane: at the static overlap m g / k_n (a linear law).
+    void rest_at(double x0) { x = Vec4{x0, 0.0, 0.5 - m * g / normal.k, 0.0}; }
+};
+
+// The linear law of stiffness k_n and restitution e_n against the plane (m_eff = m), with
+// k_t = 2/7 k_n and c_t = c_t_fraction c_n, at dt = t_c / dt_divisor.
+inline SphereOnPlane<LinearSpringDashpot> linear_on_plane(double k_n, double restitution, double mu, double gravity,
+                                                          double c_t_fraction = 0.5, double dt_divisor = 50.0) {
+    const double m = std::numbers::pi / 6.0;
+    const double c = 2.0 * damping_ratio(restitution) * std::sqrt(k_n * m);
+    const double dt = contact_time(k_n, c, m) / dt_divisor;
+    return {LinearSpringDashpot{k_n, c, dt}, TangentialSpring{2.0 / 7.0 * k_n, c_t_fraction * c, mu, dt}, gravity};
+}
+
+}  // namespace vibroshear::testing
