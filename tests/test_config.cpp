@@ -467,6 +467,13 @@ TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
         CAPTURE(key);
         CHECK(paper.resolved[key] == defaults[key]);
     }
+    // paper_fast.json: the same grid and everything else, but dt = t_c/20 (README "What
+    // accuracy costs in time": the cheapest time step within the observables' errors).
+    const auto fast = vibroshear::load_config(dir / "paper_fast.json");
+    CHECK(fast.scene.dt_fraction == 0.05);
+    auto fast_resolved = fast.resolved;
+    fast_resolved["scene"]["dt_fraction"] = paper.resolved["scene"]["dt_fraction"];
+    CHECK(fast_resolved == paper.resolved);
 }
 
 namespace {
