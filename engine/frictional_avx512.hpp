@@ -128,8 +128,10 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 xz = o.fnmadd(along, nz, xz);
                 const __mmask8 stretched = _mm512_cmp_pd_mask(before, zero, _CMP_GT_OQ);
                 const V after = dot(xx, xy, xz, xx, xy, xz);
-                const V scale = _mm512_mask_sqrt_pd(one, stretched & _mm512_cmp_pd_mask(after, zero, _CMP_GT_OQ),
-                                                    _mm512_div_pd(before, after));
+                // sqrt(before / after) as before / sqrt(before) / sqrt(after), with the
+                // refined reciprocal square roots (no divider on the chain to the force).
+                const __mmask8 rescale = stretched & _mm512_cmp_pd_mask(after, zero, _CMP_GT_OQ);
+                const V scale = _mm512_mask_mov_pd(one, rescale, o.mul(o.mul(before, o.rsqrt(before)), o.rsqrt(after)));
                 xx = o.mul(xx, scale);
                 xy = o.mul(xy, scale);
                 xz = o.mul(xz, scale);
@@ -149,8 +151,9 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 const V vtx = o.fnmadd(cn, nx, cx), vty = o.fnmadd(cn, ny, cy), vtz = o.fnmadd(cn, nz, cz);
                 // A new contact moved since it began (overlap / |v_n|, at most dt); a live one dt.
                 const __mmask8 approaching = _mm512_cmp_pd_mask(vn, zero, _CMP_LT_OQ);
-                const V since = _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn)));
-                const V elapsed = _mm512_mask_mov_pd(dt, static_cast<__mmask8>(~live & approaching), since);
+                const __mmask8 fresh = static_cast<__mmask8>(~live & approaching & touching);
+                const V elapsed = fresh ? _mm512_mask_mov_pd(dt, fresh, _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn))))
+                                        : dt;
                 xx = o.fmadd(elapsed, o.fnmadd(en, nx, ex), xx);
                 xy = o.fmadd(elapsed, o.fnmadd(en, ny, ey), xy);
                 xz = o.fmadd(elapsed, o.fnmadd(en, nz, ez), xz);
@@ -161,7 +164,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 const V f2 = dot(gx, gy, gz, gx, gy, gz);
                 const __mmask8 sliding = _mm512_cmp_pd_mask(f2, o.mul(limit, limit), _CMP_GT_OQ) & touching;
                 if (sliding) {
-                    const V cut = _mm512_div_pd(limit, _mm512_sqrt_pd(f2));
+                    const V cut = o.mul(limit, o.rsqrt(f2));
                     gx = _mm512_mask_mul_pd(gx, sliding, gx, cut);
                     gy = _mm512_mask_mul_pd(gy, sliding, gy, cut);
                     gz = _mm512_mask_mul_pd(gz, sliding, gz, cut);
