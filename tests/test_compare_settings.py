@@ -21,7 +21,10 @@ def write(path, rows, with_settings=True):
         for k in ("p", "f", "A", "mu", "H_mean", "sigma_H_over_H", "wall_time"):
             g[k] = np.array([r[k] for r in rows], dtype=float)
         g["id"] = np.array([r["id"] for r in rows], dtype=np.uint64)
-        g["status"] = np.array([r["status"] for r in rows], dtype=h5py.string_dtype())
+        # As in a results file: the status enum (ok 0, drifting 1, failed 2).
+        status = {"ok": 0, "drifting": 1, "failed": 2}
+        g.create_dataset("status", data=np.array([status[r["status"]] for r in rows], dtype="i1"),
+                         dtype=h5py.enum_dtype(status, basetype="i1"))
         if with_settings:
             g["dt_fraction"] = np.array([r["dt_fraction"] for r in rows], dtype=float)
 

@@ -20,11 +20,26 @@ side there is no standard error ("n/a").
 """
 import argparse
 import csv
+import importlib.util
 import math
+import os
 import sys
 
 import h5py
 import numpy as np
+
+
+def _load_compare_ensembles():
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "compare_ensembles.py")
+    spec = importlib.util.spec_from_file_location("compare_ensembles", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# The state-point key, ensemble statistics, combined-error comparison and Markdown table
+# of the vibroshear-against-LAMMPS comparison, so that both tools count alike.
+ce = _load_compare_ensembles()
 
 OBS = ("mu", "H_mean", "sigma_H_over_H")
 SETTINGS = ("dt_fraction", "stiffness", "particles", "production")
@@ -35,15 +50,13 @@ def runs(paths):
     for path in paths:
         with h5py.File(path, "r") as h:
             j = h["jobs"]
-            status = [s.decode() if isinstance(s, bytes) else str(s) for s in j["status"][()]]
-            n = len(status)
+            status = np.asarray(j["status"][()])  # the status enum: ok, drifting, failed
             col = {k: j[k][()] for k in ("id", "p", "f", "A", "wall_time") + OBS + SETTINGS if k in j}
-            for r in range(n):
-                if status[r] == "failed" or int(col["id"][r]) in seen:
+            for r in range(len(status)):
+                if int(status[r]) == ce.STATUS_FAILED or int(col["id"][r]) in seen:
                     continue
                 seen.add(int(col["id"][r]))
-                f = float(col["f"][r])
-                point = (float(col["p"][r]), f, 0.0 if f == 0 else float(col["A"][r]))
+                point = ce.key_of(col["p"][r], col["f"][r], col["A"][r])
                 setting = tuple(float(col[k][r]) if k in col else math.nan for k in SETTINGS)
                 out.append({"point": point, "setting": setting, "wall": float(col["wall_time"][r]),
                             **{k: float(col[k][r]) for k in OBS}})
@@ -53,9 +66,7 @@ def runs(paths):
 def ensemble(rows):
     e = {"R": len(rows), "wall": float(np.mean([r["wall"] for r in rows]))}
     for k in OBS:
-        x = np.array([r[k] for r in rows])
-        e[k] = float(x.mean())
-        e[k + "_se"] = float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+        e[k] = ce.ensemble(rows, k)  # (n, mean, sd, se)
     return e
 
 
@@ -87,15 +98,13 @@ def main(argv):
             row = {"p": pt[0], "f": pt[1], "A": pt[2], "setting": label(s), "R": e["R"], "R_ref": e0["R"],
                    "cpu_s": e["wall"], "cpu_ref_s": e0["wall"], "speedup": e0["wall"] / e["wall"]}
             for k in OBS:
-                d = e[k] - e0[k]
-                comb = math.hypot(e[k + "_se"], e0[k + "_se"])
-                sig = abs(d) / comb if comb > 0 else math.nan
-                rel = abs(d) / abs(e0[k]) if e0[k] != 0 else math.nan
-                if math.isnan(sig):
+                diff, _, sig, agree = ce.compare(e[k], e0[k])
+                rel = abs(diff) / abs(e0[k][1]) if e0[k][1] != 0 else math.nan
+                if agree == "n/a":
                     verdict = "n/a"
                 else:
-                    verdict = "ok" if (sig <= 2 or rel <= a.tolerance) else "DIFFERS"
-                row.update({k: e[k], k + "_se": e[k + "_se"], k + "_ref": e0[k], k + "_ref_se": e0[k + "_se"],
+                    verdict = "ok" if (agree == "agree" or rel <= a.tolerance) else "DIFFERS"
+                row.update({k: e[k][1], k + "_se": e[k][3], k + "_ref": e0[k][1], k + "_ref_se": e0[k][3],
                             k + "_sigmas": sig, k + "_rel": rel, k + "_verdict": verdict})
             table.append(row)
     print(f"Settings against the reference, ensembles of independent runs; verdict ok: within 2 combined "
@@ -104,15 +113,15 @@ def main(argv):
     for k in OBS:
         columns += [k, f"{k} ref", "diff (sigmas, rel.)"]
     columns += ["CPU s/run (ref)", "speed-up"]
-    print("| " + " | ".join(columns) + " |")
-    print("|" + "---|" * len(columns))
+    lines = []
     for r in table:
         cells = [f"{r['p']:g}", f"{r['f']:g}", f"{r['A']:g}", r["setting"], f"{r['R']} ({r['R_ref']})"]
         for k in OBS:
             cells += [f"{r[k]:.4g} +- {r[k + '_se']:.2g}", f"{r[k + '_ref']:.4g} +- {r[k + '_ref_se']:.2g}",
                       f"{r[k + '_sigmas']:.1f}, {100 * r[k + '_rel']:.1f} % {r[k + '_verdict']}"]
         cells += [f"{r['cpu_s']:.0f} ({r['cpu_ref_s']:.0f})", f"{r['speedup']:.2f}"]
-        print("| " + " | ".join(cells) + " |")
+        lines.append(cells)
+    print(ce.md_table(columns, lines))
     if a.csv:
         with open(a.csv, "w", newline="") as out:
             w = csv.DictWriter(out, fieldnames=list(table[0].keys()))
