@@ -25,6 +25,8 @@ import unittest
 import h5py
 import numpy as np
 
+import tiny_sweep
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
@@ -116,21 +118,9 @@ class CsvChecks:
 class TinySweepCsvTest(unittest.TestCase, CsvChecks):
     @classmethod
     def setUpClass(cls):
-        cls.bin = os.environ.get("VIBROSHEAR_BIN")
-        if not cls.bin or not os.path.isfile(cls.bin):
-            raise unittest.SkipTest("VIBROSHEAR_BIN is not set to the vibroshear program")
+        cls.bin = tiny_sweep.vibroshear_bin()
         cls.tmp = tempfile.TemporaryDirectory()
-        with open(os.path.join(ROOT, "configs", "tiny.json")) as fh:
-            config = json.load(fh)
-        config["run"]["replicas"] = 2
-        cls.config = os.path.join(cls.tmp.name, "tiny.json")
-        with open(cls.config, "w") as fh:
-            json.dump(config, fh)
-        cls.h5 = os.path.join(cls.tmp.name, "tiny.h5")
-        proc = subprocess.run([cls.bin, "sweep", cls.config, "--out", cls.h5, "--threads", "1"],
-                              capture_output=True, text=True, timeout=600)
-        if proc.returncode != 0:
-            raise AssertionError("vibroshear sweep failed:\n" + proc.stdout + proc.stderr)
+        _, cls.h5 = tiny_sweep.run(cls.tmp.name, "tiny", lambda c: c["run"].update(replicas=2))
 
     @classmethod
     def tearDownClass(cls):

@@ -6,7 +6,6 @@ inside it; and tools/render_snapshot.py draws the last frame. Skips, saying so, 
 is not installed (Debian: python3-ase, tools/setup.sh). Needs VIBROSHEAR_BIN (ctest sets it)."""
 
 import importlib.util
-import json
 import os
 import subprocess
 import sys
@@ -14,6 +13,8 @@ import tempfile
 import unittest
 
 import numpy as np
+
+import tiny_sweep
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -24,22 +25,14 @@ class SnapshotAseTest(unittest.TestCase):
     def setUpClass(cls):
         if importlib.util.find_spec("ase") is None:
             raise unittest.SkipTest("ASE is not installed (apt-get install python3-ase): snapshots not read with ASE")
-        cls.bin = os.environ.get("VIBROSHEAR_BIN")
-        if not cls.bin or not os.path.isfile(cls.bin):
-            raise unittest.SkipTest("VIBROSHEAR_BIN is not set to the vibroshear program")
+        cls.bin = tiny_sweep.vibroshear_bin()
         cls.tmp = tempfile.TemporaryDirectory()
-        with open(os.path.join(ROOT, "configs", "tiny.json")) as fh:
-            config = json.load(fh)
-        config["grid"] = {"pressure": [1], "frequency": [0.5], "amplitude": [1]}
-        config["output"] = {"snapshots": [0, 1.5, 3]}
-        path = os.path.join(cls.tmp.name, "snap.json")
-        with open(path, "w") as fh:
-            json.dump(config, fh)
-        cls.h5 = os.path.join(cls.tmp.name, "s.h5")
-        proc = subprocess.run([cls.bin, "sweep", path, "--out", cls.h5, "--threads", "1"],
-                              capture_output=True, text=True, timeout=600)
-        if proc.returncode != 0:
-            raise AssertionError("vibroshear sweep failed:\n" + proc.stdout + proc.stderr)
+
+        def snapshots(config):
+            config["grid"] = {"pressure": [1], "frequency": [0.5], "amplitude": [1]}
+            config["output"] = {"snapshots": [0, 1.5, 3]}
+
+        _, cls.h5 = tiny_sweep.run(cls.tmp.name, "s", snapshots)
         cls.folder = cls.h5 + ".snapshots"
 
     @classmethod

@@ -22,6 +22,8 @@ import unittest
 import numpy as np
 import h5py
 
+import tiny_sweep
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 TOOLS = os.path.join(os.path.dirname(HERE), "tools")
 PLOT = os.path.join(TOOLS, "plot_results.py")
@@ -837,24 +839,12 @@ class RealSweepTest(unittest.TestCase, ImageChecks):
 
     @classmethod
     def setUpClass(cls):
-        cls.bin = os.environ.get("VIBROSHEAR_BIN")
+        cls.bin = tiny_sweep.vibroshear_bin()
         cls.sample = os.environ.get("VIBROSHEAR_SAMPLE_RESULTS")
-        if not cls.bin or not os.path.isfile(cls.bin):
-            raise unittest.SkipTest("VIBROSHEAR_BIN is not set to the vibroshear program")
         cls.vr = load_module(READER, "vibroshear_results")
         cls.mod = load_module(PLOT, "plot_results")
         cls.tmp = tempfile.TemporaryDirectory()
-        with open(os.path.join(os.path.dirname(HERE), "configs", "tiny.json")) as fh:
-            config = json.load(fh)
-        config["run"]["replicas"] = 2
-        cls.config = os.path.join(cls.tmp.name, "tiny_replicas.json")
-        with open(cls.config, "w") as fh:
-            json.dump(config, fh)
-        cls.h5 = os.path.join(cls.tmp.name, "tiny.h5")
-        proc = subprocess.run([cls.bin, "sweep", cls.config, "--out", cls.h5, "--threads", "1"],
-                              capture_output=True, text=True, timeout=600)
-        if proc.returncode != 0:
-            raise AssertionError("vibroshear sweep failed:\n" + proc.stdout + proc.stderr)
+        _, cls.h5 = tiny_sweep.run(cls.tmp.name, "tiny", lambda c: c["run"].update(replicas=2))
         cls.res = cls.vr.load(cls.h5)
 
     @classmethod

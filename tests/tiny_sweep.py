@@ -1,0 +1,33 @@
+"""A real tiny sweep for the Python tests: configs/tiny.json, edited, run by the vibroshear
+program that ctest names in VIBROSHEAR_BIN (tests/tools_tests.cmake)."""
+import json
+import os
+import subprocess
+import unittest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def vibroshear_bin():
+    """The program, or the test class is skipped, saying why."""
+    path = os.environ.get("VIBROSHEAR_BIN")
+    if not path or not os.path.isfile(path):
+        raise unittest.SkipTest("VIBROSHEAR_BIN is not set to the vibroshear program")
+    return path
+
+
+def run(folder, name, edit):
+    """configs/tiny.json changed by edit(config) as folder/name.json, swept on one thread into
+    folder/name.h5; returns (the config's path, the results file's path)."""
+    with open(os.path.join(ROOT, "configs", "tiny.json")) as fh:
+        config = json.load(fh)
+    edit(config)
+    config_path = os.path.join(folder, name + ".json")
+    with open(config_path, "w") as fh:
+        json.dump(config, fh)
+    h5 = os.path.join(folder, name + ".h5")
+    proc = subprocess.run([vibroshear_bin(), "sweep", config_path, "--out", h5, "--threads", "1"],
+                          capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0:
+        raise AssertionError("vibroshear sweep failed:\n" + proc.stdout + proc.stderr)
+    return config_path, h5
