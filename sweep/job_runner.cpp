@@ -138,6 +138,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
 
     auto start = clock::now();
     auto elapsed = [&] { return wall + std::chrono::duration<double>(clock::now() - start).count(); };
+    const auto seconds_since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
     // The energy account over the production window (a checkpoint carries it on).
     const auto take_energy = [&] {
         if (!system.energy_account_on()) return;
@@ -164,6 +165,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
             if (at > step) next = std::min(next, at);
         }
 
+        const auto engine_start = clock::now();
         if (in_production) {
             if (hooks.energy && !system.energy_account_on()) system.start_energy_account();
             system.advance(next - step, sums);
@@ -173,6 +175,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
             system.advance(next - step, discarded);
             out.max_overlap = std::max(out.max_overlap, discarded.max_overlap);
         }
+        if (hooks.timing) hooks.timing->engine += seconds_since(engine_start);
         step = next;
 
         const Health h = system.health();
@@ -206,6 +209,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
         }
         if (hooks.progress) hooks.progress(step, total);
         if (step % plan.checkpoint_steps == 0 && step < total) {
+            const auto checkpoint_start = clock::now();
             JobCheckpoint c;
             c.job_id = spec.id;
             c.step = step;
@@ -215,6 +219,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
             c.series = out.series;
             c.state = system.save();  // leaves the system as it is: results do not depend on checkpoint_interval
             if (hooks.checkpoint) hooks.checkpoint(c);
+            if (hooks.timing) hooks.timing->checkpoints += seconds_since(checkpoint_start);
             if (hooks.stop && hooks.stop->load()) return std::nullopt;
         }
     }

@@ -71,6 +71,14 @@ std::string unmet_targets(const TimeSeries& series, double target_error);
 // adaptive production.
 JobPlan plan_job(const Scene& scene, const RunParams& run);
 
+// Where a job's time went in this run of it (seconds of the worker's clock; not kept
+// across resumed pieces): the engine's steps, and the checkpoints (saving the state and
+// writing it). The rest of the job's time is its setup and its health checks and samples.
+struct JobTiming {
+    double engine = 0;
+    double checkpoints = 0;
+};
+
 // What the runner reports while it works (all optional).
 struct JobHooks {
     std::function<void(const JobCheckpoint&)> checkpoint;      // at every checkpoint step
@@ -82,6 +90,7 @@ struct JobHooks {
     std::vector<double> snapshot_times;  // d/V from the start of production
     const std::atomic<bool>* stop = nullptr;  // set: stop at the next checkpoint step and return nullopt
     bool energy = false;  // keep the energy account over the production window (output.energy)
+    JobTiming* timing = nullptr;  // set: the runner adds its engine and checkpoint seconds to it
 };
 
 // Runs (or continues from `resume`) the job. Returns its outcome, or nullopt when

@@ -80,6 +80,7 @@ int sweep_command(const std::string& config_file, const std::string& out, int th
     const SweepReport& report = *ran;
     for (const auto& f : report.failures) std::cerr << "vibroshear: failed: " << f << "\n";
     std::cerr << report.summary_line() << "\n";
+    if (report.timing.in_jobs > 0) std::cerr << report.timing.line() << "\n";
     if (report.interrupted) return 3;
     return report.failed > 0 ? 2 : 0;
 }

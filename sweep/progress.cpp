@@ -65,6 +65,12 @@ void Progress::finished(int slot, bool failed, const std::string& what) {
     if (failed) ++failed_;
 }
 
+void Progress::stopped(int slot) {
+    std::lock_guard lock(mutex_);
+    slot_cost_[slot] = 0.0;
+    slot_fraction_[slot] = 0.0;
+}
+
 std::string Progress::line() const {
     std::lock_guard lock(mutex_);
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();

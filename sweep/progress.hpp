@@ -31,6 +31,9 @@ public:
     void advanced(int slot, double fraction);
     // `what`: the job's line in line mode ("p=1 f=0.5 A=1 r0: mu 0.0523, ok, 1.2 s").
     void finished(int slot, bool failed, const std::string& what = {});
+    // The slot's job stopped at a checkpoint (the sweep is interrupted): not done, its
+    // cost stays in what is left.
+    void stopped(int slot);
 
     // One line, as displayed (also used by tests).
     std::string line() const;

@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <ctime>
 #include <deque>
 #include <fstream>
 #include <mutex>
@@ -115,6 +117,7 @@ public:
     }
 
     const SweepSummary& summary() const { return summary_; }
+    double cpu_seconds() const { return cpu_seconds_; }  // after finish(): the writer thread's CPU time
 
 private:
     void loop() {
@@ -153,7 +156,12 @@ private:
                 if (!error_) error_ = std::current_exception();
                 io_error_.set(error_);  // the workers stop too
             }
-            if (ending) return;
+            if (ending) {
+                timespec t{};
+                clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);  // this thread's CPU: records, rebuilds, bootstraps
+                cpu_seconds_ = static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+                return;
+            }
         }
     }
 
@@ -168,6 +176,7 @@ private:
     bool done_ = false;
     std::exception_ptr error_;
     SweepSummary summary_;
+    double cpu_seconds_ = 0;
     std::thread thread_;
 };
 
@@ -203,6 +212,19 @@ std::vector<PlacementProblem> check_placements(const std::vector<JobSpec>& jobs,
     for (std::size_t k = 0; k < jobs.size(); ++k)
         if (!reasons[k].empty()) out.push_back({jobs[k], describe(jobs[k]) + ": " + reasons[k]});
     return out;
+}
+
+std::string SweepTiming::line() const {
+    const double cores = wall * threads;
+    const auto pc = [&](double x) { return cores > 0 ? 100.0 * x / cores : 0.0; };
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "vibroshear: time: %.4g s x %d threads = %.4g thread-s: engine %.2f %%, checkpoints %.2f %%, "
+                  "the jobs' setup and samples %.2f %%, outside the jobs (scheduling, idle threads, the final "
+                  "results file) %.2f %%; the writer thread's CPU (records, results file, bootstraps) %.2f %%",
+                  wall, threads, cores, pc(engine), pc(checkpoints), pc(in_jobs - engine - checkpoints),
+                  pc(cores - in_jobs), pc(writer_cpu));
+    return buf;
 }
 
 std::string SweepReport::summary_line() const {
@@ -253,6 +275,9 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     set_provenance_threads(threads);
     SweepSummary final_summary;
     FirstError io_error;
+    const auto sweep_start = std::chrono::steady_clock::now();
+    std::vector<JobTiming> slot_timing(static_cast<std::size_t>(threads));
+    std::vector<double> slot_in_jobs(static_cast<std::size_t>(threads), 0.0);
     {
         Writer writer(journal, config, jobs, options.rebuild_interval, io_error);
         Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress,
@@ -278,6 +303,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
             }
             JobOutcome outcome;
             bool stopped = false;
+            const auto job_start = std::chrono::steady_clock::now();
             try {
                 // Only the job's own checkpoint: a damaged or foreign one is set aside.
                 const std::optional<JobCheckpoint> resume = journal.checkpoint(job);
@@ -296,6 +322,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                     write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, t);
                 };
                 hooks.stop = &stop_requested;
+                hooks.timing = &slot_timing[static_cast<std::size_t>(slot)];
                 auto result = options.run_job ? options.run_job(job, resume, hooks) : run_job(job, resume, hooks);
                 if (result) outcome = std::move(*result);
                 else stopped = true;
@@ -310,7 +337,10 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 outcome.failed = true;
                 outcome.failure = e.what();
             }
-            progress.finished(slot, !stopped && outcome.failed, stopped ? std::string() : job_line(outcome, config));
+            slot_in_jobs[static_cast<std::size_t>(slot)] +=
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - job_start).count();
+            if (stopped) progress.stopped(slot);
+            else progress.finished(slot, outcome.failed, job_line(outcome, config));
             if (!stopped) {
                 ++ran;
                 writer.push(std::move(outcome));
@@ -324,6 +354,14 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
             io_error.set(std::current_exception());
         }
         final_summary = writer.summary();
+        report.timing.writer_cpu = writer.cpu_seconds();
+    }
+    report.timing.threads = threads;
+    report.timing.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - sweep_start).count();
+    for (int k = 0; k < threads; ++k) {
+        report.timing.in_jobs += slot_in_jobs[static_cast<std::size_t>(k)];
+        report.timing.engine += slot_timing[static_cast<std::size_t>(k)].engine;
+        report.timing.checkpoints += slot_timing[static_cast<std::size_t>(k)].checkpoints;
     }
     if (const std::exception_ptr e = io_error.get()) std::rethrow_exception(e);
 

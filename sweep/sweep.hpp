@@ -29,6 +29,16 @@ struct SweepOptions {
         run_job;
 };
 
+// Where a sweep's time went in this run of it: thread-seconds (wall x threads) against
+// the seconds the workers spent in the engine, in checkpoints, and in the rest of their
+// jobs; the remainder is outside the jobs. The writer thread's CPU time is apart: on a
+// machine with no core to spare it is taken from the workers.
+struct SweepTiming {
+    int threads = 0;
+    double wall = 0, in_jobs = 0, engine = 0, checkpoints = 0, writer_cpu = 0;
+    std::string line() const;
+};
+
 struct SweepReport {
     int jobs = 0;             // in the grid
     int already_done = 0;     // found in the journal
@@ -39,6 +49,7 @@ struct SweepReport {
     int phase_undetermined = 0;               // vibrated points whose interval straddles a phase boundary
     std::vector<std::string> failures;  // "p=.. f=.. A=..: reason"
     bool interrupted = false;
+    SweepTiming timing;  // this run's (the jobs it ran or continued)
     std::string summary_line() const;
 };
 

@@ -167,6 +167,30 @@ TEST_CASE("1 thread and 2 threads give identical files (apart from timings)") {
     check_same(contents(dir / "one.h5"), contents(dir / "two.h5"));
 }
 
+TEST_CASE("a sweep says where its time went: the shares of the engine, checkpoints, the jobs' rest and outside sum to 100 %") {
+    const fs::path dir = scratch("timing");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["checkpoint_interval"] = 1.0; });
+    const Run r = run({"sweep", config.string(), "--out", (dir / "out.h5").string(), "--threads", "2"}, dir);
+    REQUIRE(r.status == 0);
+    const std::regex line(R"(time: ([0-9.e+-]+) s x 2 threads = ([0-9.e+-]+) thread-s: engine ([0-9.]+) %, checkpoints )"
+                          R"(([0-9.]+) %, the jobs' setup and samples ([0-9.-]+) %, outside the jobs \(.*\) ([0-9.-]+) %; )"
+                          R"(the writer thread's CPU \(.*\) ([0-9.]+) %)");
+    std::smatch m;
+    REQUIRE_MESSAGE(std::regex_search(r.err, m, line), r.err);
+    const auto num = [&](int k) { return std::stod(m[k].str()); };
+    CHECK(num(2) == doctest::Approx(2 * num(1)).epsilon(1e-3));
+    CHECK(num(3) > 0.0);  // the engine ran
+    CHECK(num(4) > 0.0);  // a checkpoint every d/V: some were written
+    CHECK(num(5) >= 0.0);
+    CHECK(num(6) >= 0.0);
+    CHECK(num(3) + num(4) + num(5) + num(6) == doctest::Approx(100.0).epsilon(1e-3));
+    CHECK(num(7) > 0.0);  // the writer wrote records and the results file
+    // Resumed with nothing left to run: no time line (nothing was timed).
+    const Run again = run({"sweep", config.string(), "--out", (dir / "out.h5").string(), "--threads", "2"}, dir);
+    REQUIRE(again.status == 0);
+    CHECK(again.err.find("time:") == std::string::npos);
+}
+
 TEST_CASE("frictional spheres: 1 thread and 2 threads give identical files (apart from timings)") {
     const fs::path dir = scratch("threads_friction");
     const fs::path config = write_config(dir, [](nlohmann::json& j) { j["scene"]["friction"] = 0.5; });
