@@ -235,10 +235,15 @@ void parse_scene(const json& j, SceneParams& s) {
     s.skin = sec.num("skin", s.skin, unit_open_closed, "is outside (0, 1]");
 }
 
-void parse_run(const json& j, RunParams& r, int& replicas) {
+void parse_run(const json& j, RunParams& r, int& replicas, int& reference_replicas) {
     const Section sec(j, "run", {"transient", "production", "sample_interval", "checkpoint_interval", "histogram_bins",
-                                 "replicas", "target_error", "max_production"});
+                                 "replicas", "reference_replicas", "target_error", "max_production"});
     replicas = static_cast<int>(sec.integer("replicas", replicas, 1));
+    reference_replicas = static_cast<int>(sec.integer("reference_replicas", replicas, 1));
+    if (reference_replicas < replicas)
+        fail(sec.path("reference_replicas"), std::to_string(reference_replicas) + " is fewer than run.replicas (" +
+                                                 std::to_string(replicas) +
+                                                 "): a reference point has at least the replicas of the others");
     r.transient = sec.num("transient", r.transient, non_negative, "must be >= 0");
     r.production = sec.num("production", r.production, positive, "must be > 0");
     r.sample_interval = sec.num("sample_interval", r.sample_interval, positive, "must be > 0");
@@ -338,12 +343,15 @@ void parse_grid(const json* j, SweepConfig& c) {
     double combinations = 1;
     for (const Axis* a : {&c.settings.particles, &c.settings.stiffness, &c.settings.dt_fraction, &c.settings.production})
         if (!a->values.empty()) combinations *= static_cast<double>(a->values.size());
-    const double jobs = static_cast<double>(np) * (static_cast<double>(nf) * static_cast<double>(na) + 1.0) *
-                        static_cast<double>(c.replicas) * combinations;
+    const double jobs = static_cast<double>(np) *
+                        (static_cast<double>(nf) * static_cast<double>(na) * static_cast<double>(c.replicas) +
+                         static_cast<double>(c.reference_replicas)) *
+                        combinations;
     if (jobs > static_cast<double>(max_jobs))
         fail("grid", std::to_string(static_cast<unsigned long long>(jobs)) + " jobs (" + std::to_string(np) +
                          " pressures x (" + std::to_string(nf) + " frequencies > 0 x " + std::to_string(na) +
-                         " amplitudes + 1 reference) x " + std::to_string(c.replicas) + " replicas" +
+                         " amplitudes x " + std::to_string(c.replicas) + " replicas + 1 reference x " +
+                         std::to_string(c.reference_replicas) + " replicas" +
                          (c.settings.any() ? " x " + std::to_string(static_cast<long long>(combinations)) +
                                                  " combinations of the setting axes"
                                            : "") +
@@ -512,7 +520,7 @@ void take_setting_axes(json& j, SweepConfig& c) {
             try {
                 SweepConfig probe;
                 if (std::string_view(k.section) == "scene") parse_scene(one["scene"], probe.scene);
-                else parse_run(one["run"], probe.run, probe.replicas);
+                else parse_run(one["run"], probe.run, probe.replicas, probe.reference_replicas);
             } catch (const ConfigError& e) {
                 throw ConfigError(std::string(e.what()) + " (value " + std::to_string(i) + " of the axis " + path + ")");
             }
@@ -595,7 +603,7 @@ SweepConfig parse_config(const json& given) {
     take_setting_axes(j, c);
     const Section top(j, "", {"scene", "run", "grid", "seed", "bootstrap", "analysis", "output"});
     if (const json* v = top.find("scene")) parse_scene(*v, c.scene);
-    if (const json* v = top.find("run")) parse_run(*v, c.run, c.replicas);
+    if (const json* v = top.find("run")) parse_run(*v, c.run, c.replicas, c.reference_replicas);
     parse_grid(top.find("grid"), c);
     if (const json* v = top.find("seed")) c.seed = unsigned64(*v, "seed");
     if (const json* v = top.find("bootstrap")) {
@@ -720,7 +728,8 @@ json to_json(const SweepConfig& c) {
           {"sample_interval", r.sample_interval},
           {"checkpoint_interval", r.checkpoint_interval},
           {"histogram_bins", r.histogram_bins},
-          {"replicas", c.replicas}}},
+          {"replicas", c.replicas},
+          {"reference_replicas", c.reference_replicas}}},
         {"grid",
          {{"pressure", axis_json(c.pressure)},
           {"frequency", axis_json(c.frequency)},

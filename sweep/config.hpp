@@ -77,6 +77,12 @@ struct SweepConfig {
     Axis pressure, frequency, amplitude;
     std::uint64_t seed = 1;
     int replicas = 1;      // run.replicas: independent runs (seeds, placements) per state point
+    // run.reference_replicas: those of each f = 0 reference point (at least run.replicas; its
+    // default). mu0 divides every mu/mu0 and enters the phases and eps, and the dense
+    // reference's seeds scatter more than one run's bootstrap error says (SPEC section 4),
+    // while it is the cheapest job of its pressure.
+    int reference_replicas = 1;
+    int replicas_of(bool reference) const { return reference ? reference_replicas : replicas; }
     SettingAxes settings;  // numerical settings given as axes (empty: none)
     BootstrapParams bootstrap;
     AnalysisParams analysis;

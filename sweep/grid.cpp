@@ -108,7 +108,7 @@ std::vector<JobSpec> expand_grid(const SweepConfig& config) {
         RunParams run = config.run;
         apply_settings(combinations[c], scene, run);
         auto add = [&](double p, double f, double a, bool reference) {
-            for (int replica = 0; replica < config.replicas; ++replica) {
+            for (int replica = 0; replica < config.replicas_of(reference); ++replica) {
                 JobSpec j;
                 j.scene = scene;
                 j.scene.pressure = p;

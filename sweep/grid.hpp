@@ -14,7 +14,8 @@ namespace vibroshear {
 // Expands the grid: every (p, f, A) with f > 0, plus one f = 0 reference job per
 // pressure (added once, however many amplitudes; its amplitude is 0). A frequency
 // axis value of 0 yields the reference job only. Duplicate state points are merged.
-// Each state point gives config.replicas jobs (replica 0 .. R-1), each with its own
+// Each state point gives config.replicas jobs (a reference point config.reference_replicas;
+// replica 0 .. R-1), each with its own
 // identity and seed, hence its own initial placement. Jobs are ordered by pressure,
 // then frequency, then amplitude, the reference point first within its pressure, the
 // replicas of a state point next to each other in replica order. With setting axes

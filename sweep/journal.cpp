@@ -56,7 +56,7 @@ void probe_writable(const fs::path& folder, const std::string& name) {
     ::unlink(probe.c_str());
 }
 
-// A changed config may grow a sweep: run.replicas and the grid's axes may change when
+// A changed config may grow a sweep: run.replicas, run.reference_replicas and the grid's axes may change when
 // every job of the old config (its replicas the new one keeps) is a job of the new one,
 // identity for identity (sweep/grid.hpp), so its record is reused as it is. Anything else
 // alters or drops finished jobs. Empty when the change is such a growth, else why not.
@@ -66,7 +66,8 @@ std::string growth_problem(nlohmann::json before, const SweepConfig& config) {
         if (!same_grid.contains(section) || !same_grid[section].is_object() || !config.resolved.contains(section))
             return "(only more grid points or replicas can be added to a sweep)";
     same_grid["grid"] = config.resolved["grid"];
-    if (config.resolved["run"].contains("replicas")) same_grid["run"]["replicas"] = config.resolved["run"]["replicas"];
+    for (const char* key : {"replicas", "reference_replicas"})
+        if (config.resolved["run"].contains(key)) same_grid["run"][key] = config.resolved["run"][key];
     if (same_grid != config.resolved)
         return "(only more grid points or replicas can be added to a sweep: a change of any other key alters the "
                "jobs already run)";
@@ -81,7 +82,7 @@ std::string growth_problem(nlohmann::json before, const SweepConfig& config) {
     for (const JobSpec& j : expand_grid(config)) now.insert(j.id);
     std::vector<std::string> dropped;
     for (const JobSpec& j : expand_grid(old))
-        if (j.replica < config.replicas && !now.count(j.id)) {
+        if (j.replica < config.replicas_of(j.reference) && !now.count(j.id)) {
             dropped.push_back(describe_job(j));
         }
     if (dropped.empty()) return {};
@@ -174,6 +175,9 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
                                                              nlohmann::json{{"distribution", "uniform"}, {"width", 0.0}}}})
             if (before.contains(section) && before[section].is_object() && !before[section].contains(key))
                 before[section][key] = value;
+        // run.reference_replicas came later still; its default is run.replicas.
+        if (before.contains("run") && before["run"].is_object() && !before["run"].contains("reference_replicas"))
+            before["run"]["reference_replicas"] = before["run"]["replicas"];
         if (before != config.resolved) {
             const std::vector<std::string> changes = describe_changes(before, config.resolved);
             const std::string problem = growth_problem(before, config);

@@ -140,7 +140,7 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         char line[200];
         std::snprintf(line, sizeof line, "%9.4g %9.4g %9.4g %10.4g %10.4g %20.3g %15.4g%s\n", j.scene.pressure,
                       j.scene.frequency, j.scene.amplitude, stiffness_setting(scene), scene.dt,
-                      scene.predicted_overlap, job_cost(j) * config.replicas,
+                      scene.predicted_overlap, job_cost(j) * config.replicas_of(j.reference),
                       warn ? "  WARNING: past scene.max_overlap" : "");
         std::cout << line;
     }

@@ -564,6 +564,7 @@ void write_summary(h5::Group& g, const SweepConfig& config, const SweepSummary& 
     g.write_attribute("phase_undetermined", static_cast<std::int64_t>(summary.undetermined));
     g.write_attribute("points", static_cast<std::int64_t>(summary.points.size()));
     g.write_attribute("replicas", static_cast<std::int64_t>(config.replicas));
+    g.write_attribute("reference_replicas", static_cast<std::int64_t>(config.reference_replicas));
 }
 
 }  // namespace

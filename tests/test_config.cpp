@@ -304,7 +304,8 @@ TEST_CASE("config: a grid of more than 100000 jobs is refused") {
     json j = minimal();
     j["grid"] = json::parse(R"({"pressure": {"linspace": [1, 10, 100]}, "frequency": {"logspace": [0.1, 1, 100]},
                                "amplitude": {"linspace": [0.1, 1, 11]}})");
-    CHECK(error_of(j) == "grid: 110100 jobs (100 pressures x (100 frequencies > 0 x 11 amplitudes + 1 reference) x 1 replicas) "
+    CHECK(error_of(j) == "grid: 110100 jobs (100 pressures x (100 frequencies > 0 x 11 amplitudes x 1 replicas + 1 reference x 1 "
+                         "replicas) "
                          "is more than the limit of 100000");
     j["grid"]["amplitude"] = json{{"linspace", {0.1, 1, 9}}};  // 100 x (100 x 9 + 1) = 90100
     j["scene"] = {{"particles", 100}, {"wall_cells", {6, 6}}};  // a layer >= 2 d thick in a small box
@@ -510,7 +511,7 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     const json schema = json::parse(in);
     int compared = 0;
     compare_defaults(schema, parse_config(minimal()).resolved, "", compared);
-    CHECK(compared == 31);  // 14 scene (with max_overlap, tangential_stiffness, contact_law, dispersity's 2) + 6 run (with replicas) + seed + 2 bootstrap + 6 analysis + 2 output
+    CHECK(compared == 32);  // 14 scene (with max_overlap, tangential_stiffness, contact_law, dispersity's 2) + 7 run (with replicas, reference_replicas) + seed + 2 bootstrap + 6 analysis + 2 output
     // Adaptive production, resolved only when on: target_error's default is off, the cap's
     // 4 x production.
     const json run = schema["properties"]["run"]["properties"];
@@ -518,6 +519,40 @@ TEST_CASE("config: the schema's keys and defaults are the parser's") {
     CHECK(parse_config(minimal()).run.target_error == 0);
     CHECK(parse_config(with("/run/target_error", 0.01)).resolved["run"]["max_production"] == run["max_production"]["default"]);
     CHECK(schema["required"] == json::array({"grid"}));
+}
+
+TEST_CASE("config: run.reference_replicas - the f = 0 points' replicas, run.replicas by default, never fewer") {
+    json j = minimal();
+    j["grid"] = json::parse(R"({"pressure": [1, 10], "frequency": [0.5], "amplitude": [0.5, 1]})");
+    j["run"]["replicas"] = 2;
+    const vibroshear::SweepConfig plain = parse_config(j);
+    CHECK(plain.reference_replicas == 2);
+    CHECK(plain.resolved["run"]["reference_replicas"] == 2);
+    j["run"]["reference_replicas"] = 5;
+    const vibroshear::SweepConfig more = parse_config(j);
+    CHECK(more.reference_replicas == 5);
+    const auto jobs = vibroshear::expand_grid(more);
+    CHECK(jobs.size() == 2 * (5 + 2 * 2));  // pressures x (reference x 5 + amplitudes x 2)
+    // The vibrated jobs and the reference's first two replicas are those of the plain config.
+    const auto plain_jobs = vibroshear::expand_grid(plain);
+    std::set<std::uint64_t> ids;
+    for (const auto& job : jobs) ids.insert(job.id);
+    for (const auto& job : plain_jobs) CHECK(ids.count(job.id) == 1);
+    int references = 0;
+    for (const auto& job : jobs)
+        if (job.reference) {
+            ++references;
+            CHECK(job.replica < 5);
+        } else {
+            CHECK(job.replica < 2);
+        }
+    CHECK(references == 2 * 5);
+    CHECK(parse_config(more.resolved).resolved == more.resolved);
+    j["run"]["reference_replicas"] = 1;
+    CHECK(error_of(j) == "run.reference_replicas: 1 is fewer than run.replicas (2): a reference point has at least the "
+                         "replicas of the others");
+    j["run"]["reference_replicas"] = 0;
+    CHECK(error_of(j).starts_with("run.reference_replicas: "));
 }
 
 TEST_CASE("config: numerical settings as axes expand the grid for every combination") {

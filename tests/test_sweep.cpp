@@ -598,6 +598,27 @@ TEST_CASE("a sweep grows: an added frequency reuses every finished job bit for b
     CHECK(again.err.find("config changes") == std::string::npos);
 }
 
+TEST_CASE("a sweep grows by run.reference_replicas: every finished job reused, only the added references run") {
+    const fs::path dir = scratch("grow_reference");
+    const fs::path out = dir / "grown.h5";
+    const fs::path small = write_config(dir, [](nlohmann::json&) {}, "small.json");
+    const fs::path big = write_config(dir, [](nlohmann::json& j) { j["run"]["reference_replicas"] = 3; }, "big.json");
+    REQUIRE(run({"sweep", small.string(), "--out", out.string()}, dir).status == 0);
+    const Run grown = run({"sweep", big.string(), "--out", out.string()}, dir);
+    CAPTURE(grown.err);
+    REQUIRE(grown.status == 0);
+    CHECK(grown.err.find("(run.reference_replicas: 1 -> 3): 6 finished jobs reused, 4 jobs to run") != std::string::npos);
+    REQUIRE(run({"sweep", big.string(), "--out", (dir / "fresh.h5").string()}, dir).status == 0);
+    check_same(contents(dir / "fresh.h5"), contents(out));
+    // Each pressure's reference point has its 3 replicas in /points.
+    const h5::File f = h5::File::open_read(out);
+    const h5::Group points = f.open_group("points");
+    const auto n = points.open_dataset("n_replicas").read<std::int64_t>();
+    const auto freq = points.open_dataset("f").read<double>();
+    REQUIRE(n.size() == freq.size());
+    for (std::size_t k = 0; k < n.size(); ++k) CHECK(n[k] == (freq[k] == 0.0 ? 3 : 1));
+}
+
 TEST_CASE("status: from another shell while a sweep runs, after a kill, and once it is done") {
     const fs::path dir = scratch("status");
     const fs::path out = dir / "s.h5";
