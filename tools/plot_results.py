@@ -82,7 +82,7 @@ class Points:
 
     FLOAT_COLUMNS = ["p", "f", "A", "u", "Gamma", "mu", "mu_err", "mu0", "mu0_err",
                      "mu_over_mu0", "mu_over_mu0_err", "H_mean", "H_err", "mu_spread",
-                     "sigma_H_over_H", "sigma_H_over_H_err"]
+                     "sigma_H_over_H", "sigma_H_over_H_err", "energy_penalty"]
 
     def __init__(self, results):
         if not isinstance(results, vr.Results):
@@ -93,6 +93,7 @@ class Points:
         pts = results.points
         self.n = pts.n
         self.col = {name: np.asarray(pts.column(name), dtype=float) for name in self.FLOAT_COLUMNS}
+        self.col["energy_penalty_err"] = energy_penalty_err(self)
         self.reference = np.asarray(pts["reference"]).astype(int) != 0
         self.status = pts.code("status")
         self.n_replicas = np.asarray(pts.column("n_replicas", 1), dtype=np.int64)
@@ -360,25 +361,30 @@ def fig_mu_vs_u(res, colours):
     return fig
 
 
-def gamma_lines(ax):
-    for g, text in ((GAMMA_ONSET, r"$\Gamma = 0.1$ (eq. 2)"),
-                    (GAMMA_INDEPENDENT, r"$\Gamma = 0.2$ (eq. 3)")):
-        ax.axvline(g, color="0.35", lw=0.9, ls="--" if g == GAMMA_ONSET else ":", zorder=1)
+# The Gamma marks of the mu/mu0 figure: (Gamma, label, line style, label side).
+GAMMA_MARKS_EQS = ((GAMMA_ONSET, r"$\Gamma = 0.1$ (eq. 2)", "--", "right"),
+                   (GAMMA_INDEPENDENT, r"$\Gamma = 0.2$ (eq. 3)", ":", "left"))
+
+
+def gamma_lines(ax, marks=GAMMA_MARKS_EQS):
+    """Vertical lines at the Gamma of `marks`, labelled above the axes."""
+    for g, text, style, side in marks:
+        ax.axvline(g, color="0.35", lw=0.9, ls=style, zorder=1)
         ax.text(g, 1.01, text, transform=blended_transform_factory(ax.transData, ax.transAxes),
-                ha="right" if g == GAMMA_ONSET else "left", va="bottom", fontsize=8.5,
-                color="0.25")
+                ha=side, va="bottom", fontsize=8.5, color="0.25")
 
 
-def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hline=None):
+def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hline=None,
+                 marks=GAMMA_MARKS_EQS):
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     g, y = res["Gamma"], res[yname]
     sel = res.valid & ~res.reference & np.isfinite(g) & (g > 0) & np.isfinite(y)
     markers = amplitude_markers(res)
     ax.set_xscale("log")
-    xlo, xhi = log_limits(list(g[sel]) + [GAMMA_ONSET, GAMMA_INDEPENDENT])
+    xlo, xhi = log_limits(list(g[sel]) + [m[0] for m in marks])
     if hline is not None:
         ax.axhline(hline, color="0.6", lw=0.8, zorder=1)
-    gamma_lines(ax)
+    gamma_lines(ax, marks)
     by_p = draw_by_pressure(ax, res, sel, "Gamma", yname, errname, colours, markers)
     have_ref = False
     if reference_value is not None:
@@ -406,10 +412,13 @@ def phase_marker_size(marker):
     return 8 if marker == "*" else 5.5
 
 
-def fig_phase_diagram(res):
+def fig_phase_diagram(res, amplitudes=None):
+    """One panel per amplitude A/d (only those of `amplitudes` when given)."""
     p, f, A = res["p"], res["f"], res["A"]
     w = 2 * np.pi * f
     drawable = ~res.reference & np.isfinite(p) & (p > 0) & (w > 0) & (A > 0)
+    if amplitudes is not None:
+        drawable &= np.isin(A, np.asarray(amplitudes, dtype=float))
     sel = res.valid & drawable
     failed = ~res.valid & drawable
     amps = np.unique(A[sel | failed])
@@ -530,6 +539,55 @@ def histogram_selection(res):
     return out
 
 
+def histogram_density(res, row):
+    """(edges, probability density) of job `row`'s H/d histogram, or None when the file
+    has no histogram for it (failed job, no samples, no /jobs/H_histogram)."""
+    if row is None or res.hist is None:
+        return None
+    jobs = res.jobs
+    counts = res.hist[row]
+    lo, hi = jobs.column("H_hist_lo")[row], jobs.column("H_hist_hi")[row]
+    total = counts.sum()
+    if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo and total > 0):
+        return None
+    edges = np.linspace(lo, hi, len(counts) + 1)
+    return edges, counts / (total * (edges[1] - edges[0]))
+
+
+def draw_histogram(ax, res, row, colour, text):
+    """Job `row`'s H/d histogram as a density in `ax` (grey for colour None), with
+    `text` and the replica / drifting notes at the top left; returns whether drawn."""
+    drawn = histogram_density(res, row)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel(r"$H/d$")
+    if drawn is None:
+        no_data(ax, "no job" if row is None or res.hist is None else "no histogram")
+        return False
+    edges, density = drawn
+    if colour is None:
+        ax.stairs(density, edges, fill=True, color="0.78")
+        ax.stairs(density, edges, color="0.3", lw=0.9)
+    else:
+        ax.stairs(density, edges, fill=True, color=colour, alpha=0.25)
+        ax.stairs(density, edges, color=colour, lw=1.2)
+    jobs = res.jobs
+    replicas = res.n_replicas[jobs["point"][row]]
+    if replicas > 1:
+        text += "\nreplica %d of %d" % (jobs["replica"][row] + 1, replicas)
+    if jobs.code("status")[row] == STATUS["drifting"]:
+        text += "\n(drifting)"
+    ax.set_ylim(0, density.max() * 1.45)
+    ax.text(0.03, 0.96, text, transform=ax.transAxes, ha="left", va="top",
+            fontsize=8, linespacing=1.3)
+    return True
+
+
+def vibrated_text(jobs, row):
+    return "$\\Gamma = %s$\n$f d/V = %s$, $A/d = %s$" % (
+        fmt_num(float("%.3g" % jobs["Gamma"][row])), fmt_num(jobs["f"][row]),
+        fmt_num(jobs["A"][row]))
+
+
 def fig_histograms(res, colours):
     """Top row: the reference point of each pressure; bottom row: its largest-Gamma
     point; each drawn from one job (replica 0 of the point). Each panel has its own H/d range: the reference distribution is far narrower than
@@ -543,45 +601,99 @@ def fig_histograms(res, colours):
             axes[1][0].set_visible(False)
             break
         p, ref, top = chosen[col]
-        for rowi, row in enumerate((ref, top)):
-            ax = axes[rowi][col]
-            ax.set_ylim(bottom=0)
-            if rowi == 0:
-                ax.set_title(p_label(p), fontsize=10)
-            ax.set_xlabel(r"$H/d$")
-            if col == 0:
-                ax.set_ylabel("probability density")
-            if row is None or res.hist is None:
-                no_data(ax, "no job")
-                continue
-            jobs = res.jobs
-            counts = res.hist[row]
-            lo, hi = jobs.column("H_hist_lo")[row], jobs.column("H_hist_hi")[row]
-            total = counts.sum()
-            if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo and total > 0):
-                no_data(ax, "no histogram")
-                continue
-            edges = np.linspace(lo, hi, len(counts) + 1)
-            density = counts / (total * (edges[1] - edges[0]))
-            if rowi == 0:
-                ax.stairs(density, edges, fill=True, color="0.78")
-                ax.stairs(density, edges, color="0.3", lw=0.9)
-                text = "reference, $f = 0$"
-            else:
-                ax.stairs(density, edges, fill=True, color=colours[p], alpha=0.25)
-                ax.stairs(density, edges, color=colours[p], lw=1.2)
-                text = "$\\Gamma = %s$\n$f d/V = %s$, $A/d = %s$" % (
-                    fmt_num(float("%.3g" % jobs["Gamma"][row])), fmt_num(jobs["f"][row]),
-                    fmt_num(jobs["A"][row]))
-            replicas = res.n_replicas[jobs["point"][row]]
-            if replicas > 1:
-                text += "\nreplica %d of %d" % (jobs["replica"][row] + 1, replicas)
-            if jobs.code("status")[row] == STATUS["drifting"]:
-                text += "\n(drifting)"
-            ax.set_ylim(0, density.max() * 1.45)
-            ax.text(0.03, 0.96, text, transform=ax.transAxes, ha="left", va="top",
-                    fontsize=8, linespacing=1.3)
+        axes[0][col].set_title(p_label(p), fontsize=10)
+        draw_histogram(axes[0][col], res, ref, None, "reference, $f = 0$")
+        draw_histogram(axes[1][col], res, top, colours[p],
+                       vibrated_text(res.jobs, top) if top is not None else "")
+        if col == 0:
+            axes[0][col].set_ylabel("probability density")
+            axes[1][col].set_ylabel("probability density")
     fig.tight_layout(h_pad=0.8, w_pad=0.6)
+    return fig
+
+
+def histogram_rows_near_gamma(res, p, A, gammas):
+    """For one series (pressure p, amplitude A), the job standing for the point whose
+    Gamma is nearest (in log) each of `gammas`: a list of (asked Gamma, job row or None),
+    without repeating a point."""
+    g = res["Gamma"]
+    rows = np.flatnonzero(res.valid & ~res.reference & (res["p"] == p) & (res["A"] == A)
+                          & np.isfinite(g) & (g > 0))
+    out, used = [], set()
+    for want in gammas:
+        free = [r for r in rows if r not in used]
+        if not free:
+            out.append((want, None))
+            continue
+        best = min(free, key=lambda r: abs(math.log(g[r] / want)))
+        used.add(best)
+        out.append((want, res.histogram_job(best)))
+    return out
+
+
+def fig_histograms_at_gamma(res, colours, p, A, gammas):
+    """H/d histograms of one series (p, A) at the points nearest the Gamma of `gammas`,
+    left to right, after the series' reference point (f = 0): how the distribution
+    widens and splits in two as Gamma grows."""
+    chosen = histogram_rows_near_gamma(res, p, A, gammas)
+    ref = np.flatnonzero(res.valid & res.reference & (res["p"] == p))
+    k = len(chosen) + 1
+    fig, axes = plt.subplots(1, k, figsize=(2.35 * k + 0.4, 2.9), squeeze=False)
+    axes = axes[0]
+    draw_histogram(axes[0], res, res.histogram_job(ref[0]) if len(ref) else None, None,
+                   "reference, $f = 0$")
+    for ax, (want, row) in zip(axes[1:], chosen):
+        draw_histogram(ax, res, row, colours.get(p), vibrated_text(res.jobs, row)
+                       if row is not None else "")
+    axes[0].set_ylabel("probability density")
+    fig.suptitle("%s, %s" % (p_label(p), a_label(A)), fontsize=10)
+    fig.tight_layout(w_pad=0.5)
+    return fig
+
+
+def energy_penalty_err(res):
+    """Standard error of eps (eq. 1) per point from those of mu and mu0: eps + 1 =
+    (mu + K)/mu0 with K the vibration terms (known exactly), so
+    err^2 = (mu_err/mu0)^2 + ((eps + 1) mu0_err/mu0)^2."""
+    eps, mu0 = res["energy_penalty"], res["mu0"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.hypot(res["mu_err"] / mu0, (eps + 1) * res["mu0_err"] / mu0)
+
+
+EPS_CLAIM = 50.0  # the study's energy penalty at the superlubric limit, p >> 5
+
+
+def fig_energy_penalty(res, colours, claim=EPS_CLAIM):
+    """eps of eq. 1 against u (log x, symmetric-log y: eps < 0 is a net saving), per
+    pressure, with eps = 0 and the study's eps = `claim` at the superlubric limit;
+    superlubric points (measured) ringed."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    u, eps = res["u"], res["energy_penalty"]
+    sel = res.valid & ~res.reference & np.isfinite(u) & (u > 0) & np.isfinite(eps)
+    markers = amplitude_markers(res)
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=1.0, linscale=0.6)
+    ax.axhline(0.0, color="0.6", lw=0.8, zorder=1)
+    ax.axhline(claim, color="black", lw=1.0, ls="--", zorder=1,
+               label=r"$\epsilon = %s$ (study, superlubric limit, $p \gg 5$)" % fmt_num(claim))
+    ax.axvline(U_SUPERLUBRIC, color="#cc3311", lw=1.0, ls=":", zorder=1,
+               label=r"$u = %s$" % fmt_num(U_SUPERLUBRIC))
+    handles = draw_by_pressure(ax, res, sel, "u", "energy_penalty", "energy_penalty_err",
+                               colours, markers)
+    if res.phase is not None:
+        sl = sel & (res.phase == PHASES["superlubric"])
+        if sl.any():
+            ax.plot(u[sl], eps[sl], ls="none", marker="o", ms=10, mfc="none", mec="#cc3311",
+                    mew=0.9, zorder=5, gid="superlubric")
+            handles.append(Line2D([], [], ls="none", marker="o", ms=10, mfc="none",
+                                  mec="#cc3311", label=r"measured superlubric ($\mu < 0.01$)"))
+    xlo, xhi = log_limits(u[sel]) if sel.any() else (0.01, 100.0)
+    ax.set_xlim(xlo, xhi)
+    ax.set_xlabel(r"velocity amplitude $u = 2\pi f A / V$")
+    ax.set_ylabel(r"energy penalty $\epsilon$ (eq. 1)")
+    side_legend(ax, handles, None, markers, res, sel)
+    if not sel.any():
+        no_data(ax)
     return fig
 
 
