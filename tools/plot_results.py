@@ -726,6 +726,17 @@ def report(res, name):
                   % undetermined)
 
 
+def save_figure(fig, out, name, dpi, pdf=False):
+    """Writes fig as out/name.png (and out/name.pdf); returns the paths written."""
+    no_minor_labels(fig)
+    paths = [os.path.join(out, name + ".png")]
+    fig.savefig(paths[0], dpi=dpi)
+    if pdf:
+        paths.append(os.path.join(out, name + ".pdf"))
+        fig.savefig(paths[1])
+    return paths
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(
         description="Make every figure of a vibroshear results file.")
@@ -765,14 +776,7 @@ def main(argv=None):
     written = []
     for name, make in figures:
         fig = make()
-        no_minor_labels(fig)
-        path = os.path.join(args.out, name + ".png")
-        fig.savefig(path, dpi=args.dpi)
-        written.append(path)
-        if args.pdf:
-            path = os.path.join(args.out, name + ".pdf")
-            fig.savefig(path)
-            written.append(path)
+        written += save_figure(fig, args.out, name, args.dpi, args.pdf)
         plt.close(fig)
     print("wrote:")
     for path in written:
