@@ -1,4 +1,4 @@
-# Tests of the Python tools (tools/vibroshear_results.py, tools/plot_results.py,
+# Tests of the Python tools (tools/vibroshear_results.py, tools/plot_results.py, tools/reproduce.py,
 # tools/render_snapshot.py) on synthetic files (with replicas and of the layout before /points).
 # Included from tests/CMakeLists.txt; needs VIBROSHEAR_PYTHON (a python3 with numpy,
 # h5py and matplotlib). Each test case class is one ctest test. CMAKE_CURRENT_LIST_DIR
@@ -40,3 +40,12 @@ set_tests_properties(tools.SnapshotAseTest PROPERTIES LABELS "tools" TIMEOUT 600
 add_test(NAME tools.CompareSettings COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_settings.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120)
+# tools/reproduce.py (the study's claims against a results file): synthetic files of known
+# truth, partial grids, the command line; RealSweepTest runs a tiny sweep through it.
+foreach(case HelpersTest BimodalityTest StudyPictureTest BrokenPictureTest PartialGridTest CommandLineTest RealSweepTest)
+  add_test(NAME tools.Reproduce${case}
+           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_reproduce.py -v ${case}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(tools.Reproduce${case} PROPERTIES LABELS "tools" TIMEOUT 600
+                       ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+endforeach()
