@@ -292,6 +292,8 @@ def interval_verdict(lo, hi, claim, factor, what="onset"):
     (both ends measured), overlaps the window and is no wider than factor^2; else
     cannot tell, saying what is missing."""
     w_lo, w_hi = claim / factor, claim * factor
+    if lo <= 0 and np.isinf(hi):
+        return Verdict(CANNOT, "no point decided (every one undetermined, or none)")
     if hi < w_lo or lo > w_hi:
         return Verdict(DISAGREES, "%s %s outside [%s, %s]" % (what, fmt_interval(lo, hi),
                                                              fmt(w_lo), fmt(w_hi)))
@@ -612,7 +614,8 @@ def claim_sigma_h(pts, rules):
                   "sigma_H/H_bar starts to grow at Gamma about %s, peaks near Gamma = %s and falls "
                   "abruptly after; it rises again above Gamma = %s, where the H distribution is "
                   "bifurcated (bimodal)." % (fmt(rules.gamma_onset), fmt(rules.gamma_peak), fmt(rules.gamma_rise)),
-                  "per (p, A) series against its pressure's f = 0 value. Onset: first Gamma where "
+                  "per (p, A) series against its pressure's f = 0 value. Onset (sought at Gamma up "
+                  "to the claimed peak, past which the value falls back): first Gamma where "
                   "sigma_H/H_bar exceeds the f = 0 value by %s of it and by %s combined errors (for %d "
                   "consecutive points); peak: the largest value below Gamma = %s; both agree when their "
                   "bracket (neighbouring grid points) overlaps [claim / %s, claim x %s]. Abrupt fall: the "
@@ -638,10 +641,14 @@ def claim_sigma_h(pts, rules):
             sec.add("| %s | %s | — | — | cannot tell (no f = 0 reference) | | | |" % (fmt(p), fmt(A)))
             continue
         g, s, e = pts["Gamma"][rows], pts["sigma_H_over_H"][rows], pts["sigma_H_over_H_err"][rows]
-        lo, hi = onset_interval(g, sigma_state(pts, rows, ref, rules), rules.persist)
+        # The onset is sought up to the claimed peak: past it the value falls back.
+        rising = g <= rules.gamma_peak
+        lo, hi = onset_interval(g[rising], sigma_state(pts, rows[rising], ref, rules), rules.persist)
         v_on = interval_verdict(lo, hi, rules.gamma_onset, rules.gamma_factor)
+        if not rising.any():
+            v_on = Verdict(CANNOT, "no point at Gamma <= %s" % fmt(rules.gamma_peak))
         parts["onset"].append(v_on)
-        if v_on.word != CANNOT:
+        if v_on.word != CANNOT and np.isfinite(hi):
             onsets.append(hi)
         peak = sigma_peak(g, s, e, rules)
         if peak is None:
@@ -712,7 +719,7 @@ def claim_weakening(pts, rules):
         lo, hi = onset_interval(g, state, rules.persist)
         v = interval_verdict(lo, hi, rules.gamma_onset, rules.gamma_factor)
         verdicts.append(v)
-        if v.word != CANNOT:
+        if v.word != CANNOT and np.isfinite(hi):
             by_p.setdefault(p, []).append(hi)
         sec.add("| %s | %s | %s–%s | %s | %s |" % (fmt(p), fmt(A), fmt(g[0], 2), fmt(g[-1], 2),
                                                    fmt_interval(lo, hi), v))
