@@ -31,7 +31,8 @@ RENDER = os.path.join(TOOLS, "render_snapshot.py")
 READER = os.path.join(TOOLS, "vibroshear_results.py")
 PYTHON = sys.executable
 
-FIGURES = ["mu_vs_u", "mu_ratio_vs_gamma", "sigmaH_vs_gamma", "phase_diagram", "H_histograms"]
+FIGURES = ["mu_vs_u", "mu_ratio_vs_gamma", "sigmaH_vs_gamma", "phase_diagram", "H_histograms",
+           "energy_penalty_vs_u"]
 PHASE_ENUM = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2, "undetermined": 3}
 PHASE_ENUM_V1 = {"no_weakening": 0, "weakening": 1, "superlubric": 2}  # before /points
 STATUS_ENUM = {"ok": 0, "drifting": 1, "failed": 2}

@@ -23,6 +23,12 @@ Figures (all quantities in the study's units: d = rho_p = V = 1):
   H_histograms.png        H/d histograms of single jobs: per pressure the reference
                           point and the point with the largest Gamma, each by its
                           replica 0 (or its first replica that finished)
+  energy_penalty_vs_u.png the energy penalty eps of eq. 1 against u (symmetric-log y:
+                          eps < 0 is a net saving), eps = 50 (the study's value at the
+                          superlubric limit) marked, superlubric points ringed
+
+tools/reproduce.py draws the study's figures with these functions (and
+fig_histograms_at_gamma: one series' histograms at chosen Gamma).
 
 Points without a finished replica are left out of the other figures (and counted);
 drifting points (a finished replica drifts) are drawn with hollow markers.
@@ -767,6 +773,7 @@ def main(argv=None):
             r"relative gap fluctuation $\sigma_H / \bar{H}$",
             reference_value=reference_sigma(res))),
         ("phase_diagram", lambda: fig_phase_diagram(res)),
+        ("energy_penalty_vs_u", lambda: fig_energy_penalty(res, colours)),
     ]
     if res.hist is not None:
         figures.append(("H_histograms", lambda: fig_histograms(res, colours)))

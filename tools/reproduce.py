@@ -481,6 +481,10 @@ def claim_mu0(pts, rules):
     sec.verdict = Verdict(word, "%d of %d measured pressures agree, %s%s"
                           % (sum(v.word == AGREES for v in verdicts), len(verdicts), measured, extra))
     sec.short = "mu0 = %s at p = %s" % (", ".join(fmt(y, 2) for y in ys), fmt_list([10 ** x for x in xs]))
+    far = int(np.argmax(np.abs(np.array(ys) - rules.mu0_claim)))
+    sec.add("Largest deviation from %s: %s at p = %s (%.0f %%)."
+            % (fmt(rules.mu0_claim), fmt(ys[far] - rules.mu0_claim, 2), fmt(10 ** xs[far]),
+               100 * (ys[far] - rules.mu0_claim) / rules.mu0_claim))
     if len(xs) >= 2:
         b, b_err, red = weighted_line(np.array(xs), np.array(ys), np.maximum(np.array(es), 1e-12))
         spread = max(ys) - min(ys)
