@@ -459,6 +459,16 @@ class BrokenPictureTest(TempDir, unittest.TestCase):
         sec = verdicts(self.file("late", picture=Picture(u_sl=50.0, mu_min=0.02)))[5]
         self.assertEqual(sec.verdict.word, rp.DISAGREES)
 
+    def test_energy_penalty_claim_far_off_disagrees(self):
+        path = self.file("eps")
+        self.assertEqual(verdicts(path)[6].verdict.word, rp.AGREES)
+        self.assertEqual(verdicts(path, rp.Rules(eps_claim=500.0))[6].verdict.word, rp.DISAGREES)
+
+    def test_late_weakening_breaks_the_phase_diagram(self):
+        sec = verdicts(self.file("late_weak", picture=Picture(gamma_weak=10.0)))[7]
+        self.assertEqual(sec.verdict.word, rp.DISAGREES)
+        self.assertIn("measured no weakening, predicted weakening", sec.markdown())
+
     def test_pressure_dependent_c_disagrees(self):
         # c = 0.1 at p = 1 growing to 0.2 at p = 100: the per-pressure c differ.
         path = os.path.join(self.tmp.name, "cp.h5")

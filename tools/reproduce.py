@@ -509,7 +509,7 @@ def sigma_state(pts, rows, ref, rules):
     return np.where(np.isfinite(s) & (s - s0 > margin), PAST, BEFORE)
 
 
-def sigma_peak(g, s, e, rules):
+def sigma_peak(g, s, rules):
     """The peak of sigma_H/H_bar below Gamma = rules.gamma_rise: (row index in the
     series, bracket (lo, hi) of its Gamma), or None when no point lies below."""
     below = np.flatnonzero(g < rules.gamma_rise)
@@ -654,7 +654,7 @@ def claim_sigma_h(pts, rules):
         parts["onset"].append(v_on)
         if v_on.word != CANNOT and np.isfinite(hi):
             onsets.append(hi)
-        peak = sigma_peak(g, s, e, rules)
+        peak = sigma_peak(g, s, rules)
         if peak is None:
             v_pk = Verdict(CANNOT, "no point below Gamma = %s" % fmt(rules.gamma_rise))
             r, r_err, v_dr = float("nan"), float("nan"), Verdict(CANNOT, "no peak")
@@ -801,6 +801,13 @@ def claim_collapse(pts, rules):
     return sec
 
 
+def pressure_coverage_from(per_p):
+    """The pressures of (p, fit) pairs, and the study's pressures among them missing."""
+    have = [p for p, _ in per_p]
+    missing = [p for p in STUDY_PRESSURES if not np.any(np.isclose(have, p))]
+    return have, missing
+
+
 def independence_verdict(per_p, rules, sec):
     """Are the per-pressure c the same within errors (or within c_rel_tol)?"""
     _, missing = pressure_coverage_from(per_p)
@@ -826,12 +833,6 @@ def independence_verdict(per_p, rules, sec):
         return Verdict(AGREES, "not within errors (p-value %s) but all within %.0f %% of the mean %s"
                        % (fmt(pval, 2), 100 * rules.c_rel_tol, where))
     return Verdict(DISAGREES, "c differs between pressures beyond errors and by up to %.0f %% %s" % (100 * rel, where))
-
-
-def pressure_coverage_from(per_p):
-    have = [p for p, _ in per_p]
-    missing = [p for p in STUDY_PRESSURES if not np.any(np.isclose(have, p))]
-    return have, missing
 
 
 def superlubric_onsets(pts, rules):
@@ -972,7 +973,7 @@ def claim_phase_diagram(pts, rules):
     agree = det[pts.phase[det] == pts.phase_predicted[det]]
     wrong = det[pts.phase[det] != pts.phase_predicted[det]]
     have = sorted(set(float(p) for p in pts["p"][rows]))
-    missing = [p for p in STUDY_PRESSURES if p not in have]
+    missing = [p for p in STUDY_PRESSURES if not np.any(np.isclose(have, p))]
     sec.add("")
     if not len(det):
         sec.verdict = Verdict(CANNOT, "no point at A/d = %s with a determined phase" % fmt(A0))
