@@ -586,6 +586,19 @@ class CommandLineTest(TempDir, unittest.TestCase):
         self.assertIn(missing, proc.stderr)
         self.assertIn("no such file", proc.stderr)
 
+    def test_setting_axes_refused_naming_them(self):
+        import h5py
+
+        path = self.file("settings")
+        with h5py.File(path, "a") as h5:
+            n = len(h5["points"]["p"])
+            h5["points"].create_dataset("dt_fraction", data=np.where(np.arange(n) % 2 == 0, 0.02, 0.05))
+            h5["points"].create_dataset("particles", data=np.full(n, 3150, dtype=np.int64))
+        proc = run(path, "--no-figures")
+        self.assertEqual(proc.returncode, 2)
+        self.assertIn("dt_fraction (0.02, 0.05)", proc.stderr)
+        self.assertNotIn("particles", proc.stderr)  # one value: not an axis
+
     def test_fig5_is_the_unit_amplitude_only(self):
         import plot_results as pr
         import matplotlib.pyplot as plt

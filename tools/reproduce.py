@@ -377,11 +377,39 @@ def sarle_coefficient(counts, centres):
 # The data: the file's state points, through plot_results' Points
 # ----------------------------------------------------------------------------------
 
+SETTING_COLUMNS = ("particles", "stiffness", "dt_fraction", "production")
+
+
+def varying_settings(path):
+    """The numerical settings that vary between the file's points (setting axes), as
+    "name (values)" strings; empty for a sweep at one setting, as the study's grid is."""
+    import h5py
+
+    out = []
+    with h5py.File(path, "r") as f:
+        if "points" not in f:
+            return out
+        for name in SETTING_COLUMNS:
+            if name in f["points"]:
+                values = np.unique(np.asarray(f["points"][name][...], dtype=float))
+                values = values[np.isfinite(values)]
+                if len(values) > 1:
+                    out.append("%s (%s)" % (name, ", ".join("%g" % v for v in values)))
+    return out
+
+
 def load_points(path):
-    """The file's points as plot_results.Points (the figures' view of /points)."""
+    """The file's points as plot_results.Points (the figures' view of /points). A file
+    with setting axes is refused: its points at different settings would be judged as one
+    grid (compare settings with tools/compare_settings.py or tools/accuracy.py)."""
     import plot_results
 
-    return plot_results.read(path)
+    pts = plot_results.read(path)
+    varying = varying_settings(path)
+    if varying:
+        raise vr.ResultsError("%s: its points differ in numerical settings (%s): the study's claims are for one "
+                              "setting; run reproduce on a sweep without setting axes" % (path, "; ".join(varying)))
+    return pts
 
 
 def series_keys(pts):
