@@ -6,8 +6,9 @@
 //  - force: normal and tangential force, torque and new history of eight entries at a
 //    time, the branches of the scalar law as masks (a new contact, a sliding one); the
 //    records, spins and drift velocities of both ends turned into x, y, z registers by
-//    transposes (no gathers); the histories of the overlapping entries written back;
-//  - Newton: each kept force and torque added to both ends, in list order.
+//    transposes (no gathers), the histories too (read and written whole, by
+//    transposes), and every entry's force and torque stored as x y z 0 vectors;
+//  - Newton: each force and torque added to both ends, in list order.
 // Used when the processor has AVX-512 (System::compute_forces); otherwise
 // frictional_segment, one entry at a time. The two agree to rounding (the sums run in
 // another order and the tangent-plane rescaling is the exact square root here, its
@@ -33,12 +34,16 @@ struct FrictionBuffers {
     static constexpr std::size_t chunk = 256;
     std::vector<double> dx, dy, dz;          // in reach: position differences
     std::vector<std::uint32_t> i, j, src;    // in reach: ends, and the entry's history slot
-    std::vector<double> gx, gy, gz, tx, ty, tz;  // kept: force on i, torque on each end
-    std::vector<std::uint32_t> ki, kj;       // kept: ends
+    // In reach, as x y z 0 vectors (two to a cache line, so that the force pass writes
+    // them with whole-register stores): the force on i, the torque on each end.
+    struct alignas(64) Two {
+        Vec4 v[2];
+    };
+    std::vector<Two> force, torque;
     FrictionBuffers()
-        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), gx(chunk + 8),
-          gy(chunk + 8), gz(chunk + 8), tx(chunk + 8), ty(chunk + 8), tz(chunk + 8), ki(chunk + 8), kj(chunk + 8) {}
-    std::size_t bytes() const { return (9 * (chunk + 8)) * sizeof(double) + 5 * (chunk + 8) * sizeof(std::uint32_t); }
+        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), force(chunk / 2 + 4),
+          torque(chunk / 2 + 4) {}
+    std::size_t bytes() const { return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + 2 * force.size() * sizeof(Two); }
 };
 
 template <bool Energy, class Law>
@@ -56,14 +61,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     std::uint32_t* __restrict Ai = buf.i.data();
     std::uint32_t* __restrict Aj = buf.j.data();
     std::uint32_t* __restrict As = buf.src.data();
-    double* __restrict Gx = buf.gx.data();
-    double* __restrict Gy = buf.gy.data();
-    double* __restrict Gz = buf.gz.data();
-    double* __restrict Tx = buf.tx.data();
-    double* __restrict Ty = buf.ty.data();
-    double* __restrict Tz = buf.tz.data();
-    std::uint32_t* __restrict Gi = buf.ki.data();
-    std::uint32_t* __restrict Gj = buf.kj.data();
+    Vec4* __restrict Fk = buf.force.data()->v;
+    Vec4* __restrict Tk = buf.torque.data()->v;
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
     const double reach2 = reach * reach * (1.0 + 1e-12);
     const V zero = o.set1(0.0), half = o.set1(0.5);
@@ -88,9 +87,9 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     auto crossc = [&o](V a, V b, V c, V d) __attribute__((always_inline)) { return o.sub(o.mul(a, d), o.mul(b, c)); };
     for (std::size_t b = begin; b < end; b += FrictionBuffers::chunk) {
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
-        const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As);
+        std::size_t listed = 0;  // in reach (m: padded to whole registers)
+        const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As, &listed);
         // Force pass.
-        std::size_t kept = 0;
         for (std::size_t q = 0; q < m; q += 8) {
             const V dx = _mm512_loadu_pd(Ax + q), dy = _mm512_loadu_pd(Ay + q), dz = _mm512_loadu_pd(Az + q);
             V ux, uy, uz;
@@ -111,15 +110,17 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             V fx = o.mul(fn, nx), fy = o.mul(fn, ny), fz = o.mul(fn, nz);
             V tqx = zero, tqy = zero, tqz = zero;
             if (touching) {
-                // The histories of the eight (x y z and the step of the last update).
-                alignas(64) double hx[8], hy[8], hz[8], hs[8];
-                for (int t = 0; t < 8; ++t) {
-                    const Vec4 h = history[As[q + t]];
-                    hx[t] = h[0]; hy[t] = h[1]; hz[t] = h[2]; hs[t] = h[3];
+                // The histories of the eight (x y z and the step of the last update),
+                // transposed (eight scalar loads each through the stack cost a failed
+                // store-to-load forwarding per register).
+                V hx, hy, hz, hs;
+                {
+                    __m256d d[8];
+                    for (int t = 0; t < 8; ++t) d[t] = _mm256_load_pd(reinterpret_cast<const double*>(history + As[q + t]));
+                    transpose8(d, hx, hy, hz, hs);
                 }
-                const __mmask8 live = _mm512_cmp_pd_mask(_mm512_load_pd(hs), previous, _CMP_EQ_OQ) & touching;
-                V xx = _mm512_maskz_mov_pd(live, _mm512_load_pd(hx)), xy = _mm512_maskz_mov_pd(live, _mm512_load_pd(hy)),
-                  xz = _mm512_maskz_mov_pd(live, _mm512_load_pd(hz));
+                const __mmask8 live = _mm512_cmp_pd_mask(hs, previous, _CMP_EQ_OQ) & touching;
+                V xx = _mm512_maskz_mov_pd(live, hx), xy = _mm512_maskz_mov_pd(live, hy), xz = _mm512_maskz_mov_pd(live, hz);
                 // Onto the tangent plane, the length kept.
                 const V before = dot(xx, xy, xz, xx, xy, xz);
                 const V along = dot(xx, xy, xz, nx, ny, nz);
@@ -180,12 +181,19 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                     const V stored = o.mul(o.mul(half, k_t), o.sub(dot(xx, xy, xz, xx, xy, xz), before));
                     zdiss = _mm512_mask_sub_pd(zdiss, touching, zdiss, o.add(work, stored));
                 }
-                // The new histories of the touching entries.
-                _mm512_store_pd(hx, xx);
-                _mm512_store_pd(hy, xy);
-                _mm512_store_pd(hz, xz);
-                for (int t = 0; t < 8; ++t)
-                    if (touching >> t & 1) history[As[q + t]] = Vec4{hx[t], hy[t], hz[t], step};
+                // The new histories of the touching entries; the others written back as
+                // read. Branch-free, eight whole-slot stores, in descending lane order:
+                // the padding's lanes (history slot 0, at the end of a chunk's last
+                // register) thus store before a real entry of slot 0 in the same register.
+                {
+                    __m512d h[4];
+                    untranspose8(_mm512_mask_mov_pd(hx, touching, xx), _mm512_mask_mov_pd(hy, touching, xy),
+                                 _mm512_mask_mov_pd(hz, touching, xz), _mm512_mask_mov_pd(hs, touching, o.set1(step)), h);
+                    for (int t = 7; t >= 0; --t) {
+                        const __m256d v = t % 2 ? _mm512_extractf64x4_pd(h[t / 2], 1) : _mm512_castpd512_pd256(h[t / 2]);
+                        _mm256_store_pd(reinterpret_cast<double*>(history + As[q + t]), v);
+                    }
+                }
                 fx = o.add(fx, gx);
                 fy = o.add(fy, gy);
                 fz = o.add(fz, gz);
@@ -195,21 +203,25 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 tqy = o.mul(mhalf, crossc(nz, nx, gz, gx));
                 tqz = o.mul(mhalf, crossc(nx, ny, gx, gy));
             }
-            const __mmask8 nonzero = _mm512_cmp_pd_mask(fn, zero, _CMP_NEQ_UQ) | touching;  // NaN kept, to be seen
-            auto keep = [&](double* to, V v) __attribute__((always_inline)) { _mm512_storeu_pd(to + kept, _mm512_maskz_compress_pd(nonzero, v)); };
-            keep(Gx, fx); keep(Gy, fy); keep(Gz, fz);
-            keep(Tx, tqx); keep(Ty, tqy); keep(Tz, tqz);
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
-            kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
+            // Every entry's force and torque, as vectors for the Newton pass. An entry
+            // out of contact and of its dashpot's reach gives exact zeros, which leave the
+            // sums unchanged (they start at +0 or the weight and so are never -0), so
+            // adding them all is adding the nonzero ones.
+            {
+                __m512d v[4];
+                untranspose8(fx, fy, fz, zero, v);
+                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Fk + q + 2 * k), v[k]);
+                untranspose8(tqx, tqy, tqz, zero, v);
+                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Tk + q + 2 * k), v[k]);
+            }
         }
-        // Newton pass.
-        for (std::size_t t = 0; t < kept; ++t) {
-            const Vec4 g = {Gx[t], Gy[t], Gz[t], 0.0}, tq = {Tx[t], Ty[t], Tz[t], 0.0};
-            *slot_at(forces, Gi[t]) += g;
-            *slot_at(forces, Gj[t]) -= g;
-            *slot_at(torques, Gi[t]) += tq;
-            *slot_at(torques, Gj[t]) += tq;
+        // Newton pass, in list order (the padding left out).
+        for (std::size_t t = 0; t < listed; ++t) {
+            const Vec4 g = Fk[t], tq = Tk[t];
+            *slot_at(forces, Ai[t]) += g;
+            *slot_at(forces, Aj[t]) -= g;
+            *slot_at(torques, Ai[t]) += tq;
+            *slot_at(torques, Aj[t]) += tq;
         }
     }
     alignas(64) double lanes[8];

@@ -79,14 +79,16 @@ inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V d
 // within the half-step reach (r^2 < reach2, NaN included, to be seen) compressed into
 // the buffers with their position differences (and, WithSource, their history slots),
 // padded to a whole register with two ends at rest two diameters apart (zero force, no
-// contact). Returns the padded count. The positions come from the records' 32-byte
+// contact). Returns the padded count (and in `listed`, if given, the count before the
+// padding). The positions come from the records' 32-byte
 // halves, turned into x, y, z registers by transposes (contiguous loads, no gathers).
 template <bool WithSource>
 __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& contacts, std::size_t b, std::size_t e,
                                                              const PairRecord* __restrict P, double Lx, double Ly,
                                                              double reach2, double* __restrict Ax, double* __restrict Ay,
                                                              double* __restrict Az, std::uint32_t* __restrict Ai,
-                                                             std::uint32_t* __restrict Aj, std::uint32_t* __restrict As) {
+                                                             std::uint32_t* __restrict Aj, std::uint32_t* __restrict As,
+                                                             std::size_t* listed = nullptr) {
     const simd::Avx512 o;
     const std::int8_t* __restrict sx = contacts.sx.data();
     const std::int8_t* __restrict sy = contacts.sy.data();
@@ -127,6 +129,7 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
         if constexpr (WithSource) As[m] = ps[k];
         m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
     }
+    if (listed) *listed = m;
     for (; m % 8 != 0; ++m) {
         Ax[m] = 2.0; Ay[m] = 0.0; Az[m] = 0.0; Ai[m] = 0; Aj[m] = 0;
         if constexpr (WithSource) As[m] = 0;

@@ -52,6 +52,33 @@ __attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d&
     y = _mm512_permutex2var_pd(c, first, e);
     z = _mm512_permutex2var_pd(a, third, b);
 }
+// The same with the fourth lanes too (a Vec4 that uses its pad, as the contact histories).
+__attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d& x, __m512d& y, __m512d& z, __m512d& w) {
+    const __m512d d01 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1);
+    const __m512d d23 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1);
+    const __m512d d45 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1);
+    const __m512d d67 = _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1);
+    const __m512d a = _mm512_unpacklo_pd(d01, d23), b = _mm512_unpacklo_pd(d45, d67);  // x0 x2 z0 z2 x1 x3 z1 z3
+    const __m512d c = _mm512_unpackhi_pd(d01, d23), e = _mm512_unpackhi_pd(d45, d67);  // y0 y2 w0 w2 y1 y3 w1 w3
+    const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), third = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+    x = _mm512_permutex2var_pd(a, first, b);
+    y = _mm512_permutex2var_pd(c, first, e);
+    z = _mm512_permutex2var_pd(a, third, b);
+    w = _mm512_permutex2var_pd(c, third, e);
+}
+// The inverse: x, y, z, w registers of eight entries into their eight x y z w vectors,
+// two to a register in entry order (v[k] = entries 2k and 2k + 1), by eight
+// two-source permutes.
+__attribute__((always_inline)) inline void untranspose8(__m512d x, __m512d y, __m512d z, __m512d w, __m512d* v) {
+    const __m512i low = _mm512_setr_epi64(0, 8, 1, 9, 2, 10, 3, 11), high = _mm512_setr_epi64(4, 12, 5, 13, 6, 14, 7, 15);
+    const __m512d xy0 = _mm512_permutex2var_pd(x, low, y), xy1 = _mm512_permutex2var_pd(x, high, y);  // x0 y0 x1 y1 ...
+    const __m512d zw0 = _mm512_permutex2var_pd(z, low, w), zw1 = _mm512_permutex2var_pd(z, high, w);
+    const __m512i even = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11), odd = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
+    v[0] = _mm512_permutex2var_pd(xy0, even, zw0);
+    v[1] = _mm512_permutex2var_pd(xy0, odd, zw0);
+    v[2] = _mm512_permutex2var_pd(xy1, even, zw1);
+    v[3] = _mm512_permutex2var_pd(xy1, odd, zw1);
+}
 #endif
 
 }  // namespace vibroshear
