@@ -69,17 +69,6 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     const V k_t = o.set1(tangential.k), c_t = o.set1(tangential.c), mu = o.set1(tangential.mu), dt = o.set1(tangential.dt);
     const V inv_k = o.set1(-1.0 / tangential.k), previous = o.set1(step - 1.0), one = o.set1(1.0);
     V zmax = zero, zdiss = zero;
-    // Eight Vec4 of the two ends combined (a - b, or a + b), as x, y, z registers.
-    auto ends = [](const Vec4* slots, const std::uint32_t* ii, const std::uint32_t* jj, bool sum, V& x, V& y, V& z)
-        __attribute__((always_inline)) {
-        __m256d d[8];
-        for (int t = 0; t < 8; ++t) {
-            const __m256d a = _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, ii[t])));
-            const __m256d b = _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, jj[t])));
-            d[t] = sum ? _mm256_add_pd(a, b) : _mm256_sub_pd(a, b);
-        }
-        transpose8(d, x, y, z);
-    };
     auto dot = [&o](V ax, V ay, V az, V bx, V by, V bz) __attribute__((always_inline)) {
         return o.add(o.add(o.mul(ax, bx), o.mul(ay, by)), o.mul(az, bz));
     };
@@ -137,10 +126,23 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 xy = o.mul(xy, scale);
                 xz = o.mul(xz, scale);
                 // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
+                // (The three of each end read in one pass, its offset loaded once.)
                 V wx, wy, wz, dux, duy, duz, dwx, dwy, dwz;
-                ends(spins, Ai + q, Aj + q, true, wx, wy, wz);
-                ends(drift, Ai + q, Aj + q, false, dux, duy, duz);
-                ends(drift_spins, Ai + q, Aj + q, true, dwx, dwy, dwz);
+                {
+                    __m256d w[8], du[8], dw[8];
+                    for (int t = 0; t < 8; ++t) {
+                        const std::uint32_t oi = Ai[q + t], oj = Aj[q + t];
+                        auto at = [](const Vec4* slots, std::uint32_t off) __attribute__((always_inline)) {
+                            return _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, off)));
+                        };
+                        w[t] = _mm256_add_pd(at(spins, oi), at(spins, oj));
+                        du[t] = _mm256_sub_pd(at(drift, oi), at(drift, oj));
+                        dw[t] = _mm256_add_pd(at(drift_spins, oi), at(drift_spins, oj));
+                    }
+                    transpose8(w, wx, wy, wz);
+                    transpose8(du, dux, duy, duz);
+                    transpose8(dw, dwx, dwy, dwz);
+                }
                 wx = o.mul(half, wx); wy = o.mul(half, wy); wz = o.mul(half, wz);
                 dwx = o.mul(half, dwx); dwy = o.mul(half, dwy); dwz = o.mul(half, dwz);
                 // v_c = u + n x w
