@@ -40,10 +40,21 @@ struct FrictionBuffers {
         Vec4 v[2];
     };
     std::vector<Two> force, torque;
+    // In reach, between the normal and the tangential pass: the unit normal, the
+    // dashpot velocities' difference, the normal force, v_n and the overlap.
+    struct alignas(64) Line {
+        double v[8];
+    };
+    static constexpr int normal_arrays = 9;
+    std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
+    double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
         : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), force(chunk / 2 + 4),
-          torque(chunk / 2 + 4) {}
-    std::size_t bytes() const { return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + 2 * force.size() * sizeof(Two); }
+          torque(chunk / 2 + 4), normal(normal_arrays * (chunk / 8 + 1)) {}
+    std::size_t bytes() const {
+        return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + 2 * force.size() * sizeof(Two) +
+               normal.size() * sizeof(Line);
+    }
 };
 
 template <bool Energy, class Law>
@@ -63,6 +74,15 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     std::uint32_t* __restrict As = buf.src.data();
     Vec4* __restrict Fk = buf.force.data()->v;
     Vec4* __restrict Tk = buf.torque.data()->v;
+    double* __restrict Nx = buf.normal_array(0);
+    double* __restrict Ny = buf.normal_array(1);
+    double* __restrict Nz = buf.normal_array(2);
+    double* __restrict Ux = buf.normal_array(3);
+    double* __restrict Uy = buf.normal_array(4);
+    double* __restrict Uz = buf.normal_array(5);
+    double* __restrict Fn = buf.normal_array(6);
+    double* __restrict Vn = buf.normal_array(7);
+    double* __restrict Ov = buf.normal_array(8);
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
     const double reach2 = reach * reach * (1.0 + 1e-12);
     const V zero = o.set1(0.0), half = o.set1(0.5);
@@ -78,7 +98,9 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
         const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As, &listed);
-        // Force pass.
+        // Normal pass: the geometry and the normal law, kept for the tangential pass.
+        // (Two passes rather than one: the whole law of eight entries is a chain too
+        // long for the processor to overlap one register's with the next one's.)
         for (std::size_t q = 0; q < m; q += 8) {
             const V dx = _mm512_loadu_pd(Ax + q), dy = _mm512_loadu_pd(Ay + q), dz = _mm512_loadu_pd(Az + q);
             V ux, uy, uz;
@@ -95,6 +117,15 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const V fn = law.normal_force(o, overlap, vn);
             zmax = o.max(zmax, overlap);
             if constexpr (Energy) zdiss = o.add(zdiss, law.dissipation(o, overlap, vn));
+            _mm512_store_pd(Nx + q, nx); _mm512_store_pd(Ny + q, ny); _mm512_store_pd(Nz + q, nz);
+            _mm512_store_pd(Ux + q, ux); _mm512_store_pd(Uy + q, uy); _mm512_store_pd(Uz + q, uz);
+            _mm512_store_pd(Fn + q, fn); _mm512_store_pd(Vn + q, vn); _mm512_store_pd(Ov + q, overlap);
+        }
+        // Tangential pass.
+        for (std::size_t q = 0; q < m; q += 8) {
+            const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
+            const V ux = _mm512_load_pd(Ux + q), uy = _mm512_load_pd(Uy + q), uz = _mm512_load_pd(Uz + q);
+            const V fn = _mm512_load_pd(Fn + q), vn = _mm512_load_pd(Vn + q), overlap = _mm512_load_pd(Ov + q);
             const __mmask8 touching = _mm512_cmp_pd_mask(overlap, zero, _CMP_GT_OQ);
             V fx = o.mul(fn, nx), fy = o.mul(fn, ny), fz = o.mul(fn, nz);
             V tqx = zero, tqy = zero, tqz = zero;
