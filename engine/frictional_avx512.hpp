@@ -34,8 +34,9 @@ struct FrictionBuffers {
     static constexpr std::size_t chunk = 256;
     std::vector<double> dx, dy, dz;          // in reach: position differences
     std::vector<std::uint32_t> i, j, src;    // in reach: ends, and the entry's history slot
-    // In reach, as x y z 0 vectors (two to a cache line, so that the force pass writes
-    // them with whole-register stores): the force on i, the torque on each end.
+    // As x y z 0 vectors (two to a cache line, so that the passes write them with
+    // whole-register stores): the force on i of each entry in reach, and the torque on
+    // each end of each touching entry (packed).
     struct alignas(64) Two {
         Vec4 v[2];
     };
@@ -47,13 +48,14 @@ struct FrictionBuffers {
     };
     static constexpr int normal_arrays = 9;
     std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
+    std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach
     double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
         : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), force(chunk / 2 + 4),
-          torque(chunk / 2 + 4), normal(normal_arrays * (chunk / 8 + 1)) {}
+          torque(chunk / 2 + 4), normal(normal_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8), ts(chunk + 8), tp(chunk + 8) {}
     std::size_t bytes() const {
         return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + 2 * force.size() * sizeof(Two) +
-               normal.size() * sizeof(Line);
+               normal.size() * sizeof(Line) + 4 * ti.size() * sizeof(std::uint32_t);
     }
 };
 
@@ -62,7 +64,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                                  std::size_t begin, std::size_t end, double reach, const PairRecord* records,
                                  const Vec4* spins, const Vec4* drift, const Vec4* drift_spins, Vec4* forces, Vec4* torques,
                                  Vec4* history, double step, double Lx, double Ly, FrictionBuffers& buf,
-                                 double& dissipated) {
+                                 double& dissipated, bool walls) {
     using V = __m512d;
     const simd::Avx512 o;
     const PairRecord* __restrict P = records;
@@ -83,6 +85,10 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     double* __restrict Fn = buf.normal_array(6);
     double* __restrict Vn = buf.normal_array(7);
     double* __restrict Ov = buf.normal_array(8);
+    std::uint32_t* __restrict Ti = buf.ti.data();
+    std::uint32_t* __restrict Tj = buf.tj.data();
+    std::uint32_t* __restrict Ts = buf.ts.data();
+    std::uint32_t* __restrict Tp = buf.tp.data();
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
     const double reach2 = reach * reach * (1.0 + 1e-12);
     const V zero = o.set1(0.0), half = o.set1(0.5);
@@ -98,9 +104,12 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
         const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As, &listed);
-        // Normal pass: the geometry and the normal law, kept for the tangential pass.
-        // (Two passes rather than one: the whole law of eight entries is a chain too
-        // long for the processor to overlap one register's with the next one's.)
+        // Normal pass: the geometry and the normal law of every entry in reach, its force
+        // stored for the Newton pass (with a zero torque); the touching entries' geometry
+        // packed for the tangential pass, so that its registers are full of contacts
+        // (in the dense state 72 % of the entries in reach touch, and only 11 % of the
+        // registers of eight would be full).
+        std::size_t c = 0;  // touching entries
         for (std::size_t q = 0; q < m; q += 8) {
             const V dx = _mm512_loadu_pd(Ax + q), dy = _mm512_loadu_pd(Ay + q), dz = _mm512_loadu_pd(Az + q);
             V ux, uy, uz;
@@ -117,144 +126,177 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const V fn = law.normal_force(o, overlap, vn);
             zmax = o.max(zmax, overlap);
             if constexpr (Energy) zdiss = o.add(zdiss, law.dissipation(o, overlap, vn));
-            _mm512_store_pd(Nx + q, nx); _mm512_store_pd(Ny + q, ny); _mm512_store_pd(Nz + q, nz);
-            _mm512_store_pd(Ux + q, ux); _mm512_store_pd(Uy + q, uy); _mm512_store_pd(Uz + q, uz);
-            _mm512_store_pd(Fn + q, fn); _mm512_store_pd(Vn + q, vn); _mm512_store_pd(Ov + q, overlap);
+            {
+                __m512d v[4];
+                untranspose8(o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), zero, v);
+                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Fk + q + 2 * k), v[k]);
+            }
+            const __mmask8 touching = _mm512_cmp_pd_mask(overlap, zero, _CMP_GT_OQ);
+            // Packed by one compress of the lane numbers and a permute per register (a
+            // compress is two micro-operations of the shuffle port, a permute one); the
+            // lanes past the touching ones are written over later.
+            const __m512i lanes = _mm512_maskz_compress_epi64(touching, _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7));
+            const __m256i lanes32 = _mm512_cvtepi64_epi32(lanes);
+            auto pack = [&](double* to, V v) __attribute__((always_inline)) { _mm512_storeu_pd(to + c, _mm512_permutexvar_pd(lanes, v)); };
+            pack(Nx, nx); pack(Ny, ny); pack(Nz, nz);
+            pack(Ux, ux); pack(Uy, uy); pack(Uz, uz);
+            pack(Fn, fn); pack(Vn, vn); pack(Ov, overlap);
+            auto pack_index = [&](std::uint32_t* to, __m256i v) __attribute__((always_inline)) {
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + c), _mm256_permutexvar_epi32(lanes32, v));
+            };
+            auto indices = [&](const std::uint32_t* from) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + q)); };
+            pack_index(Ti, indices(Ai)); pack_index(Tj, indices(Aj)); pack_index(Ts, indices(As));
+            pack_index(Tp, _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(q)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)));
+            c += static_cast<std::size_t>(__builtin_popcount(touching));
         }
-        // Tangential pass.
-        for (std::size_t q = 0; q < m; q += 8) {
+        // The last register's padding: apart, at rest, masked out of the law below; its
+        // force and torque go to the place after the padded entries in reach (not added
+        // up), its history is slot 0's written back (see below).
+        for (std::size_t t = c; t % 8 != 0; ++t) {
+            Nx[t] = 1.0; Ny[t] = 0.0; Nz[t] = 0.0; Ux[t] = 0.0; Uy[t] = 0.0; Uz[t] = 0.0;
+            Fn[t] = 0.0; Vn[t] = 0.0; Ov[t] = -1.0;
+            Ti[t] = 0; Tj[t] = 0; Ts[t] = 0; Tp[t] = static_cast<std::uint32_t>(m);
+        }
+        // Tangential pass, on the touching entries: the force (normal and tangential)
+        // and the torque of each in its entry's place, and its new history.
+        for (std::size_t q = 0; q < c; q += 8) {
+            const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
             const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
             const V ux = _mm512_load_pd(Ux + q), uy = _mm512_load_pd(Uy + q), uz = _mm512_load_pd(Uz + q);
             const V fn = _mm512_load_pd(Fn + q), vn = _mm512_load_pd(Vn + q), overlap = _mm512_load_pd(Ov + q);
-            const __mmask8 touching = _mm512_cmp_pd_mask(overlap, zero, _CMP_GT_OQ);
             V fx = o.mul(fn, nx), fy = o.mul(fn, ny), fz = o.mul(fn, nz);
-            V tqx = zero, tqy = zero, tqz = zero;
-            if (touching) {
-                // The histories of the eight (x y z and the step of the last update),
-                // transposed (eight scalar loads each through the stack cost a failed
-                // store-to-load forwarding per register).
-                V hx, hy, hz, hs;
-                {
-                    __m256d d[8];
-                    for (int t = 0; t < 8; ++t) d[t] = _mm256_load_pd(reinterpret_cast<const double*>(history + As[q + t]));
-                    transpose8(d, hx, hy, hz, hs);
-                }
-                const __mmask8 live = _mm512_cmp_pd_mask(hs, previous, _CMP_EQ_OQ) & touching;
-                V xx = _mm512_maskz_mov_pd(live, hx), xy = _mm512_maskz_mov_pd(live, hy), xz = _mm512_maskz_mov_pd(live, hz);
-                // Onto the tangent plane, the length kept.
-                const V before = dot(xx, xy, xz, xx, xy, xz);
-                const V along = dot(xx, xy, xz, nx, ny, nz);
-                xx = o.fnmadd(along, nx, xx);
-                xy = o.fnmadd(along, ny, xy);
-                xz = o.fnmadd(along, nz, xz);
-                const __mmask8 stretched = _mm512_cmp_pd_mask(before, zero, _CMP_GT_OQ);
-                const V after = dot(xx, xy, xz, xx, xy, xz);
-                // sqrt(before / after) as before / sqrt(before) / sqrt(after), with the
-                // refined reciprocal square roots (no divider on the chain to the force).
-                const __mmask8 rescale = stretched & _mm512_cmp_pd_mask(after, zero, _CMP_GT_OQ);
-                const V scale = _mm512_mask_mov_pd(one, rescale, o.mul(o.mul(before, o.rsqrt(before)), o.rsqrt(after)));
-                xx = o.mul(xx, scale);
-                xy = o.mul(xy, scale);
-                xz = o.mul(xz, scale);
-                // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
-                // (The three of each end read in one pass, its offset loaded once.)
-                V wx, wy, wz, dux, duy, duz, dwx, dwy, dwz;
-                {
-                    __m256d w[8], du[8], dw[8];
-                    for (int t = 0; t < 8; ++t) {
-                        const std::uint32_t oi = Ai[q + t], oj = Aj[q + t];
-                        auto at = [](const Vec4* slots, std::uint32_t off) __attribute__((always_inline)) {
-                            return _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, off)));
-                        };
-                        w[t] = _mm256_add_pd(at(spins, oi), at(spins, oj));
-                        du[t] = _mm256_sub_pd(at(drift, oi), at(drift, oj));
-                        dw[t] = _mm256_add_pd(at(drift_spins, oi), at(drift_spins, oj));
-                    }
-                    transpose8(w, wx, wy, wz);
-                    transpose8(du, dux, duy, duz);
-                    transpose8(dw, dwx, dwy, dwz);
-                }
-                wx = o.mul(half, wx); wy = o.mul(half, wy); wz = o.mul(half, wz);
-                dwx = o.mul(half, dwx); dwy = o.mul(half, dwy); dwz = o.mul(half, dwz);
-                // v_c = u + n x w
-                V cx = o.add(ux, crossc(ny, nz, wy, wz)), cy = o.add(uy, crossc(nz, nx, wz, wx)),
-                  cz = o.add(uz, crossc(nx, ny, wx, wy));
-                V ex = o.add(dux, crossc(ny, nz, dwy, dwz)), ey = o.add(duy, crossc(nz, nx, dwz, dwx)),
-                  ez = o.add(duz, crossc(nx, ny, dwx, dwy));
-                const V cn = dot(cx, cy, cz, nx, ny, nz), en = dot(ex, ey, ez, nx, ny, nz);
-                const V vtx = o.fnmadd(cn, nx, cx), vty = o.fnmadd(cn, ny, cy), vtz = o.fnmadd(cn, nz, cz);
-                // A new contact moved since it began (overlap / |v_n|, at most dt); a live one dt.
-                const __mmask8 approaching = _mm512_cmp_pd_mask(vn, zero, _CMP_LT_OQ);
-                const __mmask8 fresh = static_cast<__mmask8>(~live & approaching & touching);
-                const V elapsed = fresh ? _mm512_mask_mov_pd(dt, fresh, _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn))))
-                                        : dt;
-                xx = o.fmadd(elapsed, o.fnmadd(en, nx, ex), xx);
-                xy = o.fmadd(elapsed, o.fnmadd(en, ny, ey), xy);
-                xz = o.fmadd(elapsed, o.fnmadd(en, nz, ez), xz);
-                // F_t = -k xi - c v_t, capped at mu |F_n|.
-                V gx = o.fnmadd(k_t, xx, o.mul(o.sub(zero, c_t), vtx)), gy = o.fnmadd(k_t, xy, o.mul(o.sub(zero, c_t), vty)),
-                  gz = o.fnmadd(k_t, xz, o.mul(o.sub(zero, c_t), vtz));
-                const V limit = o.mul(mu, _mm512_abs_pd(fn));
-                const V f2 = dot(gx, gy, gz, gx, gy, gz);
-                const __mmask8 sliding = _mm512_cmp_pd_mask(f2, o.mul(limit, limit), _CMP_GT_OQ) & touching;
-                if (sliding) {
-                    const V cut = o.mul(limit, o.rsqrt(f2));
-                    gx = _mm512_mask_mul_pd(gx, sliding, gx, cut);
-                    gy = _mm512_mask_mul_pd(gy, sliding, gy, cut);
-                    gz = _mm512_mask_mul_pd(gz, sliding, gz, cut);
-                    xx = _mm512_mask_mul_pd(xx, sliding, inv_k, o.fmadd(c_t, vtx, gx));
-                    xy = _mm512_mask_mul_pd(xy, sliding, inv_k, o.fmadd(c_t, vty, gy));
-                    xz = _mm512_mask_mul_pd(xz, sliding, inv_k, o.fmadd(c_t, vtz, gz));
-                }
-                gx = _mm512_maskz_mov_pd(touching, gx);
-                gy = _mm512_maskz_mov_pd(touching, gy);
-                gz = _mm512_maskz_mov_pd(touching, gz);
-                if constexpr (Energy) {
-                    const V work = o.mul(dot(gx, gy, gz, vtx, vty, vtz), dt);
-                    const V stored = o.mul(o.mul(half, k_t), o.sub(dot(xx, xy, xz, xx, xy, xz), before));
-                    zdiss = _mm512_mask_sub_pd(zdiss, touching, zdiss, o.add(work, stored));
-                }
-                // The new histories of the touching entries; the others written back as
-                // read. Branch-free, eight whole-slot stores, in descending lane order:
-                // the padding's lanes (history slot 0, at the end of a chunk's last
-                // register) thus store before a real entry of slot 0 in the same register.
-                {
-                    __m512d h[4];
-                    untranspose8(_mm512_mask_mov_pd(hx, touching, xx), _mm512_mask_mov_pd(hy, touching, xy),
-                                 _mm512_mask_mov_pd(hz, touching, xz), _mm512_mask_mov_pd(hs, touching, o.set1(step)), h);
-                    for (int t = 7; t >= 0; --t) {
-                        const __m256d v = t % 2 ? _mm512_extractf64x4_pd(h[t / 2], 1) : _mm512_castpd512_pd256(h[t / 2]);
-                        _mm256_store_pd(reinterpret_cast<double*>(history + As[q + t]), v);
-                    }
-                }
-                fx = o.add(fx, gx);
-                fy = o.add(fy, gy);
-                fz = o.add(fz, gz);
-                // torque = -R n x F_t, R = 1/2, on both ends.
-                const V mhalf = o.set1(-0.5);
-                tqx = o.mul(mhalf, crossc(ny, nz, gy, gz));
-                tqy = o.mul(mhalf, crossc(nz, nx, gz, gx));
-                tqz = o.mul(mhalf, crossc(nx, ny, gx, gy));
-            }
-            // Every entry's force and torque, as vectors for the Newton pass. An entry
-            // out of contact and of its dashpot's reach gives exact zeros, which leave the
-            // sums unchanged (they start at +0 or the weight and so are never -0), so
-            // adding them all is adding the nonzero ones.
+            V tqx, tqy, tqz;
+            // The histories of the eight (x y z and the step of the last update),
+            // transposed (eight scalar loads each through the stack cost a failed
+            // store-to-load forwarding per register).
+            V hx, hy, hz, hs;
             {
-                __m512d v[4];
-                untranspose8(fx, fy, fz, zero, v);
-                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Fk + q + 2 * k), v[k]);
-                untranspose8(tqx, tqy, tqz, zero, v);
-                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Tk + q + 2 * k), v[k]);
+                __m256d d[8];
+                for (int t = 0; t < 8; ++t) d[t] = _mm256_load_pd(reinterpret_cast<const double*>(history + Ts[q + t]));
+                transpose8(d, hx, hy, hz, hs);
+            }
+            const __mmask8 live = _mm512_cmp_pd_mask(hs, previous, _CMP_EQ_OQ) & touching;
+            V xx = _mm512_maskz_mov_pd(live, hx), xy = _mm512_maskz_mov_pd(live, hy), xz = _mm512_maskz_mov_pd(live, hz);
+            // Onto the tangent plane, the length kept.
+            const V before = dot(xx, xy, xz, xx, xy, xz);
+            const V along = dot(xx, xy, xz, nx, ny, nz);
+            xx = o.fnmadd(along, nx, xx);
+            xy = o.fnmadd(along, ny, xy);
+            xz = o.fnmadd(along, nz, xz);
+            const __mmask8 stretched = _mm512_cmp_pd_mask(before, zero, _CMP_GT_OQ);
+            const V after = dot(xx, xy, xz, xx, xy, xz);
+            // sqrt(before / after) as before / sqrt(before) / sqrt(after), with the
+            // refined reciprocal square roots (no divider on the chain to the force).
+            const __mmask8 rescale = stretched & _mm512_cmp_pd_mask(after, zero, _CMP_GT_OQ);
+            const V scale = _mm512_mask_mov_pd(one, rescale, o.mul(o.mul(before, o.rsqrt(before)), o.rsqrt(after)));
+            xx = o.mul(xx, scale);
+            xy = o.mul(xy, scale);
+            xz = o.mul(xz, scale);
+            // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
+            // (The three of each end read in one pass, its offset loaded once.)
+            V wx, wy, wz, dux, duy, duz, dwx, dwy, dwz;
+            {
+                __m256d w[8], du[8], dw[8];
+                for (int t = 0; t < 8; ++t) {
+                    const std::uint32_t oi = Ti[q + t], oj = Tj[q + t];
+                    auto at = [](const Vec4* slots, std::uint32_t off) __attribute__((always_inline)) {
+                        return _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, off)));
+                    };
+                    w[t] = _mm256_add_pd(at(spins, oi), at(spins, oj));
+                    du[t] = _mm256_sub_pd(at(drift, oi), at(drift, oj));
+                    dw[t] = _mm256_add_pd(at(drift_spins, oi), at(drift_spins, oj));
+                }
+                transpose8(w, wx, wy, wz);
+                transpose8(du, dux, duy, duz);
+                transpose8(dw, dwx, dwy, dwz);
+            }
+            wx = o.mul(half, wx); wy = o.mul(half, wy); wz = o.mul(half, wz);
+            dwx = o.mul(half, dwx); dwy = o.mul(half, dwy); dwz = o.mul(half, dwz);
+            // v_c = u + n x w
+            V cx = o.add(ux, crossc(ny, nz, wy, wz)), cy = o.add(uy, crossc(nz, nx, wz, wx)),
+              cz = o.add(uz, crossc(nx, ny, wx, wy));
+            V ex = o.add(dux, crossc(ny, nz, dwy, dwz)), ey = o.add(duy, crossc(nz, nx, dwz, dwx)),
+              ez = o.add(duz, crossc(nx, ny, dwx, dwy));
+            const V cn = dot(cx, cy, cz, nx, ny, nz), en = dot(ex, ey, ez, nx, ny, nz);
+            const V vtx = o.fnmadd(cn, nx, cx), vty = o.fnmadd(cn, ny, cy), vtz = o.fnmadd(cn, nz, cz);
+            // A new contact moved since it began (overlap / |v_n|, at most dt); a live one dt.
+            const __mmask8 approaching = _mm512_cmp_pd_mask(vn, zero, _CMP_LT_OQ);
+            const __mmask8 fresh = static_cast<__mmask8>(~live & approaching & touching);
+            const V elapsed = fresh ? _mm512_mask_mov_pd(dt, fresh, _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn))))
+                                    : dt;
+            xx = o.fmadd(elapsed, o.fnmadd(en, nx, ex), xx);
+            xy = o.fmadd(elapsed, o.fnmadd(en, ny, ey), xy);
+            xz = o.fmadd(elapsed, o.fnmadd(en, nz, ez), xz);
+            // F_t = -k xi - c v_t, capped at mu |F_n|.
+            V gx = o.fnmadd(k_t, xx, o.mul(o.sub(zero, c_t), vtx)), gy = o.fnmadd(k_t, xy, o.mul(o.sub(zero, c_t), vty)),
+              gz = o.fnmadd(k_t, xz, o.mul(o.sub(zero, c_t), vtz));
+            const V limit = o.mul(mu, _mm512_abs_pd(fn));
+            const V f2 = dot(gx, gy, gz, gx, gy, gz);
+            const __mmask8 sliding = _mm512_cmp_pd_mask(f2, o.mul(limit, limit), _CMP_GT_OQ) & touching;
+            if (sliding) {
+                const V cut = o.mul(limit, o.rsqrt(f2));
+                gx = _mm512_mask_mul_pd(gx, sliding, gx, cut);
+                gy = _mm512_mask_mul_pd(gy, sliding, gy, cut);
+                gz = _mm512_mask_mul_pd(gz, sliding, gz, cut);
+                xx = _mm512_mask_mul_pd(xx, sliding, inv_k, o.fmadd(c_t, vtx, gx));
+                xy = _mm512_mask_mul_pd(xy, sliding, inv_k, o.fmadd(c_t, vty, gy));
+                xz = _mm512_mask_mul_pd(xz, sliding, inv_k, o.fmadd(c_t, vtz, gz));
+            }
+            gx = _mm512_maskz_mov_pd(touching, gx);
+            gy = _mm512_maskz_mov_pd(touching, gy);
+            gz = _mm512_maskz_mov_pd(touching, gz);
+            if constexpr (Energy) {
+                const V work = o.mul(dot(gx, gy, gz, vtx, vty, vtz), dt);
+                const V stored = o.mul(o.mul(half, k_t), o.sub(dot(xx, xy, xz, xx, xy, xz), before));
+                zdiss = _mm512_mask_sub_pd(zdiss, touching, zdiss, o.add(work, stored));
+            }
+            // The new histories; the padding's written back as read. Eight whole-slot
+            // stores, in descending lane order: the padding's lanes (slot 0) thus store
+            // before a real entry of slot 0 in the same register.
+            {
+                __m512d h[4];
+                untranspose8(_mm512_mask_mov_pd(hx, touching, xx), _mm512_mask_mov_pd(hy, touching, xy),
+                             _mm512_mask_mov_pd(hz, touching, xz), _mm512_mask_mov_pd(hs, touching, o.set1(step)), h);
+                for (int t = 7; t >= 0; --t) {
+                    const __m256d v = t % 2 ? _mm512_extractf64x4_pd(h[t / 2], 1) : _mm512_castpd512_pd256(h[t / 2]);
+                    _mm256_store_pd(reinterpret_cast<double*>(history + Ts[q + t]), v);
+                }
+            }
+            fx = o.add(fx, gx);
+            fy = o.add(fy, gy);
+            fz = o.add(fz, gz);
+            // torque = -R n x F_t, R = 1/2, on both ends.
+            const V mhalf = o.set1(-0.5);
+            tqx = o.mul(mhalf, crossc(ny, nz, gy, gz));
+            tqy = o.mul(mhalf, crossc(nz, nx, gz, gx));
+            tqz = o.mul(mhalf, crossc(nx, ny, gx, gy));
+            {
+                __m512d f[4], tq[4];
+                untranspose8(fx, fy, fz, zero, f);
+                untranspose8(tqx, tqy, tqz, zero, tq);
+                for (int t = 0; t < 8; ++t) {
+                    const __m256d ft = t % 2 ? _mm512_extractf64x4_pd(f[t / 2], 1) : _mm512_castpd512_pd256(f[t / 2]);
+                    _mm256_store_pd(reinterpret_cast<double*>(Fk + Tp[q + t]), ft);
+                }
+                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Tk + q + 2 * k), tq[k]);
             }
         }
-        // Newton pass, in list order (the padding left out).
+        // Newton pass, in list order (the padding left out): the forces of the entries
+        // in reach, then the torques of the touching ones (the others have none; the
+        // wall spheres' torques are not used).
         for (std::size_t t = 0; t < listed; ++t) {
-            const Vec4 g = Fk[t], tq = Tk[t];
+            const Vec4 g = Fk[t];
             *slot_at(forces, Ai[t]) += g;
             *slot_at(forces, Aj[t]) -= g;
-            *slot_at(torques, Ai[t]) += tq;
-            *slot_at(torques, Aj[t]) += tq;
+        }
+        if (walls) {
+            for (std::size_t t = 0; t < c; ++t) *slot_at(torques, Ti[t]) += Tk[t];
+        } else {
+            for (std::size_t t = 0; t < c; ++t) {
+                const Vec4 tq = Tk[t];
+                *slot_at(torques, Ti[t]) += tq;
+                *slot_at(torques, Tj[t]) += tq;
+            }
         }
     }
     alignas(64) double lanes[8];

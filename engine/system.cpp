@@ -517,7 +517,7 @@ double System::compute_forces() {
                 return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(),
                                                          spin_.data(), vel_.data(), omega_.data(), force_.data(),
                                                          torque_.data(), history_.data(), static_cast<double>(step_), Lx,
-                                                         Ly, friction_buffers_, dissipated);
+                                                         Ly, friction_buffers_, dissipated, begin == contact_.wall_begin);
 #else
                 return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
                                                   vel_.data(), omega_.data(), force_.data(), torque_.data(),
