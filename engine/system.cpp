@@ -281,7 +281,7 @@ std::uint64_t System::entry_key(std::size_t e, bool& swapped) const {
     return a << 32 | (std::uint64_t{1} << 31) | record;
 }
 
-System::HistoryMap System::history_by_key() const {
+HistoryMap System::history_by_key() const {
     HistoryMap out;
     const double live = static_cast<double>(step_) - 1.0;
     for (std::size_t e = 0; e < history_.size(); ++e) {
@@ -300,9 +300,9 @@ void System::set_histories(const HistoryMap& by_key) {
     if (by_key.empty()) return;
     for (std::size_t e = 0; e < history_.size(); ++e) {
         bool swapped;
-        const auto it = by_key.find(entry_key(e, swapped));
-        if (it == by_key.end()) continue;
-        const Vec4 h = it->second;
+        const Vec4* found = by_key.find(entry_key(e, swapped));
+        if (!found) continue;
+        const Vec4 h = *found;
         history_[e] = swapped ? Vec4{-h[0], -h[1], -h[2], h[3]} : h;
     }
 }

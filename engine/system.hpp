@@ -9,7 +9,6 @@
 #include <string>
 #include <type_traits>
 #include <utility>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -17,6 +16,7 @@
 #include "engine/contact_law.hpp"
 #include "engine/contact_list.hpp"
 #include "engine/frictional_avx512.hpp"
+#include "engine/history_map.hpp"
 #include "engine/neighbour_list.hpp"
 #include "engine/pair_loop.hpp"
 #include "engine/records.hpp"
@@ -257,7 +257,6 @@ private:
     void permute(const std::vector<int>& order);
     // Histories across a Verlet build: keyed by tags before it, put back on the new
     // entries after it (a contact's history belongs to its two spheres, not to an entry).
-    using HistoryMap = std::unordered_map<std::uint64_t, Vec4>;
     HistoryMap history_by_key() const;   // the live histories (updated at this step or the one before)
     void set_histories(const HistoryMap& by_key);
     std::uint64_t entry_key(std::size_t e, bool& swapped) const;  // of Verlet entry e
