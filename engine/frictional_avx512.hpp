@@ -210,13 +210,12 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 transpose8(du, dux, duy, duz);
                 transpose8(dw, dwx, dwy, dwz);
             }
-            wx = o.mul(half, wx); wy = o.mul(half, wy); wz = o.mul(half, wz);
-            dwx = o.mul(half, dwx); dwy = o.mul(half, dwy); dwz = o.mul(half, dwz);
-            // v_c = u + n x w
-            V cx = o.add(ux, crossc(ny, nz, wy, wz)), cy = o.add(uy, crossc(nz, nx, wz, wx)),
-              cz = o.add(uz, crossc(nx, ny, wx, wy));
-            V ex = o.add(dux, crossc(ny, nz, dwy, dwz)), ey = o.add(duy, crossc(nz, nx, dwz, dwx)),
-              ez = o.add(duz, crossc(nx, ny, dwx, dwy));
+            // v_c = u + n x (w_i + w_j) / 2, the halving after the cross product (a power
+            // of two: the same roundings, six multiplications fewer).
+            V cx = o.fmadd(half, crossc(ny, nz, wy, wz), ux), cy = o.fmadd(half, crossc(nz, nx, wz, wx), uy),
+              cz = o.fmadd(half, crossc(nx, ny, wx, wy), uz);
+            V ex = o.fmadd(half, crossc(ny, nz, dwy, dwz), dux), ey = o.fmadd(half, crossc(nz, nx, dwz, dwx), duy),
+              ez = o.fmadd(half, crossc(nx, ny, dwx, dwy), duz);
             const V cn = dot(cx, cy, cz, nx, ny, nz), en = dot(ex, ey, ez, nx, ny, nz);
             const V vtx = o.fnmadd(cn, nx, cx), vty = o.fnmadd(cn, ny, cy), vtz = o.fnmadd(cn, nz, cz);
             // A new contact moved since it began (overlap / |v_n|, at most dt); a live one dt.
