@@ -557,10 +557,13 @@ double System::compute_forces() {
 // with the drift (Kicks = 2; Kicks = 1 starts a run). With the drift come the dashpot
 // velocity, the predicted full-step velocity v(t + dt) ~ v(t + dt/2) + dt/2 F(t)/m, and
 // the two maxima the list checks need (returned: squared displacement since the
-// contact list's build, squared dashpot speed).
-template <int Kicks, bool Gravity, bool Dispersed>
+// contact list's build, squared dashpot speed). Spins (friction): also the spins' half
+// kicks, the predicted spins and the torques' reset, as spin_kick (in the same pass:
+// a pass of its own was 5 % of the frictional step).
+template <int Kicks, bool Gravity, bool Dispersed, bool Spins>
 System::Drift System::kick_drift() {
     const double dt = scene_.dt, h = 0.5 * dt / scene_.mass;
+    [[maybe_unused]] const double h_spin = Spins ? 0.5 * scene_.dt / scene_.inertia : 0.0;
     // The force slots, once read, start the next force sum (the weight, or zero).
     const Vec4 start = {0.0, 0.0, Gravity ? -scene_.mass * scene_.params.gravity : 0.0, 0.0};
     PairRecord* __restrict rec = rec_.data();
@@ -589,6 +592,7 @@ System::Drift System::kick_drift() {
         const Vec4 e = r - ref[i];
         e2 = e * e;
         u2 = u * u;
+        if constexpr (Spins) spin_kick_one<Kicks, Dispersed>(i, h_spin);
     };
     double max_c2 = 0.0, max_u2 = 0.0;
     int i = 0;
@@ -665,25 +669,28 @@ template <bool Gravity>
 }
 
 template <int Kicks, bool Dispersed>
-void System::spin_kick() {
-    const double h0 = 0.5 * scene_.dt / scene_.inertia;
+void System::spin_kick_one(int i, double h0) {
     Vec4* __restrict omega = omega_.data();
     Vec4* __restrict spin = spin_.data();
     Vec4* __restrict torque = torque_.data();
-    for (int i = 0; i < n_; ++i) {
-        const Vec4 t = torque[i];
-        double h = h0;
-        if constexpr (Dispersed) h = half_spin_kick_[i];
-        Vec4 w = omega[i] + h * t;
-        if constexpr (Kicks == 0) {
-            omega[i] = w;  // the last half kick of a run: the torque stays for the next run's first
-            continue;
-        }
-        if constexpr (Kicks == 2) w += h * t;
-        omega[i] = w;
-        spin[i] = w + h * t;
-        torque[i] = Vec4{0.0, 0.0, 0.0, 0.0};
+    const Vec4 t = torque[i];
+    double h = h0;
+    if constexpr (Dispersed) h = half_spin_kick_[i];
+    Vec4 w = omega[i] + h * t;
+    if constexpr (Kicks == 0) {
+        omega[i] = w;  // the last half kick of a run: the torque stays for the next run's first
+        return;
     }
+    if constexpr (Kicks == 2) w += h * t;
+    omega[i] = w;
+    spin[i] = w + h * t;
+    torque[i] = Vec4{0.0, 0.0, 0.0, 0.0};
+}
+
+template <int Kicks, bool Dispersed>
+void System::spin_kick() {
+    const double h0 = 0.5 * scene_.dt / scene_.inertia;
+    for (int i = 0; i < n_; ++i) spin_kick_one<Kicks, Dispersed>(i, h0);
 }
 
 template <bool Gravity, bool Energy, bool Friction, class Law, bool Dispersed>
@@ -706,8 +713,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
         bottom_z_before = bottom_z_;
         top_z_step = top_z_;
     }
-    Drift drift = kick_drift<1, Gravity, Dispersed>();
-    if constexpr (Friction) spin_kick<1, Dispersed>();
+    Drift drift = kick_drift<1, Gravity, Dispersed, Friction>();
     for (std::int64_t s = 0; s < steps; ++s) {
         // The particles have been kicked and drifted to t + dt; now the planes.
         if (!top_fixed_) plane_kick_drift<Gravity>(half_inv_M, plane_weight);
@@ -747,8 +753,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
             (void)dissipated;
         }
         if (s + 1 < steps) {
-            drift = kick_drift<2, Gravity, Dispersed>();  // the end of this step and the start of the next
-            if constexpr (Friction) spin_kick<2, Dispersed>();
+            drift = kick_drift<2, Gravity, Dispersed, Friction>();  // the end of this step and the start of the next
         } else {
             kick<Dispersed>();
             if constexpr (Friction) spin_kick<0, Dispersed>();

@@ -215,12 +215,14 @@ private:
     struct Drift {
         double max_c2, max_u2;
     };
-    template <int Kicks, bool Gravity, bool Dispersed>
+    template <int Kicks, bool Gravity, bool Dispersed, bool Spins>
     Drift kick_drift();
     template <bool Dispersed>
     void kick();
     template <int Kicks, bool Dispersed>
-    void spin_kick();  // the spins' half kicks (Kicks 1 or 2), the predicted spins, torques reset
+    void spin_kick();  // the spins' half kicks (Kicks 1 or 2), the predicted spins, torques reset (Kicks 0: the last half kick alone)
+    template <int Kicks, bool Dispersed>
+    void spin_kick_one(int i, double h);  // sphere i's, h = dt / (2 I)
     template <bool Gravity>
     void plane_kick_drift(double half_inv_M, double plane_weight);  // the shearing plane's first half kick and drift
     template <bool Gravity>
