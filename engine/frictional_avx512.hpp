@@ -30,8 +30,10 @@
 namespace vibroshear {
 
 // The chunk buffers of the frictional loop, reused every chunk so they stay in L1.
+// 128 entries a chunk: its spheres' records, spins and histories stay in L1 between the
+// passes too (measured on the dense state: 128 about 2 % faster than 256, 64 slower).
 struct FrictionBuffers {
-    static constexpr std::size_t chunk = 256;
+    static constexpr std::size_t chunk = 128;
     std::vector<double> dx, dy, dz;          // in reach: position differences
     std::vector<std::uint32_t> i, j, src;    // in reach: ends, and the entry's history slot
     // As x y z 0 vectors (two to a cache line, so that the passes write them with
