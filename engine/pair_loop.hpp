@@ -99,6 +99,11 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
     const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
     std::size_t m = 0, k = b;
     for (; k + 8 <= e; k += 8) {
+        if constexpr (WithSource) {
+            constexpr std::size_t ahead = 32;
+            if (k + ahead + 8 <= e)
+                for (int q = 0; q < 8; ++q) _mm_prefetch(reinterpret_cast<const char*>(rec_at(pj[k + ahead + q])), _MM_HINT_T0);
+        }
         __m256d d[8];
         for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
         __m512d dx, dy, dz;
