@@ -1,14 +1,15 @@
 // The frictional pair loop with AVX-512: the same law as frictional_segment
 // (engine/pair_loop.hpp: a normal law and a TangentialSpring, per-contact history,
-// torques), eight entries at a time, in the passes of pair_segment:
-//  - reach: the entries within the half-step reach of a force, compressed with their
+// torques), eight entries at a time, in chunks of the contact list through four passes:
+//  - reach: the entries within the half-step reach of a force (reach_pass), with their
 //    position differences and the Verlet entry of their history;
-//  - force: normal and tangential force, torque and new history of eight entries at a
-//    time, the branches of the scalar law as masks (a new contact, a sliding one); the
-//    records, spins and drift velocities of both ends turned into x, y, z registers by
-//    transposes (no gathers), the histories too (read and written whole, by
-//    transposes), and every entry's force and torque stored as x y z 0 vectors;
-//  - Newton: each force and torque added to both ends, in list order.
+//  - normal: the geometry and normal law of each, its force kept for the Newton pass,
+//    the touching entries packed for the tangential pass;
+//  - tangential: eight touching entries at a time, the branches of the scalar law as
+//    masks (a new contact, a sliding one); the histories, spins and drift velocities of
+//    both ends turned into x, y, z registers by transposes (no gathers), the histories
+//    written back whole; the force completed in the entry's place, and the torque;
+//  - Newton: the forces added to both ends, then the torques, in list order.
 // Used when the processor has AVX-512 (System::compute_forces); otherwise
 // frictional_segment, one entry at a time. The two agree to rounding (the sums run in
 // another order and the tangent-plane rescaling is the exact square root here, its
@@ -30,8 +31,8 @@
 namespace vibroshear {
 
 // The chunk buffers of the frictional loop, reused every chunk so they stay in L1.
-// 128 entries a chunk: its spheres' records, spins and histories stay in L1 between the
-// passes too (measured on the dense state: 128 about 2 % faster than 256, 64 slower).
+// 128 entries a chunk (measured on the dense state: about 2 % faster than 256, 64 slower;
+// fewer spheres' data between the passes).
 struct FrictionBuffers {
     static constexpr std::size_t chunk = 128;
     std::vector<double> dx, dy, dz;          // in reach: position differences
@@ -43,14 +44,14 @@ struct FrictionBuffers {
         Vec4 v[2];
     };
     std::vector<Two> force, torque;
-    // In reach, between the normal and the tangential pass: the unit normal, the
-    // dashpot velocities' difference, the normal force, v_n and the overlap.
+    // The touching entries, packed by the normal pass for the tangential one: the unit
+    // normal, the dashpot velocities' difference, the normal force, v_n and the overlap.
     struct alignas(64) Line {
         double v[8];
     };
     static constexpr int normal_arrays = 9;
     std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
-    std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach
+    std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
     double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
         : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), force(chunk / 2 + 4),
@@ -61,6 +62,8 @@ struct FrictionBuffers {
     }
 };
 
+// The entries [begin, end) of `contacts`, as frictional_segment; walls: they are wall
+// entries (their second ends' torques are not summed, the wall spheres do not turn).
 template <bool Energy, class Law>
 double frictional_segment_avx512(const Law law, const TangentialSpring tangential, const ContactList& contacts,
                                  std::size_t begin, std::size_t end, double reach, const PairRecord* records,
@@ -107,7 +110,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
         const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As, &listed);
         // Normal pass: the geometry and the normal law of every entry in reach, its force
-        // stored for the Newton pass (with a zero torque); the touching entries' geometry
+        // stored for the Newton pass; the touching entries' geometry
         // packed for the tangential pass, so that its registers are full of contacts
         // (in the dense state 72 % of the entries in reach touch, and only 11 % of the
         // registers of eight would be full).
