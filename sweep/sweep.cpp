@@ -255,7 +255,10 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                   << " finished jobs reused, " << (jobs.size() - reused) << " jobs to run\n";
     }
 
-    // Longest first (cost grows as 1/dt ~ sqrt(p)), so that threads finish together;
+    // The f = 0 references first: every other point's mu/mu0, phase and eps need their
+    // pressure's mu0, so a sweep stopped early (or a stage of a long one) has them, and
+    // they are the cheapest jobs (a few % of any grid's cost: the makespan barely moves).
+    // Then longest first (cost grows as 1/dt ~ sqrt(p)), so that threads finish together;
     // ties in grid order, so the schedule is reproducible.
     std::vector<std::size_t> pending;
     std::vector<double> cost(jobs.size());
@@ -263,7 +266,10 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
         cost[k] = job_cost(jobs[k]);
         if (!done.count(jobs[k].id)) pending.push_back(k);
     }
-    std::stable_sort(pending.begin(), pending.end(), [&](auto a, auto b) { return cost[a] > cost[b]; });
+    std::stable_sort(pending.begin(), pending.end(), [&](auto a, auto b) {
+        if (jobs[a].reference != jobs[b].reference) return jobs[a].reference;
+        return cost[a] > cost[b];
+    });
     const double pending_cost = std::accumulate(pending.begin(), pending.end(), 0.0,
                                                 [&](double s, std::size_t k) { return s + cost[k]; });
 

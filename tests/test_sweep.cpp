@@ -663,6 +663,28 @@ TEST_CASE("status: from another shell while a sweep runs, after a kill, and once
     CHECK(done.err.find("no sweep is running on it\n") != std::string::npos);
 }
 
+TEST_CASE("the f = 0 references run first, then the longest jobs: a sweep stopped early has every mu0") {
+    const fs::path dir = scratch("schedule");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["reference_replicas"] = 2; });
+    const Run r = run({"sweep", config.string(), "--out", (dir / "s.h5").string(), "--threads", "1", "--progress",
+                       "always"},
+                      dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    std::vector<std::string> order;  // "p=.. f=.. A=.. rK" of each finished job, in turn
+    const std::regex job_line(R"(\] (p=\S+ f=\S+ A=\S+ r\d+): mu )");
+    for (auto it = std::sregex_iterator(r.err.begin(), r.err.end(), job_line); it != std::sregex_iterator(); ++it)
+        order.push_back((*it)[1].str());
+    REQUIRE(order.size() == 8);  // 2 pressures x (2 reference replicas + 2 amplitudes)
+    for (std::size_t k = 0; k < order.size(); ++k) {
+        CAPTURE(order[k]);
+        CHECK((order[k].find(" f=0 ") != std::string::npos) == (k < 4));
+    }
+    // Then the costlier pressure first (cost grows as sqrt(p)).
+    CHECK(order[4].starts_with("p=4 "));
+    CHECK(order[7].starts_with("p=1 "));
+}
+
 TEST_CASE("progress off a terminal: one line per finished job and the summary every interval, no carriage return") {
     const fs::path dir = scratch("progress_lines");
     const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["production"] = 40; });
