@@ -7,7 +7,7 @@
 //   joins the shards' job records into the one results file.
 // - MPI (built with VIBROSHEAR_MPI): under mpirun with more than one rank, rank 0 owns
 //   the journal and the results file and runs the ordinary sweep (sweep/sweep.cpp) whose
-//   jobs, longest first, go to free slots on every rank (rank 0's own threads included):
+//   jobs, references then longest first, go to free slots on every rank (rank 0's own threads included):
 //   one job per thread, --threads threads per rank. A worker rank runs the job with
 //   run_job and sends its outcome back as the bytes of its job record; rank 0 records it.
 //   Workers write their jobs' checkpoints straight into the journal folder (a file
