@@ -188,12 +188,14 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             xx = o.fnmadd(along, nx, xx);
             xy = o.fnmadd(along, ny, xy);
             xz = o.fnmadd(along, nz, xz);
-            const __mmask8 stretched = _mm512_cmp_pd_mask(before, zero, _CMP_GT_OQ);
             const V after = dot(xx, xy, xz, xx, xy, xz);
-            // sqrt(before / after) as before / sqrt(before) / sqrt(after), with the
-            // refined reciprocal square roots (no divider on the chain to the force).
-            const __mmask8 rescale = stretched & _mm512_cmp_pd_mask(after, zero, _CMP_GT_OQ);
-            const V scale = _mm512_mask_mov_pd(one, rescale, o.mul(o.mul(before, o.rsqrt(before)), o.rsqrt(after)));
+            // sqrt(before / after) as before / sqrt(before after), with one refined
+            // reciprocal square root (no divider on the chain to the force). Where the
+            // product is not positive (not stretched, nothing left on the plane, or an
+            // underflow of two lengths below 1e-77) the stretch is left as it is.
+            const V product = o.mul(before, after);
+            const __mmask8 rescale = _mm512_cmp_pd_mask(product, zero, _CMP_GT_OQ);
+            const V scale = _mm512_mask_mov_pd(one, rescale, o.mul(before, o.rsqrt(product)));
             xx = o.mul(xx, scale);
             xy = o.mul(xy, scale);
             xz = o.mul(xz, scale);
