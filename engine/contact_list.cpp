@@ -66,20 +66,25 @@ void ContactList::build(const VerletEntries& verlet, const PairRecord* records, 
     std::size_t c = 0, k = 0;
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
     // Eight entries at a time: positions from the records' 32-byte halves, transposed;
-    // the kept entries packed with register-form compresses.
+    // the entries within reach of the eight starting at `at`, and their image shifts.
+    const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly), zreach2 = _mm512_set1_pd(reach2);
+    const auto within_reach = [&](std::size_t at, __m512i& s8x, __m512i& s8y) __attribute__((always_inline)) {
+        __m256d d[8];
+        for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(record_at(P, vi[at + q])), _mm256_load_pd(record_at(P, vj[at + q])));
+        __m512d dx, dy, dz;
+        transpose8(d, dx, dy, dz);
+        s8x = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(vsx + at)));
+        s8y = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(vsy + at)));
+        dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8x)), zLx, dx);
+        dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8y)), zLy, dy);
+        const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+        return _mm512_cmp_pd_mask(r2, zreach2, _CMP_LT_OQ);
+    };
     if (!with_sources) {
-        const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly), zreach2 = _mm512_set1_pd(reach2);
+        // The kept entries packed with register-form compresses.
         for (; k + 8 <= pairs; k += 8) {
-            __m256d d[8];
-            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(record_at(P, vi[k + q])), _mm256_load_pd(record_at(P, vj[k + q])));
-            __m512d dx, dy, dz;
-            transpose8(d, dx, dy, dz);
-            const __m512i s8x = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(vsx + k)));
-            const __m512i s8y = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(vsy + k)));
-            dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8x)), zLx, dx);
-            dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8y)), zLy, dy);
-            const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-            const __mmask8 keep = _mm512_cmp_pd_mask(r2, zreach2, _CMP_LT_OQ);
+            __m512i s8x, s8y;
+            const __mmask8 keep = within_reach(k, s8x, s8y);
             const __m256i oi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vi + k));
             const __m256i oj = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(vj + k));
             _mm256_storeu_si256(reinterpret_cast<__m256i*>(ci + c), _mm256_maskz_compress_epi32(keep, oi));
@@ -92,19 +97,10 @@ void ContactList::build(const VerletEntries& verlet, const PairRecord* records, 
         // The same with each kept entry's Verlet entry (its history slot), packed by one
         // compress of the lane numbers and a permute per register.
         std::uint32_t* __restrict cs = source.data();
-        const __m512d zLx = _mm512_set1_pd(Lx), zLy = _mm512_set1_pd(Ly), zreach2 = _mm512_set1_pd(reach2);
         const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         for (; k + 8 <= pairs; k += 8) {
-            __m256d d[8];
-            for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(record_at(P, vi[k + q])), _mm256_load_pd(record_at(P, vj[k + q])));
-            __m512d dx, dy, dz;
-            transpose8(d, dx, dy, dz);
-            const __m512i s8x = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(vsx + k)));
-            const __m512i s8y = _mm512_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(vsy + k)));
-            dx = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8x)), zLx, dx);
-            dy = _mm512_fmadd_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(s8y)), zLy, dy);
-            const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-            const __mmask8 keep = _mm512_cmp_pd_mask(r2, zreach2, _CMP_LT_OQ);
+            __m512i s8x, s8y;
+            const __mmask8 keep = within_reach(k, s8x, s8y);
             const __m256i lanes = _mm256_maskz_compress_epi32(keep, iota);
             auto pack = [&](std::uint32_t* __restrict to, __m256i v) __attribute__((always_inline)) {
                 _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + c), _mm256_permutexvar_epi32(lanes, v));
