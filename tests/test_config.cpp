@@ -455,15 +455,20 @@ TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
     CHECK(tiny.bootstrap.resamples == 200);
     CHECK(vibroshear::expand_grid(vibroshear::load_config(dir / "quick.json")).size() == 2 * (4 * 2 + 1));
     const auto paper = vibroshear::load_config(dir / "paper.json");
-    CHECK(vibroshear::expand_grid(paper).size() == 5 * (16 * 5 + 1));  // the study's five pressures (SPEC section 5)
+    // the study's five pressures (SPEC section 5), each f = 0 reference run 4 times
+    CHECK(vibroshear::expand_grid(paper).size() == 5 * (16 * 5 + 4));
     CHECK(paper.pressure.values == std::vector<double>{1, 5, 10, 50, 100});
     // The paper's sweep is the study's: every scene, run and bootstrap setting at the SPEC
     // default, but for the stiffness: auto, from the study's 1e4 p d up where the vibration
-    // needs it (the p = 1 corners would overlap by 0.9 d and fail at 1e4).
+    // needs it (the p = 1 corners would overlap by 0.9 d and fail at 1e4); and mu0 from 4
+    // runs of each reference.
     auto defaults = parse_config(minimal()).resolved;
     CHECK(paper.resolved["scene"]["stiffness"] == "auto");
     CHECK(paper.scene.stiffness == 1e4);
+    CHECK(paper.replicas == 1);
+    CHECK(paper.reference_replicas == 4);
     defaults["scene"]["stiffness"] = "auto";
+    defaults["run"]["reference_replicas"] = 4;
     for (const char* key : {"scene", "run", "bootstrap", "analysis", "output", "seed"}) {
         CAPTURE(key);
         CHECK(paper.resolved[key] == defaults[key]);

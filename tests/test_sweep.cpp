@@ -500,12 +500,12 @@ TEST_CASE("replicas: independent runs of each state point, combined in /points -
     const Run grown = run({"sweep", three.string(), "--out", (dir / "grown.h5").string()}, dir);
     CAPTURE(grown.err);
     REQUIRE(grown.status == 0);
-    CHECK(grown.err.find("config changes that keep every finished job (run.replicas: 1 -> 3): 4 finished jobs reused, 8 jobs to run") != std::string::npos);
+    CHECK(grown.err.find("config changes that keep every finished job (run.reference_replicas: 1 -> 3; run.replicas: 1 -> 3): 4 finished jobs reused, 8 jobs to run") != std::string::npos);
     check_same(contents(dir / "three.h5"), contents(dir / "grown.h5"));
     const Run shrunk = run({"sweep", cfg_one.string(), "--out", (dir / "grown.h5").string()}, dir);
     CAPTURE(shrunk.err);
     REQUIRE(shrunk.status == 0);
-    CHECK(shrunk.err.find("config changes that keep every finished job (run.replicas: 3 -> 1): 4 finished jobs reused, 0 jobs to run") != std::string::npos);
+    CHECK(shrunk.err.find("config changes that keep every finished job (run.reference_replicas: 3 -> 1; run.replicas: 3 -> 1): 4 finished jobs reused, 0 jobs to run") != std::string::npos);
     check_same(first, contents(dir / "grown.h5"));
 }
 
