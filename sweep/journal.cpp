@@ -331,14 +331,15 @@ void Journal::save_checkpoint(const JobCheckpoint& c) {
     write_checkpoint(folder_ / "checkpoints" / id_hex(c.job_id), c);
 }
 
-SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs) const {
+SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs,
+                                      JobSummaryCache* cache) const {
     const auto done = finished();
     std::vector<JobOutcome> outcomes;
     for (const JobSpec& j : jobs) {
         auto it = done.find(j.id);
         if (it != done.end()) outcomes.push_back(it->second);
     }
-    const SweepSummary summary = summarise(config, outcomes);
+    const SweepSummary summary = summarise(config, outcomes, cache);
     // An error writing the file is an I/O error (no space, folder gone...): the temporary
     // file goes, the previous results file stays as it was.
     write_atomically(results_, [&](const fs::path& tmp) {

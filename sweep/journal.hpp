@@ -72,7 +72,9 @@ public:
     // Rebuilds the results file from the records of `jobs` that are finished (in the
     // order of `jobs`): written to a temporary name, then renamed over the old file.
     // Returns the summary written.
-    SweepSummary rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs) const;
+    // With a cache (one per sweep), each job's statistics are computed once across rebuilds.
+    SweepSummary rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs,
+                                 JobSummaryCache* cache = nullptr) const;
 
 private:
     void open_locked(const SweepConfig& config, const std::filesystem::path& config_file);

@@ -197,11 +197,18 @@ void combine_point(PointSummary& pt, const std::vector<JobSummary>& jobs, double
 
 }  // namespace
 
-SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>& outcomes) {
+SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>& outcomes,
+                       JobSummaryCache* cache) {
     SweepSummary sweep;
     sweep.jobs.reserve(outcomes.size());
 
     for (const JobOutcome& o : outcomes) {
+        if (cache != nullptr) {
+            if (const auto hit = cache->find(o.spec.id); hit != cache->end()) {
+                sweep.jobs.push_back(hit->second);
+                continue;
+            }
+        }
         JobSummary js;
         js.spec = o.spec;
         const SceneParams& sc = o.spec.scene;
@@ -243,6 +250,7 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
                 measure(js, o, config, area);
             }
         }
+        if (cache != nullptr) cache->emplace(o.spec.id, js);
         sweep.jobs.push_back(std::move(js));
     }
 

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "sweep/analysis.hpp"
@@ -91,7 +92,16 @@ struct SweepSummary {
     int undetermined = 0;                     // points with f > 0 whose phase is undetermined
 };
 
+// The statistics of single jobs (bootstraps, drift checks, histograms), kept by job
+// identity so that a sweep that rebuilds its results file as jobs finish bootstraps each
+// job once, not at every rebuild. Valid for one config (its bootstrap and analysis
+// settings): a cache belongs to one sweep's writer.
+using JobSummaryCache = std::unordered_map<std::uint64_t, JobSummary>;
+
 // Summarises outcomes (one per job of the grid). Failed jobs keep NaN statistics.
-SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>& outcomes);
+// With a cache, a job found in it is taken from it and a new one is added to it; the
+// summary is the same, bit for bit, as without.
+SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>& outcomes,
+                       JobSummaryCache* cache = nullptr);
 
 }  // namespace vibroshear

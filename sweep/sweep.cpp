@@ -147,7 +147,7 @@ private:
                 const auto now = std::chrono::steady_clock::now();
                 const double since = std::chrono::duration<double>(now - last).count();
                 if (ending || (dirty && since >= std::max(interval_, 10.0 * rebuild_seconds))) {
-                    summary_ = journal_.rebuild_results(config_, jobs_);
+                    summary_ = journal_.rebuild_results(config_, jobs_, &job_statistics_);
                     last = std::chrono::steady_clock::now();
                     rebuild_seconds = std::chrono::duration<double>(last - now).count();
                     dirty = false;
@@ -176,6 +176,7 @@ private:
     bool done_ = false;
     std::exception_ptr error_;
     SweepSummary summary_;
+    JobSummaryCache job_statistics_;  // each finished job's statistics, computed at its first rebuild
     double cpu_seconds_ = 0;
     std::thread thread_;
 };

@@ -325,6 +325,46 @@ TEST_CASE("summarise is a deterministic function of config and outcomes, seeded 
     CHECK(d.jobs[0].H.std_error != d.jobs[0].mu.std_error);
 }
 
+TEST_CASE("summarise with a job-statistics cache: the summary of the same jobs, each job measured once") {
+    const SweepConfig cfg = config();
+    const auto in = outcomes();
+    REQUIRE(in.size() >= 3);
+    const SweepSummary plain = summarise(cfg, in);
+    // A rebuild as the sweep's writer does it: first with some jobs finished, then all.
+    JobSummaryCache cache;
+    const std::vector<JobOutcome> first(in.begin(), in.begin() + 2);
+    (void)summarise(cfg, first, &cache);
+    CHECK(cache.size() == 2);
+    const SweepSummary cached = summarise(cfg, in, &cache);
+    CHECK(cache.size() == in.size());
+    REQUIRE(cached.jobs.size() == plain.jobs.size());
+    for (std::size_t i = 0; i < plain.jobs.size(); ++i) {
+        CAPTURE(i);
+        const JobSummary &x = plain.jobs[i], &y = cached.jobs[i];
+        CHECK(same(x.mu, y.mu));
+        CHECK(same(x.H, y.H));
+        CHECK(same(x.sigma_H_over_H, y.sigma_H_over_H));
+        CHECK(same(x.mu0, y.mu0));  // set from the points, cached or not
+        CHECK(same(x.mu_ratio.error, y.mu_ratio.error));
+        CHECK(same(x.energy_penalty, y.energy_penalty));
+        CHECK(x.hist_counts == y.hist_counts);
+        CHECK(x.status == y.status);
+        CHECK(x.phase == y.phase);
+    }
+    REQUIRE(cached.points.size() == plain.points.size());
+    for (std::size_t k = 0; k < plain.points.size(); ++k) {
+        CAPTURE(k);
+        CHECK(same(plain.points[k].mu.value, cached.points[k].mu.value));
+        CHECK(same(plain.points[k].mu.std_error, cached.points[k].mu.std_error));
+        CHECK(plain.points[k].phase == cached.points[k].phase);
+    }
+    CHECK(same(plain.fit.c, cached.fit.c));
+    // A cached job is taken as it was measured: its statistics are not computed again.
+    JobSummaryCache marked = cache;
+    marked.at(in[0].spec.id).mu.value = 12345.0;
+    CHECK(summarise(cfg, in, &marked).jobs[0].mu.value == 12345.0);
+}
+
 TEST_CASE("summarise: a constant H gets a unit-wide histogram - inconsistent series are rejected") {
     SweepConfig cfg = config();
     auto in = outcomes();
