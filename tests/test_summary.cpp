@@ -286,6 +286,23 @@ TEST_CASE("summarise attaches mu0, ratios, penalties and phases, and counts jobs
     CHECK(s.fit.c < std::max(c2, c5));
 }
 
+namespace {
+// Two summaries of one job the same, bit for bit: its statistics and what the points gave it.
+void check_same_job(const JobSummary& x, const JobSummary& y) {
+    CHECK(same(x.mu, y.mu));
+    CHECK(same(x.H, y.H));
+    CHECK(same(x.sigma_H_over_H, y.sigma_H_over_H));
+    CHECK(same(x.mu0, y.mu0));
+    CHECK(same(x.mu_ratio.error, y.mu_ratio.error));
+    CHECK(same(x.energy_penalty, y.energy_penalty));
+    CHECK(same(x.mser_transient, y.mser_transient));
+    CHECK(x.hist_counts == y.hist_counts);
+    CHECK(x.status == y.status);
+    CHECK(x.status_reason == y.status_reason);
+    CHECK(x.phase == y.phase);
+}
+}  // namespace
+
 TEST_CASE("summarise is a deterministic function of config and outcomes, seeded per job and stream") {
     const SweepConfig cfg = config();
     const auto in = outcomes();
@@ -294,17 +311,7 @@ TEST_CASE("summarise is a deterministic function of config and outcomes, seeded 
     REQUIRE(a.jobs.size() == b.jobs.size());
     for (std::size_t i = 0; i < a.jobs.size(); ++i) {
         CAPTURE(i);
-        const JobSummary &x = a.jobs[i], &y = b.jobs[i];
-        CHECK(same(x.mu, y.mu));
-        CHECK(same(x.H, y.H));
-        CHECK(same(x.sigma_H_over_H, y.sigma_H_over_H));
-        CHECK(same(x.mu0, y.mu0));
-        CHECK(same(x.mu_ratio.error, y.mu_ratio.error));
-        CHECK(same(x.energy_penalty, y.energy_penalty));
-        CHECK(same(x.mser_transient, y.mser_transient));
-        CHECK(x.hist_counts == y.hist_counts);
-        CHECK(x.status_reason == y.status_reason);
-        CHECK(x.phase == y.phase);
+        check_same_job(a.jobs[i], b.jobs[i]);
     }
     CHECK(same(a.fit.c, b.fit.c));
     CHECK(same(a.fit.c_err, b.fit.c_err));
@@ -340,16 +347,7 @@ TEST_CASE("summarise with a job-statistics cache: the summary of the same jobs, 
     REQUIRE(cached.jobs.size() == plain.jobs.size());
     for (std::size_t i = 0; i < plain.jobs.size(); ++i) {
         CAPTURE(i);
-        const JobSummary &x = plain.jobs[i], &y = cached.jobs[i];
-        CHECK(same(x.mu, y.mu));
-        CHECK(same(x.H, y.H));
-        CHECK(same(x.sigma_H_over_H, y.sigma_H_over_H));
-        CHECK(same(x.mu0, y.mu0));  // set from the points, cached or not
-        CHECK(same(x.mu_ratio.error, y.mu_ratio.error));
-        CHECK(same(x.energy_penalty, y.energy_penalty));
-        CHECK(x.hist_counts == y.hist_counts);
-        CHECK(x.status == y.status);
-        CHECK(x.phase == y.phase);
+        check_same_job(plain.jobs[i], cached.jobs[i]);  // mu0 and the phase set from the points, cached or not
     }
     REQUIRE(cached.points.size() == plain.points.size());
     for (std::size_t k = 0; k < plain.points.size(); ++k) {
