@@ -65,7 +65,7 @@ std::vector<int> shard_assignment(const std::vector<JobSpec>& jobs, int count) {
     std::vector<std::size_t> order(jobs.size());
     for (std::size_t k = 0; k < jobs.size(); ++k) cost[k] = job_cost(jobs[k]);
     std::iota(order.begin(), order.end(), std::size_t{0});
-    // As sweep.cpp orders its jobs: longest first, ties in grid order.
+    // Longest first, ties in grid order: the greedy balance of the shares' costs.
     std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return cost[a] > cost[b]; });
     std::vector<double> load(static_cast<std::size_t>(count), 0.0);
     std::vector<int> shard(jobs.size(), 0);

@@ -40,8 +40,8 @@ Shard parse_shard(const std::string& text);
 inline constexpr const char* shard_config_key = "shard";
 
 // The shard (1..count) of every job of `jobs` (the grid's, in grid order): jobs sorted by
-// cost (job_cost: steps x particles) longest first, ties in grid order, as the sweep
-// schedules them; each given in turn to the least loaded shard so far, ties to the lowest
+// cost (job_cost: steps x particles) longest first, ties in grid order (within its share
+// a sweep then runs the references first: sort_in_schedule_order); each given in turn to the least loaded shard so far, ties to the lowest
 // index (greedy longest processing time). Deterministic: a function of the grid alone.
 std::vector<int> shard_assignment(const std::vector<JobSpec>& jobs, int count);
 // The jobs of one shard, in grid order.

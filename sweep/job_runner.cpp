@@ -137,8 +137,8 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
         ++next_snapshot;
 
     auto start = clock::now();
-    auto elapsed = [&] { return wall + std::chrono::duration<double>(clock::now() - start).count(); };
     const auto seconds_since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+    auto elapsed = [&] { return wall + seconds_since(start); };
     // The energy account over the production window (a checkpoint carries it on).
     const auto take_energy = [&] {
         if (!system.energy_account_on()) return;

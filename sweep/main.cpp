@@ -148,8 +148,9 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         std::cerr << "vibroshear: warning: " << past << " state points have a predicted peak overlap past scene.max_overlap ("
                   << config.scene.max_overlap << " d): overlaps of that size are not the rigid-grain limit, and "
                   << "beyond 0.3 d a job fails; set \"stiffness\": \"auto\" to raise k_n where needed\n";
-    // The estimate: jobs longest first on `threads` slots, each taking cost x ns (as the sweep
-    // schedules them), so the wall time is that schedule's end, not just the sum / threads.
+    // The estimate: the jobs in the sweep's order on `threads` slots, each taking cost x ns,
+    // each to the first free slot, so the wall time is that schedule's end, not just the
+    // sum / threads.
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     std::vector<double> costs;
     std::map<double, std::pair<int, double>> by_pressure;  // p -> jobs, particle-steps
@@ -159,9 +160,11 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         ++n;
         c += costs.back();
     }
-    std::sort(costs.begin(), costs.end(), std::greater<>());
+    std::vector<std::size_t> order(jobs.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    sort_in_schedule_order(order, jobs, costs);
     std::vector<double> slot(static_cast<std::size_t>(threads), 0.0);
-    for (const double c : costs) *std::min_element(slot.begin(), slot.end()) += c;
+    for (const std::size_t k : order) *std::min_element(slot.begin(), slot.end()) += costs[k];
     const double seconds_per_step = ns_per_particle_step * 1e-9;
     const double wall_hours = *std::max_element(slot.begin(), slot.end()) * seconds_per_step / 3600;
     char line[300];

@@ -215,6 +215,14 @@ std::vector<PlacementProblem> check_placements(const std::vector<JobSpec>& jobs,
     return out;
 }
 
+void sort_in_schedule_order(std::vector<std::size_t>& order, const std::vector<JobSpec>& jobs,
+                            const std::vector<double>& cost) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        if (jobs[a].reference != jobs[b].reference) return jobs[a].reference;
+        return cost[a] > cost[b];
+    });
+}
+
 std::string SweepTiming::line() const {
     const double cores = wall * threads;
     const auto pc = [&](double x) { return cores > 0 ? 100.0 * x / cores : 0.0; };
@@ -256,21 +264,13 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                   << " finished jobs reused, " << (jobs.size() - reused) << " jobs to run\n";
     }
 
-    // The f = 0 references first: every other point's mu/mu0, phase and eps need their
-    // pressure's mu0, so a sweep stopped early (or a stage of a long one) has them, and
-    // they are the cheapest jobs (a few % of any grid's cost: the makespan barely moves).
-    // Then longest first (cost grows as 1/dt ~ sqrt(p)), so that threads finish together;
-    // ties in grid order, so the schedule is reproducible.
     std::vector<std::size_t> pending;
     std::vector<double> cost(jobs.size());
     for (std::size_t k = 0; k < jobs.size(); ++k) {
         cost[k] = job_cost(jobs[k]);
         if (!done.count(jobs[k].id)) pending.push_back(k);
     }
-    std::stable_sort(pending.begin(), pending.end(), [&](auto a, auto b) {
-        if (jobs[a].reference != jobs[b].reference) return jobs[a].reference;
-        return cost[a] > cost[b];
-    });
+    sort_in_schedule_order(pending, jobs, cost);
     const double pending_cost = std::accumulate(pending.begin(), pending.end(), 0.0,
                                                 [&](double s, std::size_t k) { return s + cost[k]; });
 

@@ -76,6 +76,15 @@ double job_cost(const JobSpec& job);
 // The most a job can cost: its window at run.max_production when adaptive, else job_cost.
 double job_cost_max(const JobSpec& job);
 
+// Sorts `order` (indices into `jobs`, `cost` their job_cost) into the order a sweep runs
+// them: the f = 0 references first (every other point's mu/mu0, phase and eps need their
+// pressure's mu0, so a sweep stopped early, or a stage of a long one, has them; they are
+// the cheapest jobs, so the makespan barely moves), then longest first (cost grows as
+// 1/dt ~ sqrt(p)), so that threads finish together; ties in grid order, so the schedule
+// is reproducible. `vibroshear check` estimates the wall time of this same schedule.
+void sort_in_schedule_order(std::vector<std::size_t>& order, const std::vector<JobSpec>& jobs,
+                            const std::vector<double>& cost);
+
 // Asks a running sweep to stop (async-signal-safe, from a signal handler); returns how
 // many times it was asked. The first time its jobs stop at their next checkpoints; from
 // the second on, running jobs are abandoned at once (each loses only its progress since its
