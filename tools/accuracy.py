@@ -107,8 +107,7 @@ def fmt_pm(value, err):
         return "n/a"
     if not (np.isfinite(err) and err > 0):
         return "%.4g" % value
-    place = int(math.floor(math.log10(err))) - 1
-    digits = max(0, -place)
+    digits = vr.error_decimals(err)
     return "%.*f ± %.*f" % (digits, value, digits, err)
 
 

@@ -174,8 +174,7 @@ def fmt_pm(value, err):
     """value +- err, err to two significant digits and value to the same place."""
     if not (np.isfinite(err) and err > 0):
         return "%.3g" % value
-    place = int(math.floor(math.log10(err))) - 1
-    digits = max(0, -place)
+    digits = vr.error_decimals(err)
     return "%.*f \\pm %.*f" % (digits, value, digits, err)
 
 

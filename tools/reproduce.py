@@ -132,10 +132,9 @@ def fmt_pm(value, err):
         return "n/a"
     if not (np.isfinite(err) and err > 0):
         return fmt(value)
-    place = int(math.floor(math.log10(err))) - 1
     if abs(value) >= 1e5 or abs(value) < 1e-4 and value != 0:
         return "%.2e ± %.1e" % (value, err)
-    digits = max(0, -place)
+    digits = vr.error_decimals(err)
     return "%.*f ± %.*f" % (digits, value, digits, err)
 
 

@@ -22,12 +22,13 @@ Everywhere a failed job or a point without a finished replica has the phase
 """
 
 import json
+import math
 import os
 
 import numpy as np
 
 __all__ = ["load", "Results", "Table", "ResultsError", "PHASE_CODES", "PHASE_NAMES",
-           "STATUS_CODES", "STATUS_NAMES", "predicted_phase"]
+           "STATUS_CODES", "STATUS_NAMES", "predicted_phase", "error_decimals"]
 
 # Canonical integer codes (the layout's enums) and the names the loader gives them.
 PHASE_CODES = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2,
@@ -121,6 +122,12 @@ def _enum_codes(ds, where, codes):
 
 def _names(codes, names):
     return np.array([names.get(int(c), "code %d" % int(c)) for c in codes], dtype=str)
+
+
+def error_decimals(err):
+    """Decimal places that show a positive, finite error to two significant figures: the
+    tools print a value and its error to that same place (0.2133 ± 0.0041)."""
+    return max(0, 1 - int(math.floor(math.log10(err))))
 
 
 def predicted_phase(p, f, A):
