@@ -59,7 +59,9 @@ void probe_writable(const fs::path& folder, const std::string& name) {
 // A changed config may grow a sweep: run.replicas, run.reference_replicas and the grid's axes may change when
 // every job of the old config (its replicas the new one keeps) is a job of the new one,
 // identity for identity (sweep/grid.hpp), so its record is reused as it is. Anything else
-// alters or drops finished jobs. Empty when the change is such a growth, else why not.
+// alters or drops finished jobs, except output.time_series: the records keep every series,
+// and the key only says whether the results file copies them (a sweep's small file, without
+// its series, is made from the same records). Empty when the change is such a growth, else why not.
 std::string growth_problem(nlohmann::json before, const SweepConfig& config) {
     nlohmann::json same_grid = before;
     for (const char* section : {"grid", "run"})
@@ -68,9 +70,12 @@ std::string growth_problem(nlohmann::json before, const SweepConfig& config) {
     same_grid["grid"] = config.resolved["grid"];
     for (const char* key : {"replicas", "reference_replicas"})
         if (config.resolved["run"].contains(key)) same_grid["run"][key] = config.resolved["run"][key];
+    if (same_grid.contains("output") && same_grid["output"].is_object() && config.resolved.contains("output") &&
+        config.resolved["output"].contains("time_series"))
+        same_grid["output"]["time_series"] = config.resolved["output"]["time_series"];
     if (same_grid != config.resolved)
-        return "(only more grid points or replicas can be added to a sweep: a change of any other key alters the "
-               "jobs already run)";
+        return "(only more grid points or replicas can be added to a sweep, or output.time_series changed: a change "
+               "of any other key alters the jobs already run)";
     SweepConfig old;
     try {
         if (before.is_object()) before.erase("shard");  // a --shard's journal (sweep/distributed.hpp, shard_config_key)

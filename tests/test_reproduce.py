@@ -533,6 +533,101 @@ class PartialGridTest(TempDir, unittest.TestCase):
         self.assertEqual(proc.returncode, 0, proc.stderr)
 
 
+class StagesTest(TempDir, unittest.TestCase):
+    """The study's grid run as several sweeps (one per pressure, as results/paper/ does):
+    the joined files give the verdicts of one file of the whole grid, and files that
+    cannot be one grid are refused with the reason."""
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.whole = cls.file("whole")
+        cls.stages = [cls.file("stage_p%g" % p, pressures=[p]) for p in STUDY_P]
+
+    def test_joined_stages_judge_as_the_whole_grid(self):
+        whole = verdicts(self.whole)
+        joined = verdicts(self.stages)
+        for number in whole:
+            self.assertEqual(joined[number].verdict.word, whole[number].verdict.word, "claim %d" % number)
+            if number != 2:  # claim 2 reads the histograms, drawn from each file's own random numbers
+                self.assertEqual(joined[number].markdown(), whole[number].markdown(), "claim %d" % number)
+
+    def test_joined_tables_keep_replicas_with_their_points(self):
+        import vibroshear_results as vr
+
+        res = vr.load_many(self.stages)
+        self.assertEqual(res.points.n, vr.load(self.whole).points.n)
+        self.assertEqual(res.sources, self.stages)
+        for row in range(res.points.n):
+            jobs = res.replicas_of(row)
+            self.assertEqual(len(jobs), 1)
+            for k in ("p", "f", "A"):
+                self.assertEqual(res.jobs[k][jobs[0]], res.points[k][row])
+        self.assertEqual(res.hist.shape, (res.jobs.n, BINS))
+        self.assertEqual(res.summary, {})
+
+    def test_the_fit_line_is_the_claims_fit(self):
+        pts = rp.load_points(self.stages)
+        sel = rp.fit_selection(pts, rp.Rules())
+        fit = rp.fit_c_over_u(pts["u"][sel], pts["mu"][sel], pts["mu_err"][sel])
+        self.assertEqual((pts.fit_c, pts.fit_c_err), (fit["c"], fit["err"]))
+
+    def test_the_same_point_with_other_numbers_refused(self):
+        other = self.file("other_p1", pressures=[1.0], picture=Picture(mu0=0.25))
+        proc = run(self.stages[0], other, "--no-figures")
+        self.assertEqual(proc.returncode, 2)
+        self.assertIn("both hold the state point p = 1, f = 0, A = 0, with different mu", proc.stderr)
+        self.assertIn(self.stages[0], proc.stderr)
+        self.assertIn(other, proc.stderr)
+
+    def test_the_same_point_with_the_same_numbers_kept_once(self):
+        """A pressure's reference run in two parts: identical rows, kept once."""
+        import vibroshear_results as vr
+
+        joined = vr.load_many([self.stages[0], self.whole])  # p = 1 rows identical (same picture, same draws)
+        whole = vr.load(self.whole)
+        self.assertEqual(joined.points.n, whole.points.n)
+        self.assertEqual(joined.jobs.n, whole.jobs.n)
+        self.assertEqual(sorted(zip(joined.points["p"], joined.points["f"], joined.points["A"])),
+                         sorted(zip(whole.points["p"], whole.points["f"], whole.points["A"])))
+        for row in range(joined.points.n):
+            (job,) = joined.replicas_of(row)
+            self.assertEqual(joined.jobs["mu"][job], joined.points["mu"][row])
+            self.assertEqual(joined.points["first_job"][row], job)
+
+    def test_different_settings_refused_naming_the_key(self):
+        import h5py
+
+        path = self.file("other_scene", pressures=[5.0])
+        with h5py.File(path, "a") as h5:
+            config = json.loads(h5.attrs["config"])
+            config["scene"] = {"particles": 800}
+            h5.attrs["config"] = json.dumps(config)
+        proc = run(self.stages[0], path, "--no-figures")
+        self.assertEqual(proc.returncode, 2)
+        self.assertIn("sweeps of different settings cannot be joined: scene (null vs {\"particles\": 800}) differs",
+                      proc.stderr)
+
+    def test_replicas_may_differ(self):
+        import h5py
+        import vibroshear_results as vr
+
+        path = self.file("more_replicas", pressures=[5.0])
+        with h5py.File(path, "a") as h5:
+            config = json.loads(h5.attrs["config"])
+            config["run"]["replicas"] = 3
+            h5.attrs["config"] = json.dumps(config)
+        self.assertEqual(vr.load_many([self.stages[0], path]).points.n, 2 * (1 + 2 * len(FREQS)))
+
+    def test_command_line_names_every_file(self):
+        proc = run(*self.stages, "--no-figures")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        for path in self.stages:
+            self.assertIn("- File: `%s`" % path, proc.stdout)
+        self.assertIn("The files' configs plan p = 1, 5, 10, 50, 100", proc.stdout)
+        self.assertNotIn("Partial grid", proc.stdout)
+
+
 class CommandLineTest(TempDir, unittest.TestCase):
     """The tool as a user runs it: the report, the figures, the rules, the errors."""
 
@@ -625,6 +720,33 @@ class RealSweepTest(TempDir, unittest.TestCase):
         self.assertIn("the study's p = 5, 10, 50, 100 missing", proc.stdout)
         self.assertTrue(os.path.isfile(os.path.join(out, "fig3b_mu_vs_u.png")))
         self.assertNotIn("Traceback", proc.stderr)
+
+    def test_stages_join_to_the_one_sweep_bit_for_bit(self):
+        """configs/tiny.json's two pressures as one sweep and as two: the joined tables are
+        the one sweep's, every number (job ids and seeds do not depend on the grid), and a
+        job's series is read from its own file."""
+        import vibroshear_results as vr
+
+        tiny_sweep.vibroshear_bin()
+        _, whole = tiny_sweep.run(self.tmp.name, "tiny_whole", lambda c: None)
+        parts = [tiny_sweep.run(self.tmp.name, "tiny_p%g" % p, lambda c, p=p: c["grid"].update(pressure=[p]))[1]
+                 for p in (1, 4)]
+        one, joined = vr.load(whole), vr.load_many(parts)
+        for table in ("points", "jobs"):
+            a, b = getattr(one, table), getattr(joined, table)
+            self.assertEqual(a.n, b.n)
+            for name in a:
+                if name in ("wall_time",):
+                    continue
+                np.testing.assert_array_equal(np.asarray(a[name]), np.asarray(b[name]), "%s/%s" % (table, name))
+        last = joined.jobs.n - 1
+        np.testing.assert_array_equal(joined.series(last)["mu"], one.series(last)["mu"])
+        self.assertTrue(joined.has_series())
+        # A part run again (p = 1 twice): its points are the same bit for bit, kept once.
+        again = vr.load_many([parts[0], whole])
+        self.assertEqual((again.points.n, again.jobs.n), (one.points.n, one.jobs.n))
+        np.testing.assert_array_equal(again.points["mu"], one.points["mu"])
+        np.testing.assert_array_equal(again.series(last)["H"], one.series(last)["H"])
 
 
 if __name__ == "__main__":

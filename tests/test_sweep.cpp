@@ -598,6 +598,34 @@ TEST_CASE("a sweep grows: an added frequency reuses every finished job bit for b
     CHECK(again.err.find("config changes") == std::string::npos);
 }
 
+TEST_CASE("output.time_series may change on resume: the file is rebuilt with or without the series, nothing runs") {
+    const fs::path dir = scratch("series_toggle");
+    const fs::path out = dir / "toggled.h5";
+    const fs::path with = write_config(dir, [](nlohmann::json& j) { j["output"]["time_series"] = true; }, "with.json");
+    const fs::path without =
+        write_config(dir, [](nlohmann::json& j) { j["output"]["time_series"] = false; }, "without.json");
+    REQUIRE(run({"sweep", with.string(), "--out", out.string()}, dir).status == 0);
+    const auto full = contents(out);
+    const Run small = run({"sweep", without.string(), "--out", out.string()}, dir);
+    CAPTURE(small.err);
+    REQUIRE(small.status == 0);
+    CHECK(small.err.find("config changes that keep every finished job (output.time_series: true -> false): 6 "
+                         "finished jobs reused, 0 jobs to run") != std::string::npos);
+    const auto without_series = contents(out);
+    CHECK(std::none_of(without_series.begin(), without_series.end(),
+                       [](const auto& kv) { return kv.first.rfind("/jobs/series/", 0) == 0; }));
+    // The small file is what a fresh run without series writes, and every table of the full one.
+    REQUIRE(run({"sweep", without.string(), "--out", (dir / "fresh.h5").string()}, dir).status == 0);
+    check_same(contents(dir / "fresh.h5"), without_series);
+    for (const auto& [k, v] : without_series) {
+        CAPTURE(k);
+        CHECK(full.at(k) == v);
+    }
+    // And back: the series return from the records, bit for bit.
+    REQUIRE(run({"sweep", with.string(), "--out", out.string()}, dir).status == 0);
+    check_same(full, contents(out));
+}
+
 TEST_CASE("a sweep grows by run.reference_replicas: every finished job reused, only the added references run") {
     const fs::path dir = scratch("grow_reference");
     const fs::path out = dir / "grown.h5";

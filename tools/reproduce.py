@@ -1,8 +1,13 @@
 #!/usr/bin/python3
 """Check a vibroshear results file against the study's claims, claim by claim.
 
-    /usr/bin/python3 tools/reproduce.py RESULTS.h5 [--out DIR] [--report FILE] [--pdf]
-                                        [--dpi N] [--no-figures] [--RULE VALUE ...]
+    /usr/bin/python3 tools/reproduce.py RESULTS.h5 [MORE.h5 ...] [--out DIR] [--report FILE]
+                                        [--pdf] [--dpi N] [--no-figures] [--RULE VALUE ...]
+
+Several files are joined into one grid (vibroshear_results.load_many): sweeps of the
+same scene and run settings over different grids, as the study's grid run in stages,
+one pressure per sweep. Files of different settings, or holding the same state point,
+are refused.
 
 Writes a markdown report (standard output, or --report FILE) that puts each claim of
 the study ("Superlubricity in granular shear flows under external vibrations", a LAMMPS
@@ -397,17 +402,28 @@ def varying_settings(path):
     return out
 
 
-def load_points(path):
-    """The file's points as plot_results.Points (the figures' view of /points). A file
-    with setting axes is refused: its points at different settings would be judged as one
-    grid (compare settings with tools/compare_settings.py or tools/accuracy.py)."""
+def load_points(paths, rules=None):
+    """The points of the file (or of several files, joined) as plot_results.Points (the
+    figures' view of /points). A file with setting axes is refused: its points at
+    different settings would be judged as one grid (compare settings with
+    tools/compare_settings.py or tools/accuracy.py). Joined files have no /summary fit of
+    their own: the figures then draw the fit of claim 4 (`rules`)."""
     import plot_results
 
-    pts = plot_results.read(path)
-    varying = varying_settings(path)
-    if varying:
-        raise vr.ResultsError("%s: its points differ in numerical settings (%s): the study's claims are for one "
-                              "setting; run reproduce on a sweep without setting axes" % (path, "; ".join(varying)))
+    paths = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
+    for path in paths:
+        varying = varying_settings(path)
+        if varying:
+            raise vr.ResultsError("%s: its points differ in numerical settings (%s): the study's claims are for "
+                                  "one setting; run reproduce on a sweep without setting axes"
+                                  % (path, "; ".join(varying)))
+    pts = plot_results.Points(vr.load_many(paths))
+    if len(paths) > 1:
+        sel = fit_selection(pts, rules or Rules())
+        if sel.sum() >= 1:
+            fit = fit_c_over_u(pts["u"][sel], pts["mu"][sel], pts["mu_err"][sel])
+            pts.fit_c, pts.fit_c_err = fit["c"], fit["err"]
+            pts.fit_gamma_min = (rules or Rules()).fit_gamma_min
     return pts
 
 
@@ -1109,17 +1125,28 @@ def overview(pts, path):
     jobs = res.jobs
     status = jobs.code("status")
     coverage, missing = pressure_coverage(pts)
-    grid = (res.config or {}).get("grid", {}) if isinstance(res.config, dict) else {}
-    planned = grid.get("pressure")
-    lines = ["# Reproduction of the study's claims", "",
-             "- File: `%s` (vibroshear %s, commit %s, written %s)" % (
-                 path, res.attrs.get("version", "?"), res.attrs.get("git_commit", "?"), res.attrs.get("created", "?")),
-             "- %d state points (%d with a finished replica), %d jobs: %d ok, %d drifting, %d failed" % (
+    parts = list(res._parts) or [res]
+    planned = []
+    for part in parts:
+        grid = (part.config or {}).get("grid", {}) if isinstance(part.config, dict) else {}
+        p_axis = grid.get("pressure")
+        if isinstance(p_axis, list):
+            planned += [v for v in p_axis if v not in planned]
+        elif p_axis is not None:
+            planned = None
+            break
+    lines = ["# Reproduction of the study's claims", ""]
+    for part in parts:
+        lines.append("- File: `%s` (vibroshear %s, commit %s, written %s; %d points, %d jobs)" % (
+            part.path, part.attrs.get("version", "?"), part.attrs.get("git_commit", "?"),
+            part.attrs.get("created", "?"), part.points.n, part.jobs.n))
+    lines += ["- %d state points (%d with a finished replica), %d jobs: %d ok, %d drifting, %d failed" % (
                  pts.n, int(pts.valid.sum()), jobs.n, int(np.sum(status == 0)), int(np.sum(status == 1)),
                  int(np.sum(status == 2))),
              "- %s" % coverage]
-    if isinstance(planned, list):
-        lines.append("- The file's config plans p = %s" % fmt_list(planned))
+    if planned:
+        lines.append("- The %s plan%s p = %s" % ("file's config" if len(parts) == 1 else "files' configs",
+                                                "s" if len(parts) == 1 else "", fmt_list(sorted(planned))))
     if missing:
         lines.append("- **Partial grid**: what needs the missing pressures is 'cannot tell' or judged on "
                      "the pressures present, as each verdict says.")
@@ -1147,7 +1174,8 @@ def build_report(pts, path, rules, figures=None, notes=()):
 
 def parse_args(argv):
     parser = argparse.ArgumentParser(description="Check a vibroshear results file against the study's claims.")
-    parser.add_argument("results", help="results file (HDF5) written by vibroshear sweep")
+    parser.add_argument("results", nargs="+",
+                        help="results file (HDF5) written by vibroshear sweep; several are joined into one grid")
     parser.add_argument("--out", default=".", help="directory for the figures (made if absent; default .)")
     parser.add_argument("--report", help="write the markdown report here instead of standard output")
     parser.add_argument("--pdf", action="store_true", help="also write each figure as PDF")
@@ -1165,14 +1193,14 @@ def parse_args(argv):
 def main(argv=None):
     args, rules = parse_args(argv)
     try:
-        pts = load_points(args.results)
+        pts = load_points(args.results, rules)
     except vr.ResultsError as exc:
         print("reproduce: error: %s" % exc, file=sys.stderr)
         return 2
     figures, notes = None, []
     if not args.no_figures:
         figures, notes = write_figures(pts, rules, args.out, args.dpi, args.pdf)
-    text, _ = build_report(pts, args.results, rules, figures, notes)
+    text, _ = build_report(pts, " + ".join(args.results), rules, figures, notes)
     if args.report:
         with open(args.report, "w") as fh:
             fh.write(text)
