@@ -98,6 +98,18 @@ class ValidateTests(unittest.TestCase):
             code, out = run_validator(path)
             self.assertEqual(code, 0, out)
 
+    def test_energy_account_off_is_not_called_predating(self):
+        """A file whose config did not ask for the energy account (an option) lacks it; the
+        validator says so, not that the file predates it."""
+        with h5py.File(SAMPLE, "r") as h5:
+            has_energy = "energy_in" in h5["jobs"]
+        if has_energy:
+            self.skipTest("the sample file has the energy account")
+        code, out = run_validator(SAMPLE)
+        self.assertEqual(code, 0, out)
+        self.assertIn("without energy_account: `output.energy` not asked for", out)
+        self.assertNotRegex(out, r"written before [^;)]*energy_account")
+
     def test_file_before_replicas_is_valid(self):
         code, out = self.broken(to_layout_before_replicas)
         self.assertEqual(code, 0, out)

@@ -13,7 +13,9 @@ A file written before a feature of the layout existed (results_layout.json:
 "features", e.g. replicas and /points) is checked against the layout as it was then:
 the specs marked "since" that feature are not required, those with "before" take their
 earlier values; the file is taken to predate the feature when none of the feature's
-marks (groups, datasets) is present and its config lacks the feature's key.
+marks (groups, datasets) is present and its config lacks the feature's key. A feature
+marked "optional" (the energy account, output.energy) is one a file has only when its
+config asks for it: a file without it is said to be without it, not to predate it.
 
 Usage: validate_results.py FILE.h5 [--layout results_layout.json]
 Exit 0 when the file is valid; 1 with the list of problems otherwise; 2 on bad usage.
@@ -96,8 +98,14 @@ class Validator:
         return out
 
     def predated(self):
-        """The features the file predates."""
-        return sorted(name for name, has in self.features.items() if not has)
+        """The features the file predates (lacks and are not optional)."""
+        return sorted(name for name, has in self.features.items()
+                      if not has and not self.layout["features"][name].get("optional"))
+
+    def not_asked(self):
+        """The optional features the file lacks (its config did not ask for them)."""
+        return sorted(name for name, has in self.features.items()
+                      if not has and self.layout["features"][name].get("optional"))
 
     def applicable(self, spec):
         """The spec as it applies to this file, or None when the file predates it."""
@@ -427,9 +435,10 @@ class Validator:
                     self.problem("/summary@%s: %d, /jobs/status has %d" % (name, group.attrs[name], counts[name]))
 
 
-def validate(path, layout_path=DEFAULT_LAYOUT, predated=None):
+def validate(path, layout_path=DEFAULT_LAYOUT, predated=None, not_asked=None):
     """The list of problems of the file at `path` (empty when valid). When `predated`
-    is a list, the features the file predates are appended to it."""
+    (`not_asked`) is a list, the features the file predates (the optional ones its config
+    did not ask for) are appended to it."""
     with open(layout_path) as f:
         layout = json.load(f)
     try:
@@ -441,7 +450,14 @@ def validate(path, layout_path=DEFAULT_LAYOUT, predated=None):
         v.run()
         if predated is not None:
             predated.extend(v.predated())
+        if not_asked is not None:
+            not_asked.extend(v.not_asked())
         return v.problems
+
+
+def layout_config(layout_path, feature):
+    with open(layout_path) as f:
+        return json.load(f)["features"][feature].get("config", feature)
 
 
 def main(argv=None):
@@ -449,10 +465,15 @@ def main(argv=None):
     parser.add_argument("file")
     parser.add_argument("--layout", default=DEFAULT_LAYOUT, help="layout JSON (default: %(default)s)")
     args = parser.parse_args(argv)
-    predated = []
-    problems = validate(args.file, args.layout, predated)
-    older = (" (written before %s: checked against the layout as it was then)" % ", ".join(predated)
-             if predated else "")
+    predated, not_asked = [], []
+    problems = validate(args.file, args.layout, predated, not_asked)
+    notes = []
+    if predated:
+        notes.append("written before %s: checked against the layout as it was then" % ", ".join(predated))
+    if not_asked:
+        notes.append("without %s: %s not asked for" % (", ".join(not_asked), ", ".join(
+            "`%s`" % layout_config(args.layout, name) for name in not_asked)))
+    older = " (%s)" % "; ".join(notes) if notes else ""
     if problems:
         print("%s: %d problem%s%s" % (args.file, len(problems), "" if len(problems) == 1 else "s", older))
         for p in problems:
