@@ -411,13 +411,14 @@ def load_points(paths, rules=None):
     import plot_results
 
     paths = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
+    results = [vr.load(path) for path in paths]  # a missing or unreadable file named first
     for path in paths:
         varying = varying_settings(path)
         if varying:
             raise vr.ResultsError("%s: its points differ in numerical settings (%s): the study's claims are for "
                                   "one setting; run reproduce on a sweep without setting axes"
                                   % (path, "; ".join(varying)))
-    pts = plot_results.Points(vr.load_many(paths))
+    pts = plot_results.Points(vr.combine(results))
     if len(paths) > 1:
         sel = fit_selection(pts, rules or Rules())
         if sel.sum() >= 1:
