@@ -608,6 +608,25 @@ class StagesTest(TempDir, unittest.TestCase):
         self.assertIn("sweeps of different settings cannot be joined: scene (null vs {\"particles\": 800}) differs",
                       proc.stderr)
 
+    def test_points_at_other_settings_are_other_points(self):
+        """Two rows of one (p, f, A) at different settings (a setting axis) are two points."""
+        import h5py
+        import vibroshear_results as vr
+
+        path = self.file("two_settings", pressures=[5.0])
+        with h5py.File(path, "a") as h5:
+            n = len(h5["points"]["p"])
+            for group in ("points", "jobs"):
+                h5[group].create_dataset("dt_fraction", data=np.full(n, 0.05))
+        other = os.path.join(self.tmp.name, "two_settings_b.h5")
+        write_file(other, pressures=[5.0])
+        with h5py.File(other, "a") as h5:
+            n = len(h5["points"]["p"])
+            for group in ("points", "jobs"):
+                h5[group].create_dataset("dt_fraction", data=np.full(n, 0.02))
+        joined = vr.load_many([path, other])
+        self.assertEqual(joined.points.n, 2 * n)
+
     def test_replicas_may_differ(self):
         import h5py
         import vibroshear_results as vr

@@ -512,6 +512,9 @@ def _concat_tables(tables, masks, group, path):
     return out
 
 
+# The numerical settings that may be sweep axes, as columns of /points.
+_SETTING_COLUMNS = ("particles", "stiffness", "dt_fraction", "production")
+
 # Columns that may differ between two runs of the same jobs: timings, and row indices.
 _RERUN_FREE = {"wall_time", "point", "job", "first_job"}
 
@@ -562,12 +565,15 @@ def combine(results, path=None):
     if len(bins) > 1:
         raise ResultsError("files with different H histogram bins (%s) cannot be joined"
                            % ", ".join(str(b) for b in sorted(bins)))
-    seen = {}  # (p, f, A) -> (file index, point row)
+    # A state point is its (p, f, A) and its numerical settings (a file with setting axes
+    # holds one (p, f, A) at several).
+    key_columns = ("p", "f", "A") + tuple(c for c in _SETTING_COLUMNS if all(c in r.points for r in results))
+    seen = {}  # key -> (file index, point row)
     point_masks, job_masks = [], []
     for k, r in enumerate(results):
         keep = np.ones(r.points.n, dtype=bool)
         for row in range(r.points.n):
-            key = tuple(float(r.points[c][row]) for c in ("p", "f", "A"))
+            key = tuple(float(r.points[c][row]) for c in key_columns)
             if key not in seen:
                 seen[key] = (k, row)
                 continue
@@ -577,13 +583,10 @@ def combine(results, path=None):
             jobs0, jobs1 = r0.replicas_of(row0), r.replicas_of(row)
             if differs is None:
                 differs = _same_rows(r0.jobs, jobs0, r.jobs, jobs1)
-            if differs is None and r0.hist is not None and r.hist is not None \
-                    and not np.array_equal(r0.hist[jobs0], r.hist[jobs1]):
-                differs = "H_histogram"
             if differs is not None:
                 raise ResultsError("%s and %s: both hold the state point p = %g, f = %g, A = %g, with different "
                                    "%s; join files of different grids (or of the same jobs)"
-                                   % (r0.path, r.path, *key, differs))
+                                   % (r0.path, r.path, *key[:3], differs))
             keep[row] = False
         point_masks.append(keep)
         job_masks.append(keep[np.asarray(r.jobs["point"], dtype=np.int64)])
