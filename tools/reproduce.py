@@ -381,24 +381,16 @@ def sarle_coefficient(counts, centres):
 # The data: the file's state points, through plot_results' Points
 # ----------------------------------------------------------------------------------
 
-SETTING_COLUMNS = ("particles", "stiffness", "dt_fraction", "production")
-
-
-def varying_settings(path):
-    """The numerical settings that vary between the file's points (setting axes), as
+def varying_settings(res):
+    """The numerical settings that vary between a results file's points (setting axes), as
     "name (values)" strings; empty for a sweep at one setting, as the study's grid is."""
-    import h5py
-
     out = []
-    with h5py.File(path, "r") as f:
-        if "points" not in f:
-            return out
-        for name in SETTING_COLUMNS:
-            if name in f["points"]:
-                values = np.unique(np.asarray(f["points"][name][...], dtype=float))
-                values = values[np.isfinite(values)]
-                if len(values) > 1:
-                    out.append("%s (%s)" % (name, ", ".join("%g" % v for v in values)))
+    for name in vr.SETTING_COLUMNS:
+        if name in res.points:
+            values = np.unique(np.asarray(res.points[name], dtype=float))
+            values = values[np.isfinite(values)]
+            if len(values) > 1:
+                out.append("%s (%s)" % (name, ", ".join("%g" % v for v in values)))
     return out
 
 
@@ -412,12 +404,12 @@ def load_points(paths, rules=None):
 
     paths = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
     results = [vr.load(path) for path in paths]  # a missing or unreadable file named first
-    for path in paths:
-        varying = varying_settings(path)
+    for res in results:
+        varying = varying_settings(res)
         if varying:
             raise vr.ResultsError("%s: its points differ in numerical settings (%s): the study's claims are for "
                                   "one setting; run reproduce on a sweep without setting axes"
-                                  % (path, "; ".join(varying)))
+                                  % (res.path, "; ".join(varying)))
     pts = plot_results.Points(vr.combine(results))
     if len(paths) > 1:
         sel = fit_selection(pts, rules or Rules())
@@ -1126,7 +1118,7 @@ def overview(pts, path):
     jobs = res.jobs
     status = jobs.code("status")
     coverage, missing = pressure_coverage(pts)
-    parts = list(res._parts) or [res]
+    parts = res.parts
     planned = []
     for part in parts:
         grid = (part.config or {}).get("grid", {}) if isinstance(part.config, dict) else {}

@@ -33,7 +33,7 @@ import os
 import numpy as np
 
 __all__ = ["load", "load_many", "combine", "Results", "Table", "ResultsError", "PHASE_CODES", "PHASE_NAMES",
-           "STATUS_CODES", "STATUS_NAMES", "predicted_phase", "error_decimals"]
+           "STATUS_CODES", "STATUS_NAMES", "SETTING_COLUMNS", "predicted_phase", "error_decimals"]
 
 # Canonical integer codes (the layout's enums) and the names the loader gives them.
 PHASE_CODES = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2,
@@ -44,6 +44,9 @@ STATUS_CODES = {"ok": 0, "drifting": 1, "failed": 2}
 STATUS_NAMES = {0: "ok", 1: "drifting", 2: "failed"}
 ENUMS = {"phase": (PHASE_CODES, PHASE_NAMES), "phase_predicted": (PHASE_CODES, PHASE_NAMES),
          "status": (STATUS_CODES, STATUS_NAMES)}
+
+# The numerical settings that may be sweep axes, as columns of /jobs and /points.
+SETTING_COLUMNS = ("particles", "stiffness", "dt_fraction", "production")
 
 GAMMA_ONSET = 0.1        # eq. 2
 GAMMA_INDEPENDENT = 0.2  # eq. 3
@@ -418,6 +421,11 @@ class Results:
     _parts = ()
     _job_source = ()
 
+    @property
+    def parts(self):
+        """The files a joined Results was made of (combine), or this one alone."""
+        return list(self._parts) or [self]
+
     def has_series(self):
         if self._parts:
             return all(part.has_series() for part in self._parts)
@@ -512,8 +520,6 @@ def _concat_tables(tables, masks, group, path):
     return out
 
 
-# The numerical settings that may be sweep axes, as columns of /points.
-_SETTING_COLUMNS = ("particles", "stiffness", "dt_fraction", "production")
 
 # Columns that may differ between two runs of the same jobs: timings, and row indices.
 _RERUN_FREE = {"wall_time", "point", "job", "first_job"}
@@ -567,7 +573,7 @@ def combine(results, path=None):
                            % ", ".join(str(b) for b in sorted(bins)))
     # A state point is its (p, f, A) and its numerical settings (a file with setting axes
     # holds one (p, f, A) at several).
-    key_columns = ("p", "f", "A") + tuple(c for c in _SETTING_COLUMNS if all(c in r.points for r in results))
+    key_columns = ("p", "f", "A") + tuple(c for c in SETTING_COLUMNS if all(c in r.points for r in results))
     seen = {}  # key -> (file index, point row)
     point_masks, job_masks = [], []
     for k, r in enumerate(results):
