@@ -436,9 +436,9 @@ class Validator:
 
 
 def validate(path, layout_path=DEFAULT_LAYOUT, predated=None, not_asked=None):
-    """The list of problems of the file at `path` (empty when valid). When `predated`
-    (`not_asked`) is a list, the features the file predates (the optional ones its config
-    did not ask for) are appended to it."""
+    """The list of problems of the file at `path` (empty when valid). When `predated` is a
+    list, the features the file predates are appended to it; when `not_asked` is, the
+    optional features its config did not ask for, as (feature, its config key)."""
     with open(layout_path) as f:
         layout = json.load(f)
     try:
@@ -451,13 +451,8 @@ def validate(path, layout_path=DEFAULT_LAYOUT, predated=None, not_asked=None):
         if predated is not None:
             predated.extend(v.predated())
         if not_asked is not None:
-            not_asked.extend(v.not_asked())
+            not_asked.extend((name, layout["features"][name].get("config", name)) for name in v.not_asked())
         return v.problems
-
-
-def layout_config(layout_path, feature):
-    with open(layout_path) as f:
-        return json.load(f)["features"][feature].get("config", feature)
 
 
 def main(argv=None):
@@ -471,8 +466,8 @@ def main(argv=None):
     if predated:
         notes.append("written before %s: checked against the layout as it was then" % ", ".join(predated))
     if not_asked:
-        notes.append("without %s: %s not asked for" % (", ".join(not_asked), ", ".join(
-            "`%s`" % layout_config(args.layout, name) for name in not_asked)))
+        notes.append("without %s: %s not asked for" % (", ".join(name for name, _ in not_asked),
+                                                        ", ".join("`%s`" % key for _, key in not_asked)))
     older = " (%s)" % "; ".join(notes) if notes else ""
     if problems:
         print("%s: %d problem%s%s" % (args.file, len(problems), "" if len(problems) == 1 else "s", older))

@@ -492,10 +492,6 @@ def _join_view(config):
     return out
 
 
-def _join_key(config):
-    return json.dumps(_join_view(config), sort_keys=True)
-
-
 def _first_difference(a, b, where=""):
     """The first key path where two JSON values differ, as 'scene.particles (3150 vs 800)'."""
     if isinstance(a, dict) and isinstance(b, dict):
@@ -564,9 +560,10 @@ def combine(results, path=None):
             raise ResultsError("%s: written before /points existed; only files with /points can be joined" % r.path)
         if r.config is None:
             raise ResultsError("%s: has no root attribute config; its settings cannot be compared" % r.path)
-        if _join_key(r.config) != _join_key(first.config):
+        first_view, view = _join_view(first.config), _join_view(r.config)
+        if view != first_view:
             raise ResultsError("%s and %s: sweeps of different settings cannot be joined: %s differs"
-                               % (first.path, r.path, _first_difference(_join_view(first.config), _join_view(r.config))))
+                               % (first.path, r.path, _first_difference(first_view, view)))
     bins = {r.hist.shape[1] for r in results if r.hist is not None}
     if len(bins) > 1:
         raise ResultsError("files with different H histogram bins (%s) cannot be joined"
