@@ -67,7 +67,7 @@ struct FrictionBuffers {
 template <bool Energy, class Law>
 double frictional_segment_avx512(const Law law, const TangentialSpring tangential, const ContactList& contacts,
                                  std::size_t begin, std::size_t end, double reach, const PairRecord* records,
-                                 const SpinRecord* spins, const Vec4* drift, Vec4* forces, Vec4* torques,
+                                 const Vec4* spins, const Vec4* drift, const Vec4* drift_spins, Vec4* forces, Vec4* torques,
                                  Vec4* history, double step, double Lx, double Ly, FrictionBuffers& buf,
                                  double& dissipated, bool walls) {
     using V = __m512d;
@@ -200,20 +200,18 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             xy = o.mul(xy, scale);
             xz = o.mul(xz, scale);
             // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
-            // (The three of each end read in one pass, its offset loaded once; its two
-            // spins from one cache line.)
+            // (The three of each end read in one pass, its offset loaded once.)
             V wx, wy, wz, dux, duy, duz, dwx, dwy, dwz;
             {
                 __m256d w[8], du[8], dw[8];
                 for (int t = 0; t < 8; ++t) {
                     const std::uint32_t oi = Ti[q + t], oj = Tj[q + t];
-                    auto at = [](const Vec4* slot) __attribute__((always_inline)) {
-                        return _mm256_load_pd(reinterpret_cast<const double*>(slot));
+                    auto at = [](const Vec4* slots, std::uint32_t off) __attribute__((always_inline)) {
+                        return _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, off)));
                     };
-                    const SpinRecord *si = spin_at(spins, oi), *sj = spin_at(spins, oj);
-                    w[t] = _mm256_add_pd(at(&si->predicted), at(&sj->predicted));
-                    du[t] = _mm256_sub_pd(at(slot_at(drift, oi)), at(slot_at(drift, oj)));
-                    dw[t] = _mm256_add_pd(at(&si->omega), at(&sj->omega));
+                    w[t] = _mm256_add_pd(at(spins, oi), at(spins, oj));
+                    du[t] = _mm256_sub_pd(at(drift, oi), at(drift, oj));
+                    dw[t] = _mm256_add_pd(at(drift_spins, oi), at(drift_spins, oj));
                 }
                 transpose8(w, wx, wy, wz);
                 transpose8(du, dux, duy, duz);

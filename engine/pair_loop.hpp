@@ -354,16 +354,16 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
 // A history counts only if updated at the previous step (`step` - 1): a contact that
 // was broken, even for a step, starts again from zero. Torques summed into `torques`
 // and forces into `forces` (one slot per record; the wall records' torques are not
-// used); `spins`: the predicted spins and the spins of the last drift (half-step) per
-// record (zero for wall records), `drift`: the velocities of the last drift.
+// used); `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and
+// spins of the last drift (half-step), per record (zero spins for wall records).
 //
 // Dispersed (size dispersity, `sizes`): the overlap R_i + R_j - r, each pair's dashpots
 // (PairSizes), R_i w_i + R_j w_j in the contact points' velocity and the torques
 // -R n x F_t of each sphere's own radius.
 template <bool Energy, class Law, bool Dispersed = false>
 double frictional_segment(const Law law_in, const TangentialSpring tangential_in, const ContactList& contacts, std::size_t begin,
-                          std::size_t end, double reach, const PairRecord* records, const SpinRecord* spins,
-                          const Vec4* drift, Vec4* forces, Vec4* torques, Vec4* history, double step, double Lx,
+                          std::size_t end, double reach, const PairRecord* records, const Vec4* spins, const Vec4* drift,
+                          const Vec4* drift_spins, Vec4* forces, Vec4* torques, Vec4* history, double step, double Lx,
                           double Ly, double& dissipated, const PairSizes& sizes = {}) {
     using V3 = TangentialSpring::V3;
     const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0, beyond = reach - 1.0;
@@ -410,15 +410,14 @@ double frictional_segment(const Law law_in, const TangentialSpring tangential_in
             // R_i w_i + R_j w_j (R = d/2 for all without dispersity: 0.5 (w_i + w_j)).
             [[maybe_unused]] double Ri = 0.5, Rj = 0.5;
             V3 w, w_drift;
-            const SpinRecord *si = spin_at(spins, oi), *sj = spin_at(spins, oj);
             if constexpr (Dispersed) {
                 Ri = sizes.radius[oi >> 5];
                 Rj = sizes.radius[oj >> 5];
-                w = Ri * v3(si->predicted) + Rj * v3(sj->predicted);
-                w_drift = Ri * v3(si->omega) + Rj * v3(sj->omega);
+                w = Ri * v3(*slot_at(spins, oi)) + Rj * v3(*slot_at(spins, oj));
+                w_drift = Ri * v3(*slot_at(drift_spins, oi)) + Rj * v3(*slot_at(drift_spins, oj));
             } else {
-                w = 0.5 * (v3(si->predicted) + v3(sj->predicted));
-                w_drift = 0.5 * (v3(si->omega) + v3(sj->omega));
+                w = 0.5 * (v3(*slot_at(spins, oi)) + v3(*slot_at(spins, oj)));
+                w_drift = 0.5 * (v3(*slot_at(drift_spins, oi)) + v3(*slot_at(drift_spins, oj)));
             }
             const V3 u_drift = v3(*slot_at(drift, oi)) - v3(*slot_at(drift, oj));
             const TangentialSpring::Result t =

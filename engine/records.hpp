@@ -37,19 +37,6 @@ inline const Vec4* slot_at(const Vec4* slots, std::uint32_t o) {
     return reinterpret_cast<const Vec4*>(reinterpret_cast<const char*>(slots) + o);
 }
 
-// What the tangential law reads of one sphere's spin (friction), in one 64-byte cache
-// line as PairRecord: the predicted spin its dashpot sees (as PairRecord::u) and its
-// spin over the last drift (the spring's stretch), which is also the spin the integrator
-// kicks. Wall records: zero. (In two arrays, a contact's end read two cache lines.)
-struct alignas(64) SpinRecord {
-    Vec4 predicted, omega;
-};
-// A sphere's spin record from its offset o = 32 i, as record_at.
-inline const SpinRecord* spin_at(const SpinRecord* spins, std::uint32_t o) {
-    static_assert(sizeof(SpinRecord) == 64);
-    return reinterpret_cast<const SpinRecord*>(reinterpret_cast<const char*>(spins) + 2 * std::size_t{o});
-}
-
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
 // Eight x y z 0 vectors (one per entry) into x, y and z registers of the eight, with
 // 128-bit inserts, in-lane unpacks and two-source permutes.

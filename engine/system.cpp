@@ -81,7 +81,8 @@ void System::start() {
     if (friction_) {
         tag_.resize(n_);
         for (int i = 0; i < n_; ++i) tag_[i] = i;
-        spin_.assign(n_ + 2 * lattice_.size(), SpinRecord{});
+        omega_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
+        spin_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
         torque_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
     }
     top_vz_predicted_ = top_vz_;
@@ -252,12 +253,14 @@ void System::permute(const std::vector<int>& order) {
     }
     if (friction_) {
         std::vector<int> tags(n_);
-        std::vector<SpinRecord> spin(n_);
+        std::vector<Vec4> omega(n_), spin(n_);
         for (int k = 0; k < n_; ++k) {
             tags[k] = tag_[order[k]];
+            omega[k] = omega_[order[k]];
             spin[k] = spin_[order[k]];
         }
         tag_.swap(tags);
+        std::copy(omega.begin(), omega.end(), omega_.begin());
         std::copy(spin.begin(), spin.end(), spin_.begin());
     }
 }
@@ -506,18 +509,18 @@ double System::compute_forces() {
                            std::size_t end) {
             if constexpr (Dispersed) {
                 return frictional_segment<Energy, Law, true>(law, tangential, contact_, begin, end, reach, rec_.data(),
-                                                             spin_.data(), vel_.data(), force_.data(),
+                                                             spin_.data(), vel_.data(), omega_.data(), force_.data(),
                                                              torque_.data(), history_.data(), static_cast<double>(step_),
                                                              Lx, Ly, dissipated, sizes_);
             } else {
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
                 return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(),
-                                                         spin_.data(), vel_.data(), force_.data(),
+                                                         spin_.data(), vel_.data(), omega_.data(), force_.data(),
                                                          torque_.data(), history_.data(), static_cast<double>(step_), Lx,
                                                          Ly, friction_buffers_, dissipated, begin == contact_.wall_begin);
 #else
                 return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
-                                                  vel_.data(), force_.data(), torque_.data(),
+                                                  vel_.data(), omega_.data(), force_.data(), torque_.data(),
                                                   history_.data(), static_cast<double>(step_), Lx, Ly, dissipated);
 #endif
             }
@@ -667,19 +670,20 @@ template <bool Gravity>
 
 template <int Kicks, bool Dispersed>
 void System::spin_kick_one(int i, double h0) {
-    SpinRecord* __restrict spin = spin_.data();
+    Vec4* __restrict omega = omega_.data();
+    Vec4* __restrict spin = spin_.data();
     Vec4* __restrict torque = torque_.data();
     const Vec4 t = torque[i];
     double h = h0;
     if constexpr (Dispersed) h = half_spin_kick_[i];
-    Vec4 w = spin[i].omega + h * t;
+    Vec4 w = omega[i] + h * t;
     if constexpr (Kicks == 0) {
-        spin[i].omega = w;  // the last half kick of a run: the torque stays for the next run's first
+        omega[i] = w;  // the last half kick of a run: the torque stays for the next run's first
         return;
     }
     if constexpr (Kicks == 2) w += h * t;
-    spin[i].omega = w;
-    spin[i].predicted = w + h * t;
+    omega[i] = w;
+    spin[i] = w + h * t;
     torque[i] = Vec4{0.0, 0.0, 0.0, 0.0};
 }
 
@@ -845,7 +849,7 @@ SystemState System::save() const {
         s.tag = tag_;
         for (auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) v->resize(n_);
         for (int i = 0; i < n_; ++i) {
-            s.wx[i] = spin_[i].omega[0]; s.wy[i] = spin_[i].omega[1]; s.wz[i] = spin_[i].omega[2];
+            s.wx[i] = omega_[i][0]; s.wy[i] = omega_[i][1]; s.wz[i] = omega_[i][2];
             s.tx[i] = torque_[i][0]; s.ty[i] = torque_[i][1]; s.tz[i] = torque_[i][2];
         }
         for (const ContactHistory& h : histories()) {
@@ -869,7 +873,7 @@ std::vector<System::ContactHistory> System::histories() const {
 
 Eigen::Vector3d System::spin(int i) const {
     if (!friction_) return Eigen::Vector3d::Zero();
-    return {spin_[i].omega[0], spin_[i].omega[1], spin_[i].omega[2]};
+    return {omega_[i][0], omega_[i][1], omega_[i][2]};
 }
 
 void System::restore(const SystemState& s) {
@@ -889,9 +893,9 @@ void System::restore(const SystemState& s) {
             if (v->size() != s.history_key.size()) throw std::invalid_argument("checkpoint: contact histories of unequal length");
         tag_ = s.tag;
         for (int i = 0; i < n_; ++i) {
-            spin_[i].omega = Vec4{s.wx[i], s.wy[i], s.wz[i], 0.0};
+            omega_[i] = Vec4{s.wx[i], s.wy[i], s.wz[i], 0.0};
             torque_[i] = Vec4{s.tx[i], s.ty[i], s.tz[i], 0.0};
-            spin_[i].predicted = spin_[i].omega;  // set again from the torques by the next run's first half kick
+            spin_[i] = omega_[i];  // set again from the torques by the next run's first half kick
         }
     } else if (!s.tag.empty()) {
         throw std::invalid_argument("checkpoint: a frictional state, but the scene is frictionless");
@@ -959,17 +963,14 @@ double System::kinetic_energy() const {
 
 double System::rotational_energy() const {
     double spins = 0.0;
-    if (dispersed_ && !spin_.empty()) {
+    if (dispersed_ && !omega_.empty()) {
         for (int i = 0; i < n_; ++i) {
-            const Vec4& w = spin_[i].omega;
+            const Vec4& w = omega_[i];
             spins += mass_[i] * diameter_[i] * diameter_[i] / 10.0 * ((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
         }
         return 0.5 * spins;
     }
-    for (const SpinRecord& s : std::span(spin_).first(spin_.empty() ? 0 : n_)) {
-        const Vec4& w = s.omega;
-        spins += (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
-    }
+    for (const Vec4& w : std::span(omega_).first(omega_.empty() ? 0 : n_)) spins += (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
     return 0.5 * scene_.inertia * spins;
 }
 
@@ -1050,7 +1051,7 @@ std::size_t System::bytes() const {
         b += v->capacity() * sizeof(double);
     b += rec_.capacity() * sizeof(PairRecord);
     b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
-    b += (tag_.capacity() * sizeof(int)) + spin_.capacity() * sizeof(SpinRecord) + (torque_.capacity() + history_.capacity()) * sizeof(Vec4);
+    b += (tag_.capacity() * sizeof(int)) + (omega_.capacity() + spin_.capacity() + torque_.capacity() + history_.capacity()) * sizeof(Vec4);
     for (const auto* v : {&diameter_, &mass_, &half_kick_, &half_spin_kick_, &record_radius_, &record_inv_mass_})
         b += v->capacity() * sizeof(double);
     b += buffers_.bytes() + verlet_.bytes() + contact_.bytes() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);

@@ -310,7 +310,8 @@ private:
     bool friction_ = false;
     TangentialSpring pair_tangential_, wall_tangential_;
     std::vector<int> tag_;       // each sphere's index at the start (follows the re-sorts)
-    std::vector<SpinRecord> spin_;  // per record: the spin and the predicted spin (walls zero)
+    std::vector<Vec4> omega_;    // spins of the flowing spheres
+    std::vector<Vec4> spin_;     // predicted spins per record (walls zero), as the dashpot velocities
     std::vector<Vec4> torque_;   // torques being summed, per record
     std::vector<Vec4> history_;  // per Verlet entry: xi, and in the pad the step of its last update
 

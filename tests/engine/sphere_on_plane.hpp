@@ -21,8 +21,8 @@ struct SphereOnPlane {
     TangentialSpring tangential;
     Vec4 x{}, v{}, w{};              // centre, velocity, spin
     std::vector<PairRecord> rec = std::vector<PairRecord>(2);
-    std::vector<Vec4> force = std::vector<Vec4>(2), torque = std::vector<Vec4>(2), drift = std::vector<Vec4>(2);
-    std::vector<SpinRecord> spin = std::vector<SpinRecord>(2);
+    std::vector<Vec4> force = std::vector<Vec4>(2), torque = std::vector<Vec4>(2), spin = std::vector<Vec4>(2);
+    std::vector<Vec4> drift = std::vector<Vec4>(2), drift_spin = std::vector<Vec4>(2);
     std::vector<Vec4> history = std::vector<Vec4>(1, Vec4{0, 0, 0, -1e300});
     ContactList contact;
     std::int64_t step = 0;
@@ -45,12 +45,13 @@ struct SphereOnPlane {
         rec[0].u = u;
         rec[1].r = Vec4{x[0], x[1], -0.5, 0.0};  // the plane z = 0 below the sphere
         rec[1].u = Vec4{0, 0, 0, 0};
-        spin[0] = SpinRecord{s, w};
+        spin[0] = s;
         drift[0] = v;
+        drift_spin[0] = w;
         force[0] = force[1] = torque[0] = torque[1] = Vec4{0, 0, 0, 0};
         double dissipated = 0.0;
         frictional_segment<false>(normal, tangential, contact, 0, 1, 1.0 + dt * 10.0, rec.data(), spin.data(), drift.data(),
-                                  force.data(), torque.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
+                                  drift_spin.data(), force.data(), torque.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
         f = force[0] + Vec4{0, 0, -m * g, 0};
         t = torque[0];
     }
