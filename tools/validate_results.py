@@ -97,15 +97,18 @@ class Validator:
             out[name] = has
         return out
 
+    def lacking(self, optional):
+        """The features the file lacks that are (not) optional."""
+        return sorted(name for name, has in self.features.items()
+                      if not has and bool(self.layout["features"][name].get("optional")) == optional)
+
     def predated(self):
         """The features the file predates (lacks and are not optional)."""
-        return sorted(name for name, has in self.features.items()
-                      if not has and not self.layout["features"][name].get("optional"))
+        return self.lacking(optional=False)
 
     def not_asked(self):
         """The optional features the file lacks (its config did not ask for them)."""
-        return sorted(name for name, has in self.features.items()
-                      if not has and self.layout["features"][name].get("optional"))
+        return self.lacking(optional=True)
 
     def applicable(self, spec):
         """The spec as it applies to this file, or None when the file predates it."""

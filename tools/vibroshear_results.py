@@ -516,7 +516,6 @@ def _concat_tables(tables, masks, group, path):
     return out
 
 
-
 # Columns that may differ between two runs of the same jobs: timings, and row indices.
 _RERUN_FREE = {"wall_time", "point", "job", "first_job"}
 
