@@ -49,3 +49,7 @@ foreach(case HelpersTest BimodalityTest StudyPictureTest BrokenPictureTest Parti
   set_tests_properties(tools.Reproduce${case} PROPERTIES LABELS "tools" TIMEOUT 600
                        ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 endforeach()
+# tools/compare_ensembles.py (vibroshear against LAMMPS, ensemble against ensemble).
+add_test(NAME tools.CompareEnsembles COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_ensembles.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 120)

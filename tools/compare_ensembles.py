@@ -9,6 +9,10 @@ Inputs, told apart by their ending:
            state point's ensemble (replicas of one file, or files whose sweeps differ
            only in `seed`). A job id met twice (the same file given twice) counts once.
            When a file has /points, its own mu_err (and mu_spread, n_replicas) is shown.
+           The runs of one state point must share the numerical settings (/jobs
+           columns particles, wall_nx, wall_ny, stiffness, k_n, dt_fraction, window):
+           a file whose sweep made one of them an axis (an accuracy ladder) is refused
+           unless --select KEY=VALUE keeps one value, e.g. --select dt_fraction=0.02.
   *.jsonl  LAMMPS runs, one JSON line each (tools/lammps/reference.sh, ensemble.sh):
            keys p, f, A, mu, mu_err, H, seed (transient, window, wall_seconds if present).
            A seed met twice at the same state point and windows counts once.
@@ -26,6 +30,11 @@ A third table sets each side's spread between runs against its single-run error 
 (vibroshear's bootstrap mu_err, LAMMPS's batch-means mu_err): a ratio well above 1 says
 one run's error bar does not cover the spread between independent runs.
 
+--select KEY=VALUE (repeatable): keep only the vibroshear runs whose /jobs column KEY
+equals VALUE (relative tolerance 1e-9); an unknown column, or a value no run has, is an
+error. The LAMMPS runs are not filtered (reference.sh runs the study's settings: dt =
+t_c/50, k_n = 1e4 p d, N = 3150).
+
 Output: Markdown tables on stdout; --csv FILE writes one row per state point with every
 number. --runs also lists the individual runs. --fail-on-differ: exit 1 if any DIFFER.
 """
@@ -40,6 +49,8 @@ import numpy as np
 
 SIGMAS = 2.0  # the agreement bound, in combined standard errors; fixed on purpose
 STATUS_FAILED = 2
+# The numerical settings the runs of one state point must share (when /jobs has them).
+SETTINGS = ("particles", "wall_nx", "wall_ny", "stiffness", "k_n", "dt_fraction", "window")
 
 
 class InputError(Exception):
@@ -58,7 +69,21 @@ def fmt_num(x):
     return f"{x:g}"
 
 
-def read_vibroshear(path, runs, points, notes):
+def parse_selection(items):
+    """["KEY=VALUE", ...] -> {KEY: float VALUE}."""
+    sel = {}
+    for item in items or []:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise InputError(f"--select {item!r}: expected KEY=VALUE, e.g. --select dt_fraction=0.02")
+        try:
+            sel[key] = float(value)
+        except ValueError:
+            raise InputError(f"--select {item!r}: the value {value!r} is not a number")
+    return sel
+
+
+def read_vibroshear(path, runs, points, notes, select=None, matched=None):
     try:
         import h5py
     except ImportError as e:  # pragma: no cover
@@ -83,9 +108,21 @@ def read_vibroshear(path, runs, points, notes):
             if a.shape != (n,):
                 raise InputError(f"{path}: /jobs/{name} has shape {a.shape}, expected ({n},) like /jobs/p")
         opt = {}
-        for name in ("id", "replica", "wall_time", "transient", "window"):
+        for name in ("id", "replica", "wall_time", "transient", "window") + SETTINGS:
             if name in jobs and jobs[name].shape == (n,):
                 opt[name] = np.asarray(jobs[name][()])
+        select = select or {}
+        for key in select:
+            if key not in jobs or jobs[key].shape != (n,):
+                raise InputError(f"{path}: --select {key}=...: /jobs has no column {key!r} "
+                                 f"(its columns: {', '.join(sorted(jobs.keys()))})")
+            opt.setdefault(key, np.asarray(jobs[key][()]))
+        keep = np.ones(n, dtype=bool)
+        for key, value in select.items():
+            hit = np.isclose(opt[key].astype(float), value, rtol=1e-9, atol=0.0)
+            if matched is not None and hit.any():
+                matched.add(key)
+            keep &= hit
         seed = None
         if "config" in h.attrs:
             try:
@@ -96,6 +133,8 @@ def read_vibroshear(path, runs, points, notes):
                 pass
         failed = 0
         for i in range(n):
+            if not keep[i]:
+                continue
             if int(col["status"][i]) == STATUS_FAILED:
                 failed += 1
                 continue
@@ -114,6 +153,7 @@ def read_vibroshear(path, runs, points, notes):
                 "wall_seconds": float(opt["wall_time"][i]) if "wall_time" in opt else float("nan"),
                 "transient": float(opt["transient"][i]) if "transient" in opt else float("nan"),
                 "window": float(opt["window"][i]) if "window" in opt else float("nan"),
+                "settings": {x: float(opt[x][i]) for x in SETTINGS if x in opt},
             }
         if failed:
             notes.append(f"{path}: {failed} failed job(s) left out")
@@ -127,13 +167,34 @@ def read_vibroshear(path, runs, points, notes):
             for x in ("mu_spread", "n_replicas"):
                 if x in pts:
                     pc[x] = np.asarray(pts[x][()])
+            pkeep = np.ones(len(pc["p"]), dtype=bool)
+            for key, value in select.items():
+                if key in pts and pts[key].shape == pc["p"].shape:
+                    pkeep &= np.isclose(np.asarray(pts[key][()]).astype(float), value, rtol=1e-9, atol=0.0)
+                else:  # /points without the setting: its rows cannot be told apart
+                    pkeep[:] = False
             for i in range(len(pc["p"])):
+                if not pkeep[i]:
+                    continue
                 k = key_of(pc["p"][i], pc["f"][i], pc["A"][i])
                 points.setdefault(k, []).append({
                     "file": path, "mu": float(pc["mu"][i]), "mu_err": float(pc["mu_err"][i]),
                     "mu_spread": float(pc["mu_spread"][i]) if "mu_spread" in pc else float("nan"),
                     "n_replicas": int(pc["n_replicas"][i]) if "n_replicas" in pc else -1,
                 })
+
+
+def check_settings(runs):
+    """Refuses a state point whose vibroshear runs differ in a numerical setting."""
+    for k, rs in sorted(runs.items()):
+        for x in SETTINGS:
+            values = sorted({r["settings"][x] for r in rs.values() if x in r["settings"]})
+            if len(values) > 1:
+                files = sorted({os.path.basename(r["file"]) for r in rs.values()})
+                raise InputError(
+                    f"the vibroshear runs at p={k[0]:g} f={k[1]:g} A={k[2]:g} ({', '.join(files)}) differ in "
+                    f"{x}: {', '.join(f'{v:g}' for v in values)}; an ensemble is one setting: keep one with "
+                    f"--select {x}=VALUE")
 
 
 def read_lammps(path, runs, notes):
@@ -207,6 +268,8 @@ def main(argv=None):
     ap.add_argument("--runs", action="store_true", help="also list the individual runs")
     ap.add_argument("--png", metavar="FILE", help="also draw every run's mu and the ensemble means +- 2 se")
     ap.add_argument("--fail-on-differ", action="store_true", help="exit 1 when a state point differs")
+    ap.add_argument("--select", metavar="KEY=VALUE", action="append",
+                    help="keep only the vibroshear runs whose /jobs column KEY equals VALUE (repeatable)")
     args = ap.parse_args(argv)
 
     vs_runs, lmp_runs, points, notes = {}, {}, {}, []
@@ -220,8 +283,18 @@ def main(argv=None):
             raise InputError("no vibroshear results file (.h5) given")
         if not jls:
             raise InputError("no LAMMPS runs file (.jsonl) given")
+        select, matched = parse_selection(args.select), set()
         for f in h5s:
-            read_vibroshear(f, vs_runs, points, notes)
+            read_vibroshear(f, vs_runs, points, notes, select, matched)
+        for key in select:
+            if key not in matched:
+                raise InputError(f"--select {key}={select[key]:g}: no vibroshear run has {key} = {select[key]:g}")
+        vs_runs = {k: rs for k, rs in vs_runs.items() if rs}
+        if select and not vs_runs:
+            raise InputError("no vibroshear run has " + " and ".join(f"{x} = {v:g}" for x, v in select.items()))
+        check_settings(vs_runs)
+        if select:
+            notes.append("vibroshear runs selected by " + ", ".join(f"{x} = {v:g}" for x, v in select.items()))
         for f in jls:
             read_lammps(f, lmp_runs, notes)
     except InputError as e:
