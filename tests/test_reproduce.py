@@ -381,8 +381,11 @@ class StudyPictureTest(TempDir, unittest.TestCase):
 
     def test_mu0_rows(self):
         text = self.sec[1].markdown()
-        self.assertIn("| 50 | 0.2000 ± 0.0040 | 1 |", text)
+        # H_bar = 15 d everywhere: I = 1 / (H_bar sqrt(p)).
+        self.assertIn("| 50 | 0.2000 ± 0.0040 | 1 | 15 | 0.0094 |", text)
+        self.assertIn("| 100 | 0.2000 ± 0.0040 | 1 | 15 | 0.0067 |", text)
         self.assertIn("d mu0 / d log10 p = 0.0000 ±", text)
+        self.assertIn("mu0 = 0.2, 0.2, 0.2, 0.2, 0.2 at I = 0.067, 0.03, 0.021, 0.0094, 0.0067 (p = 1, 5, 10, 50, 100)", text)
 
     def test_sigma_parts_and_numbers(self):
         text = self.sec[2].markdown()
@@ -516,8 +519,10 @@ class PartialGridTest(TempDir, unittest.TestCase):
         failed = {(1.0, float(FREQS[5]), 1.0), (5.0, float(FREQS[9]), 0.1), (5.0, 0.0, 0.0)}
         path = self.file("holes", pressures=[1.0, 5.0, 10.0], failed=failed, missing_reference=(10.0,))
         sec = verdicts(path)
-        self.assertIn("| 5 | — | — | **cannot tell** (no finished f = 0 point) |", sec[1].markdown())
-        self.assertIn("| 10 | — | — | **cannot tell**", sec[1].markdown())
+        self.assertIn("| 5 | — | — | — | — | **cannot tell** (no finished f = 0 point) |", sec[1].markdown())
+        self.assertIn("| 10 | — | — | — | — | **cannot tell**", sec[1].markdown())
+        # Pressures in the file whose reference failed or is missing are named too.
+        self.assertIn("cannot tell at p = 5, 10, 50, 100 (no finished reference point)", str(sec[1].verdict))
         self.assertIn("none (no replica finished) | 0 | 1 | 0 |", sec[7].markdown())
         proc = run(path, "--out", os.path.join(self.tmp.name, "holes_figs"), "--dpi", "60")
         self.assertEqual(proc.returncode, 0, proc.stderr)

@@ -494,26 +494,33 @@ def claim_mu0(pts, rules):
                   "fit of mu0 against log10 p (reported, the study gives no number for it)."
                   % (fmt(rules.sigmas), fmt(rules.mu0_claim), fmt(rules.mu0_band)))
     lo, hi = rules.mu0_claim - rules.mu0_band, rules.mu0_claim + rules.mu0_band
-    sec.add("| p | mu0 | replicas | verdict |", "|---|---|---|---|")
-    verdicts, xs, ys, es = [], [], [], []
+    sec.add("| p | mu0 | replicas | H_bar/d | inertial number I | verdict |", "|---|---|---|---|---|---|")
+    verdicts, xs, ys, es, inertial, no_reference = [], [], [], [], [], []
     for p in sorted(set(STUDY_PRESSURES) | set(float(v) for v in pts.pressures())):
         row = reference_row(pts, p)
         if row is None or not np.isfinite(pts["mu"][row]):
-            sec.add("| %s | — | — | **cannot tell** (no finished f = 0 point) |" % fmt(p))
+            sec.add("| %s | — | — | — | — | **cannot tell** (no finished f = 0 point) |" % fmt(p))
+            no_reference.append(p)
             continue
         mu0, err = pts["mu"][row], pts["mu_err"][row]
         v = band_verdict(mu0, err, lo, hi, rules.sigmas, "mu0")
         verdicts.append(v)
         xs.append(math.log10(p)), ys.append(mu0), es.append(err)
-        sec.add("| %s | %s | %d | %s |" % (fmt(p), fmt_pm(mu0, err), pts.n_finished[row], v))
+        # I = (V / H_bar) d sqrt(rho / p): the shear rate in units of the pressure's time
+        # scale (in the study's units V = d = rho = 1, I = 1 / (H_bar sqrt(p))).
+        H = float(pts["H_mean"][row]) if "H_mean" in pts.col else float("nan")
+        I = 1.0 / (H * math.sqrt(p)) if H > 0 else float("nan")
+        inertial.append((p, I, mu0, err))
+        sec.add("| %s | %s | %d | %s | %s | %s |" % (fmt(p), fmt_pm(mu0, err), pts.n_finished[row],
+                                                   fmt(H, 4) if math.isfinite(H) else "—",
+                                                   fmt(I, 2) if math.isfinite(I) else "—", v))
     sec.add("")
-    coverage, missing = pressure_coverage(pts)
     if not verdicts:
         sec.verdict = Verdict(CANNOT, "no finished f = 0 reference point (needs the reference jobs)")
         return sec
     word = worst(verdicts)
     measured = "at p = %s" % fmt_list([10 ** x for x in xs])
-    extra = "; cannot tell at p = %s (no reference point)" % fmt_list(missing) if missing else ""
+    extra = "; cannot tell at p = %s (no finished reference point)" % fmt_list(no_reference) if no_reference else ""
     sec.verdict = Verdict(word, "%d of %d measured pressures agree, %s%s"
                           % (sum(v.word == AGREES for v in verdicts), len(verdicts), measured, extra))
     sec.short = "mu0 = %s at p = %s" % (", ".join(fmt(y, 2) for y in ys), fmt_list([10 ** x for x in xs]))
@@ -532,6 +539,13 @@ def claim_mu0(pts, rules):
     else:
         sec.add("Trend: cannot tell (needs the reference point at two pressures or more; has p = %s)."
                 % fmt_list([10 ** x for x in xs]))
+    if len(inertial) >= 2 and all(math.isfinite(I) for _, I, _, _ in inertial):
+        # Reported, not a verdict: at a fixed V the pressure sets the inertial number, and
+        # a dense flow's friction is a function mu(I) of it (falling to a floor as I -> 0).
+        sec.add("Against the inertial number (reported, no verdict): at fixed V a higher p is a smaller "
+                "I = (V/H_bar) d sqrt(rho/p); mu0 = %s at I = %s (p = %s)."
+                % (", ".join(fmt(m, 2) for _, _, m, _ in inertial), ", ".join(fmt(I, 2) for _, I, _, _ in inertial),
+                   fmt_list([p for p, _, _, _ in inertial])))
     return sec
 
 
