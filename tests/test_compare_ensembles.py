@@ -17,7 +17,7 @@ TOOL = os.path.join(os.path.dirname(HERE), "tools", "compare_ensembles.py")
 STATUS = {"ok": 0, "drifting": 1, "failed": 2}
 
 
-def write_h5(path, rows, settings=("dt_fraction",), points=None):
+def write_h5(path, rows, settings=("dt_fraction", "production"), points=None):
     """rows: dicts with id, p, f, A, mu, mu_err, H_mean, status and the settings columns."""
     with h5py.File(path, "w") as h:
         g = h.create_group("jobs")
@@ -34,9 +34,12 @@ def write_h5(path, rows, settings=("dt_fraction",), points=None):
                 pg[k] = np.array([q[k] for q in points], dtype=float)
 
 
-def job(i, mu, f=0.0, A=0.0, dt=0.02, status="ok", H=12.0, p=100.0):
+def job(i, mu, f=0.0, A=0.0, dt=0.02, status="ok", H=12.0, p=100.0, production=50.0):
+    # The averaged window differs from the configured production by a little from run to
+    # run (whole periods, the detected transient): not a setting.
     return {"id": i, "p": p, "f": f, "A": A, "mu": mu, "mu_err": 0.003, "H_mean": H, "status": status,
-            "wall_time": 200.0, "transient": 50.0, "window": 50.0, "dt_fraction": dt}
+            "wall_time": 200.0, "transient": 50.0, "window": production - 0.01 * (i % 3), "dt_fraction": dt,
+            "production": production}
 
 
 def write_jsonl(path, runs):
@@ -125,6 +128,16 @@ class CompareEnsemblesTest(unittest.TestCase):
         self.assertEqual(int(t[0]["vs_n"]), 2)
         self.assertAlmostEqual(float(t[0]["vs_mu"]), 0.305, places=5)
         self.assertEqual(t[0]["mu_verdict"], "DIFFER")
+
+    def test_windows_differ_by_a_little_but_not_in_production(self):
+        write_h5(self.path("a.h5"), [job(1, 0.10), job(2, 0.12), job(3, 0.11)])
+        write_jsonl(self.path("l.jsonl"), [(0.105, 12.1), (0.115, 12.3)])
+        t, _ = self.table(self.path("a.h5"), self.path("l.jsonl"))
+        self.assertEqual(int(t[0]["vs_n"]), 3)
+        write_h5(self.path("b.h5"), [job(4, 0.10, production=100.0)])
+        r = self.run_tool(self.path("a.h5"), self.path("b.h5"), self.path("l.jsonl"))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("(a.h5, b.h5) differ in production: 50, 100", r.stderr)
 
     def test_bad_selections_name_the_key_and_value(self):
         write_h5(self.path("a.h5"), [job(1, 0.10), job(2, 0.12)])

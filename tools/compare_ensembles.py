@@ -10,7 +10,7 @@ Inputs, told apart by their ending:
            only in `seed`). A job id met twice (the same file given twice) counts once.
            When a file has /points, its own mu_err (and mu_spread, n_replicas) is shown.
            The runs of one state point must share the numerical settings (/jobs
-           columns particles, wall_nx, wall_ny, stiffness, k_n, dt_fraction, window):
+           columns particles, wall_nx, wall_ny, stiffness, k_n, dt_fraction, production):
            a file whose sweep made one of them an axis (an accuracy ladder) is refused
            unless --select KEY=VALUE keeps one value, e.g. --select dt_fraction=0.02.
   *.jsonl  LAMMPS runs, one JSON line each (tools/lammps/reference.sh, ensemble.sh):
@@ -50,7 +50,7 @@ import numpy as np
 SIGMAS = 2.0  # the agreement bound, in combined standard errors; fixed on purpose
 STATUS_FAILED = 2
 # The numerical settings the runs of one state point must share (when /jobs has them).
-SETTINGS = ("particles", "wall_nx", "wall_ny", "stiffness", "k_n", "dt_fraction", "window")
+SETTINGS = ("particles", "wall_nx", "wall_ny", "stiffness", "k_n", "dt_fraction", "production")
 
 
 class InputError(Exception):
