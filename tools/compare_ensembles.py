@@ -69,6 +69,11 @@ def fmt_num(x):
     return f"{x:g}"
 
 
+def matches(column, value):
+    """Where a numeric column equals a --select value (relative tolerance 1e-9)."""
+    return np.isclose(np.asarray(column).astype(float), value, rtol=1e-9, atol=0.0)
+
+
 def parse_selection(items):
     """["KEY=VALUE", ...] -> {KEY: float VALUE}."""
     sel = {}
@@ -119,7 +124,7 @@ def read_vibroshear(path, runs, points, notes, select=None, matched=None):
             opt.setdefault(key, np.asarray(jobs[key][()]))
         keep = np.ones(n, dtype=bool)
         for key, value in select.items():
-            hit = np.isclose(opt[key].astype(float), value, rtol=1e-9, atol=0.0)
+            hit = matches(opt[key], value)
             if matched is not None and hit.any():
                 matched.add(key)
             keep &= hit
@@ -170,7 +175,7 @@ def read_vibroshear(path, runs, points, notes, select=None, matched=None):
             pkeep = np.ones(len(pc["p"]), dtype=bool)
             for key, value in select.items():
                 if key in pts and pts[key].shape == pc["p"].shape:
-                    pkeep &= np.isclose(np.asarray(pts[key][()]).astype(float), value, rtol=1e-9, atol=0.0)
+                    pkeep &= matches(pts[key][()], value)
                 else:  # /points without the setting: its rows cannot be told apart
                     pkeep[:] = False
             for i in range(len(pc["p"])):

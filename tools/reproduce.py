@@ -495,7 +495,7 @@ def claim_mu0(pts, rules):
                   % (fmt(rules.sigmas), fmt(rules.mu0_claim), fmt(rules.mu0_band)))
     lo, hi = rules.mu0_claim - rules.mu0_band, rules.mu0_claim + rules.mu0_band
     sec.add("| p | mu0 | replicas | H_bar/d | inertial number I | verdict |", "|---|---|---|---|---|---|")
-    verdicts, xs, ys, es, inertial, no_reference = [], [], [], [], [], []
+    verdicts, xs, ys, es, inertial, no_reference = [], [], [], [], [], []  # inertial: I per measured p
     for p in sorted(set(STUDY_PRESSURES) | set(float(v) for v in pts.pressures())):
         row = reference_row(pts, p)
         if row is None or not np.isfinite(pts["mu"][row]):
@@ -508,9 +508,9 @@ def claim_mu0(pts, rules):
         xs.append(math.log10(p)), ys.append(mu0), es.append(err)
         # I = (V / H_bar) d sqrt(rho / p): the shear rate in units of the pressure's time
         # scale (in the study's units V = d = rho = 1, I = 1 / (H_bar sqrt(p))).
-        H = float(pts["H_mean"][row]) if "H_mean" in pts.col else float("nan")
+        H = float(pts["H_mean"][row])
         I = 1.0 / (H * math.sqrt(p)) if H > 0 else float("nan")
-        inertial.append((p, I, mu0, err))
+        inertial.append(I)
         sec.add("| %s | %s | %d | %s | %s | %s |" % (fmt(p), fmt_pm(mu0, err), pts.n_finished[row],
                                                    fmt(H, 4) if math.isfinite(H) else "—",
                                                    fmt(I, 2) if math.isfinite(I) else "—", v))
@@ -539,13 +539,13 @@ def claim_mu0(pts, rules):
     else:
         sec.add("Trend: cannot tell (needs the reference point at two pressures or more; has p = %s)."
                 % fmt_list([10 ** x for x in xs]))
-    if len(inertial) >= 2 and all(math.isfinite(I) for _, I, _, _ in inertial):
+    if len(inertial) >= 2 and all(math.isfinite(I) for I in inertial):
         # Reported, not a verdict: at a fixed V the pressure sets the inertial number, and
         # a dense flow's friction is a function mu(I) of it (falling to a floor as I -> 0).
         sec.add("Against the inertial number (reported, no verdict): at fixed V a higher p is a smaller "
                 "I = (V/H_bar) d sqrt(rho/p); mu0 = %s at I = %s (p = %s)."
-                % (", ".join(fmt(m, 2) for _, _, m, _ in inertial), ", ".join(fmt(I, 2) for _, I, _, _ in inertial),
-                   fmt_list([p for p, _, _, _ in inertial])))
+                % (", ".join(fmt(y, 2) for y in ys), ", ".join(fmt(I, 2) for I in inertial),
+                   fmt_list([10 ** x for x in xs])))
     return sec
 
 
