@@ -37,7 +37,7 @@ target_include_directories(vibroshear_sweep PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_sweep PUBLIC vibroshear_results vibroshear_engine OpenMP::OpenMP_CXX
                       PRIVATE vibroshear_warnings vibroshear_arch)
 # Shards, their merge and the MPI farm (docs/cluster.md).
-target_sources(vibroshear_sweep PRIVATE distributed.cpp merge.cpp status.cpp)
+target_sources(vibroshear_sweep PRIVATE distributed.cpp merge.cpp status.cpp rewindow.cpp)
 if(VIBROSHEAR_MPI)
   target_link_libraries(vibroshear_sweep PUBLIC MPI::MPI_C)
   # The C API only (OpenMPI's mpi.h would pull in the removed C++ bindings).

@@ -28,6 +28,7 @@
 #include "sweep/io_error.hpp"
 #include "sweep/merge.hpp"
 #include "sweep/results_file.hpp"
+#include "sweep/rewindow.hpp"
 #include "sweep/snapshot.hpp"
 #include "sweep/status.hpp"
 #include "sweep/sweep.hpp"
@@ -247,6 +248,20 @@ int main(int argc, char** argv) {
     merge->add_option("out", out, "Results file to write (HDF5), with its journal")->required();
     merge->add_option("shards", shard_files, "The shards' results files (each next to its .journal)")->required();
 
+    std::string rewindow_source;
+    vibroshear::RewindowOptions rewindow_options;
+    auto* rewindow = app.add_subcommand(
+        "rewindow", "Write a finished sweep's results as a shorter window (after a longer transient) gives them, "
+                    "from the samples its journal keeps: nothing is run");
+    rewindow->add_option("results", rewindow_source, "Results file of the sweep (next to its .journal)")
+        ->required()->check(CLI::ExistingFile);
+    rewindow->add_option("--window", rewindow_options.window, "the new production window, d/V (whole periods)")
+        ->required()->check(number_rule(true));
+    rewindow->add_option("--skip", rewindow_options.skip,
+                         "d/V of each job's window added to its transient (whole samples; default 0)")
+        ->check(number_rule(false));
+    rewindow->add_option("--out", out, "Results file to write (HDF5; must not exist)")->required();
+
     auto* exp = app.add_subcommand("export", "Export the phase-diagram table of a results file");
     exp->add_option("results", results, "Results file (HDF5)")->required()->check(CLI::ExistingFile);
     exp->add_option("--csv", csv, "CSV table to write")->required();
@@ -321,12 +336,12 @@ int main(int argc, char** argv) {
         // Exit 1 for every command-line mistake (README: "1 bad input"), with CLI11's message.
         if (app.get_subcommands().empty()) {
             if (argc < 2) {
-                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, status, merge, check, export, bench or help\n";
+                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, status, merge, rewindow, check, export, bench or help\n";
             } else {
                 const std::string first = argv[1];
                 if (!first.empty() && first[0] != '-')
                     std::cerr << "vibroshear: unknown command \"" << first
-                              << "\" (commands: sweep, status, merge, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
+                              << "\" (commands: sweep, status, merge, rewindow, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
                 else
                     app.exit(e);
             }
@@ -342,6 +357,16 @@ int main(int argc, char** argv) {
         }
         if (*sweep) return sweep_command(config_file, out, threads, progress, progress_interval, shard);
         if (*merge) return merge_command(out, shard_files);
+        if (*rewindow) {
+            try {
+                std::cout << vibroshear::rewindow(rewindow_source, out, rewindow_options).summary_line() << std::endl;
+            } catch (const vibroshear::IoError& e) {
+                std::cerr << "vibroshear: I/O error: " << e.what() << "\nvibroshear: " << out
+                          << " was not written; the source is untouched\n";
+                return 4;
+            }
+            return 0;
+        }
         if (*exp) {
             vibroshear::export_csv(results, csv,
                                    points_table ? vibroshear::Table::points : vibroshear::Table::jobs);

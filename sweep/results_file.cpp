@@ -574,6 +574,7 @@ namespace {
 struct Provenance {
     std::string command_line;
     int threads = 0;
+    std::string derived_from;
 };
 
 Provenance& provenance() {
@@ -601,6 +602,7 @@ std::string host_name() {
 
 void set_provenance_command_line(std::string command_line) { provenance().command_line = std::move(command_line); }
 void set_provenance_threads(int threads) { provenance().threads = threads; }
+void set_provenance_derived_from(std::string source) { provenance().derived_from = std::move(source); }
 
 void write_results(const std::filesystem::path& path, const SweepConfig& config, const SweepSummary& summary,
                    const std::vector<JobOutcome>& outcomes) {
@@ -616,6 +618,7 @@ void write_results(const std::filesystem::path& path, const SweepConfig& config,
     file.write_attribute("command_line", provenance().command_line);
     file.write_attribute("threads", static_cast<std::int64_t>(provenance().threads));
     file.write_attribute("build", VIBROSHEAR_BUILD);
+    if (!provenance().derived_from.empty()) file.write_attribute("derived_from", provenance().derived_from);
 
     h5::Group jobs = file.create_group("jobs");
     jobs.write_attribute("description", "one element per job, in grid order");

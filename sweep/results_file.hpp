@@ -23,6 +23,9 @@ inline constexpr int results_layout_version = 1;
 // by main) and the threads the sweep runs (set by run_sweep; 0 when unknown).
 void set_provenance_command_line(std::string command_line);
 void set_provenance_threads(int threads);
+// A file computed from another sweep's records instead of run (`vibroshear rewindow`): the
+// source and how, written as root attribute derived_from (absent when empty, the default).
+void set_provenance_derived_from(std::string source);
 
 // Writes the whole results file at `path` (overwriting it). Callers that must never
 // leave a half-written file write to a temporary name and rename (see journal.hpp).

@@ -54,6 +54,11 @@ vibroshear_test(test_faults
   SOURCES test_faults.cpp
   LIBS vibroshear_sweep)
 add_dependencies(test_faults vibroshear)
+# A sweep's results over a later, shorter window of its jobs (vibroshear rewindow).
+vibroshear_test(test_rewindow
+  SOURCES test_rewindow.cpp
+  LIBS vibroshear_sweep)
+add_dependencies(test_rewindow vibroshear)
 # Shards, merge and the MPI farm (the MPI cases skip, with a message, without MPI or mpirun).
 vibroshear_test(test_distributed
   SOURCES test_distributed.cpp
