@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -67,6 +68,11 @@ TEST_CASE("rewindow: the whole window with no skip gives the source's numbers bi
     CHECK(root_string(out, "derived_from").find("source.h5 (skip 0 d/V, window 6 d/V)") != std::string::npos);
     CHECK(h5::File::open_read(s.results).has_attribute("derived_from") == false);
     CHECK(!fs::exists(journal_folder(out)));
+    // Valid against results_schema/ (derived_from included).
+    const std::string validate = std::string(VIBROSHEAR_PYTHON) + " " +
+                                 (vibroshear::testing::source_dir / "tools" / "validate_results.py").string() + " " +
+                                 out.string() + " > " + (s.dir / "validate.txt").string() + " 2>&1";
+    CHECK_MESSAGE(std::system(validate.c_str()) == 0, vibroshear::testing::slurp(s.dir / "validate.txt"));
 }
 
 TEST_CASE("rewindow: a later window is the run with the longer transient and the shorter window, bit for bit") {

@@ -53,3 +53,7 @@ endforeach()
 add_test(NAME tools.CompareEnsembles COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_ensembles.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 120)
+# tools/compare_windows.py (a rewindow file's shorter windows against the long ones, run by run).
+add_test(NAME tools.CompareWindows COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_windows.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120)

@@ -15,7 +15,8 @@ the specs marked "since" that feature are not required, those with "before" take
 earlier values; the file is taken to predate the feature when none of the feature's
 marks (groups, datasets) is present and its config lacks the feature's key. A feature
 marked "optional" (the energy account, output.energy) is one a file has only when its
-config asks for it: a file without it is said to be without it, not to predate it.
+config asks for it: a file without it is said to be without it, not to predate it. An
+attribute marked "optional" (derived_from) is checked when present, not required.
 
 Usage: validate_results.py FILE.h5 [--layout results_layout.json]
 Exit 0 when the file is valid; 1 with the list of problems otherwise; 2 on bad usage.
@@ -147,7 +148,8 @@ class Validator:
         for spec in self.applicable_list(specs):
             name = spec["name"]
             if name not in obj.attrs:
-                self.problem("%s: missing attribute %s" % (path, name))
+                if not spec.get("optional"):  # optional: checked when present
+                    self.problem("%s: missing attribute %s" % (path, name))
                 continue
             value = obj.attrs[name]
             kind = spec["dtype"]

@@ -1,0 +1,211 @@
+#!/usr/bin/python3
+"""A shorter production window against the longer one of the same runs.
+
+    /usr/bin/python3 tools/compare_windows.py LONG.h5 [...] --vs SHORT.h5 [...]
+        [--tolerance T] [--csv OUT.csv] [--markdown OUT.md] [--worst N]
+
+LONG files: a sweep's results; SHORT files: `vibroshear rewindow` of them (the same jobs
+over a later or shorter window of their own runs: the runs a longer transient and a
+shorter window would have made, on the same trajectories). Every /jobs row of SHORT is
+paired with the row of LONG of the same seed and state point (the same run); rows
+without a partner, and failed ones, are left out and counted.
+
+Per pair and observable x (mu, H_mean, sigma_H_over_H): d = x_short - x_long, d relative
+to |x_long|, and z = d / err_short, the distance in the short window's own error (mu:
+mu_run_err, the run's error widened for drift; H: H_err; sigma_H/H_bar: its error). The
+short window is a part of the long one, so d is not the difference of two independent
+runs: for steady, uncorrelated windows var(d) = err_short^2 (1 - q), q the share of the
+long window the short one covers when it is its start (skip 0), and err_short^2 +
+err_long^2 - 2 q' err_long^2 with the overlap q' in general; the tool gives, per group,
+the fraction of pairs with |z| <= 1 and |z| <= 2 beside what honest error bars would give
+(normal d with that variance). Fewer than expected: the short window's error bars are too
+small for the change the window makes (slow modes, drift), the honest error of a mean over
+it is larger than its bootstrap.
+
+Groups: each pressure, for the vibrated jobs (f > 0) and the f = 0 references apart, and
+all together. "within T": |d| <= T |x_long| (T = --tolerance, default 0.05). The cost is
+the steps, sum(short) / sum(long) (transient included).
+"""
+import argparse
+import csv
+import json
+import math
+import sys
+
+import h5py
+import numpy as np
+
+OBS = (("mu", "mu_run_err"), ("H_mean", "H_err"), ("sigma_H_over_H", "sigma_H_over_H_err"))
+STATUS_FAILED = 2
+
+
+def rows_of(path):
+    with h5py.File(path, "r") as h:
+        j = h["jobs"]
+        cfg = json.loads(h.attrs["config"])
+        cols = {k: np.asarray(j[k][()]) for k in
+                ("seed", "p", "f", "A", "reference", "replica", "status", "steps", "window", "transient")
+                + tuple(n for pair in OBS for n in pair)}
+        derived = h.attrs.get("derived_from", "")
+    n = len(cols["seed"])
+    out = []
+    for r in range(n):
+        out.append({k: (v[r].item() if hasattr(v[r], "item") else v[r]) for k, v in cols.items()})
+    return out, cfg, derived
+
+
+def normal_within(k, sd):
+    """P(|N(0, sd^2)| <= k) for sd > 0."""
+    return math.erf(k / (sd * math.sqrt(2.0))) if sd > 0 else 1.0
+
+
+def pair_rows(long_paths, short_paths):
+    long_by = {}
+    for path in long_paths:
+        rows, _, _ = rows_of(path)
+        for r in rows:
+            long_by[(int(r["seed"]), r["p"], r["f"], r["A"])] = r
+    pairs, unpaired, failed = [], 0, 0
+    for path in short_paths:
+        rows, cfg, derived = rows_of(path)
+        if not derived:
+            print(f"compare_windows: {path} has no root attribute derived_from: it is not a "
+                  "`vibroshear rewindow` file, so its runs are not those of the long files", file=sys.stderr)
+            sys.exit(1)
+        for r in rows:
+            partner = long_by.get((int(r["seed"]), r["p"], r["f"], r["A"]))
+            if partner is None:
+                unpaired += 1
+            elif int(r["status"]) == STATUS_FAILED or int(partner["status"]) == STATUS_FAILED:
+                failed += 1
+            else:
+                pairs.append((partner, r))
+    return pairs, unpaired, failed
+
+
+def overlap_share(lo, so):
+    """The expected var(d) / err_short^2 for windows [skip, skip + w] inside [0, W] (steady,
+    uncorrelated on the scale of the windows): var(mean_s - mean_L) with err^2 ~ 1/length."""
+    W, w, skip = lo["window"], so["window"], so["transient"] - lo["transient"]
+    if not (W > 0 and w > 0):
+        return math.nan
+    overlap = max(0.0, min(skip + w, W) - max(skip, 0.0))
+    # var(s) = 1/w, var(L) = 1/W, cov(s, L) = overlap / (w W)  (in units of sigma^2 tau)
+    var = 1.0 / w + 1.0 / W - 2.0 * overlap / (w * W)
+    return var * w  # relative to var(s) = 1/w
+
+
+def summarise(group, tol):
+    res = {"jobs": len(group)}
+    for name, err in OBS:
+        d, rel, z, expect1, expect2 = [], [], [], [], []
+        for lo, so in group:
+            x, y, e = lo[name], so[name], so[err]
+            if not (np.isfinite(x) and np.isfinite(y)):
+                continue
+            d.append(y - x)
+            rel.append((y - x) / abs(x) if x != 0 else math.inf)
+            z.append((y - x) / e if e > 0 else math.inf)
+            sd = math.sqrt(max(overlap_share(lo, so), 0.0))
+            expect1.append(normal_within(1.0, sd))
+            expect2.append(normal_within(2.0, sd))
+        rel, z = np.abs(np.array(rel)), np.abs(np.array(z))
+        n = len(z)
+        res[name] = {
+            "n": n,
+            "median_rel": float(np.median(rel)) if n else math.nan,
+            "p90_rel": float(np.quantile(rel, 0.9)) if n else math.nan,
+            "within_T": float(np.mean(rel <= tol)) if n else math.nan,
+            "z1": float(np.mean(z <= 1.0)) if n else math.nan,
+            "z2": float(np.mean(z <= 2.0)) if n else math.nan,
+            "z1_expected": float(np.mean(expect1)) if n else math.nan,
+            "z2_expected": float(np.mean(expect2)) if n else math.nan,
+        }
+    steps_long = sum(lo["steps"] for lo, _ in group)
+    steps_short = sum(so["steps"] for _, so in group)
+    res["cost"] = steps_short / steps_long if steps_long > 0 else math.nan
+    return res
+
+
+def pct(x):
+    return "n/a" if not np.isfinite(x) else f"{100.0 * x:.0f} %"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("long", nargs="+", help="results files of the sweeps (the long windows)")
+    ap.add_argument("--vs", nargs="+", required=True, help="their `vibroshear rewindow` files")
+    ap.add_argument("--tolerance", type=float, default=0.05, help="relative tolerance T (default 0.05)")
+    ap.add_argument("--csv", help="write one row per group and observable")
+    ap.add_argument("--markdown", help="write the tables as Markdown")
+    ap.add_argument("--worst", type=int, default=8, help="list the N pairs farthest apart in mu (default 8)")
+    a = ap.parse_args(argv)
+    if not (a.tolerance > 0):
+        ap.error(f"--tolerance {a.tolerance} must be > 0")
+
+    pairs, unpaired, failed = pair_rows(a.long, a.vs)
+    if not pairs:
+        print("compare_windows: no pairs: the --vs files hold no run of the long files "
+              f"({unpaired} rows without a partner)", file=sys.stderr)
+        return 1
+    windows = sorted({(round(so["transient"] - lo["transient"], 3), round(so["window"], 1), round(lo["window"], 1))
+                      for lo, so in pairs})
+    groups = {}
+    for lo, so in pairs:
+        kind = "references (f = 0)" if lo["f"] == 0 else "vibrated"
+        groups.setdefault((lo["p"], kind), []).append((lo, so))
+        groups.setdefault(("all", kind), []).append((lo, so))
+    order = sorted((k for k in groups if k[0] != "all"), key=lambda k: (k[1], k[0])) + \
+        sorted((k for k in groups if k[0] == "all"), key=lambda k: k[1])
+
+    lines = [f"{len(pairs)} runs paired ({unpaired} without a partner, {failed} failed on a side left out); "
+             f"T = {a.tolerance:g}."]
+    # The windows as (skip, short window, long window): one line is the common case.
+    lines.append("Windows (skip, short, long; d/V, as run, whole periods): " +
+                 ", ".join(f"({s:g}, {w:g}, {W:g})" for s, w, W in windows[:6]) +
+                 (f" and {len(windows) - 6} more" if len(windows) > 6 else ""))
+    lines.append("")
+    header = ["p", "jobs", "cost (steps)"] + [f"{n}: median, 90 % of |d|/x; within T; |z| <= 1 (honest); |z| <= 2 (honest)"
+                                            for n, _ in OBS]
+    table, csv_rows = [], []
+    for key in order:
+        s = summarise(groups[key], a.tolerance)
+        cells = [f"{key[0]} {key[1]}" if key[0] == "all" else f"{key[0]:g}, {key[1]}", str(s["jobs"]), f"{s['cost']:.2f}"]
+        for name, _ in OBS:
+            o = s[name]
+            cells.append(f"{pct(o['median_rel'])}, {pct(o['p90_rel'])}; {pct(o['within_T'])}; "
+                         f"{pct(o['z1'])} ({pct(o['z1_expected'])}); {pct(o['z2'])} ({pct(o['z2_expected'])})")
+            csv_rows.append({"p": key[0], "kind": key[1], "observable": name, "jobs": o["n"], "cost": s["cost"],
+                             **{k: o[k] for k in ("median_rel", "p90_rel", "within_T", "z1", "z1_expected", "z2",
+                                                  "z2_expected")}})
+        table.append(cells)
+    lines.append("| " + " | ".join(header) + " |")
+    lines.append("|" + "---|" * len(header))
+    lines += ["| " + " | ".join(c) + " |" for c in table]
+    if a.worst > 0:
+        lines.append("")
+        lines.append(f"The {a.worst} runs farthest apart in mu, in the short window's errors:")
+        lines.append("")
+        lines.append("| p | f | A | mu (long) | mu (short) +- err | z | H_mean long, short |")
+        lines.append("|---|---|---|---|---|---|---|")
+        far = sorted(pairs, key=lambda q: -abs((q[1]["mu"] - q[0]["mu"]) / q[1]["mu_run_err"])
+                     if q[1]["mu_run_err"] > 0 else math.inf)
+        for lo, so in far[:a.worst]:
+            z = (so["mu"] - lo["mu"]) / so["mu_run_err"]
+            lines.append(f"| {lo['p']:g} | {lo['f']:.4g} | {lo['A']:g} | {lo['mu']:.4f} | {so['mu']:.4f} +- "
+                         f"{so['mu_run_err']:.4f} | {z:+.1f} | {lo['H_mean']:.2f}, {so['H_mean']:.2f} |")
+    text = "\n".join(lines)
+    print(text)
+    if a.markdown:
+        with open(a.markdown, "w") as f:
+            f.write(text + "\n")
+    if a.csv:
+        with open(a.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(csv_rows[0].keys()))
+            w.writeheader()
+            w.writerows(csv_rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
