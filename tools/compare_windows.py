@@ -165,7 +165,7 @@ def main(argv=None):
                  ", ".join(f"({s:g}, {w:g}, {W:g})" for s, w, W in windows[:6]) +
                  (f" and {len(windows) - 6} more" if len(windows) > 6 else ""))
     lines.append("")
-    header = ["p", "jobs", "cost (steps)"] + [f"{n}: median, 90 % of |d|/x; within T; |z| <= 1 (honest); |z| <= 2 (honest)"
+    header = ["p", "jobs", "cost (steps)"] + [f"{n}: median, 90th percentile of abs(d)/x; within T; abs(z) <= 1 (honest); abs(z) <= 2 (honest)"
                                             for n, _ in OBS]
     table, csv_rows = [], []
     for key in order:

@@ -1,0 +1,21 @@
+#!/bin/sh
+# The window ladder at N = 3150 from the study's grid as run here (results/paper/): each
+# finished stage's jobs over the first 50, 100 and 200 d/V of their 300 d/V windows
+# (`vibroshear rewindow`, from the stages' journals, which stay on the machine that ran
+# them), compared run by run with the 300 d/V values, and the study's claims read on the
+# shorter windows. Run from the repository's root: sh results/accuracy/windows/make.sh
+set -e
+out=results/accuracy/windows
+stages="p1_a p1_b p5 p10 p100_c ${EXTRA_STAGES:-}"
+long=""
+for s in $stages; do long="$long results/paper/paper_fast_$s.h5"; done
+for w in 50 100 200; do
+  short=""
+  for s in $stages; do
+    f=$out/paper_fast_${s}_w$w.h5
+    [ -f "$f" ] || ./build/vibroshear rewindow results/paper/paper_fast_$s.h5 --window $w --out "$f"
+    short="$short $f"
+  done
+  /usr/bin/python3 tools/compare_windows.py $long --vs $short --markdown $out/windows_w$w.md --csv $out/windows_w$w.csv > /dev/null
+  /usr/bin/python3 tools/reproduce.py $short --no-figures --report $out/report_w$w.md > /dev/null
+done
