@@ -345,17 +345,7 @@ SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vect
         if (it != done.end()) outcomes.push_back(it->second);
     }
     const SweepSummary summary = summarise(config, outcomes, cache);
-    // An error writing the file is an I/O error (no space, folder gone...): the temporary
-    // file goes, the previous results file stays as it was.
-    write_atomically(results_, [&](const fs::path& tmp) {
-        try {
-            write_results(tmp, config, summary, outcomes);
-        } catch (const IoError&) {
-            throw;
-        } catch (const std::exception& e) {
-            throw IoError("cannot write the results file " + tmp.string() + ": " + e.what());
-        }
-    });
+    write_results_atomically(results_, config, summary, outcomes);
     return summary;
 }
 

@@ -14,6 +14,7 @@
 
 #include "sweep/grid.hpp"
 #include "sweep/h5.hpp"
+#include "sweep/io_error.hpp"
 
 #include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
 
@@ -649,6 +650,21 @@ h5::File open_results(const std::filesystem::path& path) {
         throw std::runtime_error(path.string() + ": unsupported results layout (layout_version is not " +
                                  std::to_string(results_layout_version) + ")");
     return file;
+}
+
+void write_results_atomically(const std::filesystem::path& path, const SweepConfig& config,
+                              const SweepSummary& summary, const std::vector<JobOutcome>& outcomes) {
+    // An error writing the file is an I/O error (no space, folder gone...): the temporary
+    // file goes, the previous results file stays as it was.
+    write_atomically(path, [&](const std::filesystem::path& tmp) {
+        try {
+            write_results(tmp, config, summary, outcomes);
+        } catch (const IoError&) {
+            throw;
+        } catch (const std::exception& e) {
+            throw IoError("cannot write the results file " + tmp.string() + ": " + e.what());
+        }
+    });
 }
 
 nlohmann::json read_results_config(const std::filesystem::path& path) {

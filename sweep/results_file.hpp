@@ -32,6 +32,11 @@ void set_provenance_derived_from(std::string source);
 void write_results(const std::filesystem::path& path, const SweepConfig& config,
                    const SweepSummary& summary, const std::vector<JobOutcome>& outcomes);
 
+// write_results to a temporary name, renamed over `path` (write_atomically): `path` keeps
+// its previous content on any failure, which is thrown as IoError naming the file.
+void write_results_atomically(const std::filesystem::path& path, const SweepConfig& config,
+                              const SweepSummary& summary, const std::vector<JobOutcome>& outcomes);
+
 // The resolved config stored in a results file (attribute /config), for resume checks.
 nlohmann::json read_results_config(const std::filesystem::path& path);
 

@@ -11,7 +11,6 @@
 #include "engine/scene.hpp"
 #include "sweep/config.hpp"
 #include "sweep/grid.hpp"
-#include "sweep/io_error.hpp"
 #include "sweep/job_record.hpp"
 #include "sweep/job_runner.hpp"
 #include "sweep/journal.hpp"
@@ -187,15 +186,7 @@ RewindowReport rewindow(const fs::path& source, const fs::path& out, const Rewin
     set_provenance_derived_from(fs::absolute(source).lexically_normal().string() + " (skip " + g6(options.skip) +
                                 " d/V, window " + g6(options.window) + " d/V)");
     const SweepSummary summary = summarise(to, outcomes);
-    write_atomically(out, [&](const fs::path& tmp) {
-        try {
-            write_results(tmp, to, summary, outcomes);
-        } catch (const IoError&) {
-            throw;
-        } catch (const std::exception& e) {
-            throw IoError("cannot write the results file " + tmp.string() + ": " + e.what());
-        }
-    });
+    write_results_atomically(out, to, summary, outcomes);
     return report;
 }
 
