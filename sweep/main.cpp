@@ -251,7 +251,7 @@ int main(int argc, char** argv) {
     std::string rewindow_source;
     vibroshear::RewindowOptions rewindow_options;
     auto* rewindow = app.add_subcommand(
-        "rewindow", "Write a finished sweep's results as a shorter window (after a longer transient) gives them, "
+        "rewindow", "A finished sweep's results over a shorter window of each run (after a longer transient), "
                     "from the samples its journal keeps: nothing is run");
     rewindow->add_option("results", rewindow_source, "Results file of the sweep (next to its .journal)")
         ->required()->check(CLI::ExistingFile);
