@@ -40,7 +40,7 @@ struct SphereOnPlane {
         contact.size = 1;
     }
     // u, s: the predicted velocity and spin; the drift's are v and w.
-    void evaluate(Vec4 u, Vec4 s) {
+    void evaluate(const Vec4& u, const Vec4& s) {  // by reference: no ABI note in the no-SIMD build
         rec[0].r = x;
         rec[0].u = u;
         rec[1].r = Vec4{x[0], x[1], -0.5, 0.0};  // the plane z = 0 below the sphere
