@@ -28,30 +28,31 @@ the steps, sum(short) / sum(long) (transient included).
 """
 import argparse
 import csv
-import json
 import math
+import os
 import sys
 
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import compare_ensembles as ce  # noqa: E402  (its status code and Markdown table, so the tools count alike)
+
 OBS = (("mu", "mu_run_err"), ("H_mean", "H_err"), ("sigma_H_over_H", "sigma_H_over_H_err"))
-STATUS_FAILED = 2
 
 
 def rows_of(path):
     with h5py.File(path, "r") as h:
         j = h["jobs"]
-        cfg = json.loads(h.attrs["config"])
         cols = {k: np.asarray(j[k][()]) for k in
-                ("seed", "p", "f", "A", "reference", "replica", "status", "steps", "window", "transient")
+                ("seed", "p", "f", "A", "status", "steps", "window", "transient")
                 + tuple(n for pair in OBS for n in pair)}
         derived = h.attrs.get("derived_from", "")
     n = len(cols["seed"])
     out = []
     for r in range(n):
         out.append({k: (v[r].item() if hasattr(v[r], "item") else v[r]) for k, v in cols.items()})
-    return out, cfg, derived
+    return out, derived
 
 
 def normal_within(k, sd):
@@ -62,12 +63,12 @@ def normal_within(k, sd):
 def pair_rows(long_paths, short_paths):
     long_by = {}
     for path in long_paths:
-        rows, _, _ = rows_of(path)
+        rows, _ = rows_of(path)
         for r in rows:
             long_by[(int(r["seed"]), r["p"], r["f"], r["A"])] = r
     pairs, unpaired, failed = [], 0, 0
     for path in short_paths:
-        rows, cfg, derived = rows_of(path)
+        rows, derived = rows_of(path)
         if not derived:
             print(f"compare_windows: {path} has no root attribute derived_from: it is not a "
                   "`vibroshear rewindow` file, so its runs are not those of the long files", file=sys.stderr)
@@ -76,7 +77,7 @@ def pair_rows(long_paths, short_paths):
             partner = long_by.get((int(r["seed"]), r["p"], r["f"], r["A"]))
             if partner is None:
                 unpaired += 1
-            elif int(r["status"]) == STATUS_FAILED or int(partner["status"]) == STATUS_FAILED:
+            elif int(r["status"]) == ce.STATUS_FAILED or int(partner["status"]) == ce.STATUS_FAILED:
                 failed += 1
             else:
                 pairs.append((partner, r))
@@ -179,21 +180,17 @@ def main(argv=None):
                              **{k: o[k] for k in ("median_rel", "p90_rel", "within_T", "z1", "z1_expected", "z2",
                                                   "z2_expected")}})
         table.append(cells)
-    lines.append("| " + " | ".join(header) + " |")
-    lines.append("|" + "---|" * len(header))
-    lines += ["| " + " | ".join(c) + " |" for c in table]
+    lines.append(ce.md_table(header, table))
     if a.worst > 0:
         lines.append("")
         lines.append(f"The {a.worst} runs farthest apart in mu, in the short window's errors:")
         lines.append("")
-        lines.append("| p | f | A | mu (long) | mu (short) +- err | z | H_mean long, short |")
-        lines.append("|---|---|---|---|---|---|---|")
         far = sorted(pairs, key=lambda q: -abs((q[1]["mu"] - q[0]["mu"]) / q[1]["mu_run_err"])
                      if q[1]["mu_run_err"] > 0 else math.inf)
-        for lo, so in far[:a.worst]:
-            z = (so["mu"] - lo["mu"]) / so["mu_run_err"]
-            lines.append(f"| {lo['p']:g} | {lo['f']:.4g} | {lo['A']:g} | {lo['mu']:.4f} | {so['mu']:.4f} +- "
-                         f"{so['mu_run_err']:.4f} | {z:+.1f} | {lo['H_mean']:.2f}, {so['H_mean']:.2f} |")
+        rows = [[f"{lo['p']:g}", f"{lo['f']:.4g}", f"{lo['A']:g}", f"{lo['mu']:.4f}",
+                 f"{so['mu']:.4f} +- {so['mu_run_err']:.4f}", f"{(so['mu'] - lo['mu']) / so['mu_run_err']:+.1f}",
+                 f"{lo['H_mean']:.2f}, {so['H_mean']:.2f}"] for lo, so in far[:a.worst]]
+        lines.append(ce.md_table(["p", "f", "A", "mu (long)", "mu (short) +- err", "z", "H_mean long, short"], rows))
     text = "\n".join(lines)
     print(text)
     if a.markdown:
