@@ -246,13 +246,13 @@ void Journal::set_aside(const fs::path& file, const std::string& reason) const {
                  dest.string().c_str());
 }
 
-std::string Journal::record_problem(const fs::path& file, const JobOutcome& o) const {
+std::string job_record_problem(const fs::path& file, const JobOutcome& o, std::uint64_t sweep_seed) {
     if (file.stem().string() != id_hex(o.spec.id))
         return "its file name is not the identity of the job it holds (" + id_hex(o.spec.id) + ")";
-    if (job_identity(o.spec.scene, o.spec.run, seed_, o.spec.replica) != o.spec.id)
+    if (job_identity(o.spec.scene, o.spec.run, sweep_seed, o.spec.replica) != o.spec.id)
         return "its parameters (scene, run, replica) do not give its identity " + id_hex(o.spec.id) +
                ": the record was altered, or is of another sweep";
-    if (o.spec.scene.seed != job_seed(seed_, o.spec.id)) return "its seed is not its job's";
+    if (o.spec.scene.seed != job_seed(sweep_seed, o.spec.id)) return "its seed is not its job's";
     if (o.spec.reference != (o.spec.scene.frequency == 0.0)) return "its reference flag does not match its frequency";
     return {};
 }
@@ -273,7 +273,7 @@ std::map<std::uint64_t, JobOutcome> Journal::finished() const {
         JobOutcome o;
         try {
             o = read_job_record(file);
-            problem = record_problem(file, o);
+            problem = job_record_problem(file, o, seed_);
         } catch (const std::exception& e) {
             problem = e.what();
         }

@@ -78,7 +78,6 @@ public:
 
 private:
     void open_locked(const SweepConfig& config, const std::filesystem::path& config_file);
-    std::string record_problem(const std::filesystem::path& file, const JobOutcome& outcome) const;
     // Moves a journal file to rejected/ (a numbered name if taken) and says so on stderr.
     void set_aside(const std::filesystem::path& file, const std::string& reason) const;
 
@@ -92,6 +91,12 @@ private:
 // another number of spheres, a step that is not one of the job's checkpoint steps, samples
 // that do not match its step); empty when it can.
 std::string checkpoint_problem(const JobSpec& job, const JobCheckpoint& checkpoint);
+
+// Why the job record `file` holding `outcome` is not to be trusted as a record of the sweep
+// seeded `sweep_seed` (its file name is not its identity, its parameters do not give that
+// identity, its seed or reference flag is not its job's); empty when it is. The journal,
+// `merge` and `rewindow` judge records by it.
+std::string job_record_problem(const std::filesystem::path& file, const JobOutcome& outcome, std::uint64_t sweep_seed);
 
 // Refuses (std::invalid_argument naming the path) a results path that is a directory,
 // whose folder does not exist or is not a folder, or that exists and is not a file.

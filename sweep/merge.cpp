@@ -114,12 +114,8 @@ MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard
             std::string problem;
             try {
                 o = read_job_record(file);
-                if (file.stem().string() != id_hex(o.spec.id))
-                    problem = "its name is not the identity of the job it holds";
-                else if (!index.count(o.spec.id))
-                    problem = "its job is not in the sweep's grid";
-                else if (job_identity(o.spec.scene, o.spec.run, config.seed, o.spec.replica) != o.spec.id)
-                    problem = "its parameters do not give its identity";
+                problem = job_record_problem(file, o, config.seed);
+                if (problem.empty() && !index.count(o.spec.id)) problem = "its job is not in the sweep's grid";
             } catch (const std::exception& e) {
                 problem = e.what();
             }

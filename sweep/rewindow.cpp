@@ -156,10 +156,8 @@ RewindowReport rewindow(const fs::path& source, const fs::path& out, const Rewin
     for (const auto& entry : fs::directory_iterator(folder / "jobs", ec)) {
         if (entry.path().extension() != ".h5") continue;
         JobOutcome o = read_job_record(entry.path());
-        if (entry.path().stem().string() != id_hex(o.spec.id) ||
-            job_identity(o.spec.scene, o.spec.run, from.seed, o.spec.replica) != o.spec.id)
-            throw std::runtime_error("rewindow: " + entry.path().string() +
-                                     " is not the record its name says (its parameters do not give its identity)");
+        if (const std::string problem = job_record_problem(entry.path(), o, from.seed); !problem.empty())
+            throw std::runtime_error("rewindow: " + entry.path().string() + " is not a record of this sweep: " + problem);
         records.emplace(o.spec.id, std::move(o));
     }
 
