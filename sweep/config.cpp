@@ -17,6 +17,13 @@
 #include <utility>
 
 namespace vibroshear {
+
+std::string format_g6(double x) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return buf;
+}
+
 namespace {
 
 using json = nlohmann::json;
@@ -358,12 +365,6 @@ void parse_grid(const json* j, SweepConfig& c) {
                          ") is more than the limit of " + std::to_string(max_jobs));
 }
 
-// Numbers in messages: six significant digits.
-std::string g6(double x) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.6g", x);
-    return buf;
-}
 
 // Bounds on a scene's time step and a job's step counts (every count must fit in int64
 // with room to spare, and a job beyond 1e15 steps would not end anyway).
@@ -383,9 +384,9 @@ std::string dt_culprit(const SceneParams& s, bool too_long) {
     const double r_k = too_long ? std::sqrt(d.stiffness / k) : std::sqrt(k / d.stiffness);
     const double r_p = too_long ? std::sqrt(1.0 / s.pressure) : std::sqrt(s.pressure / 100.0);
     const double r_f = too_long ? s.dt_fraction / d.dt_fraction : d.dt_fraction / s.dt_fraction;
-    if (r_p > r_k && r_p > r_f) return "grid.pressure: " + g6(s.pressure);
-    if (r_f > r_k) return "scene.dt_fraction: " + g6(s.dt_fraction);
-    return "scene.stiffness: " + (s.auto_stiffness ? std::string("\"auto\"") : g6(s.stiffness));
+    if (r_p > r_k && r_p > r_f) return "grid.pressure: " + format_g6(s.pressure);
+    if (r_f > r_k) return "scene.dt_fraction: " + format_g6(s.dt_fraction);
+    return "scene.stiffness: " + (s.auto_stiffness ? std::string("\"auto\"") : format_g6(s.stiffness));
 }
 
 // The whole scene at every state point of the grid, checked by the engine itself, then
@@ -410,9 +411,9 @@ void check_scenes(const SweepConfig& c) {
         still.frequency = 0.0, still.amplitude = 0.0;
         const Scene base = scene_of(still);
         if (!(base.dt <= max_dt))
-            throw ConfigError(dt_culprit(s, true) + " gives a time step dt = " + g6(base.dt) + " d/V (k_n = " +
-                              g6(base.k_n) + "), longer than " + g6(max_dt) +
-                              " d/V: a sphere at the shear speed would move more than " + g6(max_dt) +
+            throw ConfigError(dt_culprit(s, true) + " gives a time step dt = " + format_g6(base.dt) + " d/V (k_n = " +
+                              format_g6(base.k_n) + "), longer than " + format_g6(max_dt) +
+                              " d/V: a sphere at the shear speed would move more than " + format_g6(max_dt) +
                               " d in one step" + at);
         if (!layer_checked) {
             layer_checked = true;
@@ -421,15 +422,15 @@ void check_scenes(const SweepConfig& c) {
                 const auto least = static_cast<long long>(std::ceil(min_layer * base.area * 0.64 / base.mass));
                 fail("scene.particles", std::to_string(s.particles) + " is too few for a " + std::to_string(s.wall_nx) +
                                             " x " + std::to_string(s.wall_ny) + " box: the layer would be " +
-                                            g6(layer) + " d thick at random close packing, less than " +
-                                            g6(min_layer) + " d; use at least " + std::to_string(least) +
+                                            format_g6(layer) + " d thick at random close packing, less than " +
+                                            format_g6(min_layer) + " d; use at least " + std::to_string(least) +
                                             " particles (or smaller wall_cells)");
             }
         }
         const Scene scene = scene_of(s);
         if (!(1.0 / scene.dt <= max_steps_per_time))
-            throw ConfigError(dt_culprit(s, false) + " gives a time step dt = " + g6(scene.dt) + " d/V (k_n = " +
-                              g6(scene.k_n) + "): more than " + g6(max_steps_per_time) + " steps per d/V" + at);
+            throw ConfigError(dt_culprit(s, false) + " gives a time step dt = " + format_g6(scene.dt) + " d/V (k_n = " +
+                              format_g6(scene.k_n) + "): more than " + format_g6(max_steps_per_time) + " steps per d/V" + at);
         const RunParams& r = c.run;
         std::vector<std::pair<const char*, double>> lengths = {
             {"run.transient", r.transient}, {"run.production", r.production},
@@ -439,14 +440,14 @@ void check_scenes(const SweepConfig& c) {
         for (const auto& [key, length] : lengths) {
             const double steps = length / scene.dt;
             if (!(steps <= max_steps))
-                fail(key, g6(length) + " d/V is " + g6(steps) + " time steps at dt = " + g6(scene.dt) +
-                              " d/V, more than the limit of " + g6(max_steps) + at);
+                fail(key, format_g6(length) + " d/V is " + format_g6(steps) + " time steps at dt = " + format_g6(scene.dt) +
+                              " d/V, more than the limit of " + format_g6(max_steps) + at);
         }
         if (!((r.transient + window) / scene.dt <= max_steps))
             fail(r.transient > window ? "run.transient" : (r.target_error > 0 ? "run.max_production" : "run.production"),
-                 "run.transient + the window = " + g6(r.transient + window) + " d/V is " +
-                     g6((r.transient + window) / scene.dt) + " time steps at dt = " + g6(scene.dt) +
-                     " d/V, more than the limit of " + g6(max_steps) + at);
+                 "run.transient + the window = " + format_g6(r.transient + window) + " d/V is " +
+                     format_g6((r.transient + window) / scene.dt) + " time steps at dt = " + format_g6(scene.dt) +
+                     " d/V, more than the limit of " + format_g6(max_steps) + at);
     };
     for (double p : c.pressure.values) {
         check(p, 0.0, 0.0);

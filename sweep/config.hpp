@@ -90,6 +90,9 @@ struct SweepConfig {
     nlohmann::json resolved;  // the whole config with every default filled in (canonical)
 };
 
+// A number in a message, to six significant digits ("%.6g").
+std::string format_g6(double x);
+
 // Thrown for any invalid config; what() names the key path and the value,
 // e.g. "scene.restitution: 1.5 is outside (0, 1]".
 struct ConfigError : std::runtime_error {

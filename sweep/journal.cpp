@@ -28,6 +28,21 @@ namespace vibroshear {
 
 fs::path journal_folder(const fs::path& results) { return fs::path(results.string() + ".journal"); }
 
+std::optional<nlohmann::json> read_journal_config(const fs::path& folder) {
+    const fs::path file = folder / "config.json";
+    std::ifstream in(file);
+    if (!in) {
+        std::error_code ec;
+        if (!fs::exists(file, ec)) return std::nullopt;
+        throw std::runtime_error("the journal's config " + file.string() + " cannot be opened");
+    }
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const std::exception& e) {
+        throw std::runtime_error("the journal's config " + file.string() + " is unreadable: " + e.what());
+    }
+}
+
 std::string describe_job(const JobSpec& j) {
     std::ostringstream os;
     os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude;
@@ -159,13 +174,7 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
                                      "): it was not written by this sweep; refusing to overwrite it");
         write_file_atomically(config_file, config.resolved.dump(2) + "\n");
     } else {
-        std::ifstream in(config_file);
-        nlohmann::json before;
-        try {
-            before = nlohmann::json::parse(in);
-        } catch (const std::exception& e) {
-            throw std::runtime_error("the journal's config " + config_file.string() + " is unreadable: " + e.what());
-        }
+        nlohmann::json before = read_journal_config(folder_).value();
         // run.replicas may change: every replica has an identity of its own (replica 0
         // that of a job without replicas), so the records of the replicas the new config
         // keeps are reused, those it drops stay in the journal unused, and only added

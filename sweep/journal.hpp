@@ -108,4 +108,10 @@ std::string describe_job(const JobSpec& job);
 // The journal folder of a results file.
 std::filesystem::path journal_folder(const std::filesystem::path& results);
 
+// The resolved config a journal was started with (`folder`/config.json) as written, with
+// a shard's key if it has one; nullopt when the folder has none. Throws std::runtime_error
+// naming the file when it does not parse. The journal, `status`, `merge` and `rewindow`
+// read it through this.
+std::optional<nlohmann::json> read_journal_config(const std::filesystem::path& folder);
+
 }  // namespace vibroshear

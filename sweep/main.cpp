@@ -112,9 +112,7 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
     // The random initial placement, run for every job as the job will run it: a config
     // that check accepts does not fail at placement.
     if (const auto bad = check_placements(jobs); !bad.empty()) {
-        char packing[32];
-        std::snprintf(packing, sizeof packing, "%.6g", config.scene.initial_packing);
-        throw ConfigError(config_file + ": scene.initial_packing: " + packing +
+        throw ConfigError(config_file + ": scene.initial_packing: " + format_g6(config.scene.initial_packing) +
                           " with scene.particles " + std::to_string(config.scene.particles) +
                           ": the random initial placement fails for " + std::to_string(bad.size()) + " of " +
                           std::to_string(jobs.size()) + " jobs (first: " + bad.front().reason +

@@ -19,13 +19,6 @@ namespace vibroshear {
 
 namespace {
 
-std::string describe(const JobSpec& j) {
-    std::ostringstream os;
-    os << "p=" << j.scene.pressure << " f=" << j.scene.frequency << " A=" << j.scene.amplitude;
-    if (j.replica > 0) os << " replica " << j.replica;
-    return os.str();
-}
-
 struct ShardJournal {
     fs::path results, folder;
     nlohmann::json config;  // without the shard key
@@ -34,17 +27,13 @@ struct ShardJournal {
 
 ShardJournal open_shard(const fs::path& results) {
     ShardJournal s{results, journal_folder(results), {}, {}};
-    const fs::path file = s.folder / "config.json";
-    if (!fs::exists(file))
-        throw std::runtime_error("merge: " + results.string() + " has no journal (" + file.string() +
+    std::optional<nlohmann::json> config = read_journal_config(s.folder);
+    if (!config)
+        throw std::runtime_error("merge: " + results.string() + " has no journal (" +
+                                 (s.folder / "config.json").string() +
                                  " is missing): give the results files the shards wrote with --out, "
                                  "next to their .journal folders");
-    try {
-        std::ifstream in(file);
-        s.config = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-        throw std::runtime_error("merge: " + file.string() + " is unreadable: " + e.what());
-    }
+    s.config = std::move(*config);
     if (s.config.contains(shard_config_key)) {
         s.shard = s.config[shard_config_key].is_string() ? s.config[shard_config_key].get<std::string>() : "?";
         s.config.erase(shard_config_key);
@@ -144,7 +133,7 @@ MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard
     for (const JobSummary& j : summary.jobs) recorded.insert(j.spec.id);
     for (std::size_t k = 0; k < jobs.size(); ++k)
         if (!recorded.count(jobs[k].id))
-            report.missing.push_back(describe(jobs[k]) + (count > 0 ? " (shard " + std::to_string(of[k]) + "/" +
+            report.missing.push_back(describe_job(jobs[k]) + (count > 0 ? " (shard " + std::to_string(of[k]) + "/" +
                                                                           std::to_string(count) + ")"
                                                                     : std::string()));
     return report;

@@ -21,22 +21,11 @@ namespace fs = std::filesystem;
 
 namespace vibroshear {
 
-namespace {
-
-std::string g6(double x) {
-    std::ostringstream os;
-    os.precision(6);
-    os << x;
-    return os.str();
-}
-
-}  // namespace
-
 nlohmann::json rewindow_config(const nlohmann::json& source, const RewindowOptions& options) {
     if (!std::isfinite(options.skip) || options.skip < 0)
-        throw std::invalid_argument("rewindow: --skip " + g6(options.skip) + " must be >= 0 (d/V)");
+        throw std::invalid_argument("rewindow: --skip " + format_g6(options.skip) + " must be >= 0 (d/V)");
     if (!std::isfinite(options.window) || !(options.window > 0))
-        throw std::invalid_argument("rewindow: --window " + g6(options.window) + " must be > 0 (d/V)");
+        throw std::invalid_argument("rewindow: --window " + format_g6(options.window) + " must be > 0 (d/V)");
     nlohmann::json j = source;
     nlohmann::json& run = j["run"];
     if (!run.contains("transient") || !run["transient"].is_number() || !run.contains("production"))
@@ -60,7 +49,7 @@ JobOutcome rewindow_outcome(const JobOutcome& source, const JobSpec& spec, doubl
     const JobPlan plan = plan_job(make_scene(spec.scene), spec.run);
     if (plan.dt != source.dt)
         throw std::invalid_argument("rewindow: the record of " + describe_job(source.spec) + " ran dt = " +
-                                    g6(source.dt) + " d/V, its scene gives " + g6(plan.dt) +
+                                    format_g6(source.dt) + " d/V, its scene gives " + format_g6(plan.dt) +
                                     ": it is not a record of this sweep's job");
     const std::int64_t sps = plan.steps_per_sample;
     const std::int64_t skipped = std::llround(skip / plan.sample_time);  // samples of the source's window
@@ -79,9 +68,9 @@ JobOutcome rewindow_outcome(const JobOutcome& source, const JobSpec& spec, doubl
     const std::int64_t have = static_cast<std::int64_t>(source.series.size());
     if (!failed && have < skipped + n)
         throw std::invalid_argument("rewindow: " + describe_job(source.spec) + " has " + std::to_string(have) +
-                                    " samples (" + g6(static_cast<double>(have) * plan.sample_time) +
+                                    " samples (" + format_g6(static_cast<double>(have) * plan.sample_time) +
                                     " d/V of window): --skip and --window need " + std::to_string(skipped + n) +
-                                    " (" + g6(static_cast<double>(skipped + n) * plan.sample_time) + " d/V)");
+                                    " (" + format_g6(static_cast<double>(skipped + n) * plan.sample_time) + " d/V)");
     const std::int64_t from = std::min(have, skipped), to = std::min(have, skipped + n);
     for (const SeriesField& f : series_fields) {
         const std::vector<double>& in = source.series.*f.member;
@@ -135,18 +124,12 @@ RewindowReport rewindow(const fs::path& source, const fs::path& out, const Rewin
                                     " exists (a sweep's journal): give another --out");
     check_results_path(out);
     const fs::path folder = journal_folder(source);
-    const fs::path config_file = folder / "config.json";
-    if (!fs::exists(config_file, ec))
-        throw std::runtime_error("rewindow: " + source.string() + " has no journal (" + config_file.string() +
+    const std::optional<nlohmann::json> source_json = read_journal_config(folder);
+    if (!source_json)
+        throw std::runtime_error("rewindow: " + source.string() + " has no journal (" +
+                                 (folder / "config.json").string() +
                                  " is missing): the samples are in the journal a sweep keeps next to its file");
-    nlohmann::json source_json;
-    try {
-        std::ifstream in(config_file);
-        source_json = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-        throw std::runtime_error("rewindow: " + config_file.string() + " is unreadable: " + e.what());
-    }
-    const SweepConfig from = parse_config(source_json);
+    const SweepConfig from = parse_config(*source_json);
     const SweepConfig to = parse_config(rewindow_config(from.resolved, options));
     const std::vector<JobSpec> from_jobs = expand_grid(from), to_jobs = expand_grid(to);
     if (from_jobs.size() != to_jobs.size())
@@ -181,8 +164,8 @@ RewindowReport rewindow(const fs::path& source, const fs::path& out, const Rewin
     }
     report.rewindowed = static_cast<int>(outcomes.size());
 
-    set_provenance_derived_from(fs::absolute(source).lexically_normal().string() + " (skip " + g6(options.skip) +
-                                " d/V, window " + g6(options.window) + " d/V)");
+    set_provenance_derived_from(fs::absolute(source).lexically_normal().string() + " (skip " + format_g6(options.skip) +
+                                " d/V, window " + format_g6(options.window) + " d/V)");
     const SweepSummary summary = summarise(to, outcomes);
     write_results_atomically(out, to, summary, outcomes);
     return report;

@@ -57,16 +57,11 @@ SweepStatus sweep_status(const fs::path& given) {
     st.results = given;
     if (given.extension() == ".journal") st.results = fs::path(given.string().substr(0, given.string().size() - 8));
     const fs::path folder = journal_folder(st.results);
-    const fs::path config_file = folder / "config.json";
-    if (!fs::exists(config_file))
-        throw std::runtime_error(st.results.string() + ": no journal (" + config_file.string() +
+    std::optional<nlohmann::json> read = read_journal_config(folder);
+    if (!read)
+        throw std::runtime_error(st.results.string() + ": no journal (" + (folder / "config.json").string() +
                                  " does not exist): no sweep was started with --out " + st.results.string());
-    nlohmann::json resolved;
-    try {
-        resolved = nlohmann::json::parse(std::ifstream(config_file));
-    } catch (const std::exception& e) {
-        throw std::runtime_error("the journal's config " + config_file.string() + " is unreadable: " + e.what());
-    }
+    nlohmann::json resolved = std::move(*read);
     std::string shard;
     if (resolved.is_object() && resolved.contains(shard_config_key)) {
         shard = resolved[shard_config_key].get<std::string>();

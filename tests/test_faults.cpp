@@ -444,6 +444,32 @@ TEST_CASE("fault 9: a results path that is a directory, or in no folder, is refu
     CHECK(in_file.err.find((dir / "file").string() + " is not a folder") != std::string::npos);
 }
 
+TEST_CASE("fault 9: a journal whose config.json is damaged is named by every command that reads it, and left as it is") {
+    const fs::path dir = scratch("damaged_config");
+    const fs::path config = write_config(dir, [](json&) {});
+    const fs::path out = dir / "s.h5";
+    fs::create_directories(journal_folder(out));
+    const fs::path file = journal_folder(out) / "config.json";
+    std::ofstream(file) << "{\"grid\": [1, ";
+    std::ofstream(out) << "results";
+    const std::string said = "the journal's config " + file.string() + " is unreadable";
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"sweep", config.string(), "--out", out.string()},
+          std::vector<std::string>{"status", out.string()},
+          std::vector<std::string>{"merge", (dir / "m.h5").string(), out.string()},
+          std::vector<std::string>{"rewindow", out.string(), "--window", "1", "--out", (dir / "r.h5").string()}}) {
+        CAPTURE(args.front());
+        const Run r = run(args, dir);
+        CHECK(r.status == 1);
+        CHECK(r.err.find(said) != std::string::npos);
+    }
+    CHECK(slurp(file) == "{\"grid\": [1, ");
+    CHECK(slurp(out) == "results");
+    CHECK_FALSE(fs::exists(dir / "m.h5"));
+    CHECK_FALSE(fs::exists(dir / "r.h5"));
+    CHECK(read_journal_config(dir / "nowhere") == std::nullopt);
+}
+
 // ---- 10. Ctrl-C ----
 
 TEST_CASE("fault 10: after Ctrl-C the last line counts the finished jobs - a second Ctrl-C stops at once") {
