@@ -32,6 +32,8 @@ def write_h5(path, rows, derived_from=None):
         g["steps"] = np.array([r["steps"] for r in rows], dtype=np.int64)
         g["reference"] = np.array([r["f"] == 0 for r in rows], dtype=np.int8)
         g["replica"] = np.zeros(len(rows), dtype=np.int64)
+        if "particles" in rows[0]:
+            g["particles"] = np.array([r["particles"] for r in rows], dtype=np.int64)
         g.create_dataset("status", data=np.array([STATUS[r["status"]] for r in rows], dtype="i1"),
                          dtype=h5py.enum_dtype(STATUS, basetype="i1"))
 
@@ -105,6 +107,32 @@ class CompareWindowsTest(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("| 1, references (f = 0) | 1 |", r.stdout)
         self.assertIn("| 1, vibrated | 1 |", r.stdout)
+
+    def test_a_setting_axis_groups_its_settings_apart(self):
+        # An N ladder: each N its own row (the 800-sphere runs move, the 3150 ones do not),
+        # and all together; the CSV names the setting. Without the axis, no such column.
+        long_rows = [dict(row(s, 0.1), particles=n) for s, n in ((1, 800), (2, 800), (3, 3150), (4, 3150))]
+        short_rows = [dict(row(1, 0.12, window=100), particles=800), dict(row(2, 0.12, window=100), particles=800),
+                      dict(row(3, 0.1, window=100), particles=3150), dict(row(4, 0.1, window=100), particles=3150)]
+        lo, so = self.files(long_rows, short_rows)
+        out_csv = os.path.join(self.dir, "w.csv")
+        r = self.run_tool(lo, "--vs", so, "--csv", out_csv)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("| p, N | jobs |", r.stdout)
+        self.assertIn("| 1, N = 800, vibrated | 2 | 1.00 | 20 %, 20 %; 0 %;", r.stdout)
+        self.assertIn("| 1, N = 3150, vibrated | 2 | 1.00 | 0 %, 0 %; 100 %;", r.stdout)
+        self.assertIn("| all vibrated | 4 |", r.stdout)
+        self.assertIn("| p | f | A | N | mu (long) |", r.stdout)
+        self.assertIn("| 1 | 0.5 | 1 | 800 | 0.1000 | 0.1200 +- 0.0100 | +2.0 |", r.stdout)
+        with open(out_csv) as f:
+            mu = [x for x in csv.DictReader(f) if x["observable"] == "mu"]
+        self.assertEqual([(x["p"], x["particles"], x["jobs"]) for x in mu],
+                         [("1.0", "800.0", "2"), ("1.0", "3150.0", "2"), ("all", "", "4")])
+        lo, so = self.files([row(1, 0.1)], [row(1, 0.1, window=100)])
+        out_csv = os.path.join(self.dir, "plain.csv")
+        self.assertEqual(self.run_tool(lo, "--vs", so, "--csv", out_csv).returncode, 0)
+        with open(out_csv) as f:
+            self.assertNotIn("particles", next(csv.reader(f)))
 
     def test_refuses_a_file_that_is_not_a_rewindow(self):
         lo, so = self.files([row(1, 0.1)], [row(1, 0.1)], derived=None)

@@ -23,7 +23,8 @@ small for the change the window makes (slow modes, drift), the honest error of a
 it is larger than its bootstrap.
 
 Groups: each pressure, for the vibrated jobs (f > 0) and the f = 0 references apart, and
-all together. "within T": |d| <= T |x_long| (T = --tolerance, default 0.05). The cost is
+all together; in a sweep with setting axes (an accuracy ladder: N, k_n, dt that vary among
+the pairs), each pressure and setting apart. "within T": |d| <= T |x_long| (T = --tolerance, default 0.05). The cost is
 the steps, sum(short) / sum(long) (transient included).
 """
 import argparse
@@ -39,6 +40,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import compare_ensembles as ce  # noqa: E402  (its status code and Markdown table, so the tools count alike)
 
 OBS = (("mu", "mu_run_err"), ("H_mean", "H_err"), ("sigma_H_over_H", "sigma_H_over_H_err"))
+# The setting axes a sweep may vary (/jobs column, its name in the tables).
+SETTINGS = (("particles", "N"), ("stiffness", "k_n/(p d)"), ("dt_fraction", "dt/t_c"))
 
 
 def rows_of(path):
@@ -47,6 +50,8 @@ def rows_of(path):
         cols = {k: np.asarray(j[k][()]) for k in
                 ("seed", "p", "f", "A", "status", "steps", "window", "transient")
                 + tuple(n for pair in OBS for n in pair)}
+        for name, _ in SETTINGS:  # tables from before the setting axes lack them
+            cols[name] = np.asarray(j[name][()], dtype=float) if name in j else np.full(len(cols["seed"]), np.nan)
         derived = h.attrs.get("derived_from", "")
     n = len(cols["seed"])
     out = []
@@ -151,13 +156,25 @@ def main(argv=None):
         return 1
     windows = sorted({(round(so["transient"] - lo["transient"], 3), round(so["window"], 1), round(lo["window"], 1))
                       for lo, so in pairs})
+    varying = [(c, name) for c, name in SETTINGS
+               if len({lo[c] for lo, _ in pairs if not math.isnan(lo[c])}) > 1]
+
+    def setting(lo):
+        return tuple(lo[c] for c, _ in varying)
+
     groups = {}
     for lo, so in pairs:
         kind = "references (f = 0)" if lo["f"] == 0 else "vibrated"
-        groups.setdefault((lo["p"], kind), []).append((lo, so))
-        groups.setdefault(("all", kind), []).append((lo, so))
-    order = sorted((k for k in groups if k[0] != "all"), key=lambda k: (k[1], k[0])) + \
-        sorted((k for k in groups if k[0] == "all"), key=lambda k: k[1])
+        groups.setdefault((lo["p"], setting(lo), kind), []).append((lo, so))
+        groups.setdefault(("all", (), kind), []).append((lo, so))
+    order = sorted((k for k in groups if k[0] != "all"), key=lambda k: (k[2], k[0], k[1])) + \
+        sorted((k for k in groups if k[0] == "all"), key=lambda k: k[2])
+
+    def label(key):
+        p, values, kind = key
+        parts = [f"{p} {kind}" if p == "all" else f"{p:g}"]
+        parts += [f"{name} = {v:g}" for (_, name), v in zip(varying, values)]
+        return ", ".join(parts + ([] if p == "all" else [kind]))
 
     lines = [f"{len(pairs)} runs paired ({unpaired} without a partner, {failed} failed on a side left out); "
              f"T = {a.tolerance:g}."]
@@ -166,17 +183,20 @@ def main(argv=None):
                  ", ".join(f"({s:g}, {w:g}, {W:g})" for s, w, W in windows[:6]) +
                  (f" and {len(windows) - 6} more" if len(windows) > 6 else ""))
     lines.append("")
-    header = ["p", "jobs", "cost (steps)"] + [f"{n}: median, 90th percentile of abs(d)/x; within T; abs(z) <= 1 (honest); abs(z) <= 2 (honest)"
+    header = [", ".join(["p"] + [name for _, name in varying])] + ["jobs", "cost (steps)"] + [f"{n}: median, 90th percentile of abs(d)/x; within T; abs(z) <= 1 (honest); abs(z) <= 2 (honest)"
                                             for n, _ in OBS]
     table, csv_rows = [], []
     for key in order:
         s = summarise(groups[key], a.tolerance)
-        cells = [f"{key[0]} {key[1]}" if key[0] == "all" else f"{key[0]:g}, {key[1]}", str(s["jobs"]), f"{s['cost']:.2f}"]
+        cells = [label(key), str(s["jobs"]), f"{s['cost']:.2f}"]
         for name, _ in OBS:
             o = s[name]
             cells.append(f"{pct(o['median_rel'])}, {pct(o['p90_rel'])}; {pct(o['within_T'])}; "
                          f"{pct(o['z1'])} ({pct(o['z1_expected'])}); {pct(o['z2'])} ({pct(o['z2_expected'])})")
-            csv_rows.append({"p": key[0], "kind": key[1], "observable": name, "jobs": o["n"], "cost": s["cost"],
+            csv_rows.append({"p": key[0], "kind": key[2],
+                             **{c: (v if key[0] != "all" else "") for (c, _), v in
+                                zip(varying, key[1] or ("",) * len(varying))},
+                             "observable": name, "jobs": o["n"], "cost": s["cost"],
                              **{k: o[k] for k in ("median_rel", "p90_rel", "within_T", "z1", "z1_expected", "z2",
                                                   "z2_expected")}})
         table.append(cells)
@@ -187,10 +207,11 @@ def main(argv=None):
         lines.append("")
         far = sorted(pairs, key=lambda q: -abs((q[1]["mu"] - q[0]["mu"]) / q[1]["mu_run_err"])
                      if q[1]["mu_run_err"] > 0 else math.inf)
-        rows = [[f"{lo['p']:g}", f"{lo['f']:.4g}", f"{lo['A']:g}", f"{lo['mu']:.4f}",
+        rows = [[f"{lo['p']:g}", f"{lo['f']:.4g}", f"{lo['A']:g}"] + [f"{lo[c]:g}" for c, _ in varying] +
+                [f"{lo['mu']:.4f}",
                  f"{so['mu']:.4f} +- {so['mu_run_err']:.4f}", f"{(so['mu'] - lo['mu']) / so['mu_run_err']:+.1f}",
                  f"{lo['H_mean']:.2f}, {so['H_mean']:.2f}"] for lo, so in far[:a.worst]]
-        lines.append(ce.md_table(["p", "f", "A", "mu (long)", "mu (short) +- err", "z", "H_mean long, short"], rows))
+        lines.append(ce.md_table(["p", "f", "A"] + [name for _, name in varying] + ["mu (long)", "mu (short) +- err", "z", "H_mean long, short"], rows))
     text = "\n".join(lines)
     print(text)
     if a.markdown:
