@@ -365,7 +365,6 @@ void parse_grid(const json* j, SweepConfig& c) {
                          ") is more than the limit of " + std::to_string(max_jobs));
 }
 
-
 // Bounds on a scene's time step and a job's step counts (every count must fit in int64
 // with room to spare, and a job beyond 1e15 steps would not end anyway).
 constexpr double max_steps = 1e15;        // time steps of any run length

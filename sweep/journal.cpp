@@ -168,13 +168,14 @@ Journal::Journal(const fs::path& results, const SweepConfig& config)
 
 void Journal::open_locked(const SweepConfig& config, const fs::path& config_file) {
     seed_ = config.seed;
-    if (!fs::exists(config_file)) {
+    std::optional<nlohmann::json> journal_config = read_journal_config(folder_);
+    if (!journal_config) {
         if (fs::exists(results_))
             throw std::runtime_error(results_.string() + " exists but has no journal (" + folder_.string() +
                                      "): it was not written by this sweep; refusing to overwrite it");
         write_file_atomically(config_file, config.resolved.dump(2) + "\n");
     } else {
-        nlohmann::json before = read_journal_config(folder_).value();
+        nlohmann::json& before = *journal_config;
         // run.replicas may change: every replica has an identity of its own (replica 0
         // that of a job without replicas), so the records of the replicas the new config
         // keeps are reused, those it drops stay in the journal unused, and only added
