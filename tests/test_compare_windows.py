@@ -134,6 +134,21 @@ class CompareWindowsTest(unittest.TestCase):
         with open(out_csv) as f:
             self.assertNotIn("particles", next(csv.reader(f)))
 
+    def test_a_run_two_files_hold_counts_once(self):
+        # A pressure split in two parts: both hold its f = 0 reference (the same run).
+        a_long, b_long = os.path.join(self.dir, "a.h5"), os.path.join(self.dir, "b.h5")
+        a_short, b_short = os.path.join(self.dir, "a_w.h5"), os.path.join(self.dir, "b_w.h5")
+        write_h5(a_long, [row(1, 0.2, f=0.0), row(2, 0.1)])
+        write_h5(b_long, [row(1, 0.2, f=0.0), row(3, 0.1)])
+        write_h5(a_short, [row(1, 0.21, f=0.0, window=100), row(2, 0.1, window=100)], "a")
+        write_h5(b_short, [row(1, 0.21, f=0.0, window=100), row(3, 0.1, window=100)], "b")
+        r = self.run_tool(a_long, b_long, "--vs", a_short, b_short)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("3 runs paired (0 without a partner, 0 failed on a side left out, "
+                      "1 held by a second file counted once)", r.stdout)
+        self.assertIn("| 1, references (f = 0) | 1 |", r.stdout)
+        self.assertIn("| 1, vibrated | 2 |", r.stdout)
+
     def test_refuses_a_file_that_is_not_a_rewindow(self):
         lo, so = self.files([row(1, 0.1)], [row(1, 0.1)], derived=None)
         r = self.run_tool(lo, "--vs", so)

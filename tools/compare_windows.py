@@ -8,7 +8,8 @@ LONG files: a sweep's results; SHORT files: `vibroshear rewindow` of them (the s
 over a later or shorter window of their own runs: the runs a longer transient and a
 shorter window would have made, on the same trajectories). Every /jobs row of SHORT is
 paired with the row of LONG of the same seed and state point (the same run); rows
-without a partner, and failed ones, are left out and counted.
+without a partner, and failed ones, are left out and counted; a run two SHORT files hold
+(the f = 0 reference of a pressure split in parts) is counted once.
 
 Per pair and observable x (mu, H_mean, sigma_H_over_H): d = x_short - x_long, d relative
 to |x_long|, and z = d / err_short, the distance in the short window's own error (mu:
@@ -71,7 +72,8 @@ def pair_rows(long_paths, short_paths):
         rows, _ = rows_of(path)
         for r in rows:
             long_by[(int(r["seed"]), r["p"], r["f"], r["A"])] = r
-    pairs, unpaired, failed = [], 0, 0
+    pairs, unpaired, failed, repeated = [], 0, 0, 0
+    seen = set()
     for path in short_paths:
         rows, derived = rows_of(path)
         if not derived:
@@ -79,14 +81,19 @@ def pair_rows(long_paths, short_paths):
                   "`vibroshear rewindow` file, so its runs are not those of the long files", file=sys.stderr)
             sys.exit(1)
         for r in rows:
-            partner = long_by.get((int(r["seed"]), r["p"], r["f"], r["A"]))
+            key = (int(r["seed"]), r["p"], r["f"], r["A"])
+            if key in seen:  # the same run in two files (a reference both parts of a split pressure hold)
+                repeated += 1
+                continue
+            seen.add(key)
+            partner = long_by.get(key)
             if partner is None:
                 unpaired += 1
             elif int(r["status"]) == ce.STATUS_FAILED or int(partner["status"]) == ce.STATUS_FAILED:
                 failed += 1
             else:
                 pairs.append((partner, r))
-    return pairs, unpaired, failed
+    return pairs, unpaired, failed, repeated
 
 
 def overlap_share(lo, so):
@@ -149,7 +156,7 @@ def main(argv=None):
     if not (a.tolerance > 0):
         ap.error(f"--tolerance {a.tolerance} must be > 0")
 
-    pairs, unpaired, failed = pair_rows(a.long, a.vs)
+    pairs, unpaired, failed, repeated = pair_rows(a.long, a.vs)
     if not pairs:
         print("compare_windows: no pairs: the --vs files hold no run of the long files "
               f"({unpaired} rows without a partner)", file=sys.stderr)
@@ -176,8 +183,8 @@ def main(argv=None):
         parts += [f"{name} = {v:g}" for (_, name), v in zip(varying, values)]
         return ", ".join(parts + ([] if p == "all" else [kind]))
 
-    lines = [f"{len(pairs)} runs paired ({unpaired} without a partner, {failed} failed on a side left out); "
-             f"T = {a.tolerance:g}."]
+    lines = [f"{len(pairs)} runs paired ({unpaired} without a partner, {failed} failed on a side left out"
+             + (f", {repeated} held by a second file counted once" if repeated else "") + f"); T = {a.tolerance:g}."]
     # The windows as (skip, short window, long window): one line is the common case.
     lines.append("Windows (skip, short, long; d/V, as run, whole periods): " +
                  ", ".join(f"({s:g}, {w:g}, {W:g})" for s, w, W in windows[:6]) +
