@@ -39,6 +39,14 @@ namespace fs = std::filesystem;
 
 namespace vibroshear {
 
+std::string take_shard_key(nlohmann::json& config) {
+    if (!config.is_object() || !config.contains(shard_config_key)) return {};
+    const nlohmann::json& value = config[shard_config_key];
+    std::string text = value.is_string() ? value.get<std::string>() : "?";
+    config.erase(shard_config_key);
+    return text;
+}
+
 std::string Shard::text() const { return std::to_string(index) + "/" + std::to_string(count); }
 
 Shard parse_shard(const std::string& text) {

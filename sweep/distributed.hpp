@@ -38,6 +38,9 @@ Shard parse_shard(const std::string& text);
 
 // The key of the shard spec in a shard's resolved config (journal and results file).
 inline constexpr const char* shard_config_key = "shard";
+// Removes the shard key from a journal's config and returns its text ("I/N"): empty when
+// the config has none (a whole sweep's), "?" when it is not a string (parse_shard refuses it).
+std::string take_shard_key(nlohmann::json& config);
 
 // The shard (1..count) of every job of `jobs` (the grid's, in grid order): jobs sorted by
 // cost (job_cost: steps x particles) longest first, ties in grid order (within its share

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sweep/distributed.hpp"
 #include "sweep/grid.hpp"
 #include "sweep/io_error.hpp"
 #include "sweep/job_record.hpp"
@@ -93,7 +94,7 @@ std::string growth_problem(nlohmann::json before, const SweepConfig& config) {
                "of any other key alters the jobs already run)";
     SweepConfig old;
     try {
-        if (before.is_object()) before.erase("shard");  // a --shard's journal (sweep/distributed.hpp, shard_config_key)
+        take_shard_key(before);  // a --shard's journal
         old = parse_config(before);
     } catch (const std::exception& e) {
         return std::string("(the journal's config does not parse: ") + e.what() + ")";

@@ -34,10 +34,7 @@ ShardJournal open_shard(const fs::path& results) {
                                  " is missing): give the results files the shards wrote with --out, "
                                  "next to their .journal folders");
     s.config = std::move(*config);
-    if (s.config.contains(shard_config_key)) {
-        s.shard = s.config[shard_config_key].is_string() ? s.config[shard_config_key].get<std::string>() : "?";
-        s.config.erase(shard_config_key);
-    }
+    s.shard = take_shard_key(s.config);
     return s;
 }
 

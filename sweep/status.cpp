@@ -62,11 +62,7 @@ SweepStatus sweep_status(const fs::path& given) {
         throw std::runtime_error(st.results.string() + ": no journal (" + (folder / "config.json").string() +
                                  " does not exist): no sweep was started with --out " + st.results.string());
     nlohmann::json resolved = std::move(*read);
-    std::string shard;
-    if (resolved.is_object() && resolved.contains(shard_config_key)) {
-        shard = resolved[shard_config_key].get<std::string>();
-        resolved.erase(shard_config_key);
-    }
+    const std::string shard = take_shard_key(resolved);
     const SweepConfig config = parse_config(resolved);
     std::vector<JobSpec> jobs = expand_grid(config);
     if (!shard.empty()) jobs = shard_jobs(jobs, parse_shard(shard));
