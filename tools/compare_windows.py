@@ -25,8 +25,9 @@ it is larger than its bootstrap.
 
 Groups: each pressure, for the vibrated jobs (f > 0) and the f = 0 references apart, and
 all together; in a sweep with setting axes (an accuracy ladder: N, k_n, dt that vary among
-the pairs), each pressure and setting apart. "within T": |d| <= T |x_long| (T = --tolerance, default 0.05). The cost is
-the steps, sum(short) / sum(long) (transient included).
+the pairs), each pressure and setting apart. "within T": |d| <= T |x_long| (T =
+--tolerance, default 0.05). The cost is the steps, sum(short) / sum(long) (transient
+included).
 """
 import argparse
 import csv
@@ -201,8 +202,7 @@ def main(argv=None):
             cells.append(f"{pct(o['median_rel'])}, {pct(o['p90_rel'])}; {pct(o['within_T'])}; "
                          f"{pct(o['z1'])} ({pct(o['z1_expected'])}); {pct(o['z2'])} ({pct(o['z2_expected'])})")
             csv_rows.append({"p": key[0], "kind": key[2],
-                             **{c: (v if key[0] != "all" else "") for (c, _), v in
-                                zip(varying, key[1] or ("",) * len(varying))},
+                             **{c: v for (c, _), v in zip(varying, key[1] or ("",) * len(varying))},
                              "observable": name, "jobs": o["n"], "cost": s["cost"],
                              **{k: o[k] for k in ("median_rel", "p90_rel", "within_T", "z1", "z1_expected", "z2",
                                                   "z2_expected")}})
