@@ -225,17 +225,24 @@ def _read_table(h5, path, group_name, required, length_of):
     return table
 
 
+def _complete_state(table):
+    """Fills u, Gamma and reference, where an older or hand-made table lacks them, from
+    its p, f and A; returns those three as float arrays."""
+    p, f, A = (np.asarray(table[k], dtype=float) for k in ("p", "f", "A"))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if "u" not in table:
+            table["u"] = 2 * np.pi * f * A
+        if "Gamma" not in table:
+            table["Gamma"] = A * (2 * np.pi * f) ** 2 / p
+    if "reference" not in table:
+        table["reference"] = (f == 0).astype(np.int8)
+    return p, f, A
+
+
 def _complete_jobs(jobs):
     """Fills what an older or hand-made file lacks, from what it has."""
     n = jobs.n
-    p, f, A = (np.asarray(jobs[k], dtype=float) for k in ("p", "f", "A"))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if "u" not in jobs:
-            jobs["u"] = 2 * np.pi * f * A
-        if "Gamma" not in jobs:
-            jobs["Gamma"] = A * (2 * np.pi * f) ** 2 / p
-    if "reference" not in jobs:
-        jobs["reference"] = (f == 0).astype(np.int8)
+    p, f, A = _complete_state(jobs)
     if "id_hex" not in jobs:
         if "id" in jobs:
             jobs["id_hex"] = np.array(["%016x" % int(v) for v in jobs["id"]], dtype=str)
@@ -351,14 +358,7 @@ class Results:
     def _complete_points(self):
         points, jobs, path = self.points, self.jobs, self.path
         n = points.n
-        p, f, A = (np.asarray(points[k], dtype=float) for k in ("p", "f", "A"))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            if "u" not in points:
-                points["u"] = 2 * np.pi * f * A
-            if "Gamma" not in points:
-                points["Gamma"] = A * (2 * np.pi * f) ** 2 / p
-        if "reference" not in points:
-            points["reference"] = (f == 0).astype(np.int8)
+        p, f, A = _complete_state(points)
         for name in ("point", "replica"):
             if name not in jobs:
                 raise ResultsError("%s: /jobs/%s is missing (the file has /points)" % (path, name))
