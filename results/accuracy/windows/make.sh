@@ -6,7 +6,11 @@
 # shorter windows. Run from the repository's root: sh results/accuracy/windows/make.sh
 set -e
 out=results/accuracy/windows
-stages="p1_a p1_b p5 p10 p50_a p50_b p100_c ${EXTRA_STAGES:-}"
+# Every stage whose results file and journal are here, in the stages' order.
+stages=""
+for s in p1_a p1_b p5 p10 p50_a p50_b p100_a p100_b p100_c; do
+  [ -f results/paper/paper_fast_$s.h5 ] && [ -d results/paper/paper_fast_$s.h5.journal ] && stages="$stages $s"
+done
 long=""
 for s in $stages; do long="$long results/paper/paper_fast_$s.h5"; done
 for w in 50 100 200; do
