@@ -138,13 +138,20 @@ def error_decimals(err):
     return max(0, 1 - int(math.floor(math.log10(err))))
 
 
+def gamma_and_u(p, f, A):
+    """The dimensionless acceleration Gamma = A (2 pi f)^2 / p and velocity amplitude
+    u = 2 pi f A of the vibration (SPEC section 3), elementwise, as float arrays."""
+    p, f, A = (np.asarray(x, dtype=float) for x in (p, f, A))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return A * (2 * np.pi * f) ** 2 / p, 2 * np.pi * f * A
+
+
 def predicted_phase(p, f, A):
     """Eqs. 2 and 3: no weakening for Gamma < 0.1, superlubric for u > max(10, eq. 3),
     weakening in between (codes 0, 1, 2)."""
     p, f, A = (np.asarray(x, dtype=float) for x in (p, f, A))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gamma = A * (2 * np.pi * f) ** 2 / p
-        u = 2 * np.pi * f * A
+    gamma, u = gamma_and_u(p, f, A)
+    with np.errstate(invalid="ignore"):
         u3 = np.sqrt(GAMMA_INDEPENDENT * A * p)
     out = np.ones(np.shape(p), dtype=np.int64)
     out[~(gamma >= GAMMA_ONSET)] = PHASE_CODES["no_weakening"]
@@ -229,11 +236,11 @@ def _complete_state(table):
     """Fills u, Gamma and reference, where an older or hand-made table lacks them, from
     its p, f and A; returns those three as float arrays."""
     p, f, A = (np.asarray(table[k], dtype=float) for k in ("p", "f", "A"))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if "u" not in table:
-            table["u"] = 2 * np.pi * f * A
-        if "Gamma" not in table:
-            table["Gamma"] = A * (2 * np.pi * f) ** 2 / p
+    gamma, u = gamma_and_u(p, f, A)
+    if "u" not in table:
+        table["u"] = u
+    if "Gamma" not in table:
+        table["Gamma"] = gamma
     if "reference" not in table:
         table["reference"] = (f == 0).astype(np.int8)
     return p, f, A
