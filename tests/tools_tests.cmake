@@ -30,6 +30,12 @@ foreach(case TinySweepCsvTest SampleCsvTest)
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600 FIXTURES_REQUIRED results_sample
                        ENVIRONMENT "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
 endforeach()
+# tools/snapshot_structure.py (layering, bond order, velocity profile) on synthetic
+# snapshots with known answers (fcc, hcp, a dense disordered packing, shear profiles).
+add_test(NAME tools.SnapshotStructure
+         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_snapshot_structure.py -v
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.SnapshotStructure PROPERTIES LABELS "tools" TIMEOUT 600 ENVIRONMENT "MPLBACKEND=Agg")
 # A real sweep's snapshots read with ASE (skips, saying so, without python3-ase).
 add_test(NAME tools.SnapshotAseTest
          COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_snapshots_ase.py -v

@@ -107,9 +107,17 @@ def read_frames(path):
 def read_snapshot(path, frame=-1):
     frames = read_frames(path)
     try:
-        n, comment, body, first_line = frames[frame]
+        chosen = frames[frame]
     except IndexError:
         raise SnapshotError("no frame %d (the file has %d)" % (frame, len(frames)))
+    return parse_frame(chosen, len(frames))
+
+
+def parse_frame(frame, count):
+    """One frame of read_frames as arrays: species (roles), pos, radius, velo (None
+    when the file has none), box (Lx, Ly, Lz or None), the comment's key=value pairs
+    and the file's number of frames (count)."""
+    n, comment, body, first_line = frame
     info = parse_comment(comment)
     cols, width = parse_properties(info.get("Properties", "species:S:1:pos:R:3"))
     for need in ("species", "pos"):
@@ -121,6 +129,8 @@ def read_snapshot(path, frame=-1):
     s0 = cols["species"][0]
     p0 = cols["pos"][0]
     r0 = cols["radius"][0] if "radius" in cols else None
+    v0 = cols["velo"][0] if "velo" in cols else None
+    velo = np.empty((n, 3)) if v0 is not None else None
     for i, ln in enumerate(body):
         fields = ln.split()
         if len(fields) < width:
@@ -131,6 +141,8 @@ def read_snapshot(path, frame=-1):
             pos[i] = [float(v) for v in fields[p0:p0 + 3]]
             if r0 is not None:
                 radius[i] = float(fields[r0])
+            if v0 is not None:
+                velo[i] = [float(v) for v in fields[v0:v0 + 3]]
         except ValueError:
             raise SnapshotError("line %d: not a number" % (first_line + i))
     unknown = sorted(set(species) - set(SPECIES_ROLE))
@@ -140,6 +152,8 @@ def read_snapshot(path, frame=-1):
     species = np.array([SPECIES_ROLE[s] for s in species], dtype=object)
     if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(radius) & (radius > 0)):
         raise SnapshotError("non-finite position or non-positive radius")
+    if velo is not None and not np.all(np.isfinite(velo)):
+        raise SnapshotError("non-finite velocity")
     box = None
     if "Lattice" in info:
         try:
@@ -149,7 +163,7 @@ def read_snapshot(path, frame=-1):
         if len(lat) != 9:
             raise SnapshotError("Lattice needs 9 numbers")
         box = (lat[0], lat[4], lat[8])
-    return dict(species=species, pos=pos, radius=radius, box=box, info=info, frames=len(frames))
+    return dict(species=species, pos=pos, radius=radius, velo=velo, box=box, info=info, frames=count)
 
 
 def fmt_num(text):

@@ -16,6 +16,7 @@ packages=(
   python3-xarray python3-h5netcdf                # tests open the phase diagram as a labelled grid
   python3-pandas                                 # tests read the CSV tables as pandas does
   python3-ase                                    # tests read the snapshots (extended XYZ) as ASE does
+  python3-scipy                                  # tools/snapshot_structure.py (neighbours, bond order)
   lammps                                         # outside reference (tools/lammps_reference.sh)
   hyperfine                                      # whole-command timing in benchmarks
   openmpi-bin libopenmpi-dev                     # MPI: mpirun and the library of the MPI job farm (docs/cluster.md)
