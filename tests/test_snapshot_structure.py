@@ -190,7 +190,7 @@ class StructureTest(unittest.TestCase):
         self.assertIn("| 2 | %d |" % len(pts), rows[0])
         with open(csv_path) as fh:
             header = fh.readline().strip()
-        self.assertEqual(header, "file,z,n,vx_over_V,q6bar,grains")
+        self.assertEqual(header, "file,z,n,vx_over_V,q6bar,grains,vx_over_V_1d,q6bar_1d")
         with open(png, "rb") as fh:
             self.assertEqual(fh.read(8), b"\x89PNG\r\n\x1a\n")
         # Errors name what is wrong.

@@ -26,7 +26,8 @@ Each SNAP.xyz is a job's trajectory (`output.snapshots`; results_schema/README.m
   where the grains stack in layers).
 
 Prints one Markdown table row per file; --csv writes the slab profiles (file, z, n, v_x/V,
-q6bar, grains in the slab); --out draws them (three panels, one line per file). Needs
+q6bar, grains in the slab, and v_x/V and q6bar over the 1 d around the slab); --out draws
+n(z) and the 1 d means of v_x/V and q6bar (three panels, one line per file). Needs
 numpy, scipy and matplotlib (Debian python3-numpy, python3-scipy, python3-matplotlib).
 """
 
@@ -213,7 +214,11 @@ def analyse(path, frames="last", bin_width=0.1, cutoff=1.3, solid=0.4):
         q6bar=float(q.mean()), solid_fraction=float((q > solid).mean()),
         slip_bottom=v_bottom, slip_top=1.0 - v_top, grain_height=float(hi - lo),
         z10=z10, z90=z90, shear_extent=float((z90 - z10) / (hi - lo)) if hi > lo else float("nan"))
-    profiles = dict(z=centres, n=density, vx=v_profile, q6bar=q_profile, grains=counts / len(chosen))
+    qs = np.convolve(qsum, kernel, "same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q_smooth = qs / cs
+    profiles = dict(z=centres, n=density, vx=v_profile, q6bar=q_profile, grains=counts / len(chosen),
+                    vx_1d=smooth, q6bar_1d=q_smooth, grains_1d=cs / len(chosen))
     return summary, profiles
 
 
@@ -223,17 +228,17 @@ def plot(results, labels, out):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 3, figsize=(11, 4.2), sharey=True)
     for (summary, prof), label in zip(results, labels):
-        have = prof["grains"] > 0
+        have = prof["grains_1d"] > 0
         line, = axes[0].plot(prof["n"], prof["z"], lw=0.8, label=label)
-        axes[1].plot(prof["vx"][have], prof["z"][have], lw=1.0, color=line.get_color())
-        axes[2].plot(prof["q6bar"][have], prof["z"][have], lw=1.0, color=line.get_color())
+        axes[1].plot(prof["vx_1d"][have], prof["z"][have], lw=1.2, color=line.get_color())
+        axes[2].plot(prof["q6bar_1d"][have], prof["z"][have], lw=1.2, color=line.get_color())
         for ax in axes:
             ax.axhline(summary["H"], color=line.get_color(), lw=0.6, ls=":")
     axes[0].set_xlabel("centre density $n(z)\\,d^3$")
     axes[0].set_ylabel("height above the vibrating plane's sphere centres, $z/d$")
-    axes[1].set_xlabel("$v_x(z)/V$")
+    axes[1].set_xlabel("$v_x(z)/V$ (mean over 1 $d$)")
     axes[1].set_xlim(-0.05, 1.05)
-    axes[2].set_xlabel("averaged bond order $\\bar q_6$ (fcc 0.575, hcp 0.485)")
+    axes[2].set_xlabel("bond order $\\bar q_6$, mean over 1 $d$ (fcc 0.575, hcp 0.485)")
     axes[2].set_xlim(0.0, 0.6)
     axes[0].legend(fontsize=8, loc="upper right")
     for ax in axes:
@@ -281,11 +286,12 @@ def main(argv=None):
     if args.csv:
         with open(args.csv, "w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(["file", "z", "n", "vx_over_V", "q6bar", "grains"])
+            w.writerow(["file", "z", "n", "vx_over_V", "q6bar", "grains", "vx_over_V_1d", "q6bar_1d"])
             for (s, prof), label in zip(results, labels):
                 for k in range(len(prof["z"])):
                     w.writerow([label, "%.4f" % prof["z"][k], "%.6g" % prof["n"][k], "%.6g" % prof["vx"][k],
-                                "%.6g" % prof["q6bar"][k], "%.6g" % prof["grains"][k]])
+                                "%.6g" % prof["q6bar"][k], "%.6g" % prof["grains"][k], "%.6g" % prof["vx_1d"][k],
+                                "%.6g" % prof["q6bar_1d"][k]])
         print("wrote %s" % args.csv)
     if args.out:
         plot(results, labels, args.out)
