@@ -8,7 +8,9 @@
 //  - tangential: eight touching entries at a time, the branches of the scalar law as
 //    masks (a new contact, a sliding one); the histories, spins and drift velocities of
 //    both ends turned into x, y, z registers by transposes (no gathers), the histories
-//    written back whole; the force completed in the entry's place, and the torque;
+//    written back whole; the force completed in the entry's place, and the torque (in
+//    three loops over the chunk's touching entries: the histories turned; the contact
+//    velocities and the stretch; the spring, its cut, force, torque and history);
 //  - Newton: the forces added to both ends, then the torques, in list order.
 // Used when the processor has AVX-512 (System::compute_forces); otherwise
 // frictional_segment, one entry at a time. The two agree to rounding (the sums run in
@@ -51,14 +53,22 @@ struct FrictionBuffers {
     };
     static constexpr int normal_arrays = 9;
     std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
+    // Between the tangential pass's loops: each touching entry's stretch (turned, then
+    // stretched over the step), the contact point's tangential velocity, the stretch's
+    // squared length before the step (Energy), and per register which entries have a
+    // live history.
+    static constexpr int stretch_arrays = 7;
+    std::vector<Line> stretch;
+    std::vector<std::uint8_t> live = std::vector<std::uint8_t>(chunk / 8 + 1);  // per register of touching entries
+    double* stretch_array(int a) { return stretch[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
     double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
         : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), force(chunk / 2 + 4),
-          torque(chunk / 2 + 4), normal(normal_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8), ts(chunk + 8), tp(chunk + 8) {}
+          torque(chunk / 2 + 4), normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8), ts(chunk + 8), tp(chunk + 8) {}
     std::size_t bytes() const {
         return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + 2 * force.size() * sizeof(Two) +
-               normal.size() * sizeof(Line) + 4 * ti.size() * sizeof(std::uint32_t);
+               (normal.size() + stretch.size()) * sizeof(Line) + 4 * ti.size() * sizeof(std::uint32_t);
     }
 };
 
@@ -94,6 +104,14 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     std::uint32_t* __restrict Tj = buf.tj.data();
     std::uint32_t* __restrict Ts = buf.ts.data();
     std::uint32_t* __restrict Tp = buf.tp.data();
+    double* __restrict Sx = buf.stretch_array(0);
+    double* __restrict Sy = buf.stretch_array(1);
+    double* __restrict Sz = buf.stretch_array(2);
+    double* __restrict Wx = buf.stretch_array(3);
+    double* __restrict Wy = buf.stretch_array(4);
+    double* __restrict Wz = buf.stretch_array(5);
+    double* __restrict Sb = buf.stretch_array(6);
+    std::uint8_t* __restrict Lm = buf.live.data();
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
     const double reach2 = reach * reach * (1.0 + 1e-12);
     const V zero = o.set1(0.0), half = o.set1(0.5);
@@ -162,15 +180,14 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             Fn[t] = 0.0; Vn[t] = 0.0; Ov[t] = -1.0;
             Ti[t] = 0; Tj[t] = 0; Ts[t] = 0; Tp[t] = static_cast<std::uint32_t>(m);
         }
-        // Tangential pass, on the touching entries: the force (normal and tangential)
-        // and the torque of each in its entry's place, and its new history.
+        // Tangential pass, on the touching entries, in three loops, each short enough
+        // (90 to 210 instructions a register) for the out-of-order core to overlap
+        // consecutive registers' chains; one loop of all three (450 instructions, its
+        // reorder window's size) ran one register's chain at a time, 6 % slower.
+        // First: the histories, turned onto the tangent plane.
         for (std::size_t q = 0; q < c; q += 8) {
             const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
             const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
-            const V ux = _mm512_load_pd(Ux + q), uy = _mm512_load_pd(Uy + q), uz = _mm512_load_pd(Uz + q);
-            const V fn = _mm512_load_pd(Fn + q), vn = _mm512_load_pd(Vn + q), overlap = _mm512_load_pd(Ov + q);
-            V fx = o.mul(fn, nx), fy = o.mul(fn, ny), fz = o.mul(fn, nz);
-            V tqx, tqy, tqz;
             // The histories of the eight (x y z and the step of the last update),
             // transposed (eight scalar loads each through the stack cost a failed
             // store-to-load forwarding per register).
@@ -196,9 +213,19 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const V product = o.mul(before, after);
             const __mmask8 rescale = _mm512_cmp_pd_mask(product, zero, _CMP_GT_OQ);
             const V scale = _mm512_mask_mov_pd(one, rescale, o.mul(before, o.rsqrt(product)));
-            xx = o.mul(xx, scale);
-            xy = o.mul(xy, scale);
-            xz = o.mul(xz, scale);
+            _mm512_store_pd(Sx + q, o.mul(xx, scale));
+            _mm512_store_pd(Sy + q, o.mul(xy, scale));
+            _mm512_store_pd(Sz + q, o.mul(xz, scale));
+            if constexpr (Energy) _mm512_store_pd(Sb + q, before);
+            Lm[q / 8] = live;
+        }
+        // Second: the contact points' tangential velocities, and the stretch over the step.
+        for (std::size_t q = 0; q < c; q += 8) {
+            const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
+            const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
+            const V ux = _mm512_load_pd(Ux + q), uy = _mm512_load_pd(Uy + q), uz = _mm512_load_pd(Uz + q);
+            const V vn = _mm512_load_pd(Vn + q), overlap = _mm512_load_pd(Ov + q);
+            const __mmask8 live = Lm[q / 8];
             // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
             // (The three of each end read in one pass, its offset loaded once.)
             V wx, wy, wz, dux, duy, duz, dwx, dwy, dwz;
@@ -224,15 +251,26 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             V ex = o.fmadd(half, crossc(ny, nz, dwy, dwz), dux), ey = o.fmadd(half, crossc(nz, nx, dwz, dwx), duy),
               ez = o.fmadd(half, crossc(nx, ny, dwx, dwy), duz);
             const V cn = dot(cx, cy, cz, nx, ny, nz), en = dot(ex, ey, ez, nx, ny, nz);
-            const V vtx = o.fnmadd(cn, nx, cx), vty = o.fnmadd(cn, ny, cy), vtz = o.fnmadd(cn, nz, cz);
+            _mm512_store_pd(Wx + q, o.fnmadd(cn, nx, cx));
+            _mm512_store_pd(Wy + q, o.fnmadd(cn, ny, cy));
+            _mm512_store_pd(Wz + q, o.fnmadd(cn, nz, cz));
             // A new contact moved since it began (overlap / |v_n|, at most dt); a live one dt.
             const __mmask8 approaching = _mm512_cmp_pd_mask(vn, zero, _CMP_LT_OQ);
             const __mmask8 fresh = static_cast<__mmask8>(~live & approaching & touching);
             const V elapsed = fresh ? _mm512_mask_mov_pd(dt, fresh, _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn))))
                                     : dt;
-            xx = o.fmadd(elapsed, o.fnmadd(en, nx, ex), xx);
-            xy = o.fmadd(elapsed, o.fnmadd(en, ny, ey), xy);
-            xz = o.fmadd(elapsed, o.fnmadd(en, nz, ez), xz);
+            _mm512_store_pd(Sx + q, o.fmadd(elapsed, o.fnmadd(en, nx, ex), _mm512_load_pd(Sx + q)));
+            _mm512_store_pd(Sy + q, o.fmadd(elapsed, o.fnmadd(en, ny, ey), _mm512_load_pd(Sy + q)));
+            _mm512_store_pd(Sz + q, o.fmadd(elapsed, o.fnmadd(en, nz, ez), _mm512_load_pd(Sz + q)));
+        }
+        // Third: the spring and its Coulomb cut, the force (normal and tangential)
+        // and the torque of each in its entry's place, and its new history.
+        for (std::size_t q = 0; q < c; q += 8) {
+            const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
+            const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
+            const V fn = _mm512_load_pd(Fn + q);
+            V xx = _mm512_load_pd(Sx + q), xy = _mm512_load_pd(Sy + q), xz = _mm512_load_pd(Sz + q);
+            const V vtx = _mm512_load_pd(Wx + q), vty = _mm512_load_pd(Wy + q), vtz = _mm512_load_pd(Wz + q);
             // F_t = -k xi - c v_t, capped at mu |F_n|.
             V gx = o.fnmadd(k_t, xx, o.mul(o.sub(zero, c_t), vtx)), gy = o.fnmadd(k_t, xy, o.mul(o.sub(zero, c_t), vty)),
               gz = o.fnmadd(k_t, xz, o.mul(o.sub(zero, c_t), vtz));
@@ -253,29 +291,42 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             gz = _mm512_maskz_mov_pd(touching, gz);
             if constexpr (Energy) {
                 const V work = o.mul(dot(gx, gy, gz, vtx, vty, vtz), dt);
-                const V stored = o.mul(o.mul(half, k_t), o.sub(dot(xx, xy, xz, xx, xy, xz), before));
+                const V stored = o.mul(o.mul(half, k_t), o.sub(dot(xx, xy, xz, xx, xy, xz), _mm512_load_pd(Sb + q)));
                 zdiss = _mm512_mask_sub_pd(zdiss, touching, zdiss, o.add(work, stored));
             }
-            // The new histories; the padding's written back as read. Eight whole-slot
-            // stores, in descending lane order: the padding's lanes (slot 0) thus store
-            // before a real entry of slot 0 in the same register.
+            // The new histories; the padding's (slot 0) written back as it is now, read
+            // here (the first loop read it before this loop's earlier registers wrote
+            // theirs). Eight whole-slot stores, in descending lane order: the padding's
+            // lanes thus store before a real entry of slot 0 in the same register.
             {
+                V hx = xx, hy = xy, hz = xz, hs = o.set1(step);
+                if (touching != 0xFF) {
+                    V px, py, pz, ps;
+                    __m256d d[8];
+                    for (int t = 0; t < 8; ++t) d[t] = _mm256_load_pd(reinterpret_cast<const double*>(history + Ts[q + t]));
+                    transpose8(d, px, py, pz, ps);
+                    hx = _mm512_mask_mov_pd(px, touching, xx);
+                    hy = _mm512_mask_mov_pd(py, touching, xy);
+                    hz = _mm512_mask_mov_pd(pz, touching, xz);
+                    hs = _mm512_mask_mov_pd(ps, touching, hs);
+                }
                 __m512d h[4];
-                untranspose8(_mm512_mask_mov_pd(hx, touching, xx), _mm512_mask_mov_pd(hy, touching, xy),
-                             _mm512_mask_mov_pd(hz, touching, xz), _mm512_mask_mov_pd(hs, touching, o.set1(step)), h);
+                untranspose8(hx, hy, hz, hs, h);
                 for (int t = 7; t >= 0; --t) {
                     const __m256d v = t % 2 ? _mm512_extractf64x4_pd(h[t / 2], 1) : _mm512_castpd512_pd256(h[t / 2]);
                     _mm256_store_pd(reinterpret_cast<double*>(history + Ts[q + t]), v);
                 }
             }
-            fx = o.add(fx, gx);
-            fy = o.add(fy, gy);
-            fz = o.add(fz, gz);
+            // The normal force rounded on its own before the tangential one is added (as
+            // it always was: not fused into one multiply-add).
+            V fnx = o.mul(fn, nx), fny = o.mul(fn, ny), fnz = o.mul(fn, nz);
+            asm("" : "+v"(fnx), "+v"(fny), "+v"(fnz));
+            const V fx = o.add(fnx, gx), fy = o.add(fny, gy), fz = o.add(fnz, gz);
             // torque = -R n x F_t, R = 1/2, on both ends.
             const V mhalf = o.set1(-0.5);
-            tqx = o.mul(mhalf, crossc(ny, nz, gy, gz));
-            tqy = o.mul(mhalf, crossc(nz, nx, gz, gx));
-            tqz = o.mul(mhalf, crossc(nx, ny, gx, gy));
+            const V tqx = o.mul(mhalf, crossc(ny, nz, gy, gz));
+            const V tqy = o.mul(mhalf, crossc(nz, nx, gz, gx));
+            const V tqz = o.mul(mhalf, crossc(nx, ny, gx, gy));
             {
                 __m512d f[4], tq[4];
                 untranspose8(fx, fy, fz, zero, f);
