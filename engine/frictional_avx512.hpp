@@ -9,8 +9,8 @@
 //    masks (a new contact, a sliding one); the histories, spins and drift velocities of
 //    both ends turned into x, y, z registers by transposes (no gathers), the histories
 //    written back whole; the force completed in the entry's place, and the torque (in
-//    three loops over the chunk's touching entries: the histories turned; the contact
-//    velocities and the stretch; the spring, its cut, force, torque and history);
+//    four loops over the chunk's touching entries: the histories turned; the contact
+//    velocities and the stretch; the spring, its cut and the history; force and torque);
 //  - Newton: the forces added to both ends, then the torques, in list order.
 // Used when the processor has AVX-512 (System::compute_forces); otherwise
 // frictional_segment, one entry at a time. The two agree to rounding (the sums run in
@@ -54,9 +54,9 @@ struct FrictionBuffers {
     static constexpr int normal_arrays = 9;
     std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
     // Between the tangential pass's loops: each touching entry's stretch (turned, then
-    // stretched over the step), the contact point's tangential velocity, the stretch's
-    // squared length before the step (Energy), and per register which entries have a
-    // live history.
+    // stretched over the step; then, for the fourth loop, the tangential force), the
+    // contact point's tangential velocity, the stretch's squared length before the step
+    // (Energy), and per register which entries have a live history.
     static constexpr int stretch_arrays = 7;
     std::vector<Line> stretch;
     std::vector<std::uint8_t> live = std::vector<std::uint8_t>(chunk / 8 + 1);  // per register of touching entries
@@ -180,10 +180,10 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             Fn[t] = 0.0; Vn[t] = 0.0; Ov[t] = -1.0;
             Ti[t] = 0; Tj[t] = 0; Ts[t] = 0; Tp[t] = static_cast<std::uint32_t>(m);
         }
-        // Tangential pass, on the touching entries, in three loops, each short enough
-        // (90 to 210 instructions a register) for the out-of-order core to overlap
-        // consecutive registers' chains; one loop of all three (450 instructions, its
-        // reorder window's size) ran one register's chain at a time, 6 % slower.
+        // Tangential pass, on the touching entries, in four loops, each short enough
+        // (80 to 220 instructions a register) for the out-of-order core to overlap
+        // consecutive registers' chains; one loop of all four (450 instructions, its
+        // reorder window's size) ran one register's chain at a time: 9 % slower.
         // First: the histories, turned onto the tangent plane.
         for (std::size_t q = 0; q < c; q += 8) {
             const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
@@ -263,11 +263,10 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             _mm512_store_pd(Sy + q, o.fmadd(elapsed, o.fnmadd(en, ny, ey), _mm512_load_pd(Sy + q)));
             _mm512_store_pd(Sz + q, o.fmadd(elapsed, o.fnmadd(en, nz, ez), _mm512_load_pd(Sz + q)));
         }
-        // Third: the spring and its Coulomb cut, the force (normal and tangential)
-        // and the torque of each in its entry's place, and its new history.
+        // Third: the spring and its Coulomb cut, and the new history; the tangential
+        // force kept (in the stretch's place) for the fourth.
         for (std::size_t q = 0; q < c; q += 8) {
             const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
-            const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
             const V fn = _mm512_load_pd(Fn + q);
             V xx = _mm512_load_pd(Sx + q), xy = _mm512_load_pd(Sy + q), xz = _mm512_load_pd(Sz + q);
             const V vtx = _mm512_load_pd(Wx + q), vty = _mm512_load_pd(Wy + q), vtz = _mm512_load_pd(Wz + q);
@@ -317,6 +316,15 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                     _mm256_store_pd(reinterpret_cast<double*>(history + Ts[q + t]), v);
                 }
             }
+            _mm512_store_pd(Sx + q, gx);
+            _mm512_store_pd(Sy + q, gy);
+            _mm512_store_pd(Sz + q, gz);
+        }
+        // Fourth: the force and the torque of each in its entry's place.
+        for (std::size_t q = 0; q < c; q += 8) {
+            const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
+            const V fn = _mm512_load_pd(Fn + q);
+            const V gx = _mm512_load_pd(Sx + q), gy = _mm512_load_pd(Sy + q), gz = _mm512_load_pd(Sz + q);
             // The normal force rounded on its own before the tangential one is added (as
             // it always was: not fused into one multiply-add).
             V fnx = o.mul(fn, nx), fny = o.mul(fn, ny), fnz = o.mul(fn, nz);

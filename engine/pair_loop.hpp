@@ -113,13 +113,24 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
         dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
         const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
         const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
-        // Register-form compresses (the memory form is microcoded and slow on AMD).
-        _mm512_storeu_pd(Ax + m, _mm512_maskz_compress_pd(in, dx));
-        _mm512_storeu_pd(Ay + m, _mm512_maskz_compress_pd(in, dy));
-        _mm512_storeu_pd(Az + m, _mm512_maskz_compress_pd(in, dz));
+        // Packed by register-form compresses (the memory form is microcoded and slow on
+        // AMD), or (frictionless) by one compress of the lane numbers and a permute per
+        // array: a compress is two micro-operations of the shuffle port, a permute one.
+        // Measured on the dense states: the permutes faster without friction, slower in
+        // the frictional loop. The lanes past the packed ones are written over later.
+        const __m512i lanes = _mm512_maskz_compress_epi64(in, _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7));
+        const __m256i lanes32 = _mm512_cvtepi64_epi32(lanes);
+        auto pack_pd = [&](double* __restrict to, __m512d v) __attribute__((always_inline)) {
+            if constexpr (WithSource) _mm512_storeu_pd(to + m, _mm512_maskz_compress_pd(in, v));
+            else _mm512_storeu_pd(to + m, _mm512_permutexvar_pd(lanes, v));
+        };
+        pack_pd(Ax, dx);
+        pack_pd(Ay, dy);
+        pack_pd(Az, dz);
         auto pack = [&](std::uint32_t* __restrict to, const std::uint32_t* __restrict from) __attribute__((always_inline)) {
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m),
-                                _mm256_maskz_compress_epi32(in, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k))));
+            const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k));
+            if constexpr (WithSource) _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), _mm256_maskz_compress_epi32(in, v));
+            else _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), _mm256_permutexvar_epi32(lanes32, v));
         };
         pack(Ai, pi);
         pack(Aj, pj);
@@ -218,11 +229,14 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
             zmax = o.max(zmax, g.overlap);
             if constexpr (Energy) zdiss = o.add(zdiss, g.dissipated);
             const __mmask8 nonzero = _mm512_cmp_pd_mask(g.fn, o.set1(0.0), _CMP_NEQ_UQ);  // NaN kept, to be seen
-            _mm512_storeu_pd(Gx + kept, _mm512_maskz_compress_pd(nonzero, g.gx));
-            _mm512_storeu_pd(Gy + kept, _mm512_maskz_compress_pd(nonzero, g.gy));
-            _mm512_storeu_pd(Gz + kept, _mm512_maskz_compress_pd(nonzero, g.gz));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_maskz_compress_epi32(nonzero, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
+            // Packed as in the reach pass: one compress of the lane numbers, a permute per array.
+            const __m512i lanes = _mm512_maskz_compress_epi64(nonzero, _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7));
+            const __m256i lanes32 = _mm512_cvtepi64_epi32(lanes);
+            _mm512_storeu_pd(Gx + kept, _mm512_permutexvar_pd(lanes, g.gx));
+            _mm512_storeu_pd(Gy + kept, _mm512_permutexvar_pd(lanes, g.gy));
+            _mm512_storeu_pd(Gz + kept, _mm512_permutexvar_pd(lanes, g.gz));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_permutexvar_epi32(lanes32, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_permutexvar_epi32(lanes32, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
             kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
         }
         newton_pass();
