@@ -1,0 +1,124 @@
+#!/usr/bin/python3
+"""The structure of the layer at rest (f = 0) beside its mu0, from the snapshots of two sweeps.
+
+    /usr/bin/python3 results/structure/make.py [--f0 structure_f0.h5] [--boxes boxes_p100.h5] [--out DIR]
+
+--f0: the results file of structure_f0.json (the grid's f = 0 references, the same runs
+bit for bit, with snapshots at 0, 150 and 299.9 d/V of production); --boxes: that of
+boxes_p100.json (p = 100 in the study's box, N = 3150, and in a wider and thicker one,
+N = 7300, snapshots at 0, 100, 200, 299, 299.5, 300 d/V). Each file's snapshots are in
+FILE.snapshots/. Writes into --out (default: this directory) structure_f0.md (a row per
+run: its mu, and tools/snapshot_structure.py's measures over its frames; then per
+pressure), structure_f0.csv (the slab profiles), f0_p*.png (a pressure's runs),
+boxes_p100.md, boxes_p100.csv and boxes_p100.png.
+"""
+
+import argparse
+import csv
+import glob
+import os
+import sys
+
+import numpy as np
+import h5py
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TOOLS = os.path.join(os.path.dirname(os.path.dirname(HERE)), "tools")
+sys.path.insert(0, TOOLS)
+import snapshot_structure as ss  # noqa: E402
+
+
+def jobs(path):
+    with h5py.File(path, "r") as f:
+        j = f["jobs"]
+        return [dict(p=float(j["p"][k]), replica=int(j["replica"][k]), particles=int(j["particles"][k]),
+                     mu=float(j["mu"][k]), mu_err=float(j["mu_err"][k]), H=float(j["H_mean"][k]))
+                for k in range(len(j["mu"]))]
+
+
+def snapshot_of(folder, job, with_settings):
+    name = "p%g_f0_A0_r%d" % (job["p"], job["replica"])
+    pattern = os.path.join(folder, name + ("_N%d_*.xyz" % job["particles"] if with_settings else ".xyz"))
+    found = sorted(glob.glob(pattern))
+    if len(found) != 1:
+        raise SystemExit("make.py: expected one snapshot %s, found %d" % (pattern, len(found)))
+    return found[0]
+
+
+def row(job, s):
+    band = s["z90"] - s["z10"]
+    return ("| %g | %d | %.4f +- %.4f | %.2f | %.3f | %.3f | %.2f to %.2f | %.2f | %.2f | %.3f | %.3f |"
+            % (job["p"], job["replica"], job["mu"], job["mu_err"], s["H"], s["q6bar"], s["solid_fraction"],
+               s["z10"], s["z90"], band, s["shear_extent"], s["slip_bottom"], s["slip_top"]))
+
+
+HEADER = ("| p | run | mu0 (its own error) | H/d | q6bar | crystal-like | shear from z10 to z90 (d) | band (d) "
+          "| shear extent | slip bottom | slip top |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def write_profiles(path, results, labels):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["run", "z", "n", "vx_over_V_1d", "q6bar_1d"])
+        for (_, prof), label in zip(results, labels):
+            for k in range(len(prof["z"])):
+                w.writerow([label, "%.3f" % prof["z"][k], "%.5g" % prof["n"][k], "%.5g" % prof["vx_1d"][k],
+                            "%.5g" % prof["q6bar_1d"][k]])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--f0", default=os.path.join(HERE, "structure_f0.h5"))
+    ap.add_argument("--boxes", default=os.path.join(HERE, "boxes_p100.h5"))
+    ap.add_argument("--out", default=HERE)
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+
+    # The grid's references.
+    runs = sorted(jobs(args.f0), key=lambda j: (j["p"], j["replica"]))
+    results, labels, lines = [], [], [HEADER]
+    for job in runs:
+        s, prof = ss.analyse(snapshot_of(args.f0 + ".snapshots", job, False), frames="all")
+        results.append((s, prof))
+        labels.append("p%g r%d" % (job["p"], job["replica"]))
+        lines.append(row(job, s))
+    mu = np.array([j["mu"] for j in runs])
+    crystal = np.array([s["solid_fraction"] for s, _ in results])
+    band = np.array([s["z90"] - s["z10"] for s, _ in results])
+    lines += ["", "Per pressure (mean and the runs' standard deviation):", "",
+              "| p | runs | mu0 | crystal-like | band (d) |", "|---|---|---|---|---|"]
+    for p in sorted(set(j["p"] for j in runs)):
+        at = np.array([j["p"] == p for j in runs])
+        lines.append("| %g | %d | %.4f +- %.4f | %.3f +- %.3f | %.2f +- %.2f |"
+                     % (p, at.sum(), mu[at].mean(), mu[at].std(ddof=1), crystal[at].mean(), crystal[at].std(ddof=1),
+                        band[at].mean(), band[at].std(ddof=1)))
+    r_crystal = np.corrcoef(mu, crystal)[0, 1]
+    r_band = np.corrcoef(mu, band)[0, 1]
+    lines += ["", "Across the %d runs: the correlation of mu0 with the crystal-like fraction %.2f, "
+              "with the band's width %.2f." % (len(runs), r_crystal, r_band)]
+    with open(os.path.join(args.out, "structure_f0.md"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    write_profiles(os.path.join(args.out, "structure_f0.csv"), results, labels)
+    for p in sorted(set(j["p"] for j in runs)):
+        sel = [(r, "run %d: mu0 %.3f" % (j["replica"], j["mu"])) for r, j in zip(results, runs) if j["p"] == p]
+        ss.plot([r for r, _ in sel], [lab for _, lab in sel], os.path.join(args.out, "f0_p%g.png" % p))
+    print("\n".join(lines))
+
+    # p = 100 in two boxes.
+    runs = sorted(jobs(args.boxes), key=lambda j: j["particles"])
+    results, labels, lines = [], [], [HEADER.replace("| p | run |", "| p | N |")]
+    for job in runs:
+        s, prof = ss.analyse(snapshot_of(args.boxes + ".snapshots", job, True), frames="all")
+        results.append((s, prof))
+        labels.append("N = %d: mu0 %.3f" % (job["particles"], job["mu"]))
+        lines.append(row(job, s).replace("| %d |" % job["replica"], "| %d |" % job["particles"], 1))
+    with open(os.path.join(args.out, "boxes_p100.md"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    write_profiles(os.path.join(args.out, "boxes_p100.csv"), results, labels)
+    ss.plot(results, labels, os.path.join(args.out, "boxes_p100.png"))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
