@@ -184,9 +184,13 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // (80 to 220 instructions a register) for the out-of-order core to overlap
         // consecutive registers' chains; one loop of all four (450 instructions, its
         // reorder window's size) ran one register's chain at a time: 9 % slower.
+        // The lanes of the register at q that hold touching entries (all but in the last).
+        auto touching_at = [c](std::size_t q) {
+            return c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
+        };
         // First: the histories, turned onto the tangent plane.
         for (std::size_t q = 0; q < c; q += 8) {
-            const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
+            const __mmask8 touching = touching_at(q);
             const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
             // The histories of the eight (x y z and the step of the last update),
             // transposed (eight scalar loads each through the stack cost a failed
@@ -221,7 +225,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         }
         // Second: the contact points' tangential velocities, and the stretch over the step.
         for (std::size_t q = 0; q < c; q += 8) {
-            const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
+            const __mmask8 touching = touching_at(q);
             const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
             const V ux = _mm512_load_pd(Ux + q), uy = _mm512_load_pd(Uy + q), uz = _mm512_load_pd(Uz + q);
             const V vn = _mm512_load_pd(Vn + q), overlap = _mm512_load_pd(Ov + q);
@@ -266,7 +270,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // Third: the spring and its Coulomb cut, and the new history; the tangential
         // force kept (in the stretch's place) for the fourth.
         for (std::size_t q = 0; q < c; q += 8) {
-            const __mmask8 touching = c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
+            const __mmask8 touching = touching_at(q);
             const V fn = _mm512_load_pd(Fn + q);
             V xx = _mm512_load_pd(Sx + q), xy = _mm512_load_pd(Sy + q), xz = _mm512_load_pd(Sz + q);
             const V vtx = _mm512_load_pd(Wx + q), vty = _mm512_load_pd(Wy + q), vtz = _mm512_load_pd(Wz + q);
