@@ -1,16 +1,19 @@
 #!/usr/bin/python3
 """The structure of the layer at rest (f = 0) beside its mu0, from the snapshots of two sweeps.
 
-    /usr/bin/python3 results/structure/make.py [--f0 structure_f0.h5] [--boxes boxes_p100.h5] [--out DIR]
+    /usr/bin/python3 results/structure/make.py [--f0 structure_f0.h5] [--dispersed dispersity_f0.h5]
+        [--boxes boxes_p100.h5] [--out DIR]
 
 --f0: the results file of structure_f0.json (the grid's f = 0 references, the same runs
 bit for bit, with snapshots at 0, 150 and 299.9 d/V of production); --boxes: that of
 boxes_p100.json (p = 100 in the study's box, N = 3150, and in a wider and thicker one,
 N = 7300, snapshots at 0, 100, 200, 299, 299.5, 300 d/V). Each file's snapshots are in
-FILE.snapshots/. Writes into --out (default: this directory) structure_f0.md (a row per
-run: its mu, and tools/snapshot_structure.py's measures over its frames; then per
-pressure), structure_f0.csv (the slab profiles), f0_p*.png (a pressure's runs),
-boxes_p100.md, boxes_p100.csv and boxes_p100.png.
+FILE.snapshots/. --dispersed: that of dispersity_f0.json (the grid's scene with
+diameters uniform in [0.8, 1.2] d, 2 runs at p = 1 and 100). Writes into --out (default:
+this directory) structure_f0.md (a row per run: its mu, and tools/snapshot_structure.py's
+measures over its frames; then per pressure), structure_f0.csv (the slab profiles),
+f0_p*.png (a pressure's runs), dispersity_f0.md, .csv and .png, boxes_p100.md,
+boxes_p100.csv and boxes_p100.png.
 """
 
 import argparse
@@ -71,6 +74,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--f0", default=os.path.join(HERE, "structure_f0.h5"))
     ap.add_argument("--boxes", default=os.path.join(HERE, "boxes_p100.h5"))
+    ap.add_argument("--dispersed", default=os.path.join(HERE, "dispersity_f0.h5"),
+                    help="results file of dispersity_f0.json ('' to leave it out)")
     ap.add_argument("--out", default=HERE)
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
@@ -93,10 +98,19 @@ def main():
         lines.append("| %g | %d | %.4f +- %.4f | %.3f +- %.3f | %.2f +- %.2f |"
                      % (p, at.sum(), mu[at].mean(), mu[at].std(ddof=1), crystal[at].mean(), crystal[at].std(ddof=1),
                         band[at].mean(), band[at].std(ddof=1)))
-    r_crystal = np.corrcoef(mu, crystal)[0, 1]
-    r_band = np.corrcoef(mu, band)[0, 1]
-    lines += ["", "Across the %d runs: the correlation of mu0 with the crystal-like fraction %.2f, "
-              "with the band's width %.2f." % (len(runs), r_crystal, r_band)]
+    # Correlations within a pressure (each quantity less its pressure's mean, pooled), as
+    # mu0 and the band both change with p.
+    ps = np.array([j["p"] for j in runs])
+
+    def within(x):
+        return x - np.array([x[ps == p].mean() for p in ps])
+
+    r_crystal = np.corrcoef(within(mu), within(crystal))[0, 1]
+    r_band = np.corrcoef(within(mu), within(band))[0, 1]
+    lines += ["", "Within a pressure (deviations from each pressure's mean, pooled over the %d runs): the "
+              "correlation of mu0 with the crystal-like fraction %.2f, with the band's width %.2f; across "
+              "all runs (the pressure included) %.2f and %.2f."
+              % (len(runs), r_crystal, r_band, np.corrcoef(mu, crystal)[0, 1], np.corrcoef(mu, band)[0, 1])]
     with open(os.path.join(args.out, "structure_f0.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     write_profiles(os.path.join(args.out, "structure_f0.csv"), results, labels)
@@ -104,6 +118,21 @@ def main():
         sel = [(r, "run %d: mu0 %.3f" % (j["replica"], j["mu"])) for r, j in zip(results, runs) if j["p"] == p]
         ss.plot([r for r, _ in sel], [lab for _, lab in sel], os.path.join(args.out, "f0_p%g.png" % p))
     print("\n".join(lines))
+
+    # The same scene with size dispersity (not crystallising).
+    if args.dispersed:
+        runs = sorted(jobs(args.dispersed), key=lambda j: (j["p"], j["replica"]))
+        results, labels, lines = [], [], [HEADER]
+        for job in runs:
+            s, prof = ss.analyse(snapshot_of(args.dispersed + ".snapshots", job, False), frames="all")
+            results.append((s, prof))
+            labels.append("p = %g run %d: mu0 %.3f" % (job["p"], job["replica"], job["mu"]))
+            lines.append(row(job, s))
+        with open(os.path.join(args.out, "dispersity_f0.md"), "w") as fh:
+            fh.write("\n".join(lines) + "\n")
+        write_profiles(os.path.join(args.out, "dispersity_f0.csv"), results, labels)
+        ss.plot(results, labels, os.path.join(args.out, "dispersity_f0.png"))
+        print("\n".join(lines))
 
     # p = 100 in two boxes.
     runs = sorted(jobs(args.boxes), key=lambda j: j["particles"])
