@@ -44,7 +44,8 @@ def snapshot_of(folder, job, with_settings):
     pattern = os.path.join(folder, name + ("_N%d_*.xyz" % job["particles"] if with_settings else ".xyz"))
     found = sorted(glob.glob(pattern))
     if len(found) != 1:
-        raise SystemExit("make.py: expected one snapshot %s, found %d" % (pattern, len(found)))
+        raise SystemExit("make.py: expected one snapshot %s, found %d (the snapshots are written by the sweep "
+                         "of the config beside the results file: results/structure/README.md)" % (pattern, len(found)))
     return found[0]
 
 
