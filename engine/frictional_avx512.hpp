@@ -68,7 +68,7 @@ struct FrictionBuffers {
           torque(chunk / 2 + 4), normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8), ts(chunk + 8), tp(chunk + 8) {}
     std::size_t bytes() const {
         return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + 2 * force.size() * sizeof(Two) +
-               (normal.size() + stretch.size()) * sizeof(Line) + 4 * ti.size() * sizeof(std::uint32_t);
+               (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 4 * ti.size() * sizeof(std::uint32_t);
     }
 };
 
@@ -155,17 +155,15 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Fk + q + 2 * k), v[k]);
             }
             const __mmask8 touching = _mm512_cmp_pd_mask(overlap, zero, _CMP_GT_OQ);
-            // Packed by one compress of the lane numbers and a permute per register (a
-            // compress is two micro-operations of the shuffle port, a permute one); the
-            // lanes past the touching ones are written over later.
-            const __m512i lanes = _mm512_maskz_compress_epi64(touching, _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7));
-            const __m256i lanes32 = _mm512_cvtepi64_epi32(lanes);
-            auto pack = [&](double* to, V v) __attribute__((always_inline)) { _mm512_storeu_pd(to + c, _mm512_permutexvar_pd(lanes, v)); };
+            // Packed by packed_lanes' permutes (engine/records.hpp); the lanes past the
+            // touching ones are written over later.
+            const PackedLanes lanes = packed_lanes(touching);
+            auto pack = [&](double* to, V v) __attribute__((always_inline)) { _mm512_storeu_pd(to + c, lanes(v)); };
             pack(Nx, nx); pack(Ny, ny); pack(Nz, nz);
             pack(Ux, ux); pack(Uy, uy); pack(Uz, uz);
             pack(Fn, fn); pack(Vn, vn); pack(Ov, overlap);
             auto pack_index = [&](std::uint32_t* to, __m256i v) __attribute__((always_inline)) {
-                _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + c), _mm256_permutexvar_epi32(lanes32, v));
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + c), lanes(v));
             };
             auto indices = [&](const std::uint32_t* from) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + q)); };
             pack_index(Ti, indices(Ai)); pack_index(Tj, indices(Aj)); pack_index(Ts, indices(As));
@@ -182,25 +180,27 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         }
         // Tangential pass, on the touching entries, in four loops, each short enough
         // (80 to 220 instructions a register) for the out-of-order core to overlap
-        // consecutive registers' chains; one loop of all four (450 instructions, its
-        // reorder window's size) ran one register's chain at a time: 9 % slower.
+        // consecutive registers' chains; one loop of all four (450 instructions, about
+        // its reorder window's size) made the frictional step 4 % slower (22.2 against
+        // 21.3 ns on the dense state, quiet machine).
         // The lanes of the register at q that hold touching entries (all but in the last).
         auto touching_at = [c](std::size_t q) {
             return c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
+        };
+        // The histories of the register at q (x y z and the step of the last update),
+        // transposed (eight scalar loads each through the stack cost a failed
+        // store-to-load forwarding per register).
+        auto histories_at = [&](std::size_t q, V& hx, V& hy, V& hz, V& hs) __attribute__((always_inline)) {
+            __m256d d[8];
+            for (int t = 0; t < 8; ++t) d[t] = _mm256_load_pd(reinterpret_cast<const double*>(history + Ts[q + t]));
+            transpose8(d, hx, hy, hz, hs);
         };
         // First: the histories, turned onto the tangent plane.
         for (std::size_t q = 0; q < c; q += 8) {
             const __mmask8 touching = touching_at(q);
             const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
-            // The histories of the eight (x y z and the step of the last update),
-            // transposed (eight scalar loads each through the stack cost a failed
-            // store-to-load forwarding per register).
             V hx, hy, hz, hs;
-            {
-                __m256d d[8];
-                for (int t = 0; t < 8; ++t) d[t] = _mm256_load_pd(reinterpret_cast<const double*>(history + Ts[q + t]));
-                transpose8(d, hx, hy, hz, hs);
-            }
+            histories_at(q, hx, hy, hz, hs);
             const __mmask8 live = _mm512_cmp_pd_mask(hs, previous, _CMP_EQ_OQ) & touching;
             V xx = _mm512_maskz_mov_pd(live, hx), xy = _mm512_maskz_mov_pd(live, hy), xz = _mm512_maskz_mov_pd(live, hz);
             // Onto the tangent plane, the length kept.
@@ -305,9 +305,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 V hx = xx, hy = xy, hz = xz, hs = o.set1(step);
                 if (touching != 0xFF) {
                     V px, py, pz, ps;
-                    __m256d d[8];
-                    for (int t = 0; t < 8; ++t) d[t] = _mm256_load_pd(reinterpret_cast<const double*>(history + Ts[q + t]));
-                    transpose8(d, px, py, pz, ps);
+                    histories_at(q, px, py, pz, ps);
                     hx = _mm512_mask_mov_pd(px, touching, xx);
                     hy = _mm512_mask_mov_pd(py, touching, xy);
                     hz = _mm512_mask_mov_pd(pz, touching, xz);

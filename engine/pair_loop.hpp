@@ -114,15 +114,13 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
         const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
         const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
         // Packed by register-form compresses (the memory form is microcoded and slow on
-        // AMD), or (frictionless) by one compress of the lane numbers and a permute per
-        // array: a compress is two micro-operations of the shuffle port, a permute one.
+        // AMD), or (frictionless) by packed_lanes' permutes (engine/records.hpp).
         // Measured on the dense states: the permutes faster without friction, slower in
         // the frictional loop. The lanes past the packed ones are written over later.
-        const __m512i lanes = _mm512_maskz_compress_epi64(in, _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7));
-        const __m256i lanes32 = _mm512_cvtepi64_epi32(lanes);
+        const PackedLanes lanes = packed_lanes(in);
         auto pack_pd = [&](double* __restrict to, __m512d v) __attribute__((always_inline)) {
             if constexpr (WithSource) _mm512_storeu_pd(to + m, _mm512_maskz_compress_pd(in, v));
-            else _mm512_storeu_pd(to + m, _mm512_permutexvar_pd(lanes, v));
+            else _mm512_storeu_pd(to + m, lanes(v));
         };
         pack_pd(Ax, dx);
         pack_pd(Ay, dy);
@@ -130,7 +128,7 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
         auto pack = [&](std::uint32_t* __restrict to, const std::uint32_t* __restrict from) __attribute__((always_inline)) {
             const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k));
             if constexpr (WithSource) _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), _mm256_maskz_compress_epi32(in, v));
-            else _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), _mm256_permutexvar_epi32(lanes32, v));
+            else _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), lanes(v));
         };
         pack(Ai, pi);
         pack(Aj, pj);
@@ -229,14 +227,12 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
             zmax = o.max(zmax, g.overlap);
             if constexpr (Energy) zdiss = o.add(zdiss, g.dissipated);
             const __mmask8 nonzero = _mm512_cmp_pd_mask(g.fn, o.set1(0.0), _CMP_NEQ_UQ);  // NaN kept, to be seen
-            // Packed as in the reach pass: one compress of the lane numbers, a permute per array.
-            const __m512i lanes = _mm512_maskz_compress_epi64(nonzero, _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7));
-            const __m256i lanes32 = _mm512_cvtepi64_epi32(lanes);
-            _mm512_storeu_pd(Gx + kept, _mm512_permutexvar_pd(lanes, g.gx));
-            _mm512_storeu_pd(Gy + kept, _mm512_permutexvar_pd(lanes, g.gy));
-            _mm512_storeu_pd(Gz + kept, _mm512_permutexvar_pd(lanes, g.gz));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), _mm256_permutexvar_epi32(lanes32, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), _mm256_permutexvar_epi32(lanes32, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
+            const PackedLanes lanes = packed_lanes(nonzero);
+            _mm512_storeu_pd(Gx + kept, lanes(g.gx));
+            _mm512_storeu_pd(Gy + kept, lanes(g.gy));
+            _mm512_storeu_pd(Gz + kept, lanes(g.gz));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
             kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
         }
         newton_pass();

@@ -66,6 +66,21 @@ __attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d&
     z = _mm512_permutex2var_pd(a, third, b);
     w = _mm512_permutex2var_pd(c, third, e);
 }
+// Packing the selected lanes of registers to their front, as a compress does, by one
+// compress of the lane numbers and then a permute per register (a compress is two
+// micro-operations of the shuffle port, a permute one): the permute indices for 64-bit
+// lanes of a 512-bit register and 32-bit lanes of a 256-bit one. The lanes past the
+// packed ones hold lane 0's value.
+struct PackedLanes {
+    __m512i wide;   // for __m512d
+    __m256i narrow; // for __m256i of 32-bit lanes
+    __m512d operator()(__m512d v) const { return _mm512_permutexvar_pd(wide, v); }
+    __m256i operator()(__m256i v) const { return _mm256_permutexvar_epi32(narrow, v); }
+};
+__attribute__((always_inline)) inline PackedLanes packed_lanes(__mmask8 selected) {
+    const __m512i lanes = _mm512_maskz_compress_epi64(selected, _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7));
+    return {lanes, _mm512_cvtepi64_epi32(lanes)};
+}
 // The inverse: x, y, z, w registers of eight entries into their eight x y z w vectors,
 // two to a register in entry order (v[k] = entries 2k and 2k + 1), by eight
 // two-source permutes.
