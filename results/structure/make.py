@@ -49,11 +49,28 @@ def snapshot_of(folder, job, with_settings):
     return found[0]
 
 
-def row(job, s):
+def row(job, s, second="replica"):
     band = s["z90"] - s["z10"]
     return ("| %g | %d | %.4f +- %.4f | %.2f | %.3f | %.3f | %.2f to %.2f | %.2f | %.2f | %.3f | %.3f |"
-            % (job["p"], job["replica"], job["mu"], job["mu_err"], s["H"], s["q6bar"], s["solid_fraction"],
+            % (job["p"], job[second], job["mu"], job["mu_err"], s["H"], s["q6bar"], s["solid_fraction"],
                s["z10"], s["z90"], band, s["shear_extent"], s["slip_bottom"], s["slip_top"]))
+
+
+def measure(path, order, with_settings, label, second="replica"):
+    """Every run of a results file, in `order`, measured over all its snapshot frames:
+    the runs, their (summary, profiles), labels and table rows."""
+    runs = sorted(jobs(path), key=order)
+    results = [ss.analyse(snapshot_of(path + ".snapshots", job, with_settings), frames="all") for job in runs]
+    return runs, results, [label(j) for j in runs], [row(j, s, second) for j, (s, _) in zip(runs, results)]
+
+
+def write(out, name, lines, results, labels, figure=True):
+    with open(os.path.join(out, name + ".md"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    write_profiles(os.path.join(out, name + ".csv"), results, labels)
+    if figure:
+        ss.plot(results, labels, os.path.join(out, name + ".png"))
+    print("\n".join(lines))
 
 
 HEADER = ("| p | run | mu0 (its own error) | H/d | q6bar | crystal-like | shear from z10 to z90 (d) | band (d) "
@@ -81,14 +98,11 @@ def main():
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
 
+    by_point = lambda j: (j["p"], j["replica"])  # noqa: E731
+
     # The grid's references.
-    runs = sorted(jobs(args.f0), key=lambda j: (j["p"], j["replica"]))
-    results, labels, lines = [], [], [HEADER]
-    for job in runs:
-        s, prof = ss.analyse(snapshot_of(args.f0 + ".snapshots", job, False), frames="all")
-        results.append((s, prof))
-        labels.append("p%g r%d" % (job["p"], job["replica"]))
-        lines.append(row(job, s))
+    runs, results, labels, rows = measure(args.f0, by_point, False, lambda j: "p%g r%d" % (j["p"], j["replica"]))
+    lines = [HEADER] + rows
     mu = np.array([j["mu"] for j in runs])
     crystal = np.array([s["solid_fraction"] for s, _ in results])
     band = np.array([s["z90"] - s["z10"] for s, _ in results])
@@ -112,42 +126,21 @@ def main():
               "correlation of mu0 with the crystal-like fraction %.2f, with the band's width %.2f; across "
               "all runs (the pressure included) %.2f and %.2f."
               % (len(runs), r_crystal, r_band, np.corrcoef(mu, crystal)[0, 1], np.corrcoef(mu, band)[0, 1])]
-    with open(os.path.join(args.out, "structure_f0.md"), "w") as fh:
-        fh.write("\n".join(lines) + "\n")
-    write_profiles(os.path.join(args.out, "structure_f0.csv"), results, labels)
+    write(args.out, "structure_f0", lines, results, labels, figure=False)
     for p in sorted(set(j["p"] for j in runs)):
         sel = [(r, "run %d: mu0 %.3f" % (j["replica"], j["mu"])) for r, j in zip(results, runs) if j["p"] == p]
         ss.plot([r for r, _ in sel], [lab for _, lab in sel], os.path.join(args.out, "f0_p%g.png" % p))
-    print("\n".join(lines))
 
     # The same scene with size dispersity (not crystallising).
     if args.dispersed:
-        runs = sorted(jobs(args.dispersed), key=lambda j: (j["p"], j["replica"]))
-        results, labels, lines = [], [], [HEADER]
-        for job in runs:
-            s, prof = ss.analyse(snapshot_of(args.dispersed + ".snapshots", job, False), frames="all")
-            results.append((s, prof))
-            labels.append("p = %g run %d: mu0 %.3f" % (job["p"], job["replica"], job["mu"]))
-            lines.append(row(job, s))
-        with open(os.path.join(args.out, "dispersity_f0.md"), "w") as fh:
-            fh.write("\n".join(lines) + "\n")
-        write_profiles(os.path.join(args.out, "dispersity_f0.csv"), results, labels)
-        ss.plot(results, labels, os.path.join(args.out, "dispersity_f0.png"))
-        print("\n".join(lines))
+        _, results, labels, rows = measure(args.dispersed, by_point, False,
+                                           lambda j: "p = %g run %d: mu0 %.3f" % (j["p"], j["replica"], j["mu"]))
+        write(args.out, "dispersity_f0", [HEADER] + rows, results, labels)
 
     # p = 100 in two boxes.
-    runs = sorted(jobs(args.boxes), key=lambda j: j["particles"])
-    results, labels, lines = [], [], [HEADER.replace("| p | run |", "| p | N |")]
-    for job in runs:
-        s, prof = ss.analyse(snapshot_of(args.boxes + ".snapshots", job, True), frames="all")
-        results.append((s, prof))
-        labels.append("N = %d: mu0 %.3f" % (job["particles"], job["mu"]))
-        lines.append(row(job, s).replace("| %d |" % job["replica"], "| %d |" % job["particles"], 1))
-    with open(os.path.join(args.out, "boxes_p100.md"), "w") as fh:
-        fh.write("\n".join(lines) + "\n")
-    write_profiles(os.path.join(args.out, "boxes_p100.csv"), results, labels)
-    ss.plot(results, labels, os.path.join(args.out, "boxes_p100.png"))
-    print("\n".join(lines))
+    _, results, labels, rows = measure(args.boxes, lambda j: j["particles"], True,
+                                       lambda j: "N = %d: mu0 %.3f" % (j["particles"], j["mu"]), second="particles")
+    write(args.out, "boxes_p100", [HEADER.replace("| p | run |", "| p | N |")] + rows, results, labels)
 
 
 if __name__ == "__main__":
