@@ -171,7 +171,7 @@ class StructureTest(unittest.TestCase):
         self.assertLess(summary["shear_extent"], 0.15)
         self.assertAlmostEqual(summary["slip_bottom"], 0.3, places=9)
         self.assertAlmostEqual(summary["slip_top"], 0.0, places=9)
-        self.assertAlmostEqual(summary["z10"], summary["z10"])  # a number, not nan
+        self.assertTrue(math.isfinite(summary["z10"]))
         self.assertLess(summary["z10"], summary["z90"])
 
     def test_command_line_tables_csv_figure_and_errors(self):

@@ -152,9 +152,8 @@ def analyse(path, frames="last", bin_width=0.1, cutoff=1.3, solid=0.4):
         raise StructureError("--bin must be positive, got %g" % bin_width)
     raw = read_frames(path)
     chosen = choose_frames(frames, len(raw))
-    summary = dict(file=path, frames=len(chosen), times=[])
+    summary = dict(file=path, frames=len(chosen))
     z_all, vx_all, q_all, H, N = [], [], [], [], None
-    shear_speed = None
     for k in chosen:
         snap = parse_frame(raw[k], len(raw))
         if snap["box"] is None:
@@ -170,7 +169,6 @@ def analyse(path, frames="last", bin_width=0.1, cutoff=1.3, solid=0.4):
         vtop = snap["velo"][top, 0].mean()
         if not vtop > 0:
             raise StructureError("frame %d: the shearing plane's v_x is %g, not positive" % (k, vtop))
-        shear_speed = vtop
         pos = snap["pos"][grain]
         q6bar, _ = averaged_q6(pos, snap["box"][:2], cutoff)
         z_all.append(pos[:, 2] - zb)
@@ -179,7 +177,6 @@ def analyse(path, frames="last", bin_width=0.1, cutoff=1.3, solid=0.4):
         H.append(zt - zb)
         N = int(grain.sum())
         summary["box"] = snap["box"][:2]
-        summary["times"].append(snap["info"].get("Time", "?"))
     z = np.concatenate(z_all)
     vx = np.concatenate(vx_all)
     q = np.concatenate(q_all)
@@ -210,7 +207,7 @@ def analyse(path, frames="last", bin_width=0.1, cutoff=1.3, solid=0.4):
     z10 = crossing(centres[keep], smooth[keep], v_bottom + 0.1 * (v_top - v_bottom))
     z90 = crossing(centres[keep], smooth[keep], v_bottom + 0.9 * (v_top - v_bottom))
     summary.update(
-        N=N, H=Hm, shear_speed=shear_speed,
+        N=N, H=Hm,
         q6bar=float(q.mean()), solid_fraction=float((q > solid).mean()),
         slip_bottom=v_bottom, slip_top=1.0 - v_top, grain_height=float(hi - lo),
         z10=z10, z90=z90, shear_extent=float((z90 - z10) / (hi - lo)) if hi > lo else float("nan"))
