@@ -11,7 +11,8 @@
 //    written back whole; the force completed in the entry's place, and the torque (in
 //    four loops over the chunk's touching entries: the histories turned; the contact
 //    velocities and the stretch; the spring, its cut and the history; force and torque);
-//  - Newton: the forces added to both ends, then the torques, in list order.
+//  - Newton: each entry's force and torque added to both ends' ForceTorque lines in
+//    list order, one 64-byte read-modify-write per end.
 // Used when the processor has AVX-512 (System::compute_forces); otherwise
 // frictional_segment, one entry at a time. The two agree to rounding (the sums run in
 // another order and the tangent-plane rescaling is the exact square root here, its
@@ -39,13 +40,9 @@ struct FrictionBuffers {
     static constexpr std::size_t chunk = 128;
     std::vector<double> dx, dy, dz;          // in reach: position differences
     std::vector<std::uint32_t> i, j, src;    // in reach: ends, and the entry's history slot
-    // As x y z 0 vectors (two to a cache line, so that the passes write them with
-    // whole-register stores): the force on i of each entry in reach, and the torque on
-    // each end of each touching entry (packed).
-    struct alignas(64) Two {
-        Vec4 v[2];
-    };
-    std::vector<Two> force, torque;
+    // Of each entry in reach, as the lines it is added to: the force on i and the torque
+    // on each end (zero for an entry that does not touch).
+    std::vector<ForceTorque> sums;
     // The touching entries, packed by the normal pass for the tangential one: the unit
     // normal, the dashpot velocities' difference, the normal force, v_n and the overlap.
     struct alignas(64) Line {
@@ -64,22 +61,21 @@ struct FrictionBuffers {
     std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
     double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
-        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), force(chunk / 2 + 4),
-          torque(chunk / 2 + 4), normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8), ts(chunk + 8), tp(chunk + 8) {}
+        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), sums(chunk + 8), normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8), ts(chunk + 8), tp(chunk + 8) {}
     std::size_t bytes() const {
-        return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + 2 * force.size() * sizeof(Two) +
+        return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + sums.size() * sizeof(ForceTorque) +
                (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 4 * ti.size() * sizeof(std::uint32_t);
     }
 };
 
-// The entries [begin, end) of `contacts`, as frictional_segment; walls: they are wall
-// entries (their second ends' torques are not summed, the wall spheres do not turn).
+// The entries [begin, end) of `contacts`, as frictional_segment (the wall spheres' torques
+// are summed too, and not used: they do not turn).
 template <bool Energy, class Law>
 double frictional_segment_avx512(const Law law, const TangentialSpring tangential, const ContactList& contacts,
                                  std::size_t begin, std::size_t end, double reach, const PairRecord* records,
-                                 const Vec4* spins, const Vec4* drift, const Vec4* drift_spins, Vec4* forces, Vec4* torques,
+                                 const Vec4* spins, const Vec4* drift, const Vec4* drift_spins, ForceTorque* sums,
                                  Vec4* history, double step, double Lx, double Ly, FrictionBuffers& buf,
-                                 double& dissipated, bool walls) {
+                                 double& dissipated) {
     using V = __m512d;
     const simd::Avx512 o;
     const PairRecord* __restrict P = records;
@@ -89,8 +85,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     std::uint32_t* __restrict Ai = buf.i.data();
     std::uint32_t* __restrict Aj = buf.j.data();
     std::uint32_t* __restrict As = buf.src.data();
-    Vec4* __restrict Fk = buf.force.data()->v;
-    Vec4* __restrict Tk = buf.torque.data()->v;
+    ForceTorque* __restrict Ek = buf.sums.data();
     double* __restrict Nx = buf.normal_array(0);
     double* __restrict Ny = buf.normal_array(1);
     double* __restrict Nz = buf.normal_array(2);
@@ -150,9 +145,13 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             zmax = o.max(zmax, overlap);
             if constexpr (Energy) zdiss = o.add(zdiss, law.dissipation(o, overlap, vn));
             {
+                // (F, 0) of each: v[k] holds entries 2k and 2k + 1 in its halves.
                 __m512d v[4];
                 untranspose8(o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), zero, v);
-                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Fk + q + 2 * k), v[k]);
+                for (int k = 0; k < 4; ++k) {
+                    _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k), _mm512_maskz_mov_pd(0x0F, v[k]));
+                    _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k + 1), _mm512_maskz_shuffle_f64x2(0x0F, v[k], v[k], 0x0E));
+                }
             }
             const __mmask8 touching = _mm512_cmp_pd_mask(overlap, zero, _CMP_GT_OQ);
             // Packed by packed_lanes' permutes (engine/records.hpp); the lanes past the
@@ -338,32 +337,29 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const V tqy = o.mul(mhalf, crossc(nz, nx, gz, gx));
             const V tqz = o.mul(mhalf, crossc(nx, ny, gx, gy));
             {
+                // (F, torque) of entries 2k and 2k + 1 from the halves of f[k] and tq[k].
                 __m512d f[4], tq[4];
                 untranspose8(fx, fy, fz, zero, f);
                 untranspose8(tqx, tqy, tqz, zero, tq);
-                for (int t = 0; t < 8; ++t) {
-                    const __m256d ft = t % 2 ? _mm512_extractf64x4_pd(f[t / 2], 1) : _mm512_castpd512_pd256(f[t / 2]);
-                    _mm256_store_pd(reinterpret_cast<double*>(Fk + Tp[q + t]), ft);
+                for (int k = 0; k < 4; ++k) {
+                    _mm512_store_pd(reinterpret_cast<double*>(Ek + Tp[q + 2 * k]), _mm512_shuffle_f64x2(f[k], tq[k], 0x44));
+                    _mm512_store_pd(reinterpret_cast<double*>(Ek + Tp[q + 2 * k + 1]), _mm512_shuffle_f64x2(f[k], tq[k], 0xEE));
                 }
-                for (int k = 0; k < 4; ++k) _mm512_store_pd(reinterpret_cast<double*>(Tk + q + 2 * k), tq[k]);
             }
         }
-        // Newton pass, in list order (the padding left out): the forces of the entries
-        // in reach, then the torques of the touching ones (the others have none; the
-        // wall spheres' torques are not used).
+        // Newton pass, in list order (the padding left out): each entry's (F, torque)
+        // added to i's line, (-F, torque) to j's (a multiply-add by -1 or 1: exact, the
+        // same rounding as a subtraction). An entry that does not touch adds a zero
+        // torque, which changes no sum.
         for (std::size_t t = 0; t < listed; ++t) {
-            const Vec4 g = Fk[t];
-            *slot_at(forces, Ai[t]) += g;
-            *slot_at(forces, Aj[t]) -= g;
+            const Vec4 g = Ek[t].f;
+            slot_at(sums, Ai[t])->f += g;
+            slot_at(sums, Aj[t])->f -= g;
         }
-        if (walls) {
-            for (std::size_t t = 0; t < c; ++t) *slot_at(torques, Ti[t]) += Tk[t];
-        } else {
-            for (std::size_t t = 0; t < c; ++t) {
-                const Vec4 tq = Tk[t];
-                *slot_at(torques, Ti[t]) += tq;
-                *slot_at(torques, Tj[t]) += tq;
-            }
+        for (std::size_t t = 0; t < c; ++t) {
+            const Vec4 g = Ek[Tp[t]].t;
+            slot_at(sums, Ti[t])->t += g;
+            slot_at(sums, Tj[t])->t += g;
         }
     }
     alignas(64) double lanes[8];

@@ -362,9 +362,8 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
 // tangential force from the contact's history (`history`, one Vec4 per Verlet entry
 // named by contacts.source: xi in x y z, in the pad the step it was last updated).
 // A history counts only if updated at the previous step (`step` - 1): a contact that
-// was broken, even for a step, starts again from zero. Torques summed into `torques`
-// and forces into `forces` (one slot per record; the wall records' torques are not
-// used); `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and
+// was broken, even for a step, starts again from zero. Forces and torques summed into
+// `sums` (one ForceTorque slot per record; the wall records' torques are not used); `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and
 // spins of the last drift (half-step), per record (zero spins for wall records).
 //
 // Dispersed (size dispersity, `sizes`): the overlap R_i + R_j - r, each pair's dashpots
@@ -373,7 +372,7 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
 template <bool Energy, class Law, bool Dispersed = false>
 double frictional_segment(const Law law_in, const TangentialSpring tangential_in, const ContactList& contacts, std::size_t begin,
                           std::size_t end, double reach, const PairRecord* records, const Vec4* spins, const Vec4* drift,
-                          const Vec4* drift_spins, Vec4* forces, Vec4* torques, Vec4* history, double step, double Lx,
+                          const Vec4* drift_spins, ForceTorque* sums, Vec4* history, double step, double Lx,
                           double Ly, double& dissipated, const PairSizes& sizes = {}) {
     using V3 = TangentialSpring::V3;
     const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0, beyond = reach - 1.0;
@@ -436,13 +435,13 @@ double frictional_segment(const Law law_in, const TangentialSpring tangential_in
             f = f + t.force;
             const V3 arm = -1.0 * cross(n, t.force);
             const V3 ti = Ri * arm, tj = Rj * arm;
-            *slot_at(torques, oi) += Vec4{ti.x, ti.y, ti.z, 0.0};
-            *slot_at(torques, oj) += Vec4{tj.x, tj.y, tj.z, 0.0};
+            slot_at(sums, oi)->t += Vec4{ti.x, ti.y, ti.z, 0.0};
+            slot_at(sums, oj)->t += Vec4{tj.x, tj.y, tj.z, 0.0};
             if constexpr (Energy) dissipated += t.dissipated;
         }
         const Vec4 fv = {f.x, f.y, f.z, 0.0};
-        *slot_at(forces, oi) += fv;
-        *slot_at(forces, oj) -= fv;
+        slot_at(sums, oi)->f += fv;
+        slot_at(sums, oj)->f -= fv;
     }
     return max_overlap;
 }

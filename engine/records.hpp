@@ -25,6 +25,13 @@ struct alignas(64) PairRecord {
     Vec4 r, u;
 };
 
+// What the pair loop sums per sphere with friction, in one 64-byte cache line: the
+// force and the torque, so that a contact's end is one read-modify-write of a line
+// (as x y z 0 each). Per record, as PairRecord.
+struct alignas(64) ForceTorque {
+    Vec4 f, t;
+};
+
 // A record's doubles (position at +0, dashpot velocity at +4) from its offset o = 32 i
 // in the contact and Verlet lists: the records are 64 bytes, the offsets count 32.
 inline const double* record_at(const PairRecord* records, std::uint32_t o) {
@@ -35,6 +42,11 @@ inline const double* record_at(const PairRecord* records, std::uint32_t o) {
 inline Vec4* slot_at(Vec4* slots, std::uint32_t o) { return reinterpret_cast<Vec4*>(reinterpret_cast<char*>(slots) + o); }
 inline const Vec4* slot_at(const Vec4* slots, std::uint32_t o) {
     return reinterpret_cast<const Vec4*>(reinterpret_cast<const char*>(slots) + o);
+}
+// The force and torque slot of a record at the same offset (64 bytes a record).
+inline ForceTorque* slot_at(ForceTorque* slots, std::uint32_t o) {
+    static_assert(sizeof(ForceTorque) == 64);
+    return reinterpret_cast<ForceTorque*>(reinterpret_cast<char*>(slots) + 2 * std::size_t{o});
 }
 
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)

@@ -83,7 +83,6 @@ void System::start() {
         for (int i = 0; i < n_; ++i) tag_[i] = i;
         omega_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
         spin_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
-        torque_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
     }
     top_vz_predicted_ = top_vz_;
     update_speed_bound();
@@ -218,12 +217,15 @@ void System::pack_state() {
     if (dispersed_) set_sizes();  // in the spheres' current order
     rec_.resize(n_ + 2 * lattice_.size());
     vel_.resize(n_ + 2 * lattice_.size());  // the wall records' entries: their planes' drift velocities (friction only)
-    force_.resize(n_ + 2 * lattice_.size());
+    // (The torques, with friction, stay as they are: they follow no re-sort, being zero
+    // at every one, and are set by restore.)
+    if (friction_) force_torque_.resize(n_ + 2 * lattice_.size(), ForceTorque{});
+    else force_.resize(n_ + 2 * lattice_.size());
     cref_.resize(n_);
     for (int i = 0; i < n_; ++i) {
         rec_[i].r = Vec4{x_[i], y_[i], z_[i], 0.0};
         vel_[i] = Vec4{vx_[i], vy_[i], vz_[i], 0.0};
-        force_[i] = Vec4{fx_[i], fy_[i], fz_[i], 0.0};
+        force_of(i) = Vec4{fx_[i], fy_[i], fz_[i], 0.0};
     }
 }
 
@@ -231,7 +233,8 @@ void System::unpack_state() {
     for (int i = 0; i < n_; ++i) {
         x_[i] = rec_[i].r[0]; y_[i] = rec_[i].r[1]; z_[i] = rec_[i].r[2];
         vx_[i] = vel_[i][0]; vy_[i] = vel_[i][1]; vz_[i] = vel_[i][2];
-        fx_[i] = force_[i][0]; fy_[i] = force_[i][1]; fz_[i] = force_[i][2];
+        const Vec4& f = force_of(i);
+        fx_[i] = f[0]; fy_[i] = f[1]; fz_[i] = f[2];
     }
 }
 
@@ -478,19 +481,24 @@ bool System::lists_stale(double max_displacement) const {
 template <bool Gravity, bool Started, bool Energy, bool Friction, class Law, bool Dispersed>
 double System::compute_forces() {
     const int n = n_;
-    Vec4* __restrict F = force_.data();
+    Vec4* __restrict F0 = force_.data();
+    ForceTorque* __restrict FT = force_torque_.data();
+    auto F = [&](int i) -> Vec4& {
+        if constexpr (Friction) return FT[i].f;
+        else return F0[i];
+    };
     const int nw = lattice_.size();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
     if constexpr (!Started) {
         if constexpr (Dispersed)
-            for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
+            for (int i = 0; i < n; ++i) F(i) = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
         else
-            for (int i = 0; i < n; ++i) F[i] = Vec4{0.0, 0.0, weight, 0.0};
+            for (int i = 0; i < n; ++i) F(i) = Vec4{0.0, 0.0, weight, 0.0};
     }
-    for (int w = n; w < n + 2 * nw; ++w) F[w] = Vec4{0.0, 0.0, 0.0, 0.0};
+    for (int w = n; w < n + 2 * nw; ++w) F(w) = Vec4{0.0, 0.0, 0.0, 0.0};
     if constexpr (Friction) {
         // The flowing spheres' torque slots were reset by spin_kick (Started).
-        for (int w = Started ? n : 0; w < n + 2 * nw; ++w) torque_[w] = Vec4{0.0, 0.0, 0.0, 0.0};
+        for (int w = Started ? n : 0; w < n + 2 * nw; ++w) FT[w].t = Vec4{0.0, 0.0, 0.0, 0.0};
     }
     place_walls();
     const double Lx = scene_.Lx, Ly = scene_.Ly;
@@ -509,18 +517,18 @@ double System::compute_forces() {
                            std::size_t end) {
             if constexpr (Dispersed) {
                 return frictional_segment<Energy, Law, true>(law, tangential, contact_, begin, end, reach, rec_.data(),
-                                                             spin_.data(), vel_.data(), omega_.data(), force_.data(),
-                                                             torque_.data(), history_.data(), static_cast<double>(step_),
+                                                             spin_.data(), vel_.data(), omega_.data(), force_torque_.data(),
+                                                             history_.data(), static_cast<double>(step_),
                                                              Lx, Ly, dissipated, sizes_);
             } else {
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
                 return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(),
-                                                         spin_.data(), vel_.data(), omega_.data(), force_.data(),
-                                                         torque_.data(), history_.data(), static_cast<double>(step_), Lx,
-                                                         Ly, friction_buffers_, dissipated, begin == contact_.wall_begin);
+                                                         spin_.data(), vel_.data(), omega_.data(), force_torque_.data(),
+                                                         history_.data(), static_cast<double>(step_), Lx,
+                                                         Ly, friction_buffers_, dissipated);
 #else
                 return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
-                                                  vel_.data(), omega_.data(), force_.data(), torque_.data(),
+                                                  vel_.data(), omega_.data(), force_torque_.data(),
                                                   history_.data(), static_cast<double>(step_), Lx, Ly, dissipated);
 #endif
             }
@@ -542,8 +550,8 @@ double System::compute_forces() {
     // The grains' forces on the planes: the sums over their wall spheres' slots.
     Vec4 bottom = {0.0, 0.0, 0.0, 0.0}, top = {0.0, 0.0, 0.0, 0.0};
     for (int w = 0; w < nw; ++w) {
-        bottom += F[n + w];
-        top += F[n + nw + w];
+        bottom += F(n + w);
+        top += F(n + nw + w);
     }
     Fz_bottom_ = bottom[2];
     Fx_top_ = top[0];
@@ -568,19 +576,24 @@ System::Drift System::kick_drift() {
     const Vec4 start = {0.0, 0.0, Gravity ? -scene_.mass * scene_.params.gravity : 0.0, 0.0};
     PairRecord* __restrict rec = rec_.data();
     Vec4* __restrict vel = vel_.data();
-    Vec4* __restrict F = force_.data();
+    Vec4* __restrict F0 = force_.data();
+    ForceTorque* __restrict FT = force_torque_.data();
+    auto F = [&](int i) -> Vec4& {
+        if constexpr (Spins) return FT[i].f;
+        else return F0[i];
+    };
     const Vec4* __restrict ref = cref_.data();
     // One sphere: returns its squared displacement since the contact list's build and
     // its squared dashpot speed, as x y z 0 vectors of squares.
     // (With dispersity each sphere's own dt/(2 m_i) and weight.)
     auto sphere = [&](int i, Vec4& e2, Vec4& u2) __attribute__((always_inline)) {
-        const Vec4 f = F[i];
+        const Vec4 f = F(i);
         double hi = h;
         if constexpr (Dispersed) {
             hi = half_kick_[i];
-            F[i] = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
+            F(i) = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
         } else {
-            F[i] = start;
+            F(i) = start;
         }
         Vec4 v = vel[i] + hi * f;
         if constexpr (Kicks == 2) v += hi * f;
@@ -634,11 +647,10 @@ template <bool Dispersed>
 void System::kick() {
     const double h = 0.5 * scene_.dt / scene_.mass;
     Vec4* __restrict vel = vel_.data();
-    const Vec4* __restrict F = force_.data();
     if constexpr (Dispersed)
-        for (int i = 0; i < n_; ++i) vel[i] += half_kick_[i] * F[i];
+        for (int i = 0; i < n_; ++i) vel[i] += half_kick_[i] * force_of(i);
     else
-        for (int i = 0; i < n_; ++i) vel[i] += h * F[i];
+        for (int i = 0; i < n_; ++i) vel[i] += h * force_of(i);
 }
 
 // The shearing plane's half kicks and drift, with every rounding written out (no
@@ -672,8 +684,8 @@ template <int Kicks, bool Dispersed>
 void System::spin_kick_one(int i, double h0) {
     Vec4* __restrict omega = omega_.data();
     Vec4* __restrict spin = spin_.data();
-    Vec4* __restrict torque = torque_.data();
-    const Vec4 t = torque[i];
+    ForceTorque* __restrict ft = force_torque_.data();
+    const Vec4 t = ft[i].t;
     double h = h0;
     if constexpr (Dispersed) h = half_spin_kick_[i];
     Vec4 w = omega[i] + h * t;
@@ -684,7 +696,7 @@ void System::spin_kick_one(int i, double h0) {
     if constexpr (Kicks == 2) w += h * t;
     omega[i] = w;
     spin[i] = w + h * t;
-    torque[i] = Vec4{0.0, 0.0, 0.0, 0.0};
+    ft[i].t = Vec4{0.0, 0.0, 0.0, 0.0};
 }
 
 template <int Kicks, bool Dispersed>
@@ -850,7 +862,8 @@ SystemState System::save() const {
         for (auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) v->resize(n_);
         for (int i = 0; i < n_; ++i) {
             s.wx[i] = omega_[i][0]; s.wy[i] = omega_[i][1]; s.wz[i] = omega_[i][2];
-            s.tx[i] = torque_[i][0]; s.ty[i] = torque_[i][1]; s.tz[i] = torque_[i][2];
+            const Vec4& t = force_torque_[i].t;
+            s.tx[i] = t[0]; s.ty[i] = t[1]; s.tz[i] = t[2];
         }
         for (const ContactHistory& h : histories()) {
             s.history_key.push_back(h.key);
@@ -894,7 +907,7 @@ void System::restore(const SystemState& s) {
         tag_ = s.tag;
         for (int i = 0; i < n_; ++i) {
             omega_[i] = Vec4{s.wx[i], s.wy[i], s.wz[i], 0.0};
-            torque_[i] = Vec4{s.tx[i], s.ty[i], s.tz[i], 0.0};
+            force_torque_[i].t = Vec4{s.tx[i], s.ty[i], s.tz[i], 0.0};
             spin_[i] = omega_[i];  // set again from the torques by the next run's first half kick
         }
     } else if (!s.tag.empty()) {
@@ -1051,7 +1064,8 @@ std::size_t System::bytes() const {
         b += v->capacity() * sizeof(double);
     b += rec_.capacity() * sizeof(PairRecord);
     b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
-    b += (tag_.capacity() * sizeof(int)) + (omega_.capacity() + spin_.capacity() + torque_.capacity() + history_.capacity()) * sizeof(Vec4);
+    b += (tag_.capacity() * sizeof(int)) + (omega_.capacity() + spin_.capacity() + history_.capacity()) * sizeof(Vec4);
+    b += force_torque_.capacity() * sizeof(ForceTorque);
     for (const auto* v : {&diameter_, &mass_, &half_kick_, &half_spin_kick_, &record_radius_, &record_inv_mass_})
         b += v->capacity() * sizeof(double);
     b += buffers_.bytes() + verlet_.bytes() + contact_.bytes() + (wall_x_.capacity() + wall_y_.capacity()) * sizeof(double);

@@ -285,7 +285,11 @@ private:
     // plane's (n_ + 2 lattice_.size() records; see place_walls).
     std::vector<PairRecord> rec_;
     std::vector<Vec4> vel_;    // velocities
-    std::vector<Vec4> force_;  // forces being summed (one load-add-store per pair end), as rec_
+    std::vector<Vec4> force_;  // forces being summed (one load-add-store per pair end), as rec_ (no friction)
+    // With friction the forces and torques being summed are one line per record instead
+    // (force_torque_, one load-add-store of 64 bytes per contact's end); force_ is empty.
+    Vec4& force_of(int i) { return friction_ ? force_torque_[i].f : force_[i]; }
+    const Vec4& force_of(int i) const { return friction_ ? force_torque_[i].f : force_[i]; }
     std::vector<double> wall_x_, wall_y_;  // wall sphere w of a plane at (wall_x_[w] + its x, wall_y_[w])
     void place_walls();   // the wall spheres' records at the current step
     std::vector<Vec4> cref_;   // positions at the contact list's build
@@ -312,7 +316,7 @@ private:
     std::vector<int> tag_;       // each sphere's index at the start (follows the re-sorts)
     std::vector<Vec4> omega_;    // spins of the flowing spheres
     std::vector<Vec4> spin_;     // predicted spins per record (walls zero), as the dashpot velocities
-    std::vector<Vec4> torque_;   // torques being summed, per record
+    std::vector<ForceTorque> force_torque_;  // forces and torques being summed, per record
     std::vector<Vec4> history_;  // per Verlet entry: xi, and in the pad the step of its last update
 
     // Size dispersity only (scene.params.dispersity > 0); empty otherwise. Each flowing

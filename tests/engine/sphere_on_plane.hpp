@@ -21,7 +21,8 @@ struct SphereOnPlane {
     TangentialSpring tangential;
     Vec4 x{}, v{}, w{};              // centre, velocity, spin
     std::vector<PairRecord> rec = std::vector<PairRecord>(2);
-    std::vector<Vec4> force = std::vector<Vec4>(2), torque = std::vector<Vec4>(2), spin = std::vector<Vec4>(2);
+    std::vector<ForceTorque> sums = std::vector<ForceTorque>(2);  // force and torque per record
+    std::vector<Vec4> spin = std::vector<Vec4>(2);
     std::vector<Vec4> drift = std::vector<Vec4>(2), drift_spin = std::vector<Vec4>(2);
     std::vector<Vec4> history = std::vector<Vec4>(1, Vec4{0, 0, 0, -1e300});
     ContactList contact;
@@ -48,12 +49,12 @@ struct SphereOnPlane {
         spin[0] = s;
         drift[0] = v;
         drift_spin[0] = w;
-        force[0] = force[1] = torque[0] = torque[1] = Vec4{0, 0, 0, 0};
+        sums[0] = sums[1] = ForceTorque{};
         double dissipated = 0.0;
         frictional_segment<false>(normal, tangential, contact, 0, 1, 1.0 + dt * 10.0, rec.data(), spin.data(), drift.data(),
-                                  drift_spin.data(), force.data(), torque.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
-        f = force[0] + Vec4{0, 0, -m * g, 0};
-        t = torque[0];
+                                  drift_spin.data(), sums.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
+        f = sums[0].f + Vec4{0, 0, -m * g, 0};
+        t = sums[0].t;
     }
     void start() { evaluate(v, w); }
     void advance(double time) {
