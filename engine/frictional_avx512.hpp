@@ -352,14 +352,13 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // same rounding as a subtraction). An entry that does not touch adds a zero
         // torque, which changes no sum.
         for (std::size_t t = 0; t < listed; ++t) {
-            const Vec4 g = Ek[t].f;
-            slot_at(sums, Ai[t])->f += g;
-            slot_at(sums, Aj[t])->f -= g;
-        }
-        for (std::size_t t = 0; t < c; ++t) {
-            const Vec4 g = Ek[Tp[t]].t;
-            slot_at(sums, Ti[t])->t += g;
-            slot_at(sums, Tj[t])->t += g;
+            const ForceTorque g = Ek[t];
+            ForceTorque* si = slot_at(sums, Ai[t]);
+            ForceTorque* sj = slot_at(sums, Aj[t]);
+            si->f += g.f;
+            sj->f -= g.f;
+            si->t += g.t;
+            sj->t += g.t;
         }
     }
     alignas(64) double lanes[8];
