@@ -113,22 +113,21 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
         dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
         const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
         const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
-        // Packed by register-form compresses (the memory form is microcoded and slow on
-        // AMD), or (frictionless) by packed_lanes' permutes (engine/records.hpp).
-        // Measured on the dense states: the permutes faster without friction, slower in
-        // the frictional loop. The lanes past the packed ones are written over later.
+        // Packed by packed_lanes' permutes (engine/records.hpp; one compress of the lane
+        // numbers, then a permute per array, against a compress per array: measured on
+        // both dense states, about 1 % faster without friction and 3 % with it, once the
+        // frictional loop's forces and torques were in one line). The lanes past the
+        // packed ones are written over later.
         const PackedLanes lanes = packed_lanes(in);
         auto pack_pd = [&](double* __restrict to, __m512d v) __attribute__((always_inline)) {
-            if constexpr (WithSource) _mm512_storeu_pd(to + m, _mm512_maskz_compress_pd(in, v));
-            else _mm512_storeu_pd(to + m, lanes(v));
+            _mm512_storeu_pd(to + m, lanes(v));
         };
         pack_pd(Ax, dx);
         pack_pd(Ay, dy);
         pack_pd(Az, dz);
         auto pack = [&](std::uint32_t* __restrict to, const std::uint32_t* __restrict from) __attribute__((always_inline)) {
             const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + k));
-            if constexpr (WithSource) _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), _mm256_maskz_compress_epi32(in, v));
-            else _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), lanes(v));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + m), lanes(v));
         };
         pack(Ai, pi);
         pack(Aj, pj);
