@@ -12,7 +12,7 @@
 //    four loops over the chunk's touching entries: the histories turned; the contact
 //    velocities and the stretch; the spring, its cut and the history; force and torque);
 //  - Newton: each entry's force and torque added to both ends' ForceTorque lines in
-//    list order, one 64-byte read-modify-write per end.
+//    list order (two 256-bit read-modify-writes on one line per end).
 // Used when the processor has AVX-512 (System::compute_forces); otherwise
 // frictional_segment, one entry at a time. The two agree to rounding (the sums run in
 // another order and the tangent-plane rescaling is the exact square root here, its
@@ -63,7 +63,9 @@ struct FrictionBuffers {
     std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
     double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
-        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), sums(chunk + 8), normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8), ts(chunk + 8), tp(chunk + 8) {}
+        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), sums(chunk + 8),
+          normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8),
+          ts(chunk + 8), tp(chunk + 8) {}
     std::size_t bytes() const {
         return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + sums.size() * sizeof(ForceTorque) +
                (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 4 * ti.size() * sizeof(std::uint32_t);

@@ -362,8 +362,9 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
 // named by contacts.source: xi in x y z, in the pad the step it was last updated).
 // A history counts only if updated at the previous step (`step` - 1): a contact that
 // was broken, even for a step, starts again from zero. Forces and torques summed into
-// `sums` (one ForceTorque slot per record; the wall records' torques are not used); `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and
-// spins of the last drift (half-step), per record (zero spins for wall records).
+// `sums` (one ForceTorque slot per record; the wall records' torques are not used);
+// `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and spins of
+// the last drift (half-step), per record (zero spins for wall records).
 //
 // Dispersed (size dispersity, `sizes`): the overlap R_i + R_j - r, each pair's dashpots
 // (PairSizes), R_i w_i + R_j w_j in the contact points' velocity and the torques

@@ -2,7 +2,8 @@
 """The structure of the layer at rest (f = 0) beside its mu0, from the snapshots of two sweeps.
 
     /usr/bin/python3 results/structure/make.py [--f0 structure_f0.h5] [--dispersed dispersity_f0.h5]
-        [--boxes boxes_p100.h5] [--out DIR]
+        [--boxes boxes_p100.h5] [--ladder ladder_p100.h5] [--dispersed-boxes dispersity_boxes_p100.h5]
+        [--out DIR]
 
 --f0: the results file of structure_f0.json (the grid's f = 0 references, the same runs
 bit for bit, with snapshots at 0, 150 and 299.9 d/V of production); --boxes: that of
@@ -13,7 +14,12 @@ diameters uniform in [0.8, 1.2] d, 2 runs at p = 1 and 100). Writes into --out (
 this directory) structure_f0.md (a row per run: its mu, and tools/snapshot_structure.py's
 measures over its frames; then per pressure), structure_f0.csv (the slab profiles),
 f0_p*.png (a pressure's runs), dispersity_f0.md, .csv and .png, boxes_p100.md,
-boxes_p100.csv and boxes_p100.png.
+boxes_p100.csv and boxes_p100.png. --ladder: that of ladder_p100.json (p = 100, N = 800,
+1600 and 3150 in the boxes of the N ladder, replica 0 of its runs) -> ladder_p100.md,
+.csv, .png. --dispersed-boxes: that of dispersity_boxes_p100.json (unequal spheres at
+p = 100, N = 800, 1600 and 7300, 2 runs each; with --dispersed's two N = 3150 runs at
+p = 100 beside them) -> dispersity_boxes_p100.md, .csv, .png. Either is left out when
+its file is not given.
 """
 
 import argparse
@@ -50,16 +56,18 @@ def snapshot_of(folder, job, with_settings):
 
 
 def row(job, s, second="replica"):
+    """A table row: p, the job's `second` field (or fields, a tuple), then the measures."""
     band = s["z90"] - s["z10"]
-    return ("| %g | %d | %.4f +- %.4f | %.2f | %.3f | %.3f | %.2f to %.2f | %.2f | %.2f | %.3f | %.3f |"
-            % (job["p"], job[second], job["mu"], job["mu_err"], s["H"], s["q6bar"], s["solid_fraction"],
-               s["z10"], s["z90"], band, s["shear_extent"], s["slip_bottom"], s["slip_top"]))
+    keys = second if isinstance(second, tuple) else (second,)
+    return ("| %g | %s | %.4f +- %.4f | %.2f | %.3f | %.3f | %.2f to %.2f | %.2f | %.2f | %.3f | %.3f |"
+            % (job["p"], " | ".join("%d" % job[k] for k in keys), job["mu"], job["mu_err"], s["H"], s["q6bar"],
+               s["solid_fraction"], s["z10"], s["z90"], band, s["shear_extent"], s["slip_bottom"], s["slip_top"]))
 
 
-def measure(path, order, with_settings, label, second="replica"):
-    """Every run of a results file, in `order`, measured over all its snapshot frames:
-    the runs, their (summary, profiles), labels and table rows."""
-    runs = sorted(jobs(path), key=order)
+def measure(path, order, with_settings, label, second="replica", keep=lambda j: True):
+    """Every run of a results file (those `keep` keeps), in `order`, measured over all its
+    snapshot frames: the runs, their (summary, profiles), labels and table rows."""
+    runs = sorted((j for j in jobs(path) if keep(j)), key=order)
     results = [ss.analyse(snapshot_of(path + ".snapshots", job, with_settings), frames="all") for job in runs]
     return runs, results, [label(j) for j in runs], [row(j, s, second) for j, (s, _) in zip(runs, results)]
 
@@ -94,6 +102,9 @@ def main():
     ap.add_argument("--boxes", default=os.path.join(HERE, "boxes_p100.h5"))
     ap.add_argument("--dispersed", default=os.path.join(HERE, "dispersity_f0.h5"),
                     help="results file of dispersity_f0.json ('' to leave it out)")
+    ap.add_argument("--ladder", default="", help="results file of ladder_p100.json")
+    ap.add_argument("--dispersed-boxes", default="", help="results file of dispersity_boxes_p100.json "
+                    "(its N = 3150 runs are --dispersed's at p = 100)")
     ap.add_argument("--out", default=HERE)
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
@@ -141,6 +152,37 @@ def main():
     _, results, labels, rows = measure(args.boxes, lambda j: j["particles"], True,
                                        lambda j: "N = %d: mu0 %.3f" % (j["particles"], j["mu"]), second="particles")
     write(args.out, "boxes_p100", [HEADER.replace("| p | run |", "| p | N |")] + rows, results, labels)
+
+    # The N ladder's boxes at p = 100 (replica 0 of each).
+    if args.ladder:
+        _, results, labels, rows = measure(args.ladder, lambda j: j["particles"], True,
+                                           lambda j: "N = %d: mu0 %.3f" % (j["particles"], j["mu"]), second="particles")
+        write(args.out, "ladder_p100", [HEADER.replace("| p | run |", "| p | N |")] + rows, results, labels)
+
+    # Unequal spheres in four boxes at p = 100: N = 3150 from --dispersed, the others
+    # from their own sweep.
+    if args.dispersed_boxes:
+        by_box = lambda j: (j["particles"], j["replica"])  # noqa: E731
+        label = lambda j: "N = %d run %d: mu0 %.3f" % (j["particles"], j["replica"], j["mu"])  # noqa: E731
+        both = ("particles", "replica")
+        parts = [measure(args.dispersed_boxes, by_box, True, label, second=both)]
+        if args.dispersed:
+            parts.append(measure(args.dispersed, by_box, False, label, second=both, keep=lambda j: j["p"] == 100))
+        runs = [j for part in parts for j in part[0]]
+        order = sorted(range(len(runs)), key=lambda k: by_box(runs[k]))
+        results = [r for part in parts for r in part[1]]
+        labels = [lab for part in parts for lab in part[2]]
+        rows = [r for part in parts for r in part[3]]
+        lines = [HEADER.replace("| p | run |", "| p | N | run |").replace("|---|", "|---|---|", 1)]
+        lines += [rows[k] for k in order]
+        lines += ["", "Per box (the mean of its runs, and each run's mu0):", "", "| N | H/d | mu0 | crystal-like |", "|---|---|---|---|"]
+        for n in sorted(set(j["particles"] for j in runs)):
+            at = [k for k in order if runs[k]["particles"] == n]
+            mu = [runs[k]["mu"] for k in at]
+            lines.append("| %d | %.2f | %.4f (%s) | %.3f |" % (n, np.mean([results[k][0]["H"] for k in at]), np.mean(mu),
+                                                            ", ".join("%.4f" % m for m in mu),
+                                                            np.mean([results[k][0]["solid_fraction"] for k in at])))
+        write(args.out, "dispersity_boxes_p100", lines, [results[k] for k in order], [labels[k] for k in order])
 
 
 if __name__ == "__main__":
