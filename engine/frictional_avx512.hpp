@@ -46,11 +46,11 @@ struct FrictionBuffers {
     // on each end (zero for an entry that does not touch).
     std::vector<ForceTorque> sums;
     // The touching entries, packed by the normal pass for the tangential one: the unit
-    // normal, the dashpot velocities' difference, the normal force, v_n and the overlap.
+    // normal, the dashpot velocities' difference and the normal force.
     struct alignas(64) Line {
         double v[8];
     };
-    static constexpr int normal_arrays = 9;
+    static constexpr int normal_arrays = 7;
     std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
     // Between the tangential pass's loops: each touching entry's stretch (turned, then
     // stretched over the step; then, for the fourth loop, the tangential force), the
@@ -97,8 +97,6 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     double* __restrict Uy = buf.normal_array(4);
     double* __restrict Uz = buf.normal_array(5);
     double* __restrict Fn = buf.normal_array(6);
-    double* __restrict Vn = buf.normal_array(7);
-    double* __restrict Ov = buf.normal_array(8);
     std::uint32_t* __restrict Ti = buf.ti.data();
     std::uint32_t* __restrict Tj = buf.tj.data();
     std::uint32_t* __restrict Ts = buf.ts.data();
@@ -122,6 +120,13 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     };
     // A component of a cross product: a d - b c ((n x w)_x = crossc(n_y, n_z, w_y, w_z)).
     auto crossc = [&o](V a, V b, V c, V d) __attribute__((always_inline)) { return o.sub(o.mul(a, d), o.mul(b, c)); };
+    // The overlap 1 - r and 1/r of position differences: the normal pass's, and in the
+    // second loop a new contact's again (the same operations, so the same values).
+    auto overlap_of = [&](V dx, V dy, V dz, V& inv_r) __attribute__((always_inline)) {
+        const V r2 = dot(dx, dy, dz, dx, dy, dz);
+        inv_r = o.rsqrt(r2);
+        return o.sub(one, o.mul(r2, inv_r));
+    };
     for (std::size_t b = begin; b < end; b += FrictionBuffers::chunk) {
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
@@ -140,9 +145,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 for (int t = 0; t < 8; ++t) d[t] = _mm256_sub_pd(_mm256_load_pd(rec_at(Ai[q + t]) + 4), _mm256_load_pd(rec_at(Aj[q + t]) + 4));
                 transpose8(d, ux, uy, uz);
             }
-            const V r2 = dot(dx, dy, dz, dx, dy, dz);
-            const V inv_r = o.rsqrt(r2);
-            const V overlap = o.sub(one, o.mul(r2, inv_r));
+            V inv_r;
+            const V overlap = overlap_of(dx, dy, dz, inv_r);
             const V nx = o.mul(dx, inv_r), ny = o.mul(dy, inv_r), nz = o.mul(dz, inv_r);
             const V vn = dot(ux, uy, uz, nx, ny, nz);
             const V fn = law.normal_force(o, overlap, vn);
@@ -164,7 +168,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             auto pack = [&](double* to, V v) __attribute__((always_inline)) { _mm512_storeu_pd(to + c, lanes(v)); };
             pack(Nx, nx); pack(Ny, ny); pack(Nz, nz);
             pack(Ux, ux); pack(Uy, uy); pack(Uz, uz);
-            pack(Fn, fn); pack(Vn, vn); pack(Ov, overlap);
+            pack(Fn, fn);
             auto pack_index = [&](std::uint32_t* to, __m256i v) __attribute__((always_inline)) {
                 _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + c), lanes(v));
             };
@@ -178,7 +182,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // up), its history is slot 0's written back (see below).
         for (std::size_t t = c; t % 8 != 0; ++t) {
             Nx[t] = 1.0; Ny[t] = 0.0; Nz[t] = 0.0; Ux[t] = 0.0; Uy[t] = 0.0; Uz[t] = 0.0;
-            Fn[t] = 0.0; Vn[t] = 0.0; Ov[t] = -1.0;
+            Fn[t] = 0.0;
             Ti[t] = 0; Tj[t] = 0; Ts[t] = 0; Tp[t] = static_cast<std::uint32_t>(m);
         }
         // Tangential pass, on the touching entries, in four loops, each short enough
@@ -231,7 +235,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const __mmask8 touching = touching_at(q);
             const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
             const V ux = _mm512_load_pd(Ux + q), uy = _mm512_load_pd(Uy + q), uz = _mm512_load_pd(Uz + q);
-            const V vn = _mm512_load_pd(Vn + q), overlap = _mm512_load_pd(Ov + q);
+            const V vn = dot(ux, uy, uz, nx, ny, nz);  // as the normal pass
             const __mmask8 live = Lm[q / 8];
             // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
             // (The three of each end read in one pass, its offset loaded once.)
@@ -264,8 +268,17 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             // A new contact moved since it began (overlap / |v_n|, at most dt); a live one dt.
             const __mmask8 approaching = _mm512_cmp_pd_mask(vn, zero, _CMP_LT_OQ);
             const __mmask8 fresh = static_cast<__mmask8>(~live & approaching & touching);
-            const V elapsed = fresh ? _mm512_mask_mov_pd(dt, fresh, _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn))))
-                                    : dt;
+            V elapsed = dt;
+            if (fresh) {
+                // The overlap of the new contacts, from their position differences in reach
+                // (at their places there).
+                const __m256i at = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(Tp + q));
+                const V gx = _mm512_mask_i32gather_pd(zero, fresh, at, Ax, 8), gy = _mm512_mask_i32gather_pd(zero, fresh, at, Ay, 8),
+                        gz = _mm512_mask_i32gather_pd(zero, fresh, at, Az, 8);
+                V inv_r;
+                const V overlap = overlap_of(gx, gy, gz, inv_r);
+                elapsed = _mm512_mask_mov_pd(dt, fresh, _mm512_min_pd(dt, _mm512_div_pd(overlap, _mm512_sub_pd(zero, vn))));
+            }
             _mm512_store_pd(Sx + q, o.fmadd(elapsed, o.fnmadd(en, nx, ex), _mm512_load_pd(Sx + q)));
             _mm512_store_pd(Sy + q, o.fmadd(elapsed, o.fnmadd(en, ny, ey), _mm512_load_pd(Sy + q)));
             _mm512_store_pd(Sz + q, o.fmadd(elapsed, o.fnmadd(en, nz, ez), _mm512_load_pd(Sz + q)));
