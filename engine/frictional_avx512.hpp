@@ -121,7 +121,9 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     // A component of a cross product: a d - b c ((n x w)_x = crossc(n_y, n_z, w_y, w_z)).
     auto crossc = [&o](V a, V b, V c, V d) __attribute__((always_inline)) { return o.sub(o.mul(a, d), o.mul(b, c)); };
     // The overlap 1 - r and 1/r of position differences: the normal pass's, and in the
-    // second loop a new contact's again (the same operations, so the same values).
+    // second loop a new contact's again (the same operations; the compiler may fuse
+    // them differently in the two places, so the last bit may differ: results stay a
+    // fixed function of the state on one build).
     auto overlap_of = [&](V dx, V dy, V dz, V& inv_r) __attribute__((always_inline)) {
         const V r2 = dot(dx, dy, dz, dx, dy, dz);
         inv_r = o.rsqrt(r2);
@@ -235,7 +237,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const __mmask8 touching = touching_at(q);
             const V nx = _mm512_load_pd(Nx + q), ny = _mm512_load_pd(Ny + q), nz = _mm512_load_pd(Nz + q);
             const V ux = _mm512_load_pd(Ux + q), uy = _mm512_load_pd(Uy + q), uz = _mm512_load_pd(Uz + q);
-            const V vn = dot(ux, uy, uz, nx, ny, nz);  // as the normal pass
+            const V vn = dot(ux, uy, uz, nx, ny, nz);  // as the normal pass (to its last bit or so)
             const __mmask8 live = Lm[q / 8];
             // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
             // (The three of each end read in one pass, its offset loaded once.)
