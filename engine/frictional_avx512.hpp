@@ -366,10 +366,10 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 }
             }
         }
-        // Newton pass, in list order (the padding left out): each entry's (F, torque)
-        // added to i's line, (-F, torque) to j's (a multiply-add by -1 or 1: exact, the
-        // same rounding as a subtraction). An entry that does not touch adds a zero
-        // torque, which changes no sum.
+        // Newton pass, in list order (the padding left out): each entry's force added to
+        // i's line and taken from j's, its torque added to both. An entry that does not
+        // touch adds a zero torque, which changes no sum. (One 512-bit read-modify-write
+        // per line instead of two of 256 bits was slower.)
         for (std::size_t t = 0; t < listed; ++t) {
             const ForceTorque g = Ek[t];
             ForceTorque* si = slot_at(sums, Ai[t]);
