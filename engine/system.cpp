@@ -481,12 +481,8 @@ bool System::lists_stale(double max_displacement) const {
 template <bool Gravity, bool Started, bool Energy, bool Friction, class Law, bool Dispersed>
 double System::compute_forces() {
     const int n = n_;
-    Vec4* __restrict F0 = force_.data();
+    const auto F = force_slots<Friction>();
     ForceTorque* __restrict FT = force_torque_.data();
-    auto F = [&](int i) -> Vec4& {
-        if constexpr (Friction) return FT[i].f;
-        else return F0[i];
-    };
     const int nw = lattice_.size();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
     if constexpr (!Started) {
@@ -576,12 +572,7 @@ System::Drift System::kick_drift() {
     const Vec4 start = {0.0, 0.0, Gravity ? -scene_.mass * scene_.params.gravity : 0.0, 0.0};
     PairRecord* __restrict rec = rec_.data();
     Vec4* __restrict vel = vel_.data();
-    Vec4* __restrict F0 = force_.data();
-    ForceTorque* __restrict FT = force_torque_.data();
-    auto F = [&](int i) -> Vec4& {
-        if constexpr (Spins) return FT[i].f;
-        else return F0[i];
-    };
+    const auto F = force_slots<Spins>();
     const Vec4* __restrict ref = cref_.data();
     // One sphere: returns its squared displacement since the contact list's build and
     // its squared dashpot speed, as x y z 0 vectors of squares.

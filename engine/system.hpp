@@ -290,6 +290,18 @@ private:
     // (force_torque_, one load-add-store of 64 bytes per contact's end); force_ is empty.
     Vec4& force_of(int i) { return friction_ ? force_torque_[i].f : force_[i]; }
     const Vec4& force_of(int i) const { return friction_ ? force_torque_[i].f : force_[i]; }
+    // The same for loops compiled with or without friction: F(i) is record i's force slot.
+    template <bool Friction>
+    struct ForceSlots {
+        Vec4* plain;
+        ForceTorque* both;
+        Vec4& operator()(int i) const {
+            if constexpr (Friction) return both[i].f;
+            else return plain[i];
+        }
+    };
+    template <bool Friction>
+    ForceSlots<Friction> force_slots() { return {force_.data(), force_torque_.data()}; }
     std::vector<double> wall_x_, wall_y_;  // wall sphere w of a plane at (wall_x_[w] + its x, wall_y_[w])
     void place_walls();   // the wall spheres' records at the current step
     std::vector<Vec4> cref_;   // positions at the contact list's build
