@@ -148,16 +148,16 @@ def main():
                                            lambda j: "p = %g run %d: mu0 %.3f" % (j["p"], j["replica"], j["mu"]))
         write(args.out, "dispersity_f0", [HEADER] + rows, results, labels)
 
-    # p = 100 in two boxes.
-    _, results, labels, rows = measure(args.boxes, lambda j: j["particles"], True,
-                                       lambda j: "N = %d: mu0 %.3f" % (j["particles"], j["mu"]), second="particles")
-    write(args.out, "boxes_p100", [HEADER.replace("| p | run |", "| p | N |")] + rows, results, labels)
-
-    # The N ladder's boxes at p = 100 (replica 0 of each).
-    if args.ladder:
-        _, results, labels, rows = measure(args.ladder, lambda j: j["particles"], True,
+    # One run per box at p = 100: the study's box and the thick one; the N ladder's
+    # boxes (replica 0 of each).
+    def one_per_box(path, name):
+        _, results, labels, rows = measure(path, lambda j: j["particles"], True,
                                            lambda j: "N = %d: mu0 %.3f" % (j["particles"], j["mu"]), second="particles")
-        write(args.out, "ladder_p100", [HEADER.replace("| p | run |", "| p | N |")] + rows, results, labels)
+        write(args.out, name, [HEADER.replace("| p | run |", "| p | N |")] + rows, results, labels)
+
+    one_per_box(args.boxes, "boxes_p100")
+    if args.ladder:
+        one_per_box(args.ladder, "ladder_p100")
 
     # Unequal spheres in four boxes at p = 100: N = 3150 from --dispersed, the others
     # from their own sweep.
@@ -168,21 +168,18 @@ def main():
         parts = [measure(args.dispersed_boxes, by_box, True, label, second=both)]
         if args.dispersed:
             parts.append(measure(args.dispersed, by_box, False, label, second=both, keep=lambda j: j["p"] == 100))
-        runs = [j for part in parts for j in part[0]]
-        order = sorted(range(len(runs)), key=lambda k: by_box(runs[k]))
-        results = [r for part in parts for r in part[1]]
-        labels = [lab for part in parts for lab in part[2]]
-        rows = [r for part in parts for r in part[3]]
-        lines = [HEADER.replace("| p | run |", "| p | N | run |").replace("|---|", "|---|---|", 1)]
-        lines += [rows[k] for k in order]
+        # (run, (summary, profiles), label, row) of every run, in box order.
+        entries = sorted((e for part in parts for e in zip(*part)), key=lambda e: by_box(e[0]))
+        runs, results, labels, rows = (list(x) for x in zip(*entries))
+        lines = [HEADER.replace("| p | run |", "| p | N | run |").replace("|---|", "|---|---|", 1)] + rows
         lines += ["", "Per box (the mean of its runs, and each run's mu0):", "", "| N | H/d | mu0 | crystal-like |", "|---|---|---|---|"]
         for n in sorted(set(j["particles"] for j in runs)):
-            at = [k for k in order if runs[k]["particles"] == n]
+            at = [k for k, j in enumerate(runs) if j["particles"] == n]
             mu = [runs[k]["mu"] for k in at]
             lines.append("| %d | %.2f | %.4f (%s) | %.3f |" % (n, np.mean([results[k][0]["H"] for k in at]), np.mean(mu),
                                                             ", ".join("%.4f" % m for m in mu),
                                                             np.mean([results[k][0]["solid_fraction"] for k in at])))
-        write(args.out, "dispersity_boxes_p100", lines, [results[k] for k in order], [labels[k] for k in order])
+        write(args.out, "dispersity_boxes_p100", lines, results, labels)
 
 
 if __name__ == "__main__":
