@@ -77,7 +77,7 @@ struct FrictionBuffers {
 template <bool Energy, class Law>
 double frictional_segment_avx512(const Law law, const TangentialSpring tangential, const ContactList& contacts,
                                  std::size_t begin, std::size_t end, double reach, const PairRecord* records,
-                                 const Vec4* spins, const Vec4* drift, const Vec4* drift_spins, ForceTorque* sums,
+                                 const Spin* spins, const Vec4* drift, ForceTorque* sums,
                                  Vec4* history, double step, double Lx, double Ly, FrictionBuffers& buf,
                                  double& dissipated) {
     using V = __m512d;
@@ -240,22 +240,24 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const V vn = dot(ux, uy, uz, nx, ny, nz);  // as the normal pass (to its last bit or so)
             const __mmask8 live = Lm[q / 8];
             // Contact points' relative velocity, predicted (dashpot) and of the drift (stretch).
-            // (The three of each end read in one pass, its offset loaded once.)
+            // (The spins of each end read as one line, their two sums in one add.)
             V wx, wy, wz, dux, duy, duz, dwx, dwy, dwz;
             {
-                __m256d w[8], du[8], dw[8];
+                __m512d w[8];
+                __m256d du[8];
                 for (int t = 0; t < 8; ++t) {
                     const std::uint32_t oi = Ti[q + t], oj = Tj[q + t];
                     auto at = [](const Vec4* slots, std::uint32_t off) __attribute__((always_inline)) {
                         return _mm256_load_pd(reinterpret_cast<const double*>(slot_at(slots, off)));
                     };
-                    w[t] = _mm256_add_pd(at(spins, oi), at(spins, oj));
+                    auto line = [](const Spin* slots, std::uint32_t off) __attribute__((always_inline)) {
+                        return _mm512_load_pd(reinterpret_cast<const double*>(slot_at(slots, off)));
+                    };
+                    w[t] = _mm512_add_pd(line(spins, oi), line(spins, oj));
                     du[t] = _mm256_sub_pd(at(drift, oi), at(drift, oj));
-                    dw[t] = _mm256_add_pd(at(drift_spins, oi), at(drift_spins, oj));
                 }
-                transpose8(w, wx, wy, wz);
+                transpose8_pairs(w, wx, wy, wz, dwx, dwy, dwz);
                 transpose8(du, dux, duy, duz);
-                transpose8(dw, dwx, dwy, dwz);
             }
             // v_c = u + n x (w_i + w_j) / 2, the halving after the cross product (a power
             // of two: the same roundings, six multiplications fewer).

@@ -363,16 +363,16 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
 // A history counts only if updated at the previous step (`step` - 1): a contact that
 // was broken, even for a step, starts again from zero. Forces and torques summed into
 // `sums` (one ForceTorque slot per record; the wall records' torques are not used);
-// `spins`, `drift`, `drift_spins`: the predicted spins, and the velocities and spins of
-// the last drift (half-step), per record (zero spins for wall records).
+// `spins`: the predicted spins and the spins of the last drift (half-step), per record
+// (zero for wall records); `drift`: the velocities of the last drift.
 //
 // Dispersed (size dispersity, `sizes`): the overlap R_i + R_j - r, each pair's dashpots
 // (PairSizes), R_i w_i + R_j w_j in the contact points' velocity and the torques
 // -R n x F_t of each sphere's own radius.
 template <bool Energy, class Law, bool Dispersed = false>
 double frictional_segment(const Law law_in, const TangentialSpring tangential_in, const ContactList& contacts, std::size_t begin,
-                          std::size_t end, double reach, const PairRecord* records, const Vec4* spins, const Vec4* drift,
-                          const Vec4* drift_spins, ForceTorque* sums, Vec4* history, double step, double Lx,
+                          std::size_t end, double reach, const PairRecord* records, const Spin* spins, const Vec4* drift,
+                          ForceTorque* sums, Vec4* history, double step, double Lx,
                           double Ly, double& dissipated, const PairSizes& sizes = {}) {
     using V3 = TangentialSpring::V3;
     const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0, beyond = reach - 1.0;
@@ -419,14 +419,16 @@ double frictional_segment(const Law law_in, const TangentialSpring tangential_in
             // R_i w_i + R_j w_j (R = d/2 for all without dispersity: 0.5 (w_i + w_j)).
             [[maybe_unused]] double Ri = 0.5, Rj = 0.5;
             V3 w, w_drift;
+            const Spin& si = *slot_at(spins, oi);
+            const Spin& sj = *slot_at(spins, oj);
             if constexpr (Dispersed) {
                 Ri = sizes.radius[oi >> 5];
                 Rj = sizes.radius[oj >> 5];
-                w = Ri * v3(*slot_at(spins, oi)) + Rj * v3(*slot_at(spins, oj));
-                w_drift = Ri * v3(*slot_at(drift_spins, oi)) + Rj * v3(*slot_at(drift_spins, oj));
+                w = Ri * v3(si.predicted) + Rj * v3(sj.predicted);
+                w_drift = Ri * v3(si.drift) + Rj * v3(sj.drift);
             } else {
-                w = 0.5 * (v3(*slot_at(spins, oi)) + v3(*slot_at(spins, oj)));
-                w_drift = 0.5 * (v3(*slot_at(drift_spins, oi)) + v3(*slot_at(drift_spins, oj)));
+                w = 0.5 * (v3(si.predicted) + v3(sj.predicted));
+                w_drift = 0.5 * (v3(si.drift) + v3(sj.drift));
             }
             const V3 u_drift = v3(*slot_at(drift, oi)) - v3(*slot_at(drift, oj));
             const TangentialSpring::Result t =

@@ -32,6 +32,14 @@ struct alignas(64) ForceTorque {
     Vec4 f, t;
 };
 
+// A record's spins with friction, in one 64-byte line: the predicted spin its
+// dashpots see and the spin of the last drift (half-step), which moves the tangential
+// springs; the pair loop adds both of a contact's two ends in one 512-bit add, and the
+// kick-drift pass writes them in one line (walls: zero). Per record, as PairRecord.
+struct alignas(64) Spin {
+    Vec4 predicted, drift;
+};
+
 // A record's doubles (position at +0, dashpot velocity at +4) from its offset o = 32 i
 // in the contact and Verlet lists: the records are 64 bytes, the offsets count 32.
 inline const double* record_at(const PairRecord* records, std::uint32_t o) {
@@ -43,10 +51,14 @@ inline Vec4* slot_at(Vec4* slots, std::uint32_t o) { return reinterpret_cast<Vec
 inline const Vec4* slot_at(const Vec4* slots, std::uint32_t o) {
     return reinterpret_cast<const Vec4*>(reinterpret_cast<const char*>(slots) + o);
 }
-// The force and torque slot of a record at the same offset (64 bytes a record).
+// The force and torque slot, and the spins, of a record at the same offset (64 bytes a record).
 inline ForceTorque* slot_at(ForceTorque* slots, std::uint32_t o) {
     static_assert(sizeof(ForceTorque) == 64);
     return reinterpret_cast<ForceTorque*>(reinterpret_cast<char*>(slots) + 2 * std::size_t{o});
+}
+inline const Spin* slot_at(const Spin* slots, std::uint32_t o) {
+    static_assert(sizeof(Spin) == 64);
+    return reinterpret_cast<const Spin*>(reinterpret_cast<const char*>(slots) + 2 * std::size_t{o});
 }
 
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
@@ -77,6 +89,28 @@ __attribute__((always_inline)) inline void transpose8(const __m256d* d, __m512d&
     y = _mm512_permutex2var_pd(c, first, e);
     z = _mm512_permutex2var_pd(a, third, b);
     w = _mm512_permutex2var_pd(c, third, e);
+}
+// Eight pairs of x y z 0 vectors, one pair per 512-bit register (as a Spin line: a in
+// the low half, b in the high), into the x, y and z registers of the eight a and of the
+// eight b: in-lane unpacks, then 128-bit shuffles (20 shuffles in all, as two transpose8).
+__attribute__((always_inline)) inline void transpose8_pairs(const __m512d* d, __m512d& ax, __m512d& ay, __m512d& az,
+                                                            __m512d& bx, __m512d& by, __m512d& bz) {
+    // Of d[0] and d[1], by 128-bit lanes: (a0x a1x) (a0z a1z) (b0x b1x) (b0z b1z), and
+    // (a0y a1y) (0 0) (b0y b1y) (0 0).
+    const __m512d l01 = _mm512_unpacklo_pd(d[0], d[1]), l23 = _mm512_unpacklo_pd(d[2], d[3]);
+    const __m512d l45 = _mm512_unpacklo_pd(d[4], d[5]), l67 = _mm512_unpacklo_pd(d[6], d[7]);
+    const __m512d h01 = _mm512_unpackhi_pd(d[0], d[1]), h23 = _mm512_unpackhi_pd(d[2], d[3]);
+    const __m512d h45 = _mm512_unpackhi_pd(d[4], d[5]), h67 = _mm512_unpackhi_pd(d[6], d[7]);
+    constexpr int even = 0x88, odd = 0xDD;  // 128-bit lanes 0 2 of each source; 1 3 of each
+    const __m512d x03 = _mm512_shuffle_f64x2(l01, l23, even), x47 = _mm512_shuffle_f64x2(l45, l67, even);  // a x, b x
+    const __m512d z03 = _mm512_shuffle_f64x2(l01, l23, odd), z47 = _mm512_shuffle_f64x2(l45, l67, odd);    // a z, b z
+    const __m512d y03 = _mm512_shuffle_f64x2(h01, h23, even), y47 = _mm512_shuffle_f64x2(h45, h67, even);  // a y, b y
+    ax = _mm512_shuffle_f64x2(x03, x47, even);
+    bx = _mm512_shuffle_f64x2(x03, x47, odd);
+    ay = _mm512_shuffle_f64x2(y03, y47, even);
+    by = _mm512_shuffle_f64x2(y03, y47, odd);
+    az = _mm512_shuffle_f64x2(z03, z47, even);
+    bz = _mm512_shuffle_f64x2(z03, z47, odd);
 }
 // Packing the selected lanes of registers to their front, as a compress does, by one
 // compress of the lane numbers and then a permute per register (a compress is two

@@ -81,8 +81,7 @@ void System::start() {
     if (friction_) {
         tag_.resize(n_);
         for (int i = 0; i < n_; ++i) tag_[i] = i;
-        omega_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
-        spin_.assign(n_ + 2 * lattice_.size(), Vec4{0.0, 0.0, 0.0, 0.0});
+        spin_.assign(n_ + 2 * lattice_.size(), Spin{});
     }
     top_vz_predicted_ = top_vz_;
     update_speed_bound();
@@ -256,14 +255,12 @@ void System::permute(const std::vector<int>& order) {
     }
     if (friction_) {
         std::vector<int> tags(n_);
-        std::vector<Vec4> omega(n_), spin(n_);
+        std::vector<Spin> spin(n_);
         for (int k = 0; k < n_; ++k) {
             tags[k] = tag_[order[k]];
-            omega[k] = omega_[order[k]];
             spin[k] = spin_[order[k]];
         }
         tag_.swap(tags);
-        std::copy(omega.begin(), omega.end(), omega_.begin());
         std::copy(spin.begin(), spin.end(), spin_.begin());
     }
 }
@@ -513,18 +510,18 @@ double System::compute_forces() {
                            std::size_t end) {
             if constexpr (Dispersed) {
                 return frictional_segment<Energy, Law, true>(law, tangential, contact_, begin, end, reach, rec_.data(),
-                                                             spin_.data(), vel_.data(), omega_.data(), force_torque_.data(),
+                                                             spin_.data(), vel_.data(), force_torque_.data(),
                                                              history_.data(), static_cast<double>(step_),
                                                              Lx, Ly, dissipated, sizes_);
             } else {
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
                 return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(),
-                                                         spin_.data(), vel_.data(), omega_.data(), force_torque_.data(),
+                                                         spin_.data(), vel_.data(), force_torque_.data(),
                                                          history_.data(), static_cast<double>(step_), Lx,
                                                          Ly, friction_buffers_, dissipated);
 #else
                 return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
-                                                  vel_.data(), omega_.data(), force_torque_.data(),
+                                                  vel_.data(), force_torque_.data(),
                                                   history_.data(), static_cast<double>(step_), Lx, Ly, dissipated);
 #endif
             }
@@ -673,20 +670,19 @@ template <bool Gravity>
 
 template <int Kicks, bool Dispersed>
 void System::spin_kick_one(int i, double h0) {
-    Vec4* __restrict omega = omega_.data();
-    Vec4* __restrict spin = spin_.data();
+    Spin* __restrict spin = spin_.data();
     ForceTorque* __restrict ft = force_torque_.data();
     const Vec4 t = ft[i].t;
     double h = h0;
     if constexpr (Dispersed) h = half_spin_kick_[i];
-    Vec4 w = omega[i] + h * t;
+    Vec4 w = spin[i].drift + h * t;
     if constexpr (Kicks == 0) {
-        omega[i] = w;  // the last half kick of a run: the torque stays for the next run's first
+        spin[i].drift = w;  // the last half kick of a run: the torque stays for the next run's first
         return;
     }
     if constexpr (Kicks == 2) w += h * t;
-    omega[i] = w;
-    spin[i] = w + h * t;
+    spin[i].drift = w;
+    spin[i].predicted = w + h * t;
     ft[i].t = Vec4{0.0, 0.0, 0.0, 0.0};
 }
 
@@ -852,7 +848,7 @@ SystemState System::save() const {
         s.tag = tag_;
         for (auto* v : {&s.wx, &s.wy, &s.wz, &s.tx, &s.ty, &s.tz}) v->resize(n_);
         for (int i = 0; i < n_; ++i) {
-            s.wx[i] = omega_[i][0]; s.wy[i] = omega_[i][1]; s.wz[i] = omega_[i][2];
+            s.wx[i] = spin_[i].drift[0]; s.wy[i] = spin_[i].drift[1]; s.wz[i] = spin_[i].drift[2];
             const Vec4& t = force_torque_[i].t;
             s.tx[i] = t[0]; s.ty[i] = t[1]; s.tz[i] = t[2];
         }
@@ -877,7 +873,7 @@ std::vector<System::ContactHistory> System::histories() const {
 
 Eigen::Vector3d System::spin(int i) const {
     if (!friction_) return Eigen::Vector3d::Zero();
-    return {omega_[i][0], omega_[i][1], omega_[i][2]};
+    return {spin_[i].drift[0], spin_[i].drift[1], spin_[i].drift[2]};
 }
 
 void System::restore(const SystemState& s) {
@@ -897,9 +893,9 @@ void System::restore(const SystemState& s) {
             if (v->size() != s.history_key.size()) throw std::invalid_argument("checkpoint: contact histories of unequal length");
         tag_ = s.tag;
         for (int i = 0; i < n_; ++i) {
-            omega_[i] = Vec4{s.wx[i], s.wy[i], s.wz[i], 0.0};
+            spin_[i].drift = Vec4{s.wx[i], s.wy[i], s.wz[i], 0.0};
             force_torque_[i].t = Vec4{s.tx[i], s.ty[i], s.tz[i], 0.0};
-            spin_[i] = omega_[i];  // set again from the torques by the next run's first half kick
+            spin_[i].predicted = spin_[i].drift;  // set again from the torques by the next run's first half kick
         }
     } else if (!s.tag.empty()) {
         throw std::invalid_argument("checkpoint: a frictional state, but the scene is frictionless");
@@ -967,14 +963,15 @@ double System::kinetic_energy() const {
 
 double System::rotational_energy() const {
     double spins = 0.0;
-    if (dispersed_ && !omega_.empty()) {
+    if (dispersed_ && !spin_.empty()) {
         for (int i = 0; i < n_; ++i) {
-            const Vec4& w = omega_[i];
+            const Vec4& w = spin_[i].drift;
             spins += mass_[i] * diameter_[i] * diameter_[i] / 10.0 * ((w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]);
         }
         return 0.5 * spins;
     }
-    for (const Vec4& w : std::span(omega_).first(omega_.empty() ? 0 : n_)) spins += (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2];
+    for (const Spin& s : std::span(spin_).first(spin_.empty() ? 0 : n_))
+        spins += (s.drift[0] * s.drift[0] + s.drift[1] * s.drift[1]) + s.drift[2] * s.drift[2];
     return 0.5 * scene_.inertia * spins;
 }
 
@@ -1055,7 +1052,7 @@ std::size_t System::bytes() const {
         b += v->capacity() * sizeof(double);
     b += rec_.capacity() * sizeof(PairRecord);
     b += (vel_.capacity() + force_.capacity() + cref_.capacity()) * sizeof(Vec4);
-    b += (tag_.capacity() * sizeof(int)) + (omega_.capacity() + spin_.capacity() + history_.capacity()) * sizeof(Vec4);
+    b += (tag_.capacity() * sizeof(int)) + spin_.capacity() * sizeof(Spin) + history_.capacity() * sizeof(Vec4);
     b += force_torque_.capacity() * sizeof(ForceTorque);
     for (const auto* v : {&diameter_, &mass_, &half_kick_, &half_spin_kick_, &record_radius_, &record_inv_mass_})
         b += v->capacity() * sizeof(double);

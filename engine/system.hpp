@@ -326,8 +326,7 @@ private:
     bool friction_ = false;
     TangentialSpring pair_tangential_, wall_tangential_;
     std::vector<int> tag_;       // each sphere's index at the start (follows the re-sorts)
-    std::vector<Vec4> omega_;    // spins of the flowing spheres
-    std::vector<Vec4> spin_;     // predicted spins per record (walls zero), as the dashpot velocities
+    std::vector<Spin> spin_;     // per record: the spin of the last drift and the predicted one (walls zero)
     std::vector<ForceTorque> force_torque_;  // forces and torques being summed, per record
     std::vector<Vec4> history_;  // per Verlet entry: xi, and in the pad the step of its last update
 

@@ -22,8 +22,8 @@ struct SphereOnPlane {
     Vec4 x{}, v{}, w{};              // centre, velocity, spin
     std::vector<PairRecord> rec = std::vector<PairRecord>(2);
     std::vector<ForceTorque> sums = std::vector<ForceTorque>(2);  // force and torque per record
-    std::vector<Vec4> spin = std::vector<Vec4>(2);
-    std::vector<Vec4> drift = std::vector<Vec4>(2), drift_spin = std::vector<Vec4>(2);
+    std::vector<Spin> spin = std::vector<Spin>(2);   // predicted and drift spins per record
+    std::vector<Vec4> drift = std::vector<Vec4>(2);
     std::vector<Vec4> history = std::vector<Vec4>(1, Vec4{0, 0, 0, -1e300});
     ContactList contact;
     std::int64_t step = 0;
@@ -46,13 +46,12 @@ struct SphereOnPlane {
         rec[0].u = u;
         rec[1].r = Vec4{x[0], x[1], -0.5, 0.0};  // the plane z = 0 below the sphere
         rec[1].u = Vec4{0, 0, 0, 0};
-        spin[0] = s;
+        spin[0] = Spin{s, w};
         drift[0] = v;
-        drift_spin[0] = w;
         sums[0] = sums[1] = ForceTorque{};
         double dissipated = 0.0;
         frictional_segment<false>(normal, tangential, contact, 0, 1, 1.0 + dt * 10.0, rec.data(), spin.data(), drift.data(),
-                                  drift_spin.data(), sums.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
+                                  sums.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
         f = sums[0].f + Vec4{0, 0, -m * g, 0};
         t = sums[0].t;
     }
