@@ -31,11 +31,32 @@ message(STATUS "vibroshear: MPI job farm (VIBROSHEAR_MPI): ${VIBROSHEAR_MPI}")
 add_library(vibroshear_warnings INTERFACE)
 target_compile_options(vibroshear_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
+set(VIBROSHEAR_TUNE "" CACHE STRING
+    "Explicit -mtune value; empty: the compiler's own, except as below for AVX-512 AMD processors under g++ 12")
 add_library(vibroshear_arch INTERFACE)
 if(VIBROSHEAR_ARCH)
   target_compile_options(vibroshear_arch INTERFACE -march=${VIBROSHEAR_ARCH})
 elseif(VIBROSHEAR_NATIVE)
   target_compile_options(vibroshear_arch INTERFACE -march=native)
+  # g++ 12 knows no AMD processor with AVX-512 (Zen 4 and 5 came in g++ 13 and 14): on
+  # them -march=native enables AVX-512 but tunes for znver3, whose cost model has no
+  # 512-bit instructions. Tuned for an Intel AVX-512 processor instead, the frictional
+  # pair loop runs about 3 % faster on this project's Zen 5 machine (the same results
+  # bit for bit, the other scenes as fast; README, Speed).
+  if(NOT VIBROSHEAR_TUNE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -march=native -Q --help=target
+                    OUTPUT_VARIABLE vibroshear_native ERROR_QUIET RESULT_VARIABLE vibroshear_native_rc)
+    if(vibroshear_native_rc EQUAL 0 AND vibroshear_native MATCHES "-mtune=[ \t]*znver[123]"
+       AND vibroshear_native MATCHES "-mavx512f[ \t]+\\[enabled\\]")
+      set(VIBROSHEAR_TUNE_AUTO icelake-server)
+      message(STATUS "vibroshear: AVX-512 AMD processor that ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} tunes as znver3: -mtune=${VIBROSHEAR_TUNE_AUTO}")
+    endif()
+  endif()
+endif()
+if(VIBROSHEAR_TUNE)
+  target_compile_options(vibroshear_arch INTERFACE -mtune=${VIBROSHEAR_TUNE})
+elseif(VIBROSHEAR_TUNE_AUTO)
+  target_compile_options(vibroshear_arch INTERFACE -mtune=${VIBROSHEAR_TUNE_AUTO})
 endif()
 
 # Version and git commit, baked into every results file: a header regenerated at every
