@@ -3,16 +3,17 @@
 // torques), eight entries at a time, in chunks of the contact list through four passes:
 //  - reach: the entries within the half-step reach of a force (reach_pass), with their
 //    position differences and the Verlet entry of their history;
-//  - normal: the geometry and normal law of each, its force kept for the Newton pass,
-//    the touching entries packed for the tangential pass;
+//  - normal: the geometry and normal law of each, the touching entries packed for the
+//    tangential pass, the places of those with a force listed for the Newton pass (the
+//    force itself kept here only for the rare ones that do not touch);
 //  - tangential: eight touching entries at a time, the branches of the scalar law as
 //    masks (a new contact, a sliding one); the histories, spins and drift velocities of
 //    both ends turned into x, y, z registers by transposes (no gathers), the histories
 //    written back whole; the force completed in the entry's place, and the torque (in
 //    four loops over the chunk's touching entries: the histories turned; the contact
 //    velocities and the stretch; the spring, its cut and the history; force and torque);
-//  - Newton: each entry's force and torque added to both ends' ForceTorque lines in
-//    list order (two 256-bit read-modify-writes on one line per end).
+//  - Newton: each listed entry's force and torque added to both ends' ForceTorque lines
+//    in list order (two 256-bit read-modify-writes on one line per end).
 // Used when the processor has AVX-512 (System::compute_forces); otherwise
 // frictional_segment, one entry at a time. The two agree to rounding (the sums run in
 // another order and the tangent-plane rescaling is the exact square root here, its
@@ -61,14 +62,15 @@ struct FrictionBuffers {
     std::vector<std::uint8_t> live = std::vector<std::uint8_t>(chunk / 8 + 1);  // per register of touching entries
     double* stretch_array(int a) { return stretch[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
+    std::vector<std::uint32_t> acting;          // the places in reach of the entries with a force (Newton pass)
     double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
         : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), sums(chunk + 8),
           normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8),
-          ts(chunk + 8), tp(chunk + 8) {}
+          ts(chunk + 8), tp(chunk + 8), acting(chunk + 8) {}
     std::size_t bytes() const {
         return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + sums.size() * sizeof(ForceTorque) +
-               (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 4 * ti.size() * sizeof(std::uint32_t);
+               (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 5 * ti.size() * sizeof(std::uint32_t);
     }
 };
 
@@ -101,6 +103,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     std::uint32_t* __restrict Tj = buf.tj.data();
     std::uint32_t* __restrict Ts = buf.ts.data();
     std::uint32_t* __restrict Tp = buf.tp.data();
+    std::uint32_t* __restrict Ac = buf.acting.data();
     double* __restrict Sx = buf.stretch_array(0);
     double* __restrict Sy = buf.stretch_array(1);
     double* __restrict Sz = buf.stretch_array(2);
@@ -133,12 +136,12 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
         const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As, &listed);
-        // Normal pass: the geometry and the normal law of every entry in reach, its force
-        // stored for the Newton pass; the touching entries' geometry
-        // packed for the tangential pass, so that its registers are full of contacts
+        // Normal pass: the geometry and the normal law of every entry in reach; the
+        // touching entries' geometry packed for the tangential pass, so that its registers are full of contacts
         // (in the dense state 72 % of the entries in reach touch, and only 11 % of the
         // registers of eight would be full).
         std::size_t c = 0;  // touching entries
+        std::size_t a = 0;  // entries with a force
         for (std::size_t q = 0; q < m; q += 8) {
             const V dx = _mm512_loadu_pd(Ax + q), dy = _mm512_loadu_pd(Ay + q), dz = _mm512_loadu_pd(Az + q);
             V ux, uy, uz;
@@ -154,15 +157,6 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             const V fn = law.normal_force(o, overlap, vn);
             zmax = o.max(zmax, overlap);
             if constexpr (Energy) zdiss = o.add(zdiss, law.dissipation(o, overlap, vn));
-            {
-                // (F, 0) of each: v[k] holds entries 2k and 2k + 1 in its halves.
-                __m512d v[4];
-                untranspose8(o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), zero, v);
-                for (int k = 0; k < 4; ++k) {
-                    _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k), _mm512_maskz_mov_pd(0x0F, v[k]));
-                    _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k + 1), _mm512_maskz_shuffle_f64x2(0x0F, v[k], v[k], 0x0E));
-                }
-            }
             const __mmask8 touching = _mm512_cmp_pd_mask(overlap, zero, _CMP_GT_OQ);
             // Packed by packed_lanes' permutes (engine/records.hpp); the lanes past the
             // touching ones are written over later.
@@ -176,8 +170,32 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             };
             auto indices = [&](const std::uint32_t* from) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(from + q)); };
             pack_index(Ti, indices(Ai)); pack_index(Tj, indices(Aj)); pack_index(Ts, indices(As));
-            pack_index(Tp, _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(q)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)));
+            const __m256i places = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(q)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+            pack_index(Tp, places);
             c += static_cast<std::size_t>(__builtin_popcount(touching));
+            // The entries the Newton pass adds up: those with a normal force (a NaN
+            // included, to be seen) and the touching ones. The others, in reach but out
+            // of their dashpot's reach too, would add exact zeros (a quarter of the
+            // entries in reach on the frictional dense state). The padding is left out
+            // (q < listed: m is listed rounded up to whole registers).
+            const __mmask8 acting = static_cast<__mmask8>((_mm512_cmp_pd_mask(fn, zero, _CMP_NEQ_UQ) | touching) &
+                                                          (listed - q >= 8 ? 0xFFu : (1u << (listed - q)) - 1u));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(Ac + a), _mm256_maskz_compress_epi32(acting, places));
+            a += static_cast<std::size_t>(__builtin_popcount(acting));
+            // The touching entries' forces and torques are stored by the tangential pass;
+            // the normal pass stores (F, 0) only of a register with an entry that has a
+            // force but does not touch (a dashpot's force in the step before a contact:
+            // 0.4 % of the entries in reach on the frictional dense state; storing every
+            // entry's was 9 % of this loop).
+            if (acting & ~touching) [[unlikely]] {
+                // v[k] holds entries 2k and 2k + 1 in its halves.
+                __m512d v[4];
+                untranspose8(o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), zero, v);
+                for (int k = 0; k < 4; ++k) {
+                    _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k), _mm512_maskz_mov_pd(0x0F, v[k]));
+                    _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k + 1), _mm512_maskz_shuffle_f64x2(0x0F, v[k], v[k], 0x0E));
+                }
+            }
         }
         // The last register's padding: apart, at rest, masked out of the law below; its
         // force and torque go to the place after the padded entries in reach (not added
@@ -368,11 +386,12 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 }
             }
         }
-        // Newton pass, in list order (the padding left out): each entry's force added to
-        // i's line and taken from j's, its torque added to both. An entry that does not
-        // touch adds a zero torque, which changes no sum. (One 512-bit read-modify-write
-        // per line instead of two of 256 bits was slower.)
-        for (std::size_t t = 0; t < listed; ++t) {
+        // Newton pass, in list order over the entries with a force: each one's force
+        // added to i's line and taken from j's, its torque added to both. An entry that
+        // does not touch adds a zero torque, which changes no sum. (One 512-bit
+        // read-modify-write per line instead of two of 256 bits was slower.)
+        for (std::size_t k = 0; k < a; ++k) {
+            const std::uint32_t t = Ac[k];
             const ForceTorque g = Ek[t];
             ForceTorque* si = slot_at(sums, Ai[t]);
             ForceTorque* sj = slot_at(sums, Aj[t]);
