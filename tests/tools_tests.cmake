@@ -63,3 +63,7 @@ set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 12
 add_test(NAME tools.CompareWindows COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_windows.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120)
+# tools/lammps/reference.sh (one short LAMMPS run; skipped without lmp).
+add_test(NAME tools.LammpsReference COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_lammps_reference.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.LammpsReference PROPERTIES LABELS "tools" TIMEOUT 300)

@@ -14,6 +14,9 @@
 # wall_seconds (the whole run: placement, transient and window), and the speed: the
 # time of the window's run ("Loop time" of the last run) per step, per flowing sphere
 # and per sphere (counting the 480 wall spheres), on one process.
+#
+# SERIES_DIR=dir keeps the window's time series (LAMMPS's series.txt: step, H, mu
+# every 50 steps) as dir/lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>_seed<seed>.txt.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 p="${1:-1}" f="${2:-0}" A="${3:-1}" tinit="${4:-100}" trun="${5:-100}" seed="${6:-${SEED:-1}}"
@@ -23,6 +26,10 @@ p="${1:-1}" f="${2:-0}" A="${3:-1}" tinit="${4:-100}" trun="${5:-100}" seed="${6
 law="${LAW:-study}" mup="${MUP:-0}"
 [[ "$law" == study || "$law" == spec ]] || { echo "reference.sh: LAW must be study or spec, got '$law'" >&2; exit 2; }
 [[ "$law" == spec || "$mup" == 0 ]] || { echo "reference.sh: MUP > 0 needs LAW=spec (gran/hooke is frictionless here)" >&2; exit 2; }
+if [[ -n "${SERIES_DIR:-}" ]]; then
+  mkdir -p "$SERIES_DIR" || { echo "reference.sh: SERIES_DIR '$SERIES_DIR' cannot be created" >&2; exit 2; }
+  SERIES_DIR="$(cd "$SERIES_DIR" && pwd)"
+fi
 # shear_vib.in resets the timestep between transient and window, and LAMMPS's fix move
 # (the vibration) counts its phase from the timestep: the plane jumps back to z = 0 at the
 # window's start unless the transient is a whole number of periods (f * transient integer).
@@ -38,6 +45,7 @@ start=$(date +%s.%N)
 OMP_NUM_THREADS=1 lmp -in "$here/shear_vib.in" -var p "$p" -var f "$f" -var A "$A" \
   -var tinit "$tinit" -var trun "$trun" -var seed "$seed" -var law "$law" -var mup "$mup" -log log.lammps -screen none
 end=$(date +%s.%N)
+[[ -z "${SERIES_DIR:-}" ]] || cp series.txt "$SERIES_DIR/lammps_${law}_mup${mup}_p${p}_f${f}_A${A}_seed${seed}.txt"
 /usr/bin/python3 - "$p" "$f" "$A" "$seed" "$tinit" "$trun" "$start" "$end" "$law" "$mup" <<'PY'
 import json, re, sys
 import numpy as np

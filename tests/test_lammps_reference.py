@@ -1,0 +1,67 @@
+#!/usr/bin/python3
+"""tools/lammps/reference.sh: a short LAMMPS run of the study's scene prints one JSON
+line, and SERIES_DIR keeps its window's series, the rows its samples counted; bad
+arguments are refused by name. Skipped when LAMMPS (lmp) is not installed."""
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import unittest
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCRIPT = os.path.join(os.path.dirname(HERE), "tools", "lammps", "reference.sh")
+
+
+def run(args, env=None):
+    e = dict(os.environ)
+    e.update(env or {})
+    return subprocess.run(["bash", SCRIPT, *args], capture_output=True, text=True, env=e, timeout=300)
+
+
+@unittest.skipIf(shutil.which("lmp") is None, "LAMMPS (lmp) is not installed")
+class ReferenceRun(unittest.TestCase):
+    def test_series_kept_with_the_samples(self):
+        with tempfile.TemporaryDirectory() as d:
+            series = os.path.join(d, "series")  # created by the script
+            r = run(["10", "1", "1", "1", "0.5", "3"], {"LAW": "spec", "MUP": "0.5", "SERIES_DIR": series})
+            self.assertEqual(r.returncode, 0, r.stderr)
+            line = json.loads(r.stdout.strip().splitlines()[-1])
+            self.assertEqual((line["law"], line["friction"], line["p"], line["f"], line["seed"]), ("spec", 0.5, 10.0, 1.0, 3))
+            path = os.path.join(series, "lammps_spec_mup0.5_p10_f1_A1_seed3.txt")
+            data = np.loadtxt(path)
+            self.assertEqual(len(data), line["samples"])
+            self.assertAlmostEqual(data[:, 1].mean(), line["H"], places=9)  # the same window's H
+            self.assertAlmostEqual(data[:, 2].mean(), line["mu"], places=9)
+
+    def test_without_series_dir_nothing_is_kept(self):
+        with tempfile.TemporaryDirectory() as d:
+            r = subprocess.run(["bash", SCRIPT, "1", "0", "1", "0.2", "0.2", "1"], capture_output=True, text=True, cwd=d,
+                               timeout=300, env={k: v for k, v in os.environ.items() if k != "SERIES_DIR"})
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(os.listdir(d), [])
+
+
+class ReferenceArguments(unittest.TestCase):
+    def test_bad_seed_named(self):
+        r = run(["1", "0", "1", "1", "1", "zero"])
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("seed must be a positive integer, got 'zero'", r.stderr)
+
+    def test_friction_needs_the_spec_law(self):
+        r = run(["1", "0", "1", "1", "1", "1"], {"LAW": "study", "MUP": "0.5"})
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("MUP > 0 needs LAW=spec", r.stderr)
+
+    def test_series_dir_that_cannot_be_made(self):
+        with tempfile.NamedTemporaryFile() as f:  # a file where the directory would go
+            r = run(["1", "0", "1", "1", "1", "1"], {"SERIES_DIR": os.path.join(f.name, "x")})
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("SERIES_DIR", r.stderr)
+            self.assertIn("cannot be created", r.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
