@@ -87,6 +87,34 @@ TEST_CASE("friction: oblique impacts, sliding and sticking, against the known ta
     }
 }
 
+TEST_CASE("friction: oblique impacts, partly sliding, as LAMMPS's pair granular law gives them") {
+    // The same impacts in LAMMPS (20220106, fix wall/gran granular hooke + linear_history,
+    // damping velocity, the same k_n, k_t, c_n, c_t = c_n / 2 and dt; printed by
+    // tools/lammps/oblique_impact.py): the sphere's v_x, v_z, w_y after 0.2 time units.
+    // The two differ by the dashpot velocity (LAMMPS's half-step one, vibroshear's
+    // predicted full-step one), by far less than these tolerances; a law that differed
+    // (the Coulomb limit, the dashpot, the torque arm) would not.
+    struct Impact {
+        double vt, mu, vx, vz, wy;
+    };
+    const Impact lammps[] = {{0.5, 0.5, 0.237807, 0.899782, 1.310967},
+                             {1.0, 0.5, 0.476233, 0.899782, 2.618837},
+                             {0.2, 0.5, 0.095278, 0.899782, 0.523611},
+                             {2.0, 0.1, 1.809918, 0.899782, 0.950408}};
+    for (const Impact& l : lammps) {
+        CAPTURE(l.vt);
+        CAPTURE(l.mu);
+        auto s = linear_on_plane(1e4, 0.9, l.mu, 0.0);
+        s.x = Vec4{0.0, 0.0, 0.5 + 0.01, 0.0};
+        s.v = Vec4{l.vt, 0.0, -1.0, 0.0};
+        s.start();
+        s.advance(0.2);
+        CHECK(std::abs(s.v[0] - l.vx) < 2e-3 * l.vt);
+        CHECK(std::abs(s.v[2] - l.vz) < 2e-4);
+        CHECK(std::abs(s.w[1] - l.wy) < 2e-3 * std::abs(l.wy));
+    }
+}
+
 namespace {
 
 SceneParams frictional_layer(double mu = 0.5) {
