@@ -5,7 +5,9 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "helpers.hpp"
 #include "sphere_on_plane.hpp"
@@ -112,6 +114,76 @@ TEST_CASE("friction: oblique impacts, partly sliding, as LAMMPS's pair granular 
         CHECK(std::abs(s.v[0] - l.vx) < 2e-3 * l.vt);
         CHECK(std::abs(s.v[2] - l.vz) < 2e-4);
         CHECK(std::abs(s.w[1] - l.wy) < 2e-3 * std::abs(l.wy));
+    }
+}
+
+TEST_CASE("friction: an oblique impact of two free spheres, as LAMMPS's pair granular law gives it") {
+    // Sphere 0 comes in at (v_t, 0, -1) from (b, 0, 1.01) onto sphere 1 at rest: both
+    // free (m_eff = m/2 in c_n), through frictional_segment, integrated as System does
+    // (the dashpots see the predicted velocities and spins). LAMMPS's numbers (pair
+    // granular, hooke + linear_history, damping velocity, `tools/lammps/oblique_impact.py
+    // --spheres`): sphere 0's v_x, v_z, w_y after 0.2 time units; sphere 1 takes the rest
+    // of the momentum.
+    struct Impact {
+        double vt, b, vx, vz, wy;
+    };
+    const Impact lammps[] = {{0.5, 0.3, 0.548463, -0.238337, 1.058254}, {1.0, 0.0, 0.748836, -0.061537, 1.328575}};
+    const double m = std::numbers::pi / 6.0, inertia = m / 10.0, k = 1e4, meff = m / 2.0;
+    const double c = 2.0 * damping_ratio(0.9) * std::sqrt(k * meff), dt = contact_time(k, c, meff) / 50.0;
+    for (const Impact& l : lammps) {
+        CAPTURE(l.vt);
+        CAPTURE(l.b);
+        const LinearSpringDashpot law{k, c, dt};
+        const TangentialSpring tangential{2.0 / 7.0 * k, 0.5 * c, 0.5, dt};
+        std::vector<PairRecord> rec(2);
+        std::vector<ForceTorque> sums(2);
+        std::vector<Spin> spin(2);
+        std::vector<Vec4> drift(2), history(1, Vec4{0, 0, 0, -1e300});
+        ContactList contact;
+        contact.i = {0};
+        contact.j = {32};
+        contact.sx = {0};
+        contact.sy = {0};
+        contact.source = {0};
+        contact.wall_begin = 0;
+        contact.size = 1;
+        Vec4 x[2] = {{l.b, 0, 1.01, 0}, {0, 0, 0, 0}}, v[2] = {{l.vt, 0, -1.0, 0}, {0, 0, 0, 0}}, w[2] = {}, f[2] = {}, t[2] = {};
+        std::int64_t step = 0;
+        auto evaluate = [&](bool predicted) {
+            for (int q = 0; q < 2; ++q) {
+                rec[q].r = x[q];
+                rec[q].u = predicted ? v[q] + 0.5 * dt / m * f[q] : v[q];
+                spin[q] = Spin{predicted ? w[q] + 0.5 * dt / inertia * t[q] : w[q], w[q]};
+                drift[q] = v[q];
+                sums[q] = ForceTorque{};
+            }
+            double dissipated = 0.0;
+            frictional_segment<false>(law, tangential, contact, 0, 1, 1.0 + 10.0 * dt, rec.data(), spin.data(), drift.data(),
+                                      sums.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
+            for (int q = 0; q < 2; ++q) {
+                f[q] = sums[q].f;
+                t[q] = sums[q].t;
+            }
+        };
+        evaluate(false);
+        for (std::int64_t s = 0, steps = std::llround(0.2 / dt); s < steps; ++s) {
+            for (int q = 0; q < 2; ++q) {
+                v[q] += 0.5 * dt / m * f[q];
+                w[q] += 0.5 * dt / inertia * t[q];
+                x[q] += dt * v[q];
+            }
+            ++step;
+            evaluate(true);
+            for (int q = 0; q < 2; ++q) {
+                v[q] += 0.5 * dt / m * f[q];
+                w[q] += 0.5 * dt / inertia * t[q];
+            }
+        }
+        CHECK(std::abs(v[0][0] - l.vx) < 2e-3 * l.vt);
+        CHECK(std::abs(v[0][2] - l.vz) < 2e-3);
+        CHECK(std::abs(w[0][1] - l.wy) < 2e-3 * l.wy);
+        CHECK(std::abs((v[0][0] + v[1][0]) - l.vt) < 1e-12);  // momentum
+        CHECK(std::abs((v[0][2] + v[1][2]) + 1.0) < 1e-12);
     }
 }
 
