@@ -1,7 +1,8 @@
 // Frictional spheres (SPEC section 2): the Cundall-Strack contact against analytic
 // results, and its history through the system's list builds, re-sorts and checkpoints.
 //
-// The analytic cases are a sphere on a flat plane (sphere_on_plane.hpp).
+// The analytic cases are a sphere on a flat plane (sphere_on_plane.hpp); oblique impacts
+// (on a plane, and of two free spheres) against the numbers LAMMPS gives for them.
 #include <doctest/doctest.h>
 
 #include <cmath>
