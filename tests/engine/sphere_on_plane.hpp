@@ -14,6 +14,20 @@
 
 namespace vibroshear::testing {
 
+// A contact list of one entry between records 0 and 1 (history slot 0), for the contact
+// tests that run frictional_segment on two records.
+inline ContactList one_contact() {
+    ContactList c;
+    c.i = {0};
+    c.j = {32};  // record 1's offset (offsets count 32 bytes a record, see record_at)
+    c.sx = {0};
+    c.sy = {0};
+    c.source = {0};
+    c.wall_begin = 0;
+    c.size = 1;
+    return c;
+}
+
 template <class Normal>
 struct SphereOnPlane {
     double m = std::numbers::pi / 6.0, inertia = m / 10.0, g = 0.0, dt = 0.0;
@@ -31,15 +45,8 @@ struct SphereOnPlane {
 
     // A normal law against the (infinitely heavy) plane and a tangential spring, both at
     // the time step dt; gravity g along -z.
-    SphereOnPlane(Normal n, TangentialSpring t, double gravity) : g(gravity), dt(n.dt), normal(n), tangential(t) {
-        contact.i = {0};
-        contact.j = {32};
-        contact.sx = {0};
-        contact.sy = {0};
-        contact.source = {0};
-        contact.wall_begin = 0;
-        contact.size = 1;
-    }
+    SphereOnPlane(Normal n, TangentialSpring t, double gravity)
+        : g(gravity), dt(n.dt), normal(n), tangential(t), contact(one_contact()) {}
     // u, s: the predicted velocity and spin; the drift's are v and w.
     void evaluate(const Vec4& u, const Vec4& s) {  // by reference: no ABI note in the no-SIMD build
         rec[0].r = x;

@@ -140,14 +140,7 @@ TEST_CASE("friction: an oblique impact of two free spheres, as LAMMPS's pair gra
         std::vector<ForceTorque> sums(2);
         std::vector<Spin> spin(2);
         std::vector<Vec4> drift(2), history(1, Vec4{0, 0, 0, -1e300});
-        ContactList contact;
-        contact.i = {0};
-        contact.j = {32};
-        contact.sx = {0};
-        contact.sy = {0};
-        contact.source = {0};
-        contact.wall_begin = 0;
-        contact.size = 1;
+        const ContactList contact = one_contact();
         Vec4 x[2] = {{l.b, 0, 1.01, 0}, {0, 0, 0, 0}}, v[2] = {{l.vt, 0, -1.0, 0}, {0, 0, 0, 0}}, w[2] = {}, f[2] = {}, t[2] = {};
         std::int64_t step = 0;
         auto evaluate = [&](bool predicted) {
