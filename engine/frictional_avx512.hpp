@@ -137,9 +137,9 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
         const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As, &listed);
         // Normal pass: the geometry and the normal law of every entry in reach; the
-        // touching entries' geometry packed for the tangential pass, so that its registers are full of contacts
-        // (in the dense state 72 % of the entries in reach touch, and only 11 % of the
-        // registers of eight would be full).
+        // touching entries' geometry packed for the tangential pass, so that its
+        // registers are full of contacts (in the dense state 72 % of the entries in reach
+        // touch, and only 11 % of the registers of eight would be full).
         std::size_t c = 0;  // touching entries
         std::size_t a = 0;  // entries with a force
         for (std::size_t q = 0; q < m; q += 8) {
