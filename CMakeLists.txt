@@ -34,6 +34,7 @@ target_compile_options(vibroshear_warnings INTERFACE -Wall -Wextra -Wpedantic -W
 set(VIBROSHEAR_TUNE "" CACHE STRING
     "Explicit -mtune value; empty: the compiler's own, except as below for AVX-512 AMD processors under g++ 12")
 add_library(vibroshear_arch INTERFACE)
+set(vibroshear_tune "${VIBROSHEAR_TUNE}")
 if(VIBROSHEAR_ARCH)
   target_compile_options(vibroshear_arch INTERFACE -march=${VIBROSHEAR_ARCH})
 elseif(VIBROSHEAR_NATIVE)
@@ -48,15 +49,13 @@ elseif(VIBROSHEAR_NATIVE)
                     OUTPUT_VARIABLE vibroshear_native ERROR_QUIET RESULT_VARIABLE vibroshear_native_rc)
     if(vibroshear_native_rc EQUAL 0 AND vibroshear_native MATCHES "-mtune=[ \t]*znver[123]"
        AND vibroshear_native MATCHES "-mavx512f[ \t]+\\[enabled\\]")
-      set(VIBROSHEAR_TUNE_AUTO icelake-server)
-      message(STATUS "vibroshear: AVX-512 AMD processor that ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} tunes as znver3: -mtune=${VIBROSHEAR_TUNE_AUTO}")
+      set(vibroshear_tune icelake-server)
+      message(STATUS "vibroshear: AVX-512 AMD processor that ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} tunes as znver3: -mtune=${vibroshear_tune}")
     endif()
   endif()
 endif()
-if(VIBROSHEAR_TUNE)
-  target_compile_options(vibroshear_arch INTERFACE -mtune=${VIBROSHEAR_TUNE})
-elseif(VIBROSHEAR_TUNE_AUTO)
-  target_compile_options(vibroshear_arch INTERFACE -mtune=${VIBROSHEAR_TUNE_AUTO})
+if(vibroshear_tune)
+  target_compile_options(vibroshear_arch INTERFACE -mtune=${vibroshear_tune})
 endif()
 
 # Version and git commit, baked into every results file: a header regenerated at every

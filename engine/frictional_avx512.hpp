@@ -132,6 +132,11 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         inv_r = o.rsqrt(r2);
         return o.sub(one, o.mul(r2, inv_r));
     };
+    // The lanes of the register at q that hold the first `count` entries of a packed
+    // buffer (all eight but in its last register; q < count).
+    auto lanes_below = [](std::size_t count, std::size_t q) {
+        return count - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (count - q)) - 1u);
+    };
     for (std::size_t b = begin; b < end; b += FrictionBuffers::chunk) {
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
@@ -178,8 +183,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             // of their dashpot's reach too, would add exact zeros (a quarter of the
             // entries in reach on the frictional dense state). The padding is left out
             // (q < listed: m is listed rounded up to whole registers).
-            const __mmask8 acting = static_cast<__mmask8>((_mm512_cmp_pd_mask(fn, zero, _CMP_NEQ_UQ) | touching) &
-                                                          (listed - q >= 8 ? 0xFFu : (1u << (listed - q)) - 1u));
+            const __mmask8 acting =
+                static_cast<__mmask8>((_mm512_cmp_pd_mask(fn, zero, _CMP_NEQ_UQ) | touching) & lanes_below(listed, q));
             _mm256_storeu_si256(reinterpret_cast<__m256i*>(Ac + a), _mm256_maskz_compress_epi32(acting, places));
             a += static_cast<std::size_t>(__builtin_popcount(acting));
             // The touching entries' forces and torques are stored by the tangential pass;
@@ -211,9 +216,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // its reorder window's size) made the frictional step 4 % slower (22.2 against
         // 21.3 ns on the dense state, quiet machine).
         // The lanes of the register at q that hold touching entries (all but in the last).
-        auto touching_at = [c](std::size_t q) {
-            return c - q >= 8 ? __mmask8{0xFF} : static_cast<__mmask8>((1u << (c - q)) - 1u);
-        };
+        auto touching_at = [&lanes_below, c](std::size_t q) { return lanes_below(c, q); };
         // The histories of the register at q (x y z and the step of the last update),
         // transposed (eight scalar loads each through the stack cost a failed
         // store-to-load forwarding per register).
