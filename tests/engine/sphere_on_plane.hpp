@@ -2,6 +2,7 @@
 // (frictional_segment) whose partner record stays right below the sphere, so that the
 // normal is vertical and the contact point is that of a plane, integrated with velocity
 // Verlet as System does (spins included). Any normal law beside a TangentialSpring.
+// And TwoSpheres: two free spheres through the same loop, integrated alike.
 #pragma once
 
 #include <cmath>
@@ -77,6 +78,57 @@ struct SphereOnPlane {
     }
     // Resting on the plane: at the static overlap m g / k_n (a linear law).
     void rest_at(double x0) { x = Vec4{x0, 0.0, 0.5 - m * g / normal.k, 0.0}; }
+};
+
+// Two free spheres (records 0 and 1) through one contact of frictional_segment,
+// integrated as SphereOnPlane: the dashpots see the predicted velocities and spins.
+struct TwoSpheres {
+    double m = std::numbers::pi / 6.0, inertia = m / 10.0, dt = 0.0;
+    LinearSpringDashpot normal;
+    TangentialSpring tangential;
+    Vec4 x[2] = {}, v[2] = {}, w[2] = {};  // centres, velocities, spins
+    Vec4 f[2] = {}, t[2] = {};              // forces and torques of the last evaluation
+    std::vector<PairRecord> rec = std::vector<PairRecord>(2);
+    std::vector<ForceTorque> sums = std::vector<ForceTorque>(2);
+    std::vector<Spin> spin = std::vector<Spin>(2);
+    std::vector<Vec4> drift = std::vector<Vec4>(2);
+    std::vector<Vec4> history = std::vector<Vec4>(1, Vec4{0, 0, 0, -1e300});
+    ContactList contact = one_contact();
+    std::int64_t step = 0;
+
+    TwoSpheres(LinearSpringDashpot n, TangentialSpring ts) : dt(n.dt), normal(n), tangential(ts) {}
+    void evaluate(bool predicted) {
+        for (int q = 0; q < 2; ++q) {
+            rec[q].r = x[q];
+            rec[q].u = predicted ? v[q] + 0.5 * dt / m * f[q] : v[q];
+            spin[q] = Spin{predicted ? w[q] + 0.5 * dt / inertia * t[q] : w[q], w[q]};
+            drift[q] = v[q];
+            sums[q] = ForceTorque{};
+        }
+        double dissipated = 0.0;
+        frictional_segment<false>(normal, tangential, contact, 0, 1, 1.0 + 10.0 * dt, rec.data(), spin.data(), drift.data(),
+                                  sums.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
+        for (int q = 0; q < 2; ++q) {
+            f[q] = sums[q].f;
+            t[q] = sums[q].t;
+        }
+    }
+    void start() { evaluate(false); }
+    void advance(double time) {
+        for (std::int64_t s = 0, steps = std::llround(time / dt); s < steps; ++s) {
+            for (int q = 0; q < 2; ++q) {
+                v[q] += 0.5 * dt / m * f[q];
+                w[q] += 0.5 * dt / inertia * t[q];
+                x[q] += dt * v[q];
+            }
+            ++step;
+            evaluate(true);
+            for (int q = 0; q < 2; ++q) {
+                v[q] += 0.5 * dt / m * f[q];
+                w[q] += 0.5 * dt / inertia * t[q];
+            }
+        }
+    }
 };
 
 // The linear law of stiffness k_n and restitution e_n against the plane (m_eff = m), with

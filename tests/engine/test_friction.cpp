@@ -129,50 +129,18 @@ TEST_CASE("friction: an oblique impact of two free spheres, as LAMMPS's pair gra
         double vt, b, vx, vz, wy;
     };
     const Impact lammps[] = {{0.5, 0.3, 0.548463, -0.238337, 1.058254}, {1.0, 0.0, 0.748836, -0.061537, 1.328575}};
-    const double m = std::numbers::pi / 6.0, inertia = m / 10.0, k = 1e4, meff = m / 2.0;
+    const double m = std::numbers::pi / 6.0, k = 1e4, meff = m / 2.0;
     const double c = 2.0 * damping_ratio(0.9) * std::sqrt(k * meff), dt = contact_time(k, c, meff) / 50.0;
     for (const Impact& l : lammps) {
         CAPTURE(l.vt);
         CAPTURE(l.b);
-        const LinearSpringDashpot law{k, c, dt};
-        const TangentialSpring tangential{2.0 / 7.0 * k, 0.5 * c, 0.5, dt};
-        std::vector<PairRecord> rec(2);
-        std::vector<ForceTorque> sums(2);
-        std::vector<Spin> spin(2);
-        std::vector<Vec4> drift(2), history(1, Vec4{0, 0, 0, -1e300});
-        const ContactList contact = one_contact();
-        Vec4 x[2] = {{l.b, 0, 1.01, 0}, {0, 0, 0, 0}}, v[2] = {{l.vt, 0, -1.0, 0}, {0, 0, 0, 0}}, w[2] = {}, f[2] = {}, t[2] = {};
-        std::int64_t step = 0;
-        auto evaluate = [&](bool predicted) {
-            for (int q = 0; q < 2; ++q) {
-                rec[q].r = x[q];
-                rec[q].u = predicted ? v[q] + 0.5 * dt / m * f[q] : v[q];
-                spin[q] = Spin{predicted ? w[q] + 0.5 * dt / inertia * t[q] : w[q], w[q]};
-                drift[q] = v[q];
-                sums[q] = ForceTorque{};
-            }
-            double dissipated = 0.0;
-            frictional_segment<false>(law, tangential, contact, 0, 1, 1.0 + 10.0 * dt, rec.data(), spin.data(), drift.data(),
-                                      sums.data(), history.data(), static_cast<double>(step), 1e9, 1e9, dissipated);
-            for (int q = 0; q < 2; ++q) {
-                f[q] = sums[q].f;
-                t[q] = sums[q].t;
-            }
-        };
-        evaluate(false);
-        for (std::int64_t s = 0, steps = std::llround(0.2 / dt); s < steps; ++s) {
-            for (int q = 0; q < 2; ++q) {
-                v[q] += 0.5 * dt / m * f[q];
-                w[q] += 0.5 * dt / inertia * t[q];
-                x[q] += dt * v[q];
-            }
-            ++step;
-            evaluate(true);
-            for (int q = 0; q < 2; ++q) {
-                v[q] += 0.5 * dt / m * f[q];
-                w[q] += 0.5 * dt / inertia * t[q];
-            }
-        }
+        TwoSpheres s{LinearSpringDashpot{k, c, dt}, TangentialSpring{2.0 / 7.0 * k, 0.5 * c, 0.5, dt}};
+        s.x[0] = Vec4{l.b, 0, 1.01, 0};
+        s.v[0] = Vec4{l.vt, 0, -1.0, 0};
+        s.start();
+        s.advance(0.2);
+        const Vec4* v = s.v;
+        const Vec4* w = s.w;
         CHECK(std::abs(v[0][0] - l.vx) < 2e-3 * l.vt);
         CHECK(std::abs(v[0][2] - l.vz) < 2e-3);
         CHECK(std::abs(w[0][1] - l.wy) < 2e-3 * l.wy);
