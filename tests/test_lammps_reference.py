@@ -36,6 +36,21 @@ class ReferenceRun(unittest.TestCase):
             self.assertAlmostEqual(data[:, 1].mean(), line["H"], places=9)  # the same window's H
             self.assertAlmostEqual(data[:, 2].mean(), line["mu"], places=9)
 
+    def test_time_step_fraction(self):
+        # DTFRAC=100 halves the step: twice the steps over the same window, the JSON line
+        # says so, and the series' name carries it.
+        with tempfile.TemporaryDirectory() as d:
+            series = os.path.join(d, "series")
+            runs = {}
+            for dtfrac in ("50", "100"):
+                r = run(["10", "0", "1", "0.2", "0.2", "2"], {"DTFRAC": dtfrac, "SERIES_DIR": series})
+                self.assertEqual(r.returncode, 0, r.stderr)
+                runs[dtfrac] = json.loads(r.stdout.strip().splitlines()[-1])
+            self.assertEqual((runs["50"]["dtfrac"], runs["100"]["dtfrac"]), (50, 100))
+            self.assertEqual(runs["100"]["samples"], 2 * runs["50"]["samples"])
+            self.assertEqual(sorted(os.listdir(series)), ["lammps_study_mup0_p10_f0_A1_dt100_seed2.txt",
+                                                          "lammps_study_mup0_p10_f0_A1_seed2.txt"])
+
     def test_without_series_dir_nothing_is_kept(self):
         with tempfile.TemporaryDirectory() as d:
             r = subprocess.run(["bash", SCRIPT, "1", "0", "1", "0.2", "0.2", "1"], capture_output=True, text=True, cwd=d,
@@ -49,6 +64,12 @@ class ReferenceArguments(unittest.TestCase):
         r = run(["1", "0", "1", "1", "1", "zero"])
         self.assertEqual(r.returncode, 2)
         self.assertIn("seed must be a positive integer, got 'zero'", r.stderr)
+
+    def test_bad_time_step_fraction_named(self):
+        for bad in ("5", "fifty", "0.5"):
+            r = run(["1", "0", "1", "1", "1", "1"], {"DTFRAC": bad})
+            self.assertEqual(r.returncode, 2)
+            self.assertIn(f"DTFRAC must be an integer of at least 10 (dt = t_c / DTFRAC), got '{bad}'", r.stderr)
 
     def test_friction_needs_the_spec_law(self):
         r = run(["1", "0", "1", "1", "1", "1"], {"LAW": "study", "MUP": "0.5"})

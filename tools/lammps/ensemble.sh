@@ -3,7 +3,7 @@
 # other, one thread each, one JSON line per run (tools/lammps/reference.sh) appended
 # to stdout as each finishes, so a partial file is still useful.
 #
-#   [LAW=study|spec] [MUP=mu_p] tools/lammps/ensemble.sh p f A transient window R [first_seed] >> out.jsonl
+#   [LAW=study|spec] [MUP=mu_p] [DTFRAC=n] tools/lammps/ensemble.sh p f A transient window R [first_seed] >> out.jsonl
 #
 # Seeds first_seed .. first_seed+R-1 (default first_seed 1). Resumable: when stdout is
 # a regular file, seeds whose line it already holds (same p, f, A, transient, window)
@@ -17,10 +17,10 @@ p="$1" f="$2" A="$3" tinit="$4" trun="$5" R="$6" first="${7:-1}"
 out="$(readlink -f /proc/$$/fd/1 || true)"
 done_seeds=""
 if [[ -f "$out" && -s "$out" ]]; then
-  done_seeds="$(/usr/bin/python3 - "$out" "$p" "$f" "$A" "$tinit" "$trun" "${LAW:-study}" "${MUP:-0}" <<'PY'
+  done_seeds="$(/usr/bin/python3 - "$out" "$p" "$f" "$A" "$tinit" "$trun" "${LAW:-study}" "${MUP:-0}" "${DTFRAC:-50}" <<'PY'
 import json, sys
 path, p, f, A, t, w = sys.argv[1], *map(float, sys.argv[2:7])
-law, mup = sys.argv[7], float(sys.argv[8])
+law, mup, dtfrac = sys.argv[7], float(sys.argv[8]), int(sys.argv[9])
 seen = set()
 for line in open(path):
     line = line.strip()
@@ -30,7 +30,7 @@ for line in open(path):
         r = json.loads(line)
     except ValueError:
         continue
-    same_law = (r.get("law", "study"), float(r.get("friction", 0.0))) == (law, mup)
+    same_law = (r.get("law", "study"), float(r.get("friction", 0.0)), int(r.get("dtfrac", 50))) == (law, mup, dtfrac)
     if same_law and (r.get("p"), r.get("f"), r.get("A"), r.get("transient"), r.get("window")) == (p, f, A, t, w) and "seed" in r:
         seen.add(int(r["seed"]))
 print(" ".join(map(str, sorted(seen))))

@@ -3,7 +3,10 @@
 # reference for vibroshear's mu and speed. Runs one state point and prints one JSON
 # line: LAMMPS's mu and H over the window, and its speed in the dense state.
 #
-#   [LAW=study|spec] [MUP=mu_p] tools/lammps/reference.sh [p] [f] [A] [transient] [window] [seed]   (defaults 1 0 1 100 100 1)
+#   [LAW=study|spec] [MUP=mu_p] [DTFRAC=n] tools/lammps/reference.sh [p] [f] [A] [transient] [window] [seed]   (defaults 1 0 1 100 100 1)
+#
+# DTFRAC: the time step as a fraction of the contact time, dt = t_c / DTFRAC (default 50,
+# the study's; vibroshear's scene.dt_fraction is 1 / DTFRAC).
 #
 # The seed (6th argument, or the environment variable SEED when the argument is absent)
 # is the random placement seed of gen_data.py and LAMMPS's `seed` variable; runs with
@@ -16,14 +19,16 @@
 # and per sphere (counting the 480 wall spheres), on one process.
 #
 # SERIES_DIR=dir keeps the window's time series (LAMMPS's series.txt: step, H, mu
-# every 50 steps) as dir/lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>_seed<seed>.txt.
+# every 50 steps) as dir/lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>[_dt<DTFRAC>]_seed<seed>.txt
+# (_dt<DTFRAC> when DTFRAC is not 50).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 p="${1:-1}" f="${2:-0}" A="${3:-1}" tinit="${4:-100}" trun="${5:-100}" seed="${6:-${SEED:-1}}"
 [[ "$seed" =~ ^[0-9]+$ && "$seed" -ge 1 ]] || { echo "reference.sh: seed must be a positive integer, got '$seed'" >&2; exit 2; }
 # LAW=study (default): the study's gran/hooke input; LAW=spec: pair granular with every
 # contact's restitution e_n and, with MUP > 0, frictional spheres (shear_vib.in).
-law="${LAW:-study}" mup="${MUP:-0}"
+law="${LAW:-study}" mup="${MUP:-0}" dtfrac="${DTFRAC:-50}"
+[[ "$dtfrac" =~ ^[0-9]+$ && "$dtfrac" -ge 10 ]] || { echo "reference.sh: DTFRAC must be an integer of at least 10 (dt = t_c / DTFRAC), got '$dtfrac'" >&2; exit 2; }
 [[ "$law" == study || "$law" == spec ]] || { echo "reference.sh: LAW must be study or spec, got '$law'" >&2; exit 2; }
 [[ "$law" == spec || "$mup" == 0 ]] || { echo "reference.sh: MUP > 0 needs LAW=spec (gran/hooke is frictionless here)" >&2; exit 2; }
 if [[ -n "${SERIES_DIR:-}" ]]; then
@@ -43,10 +48,11 @@ cd "$work"
 start=$(date +%s.%N)
 /usr/bin/python3 "$here/gen_data.py" 3150 26 "$seed" init.data >/dev/null
 OMP_NUM_THREADS=1 lmp -in "$here/shear_vib.in" -var p "$p" -var f "$f" -var A "$A" \
-  -var tinit "$tinit" -var trun "$trun" -var seed "$seed" -var law "$law" -var mup "$mup" -log log.lammps -screen none
+  -var tinit "$tinit" -var trun "$trun" -var seed "$seed" -var law "$law" -var mup "$mup" -var dtfrac "$dtfrac" -log log.lammps -screen none
 end=$(date +%s.%N)
-[[ -z "${SERIES_DIR:-}" ]] || cp series.txt "$SERIES_DIR/lammps_${law}_mup${mup}_p${p}_f${f}_A${A}_seed${seed}.txt"
-/usr/bin/python3 - "$p" "$f" "$A" "$seed" "$tinit" "$trun" "$start" "$end" "$law" "$mup" <<'PY'
+dtname=""; [[ "$dtfrac" == 50 ]] || dtname="_dt${dtfrac}"
+[[ -z "${SERIES_DIR:-}" ]] || cp series.txt "$SERIES_DIR/lammps_${law}_mup${mup}_p${p}_f${f}_A${A}${dtname}_seed${seed}.txt"
+/usr/bin/python3 - "$p" "$f" "$A" "$seed" "$tinit" "$trun" "$start" "$end" "$law" "$mup" "$dtfrac" <<'PY'
 import json, re, sys
 import numpy as np
 d = np.loadtxt("series.txt")
@@ -58,7 +64,7 @@ mu, H = d[:, 2], d[:, 1]
 b = np.array_split(mu, 10)
 err = np.std([x.mean() for x in b], ddof=1) / np.sqrt(10)
 a = sys.argv
-print(json.dumps({"program": "lammps", "law": a[9], "friction": float(a[10]), "p": float(a[1]), "f": float(a[2]), "A": float(a[3]),
+print(json.dumps({"program": "lammps", "law": a[9], "friction": float(a[10]), "dtfrac": int(a[11]), "p": float(a[1]), "f": float(a[2]), "A": float(a[3]),
                   "seed": int(a[4]), "transient": float(a[5]), "window": float(a[6]),
                   "mu": mu.mean(), "mu_err": err, "H": H.mean(), "samples": len(mu),
                   "wall_seconds": round(float(a[8]) - float(a[7]), 2),
