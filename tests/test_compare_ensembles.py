@@ -42,11 +42,14 @@ def job(i, mu, f=0.0, A=0.0, dt=0.02, status="ok", H=12.0, p=100.0, production=5
             "production": production}
 
 
-def write_jsonl(path, runs):
-    with open(path, "w") as fh:
+def write_jsonl(path, runs, dtfrac=None, mode="w"):
+    with open(path, mode) as fh:
         for seed, (mu, H) in enumerate(runs, 1):
-            fh.write(json.dumps({"program": "lammps", "p": 100.0, "f": 0.0, "A": 1.0, "seed": seed, "transient": 50.0,
-                                 "window": 50.0, "mu": mu, "mu_err": 0.002, "H": H, "wall_seconds": 700.0}) + "\n")
+            line = {"program": "lammps", "p": 100.0, "f": 0.0, "A": 1.0, "seed": seed, "transient": 50.0,
+                    "window": 50.0, "mu": mu, "mu_err": 0.002, "H": H, "wall_seconds": 700.0}
+            if dtfrac is not None:  # lines written before DTFRAC existed have no key: 50
+                line["dtfrac"] = dtfrac
+            fh.write(json.dumps(line) + "\n")
 
 
 def sd_se(x):
@@ -128,6 +131,27 @@ class CompareEnsemblesTest(unittest.TestCase):
         self.assertEqual(int(t[0]["vs_n"]), 2)
         self.assertAlmostEqual(float(t[0]["vs_mu"]), 0.305, places=5)
         self.assertEqual(t[0]["mu_verdict"], "DIFFER")
+
+    def test_lammps_time_steps_kept_apart(self):
+        # LAMMPS at t_c/50 (no key, as before DTFRAC) and at t_c/100, the same seeds: two
+        # ensembles, refused together, kept apart by --lammps-dtfrac.
+        write_h5(self.path("a.h5"), [job(1, 0.10, dt=0.01), job(2, 0.12, dt=0.01), job(3, 0.11, dt=0.01)])
+        write_jsonl(self.path("l.jsonl"), [(0.30, 12.1), (0.31, 12.3)])
+        write_jsonl(self.path("l.jsonl"), [(0.105, 12.1), (0.115, 12.3), (0.11, 12.2)], dtfrac=100, mode="a")
+        r = self.run_tool(self.path("a.h5"), self.path("l.jsonl"))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("differ in dtfrac: 50, 100", r.stderr)
+        self.assertIn("--lammps-dtfrac N", r.stderr)
+        t, md = self.table(self.path("a.h5"), self.path("l.jsonl"), "--lammps-dtfrac", "100")
+        self.assertEqual((int(t[0]["lmp_n"]), int(t[0]["lmp_dtfrac"])), (3, 100))
+        self.assertEqual(t[0]["mu_verdict"], "agree")
+        self.assertNotIn("time steps differ", md)
+        t, md = self.table(self.path("a.h5"), self.path("l.jsonl"), "--lammps-dtfrac", "50")
+        self.assertEqual((int(t[0]["lmp_n"]), t[0]["mu_verdict"]), (2, "DIFFER"))
+        self.assertIn("the time steps differ: vibroshear dt = t_c * 0.01, LAMMPS dt = t_c / 50", md)
+        r = self.run_tool(self.path("a.h5"), self.path("l.jsonl"), "--lammps-dtfrac", "200")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--lammps-dtfrac 200: no LAMMPS run has dtfrac 200", r.stderr)
 
     def test_windows_differ_by_a_little_but_not_in_production(self):
         write_h5(self.path("a.h5"), [job(1, 0.10), job(2, 0.12), job(3, 0.11)])

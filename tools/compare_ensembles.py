@@ -32,8 +32,10 @@ one run's error bar does not cover the spread between independent runs.
 
 --select KEY=VALUE (repeatable): keep only the vibroshear runs whose /jobs column KEY
 equals VALUE (relative tolerance 1e-9); an unknown column, or a value no run has, is an
-error. The LAMMPS runs are not filtered (reference.sh runs the study's settings: dt =
-t_c/50, k_n = 1e4 p d, N = 3150).
+error. The LAMMPS runs run the study's k_n = 1e4 p d and N = 3150 (reference.sh) and
+the time step each JSON line names, dt = t_c/dtfrac (DTFRAC, default 50; a line without
+the key is 50): the LAMMPS runs of one state point must share it, --lammps-dtfrac N keeps
+only those at N, and a note says where vibroshear's dt_fraction is not 1/dtfrac.
 
 Output: Markdown tables on stdout; --csv FILE writes one row per state point with every
 number. --runs also lists the individual runs. --fail-on-differ: exit 1 if any DIFFER.
@@ -202,7 +204,18 @@ def check_settings(runs):
                     f"--select {x}=VALUE")
 
 
-def read_lammps(path, runs, notes):
+def check_lammps_settings(runs):
+    """Refuses a state point whose LAMMPS runs differ in their time step."""
+    for k, rs in sorted(runs.items()):
+        values = sorted({r["dtfrac"] for r in rs.values()})
+        if len(values) > 1:
+            files = sorted({os.path.basename(r["file"]) for r in rs.values()})
+            raise InputError(
+                f"the LAMMPS runs at p={k[0]:g} f={k[1]:g} A={k[2]:g} ({', '.join(files)}) differ in dtfrac: "
+                f"{', '.join(map(str, values))}; an ensemble is one setting: keep one with --lammps-dtfrac N")
+
+
+def read_lammps(path, runs, notes, dtfrac=None):
     if not os.path.isfile(path):
         raise InputError(f"LAMMPS runs file {path} does not exist")
     with open(path) as fh:
@@ -219,8 +232,14 @@ def read_lammps(path, runs, notes):
             missing = [x for x in ("p", "f", "A", "mu", "mu_err", "H", "seed") if x not in r]
             if missing:
                 raise InputError(f"{path}:{lineno}: lacks the key(s) {', '.join(missing)}")
+            try:
+                step = int(r.get("dtfrac", 50))
+            except (TypeError, ValueError):
+                raise InputError(f"{path}:{lineno}: dtfrac must be an integer, got {r.get('dtfrac')!r}")
+            if dtfrac is not None and step != dtfrac:
+                continue
             k = key_of(r["p"], r["f"], r["A"])
-            ident = (int(r["seed"]), r.get("transient"), r.get("window"))
+            ident = (int(r["seed"]), r.get("transient"), r.get("window"), step)
             runs.setdefault(k, {})
             if ident in runs[k]:
                 notes.append(f"{path}:{lineno}: seed {r['seed']} at p={k[0]:g} f={k[1]:g} A={k[2]:g} "
@@ -232,6 +251,7 @@ def read_lammps(path, runs, notes):
                 "wall_seconds": float(r.get("wall_seconds", float("nan"))),
                 "transient": float(r.get("transient", float("nan"))),
                 "window": float(r.get("window", float("nan"))),
+                "dtfrac": step,
             }
 
 
@@ -275,6 +295,8 @@ def main(argv=None):
     ap.add_argument("--fail-on-differ", action="store_true", help="exit 1 when a state point differs")
     ap.add_argument("--select", metavar="KEY=VALUE", action="append",
                     help="keep only the vibroshear runs whose /jobs column KEY equals VALUE (repeatable)")
+    ap.add_argument("--lammps-dtfrac", metavar="N", type=int,
+                    help="keep only the LAMMPS runs at dt = t_c/N (their JSON lines' dtfrac; 50 when absent)")
     args = ap.parse_args(argv)
 
     vs_runs, lmp_runs, points, notes = {}, {}, {}, []
@@ -301,7 +323,11 @@ def main(argv=None):
         if select:
             notes.append("vibroshear runs selected by " + ", ".join(f"{x} = {v:g}" for x, v in select.items()))
         for f in jls:
-            read_lammps(f, lmp_runs, notes)
+            read_lammps(f, lmp_runs, notes, args.lammps_dtfrac)
+        lmp_runs = {k: rs for k, rs in lmp_runs.items() if rs}
+        if args.lammps_dtfrac is not None and not lmp_runs:
+            raise InputError(f"--lammps-dtfrac {args.lammps_dtfrac}: no LAMMPS run has dtfrac {args.lammps_dtfrac}")
+        check_lammps_settings(lmp_runs)
     except InputError as e:
         print(f"compare_ensembles: {e}", file=sys.stderr)
         return 2
@@ -353,7 +379,7 @@ def main(argv=None):
             "vs_points_mu_spread": ";".join(f"{q['mu_spread']:.6g}" for q in pts),
             "vs_points_n_replicas": ";".join(str(q["n_replicas"]) for q in pts),
             "vs_H": vH[1], "vs_H_sd": vH[2], "vs_H_se": vH[3], "vs_wall_seconds": vwall,
-            "lmp_windows": windows(lr), "lmp_n": lmu[0],
+            "lmp_windows": windows(lr), "lmp_dtfrac": lr[0]["dtfrac"], "lmp_n": lmu[0],
             "lmp_mu": lmu[1], "lmp_mu_sd": lmu[2], "lmp_mu_se": lmu[3], "lmp_mu_err_single_mean": l1,
             "lmp_H": lH[1], "lmp_H_sd": lH[2], "lmp_H_se": lH[3], "lmp_wall_seconds": lwall,
             "mu_diff": dmu, "mu_combined_se": cmu, "mu_diff_sigmas": smu, "mu_verdict": vermu,
@@ -362,6 +388,11 @@ def main(argv=None):
         if windows(vr) != windows(lr):
             notes.append(f"p={k[0]:g} f={k[1]:g} A={k[2]:g}: the windows (transient+window) differ: "
                          f"vibroshear {windows(vr)}, LAMMPS {windows(lr)}")
+        ldt = lr[0]["dtfrac"]
+        vdt = sorted({r["settings"]["dt_fraction"] for r in vr if "dt_fraction" in r["settings"]})
+        if vdt and abs(vdt[0] * ldt - 1.0) > 1e-9:
+            notes.append(f"p={k[0]:g} f={k[1]:g} A={k[2]:g}: the time steps differ: vibroshear dt = t_c * "
+                         f"{vdt[0]:g}, LAMMPS dt = t_c / {ldt}")
         if vdrift:
             notes.append(f"p={k[0]:g} f={k[1]:g} A={k[2]:g}: {vdrift} of vibroshear's {vmu[0]} runs flagged drifting (kept)")
 
