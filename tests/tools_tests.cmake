@@ -67,3 +67,8 @@ set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120)
 add_test(NAME tools.LammpsReference COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_lammps_reference.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.LammpsReference PROPERTIES LABELS "tools" TIMEOUT 300)
+# tools/height_distribution.py (how H is distributed over an ensemble's runs, both programs).
+add_test(NAME tools.HeightDistribution COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_height_distribution.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.HeightDistribution PROPERTIES LABELS "tools" TIMEOUT 300
+                     ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")

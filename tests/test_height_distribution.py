@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""tools/height_distribution.py: LAMMPS series of known shape (their statistics by hand,
+the time step from the name), a real tiny sweep's series against its own /jobs H_mean,
+and bad inputs refused by name."""
+import csv
+import gzip
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tools"))
+import height_distribution as hd  # noqa: E402
+import tiny_sweep  # noqa: E402
+
+TOOL = os.path.join(os.path.dirname(HERE), "tools", "height_distribution.py")
+
+
+def write_series(path, H):
+    text = "# Time-averaged data for fix avg\n# TimeStep v_H v_mu\n" + "".join(
+        f"{50 * (i + 1)} {h:.6f} 0.01\n" for i, h in enumerate(H))
+    opener = gzip.open if path.endswith(".gz") else open
+    with opener(path, "wt") as fh:
+        fh.write(text)
+
+
+def run_tool(*args):
+    return subprocess.run([sys.executable, TOOL, *args], capture_output=True, text=True)
+
+
+class LammpsSeries(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.d = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_statistics_by_hand(self):
+        # 1000 samples: collapsed (H = 14) for the first 200 and samples 500-599, else 60:
+        # two excursions, collapsed fraction 0.3, mean 0.3 * 14 + 0.7 * 60.
+        H = np.full(1000, 60.0)
+        H[:200] = 14.0
+        H[500:600] = 14.0
+        a = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt")
+        b = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_dt100_seed2.txt.gz")
+        write_series(a, H)
+        write_series(b, np.full(2000, 30.0))  # never collapsed, twice the samples at half the step
+        out = os.path.join(self.d, "runs.csv")
+        r = run_tool(a, b, "--csv", out, "--png", os.path.join(self.d, "h.png"))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("## H at p = 10, f = 1, A = 1", r.stdout)
+        with open(out) as fh:
+            rows = {row["run"]: row for row in csv.DictReader(fh)}
+        one, two = rows["spec seed 1"], rows["spec seed 2"]
+        self.assertEqual((one["ensemble"], two["ensemble"]), ("LAMMPS t_c/50", "LAMMPS t_c/100"))
+        self.assertAlmostEqual(float(one["collapsed"]), 0.3, places=6)
+        self.assertAlmostEqual(float(one["H_mean"]), 0.3 * 14 + 0.7 * 60, places=4)
+        self.assertAlmostEqual(float(one["H_excursion"]), 60.0, places=4)
+        self.assertAlmostEqual(float(two["collapsed"]), 0.0)
+        # The time step of shear_vib.in at p = 10: t_c = 5.086e-3 d/V; 50 steps a sample.
+        dt = hd.lammps_dt(10.0, 50)
+        self.assertAlmostEqual(dt * 50, 5.0858e-3, delta=2e-6)
+        self.assertAlmostEqual(float(one["window"]), 1000 * 50 * dt, places=4)
+        self.assertAlmostEqual(float(two["window"]), float(one["window"]), places=4)  # the same time
+        self.assertAlmostEqual(float(one["excursions_per_10"]), 2 * 10 / float(one["window"]), places=3)
+        self.assertTrue(os.path.getsize(os.path.join(self.d, "h.png")) > 0)
+
+    def test_another_state_point_refused(self):
+        a = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt")
+        b = os.path.join(self.d, "lammps_spec_mup0.5_p1_f1_A1_seed1.txt")
+        write_series(a, np.full(10, 20.0))
+        write_series(b, np.full(10, 20.0))
+        r = run_tool(a, b)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("is at p=1 f=1 A=1, not at the state point p=10 f=1 A=1", r.stderr)
+
+    def test_bad_inputs_named(self):
+        bad = os.path.join(self.d, "series.txt")
+        write_series(bad, np.full(10, 20.0))
+        r = run_tool(bad)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("not a reference.sh series name", r.stderr)
+        r = run_tool(os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed9.txt"))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("does not exist", r.stderr)
+        r = run_tool(bad, "--collapsed", "-1")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--collapsed must be a positive height, got -1", r.stderr)
+        r = run_tool(bad, "--point", "10,1")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--point must be p,f,A (three numbers), got '10,1'", r.stderr)
+
+
+class RealSweep(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        _, cls.h5 = tiny_sweep.run(cls.tmp.name, "tiny", lambda c: c["run"].update(replicas=2))
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_several_points_need_one_chosen(self):
+        r = run_tool(self.h5)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("vibrated state points: choose one with --point p,f,A", r.stderr)
+
+    def test_series_mean_is_the_jobs_H(self):
+        import vibroshear_results as vr
+        out = os.path.join(self.tmp.name, "runs.csv")
+        r = run_tool(self.h5, "--point", "4,0.5,1", "--csv", out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        res = vr.load(self.h5)
+        jobs = res.jobs
+        rows = [i for i in range(jobs.n) if (jobs["p"][i], jobs["f"][i], jobs["A"][i]) == (4.0, 0.5, 1.0)]
+        with open(out) as fh:
+            got = {row["run"]: float(row["H_mean"]) for row in csv.DictReader(fh)}
+        self.assertEqual(len(got), 2)  # the two replicas
+        for i in rows:
+            key = f"tiny.h5 r{int(jobs['replica'][i])}"
+            self.assertTrue(math.isclose(got[key], float(np.mean(res.series(i)["H"])), rel_tol=1e-5), key)
+            # the window's H_mean is over the whole window's samples
+            self.assertTrue(math.isclose(got[key], float(jobs["H_mean"][i]), rel_tol=1e-3), key)
+
+
+if __name__ == "__main__":
+    unittest.main()
