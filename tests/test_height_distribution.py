@@ -72,6 +72,37 @@ class LammpsSeries(unittest.TestCase):
         self.assertAlmostEqual(float(one["excursions_per_10"]), 2 * 10 / float(one["window"]), places=3)
         self.assertTrue(os.path.getsize(os.path.join(self.d, "h.png")) > 0)
 
+    def test_regenerative_cycles_by_hand(self):
+        # Cycles of two kinds, A (10 samples at 60, then 5 collapsed at 14) and B (20 at
+        # 100, then 5 at 14), as A B A B A B after a collapsed start, and a rise at the end
+        # to close the last cycle: six complete cycles.
+        A = [60.0] * 10 + [14.0] * 5
+        B = [100.0] * 20 + [14.0] * 5
+        H = [14.0] * 3 + (A + B) * 3 + [60.0]
+        path = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed3.txt")
+        write_series(path, H)
+        dt = 50 * hd.lammps_dt(10.0, 50)
+        run = {"t": dt * np.arange(1, len(H) + 1), "H": np.array(H)}
+        cs = hd.cycles(run, 20.0)
+        self.assertEqual(len(cs), 6)
+        c = hd.regenerative(cs)
+        YA, TA, YB, TB = (600 + 70) * dt, 15 * dt, (2000 + 70) * dt, 25 * dt
+        m = (YA + YB) / (TA + TB)
+        self.assertAlmostEqual(c["H"], m, places=9)
+        d = np.array([YA - m * TA, YB - m * TB] * 3)
+        self.assertAlmostEqual(c["H_se"], math.sqrt(np.var(d, ddof=1) / 6) / (0.5 * (TA + TB)), places=9)
+        self.assertAlmostEqual(c["peak"], 80.0)
+        self.assertAlmostEqual(c["peak_se"], float(np.std([60, 100] * 3, ddof=1)) / math.sqrt(6), places=9)
+        # The same series twice, as two ensembles at two time steps: identical, "agree".
+        other = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_dt100_seed3.txt")
+        write_series(other, [h for h in H for _ in range(2)])
+        r = run_tool(path, other)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("| LAMMPS t_c/100 | 6 |", r.stdout)
+        self.assertIn("0.0, agree", r.stdout)
+        self.assertEqual(hd.regenerative(cs[:1])["n"], 1)
+        self.assertTrue(math.isnan(hd.regenerative(cs[:1])["H_se"]))  # one cycle: no error
+
     def test_another_state_point_refused(self):
         a = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt")
         b = os.path.join(self.d, "lammps_spec_mup0.5_p1_f1_A1_seed1.txt")

@@ -22,6 +22,18 @@ fraction of the window collapsed (H below --collapsed, default 20 d: the dense l
 every ensemble: the mean and standard error (between runs) of the run means and of the
 collapsed fraction, and the quantiles of all its samples pooled.
 
+An intermittent gas's window means are a poor ensemble: each window holds a few
+excursions, whose peaks range over a factor of ten, so the means of a few short runs
+scatter far more than their number suggests. The honest error of the mean H comes from
+the excursions themselves (regenerative cycles): a cycle runs from one rise above the
+threshold to the next, the collapsed layer between them forgets the cycle before, and
+over the complete cycles of all runs of an ensemble mean H = sum Y_k / sum T_k (Y_k the
+integral of H over cycle k, T_k its length) with the standard error
+sqrt(var(Y_k - mean_H T_k) / n) / mean(T_k) (the ratio estimator's; n cycles). The same
+cycles give the mean and standard error of the excursions' peaks. Two ensembles are
+then compared by those: "agree" when their difference is at most 2 combined standard
+errors (the first ensemble against each other one).
+
 vibroshear's samples are averages over its sample interval (run.sample_interval); LAMMPS's
 over 50 steps. Quantiles of H and the largest H depend a little on that, means and the
 collapsed fraction hardly.
@@ -146,6 +158,37 @@ def run_stats(r, collapsed):
             "H_p99": float(np.quantile(H, 0.99))}
 
 
+def cycles(r, collapsed):
+    """The complete regenerative cycles of a run: (integral of H, length, peak H) from each
+    rise above `collapsed` to the next."""
+    H, t = r["H"], r["t"]
+    low = H < collapsed
+    ups = np.flatnonzero(low[:-1] & ~low[1:]) + 1
+    step = float(np.median(np.diff(t)))
+    return [(float(H[a:b].sum()) * step, (b - a) * step, float(H[a:b].max())) for a, b in zip(ups[:-1], ups[1:])]
+
+
+def regenerative(cs):
+    """mean H over cycles, its standard error, the mean peak and its standard error, the
+    mean cycle length, the number of cycles (nan where fewer than 2)."""
+    n = len(cs)
+    if n < 2:
+        return {"n": n, "H": float("nan"), "H_se": float("nan"), "peak": float("nan"), "peak_se": float("nan"),
+                "length": float("nan")}
+    Y, T, P = (np.array([c[j] for c in cs]) for j in range(3))
+    m = Y.sum() / T.sum()
+    return {"n": n, "H": float(m), "H_se": float(np.sqrt(np.var(Y - m * T, ddof=1) / n) / T.mean()),
+            "peak": float(P.mean()), "peak_se": float(P.std(ddof=1) / math.sqrt(n)), "length": float(T.mean())}
+
+
+def verdict(a, b, key):
+    comb = math.hypot(a[key + "_se"], b[key + "_se"])
+    if not math.isfinite(comb) or comb == 0:
+        return "n/a", float("nan")
+    sig = abs(a[key] - b[key]) / comb
+    return ("agree" if sig <= 2.0 else "DIFFER"), sig
+
+
 def mean_se(x):
     x = np.asarray([v for v in x if math.isfinite(v)], float)
     if len(x) == 0:
@@ -246,9 +289,10 @@ def main(argv=None):
         r.update(run_stats(r, args.collapsed))
     print(f"## H at p = {point[0]:g}, f = {point[1]:g}, A = {point[2]:g}: ensembles "
           f"(collapsed: H < {args.collapsed:g} d)\n")
-    rows = []
+    rows, regen = [], []
     for name, rs in groups:
         H = np.concatenate([r["H"] for r in rs])
+        regen.append((name, regenerative([c for r in rs for c in cycles(r, args.collapsed)])))
         rows.append([name, str(len(rs)), g(float(np.mean([r["window"] for r in rs])), 1),
                      pm(*mean_se([r["H_mean"] for r in rs]), 1), pm(*mean_se([r["collapsed"] for r in rs]), 3),
                      pm(*mean_se([r["H_excursion"] for r in rs]), 1), pm(*mean_se([r["excursions_per_10"] for r in rs]), 2),
@@ -256,6 +300,19 @@ def main(argv=None):
                      g(float(np.quantile(H, 0.99)), 1), g(float(H.max()), 1)])
     print(md_table(["ensemble", "runs", "window d/V", "mean H (se)", "collapsed fraction", "H outside collapse",
                     "excursions per 10 d/V", "median H", "90 %", "99 %", "max"], rows))
+    print("\n## The excursions as regenerative cycles (complete cycles of all runs pooled)\n")
+    rows = []
+    for j, (name, c) in enumerate(regen):
+        row = [name, str(c["n"]), g(c["length"], 1), pm(c["H"], c["H_se"], 1), pm(c["peak"], c["peak_se"], 1)]
+        if j == 0:
+            row += ["-", "-"]
+        else:
+            vH, sH = verdict(regen[0][1], c, "H")
+            vP, sP = verdict(regen[0][1], c, "peak")
+            row += [f"{g(sH, 1)}, {vH}", f"{g(sP, 1)}, {vP}"]
+        rows.append(row)
+    print(md_table(["ensemble", "cycles", "mean cycle d/V", "mean H (cycles)", "mean peak H",
+                    f"H against {regen[0][0]}: sigmas", "peak: sigmas"], rows))
     print("\n## Runs\n")
     rows = [[name, r["run"], str(r["samples"]), g(r["window"], 1), g(r["H_mean"], 1), g(r["H_sd"], 1),
              g(r["collapsed"]), g(r["H_excursion"], 1), g(r["excursions_per_10"], 2), g(r["H_p90"], 1),
