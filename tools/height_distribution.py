@@ -298,8 +298,10 @@ def main(argv=None):
                      pm(*mean_se([r["H_excursion"] for r in rs]), 1), pm(*mean_se([r["excursions_per_10"] for r in rs]), 2),
                      g(float(np.quantile(H, 0.5)), 1), g(float(np.quantile(H, 0.9)), 1),
                      g(float(np.quantile(H, 0.99)), 1), g(float(H.max()), 1)])
-    print(md_table(["ensemble", "runs", "window d/V", "mean H (se)", "collapsed fraction", "H outside collapse",
+    print(md_table(["ensemble", "runs", "window d/V", "mean H (se between runs)", "collapsed fraction", "H outside collapse",
                     "excursions per 10 d/V", "median H", "90 %", "99 %", "max"], rows))
+    print("\n(Errors between runs: honest only over many runs, each much longer than the excursions; "
+          "the cycles below give the error of the mean H from the excursions themselves.)")
     print("\n## The excursions as regenerative cycles (complete cycles of all runs pooled)\n")
     rows = []
     for j, (name, c) in enumerate(regen):
