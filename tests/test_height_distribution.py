@@ -103,6 +103,19 @@ class LammpsSeries(unittest.TestCase):
         self.assertEqual(hd.regenerative(cs[:1])["n"], 1)
         self.assertTrue(math.isnan(hd.regenerative(cs[:1])["H_se"]))  # one cycle: no error
 
+    def test_the_band_ignores_the_vibration(self):
+        # A collapsed layer whose H swings by +-2.5 d about the threshold with the vibrating
+        # plane, then one real excursion to 80 d and back: one rise with the band, one per
+        # swing without it.
+        swing = 20.0 + 2.5 * np.sin(2 * np.pi * np.arange(400) / 40.0)
+        H = np.concatenate([swing, np.full(50, 80.0), swing])
+        self.assertEqual(len(hd.rises(H, 20.0, 5.0)), 1)
+        self.assertEqual(hd.rises(H, 20.0, 5.0)[0], 400)
+        self.assertGreater(len(hd.rises(H, 20.0, 0.0)), 15)
+        r = run_tool(os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt"), "--band", "-1")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--band must be a height of at least 0, got -1", r.stderr)
+
     def test_another_state_point_refused(self):
         a = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt")
         b = os.path.join(self.d, "lammps_spec_mup0.5_p1_f1_A1_seed1.txt")

@@ -18,15 +18,16 @@ The runs form ensembles by program and time step (vibroshear: its dt_fraction; L
 1/DTFRAC). For every run: the samples, the mean, standard deviation and largest H, the
 fraction of the window collapsed (H below --collapsed, default 20 d: the dense layer of
 3150 spheres is 13.5 to 16.5 d), the mean H outside the collapsed state, the excursions
-(upward crossings of the threshold) per 10 d/V, and the 90 % and 99 % quantiles. For
+per 10 d/V (an excursion begins where H rises above --collapsed + --band, default 5 d,
+after a collapse: the vibrating plane alone moves H by +-A), and the 90 % and 99 % quantiles. For
 every ensemble: the mean and standard error (between runs) of the run means and of the
 collapsed fraction, and the quantiles of all its samples pooled.
 
 An intermittent gas's window means are a poor ensemble: each window holds a few
 excursions, whose peaks range over a factor of ten, so the means of a few short runs
 scatter far more than their number suggests. The honest error of the mean H comes from
-the excursions themselves (regenerative cycles): a cycle runs from one rise above the
-threshold to the next, the collapsed layer between them forgets the cycle before, and
+the excursions themselves (regenerative cycles): a cycle runs from the start of one
+excursion to the next, the collapsed layer between them forgets the cycle before, and
 over the complete cycles of all runs of an ensemble mean H = sum Y_k / sum T_k (Y_k the
 integral of H over cycle k, T_k its length) with the standard error
 sqrt(var(Y_k - mean_H T_k) / n) / mean(T_k) (the ratio estimator's; n cycles). The same
@@ -146,11 +147,11 @@ def read_lammps(path, point, runs):
     return here
 
 
-def run_stats(r, collapsed):
+def run_stats(r, collapsed, band):
     H, t = r["H"], r["t"]
     low = H < collapsed
     span = float(t[-1] - t[0]) + float(np.median(np.diff(t)))
-    ups = int(np.count_nonzero(low[:-1] & ~low[1:]))
+    ups = len(rises(H, collapsed, band))
     return {"samples": len(H), "window": span, "H_mean": float(H.mean()), "H_sd": float(H.std()),
             "H_max": float(H.max()), "collapsed": float(low.mean()),
             "H_excursion": float(H[~low].mean()) if (~low).any() else float("nan"),
@@ -158,12 +159,25 @@ def run_stats(r, collapsed):
             "H_p99": float(np.quantile(H, 0.99))}
 
 
-def cycles(r, collapsed):
+def rises(H, collapsed, band):
+    """Where the excursions begin: the samples at which H first exceeds collapsed + band
+    after having been below collapsed (a trigger with hysteresis, so that the plane's
+    own vibration, which moves H by +-A about the threshold, starts no excursion)."""
+    out, low = [], False
+    for k, h in enumerate(H):
+        if h < collapsed:
+            low = True
+        elif low and h > collapsed + band:
+            out.append(k)
+            low = False
+    return np.array(out, dtype=np.int64)
+
+
+def cycles(r, collapsed, band=0.0):
     """The complete regenerative cycles of a run: (integral of H, length, peak H) from each
-    rise above `collapsed` to the next."""
+    rise (above collapsed + band, after a collapse below collapsed) to the next."""
     H, t = r["H"], r["t"]
-    low = H < collapsed
-    ups = np.flatnonzero(low[:-1] & ~low[1:]) + 1
+    ups = rises(H, collapsed, band)
     step = float(np.median(np.diff(t)))
     return [(float(H[a:b].sum()) * step, (b - a) * step, float(H[a:b].max())) for a, b in zip(ups[:-1], ups[1:])]
 
@@ -249,6 +263,9 @@ def main(argv=None):
     ap.add_argument("--select", metavar="KEY=VALUE", action="append", default=[],
                     help="keep only the vibroshear jobs whose /jobs column KEY equals VALUE (repeatable)")
     ap.add_argument("--collapsed", type=float, default=20.0, help="H/d below which the layer counts as collapsed")
+    ap.add_argument("--band", type=float, default=5.0,
+                    help="an excursion begins where H exceeds --collapsed by this much after a collapse (d; "
+                         "more than the vibration's 2 A)")
     ap.add_argument("--csv", metavar="FILE", help="also write one row per run")
     ap.add_argument("--png", metavar="FILE", help="also draw the distributions and two series of each ensemble")
     args = ap.parse_args(argv)
@@ -256,6 +273,8 @@ def main(argv=None):
     try:
         if not args.collapsed > 0:
             raise InputError(f"--collapsed must be a positive height, got {args.collapsed:g}")
+        if not args.band >= 0:
+            raise InputError(f"--band must be a height of at least 0, got {args.band:g}")
         point = parse_point(args.point) if args.point else None
         select = {}
         for item in args.select:
@@ -286,13 +305,13 @@ def main(argv=None):
     keys = sorted({(r["program"], r["dt_fraction"]) for r in runs}, key=lambda k: (k[0] != "vibroshear", -k[1]))
     groups = [(label(*k), [r for r in runs if (r["program"], r["dt_fraction"]) == k]) for k in keys]
     for r in runs:
-        r.update(run_stats(r, args.collapsed))
+        r.update(run_stats(r, args.collapsed, args.band))
     print(f"## H at p = {point[0]:g}, f = {point[1]:g}, A = {point[2]:g}: ensembles "
           f"(collapsed: H < {args.collapsed:g} d)\n")
     rows, regen = [], []
     for name, rs in groups:
         H = np.concatenate([r["H"] for r in rs])
-        regen.append((name, regenerative([c for r in rs for c in cycles(r, args.collapsed)])))
+        regen.append((name, regenerative([c for r in rs for c in cycles(r, args.collapsed, args.band)])))
         rows.append([name, str(len(rs)), g(float(np.mean([r["window"] for r in rs])), 1),
                      pm(*mean_se([r["H_mean"] for r in rs]), 1), pm(*mean_se([r["collapsed"] for r in rs]), 3),
                      pm(*mean_se([r["H_excursion"] for r in rs]), 1), pm(*mean_se([r["excursions_per_10"] for r in rs]), 2),
