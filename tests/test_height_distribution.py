@@ -125,6 +125,15 @@ class LammpsSeries(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn("is at p=1 f=1 A=1, not at the state point p=10 f=1 A=1", r.stderr)
 
+    def test_another_law_refused(self):
+        a = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt")
+        b = os.path.join(self.d, "lammps_spec_mup0_p10_f1_A1_seed2.txt")
+        write_series(a, np.full(10, 20.0))
+        write_series(b, np.full(10, 20.0))
+        r = run_tool(a, b)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("differ in the LAMMPS mu_p: 0.0 against 0.5", r.stderr)
+
     def test_bad_inputs_named(self):
         bad = os.path.join(self.d, "series.txt")
         write_series(bad, np.full(10, 20.0))
@@ -156,6 +165,23 @@ class RealSweep(unittest.TestCase):
         r = run_tool(self.h5)
         self.assertEqual(r.returncode, 2)
         self.assertIn("vibrated state points: choose one with --point p,f,A", r.stderr)
+
+    def test_another_scene_refused_another_step_kept_apart(self):
+        _, stiff = tiny_sweep.run(self.tmp.name, "stiff", lambda c: c["scene"].update(stiffness=2e3))
+        r = run_tool(self.h5, stiff, "--point", "4,0.5,1")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("differ in scene. stiffness: 2000.0 against 1000.0", r.stderr)
+        _, fine = tiny_sweep.run(self.tmp.name, "fine", lambda c: c["scene"].update(dt_fraction=0.01))
+        r = run_tool(self.h5, fine, "--point", "4,0.5,1")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("| vibroshear t_c/50 | 2 |", r.stdout)
+        self.assertIn("| vibroshear t_c/100 | 1 |", r.stdout)
+        # and against LAMMPS series of another mu_p: a warning, not a refusal
+        lmp = os.path.join(self.tmp.name, "lammps_spec_mup0.5_p4_f0.5_A1_seed1.txt")
+        write_series(lmp, np.full(100, 20.0))
+        r = run_tool(self.h5, lmp, "--point", "4,0.5,1")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("vibroshear's scene.friction is 0, LAMMPS's mu_p 0.5", r.stderr)
 
     def test_series_mean_is_the_jobs_H(self):
         import vibroshear_results as vr

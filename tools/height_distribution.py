@@ -14,7 +14,9 @@ Inputs, told apart by their ending:
                   step, H, mu every 50 steps; the name gives the state point and the time
                   step (dt = t_c/DTFRAC, t_c of the linear law at e_n = 0.9, k_n = 1e4 p).
 
-The runs form ensembles by program and time step (vibroshear: its dt_fraction; LAMMPS:
+The vibroshear files must share their scene (all of it but scene.dt_fraction), the LAMMPS
+series their law and mu_p; a warning says when vibroshear's scene.friction is not
+LAMMPS's mu_p. The runs form ensembles by program and time step (vibroshear: its dt_fraction; LAMMPS:
 1/DTFRAC). For every run: the samples, the mean, standard deviation and largest H, the
 fraction of the window collapsed (H below --collapsed, default 20 d: the dense layer of
 3150 spheres is 13.5 to 16.5 d), the mean H outside the collapsed state, the excursions
@@ -59,7 +61,6 @@ import vibroshear_results as vr  # noqa: E402
 
 SERIES_NAME = re.compile(r"lammps_(?P<law>[a-z]+)_mup(?P<mup>[0-9.eE+-]+)_p(?P<p>[0-9.eE+-]+)_f(?P<f>[0-9.eE+-]+)"
                          r"_A(?P<A>[0-9.eE+-]+?)(?:_dt(?P<dt>[0-9]+))?_seed(?P<seed>[0-9]+)\.txt(?:\.gz)?$")
-LAMMPS_EVERY = 50  # steps per sample of shear_vib.in's fix ave/time
 
 
 class InputError(Exception):
@@ -87,11 +88,26 @@ def same(a, b):
     return abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b))
 
 
-def read_vibroshear(path, point, select, runs):
+def same_setting(what, kind, seen, path, setting):
+    """Refuses a file whose setting (a dict) differs from the first file's of its kind."""
+    if kind not in seen:
+        seen[kind] = (path, setting)
+        return
+    first, ref = seen[kind]
+    for key in sorted(set(ref) | set(setting)):
+        if ref.get(key) != setting.get(key):
+            raise InputError(f"{path} and {first} differ in {what} {key}: {setting.get(key)} against "
+                             f"{ref.get(key)}; one ensemble is one scene: compare them separately")
+
+
+def read_vibroshear(path, point, select, runs, seen):
     try:
         res = vr.load(path)
     except (vr.ResultsError, OSError) as e:
         raise InputError(f"{path}: {e}")
+    # Files at different time steps form their ensembles; anything else must be the same scene.
+    scene = {k: v for k, v in ((res.config or {}).get("scene") or {}).items() if k != "dt_fraction"}
+    same_setting("scene.", "vibroshear", seen, path, scene)
     jobs = res.jobs
     keep = np.asarray(jobs.codes["status"]) != vr.STATUS_CODES["failed"]
     keep &= np.asarray(jobs["f"]) > 0  # the f = 0 references are dense, never a gas
@@ -123,11 +139,12 @@ def read_vibroshear(path, point, select, runs):
     return point
 
 
-def read_lammps(path, point, runs):
+def read_lammps(path, point, runs, seen):
     m = SERIES_NAME.search(os.path.basename(path))
     if not m:
         raise InputError(f"{path}: not a reference.sh series name (lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>"
                          f"[_dt<DTFRAC>]_seed<seed>.txt[.gz])")
+    same_setting("the LAMMPS", "lammps", seen, path, {"law": m["law"], "mu_p": float(m["mup"])})
     here = (float(m["p"]), float(m["f"]), float(m["A"]))
     if point is not None and not all(same(a, b) for a, b in zip(here, point)):
         raise InputError(f"{path} is at p={here[0]:g} f={here[1]:g} A={here[2]:g}, not at the state point "
@@ -285,6 +302,7 @@ def main(argv=None):
                 sep = ""
             if not sep or not key:
                 raise InputError(f"--select takes KEY=VALUE with a number, got '{item}'")
+        seen = {}
         h5s = [f for f in args.files if f.endswith((".h5", ".hdf5"))]
         txts = [f for f in args.files if f.endswith((".txt", ".txt.gz"))]
         other = [f for f in args.files if f not in h5s and f not in txts]
@@ -293,15 +311,21 @@ def main(argv=None):
         for f in h5s:
             if not os.path.isfile(f):
                 raise InputError(f"results file {f} does not exist")
-            point = read_vibroshear(f, point, select, runs)
+            point = read_vibroshear(f, point, select, runs, seen)
         for f in txts:
             if not os.path.isfile(f):
                 raise InputError(f"series file {f} does not exist")
-            point = read_lammps(f, point, runs)
+            point = read_lammps(f, point, runs, seen)
     except InputError as e:
         print(f"height_distribution: {e}", file=sys.stderr)
         return 2
 
+    if "vibroshear" in seen and "lammps" in seen:
+        vf = float(seen["vibroshear"][1].get("friction", 0.0))
+        lf = seen["lammps"][1]["mu_p"]
+        if abs(vf - lf) > 1e-12:
+            print(f"height_distribution: warning: vibroshear's scene.friction is {vf:g}, LAMMPS's mu_p {lf:g}",
+                  file=sys.stderr)
     keys = sorted({(r["program"], r["dt_fraction"]) for r in runs}, key=lambda k: (k[0] != "vibroshear", -k[1]))
     groups = [(label(*k), [r for r in runs if (r["program"], r["dt_fraction"]) == k]) for k in keys]
     for r in runs:
