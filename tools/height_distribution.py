@@ -44,7 +44,7 @@ collapsed fraction hardly.
 --point p,f,A: the state point (required when a results file holds more than one
 vibrated point); --select KEY=VALUE keeps only the vibroshear jobs whose /jobs column KEY
 equals VALUE (as compare_ensembles.py). Output: Markdown on stdout; --csv one row per run;
---png the survival function P(H > h) of each ensemble and the series of two runs of each.
+--png the survival function P(H > h) of each ensemble and the series of its two longest runs.
 """
 import argparse
 import csv
@@ -250,13 +250,14 @@ def plot(path, groups):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [1, 1.6]})
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1, 1.6]})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for c, (name, rs) in zip(colors, groups):
         H = np.sort(np.concatenate([r["H"] for r in rs]))
         surv = 1.0 - np.arange(len(H)) / len(H)
         a.step(H, surv, where="post", color=c, label=f"{name} ({len(rs)} runs)")
-        for j, r in enumerate(rs[:2]):
+        longest = sorted(rs, key=lambda r: -len(r["t"]) * float(np.median(np.diff(r["t"]))))[:2]
+        for j, r in enumerate(longest):
             b.plot(r["t"], r["H"], color=c, lw=0.6, alpha=1.0 if j == 0 else 0.6,
                    label=f"{name}: {r['run']}")
     a.set_yscale("log")
@@ -266,7 +267,7 @@ def plot(path, groups):
     a.grid(alpha=0.3)
     b.set_xlabel("t V / d (window)")
     b.set_ylabel("H / d")
-    b.legend(fontsize=7, ncol=2)
+    b.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.13))
     b.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -284,7 +285,7 @@ def main(argv=None):
                     help="an excursion begins where H exceeds --collapsed by this much after a collapse (d; "
                          "more than the vibration's 2 A)")
     ap.add_argument("--csv", metavar="FILE", help="also write one row per run")
-    ap.add_argument("--png", metavar="FILE", help="also draw the distributions and two series of each ensemble")
+    ap.add_argument("--png", metavar="FILE", help="also draw the distributions and the two longest series of each ensemble")
     args = ap.parse_args(argv)
     runs = []
     try:
