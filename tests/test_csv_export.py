@@ -115,17 +115,7 @@ class CsvChecks:
         return table
 
 
-class TinySweepCsvTest(unittest.TestCase, CsvChecks):
-    @classmethod
-    def setUpClass(cls):
-        cls.bin = tiny_sweep.vibroshear_bin()
-        cls.tmp = tempfile.TemporaryDirectory()
-        _, cls.h5 = tiny_sweep.run(cls.tmp.name, "tiny", lambda c: c["run"].update(replicas=2))
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.tmp.cleanup()
-
+class TinySweepCsvTest(tiny_sweep.SweptOnce, CsvChecks):
     def test_jobs_table_reads_back_exactly(self):
         path = os.path.join(self.tmp.name, "jobs.csv")
         header = self.export(self.h5, path)

@@ -116,23 +116,21 @@ class LammpsSeries(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn("--band must be a height of at least 0, got -1", r.stderr)
 
-    def test_another_state_point_refused(self):
-        a = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt")
-        b = os.path.join(self.d, "lammps_spec_mup0.5_p1_f1_A1_seed1.txt")
-        write_series(a, np.full(10, 20.0))
-        write_series(b, np.full(10, 20.0))
-        r = run_tool(a, b)
+    def assert_pair_refused(self, second, message):
+        # A series at p = 10, f = 1, A = 1, mu_p = 0.5, and a second one that may not join it.
+        paths = [os.path.join(self.d, name) for name in ("lammps_spec_mup0.5_p10_f1_A1_seed1.txt", second)]
+        for path in paths:
+            write_series(path, np.full(10, 20.0))
+        r = run_tool(*paths)
         self.assertEqual(r.returncode, 2)
-        self.assertIn("is at p=1 f=1 A=1, not at the state point p=10 f=1 A=1", r.stderr)
+        self.assertIn(message, r.stderr)
+
+    def test_another_state_point_refused(self):
+        self.assert_pair_refused("lammps_spec_mup0.5_p1_f1_A1_seed1.txt",
+                                 "is at p=1 f=1 A=1, not at the state point p=10 f=1 A=1")
 
     def test_another_law_refused(self):
-        a = os.path.join(self.d, "lammps_spec_mup0.5_p10_f1_A1_seed1.txt")
-        b = os.path.join(self.d, "lammps_spec_mup0_p10_f1_A1_seed2.txt")
-        write_series(a, np.full(10, 20.0))
-        write_series(b, np.full(10, 20.0))
-        r = run_tool(a, b)
-        self.assertEqual(r.returncode, 2)
-        self.assertIn("differ in the LAMMPS mu_p: 0.0 against 0.5", r.stderr)
+        self.assert_pair_refused("lammps_spec_mup0_p10_f1_A1_seed2.txt", "differ in the LAMMPS mu_p: 0.0 against 0.5")
 
     def test_bad_inputs_named(self):
         bad = os.path.join(self.d, "series.txt")
@@ -151,16 +149,7 @@ class LammpsSeries(unittest.TestCase):
         self.assertIn("--point must be p,f,A (three numbers), got '10,1'", r.stderr)
 
 
-class RealSweep(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.tmp = tempfile.TemporaryDirectory()
-        _, cls.h5 = tiny_sweep.run(cls.tmp.name, "tiny", lambda c: c["run"].update(replicas=2))
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.tmp.cleanup()
-
+class RealSweep(tiny_sweep.SweptOnce):
     def test_several_points_need_one_chosen(self):
         r = run_tool(self.h5)
         self.assertEqual(r.returncode, 2)

@@ -832,7 +832,7 @@ class PlotPointsTest(unittest.TestCase, ImageChecks):
         self.assertIn("1 point(s) of undetermined phase", proc.stdout)
 
 
-class RealSweepTest(unittest.TestCase, ImageChecks):
+class RealSweepTest(tiny_sweep.SweptOnce, ImageChecks):
     """The reader and the figures on files the C++ wrote: a tiny sweep with two replicas
     per point (configs/tiny.json, about a second) and tests/make_sample_results's file.
     Needs VIBROSHEAR_BIN (the vibroshear program) and VIBROSHEAR_SAMPLE_RESULTS; ctest
@@ -840,17 +840,11 @@ class RealSweepTest(unittest.TestCase, ImageChecks):
 
     @classmethod
     def setUpClass(cls):
-        cls.bin = tiny_sweep.vibroshear_bin()
+        super().setUpClass()
         cls.sample = os.environ.get("VIBROSHEAR_SAMPLE_RESULTS")
         cls.vr = load_module(READER, "vibroshear_results")
         cls.mod = load_module(PLOT, "plot_results")
-        cls.tmp = tempfile.TemporaryDirectory()
-        _, cls.h5 = tiny_sweep.run(cls.tmp.name, "tiny", lambda c: c["run"].update(replicas=2))
         cls.res = cls.vr.load(cls.h5)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.tmp.cleanup()
 
     def test_file_is_valid(self):
         proc = run(os.path.join(TOOLS, "validate_results.py"), self.h5)

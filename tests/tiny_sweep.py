@@ -3,6 +3,7 @@ program that ctest names in VIBROSHEAR_BIN (tests/tools_tests.cmake)."""
 import json
 import os
 import subprocess
+import tempfile
 import unittest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -31,3 +32,26 @@ def run(folder, name, edit):
     if proc.returncode != 0:
         raise AssertionError("vibroshear sweep failed:\n" + proc.stdout + proc.stderr)
     return config_path, h5
+
+
+class SweptOnce(unittest.TestCase):
+    """A test class whose tests share one tiny sweep, run once before them: configs/tiny.json
+    with two replicas (or as the class's `edit` changes it) in cls.tmp, its results file
+    cls.h5, the program cls.bin. A class without tests of its own runs nothing."""
+    name = "tiny"
+
+    @staticmethod
+    def edit(config):
+        config["run"]["replicas"] = 2
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.bin = vibroshear_bin()
+        cls.tmp = tempfile.TemporaryDirectory()
+        _, cls.h5 = run(cls.tmp.name, cls.name, cls.edit)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+        super().tearDownClass()
