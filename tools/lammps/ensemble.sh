@@ -6,8 +6,8 @@
 #   [LAW=study|spec] [MUP=mu_p] [DTFRAC=n] tools/lammps/ensemble.sh p f A transient window R [first_seed] >> out.jsonl
 #
 # Seeds first_seed .. first_seed+R-1 (default first_seed 1). Resumable: when stdout is
-# a regular file, seeds whose line it already holds (same p, f, A, transient, window)
-# are skipped. Use `>>` (or `>` on a new file: `>` truncates before this script runs).
+# a regular file, seeds whose line it already holds (same LAW, MUP, DTFRAC, p, f, A,
+# transient, window) are skipped. Use `>>` (or `>` on a new file: `>` truncates before this script runs).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 (($# >= 6)) || { echo "usage: ensemble.sh p f A transient window R [first_seed]" >&2; exit 2; }

@@ -12,7 +12,7 @@
 # is the random placement seed of gen_data.py and LAMMPS's `seed` variable; runs with
 # different seeds start from independent random placements (tools/lammps/ensemble.sh).
 #
-# The JSON line: p, f, A, seed, transient, window, mu, mu_err (batch means of this one
+# The JSON line: law, friction (mu_p), dtfrac, p, f, A, seed, transient, window, mu, mu_err (batch means of this one
 # run: too small, see docs/validation.md), H (mean over the window), samples,
 # wall_seconds (the whole run: placement, transient and window), and the speed: the
 # time of the window's run ("Loop time" of the last run) per step, per flowing sphere
