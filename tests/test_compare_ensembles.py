@@ -153,6 +153,18 @@ class CompareEnsemblesTest(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn("--lammps-dtfrac 200: no LAMMPS run has dtfrac 200", r.stderr)
 
+    def test_intermittent_height_noted(self):
+        # LAMMPS's H 38 to 69 d between runs (sd/mean 31 %): flagged; vibroshear's steady 12 d not.
+        write_h5(self.path("a.h5"), [job(1, 0.10), job(2, 0.12), job(3, 0.11)])
+        write_jsonl(self.path("l.jsonl"), [(0.105, 38.0), (0.115, 69.0), (0.11, 47.0)])
+        _, md = self.table(self.path("a.h5"), self.path("l.jsonl"))
+        self.assertIn("H varies between runs by LAMMPS 31% of its mean", md)
+        self.assertIn("tools/height_distribution.py", md)
+        self.assertNotIn("vibroshear 0%", md)
+        write_jsonl(self.path("l.jsonl"), [(0.105, 12.1), (0.115, 12.3), (0.11, 12.2)])
+        _, md = self.table(self.path("a.h5"), self.path("l.jsonl"))
+        self.assertNotIn("intermittent", md)
+
     def test_windows_differ_by_a_little_but_not_in_production(self):
         write_h5(self.path("a.h5"), [job(1, 0.10), job(2, 0.12), job(3, 0.11)])
         write_jsonl(self.path("l.jsonl"), [(0.105, 12.1), (0.115, 12.3)])

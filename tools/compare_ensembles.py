@@ -37,6 +37,11 @@ the time step each JSON line names, dt = t_c/dtfrac (DTFRAC, default 50; a line 
 the key is 50): the LAMMPS runs of one state point must share it, --lammps-dtfrac N keeps
 only those at N, and a note says where vibroshear's dt_fraction is not 1/dtfrac.
 
+Where H varies between the runs of either side by more than 10 % of its mean, a note says
+the state is intermittent and points to tools/height_distribution.py: a few windows of a
+gas that collapses and rises again sample its mean H poorly, however small their standard
+error looks.
+
 Output: Markdown tables on stdout; --csv FILE writes one row per state point with every
 number. --runs also lists the individual runs. --fail-on-differ: exit 1 if any DIFFER.
 """
@@ -50,6 +55,11 @@ import sys
 import numpy as np
 
 SIGMAS = 2.0  # the agreement bound, in combined standard errors; fixed on purpose
+# H's spread between runs (sd/mean) above which a state point is flagged as intermittent.
+# In results/validation's comparisons: dense and steady flows 0.1 to 1.5 %, p = 10, f = 0.5
+# (partly dilated) 6 and 10 %, the frictional gases 14 to 47 %, and at p = 1, f = 0.3
+# LAMMPS's runs 76 % (one of four dilated to 56 d).
+SWINGING_H = 0.1
 STATUS_FAILED = 2
 # The numerical settings the runs of one state point must share (when /jobs has them).
 SETTINGS = ("particles", "wall_nx", "wall_ny", "stiffness", "k_n", "dt_fraction", "production")
@@ -395,6 +405,12 @@ def main(argv=None):
                          f"{vdt[0]:g}, LAMMPS dt = t_c / {ldt}")
         if vdrift:
             notes.append(f"p={k[0]:g} f={k[1]:g} A={k[2]:g}: {vdrift} of vibroshear's {vmu[0]} runs flagged drifting (kept)")
+        swings = [f"{side} {sd / mean:.0%}" for side, (n, mean, sd, _) in (("vibroshear", vH), ("LAMMPS", lH))
+                  if n >= 2 and mean > 0 and sd / mean > SWINGING_H]
+        if swings:
+            notes.append(f"p={k[0]:g} f={k[1]:g} A={k[2]:g}: H varies between runs by {', '.join(swings)} of its "
+                         f"mean (sd/mean): an intermittent state, whose window means a few runs sample poorly; "
+                         f"compare the runs' series with tools/height_distribution.py before trusting the H verdict")
 
     print(f"## mu: vibroshear (vs) against LAMMPS (lmp), ensembles of independent runs\n")
     print(md_table(["p", "f", "A", "vs R", "vs mu", "vs sd", "vs se", "vs /points mu_err",
