@@ -58,13 +58,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import vibroshear_results as vr  # noqa: E402
+from compare_ensembles import InputError, matches, md_table, parse_selection  # noqa: E402
 
 SERIES_NAME = re.compile(r"lammps_(?P<law>[a-z]+)_mup(?P<mup>[0-9.eE+-]+)_p(?P<p>[0-9.eE+-]+)_f(?P<f>[0-9.eE+-]+)"
                          r"_A(?P<A>[0-9.eE+-]+?)(?:_dt(?P<dt>[0-9]+))?_seed(?P<seed>[0-9]+)\.txt(?:\.gz)?$")
-
-
-class InputError(Exception):
-    pass
 
 
 def lammps_dt(p, dtfrac, en=0.9):
@@ -114,7 +111,7 @@ def read_vibroshear(path, point, select, runs, seen):
     for key, value in select.items():
         if key not in jobs:
             raise InputError(f"{path}: --select {key}: /jobs has no column {key}")
-        keep &= np.isclose(np.asarray(jobs[key], dtype=float), value, rtol=1e-9, atol=0)
+        keep &= matches(jobs[key], value)
     rows = np.flatnonzero(keep)
     points = sorted({(float(jobs["p"][i]), float(jobs["f"][i]), float(jobs["A"][i])) for i in rows})
     if point is None:
@@ -231,12 +228,6 @@ def label(program, dtf):
     return f"{program} t_c/{1.0 / dtf:.0f}" if abs(1.0 / dtf - round(1.0 / dtf)) < 1e-6 else f"{program} dt={dtf:g} t_c"
 
 
-def md_table(header, rows):
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(out)
-
-
 def g(x, d=3):
     return "-" if not math.isfinite(x) else f"{x:.{d}f}"
 
@@ -294,15 +285,7 @@ def main(argv=None):
         if not args.band >= 0:
             raise InputError(f"--band must be a height of at least 0, got {args.band:g}")
         point = parse_point(args.point) if args.point else None
-        select = {}
-        for item in args.select:
-            key, sep, value = item.partition("=")
-            try:
-                select[key] = float(value)
-            except ValueError:
-                sep = ""
-            if not sep or not key:
-                raise InputError(f"--select takes KEY=VALUE with a number, got '{item}'")
+        select = parse_selection(args.select)
         seen = {}
         h5s = [f for f in args.files if f.endswith((".h5", ".hdf5"))]
         txts = [f for f in args.files if f.endswith((".txt", ".txt.gz"))]
