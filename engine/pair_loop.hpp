@@ -12,8 +12,8 @@
 // branch-free, the results kept in L1-sized buffers (PairBuffers):
 //  - reach (AVX-512 only): the entries within the half-step reach of a force now,
 //    r < reach = 1 + dt max|u_i - u_j| / 2, with their position differences. In the
-//    dense state about 30 % of the contact list; the others would give exactly zero
-//    (see contact_law.hpp).
+//    dense state about half of the contact list (48 %; 31 % give a nonzero force); the
+//    others would give exactly zero (see contact_law.hpp).
 //  - force: the law for those entries; the nonzero forces are kept, in list order.
 //  - Newton: each kept force added to both ends, in list order.
 #pragma once

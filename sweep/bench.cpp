@@ -114,7 +114,110 @@ nlohmann::json run_bench(const BenchOptions& options) {
         result["ns_per_particle_step_each"] = ns;
         result["parallel_efficiency"] = result["ns_per_particle_step"].get<double>() / mean;
     }
+    if (options.pair_statistics)
+        result["pair_statistics"] =
+            pair_statistics(scene, timed_start, std::max<std::int64_t>(1, std::llround(result["steps_per_contact_build"].get<double>())));
     return result;
+}
+
+namespace {
+
+// The largest, 99th-percentile and median of `v` (reordered).
+nlohmann::json spread_of(std::vector<double>& v) {
+    if (v.empty()) return {{"max", nullptr}, {"p99", nullptr}, {"median", nullptr}};
+    auto at = [&v](double q) {
+        const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+        return v[k];
+    };
+    return {{"max", *std::max_element(v.begin(), v.end())}, {"p99", at(0.99)}, {"median", at(0.5)}};
+}
+
+}  // namespace
+
+nlohmann::json pair_statistics(const Scene& scene, const SystemState& start, std::int64_t build_steps) {
+    constexpr double widest = 0.02;  // d: the gaps counted (the contact list's margin is 0.015 d)
+    const std::vector<double> edges = {0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, widest};
+    const double Lx = scene.Lx, Ly = scene.Ly;
+    const auto nearest = [](double d, double L) { return d - L * std::round(d / L); };
+    System system(scene);
+    system.restore(start);
+    const int n = system.size();
+    // The pairs of the Verlet list (every pair within d + skin of the build, so every pair
+    // within `widest` now while the list is valid) with their gaps now.
+    struct Pair {
+        int i, j;
+    };
+    auto near_pairs = [&](const System& s) {
+        std::vector<Pair> pairs;
+        std::vector<double> gaps;
+        const NeighbourList& list = s.neighbours();
+        const auto x = s.x(), y = s.y(), z = s.z();
+        const auto diameters = s.diameters();
+        for (int i = 0; i < list.rows(); ++i)
+            for (int k = list.first()[i]; k < list.first()[i + 1]; ++k) {
+                const int j = list.partner()[static_cast<std::size_t>(k)];
+                const double dx = nearest(x[i] - x[j], Lx), dy = nearest(y[i] - y[j], Ly), dz = z[i] - z[j];
+                const double contact = diameters.empty() ? 1.0 : 0.5 * (diameters[i] + diameters[j]);
+                const double gap = std::sqrt(dx * dx + dy * dy + dz * dz) - contact;
+                if (gap < widest) {
+                    pairs.push_back({i, j});
+                    gaps.push_back(gap);
+                }
+            }
+        return std::pair{pairs, gaps};
+    };
+    const auto [pairs, gaps] = near_pairs(system);
+    double max_v2 = 0.0;
+    for (int i = 0; i < n; ++i)
+        max_v2 = std::max(max_v2, system.vx()[i] * system.vx()[i] + system.vy()[i] * system.vy()[i] + system.vz()[i] * system.vz()[i]);
+    const double reach = scene.dt * std::sqrt(max_v2);  // |v_n| dt / 2 <= dt max|v| (contact_law.hpp)
+    // Counted, then per flowing sphere: overlapping, then [edges[b - 1], edges[b]).
+    std::vector<std::int64_t> count(edges.size(), 0);
+    std::int64_t in_reach = 0;
+    for (const double g : gaps) {
+        ++count[static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(), g) - edges.begin())];
+        in_reach += g < reach ? 1 : 0;
+    }
+    std::vector<double> per_bin;
+    for (const std::int64_t c : count) per_bin.push_back(static_cast<double>(c) / n);
+    nlohmann::json moves = nlohmann::json::array();
+    for (const std::int64_t steps : {std::int64_t{1}, build_steps}) {
+        // Spheres keep their index while no Verlet build re-sorts them: a stretch with a
+        // build in it is run again from where it ended (a few tries).
+        System s(scene);
+        s.restore(start);
+        bool measured = false;
+        for (int attempt = 0; attempt < 8 && !measured; ++attempt) {
+            const auto [ps, gs] = near_pairs(s);
+            const std::vector<double> x0(s.x().begin(), s.x().end()), y0(s.y().begin(), s.y().end()), z0(s.z().begin(), s.z().end());
+            const std::int64_t builds = s.rebuilds();
+            s.advance(steps);
+            if (s.rebuilds() != builds) continue;
+            std::vector<double> dx(static_cast<std::size_t>(n)), dy(dx.size()), dz(dx.size()), sphere(dx.size()), pair;
+            for (std::size_t i = 0; i < dx.size(); ++i) {
+                dx[i] = nearest(s.x()[i] - x0[i], Lx);
+                dy[i] = nearest(s.y()[i] - y0[i], Ly);
+                dz[i] = s.z()[i] - z0[i];
+                sphere[i] = std::sqrt(dx[i] * dx[i] + dy[i] * dy[i] + dz[i] * dz[i]);
+            }
+            for (const Pair& q : ps) {
+                const auto i = static_cast<std::size_t>(q.i), j = static_cast<std::size_t>(q.j);
+                const double ex = dx[i] - dx[j], ey = dy[i] - dy[j], ez = dz[i] - dz[j];
+                pair.push_back(std::sqrt(ex * ex + ey * ey + ez * ez));
+            }
+            moves.push_back({{"steps", steps}, {"sphere", spread_of(sphere)}, {"pair", spread_of(pair)}});
+            measured = true;
+        }
+        if (!measured) moves.push_back({{"steps", steps}, {"sphere", nullptr}, {"pair", nullptr}, {"note", "a Verlet build in every try"}});
+    }
+    return {
+        {"gap_edges", edges},
+        {"pairs_per_particle", per_bin},  // [0]: overlapping; [b]: gaps in [gap_edges[b - 1], gap_edges[b])
+        {"within_reach_per_particle", static_cast<double>(in_reach) / n},
+        {"reach_gap", reach},
+        {"displacement", moves},
+    };
 }
 
 }  // namespace vibroshear

@@ -298,6 +298,9 @@ int main(int argc, char** argv) {
                       "N > 1: after the lone system, N independent systems at once, one per thread (parallel_efficiency)")
         ->check(number_rule(true));
     bench->add_flag("--energy", bench_options.energy, "keep the energy account while timing (its cost; its balance as energy_balance_error)");
+    bench->add_flag("--pair-statistics", bench_options.pair_statistics,
+                    "also what the pair search works on: the neighbours' gaps, the pairs within a step's reach, and how far spheres "
+                    "and pairs move over 1 step and a contact list's life (pair_statistics)");
     std::string bench_stiffness;
     bench->add_option("--stiffness", bench_stiffness, "k_n/(p d), or auto (default: 1e4)")
         ->check([](const std::string& v) -> std::string {
