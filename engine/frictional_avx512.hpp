@@ -113,7 +113,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     double* __restrict Sb = buf.stretch_array(6);
     std::uint8_t* __restrict Lm = buf.live.data();
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
-    const double reach2 = reach * reach * (1.0 + 1e-12);
+    (void)reach;  // the reach pass takes each entry's own (the records' reach pads)
     const V zero = o.set1(0.0), half = o.set1(0.5);
     const V k_t = o.set1(tangential.k), c_t = o.set1(tangential.c), mu = o.set1(tangential.mu), dt = o.set1(tangential.dt);
     const V inv_k = o.set1(-1.0 / tangential.k), previous = o.set1(step - 1.0), one = o.set1(1.0);
@@ -140,7 +140,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     for (std::size_t b = begin; b < end; b += FrictionBuffers::chunk) {
         const std::size_t e = std::min(end, b + FrictionBuffers::chunk);
         std::size_t listed = 0;  // in reach (m: padded to whole registers)
-        const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, As, &listed);
+        const std::size_t m = reach_pass<true>(contacts, b, e, P, Lx, Ly, Ax, Ay, Az, Ai, Aj, As, &listed);
         // Normal pass: the geometry and the normal law of every entry in reach; the
         // touching entries' geometry packed for the tangential pass, so that its
         // registers are full of contacts (in the dense state 72 % of the entries in reach

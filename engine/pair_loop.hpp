@@ -10,10 +10,12 @@
 //
 // A segment goes in chunks of force_chunk entries through up to three passes,
 // branch-free, the results kept in L1-sized buffers (PairBuffers):
-//  - reach (AVX-512 only): the entries within the half-step reach of a force now,
-//    r < reach = 1 + dt max|u_i - u_j| / 2, with their position differences. In the
-//    dense state about half of the contact list (48 %; 31 % give a nonzero force); the
-//    others would give exactly zero (see contact_law.hpp).
+//  - reach (AVX-512 only): the entries within their own half-step reach of a force
+//    now, r < 1 + pad_i + pad_j, pad = dt |u| / 2 kept in each record's position pad
+//    (engine/records.hpp; |v_n| <= |u_i| + |u_j|), with their position differences. In
+//    the dense state 36 % of the contact list (31 % give a nonzero force; within the
+//    fastest sphere's reach, 1 + dt max|u|, were 48 %); the others would give exactly
+//    zero (see contact_law.hpp).
 //  - force: the law for those entries; the nonzero forces are kept, in list order.
 //  - Newton: each kept force added to both ends, in list order.
 #pragma once
@@ -76,7 +78,9 @@ inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V d
 
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
 // The reach pass of the chunk [b, e) of `contacts`, eight entries at a time: the entries
-// within the half-step reach (r^2 < reach2, NaN included, to be seen) compressed into
+// within their own half-step reach (r < 1 + reach_i + reach_j, the records' reach pads,
+// engine/records.hpp, with a relative 1e-12 more in r^2 against rounding; NaN included,
+// to be seen) compressed into
 // the buffers with their position differences (and, WithSource, their history slots),
 // padded to a whole register with two ends at rest two diameters apart (zero force, no
 // contact). Returns the padded count (and in `listed`, if given, the count before the
@@ -85,7 +89,7 @@ inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V d
 template <bool WithSource>
 __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& contacts, std::size_t b, std::size_t e,
                                                              const PairRecord* __restrict P, double Lx, double Ly,
-                                                             double reach2, double* __restrict Ax, double* __restrict Ay,
+                                                             double* __restrict Ax, double* __restrict Ay,
                                                              double* __restrict Az, std::uint32_t* __restrict Ai,
                                                              std::uint32_t* __restrict Aj, std::uint32_t* __restrict As,
                                                              std::size_t* listed = nullptr) {
@@ -96,7 +100,9 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
     const std::uint32_t* __restrict pj = contacts.j.data();
     const std::uint32_t* __restrict ps = WithSource ? contacts.source.data() : nullptr;
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
-    const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), zreach2 = o.set1(reach2);
+    const __m512d zLx = o.set1(Lx), zLy = o.set1(Ly), one = o.set1(1.0), slack = o.set1(1.0 + 1e-12);
+    // The second end's pad negated, so that the difference's pad lane is reach_i + reach_j.
+    const __m256d flip = _mm256_castsi256_pd(_mm256_setr_epi64x(0, 0, 0, static_cast<long long>(0x8000000000000000ull)));
     std::size_t m = 0, k = b;
     for (; k + 8 <= e; k += 8) {
         if constexpr (WithSource) {
@@ -105,14 +111,16 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
                 for (int q = 0; q < 8; ++q) _mm_prefetch(reinterpret_cast<const char*>(rec_at(pj[k + ahead + q])), _MM_HINT_T0);
         }
         __m256d d[8];
-        for (int q = 0; q < 8; ++q) d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_load_pd(rec_at(pj[k + q])));
-        __m512d dx, dy, dz;
-        transpose8(d, dx, dy, dz);
+        for (int q = 0; q < 8; ++q)
+            d[q] = _mm256_sub_pd(_mm256_load_pd(rec_at(pi[k + q])), _mm256_xor_pd(_mm256_load_pd(rec_at(pj[k + q])), flip));
+        __m512d dx, dy, dz, w;
+        transpose8(d, dx, dy, dz, w);
         // Periodic images (s L is exact, so the fused form rounds as s L + d).
         dx = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sx + k)))), zLx, dx);
         dy = o.fmadd(_mm512_cvtepi32_pd(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(sy + k)))), zLy, dy);
         const __m512d r2 = o.add(o.add(o.mul(dx, dx), o.mul(dy, dy)), o.mul(dz, dz));
-        const __mmask8 in = _mm512_cmp_pd_mask(r2, zreach2, _CMP_NGE_UQ);  // NaN in, to be seen
+        const __m512d reach = o.add(one, w);
+        const __mmask8 in = _mm512_cmp_pd_mask(r2, o.mul(o.mul(reach, reach), slack), _CMP_NGE_UQ);  // NaN in, to be seen
         // Packed by packed_lanes' permutes (engine/records.hpp; one compress of the lane
         // numbers, then a permute per array, against a compress per array: measured on
         // both dense states, about 1 % faster without friction and 3 % with it, once the
@@ -140,7 +148,8 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
         const double dx = ri[0] - rj[0] + sx[k] * Lx, dy = ri[1] - rj[1] + sy[k] * Ly, dz = ri[2] - rj[2];
         Ax[m] = dx; Ay[m] = dy; Az[m] = dz; Ai[m] = pi[k]; Aj[m] = pj[k];
         if constexpr (WithSource) As[m] = ps[k];
-        m += (dx * dx + dy * dy + dz * dz < reach2) ? 1 : 0;
+        const double reach = 1.0 + (ri[3] + rj[3]);
+        m += (dx * dx + dy * dy + dz * dz < reach * reach * (1.0 + 1e-12)) ? 1 : 0;
     }
     if (listed) *listed = m;
     for (; m % 8 != 0; ++m) {
@@ -205,7 +214,7 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     // into x, y, z registers of the eight entries with 128-bit inserts, in-lane
     // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
     const simd::Avx512 o;
-    const double reach2 = reach * reach * (1.0 + 1e-12);
+    (void)reach;  // the reach pass takes each entry's own (the records' reach pads)
     __m512d zmax = o.set1(0.0), zdiss = o.set1(0.0);
     double* __restrict Ax = buffers.reach.dx.data();
     double* __restrict Ay = buffers.reach.dy.data();
@@ -214,7 +223,7 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     std::uint32_t* __restrict Aj = buffers.reach.j.data();
     for (std::size_t b = begin; b < end; b += force_chunk) {
         const std::size_t e = std::min(end, b + force_chunk);
-        const std::size_t m = reach_pass<false>(contacts, b, e, P, Lx, Ly, reach2, Ax, Ay, Az, Ai, Aj, nullptr);
+        const std::size_t m = reach_pass<false>(contacts, b, e, P, Lx, Ly, Ax, Ay, Az, Ai, Aj, nullptr);
         // Force pass.
         for (std::size_t q = 0; q < m; q += 8) {
             __m256d d[8];

@@ -3,6 +3,7 @@
 // (engine/pair_loop.hpp).
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -21,9 +22,20 @@ using Vec4 = double __attribute__((vector_size(32)));
 // pair then touches two cache lines instead of six gathers from separate arrays.
 // Flowing spheres first, then the vibrating plane's wall spheres, then the shearing
 // plane's.
+//
+// The position's pad holds the record's own half-step reach, at least dt |u| / 2 (its
+// reach pad): a pair's dashpot reaches no farther than dt |u_i - u_j| / 2 <= pad_i + pad_j
+// beyond contact (contact_law.hpp), so the AVX-512 reach pass keeps only the entries
+// within their own two reaches instead of within twice the fastest sphere's. Every
+// other use of r takes its x y z alone.
 struct alignas(64) PairRecord {
     Vec4 r, u;
 };
+
+// The reach pad of a record whose dashpot velocity is u (x y z 0) at time step dt.
+inline double reach_pad(const double* u, double dt) {
+    return 0.5 * dt * std::sqrt((u[0] * u[0] + u[1] * u[1]) + u[2] * u[2]);
+}
 
 // What the pair loop sums per sphere with friction, in one 64-byte cache line: the
 // force and the torque, so that a contact's end is one read-modify-write of a line

@@ -226,6 +226,13 @@ void System::pack_state() {
         vel_[i] = Vec4{vx_[i], vy_[i], vz_[i], 0.0};
         force_of(i) = Vec4{fx_[i], fy_[i], fz_[i], 0.0};
     }
+    set_reach_pads();
+}
+
+// The flowing spheres' reach pads (engine/records.hpp) from their dashpot velocities;
+// kick_drift sets them with every drift, place_walls the wall records'.
+void System::set_reach_pads() {
+    for (int i = 0; i < n_; ++i) rec_[i].r[3] = reach_pad(&rec_[i].u[0], scene_.dt);
 }
 
 void System::unpack_state() {
@@ -403,10 +410,11 @@ void System::place_walls() {
     PairRecord* __restrict bottom = rec_.data() + n_;
     PairRecord* __restrict top = bottom + nw;
     const Vec4 ub = {0.0, 0.0, bottom_vz_, 0.0}, ut = {scene_.params.shear_speed, 0.0, top_vz_predicted_, 0.0};
+    const double pad_b = reach_pad(&ub[0], scene_.dt), pad_t = reach_pad(&ut[0], scene_.dt);
     for (int w = 0; w < nw; ++w) {
-        bottom[w].r = Vec4{wall_x_[w], wall_y_[w], bottom_z_, 0.0};
+        bottom[w].r = Vec4{wall_x_[w], wall_y_[w], bottom_z_, pad_b};
         bottom[w].u = ub;
-        top[w].r = Vec4{wall_x_[w] + top_x_, wall_y_[w], top_z_, 0.0};
+        top[w].r = Vec4{wall_x_[w] + top_x_, wall_y_[w], top_z_, pad_t};
         top[w].u = ut;
     }
     if (friction_) {
@@ -455,7 +463,7 @@ void System::build_contacts(double margin) {
     // displacement since this build plus this distance).
     double offset2 = 0.0;
     for (int i = 0; i < n_; ++i) {
-        cref_[i] = P[i].r;
+        cref_[i] = Vec4{P[i].r[0], P[i].r[1], P[i].r[2], 0.0};  // without the reach pad (x y z 0, as kick_drift's r)
         const double ex = P[i].r[0] - x_ref_[i], ey = P[i].r[1] - y_ref_[i], ez = P[i].r[2] - z_ref_[i];
         offset2 = std::max(offset2, ex * ex + ey * ey + ez * ez);
     }
@@ -483,6 +491,7 @@ double System::compute_forces() {
     const int nw = lattice_.size();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
     if constexpr (!Started) {
+        set_reach_pads();  // (kick_drift sets them otherwise)
         if constexpr (Dispersed)
             for (int i = 0; i < n; ++i) F(i) = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
         else
@@ -572,9 +581,10 @@ System::Drift System::kick_drift() {
     const auto F = force_slots<Spins>();
     const Vec4* __restrict ref = cref_.data();
     // One sphere: returns its squared displacement since the contact list's build and
-    // its squared dashpot speed, as x y z 0 vectors of squares.
+    // its squared dashpot speed, as x y z 0 vectors of squares, and its new position
+    // (x y z 0, stored; the caller writes its reach pad).
     // (With dispersity each sphere's own dt/(2 m_i) and weight.)
-    auto sphere = [&](int i, Vec4& e2, Vec4& u2) __attribute__((always_inline)) {
+    auto sphere = [&](int i, Vec4& e2, Vec4& u2, Vec4& r) __attribute__((always_inline)) {
         const Vec4 f = F(i);
         double hi = h;
         if constexpr (Dispersed) {
@@ -586,7 +596,13 @@ System::Drift System::kick_drift() {
         Vec4 v = vel[i] + hi * f;
         if constexpr (Kicks == 2) v += hi * f;
         const Vec4 u = v + hi * f;
-        const Vec4 r = rec[i].r + dt * v;
+        r = rec[i].r + dt * v;
+        // x y z 0 for the displacement (the caller writes the reach pad).
+#if defined(__AVX2__)
+        r = _mm256_blend_pd(r, _mm256_setzero_pd(), 0x8);  // (r[3] = 0 compiles to three shuffles)
+#else
+        r[3] = 0.0;
+#endif
         vel[i] = v;
         rec[i].r = r;
         rec[i].u = u;
@@ -606,13 +622,28 @@ System::Drift System::kick_drift() {
     };
     __m256d mc = _mm256_setzero_pd(), mu = _mm256_setzero_pd();
     for (; i + 4 <= n_; i += 4) {
-        Vec4 e0, e1, e2, e3, u0, u1, u2, u3;
-        sphere(i, e0, u0);
-        sphere(i + 1, e1, u1);
-        sphere(i + 2, e2, u2);
-        sphere(i + 3, e3, u3);
+        Vec4 e0, e1, e2, e3, u0, u1, u2, u3, r0, r1, r2, r3;
+        sphere(i, e0, u0, r0);
+        sphere(i + 1, e1, u1, r1);
+        sphere(i + 2, e2, u2, r2);
+        sphere(i + 3, e3, u3, r3);
         mc = _mm256_max_pd(mc, sums4(e0, e1, e2, e3));
-        mu = _mm256_max_pd(mu, sums4(u0, u1, u2, u3));
+        const __m256d speed2 = sums4(u0, u1, u2, u3);
+        mu = _mm256_max_pd(mu, speed2);
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+        // The four reach pads (read by the AVX-512 reach pass only), dt |u| / 2 from an
+        // estimate of 1/|u| good to 2^-14, made an upper bound by 2^-12 more: a bound is
+        // all the pass needs, and a square root was 4 % of the step (the divider).
+        const __m256d floor = _mm256_set1_pd(std::numeric_limits<double>::min());
+        const __m256d speed = _mm256_mul_pd(speed2, _mm256_rsqrt14_pd(_mm256_max_pd(speed2, floor)));
+        const __m256d pads = _mm256_mul_pd(_mm256_set1_pd(0.5 * dt * (1.0 + 0x1p-12)), speed);
+        // Into the positions' fourth lanes, by stores of 64-bit halves (one shuffle).
+        const __m128d low = _mm256_castpd256_pd128(pads), high = _mm256_extractf128_pd(pads, 1);
+        _mm_storel_pd(&rec[i].r[3], low);
+        _mm_storeh_pd(&rec[i + 1].r[3], low);
+        _mm_storel_pd(&rec[i + 2].r[3], high);
+        _mm_storeh_pd(&rec[i + 3].r[3], high);
+#endif
     }
     alignas(32) double lanes[8];
     _mm256_store_pd(lanes, mc);
@@ -623,10 +654,11 @@ System::Drift System::kick_drift() {
     }
 #endif
     for (; i < n_; ++i) {
-        Vec4 e2, u2;
-        sphere(i, e2, u2);
+        Vec4 e2, u2, r;
+        sphere(i, e2, u2, r);
         max_c2 = std::max(max_c2, (e2[0] + e2[1]) + e2[2]);
         max_u2 = std::max(max_u2, (u2[0] + u2[1]) + u2[2]);
+        rec[i].r[3] = reach_pad(&rec[i].u[0], dt);
     }
     return {max_c2, max_u2};
 }

@@ -245,6 +245,7 @@ private:
     template <bool Started>
     double compute_forces_now();  // compute_forces for this scene's effects, no energy account
     void update_planes();
+    void set_reach_pads();  // the flowing spheres' records' reach pads from their dashpot velocities
     bool lists_stale(double max_displacement) const;
     void place_at_random();
     void start();

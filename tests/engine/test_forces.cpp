@@ -157,3 +157,52 @@ TEST_CASE("a fast vibrated gas: wider skin, every contact still listed, forces e
     CHECK(same);
     CHECK(s.top_z() == t.top_z());
 }
+
+TEST_CASE("entries at the edge of their own half-step reach keep their dashpot's share, and beyond it give exact zeros") {
+    // The reach pass keeps an entry while r < 1 + dt (|u_i| + |u_j|) / 2 (the records'
+    // reach pads), not while within twice the fastest sphere's reach: pairs just inside
+    // and just outside their own reach, head on, against a sphere at rest and against a
+    // wall sphere, beside a fast sphere that sets the global bound 20 times wider. At the
+    // start (the pads from the dashpot velocities), and after a step of free flight into
+    // the same gaps (the pads kick_drift writes).
+    SceneParams p;
+    p.particles = 9;
+    p.restitution = 0.5;
+    const Scene scene = make_scene(p);
+    const double v = 2.0, dt = scene.dt, z = 6.0;
+    const WallSite w = System(scene, particles({{1.0, 1.0, 3.0, 0.0, 0.0, 0.0}}), 12.0, true).lattice().site(0, 0, 0.0);
+    REQUIRE(scene.Lx > 16.0);
+    REQUIRE(scene.Ly > 10.0);
+    for (const int flight : {0, 1}) {
+        CAPTURE(flight);
+        // The gaps after `flight` steps (closing at 2 v head on, at v otherwise).
+        const double head_on = 2.0 * v * dt * flight, one_moving = v * dt * flight;
+        const ParticleState init = particles({
+            {5.0, 5.0, z, v, 0.0, 0.0}, {6.0 + 0.9 * dt * v + head_on, 5.0, z, -v, 0.0, 0.0},   // head on, inside
+            {5.0, 9.0, z, v, 0.0, 0.0}, {6.0 + 1.1 * dt * v + head_on, 9.0, z, -v, 0.0, 0.0},   // head on, outside
+            {11.0, 5.0, z, v, 0.0, 0.0}, {12.0 + 0.9 * dt * v / 2 + one_moving, 5.0, z, 0.0, 0.0, 0.0},  // one at rest
+            {w.x, w.y, 1.0 + 0.9 * dt * v / 2 + one_moving, 0.0, 0.0, -v},                  // onto a wall sphere
+            {11.0, 9.0, z, 0.0, 0.0, 0.0}, {15.0, 2.0, z, 0.0, 20.0 * v, 0.0},              // alone; the fast one
+        });
+        System s(scene, init, 12.0, true);
+        // The dashpot velocities: the starting ones (no sphere has a force before the step).
+        const std::vector<double> svx(s.vx().begin(), s.vx().end()), svy(s.vy().begin(), s.vy().end()),
+            svz(s.vz().begin(), s.vz().end());
+        if (flight > 0) {
+            for (int i = 0; i < s.size(); ++i) REQUIRE(s.fx()[i] == 0.0);
+            const std::int64_t builds = s.rebuilds();
+            s.advance(flight);
+            REQUIRE(s.rebuilds() == builds);  // the same order of spheres
+        }
+        const Forces f = brute_force(s, svx, svy, svz, 0.0);
+        check_forces(s, f);
+        int pushed = 0, engine_pushed = 0;  // spheres with a force, by the brute force and by the engine
+        for (int i = 0; i < s.size(); ++i) {
+            pushed += (f.x[i] != 0.0 || f.z[i] != 0.0) ? 1 : 0;
+            engine_pushed += (s.fx()[i] != 0.0 || s.fz()[i] != 0.0) ? 1 : 0;
+        }
+        CHECK(pushed == 5);  // the two inside pairs and the sphere on the wall: the cases are at the edge
+        CHECK(engine_pushed == 5);
+        CHECK(s.Fz_bottom() != 0.0);
+    }
+}
