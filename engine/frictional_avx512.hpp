@@ -78,7 +78,7 @@ struct FrictionBuffers {
 // are summed too, and not used: they do not turn).
 template <bool Energy, class Law>
 double frictional_segment_avx512(const Law law, const TangentialSpring tangential, const ContactList& contacts,
-                                 std::size_t begin, std::size_t end, double reach, const PairRecord* records,
+                                 std::size_t begin, std::size_t end, const PairRecord* records,
                                  const Spin* spins, const Vec4* drift, ForceTorque* sums,
                                  Vec4* history, double step, double Lx, double Ly, FrictionBuffers& buf,
                                  double& dissipated) {
@@ -113,7 +113,6 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     double* __restrict Sb = buf.stretch_array(6);
     std::uint8_t* __restrict Lm = buf.live.data();
     auto rec_at = [P](std::uint32_t off) { return record_at(P, off); };
-    (void)reach;  // the reach pass takes each entry's own (the records' reach pads)
     const V zero = o.set1(0.0), half = o.set1(0.5);
     const V k_t = o.set1(tangential.k), c_t = o.set1(tangential.c), mu = o.set1(tangential.mu), dt = o.set1(tangential.dt);
     const V inv_k = o.set1(-1.0 / tangential.k), previous = o.set1(step - 1.0), one = o.set1(1.0);

@@ -161,11 +161,12 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
 #endif
 
 // The entries [begin, end) of `contacts` with one normal law, on the records' positions
-// and dashpot velocities; forces summed into `forces` (one slot per record). `reach`:
-// the half-step reach of a force for these entries. Returns the largest overlap; adds
-// the dashpots' dissipation over the step to `dissipated` (Energy only).
+// and dashpot velocities; forces summed into `forces` (one slot per record). Returns the
+// largest overlap; adds the dashpots' dissipation over the step to `dissipated` (Energy
+// only). (The AVX-512 reach pass bounds each entry's reach by the records' reach pads; the
+// other builds run the law on every entry.)
 template <bool Energy, class Law>
-double pair_segment(const Law law_in, const ContactList& contacts, std::size_t begin, std::size_t end, double reach,
+double pair_segment(const Law law_in, const ContactList& contacts, std::size_t begin, std::size_t end,
                     const PairRecord* records, Vec4* forces, PairBuffers& buffers, double Lx, double Ly,
                     double& dissipated) {
     constexpr std::size_t force_chunk = PairBuffers::force_chunk;
@@ -214,7 +215,6 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     // into x, y, z registers of the eight entries with 128-bit inserts, in-lane
     // unpacks and two-source permutes (contiguous loads and shuffles, no gathers).
     const simd::Avx512 o;
-    (void)reach;  // the reach pass takes each entry's own (the records' reach pads)
     __m512d zmax = o.set1(0.0), zdiss = o.set1(0.0);
     double* __restrict Ax = buffers.reach.dx.data();
     double* __restrict Ay = buffers.reach.dy.data();
@@ -256,7 +256,6 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     // Four entries at a time, every one through the law: each entry's record
     // differences (r_i - r_j and u_i - u_j, as x y z pad) transposed into x, y and z
     // registers of the four (contiguous loads and shuffles, no gathers).
-    (void)reach;
     const simd::Avx2 o;
     auto transpose = [](__m256d d0, __m256d d1, __m256d d2, __m256d d3, __m256d& x, __m256d& y, __m256d& z) __attribute__((always_inline)) {
         const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
@@ -306,7 +305,6 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
         for (const double l : lanes) dissipated += l;
     }
 #else
-    (void)reach;
     for (std::size_t b = begin; b < end; b += force_chunk) {
         const std::size_t e = std::min(end, b + force_chunk);
         for (std::size_t k = b; k < e; ++k) entry(k);

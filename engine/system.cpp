@@ -510,6 +510,8 @@ double System::compute_forces() {
     double dissipated = 0.0;  // by the dashpots over the step (Energy only)
     // The half-step reach of a force (contact_law.hpp: |h| = dt |v_n| / 2): between two
     // flowing spheres |v_n| <= 2 max|u|, against a wall sphere max|u| + its plane's speed.
+    // For the scalar loops (dispersity, friction without AVX-512); the AVX-512 reach pass
+    // bounds each entry by its own two records' reach pads instead.
     const double pair_reach = 1.0 + scene_.dt * speed_bound_;
     const double wall_reach = 1.0 + 0.5 * scene_.dt * (speed_bound_ + plane_speed(top_vz_predicted_));
     double max_overlap = 0.0;
@@ -524,7 +526,7 @@ double System::compute_forces() {
                                                              Lx, Ly, dissipated, sizes_);
             } else {
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-                return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(),
+                return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, rec_.data(),
                                                          spin_.data(), vel_.data(), force_torque_.data(),
                                                          history_.data(), static_cast<double>(step_), Lx,
                                                          Ly, friction_buffers_, dissipated);
@@ -543,7 +545,7 @@ double System::compute_forces() {
                 return dispersed_segment<Energy>(law, sizes_, contact_, begin, end, reach, rec_.data(), force_.data(), Lx, Ly,
                                                  dissipated);
             else
-                return pair_segment<Energy>(law, contact_, begin, end, reach, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
+                return pair_segment<Energy>(law, contact_, begin, end, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
         };
         max_overlap = std::max(segment(pair_law, pair_reach, 0, contact_.wall_begin),
                                segment(wall_law, wall_reach, contact_.wall_begin, contact_.size));
@@ -581,10 +583,10 @@ System::Drift System::kick_drift() {
     const auto F = force_slots<Spins>();
     const Vec4* __restrict ref = cref_.data();
     // One sphere: returns its squared displacement since the contact list's build and
-    // its squared dashpot speed, as x y z 0 vectors of squares, and its new position
-    // (x y z 0, stored; the caller writes its reach pad).
+    // its squared dashpot speed, as x y z 0 vectors of squares. Its position is stored
+    // as x y z 0; the caller writes the reach pad.
     // (With dispersity each sphere's own dt/(2 m_i) and weight.)
-    auto sphere = [&](int i, Vec4& e2, Vec4& u2, Vec4& r) __attribute__((always_inline)) {
+    auto sphere = [&](int i, Vec4& e2, Vec4& u2) __attribute__((always_inline)) {
         const Vec4 f = F(i);
         double hi = h;
         if constexpr (Dispersed) {
@@ -596,7 +598,7 @@ System::Drift System::kick_drift() {
         Vec4 v = vel[i] + hi * f;
         if constexpr (Kicks == 2) v += hi * f;
         const Vec4 u = v + hi * f;
-        r = rec[i].r + dt * v;
+        Vec4 r = rec[i].r + dt * v;
         // x y z 0 for the displacement (the caller writes the reach pad).
 #if defined(__AVX2__)
         r = _mm256_blend_pd(r, _mm256_setzero_pd(), 0x8);  // (r[3] = 0 compiles to three shuffles)
@@ -622,18 +624,18 @@ System::Drift System::kick_drift() {
     };
     __m256d mc = _mm256_setzero_pd(), mu = _mm256_setzero_pd();
     for (; i + 4 <= n_; i += 4) {
-        Vec4 e0, e1, e2, e3, u0, u1, u2, u3, r0, r1, r2, r3;
-        sphere(i, e0, u0, r0);
-        sphere(i + 1, e1, u1, r1);
-        sphere(i + 2, e2, u2, r2);
-        sphere(i + 3, e3, u3, r3);
+        Vec4 e0, e1, e2, e3, u0, u1, u2, u3;
+        sphere(i, e0, u0);
+        sphere(i + 1, e1, u1);
+        sphere(i + 2, e2, u2);
+        sphere(i + 3, e3, u3);
         mc = _mm256_max_pd(mc, sums4(e0, e1, e2, e3));
         const __m256d speed2 = sums4(u0, u1, u2, u3);
         mu = _mm256_max_pd(mu, speed2);
 #if defined(__AVX512F__) && defined(__AVX512VL__)
         // The four reach pads (read by the AVX-512 reach pass only), dt |u| / 2 from an
         // estimate of 1/|u| good to 2^-14, made an upper bound by 2^-12 more: a bound is
-        // all the pass needs, and a square root was 4 % of the step (the divider).
+        // all the pass needs (a NaN or infinite speed gives a NaN pad: its entries are kept).
         const __m256d floor = _mm256_set1_pd(std::numeric_limits<double>::min());
         const __m256d speed = _mm256_mul_pd(speed2, _mm256_rsqrt14_pd(_mm256_max_pd(speed2, floor)));
         const __m256d pads = _mm256_mul_pd(_mm256_set1_pd(0.5 * dt * (1.0 + 0x1p-12)), speed);
@@ -654,8 +656,8 @@ System::Drift System::kick_drift() {
     }
 #endif
     for (; i < n_; ++i) {
-        Vec4 e2, u2, r;
-        sphere(i, e2, u2, r);
+        Vec4 e2, u2;
+        sphere(i, e2, u2);
         max_c2 = std::max(max_c2, (e2[0] + e2[1]) + e2[2]);
         max_u2 = std::max(max_u2, (u2[0] + u2[1]) + u2[2]);
         rec[i].r[3] = reach_pad(&rec[i].u[0], dt);
