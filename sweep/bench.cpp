@@ -168,16 +168,21 @@ nlohmann::json pair_statistics(const Scene& scene, const SystemState& start, std
         return std::pair{pairs, gaps};
     };
     const auto [pairs, gaps] = near_pairs(system);
-    double max_v2 = 0.0;
+    std::vector<double> speed(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i)
-        max_v2 = std::max(max_v2, system.vx()[i] * system.vx()[i] + system.vy()[i] * system.vy()[i] + system.vz()[i] * system.vz()[i]);
-    const double reach = scene.dt * std::sqrt(max_v2);  // |v_n| dt / 2 <= dt max|v| (contact_law.hpp)
+        speed[static_cast<std::size_t>(i)] =
+            std::sqrt(system.vx()[i] * system.vx()[i] + system.vy()[i] * system.vy()[i] + system.vz()[i] * system.vz()[i]);
+    const double reach = scene.dt * *std::max_element(speed.begin(), speed.end());  // |v_n| dt / 2 <= dt max|v| (contact_law.hpp)
     // Counted, then per flowing sphere: overlapping, then [edges[b - 1], edges[b]).
     std::vector<std::int64_t> count(edges.size(), 0);
-    std::int64_t in_reach = 0;
-    for (const double g : gaps) {
+    std::int64_t in_reach = 0, in_own_reach = 0;
+    for (std::size_t k = 0; k < gaps.size(); ++k) {
+        const double g = gaps[k];
         ++count[static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(), g) - edges.begin())];
         in_reach += g < reach ? 1 : 0;
+        // Within the pair's own reach, dt (|v_i| + |v_j|) / 2 (the engine's reach pads).
+        const double own = 0.5 * scene.dt * (speed[static_cast<std::size_t>(pairs[k].i)] + speed[static_cast<std::size_t>(pairs[k].j)]);
+        in_own_reach += g < own ? 1 : 0;
     }
     std::vector<double> per_bin;
     for (const std::int64_t c : count) per_bin.push_back(static_cast<double>(c) / n);
@@ -215,6 +220,7 @@ nlohmann::json pair_statistics(const Scene& scene, const SystemState& start, std
         {"gap_edges", edges},
         {"pairs_per_particle", per_bin},  // [0]: overlapping; [b]: gaps in [gap_edges[b - 1], gap_edges[b])
         {"within_reach_per_particle", static_cast<double>(in_reach) / n},
+        {"within_own_reach_per_particle", static_cast<double>(in_own_reach) / n},
         {"reach_gap", reach},
         {"displacement", moves},
     };

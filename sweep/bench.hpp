@@ -25,7 +25,8 @@ struct BenchOptions {
 
 // What the pair search works on, in a state (`start`, of `scene`): how the neighbours'
 // gaps r - (R_i + R_j) are distributed (per flowing sphere, by bins up to 0.02 d), how many
-// pairs are within one step's reach of a force (the gap dt max|v|), and how far spheres
+// pairs are within one step's reach of a force (the gap dt max|v|; and within their own,
+// dt (|v_i| + |v_j|) / 2, which the engine's reach pass uses), and how far spheres
 // and listed pairs move over 1 step and over `build_steps` steps (the life of a contact
 // list): the largest, 99th percentile and median displacement of a sphere, and of one
 // sphere relative to the other of a pair within 0.02 d. A list that is rebuilt when

@@ -1057,6 +1057,9 @@ TEST_CASE("bench --pair-statistics: the gaps' bins recount by brute force, displ
     CHECK(counted[0] > 0.0);  // the sheared layer has contacts
     const double in_reach = s["within_reach_per_particle"].get<double>();
     CHECK(in_reach >= bins[0]);  // every overlapping pair is within reach
+    const double own = s["within_own_reach_per_particle"].get<double>();
+    CHECK(own >= bins[0]);
+    CHECK(own <= in_reach);  // |v_i| + |v_j| <= 2 max|v|
     CHECK(s["reach_gap"].get<double>() > 0.0);
     REQUIRE(s["displacement"].size() == 2);
     CHECK(s["displacement"][0]["steps"] == 1);
