@@ -142,9 +142,10 @@ nlohmann::json pair_statistics(const Scene& scene, const SystemState& start, std
     const auto nearest = [](double d, double L) { return d - L * std::round(d / L); };
     System system(scene);
     system.restore(start);
+    system.rebuild_neighbours();  // every pair within d + skin now is listed
     const int n = system.size();
-    // The pairs of the Verlet list (every pair within d + skin of the build, so every pair
-    // within `widest` now while the list is valid) with their gaps now.
+    // The pairs of a Verlet list built now (every pair within d + skin, so every pair
+    // within `widest`) with their gaps.
     struct Pair {
         int i, j;
     };
@@ -194,6 +195,7 @@ nlohmann::json pair_statistics(const Scene& scene, const SystemState& start, std
         s.restore(start);
         bool measured = false;
         for (int attempt = 0; attempt < 8 && !measured; ++attempt) {
+            s.rebuild_neighbours();  // (every near pair listed, and a stretch long before the next build)
             const auto [ps, gs] = near_pairs(s);
             const std::vector<double> x0(s.x().begin(), s.x().end()), y0(s.y().begin(), s.y().end()), z0(s.z().begin(), s.z().end());
             const std::int64_t builds = s.rebuilds();
