@@ -229,8 +229,9 @@ void System::pack_state() {
     set_reach_pads();
 }
 
-// The flowing spheres' reach pads (engine/records.hpp) from their dashpot velocities;
-// kick_drift sets them with every drift, place_walls the wall records'.
+// The flowing spheres' reach pads (engine/records.hpp) from their dashpot velocities,
+// wherever their positions are written whole (pack_state, restore); kick_drift sets them
+// with every drift, place_walls the wall records'.
 void System::set_reach_pads() {
     for (int i = 0; i < n_; ++i) rec_[i].r[3] = reach_pad(&rec_[i].u[0], scene_.dt);
 }
@@ -491,7 +492,6 @@ double System::compute_forces() {
     const int nw = lattice_.size();
     const double weight = Gravity ? -scene_.mass * scene_.params.gravity : 0.0;
     if constexpr (!Started) {
-        set_reach_pads();  // (kick_drift sets them otherwise)
         if constexpr (Dispersed)
             for (int i = 0; i < n; ++i) F(i) = Vec4{0.0, 0.0, Gravity ? -mass_[i] * scene_.params.gravity : 0.0, 0.0};
         else
@@ -974,6 +974,7 @@ void System::restore(const SystemState& s) {
     for (int i = 0; i < n_; ++i) rec_[i].r = Vec4{s.x_contact[i], s.y_contact[i], s.z_contact[i], 0.0};
     build_contacts(s.contact_margin);
     for (int i = 0; i < n_; ++i) rec_[i].r = Vec4{x_[i], y_[i], z_[i], 0.0};
+    set_reach_pads();
     if (friction_) {
         HistoryMap by_key;
         for (std::size_t k = 0; k < s.history_key.size(); ++k)

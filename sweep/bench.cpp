@@ -196,7 +196,7 @@ nlohmann::json pair_statistics(const Scene& scene, const SystemState& start, std
         bool measured = false;
         for (int attempt = 0; attempt < 8 && !measured; ++attempt) {
             s.rebuild_neighbours();  // (every near pair listed, and a stretch long before the next build)
-            const auto [ps, gs] = near_pairs(s);
+            const std::vector<Pair> ps = near_pairs(s).first;
             const std::vector<double> x0(s.x().begin(), s.x().end()), y0(s.y().begin(), s.y().end()), z0(s.z().begin(), s.z().end());
             const std::int64_t builds = s.rebuilds();
             s.advance(steps);
