@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(VIBROSHEAR_NATIVE "Tune the engine for this machine's processor (-march=native)" ON)
+option(VIBROSHEAR_NATIVE "Tune the engine for the build machine's processor (-march=native)" ON)
 option(VIBROSHEAR_TESTS "Build the tests" ON)
 set(VIBROSHEAR_ARCH "" CACHE STRING "Explicit -march value (overrides VIBROSHEAR_NATIVE), e.g. x86-64-v3 for valgrind")
 
@@ -42,8 +42,8 @@ elseif(VIBROSHEAR_NATIVE)
   # g++ 12 knows no AMD processor with AVX-512 (Zen 4 and 5 came in g++ 13 and 14): on
   # them -march=native enables AVX-512 but tunes for znver3, whose cost model has no
   # 512-bit instructions. Tuned for an Intel AVX-512 processor instead, the frictional
-  # pair loop runs about 3 % faster on this project's Zen 5 machine (the same results
-  # bit for bit, the other scenes as fast; README, Speed).
+  # pair loop runs about 3 % faster on a Zen 5 processor (the same results bit for bit,
+  # the other scenes as fast; docs/performance.md).
   if(NOT VIBROSHEAR_TUNE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -march=native -Q --help=target
                     OUTPUT_VARIABLE vibroshear_native ERROR_QUIET RESULT_VARIABLE vibroshear_native_rc)

@@ -49,7 +49,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 vibroshear_test(test_sweep
   SOURCES test_sweep.cpp
   LIBS vibroshear_sweep)
-# Faults a new user meets (issue 10; docs/reliability.md), end to end through the executable.
+# Faults a new user meets (docs/reliability.md), end to end through the executable.
 vibroshear_test(test_faults
   SOURCES test_faults.cpp
   LIBS vibroshear_sweep)
