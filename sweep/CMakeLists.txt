@@ -8,7 +8,7 @@ target_link_libraries(vibroshear_stats PUBLIC vibroshear_engine Eigen3::Eigen nl
 target_compile_options(vibroshear_stats PRIVATE -ffp-contract=off)
 
 # JSON config parsed once into typed structs, and its expansion into jobs.
-add_library(vibroshear_config STATIC config.cpp grid.cpp)
+add_library(vibroshear_config STATIC config.cpp grid.cpp adaptive.cpp)
 target_include_directories(vibroshear_config PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_config PUBLIC vibroshear_engine vibroshear_stats nlohmann_json::nlohmann_json
                       PRIVATE vibroshear_warnings)

@@ -18,6 +18,8 @@
 
 namespace vibroshear {
 
+std::string_view boundary_name(Boundary b) { return b == Boundary::superlubric ? "superlubric" : "weakening"; }
+
 std::string format_g6(double x) {
     char buf[40];
     std::snprintf(buf, sizeof buf, "%.6g", x);
@@ -242,11 +244,45 @@ void parse_scene(const json& j, SceneParams& s) {
     s.skin = sec.num("skin", s.skin, unit_open_closed, "is outside (0, 1]");
 }
 
-void parse_run(const json& j, RunParams& r, int& replicas, int& reference_replicas) {
+// run.replicas: a count, or {"min": a, "max": b} (adaptive: at least a, at least 2, so that a
+// point's error holds the spread between its runs; more in rounds up to b where the phase
+// is undetermined).
+void parse_replicas(const Section& sec, int& replicas, int& replicas_max) {
+    const json* v = sec.find("replicas");
+    if (v == nullptr) {
+        replicas_max = replicas;
+        return;
+    }
+    const std::string p = sec.path("replicas");
+    if (!v->is_object()) {
+        replicas = replicas_max = static_cast<int>(integer_value(*v, p, 1, INT_MAX));
+        return;
+    }
+    const Section r(*v, p, {"min", "max"});
+    if (!r.find("min") || !r.find("max"))
+        fail(p, show(*v) + " needs both \"min\" and \"max\" (or give one number of replicas)");
+    replicas = static_cast<int>(integer_value(*r.find("min"), r.path("min"), 2, 1000));
+    replicas_max = static_cast<int>(integer_value(*r.find("max"), r.path("max"), 2, 1000));
+    if (replicas_max < replicas)
+        fail(r.path("max"), std::to_string(replicas_max) + " is fewer than run.replicas.min (" +
+                                std::to_string(replicas) + ")");
+}
+
+void parse_run(const json& j, RunParams& r, int& replicas, int& reference_replicas, int* replicas_max = nullptr) {
     const Section sec(j, "run", {"transient", "production", "sample_interval", "checkpoint_interval", "histogram_bins",
-                                 "replicas", "reference_replicas", "target_error", "max_production"});
-    replicas = static_cast<int>(sec.integer("replicas", replicas, 1));
+                                 "replicas", "reference_replicas", "target_error", "max_production", "start"});
+    int most = replicas;
+    parse_replicas(sec, replicas, most);
+    if (replicas_max != nullptr) *replicas_max = most;
     reference_replicas = static_cast<int>(sec.integer("reference_replicas", replicas, 1));
+    if (const json* v = sec.find("start")) {
+        const std::string p = sec.path("start");
+        if (!v->is_string()) wrong_type(*v, p, "a string, \"dense\" or \"dilated\"");
+        if (*v == "dense") r.start = StartKind::dense;
+        else if (*v == "dilated") r.start = StartKind::dilated;
+        else fail(p, show(*v) + " is not a start: use \"dense\" (at rest, compressed by the load) or \"dilated\" "
+                                "(random velocities of the vibration's speed)");
+    }
     if (reference_replicas < replicas)
         fail(sec.path("reference_replicas"), std::to_string(reference_replicas) + " is fewer than run.replicas (" +
                                                  std::to_string(replicas) +
@@ -327,10 +363,33 @@ std::size_t distinct(std::vector<double> v, bool positive_only) {
     return static_cast<std::size_t>(std::unique(v.begin(), v.end()) - v.begin());
 }
 
+// grid.refine: {"boundaries": ["weakening", "superlubric"], "ratio": r, "max_points": n}.
+void parse_refine(const json& v, const std::string& path, RefineParams& r) {
+    const Section sec(v, path, {"boundaries", "ratio", "max_points"});
+    const json* b = sec.find("boundaries");
+    if (!b) fail(sec.path("boundaries"), "missing; name the boundaries to bracket: [\"weakening\", \"superlubric\"]");
+    if (!b->is_array() || b->empty()) wrong_type(*b, sec.path("boundaries"), "a non-empty list of boundary names");
+    for (std::size_t i = 0; i < b->size(); ++i) {
+        const std::string p = sec.path("boundaries") + "[" + std::to_string(i) + "]";
+        const json& name = (*b)[i];
+        if (!name.is_string()) wrong_type(name, p, "a string, \"weakening\" or \"superlubric\"");
+        Boundary x;
+        if (name == "weakening") x = Boundary::weakening;
+        else if (name == "superlubric") x = Boundary::superlubric;
+        else fail(p, show(name) + " is not a boundary: use \"weakening\" or \"superlubric\"");
+        if (std::find(r.boundaries.begin(), r.boundaries.end(), x) != r.boundaries.end())
+            fail(p, show(name) + " is named twice");
+        r.boundaries.push_back(x);
+    }
+    r.ratio = sec.num("ratio", r.ratio, [](double x) { return x > 1 && x <= 10; }, "is outside (1, 10]");
+    r.max_points = sec.integer("max_points", r.max_points, 1);
+    if (r.max_points > 64) fail(sec.path("max_points"), std::to_string(r.max_points) + " is more than 64");
+}
+
 void parse_grid(const json* j, SweepConfig& c) {
     const std::string forms = "a list, {\"linspace\": [a, b, n]} or {\"logspace\": [a, b, n]}";
     if (!j) fail("grid", "missing; the grid needs the axes \"pressure\", \"frequency\" and \"amplitude\", each " + forms);
-    const Section sec(*j, "grid", {"pressure", "frequency", "amplitude"});
+    const Section sec(*j, "grid", {"pressure", "frequency", "amplitude", "refine", "gamma_min"});
     auto axis = [&](const std::string& key, const std::function<bool(double)>& ok, const std::string& rule) {
         const json* v = sec.find(key);
         if (!v) fail(sec.path(key), "missing; every axis is required: " + forms);
@@ -343,6 +402,9 @@ void parse_grid(const json* j, SweepConfig& c) {
         c.amplitude = axis("amplitude", positive, "must be > 0 (the frequency axis has values > 0)");
     else
         c.amplitude = axis("amplitude", non_negative, "must be >= 0");
+
+    c.gamma_min = sec.num("gamma_min", c.gamma_min, non_negative, "must be >= 0 (0: every point runs)");
+    if (const json* v = sec.find("refine")) parse_refine(*v, sec.path("refine"), c.refine);
 
     const std::size_t np = distinct(c.pressure.values, false);
     const std::size_t nf = distinct(c.frequency.values, true);
@@ -603,7 +665,8 @@ SweepConfig parse_config(const json& given) {
     take_setting_axes(j, c);
     const Section top(j, "", {"scene", "run", "grid", "seed", "bootstrap", "analysis", "output"});
     if (const json* v = top.find("scene")) parse_scene(*v, c.scene);
-    if (const json* v = top.find("run")) parse_run(*v, c.run, c.replicas, c.reference_replicas);
+    c.replicas_max = c.replicas;
+    if (const json* v = top.find("run")) parse_run(*v, c.run, c.replicas, c.reference_replicas, &c.replicas_max);
     parse_grid(top.find("grid"), c);
     if (const json* v = top.find("seed")) c.seed = unsigned64(*v, "seed");
     if (const json* v = top.find("bootstrap")) {
@@ -614,7 +677,7 @@ SweepConfig parse_config(const json& given) {
     }
     if (const json* v = top.find("analysis")) {
         const Section sec(*v, "analysis", {"efficiency", "superlubric_mu", "weakening_ratio", "weakening_sigmas",
-                                           "drift_sigmas", "fit_gamma_min"});
+                                           "drift_sigmas", "fit_gamma_min", "bistable_gap", "bistable_sigmas"});
         AnalysisParams& a = c.analysis;
         a.efficiency = sec.num("efficiency", a.efficiency, unit_open_closed, "is outside (0, 1]");
         a.phase.superlubric_mu = sec.num("superlubric_mu", a.phase.superlubric_mu, positive, "must be > 0");
@@ -622,6 +685,8 @@ SweepConfig parse_config(const json& given) {
         a.phase.weakening_sigmas = sec.num("weakening_sigmas", a.phase.weakening_sigmas, non_negative, "must be >= 0");
         a.drift_sigmas = sec.num("drift_sigmas", a.drift_sigmas, positive, "must be > 0");
         a.fit_gamma_min = sec.num("fit_gamma_min", a.fit_gamma_min, non_negative, "must be >= 0");
+        a.bistable_gap = sec.num("bistable_gap", a.bistable_gap, positive, "must be > 0");
+        a.bistable_sigmas = sec.num("bistable_sigmas", a.bistable_sigmas, non_negative, "must be >= 0");
     }
     if (const json* v = top.find("output")) {
         const Section sec(*v, "output", {"time_series", "snapshots", "energy"});
@@ -753,6 +818,21 @@ json to_json(const SweepConfig& c) {
     if (r.target_error > 0) {
         out["run"]["target_error"] = r.target_error;
         out["run"]["max_production"] = r.max_production;
+    }
+    // Adaptive replicas, refinement, gamma_min, the start and the branch rule only when not at
+    // their defaults, likewise.
+    if (c.replicas_max > c.replicas) out["run"]["replicas"] = {{"min", c.replicas}, {"max", c.replicas_max}};
+    if (r.start != StartKind::dense) out["run"]["start"] = start_name(r.start);
+    if (c.refine.on()) {
+        json names = json::array();
+        for (const Boundary b : c.refine.boundaries) names.push_back(std::string(boundary_name(b)));
+        out["grid"]["refine"] = {{"boundaries", names}, {"ratio", c.refine.ratio}, {"max_points", c.refine.max_points}};
+    }
+    if (c.gamma_min > 0) out["grid"]["gamma_min"] = c.gamma_min;
+    const AnalysisParams defaults;
+    if (a.bistable_gap != defaults.bistable_gap || a.bistable_sigmas != defaults.bistable_sigmas) {
+        out["analysis"]["bistable_gap"] = a.bistable_gap;
+        out["analysis"]["bistable_sigmas"] = a.bistable_sigmas;
     }
     // Settings given as axes resolve as axes.
     const SettingAxes& x = c.settings;

@@ -39,6 +39,11 @@ struct PhaseRule {
 struct AnalysisParams {
     double efficiency = 1.0;        // eta of eq. 1
     PhaseRule phase;
+    // Two branches (docs/model.md §3): a point's replicas are on two branches when their
+    // H_bar, sorted, have a gap wider than bistable_gap times the lower side's mean and
+    // than bistable_sigmas combined errors of the two runs beside it.
+    double bistable_gap = 0.25;
+    double bistable_sigmas = 4.0;
     double drift_sigmas = 3.0;      // a trend over the window larger than this many errors flags drift
     double fit_gamma_min = 0.2;     // mu = c/u is fitted over jobs with Gamma above this
 };
@@ -48,6 +53,22 @@ struct OutputParams {
     bool time_series = true;            // per-job time series in the results file
     std::vector<double> snapshot_times;  // d/V from the start of production; empty: none
     bool energy = false;                 // the energy account of each job's window (/jobs energy_*)
+};
+
+// Phase boundaries a refinement brackets (grid.refine): weakening, between no weakening
+// and weakening (or superlubric); superlubric, between a mu above and below
+// analysis.superlubric_mu.
+enum class Boundary : int { weakening = 0, superlubric = 1 };
+std::string_view boundary_name(Boundary b);
+
+// grid.refine: frequencies added at each (settings, p, A), in log u between neighbours on
+// either side of a boundary, until it is bracketed within `ratio` in u or `max_points`
+// frequencies were added there (sweep/adaptive.hpp).
+struct RefineParams {
+    std::vector<Boundary> boundaries;  // empty: no refinement
+    double ratio = 1.2;                // u_high / u_low of a bracket
+    int max_points = 8;                // frequencies added per (settings, p, A), all boundaries together
+    bool on() const { return !boundaries.empty(); }
 };
 
 // Numerical settings given as sweep axes (scene.particles, scene.stiffness,
@@ -77,12 +98,20 @@ struct SweepConfig {
     Axis pressure, frequency, amplitude;
     std::uint64_t seed = 1;
     int replicas = 1;      // run.replicas: independent runs (seeds, placements) per state point
+    // run.replicas as {"min": replicas, "max": replicas_max}: points whose phase is
+    // undetermined get more replicas in rounds, up to replicas_max (sweep/adaptive.hpp).
+    // replicas_max == replicas: a fixed count.
+    int replicas_max = 1;
     // run.reference_replicas: those of each f = 0 reference point (at least run.replicas; its
     // default). mu0 divides every mu/mu0 and enters the phases and eps, and the dense
     // reference's seeds scatter more than one run's bootstrap error says (SPEC section 4),
     // while it is the cheapest job of its pressure.
     int reference_replicas = 1;
     int replicas_of(bool reference) const { return reference ? reference_replicas : replicas; }
+    RefineParams refine;   // grid.refine (off: no frequencies are added)
+    double gamma_min = 0;  // grid.gamma_min: vibrated points with Gamma below it are not run (0: all run)
+    // True when the jobs depend on finished results (adaptive replicas or refinement).
+    bool adaptive() const { return replicas_max > replicas || refine.on(); }
     SettingAxes settings;  // numerical settings given as axes (empty: none)
     BootstrapParams bootstrap;
     AnalysisParams analysis;

@@ -1,6 +1,8 @@
 // Shards and the MPI farm (see distributed.hpp and docs/cluster.md).
 #include "sweep/distributed.hpp"
 
+#include "sweep/adaptive.hpp"
+
 #include <omp.h>
 #include <unistd.h>
 
@@ -83,6 +85,44 @@ std::vector<int> shard_assignment(const std::vector<JobSpec>& jobs, int count) {
         shard[k] = static_cast<int>(least) + 1;
     }
     return shard;
+}
+
+std::vector<int> shard_assignment(const SweepConfig& config, const std::vector<JobSpec>& jobs, int count) {
+    if (!config.adaptive()) return shard_assignment(jobs, count);
+    if (count < 1) throw std::invalid_argument("shard_assignment: count < 1");
+    // Whole planning groups (sweep/adaptive.hpp), balanced by the cost of their part of the
+    // grid: a group's later rounds depend on its own outcomes only, so each shard plans
+    // them alone, as the whole sweep would.
+    std::map<PlanGroup, double> cost;
+    std::vector<PlanGroup> order;
+    for (const JobSpec& j : expand_grid(config)) {
+        const PlanGroup g = plan_group(j);
+        if (!cost.count(g)) order.push_back(g);
+        cost[g] += job_cost(j);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](const PlanGroup& a, const PlanGroup& b) { return cost[a] > cost[b]; });
+    std::vector<double> load(static_cast<std::size_t>(count), 0.0);
+    std::map<PlanGroup, int> shard_of;
+    for (const PlanGroup& g : order) {
+        const auto least = std::min_element(load.begin(), load.end()) - load.begin();  // first of equals
+        load[static_cast<std::size_t>(least)] += cost[g];
+        shard_of[g] = static_cast<int>(least) + 1;
+    }
+    std::vector<int> out;
+    out.reserve(jobs.size());
+    for (const JobSpec& j : jobs) {
+        const auto it = shard_of.find(plan_group(j));
+        out.push_back(it == shard_of.end() ? 0 : it->second);
+    }
+    return out;
+}
+
+std::vector<JobSpec> shard_jobs(const SweepConfig& config, const std::vector<JobSpec>& jobs, const Shard& shard) {
+    const std::vector<int> of = shard_assignment(config, jobs, shard.count);
+    std::vector<JobSpec> out;
+    for (std::size_t k = 0; k < jobs.size(); ++k)
+        if (of[k] == shard.index) out.push_back(jobs[k]);
+    return out;
 }
 
 std::vector<JobSpec> shard_jobs(const std::vector<JobSpec>& jobs, const Shard& shard) {
@@ -280,6 +320,12 @@ public:
                 inflight_[job.id] = req;
                 Bytes b;
                 put(b, job.id);
+                // The point and replica too: a job that a later round of an adaptive plan
+                // added (sweep/adaptive.hpp) is not in the workers' grid; they make it from these.
+                put(b, job.scene.pressure);
+                put(b, job.scene.frequency);
+                put(b, job.scene.amplitude);
+                put(b, static_cast<std::int64_t>(job.replica));
                 outbox_.push_back({rank, tag_job, std::move(b)});
             }
             bool stop_sent = false;
@@ -519,6 +565,7 @@ bool run_worker(const SweepConfig& config, const fs::path& out, int threads) {
     std::signal(SIGTERM, on_worker_signal);
     std::map<std::uint64_t, JobSpec> jobs;
     for (const JobSpec& j : expand_grid(config)) jobs.emplace(j.id, j);
+    const std::map<std::uint64_t, JobSpec> grid_jobs = jobs;
     const fs::path checkpoints = journal_folder(out) / "checkpoints";
 
     struct Slot {
@@ -540,12 +587,18 @@ bool run_worker(const SweepConfig& config, const fs::path& out, int threads) {
         Slot& slot = *slots[k];
         for (;;) {
             std::uint64_t id = 0;
+            bool known = false;
+            JobSpec job_copy;
             {
                 std::unique_lock lock(mutex);
                 wake.wait(lock, [&] { return quitting || !queue.empty(); });
                 if (queue.empty()) return;
                 id = queue.front();
                 queue.pop_front();
+                // Under the lock: the receiving loop adds the jobs of later rounds to `jobs`.
+                const auto found = jobs.find(id);
+                known = found != jobs.end();
+                if (known) job_copy = found->second;
                 slot.id = id;
                 slot.busy = true;
                 slot.stop = worker_stop.load();
@@ -557,9 +610,8 @@ bool run_worker(const SweepConfig& config, const fs::path& out, int threads) {
             put(reply, id);
             int tag = tag_result;
             try {
-                const auto it = jobs.find(id);
-                if (it == jobs.end()) throw std::runtime_error("MPI: job " + id_hex(id) + " is not in this rank's grid");
-                const JobSpec& job = it->second;
+                if (!known) throw std::runtime_error("MPI: job " + id_hex(id) + " is not in this rank's plan");
+                const JobSpec& job = job_copy;
                 const fs::path file = checkpoints / id_hex(id);
                 std::optional<JobCheckpoint> resume;
                 try {
@@ -621,6 +673,23 @@ bool run_worker(const SweepConfig& config, const fs::path& out, int threads) {
                 const auto id = get<std::uint64_t>(m->second, pos);
                 std::lock_guard lock(mutex);
                 if (tag == tag_job) {
+                    if (!jobs.count(id)) {  // planned after the grid: made from a grid job of its group
+                        const auto p = get<double>(m->second, pos), f = get<double>(m->second, pos),
+                                   a = get<double>(m->second, pos);
+                        const auto replica = static_cast<int>(get<std::int64_t>(m->second, pos));
+                        for (const auto& [grid_id, like] : grid_jobs) {
+                            if (like.reference || like.scene.pressure != p) continue;
+                            JobSpec j = like;
+                            j.scene.frequency = f;
+                            j.scene.amplitude = a;
+                            j.replica = replica;
+                            j.id = job_identity(j.scene, j.run, config.seed, replica);
+                            if (j.id != id) continue;
+                            j.scene.seed = job_seed(config.seed, j.id);
+                            jobs.emplace(id, j);
+                            break;
+                        }
+                    }
                     queue.push_back(id);
                     wake.notify_one();
                 } else {
@@ -753,7 +822,7 @@ std::optional<SweepReport> run_sweep_distributed(const SweepConfig& config, cons
                                                  const Shard& shard) {
     const SweepConfig used = shard.any() ? shard_config(config, shard) : config;
     if (shard.any())
-        options.select_jobs = [shard](std::vector<JobSpec> jobs) { return shard_jobs(jobs, shard); };
+        options.select_jobs = [shard, &config](std::vector<JobSpec> jobs) { return shard_jobs(config, jobs, shard); };
 #ifdef VIBROSHEAR_HAVE_MPI
     if (mpi_launched()) return run_mpi(used, out, std::move(options));
 #else

@@ -49,6 +49,12 @@ std::string take_shard_key(nlohmann::json& config);
 std::vector<int> shard_assignment(const std::vector<JobSpec>& jobs, int count);
 // The jobs of one shard, in grid order.
 std::vector<JobSpec> shard_jobs(const std::vector<JobSpec>& jobs, const Shard& shard);
+// The same for a sweep of `config`: with adaptive replicas or refinement (whose later rounds
+// are planned from finished results, sweep/adaptive.hpp) a shard owns whole planning groups
+// (a pressure and setting combination: its reference and every point), assigned by their
+// part of the grid's cost, longest first to the least loaded shard; otherwise as above.
+std::vector<int> shard_assignment(const SweepConfig& config, const std::vector<JobSpec>& jobs, int count);
+std::vector<JobSpec> shard_jobs(const SweepConfig& config, const std::vector<JobSpec>& jobs, const Shard& shard);
 // The config a shard runs with: `config` with "shard": "I/N" in its resolved JSON.
 SweepConfig shard_config(const SweepConfig& config, const Shard& shard);
 

@@ -118,13 +118,17 @@ std::filesystem::path csv_sidecar(const std::filesystem::path& csv) { return csv
 
 void export_csv(const std::filesystem::path& results, const std::filesystem::path& csv, Table table) {
     h5::File file = open_results(results);
-    const std::string group = table == Table::points ? "points" : "jobs";
+    const std::string group = table == Table::points ? "points" : table == Table::boundaries ? "boundaries" : "jobs";
     if (!file.is_group(group))
         throw std::runtime_error(results.string() + ": no group /" + group +
-                                 (table == Table::points ? " (written by a vibroshear older than replicas)" : ""));
+                                 (table == Table::points       ? " (written by a vibroshear older than replicas)"
+                                  : table == Table::boundaries ? " (written by a vibroshear older than boundaries)"
+                                                               : ""));
     h5::Group jobs = file.open_group(group);
 
-    std::vector<std::string> names = leading_columns;
+    std::vector<std::string> names =
+        table == Table::boundaries ? std::vector<std::string>{"p", "A", "boundary", "u_low", "u_high", "status"}
+                                   : leading_columns;
     for (const auto& name : jobs.members()) {
         if (std::find(names.begin(), names.end(), name) != names.end() || !jobs.is_dataset(name)) continue;
         if (name == "id_hex") continue;  // the column id holds the same digits (0x + id_hex)

@@ -8,7 +8,7 @@ namespace vibroshear {
 
 // Which table: /jobs (one row per job, that is per replica) or /points (one row per
 // state point, its replicas combined).
-enum class Table { jobs, points };
+enum class Table { jobs, points, boundaries };
 
 // The phase-diagram table: one row per job (or per point), columns (at least) p, f, A,
 // u, Gamma, mu, mu_err, mu0, phase, in that order first; then the rest of the group's

@@ -2,6 +2,7 @@
 #include "sweep/grid.hpp"
 
 #include "engine/random.hpp"
+#include "sweep/analysis.hpp"
 #include "sweep/param_fields.hpp"
 
 #include <algorithm>
@@ -58,7 +59,7 @@ std::uint64_t fnv1a64(std::string_view text) {
 // auto_stiffness is on, scene.tangential_stiffness only with friction, scene.contact_law only
 // when not linear, as its number: hertz 1, scene.dispersity only when > 0), every RunParams field (run.target_error and
 // run.max_production only when target_error > 0: off, they leave the text as it was
-// before they existed), and the sweep seed. Changing
+// before they existed; run.start only when not dense, as its number: dilated 1), and the sweep seed. Changing
 // this text changes every job's identity, so a results file made by another version is
 // not resumed.
 std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::uint64_t sweep_seed, int replica) {
@@ -78,6 +79,10 @@ std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::ui
     });
     visit_run(r, [&line, &r](const char* key, const auto& value) {
         const std::string_view k(key);
+        if (k == "run.start") {
+            if (r.start != StartKind::dense) line(key, value);
+            return;
+        }
         if (r.target_error > 0 || (k != "run.target_error" && k != "run.max_production")) line(key, value);
     });
     put(t, "sweep.seed", sweep_seed);
@@ -127,7 +132,8 @@ std::vector<JobSpec> expand_grid(const SweepConfig& config) {
             add(p, 0.0, 0.0, true);
             for (const double f : config.frequency.values)
                 if (f != 0.0)
-                    for (const double a : config.amplitude.values) add(p, f, a, false);
+                    for (const double a : config.amplitude.values)
+                        if (!(vibration_intensity(p, f, a) < config.gamma_min)) add(p, f, a, false);
         }
     }
     std::vector<std::size_t> order(jobs.size());

@@ -13,7 +13,14 @@
 
 namespace vibroshear {
 
-// Run lengths, in d/V (SPEC section 3).
+// How a job's spheres start (run.start): "dense", at rest at the random placement, so that
+// the load compresses them (the study's protocol); "dilated", the same placement with
+// random velocities of the vibration's speed (each component normal, standard deviation
+// 2 pi f A, or V at f = 0), a hot gas that the vibration may or may not sustain.
+enum class StartKind : int { dense = 0, dilated = 1 };
+inline const char* start_name(StartKind s) { return s == StartKind::dilated ? "dilated" : "dense"; }
+
+// Run lengths, in d/V (docs/model.md §3).
 struct RunParams {
     double transient = 100.0;        // discarded before the production window
     double production = 300.0;       // production window (rounded to whole vibration periods)
@@ -26,6 +33,7 @@ struct RunParams {
     // reaches max_production. 0: off (the window is run.production).
     double target_error = 0.0;       // relative standard error of mean(mu) to reach
     double max_production = 0.0;     // cap on the window, d/V (>= production; 4 x production by default)
+    StartKind start = StartKind::dense;  // in a job's identity only when not dense (grid.cpp)
 };
 
 // One state point of the grid, fully resolved.

@@ -27,7 +27,7 @@ constexpr std::int64_t record_version = 1;
 bool added_later(std::string_view name) {
     for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop",
                                       "scene.auto_stiffness", "scene.max_overlap", "scene.tangential_stiffness",
-                                      "scene.contact_law", "scene.dispersity"})
+                                      "scene.contact_law", "scene.dispersity", "run.start"})
         if (n == name) return true;
     return false;
 }
@@ -99,6 +99,12 @@ public:
             u64(static_cast<std::uint64_t>(value));
             return;
         }
+        if constexpr (std::is_same_v<V, StartKind>) {
+            if (value == StartKind::dense) return;
+            name(n);
+            u64(static_cast<std::uint64_t>(value));
+            return;
+        }
         if constexpr (std::is_same_v<V, double>) {
             if (std::string_view(n) == "scene.dispersity" && value == 0.0) return;
             if (std::string_view(n) == "scene.tangential_stiffness" && value == SceneParams{}.tangential_stiffness) return;
@@ -144,6 +150,7 @@ void write_job_record(const std::filesystem::path& path, const JobOutcome& outco
         if constexpr (std::is_same_v<V, bool>) file.write_attribute(name, std::int64_t{value ? 1 : 0});
         else if constexpr (std::is_same_v<V, int>) file.write_attribute(name, std::int64_t{value});
         else if constexpr (std::is_same_v<V, ContactLaw>) file.write_attribute(name, std::string_view(contact_law_name(value)));
+        else if constexpr (std::is_same_v<V, StartKind>) file.write_attribute(name, std::string_view(start_name(value)));
         else if constexpr (std::is_same_v<V, std::string>) file.write_attribute(name, std::string_view(value));
         else file.write_attribute(name, value);  // double, int64, uint64
     });
@@ -185,6 +192,11 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
             if (law == "linear") value = ContactLaw::linear;
             else if (law == "hertz") value = ContactLaw::hertz;
             else throw std::runtime_error(where + ": attribute " + name + " is \"" + law + "\", not a contact law");
+        } else if constexpr (std::is_same_v<V, StartKind>) {
+            const std::string start = file.string_attribute(name);
+            if (start == "dense") value = StartKind::dense;
+            else if (start == "dilated") value = StartKind::dilated;
+            else throw std::runtime_error(where + ": attribute " + name + " is \"" + start + "\", not a start");
         } else {
             value = file.attribute<V>(name);
         }

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "engine/random.hpp"
+#include "sweep/analysis.hpp"
 #include "sweep/statistics.hpp"
 
 namespace vibroshear {
@@ -99,12 +101,45 @@ void push_sample(TimeSeries& s, const StepSums& sums, double t, const Scene& sce
 
 }  // namespace
 
+void start_dilated(System& system, std::uint64_t seed) {
+    const SceneParams& sc = system.scene().params;
+    const double speed = sc.frequency > 0.0 ? velocity_amplitude(sc.frequency, sc.amplitude) : sc.shear_speed;
+    SystemState state = system.save();
+    Random random(derive_seed(seed, dilated_start_stream));
+    // Irwin-Hall: the sum of 12 uniforms less 6 has mean 0 and variance 1, from additions
+    // alone (the same bits on every machine, unlike a transcendental Box-Muller).
+    const auto normal = [&random] {
+        double sum = 0.0;
+        for (int k = 0; k < 12; ++k) sum += random.uniform();
+        return sum - 6.0;
+    };
+    const std::size_t n = state.vx.size();
+    double mx = 0, my = 0, mz = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        state.vx[i] = speed * normal();
+        state.vy[i] = speed * normal();
+        state.vz[i] = speed * normal();
+        mx += state.vx[i];
+        my += state.vy[i];
+        mz += state.vz[i];
+    }
+    // No net momentum: the gas's centre of mass starts at rest (equal masses, or nearly).
+    mx /= static_cast<double>(n), my /= static_cast<double>(n), mz /= static_cast<double>(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        state.vx[i] -= mx;
+        state.vy[i] -= my;
+        state.vz[i] -= mz;
+    }
+    system.restore(state);
+}
+
 std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCheckpoint>& resume,
                                   const JobHooks& hooks) {
     using clock = std::chrono::steady_clock;
     const Scene scene = make_scene(spec.scene);
     const JobPlan plan = plan_job(scene, spec.run);
     System system(scene);
+    if (!resume && spec.run.start == StartKind::dilated) start_dilated(system, spec.scene.seed);
 
     JobOutcome out;
     out.spec = spec;

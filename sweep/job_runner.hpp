@@ -28,6 +28,13 @@
 
 namespace vibroshear {
 
+// run.start "dilated" (sweep/job.hpp, StartKind): the system's spheres, at their random
+// placement, are given random velocities, each component 2 pi f A (V at f = 0) times a
+// standard normal number (from the job's seed, stream dilated_start_stream), less their
+// mean. Called on a new system, before its first step.
+inline constexpr std::uint64_t dilated_start_stream = 7;
+void start_dilated(System& system, std::uint64_t seed);
+
 // The step plan of a job, derived from its scene and run lengths alone.
 struct JobPlan {
     double dt = 0;

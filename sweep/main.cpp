@@ -14,6 +14,7 @@
 #include <cstring>
 #include <iostream>
 #include <map>
+#include <tuple>
 #include <thread>
 #include <algorithm>
 #include <functional>
@@ -24,6 +25,7 @@
 #include "sweep/config.hpp"
 #include "sweep/distributed.hpp"
 #include "sweep/export.hpp"
+#include "sweep/adaptive.hpp"
 #include "sweep/grid.hpp"
 #include "sweep/io_error.hpp"
 #include "sweep/merge.hpp"
@@ -202,6 +204,36 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         std::cout << "jobs predicted to fail: " << doomed_jobs << " (" << doomed.size() << " state points)\n";
         for (const auto& d : doomed) std::cout << "  " << d << "\n";
     }
+    if (config.adaptive()) {
+        // Adaptive replicas and refinement: the cost lies between every point at
+        // run.replicas.min (the first round) and every vibrated point at run.replicas.max,
+        // with grid.refine's max_points frequencies added at each (settings, p, A), each
+        // costed as the dearest vibrated point there (a refined frequency lies between two).
+        double most = 0;
+        std::map<std::tuple<PlanGroup, double>, double> dearest;
+        for (const auto& j : jobs) {
+            if (j.reference) {
+                most += job_cost(j);
+                continue;
+            }
+            if (j.replica != 0) continue;
+            const double c = job_cost(j);
+            most += c * config.replicas_max;
+            double& d = dearest[{plan_group(j), j.scene.amplitude}];
+            d = std::max(d, c);
+        }
+        if (config.refine.on())
+            for (const auto& [key, c] : dearest) most += c * config.replicas_max * config.refine.max_points;
+        std::snprintf(line, sizeof line,
+                      "adaptive: %.4g particle-steps (%.3g core-hours) with every point at run.replicas.min (%d); at most "
+                      "%.4g (%.3g core-hours) with every vibrated point at run.replicas.max (%d)%s\n",
+                      cost, cost * seconds_per_step / 3600, config.replicas, most, most * seconds_per_step / 3600,
+                      config.replicas_max,
+                      config.refine.on() ? " and grid.refine's max_points frequencies added at each (p, A), each "
+                                           "costed as its (p, A)'s dearest point"
+                                         : "");
+        std::cout << line;
+    }
     if (config.run.target_error > 0)  // adaptive production: cost counts the base windows
         std::cout << "adaptive production (run.target_error " << config.run.target_error << "): at most " << worst
                   << " particle-steps if every job runs to run.max_production (" << config.run.max_production
@@ -264,7 +296,11 @@ int main(int argc, char** argv) {
     exp->add_option("results", results, "Results file (HDF5)")->required()->check(CLI::ExistingFile);
     exp->add_option("--csv", csv, "CSV table to write")->required();
     bool points_table = false;
+    bool boundaries_table = false;
     exp->add_flag("--points", points_table, "One row per state point (replicas combined) instead of one per job");
+    exp->add_flag("--boundaries", boundaries_table,
+                  "One row per (p, A) and phase boundary: its bracket in u and status (/boundaries)")
+        ->excludes("--points");
 
     auto* check = app.add_subcommand(
         "check", "Validate a sweep config: its jobs, their cost, an estimate of the hours, the jobs predicted to fail");
@@ -370,7 +406,9 @@ int main(int argc, char** argv) {
         }
         if (*exp) {
             vibroshear::export_csv(results, csv,
-                                   points_table ? vibroshear::Table::points : vibroshear::Table::jobs);
+                                   points_table       ? vibroshear::Table::points
+                                   : boundaries_table ? vibroshear::Table::boundaries
+                                                      : vibroshear::Table::jobs);
             return 0;
         }
         if (*check) return check_command(config_file, check_threads, ns_per_particle_step);

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sweep/adaptive.hpp"
 #include "sweep/config.hpp"
 #include "sweep/distributed.hpp"
 #include "sweep/grid.hpp"
@@ -77,7 +78,24 @@ MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard
             throw std::runtime_error("merge: shard " + s.shard + " is given twice (" + s.results.string() + ")");
 
     const SweepConfig config = parse_config(shards[0].config);
-    const std::vector<JobSpec> jobs = expand_grid(config);
+    std::vector<JobSpec> jobs = expand_grid(config);
+    if (config.adaptive()) {
+        // The jobs depend on results (sweep/adaptive.hpp): planned from every trustworthy
+        // record of the shards, as the whole sweep plans them from its own.
+        std::map<std::uint64_t, JobOutcome> found;
+        for (const ShardJournal& s : shards) {
+            std::error_code list_ec;
+            for (const auto& entry : fs::directory_iterator(s.folder / "jobs", list_ec)) {
+                if (entry.path().extension() != ".h5") continue;
+                try {
+                    JobOutcome o = read_job_record(entry.path());
+                    if (job_record_problem(entry.path(), o, config.seed).empty()) found.emplace(o.spec.id, std::move(o));
+                } catch (const std::exception&) {  // reported with the reason in the copy below
+                }
+            }
+        }
+        jobs = plan_sweep(config, found).jobs;
+    }
     std::map<std::uint64_t, std::size_t> index;
     for (std::size_t k = 0; k < jobs.size(); ++k) index.emplace(jobs[k].id, k);
 
@@ -101,7 +119,8 @@ MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard
             try {
                 o = read_job_record(file);
                 problem = job_record_problem(file, o, config.seed);
-                if (problem.empty() && !index.count(o.spec.id)) problem = "its job is not in the sweep's grid";
+                if (problem.empty() && !index.count(o.spec.id))
+                    problem = config.adaptive() ? "its job is not in the sweep's plan" : "its job is not in the sweep's grid";
             } catch (const std::exception& e) {
                 problem = e.what();
             }
@@ -125,7 +144,7 @@ MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard
             const int n = parse_shard(s.shard).count;
             count = (count == 0 || count == n) ? n : -1;
         }
-    const std::vector<int> of = count > 0 ? shard_assignment(jobs, count) : std::vector<int>{};
+    const std::vector<int> of = count > 0 ? shard_assignment(config, jobs, count) : std::vector<int>{};
     std::set<std::uint64_t> recorded;
     for (const JobSummary& j : summary.jobs) recorded.insert(j.spec.id);
     for (std::size_t k = 0; k < jobs.size(); ++k)

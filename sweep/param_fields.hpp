@@ -49,6 +49,8 @@ void visit_run(Run& r, F&& f) {
     // so that jobs without it keep the identities they had before these fields existed.
     f("run.target_error", r.target_error);
     f("run.max_production", r.max_production);
+    // The start: in a job's canonical text only when not dense (grid.cpp).
+    f("run.start", r.start);
 }
 
 }  // namespace vibroshear

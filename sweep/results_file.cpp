@@ -173,6 +173,18 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.real("max_overlap", length_units,
            "largest overlap / d reached over the whole run (transient and window; a failed job's up to its failure)",
            [](J j) { return j.max_overlap; });
+    w.integer<std::int8_t>("overlap_exceeded", none,
+                           "1 when max_overlap passed the scene's bound scene.max_overlap (results near it may carry a "
+                           "stiffness error: docs/accuracy.md)",
+                           [](J j) { return j.overlap_exceeded ? 1 : 0; });
+    w.text("start", h5::StringLayout::variable,
+           "how the spheres started (run.start): dense (at rest at the random placement) or dilated (random "
+           "velocities of the vibration's speed)",
+           [](J j) { return std::string(start_name(j.spec.run.start)); });
+    w.integer<std::int8_t>("branch", none,
+                           "of a bistable point's replicas: 0 on the dense branch, 1 on the dilated one; -1 when the "
+                           "point is not bistable or the job failed",
+                           [](J j) { return j.branch; });
     w.real("predicted_overlap", length_units,
            "predicted peak overlap / d at k_n: (2 + e_n) 2 pi f A sqrt(m/k_n) + p (sqrt 3/2) / k_n (hertz: "
            "(5 m ((2 + e_n) 2 pi f A)^2 / (4 k_h))^(2/5) + (p (sqrt 3/2) / k_h)^(2/3))",
@@ -345,6 +357,30 @@ void write_points_table(h5::Group& g, const std::vector<PointSummary>& points) {
            [](P x) { return x.vibration_power; });
     w.real("max_overlap", length_units, "largest overlap / d over every replica, failed ones included",
            [](P x) { return x.max_overlap; });
+    w.integer<std::int8_t>("overlap_exceeded", none, "1 when some replica's max_overlap passed scene.max_overlap",
+                           [](P x) { return x.overlap_exceeded ? 1 : 0; });
+    w.integer<std::int8_t>("decided", none,
+                           "1 when the point's phase is determined (or the point is bistable; a reference point: a "
+                           "replica finished): adaptive replicas stop there",
+                           [](P x) { return x.decided ? 1 : 0; });
+    w.integer<std::int8_t>("bistable", none,
+                           "1 when the replicas' H_bar fall on two branches (a gap wider than analysis.bistable_gap "
+                           "H_bar and analysis.bistable_sigmas errors)",
+                           [](P x) { return x.bistable ? 1 : 0; });
+    w.integer<std::int64_t>("n_dilated", none, "replicas on the dilated branch (0 unless bistable)",
+                            [](P x) { return x.n_dilated; });
+    w.real("mu_dense", none, "mean mu of the dense branch's replicas (NaN unless bistable)",
+           [](P x) { return x.mu_dense; });
+    w.real("mu_dilated", none, "mean mu of the dilated branch's replicas (NaN unless bistable)",
+           [](P x) { return x.mu_dilated; });
+    w.real("H_dense", length_units, "mean H_bar of the dense branch's replicas (NaN unless bistable)",
+           [](P x) { return x.H_dense; });
+    w.real("H_dilated", length_units, "mean H_bar of the dilated branch's replicas (NaN unless bistable)",
+           [](P x) { return x.H_dilated; });
+    w.integer<std::int8_t>("refined", none, "1 when grid.refine added its frequency (not on the grid's axis)",
+                           [](P x) { return x.refined ? 1 : 0; });
+    w.text("start", h5::StringLayout::variable, "how its replicas started (run.start): dense or dilated",
+           [](P x) { return std::string(start_name(x.spec.run.start)); });
     w.enumeration("phase", phase_type(),
                   "measured phase from mu's interval (rule in the config, analysis.phase; none: no replica finished)",
                   [](P x) { return static_cast<int>(x.phase); });
@@ -358,6 +394,35 @@ void write_points_table(h5::Group& g, const std::vector<PointSummary>& points) {
                             [](P x) { return x.jobs.front(); });
     w.integer<std::int64_t>("steps", none, "time steps of all replicas", [](P x) { return x.steps; });
     w.real("wall_time", "s", "seconds of computing of all replicas", [](P x) { return x.wall_time; });
+}
+
+void write_boundaries_table(h5::Group& g, const std::vector<BoundaryRow>& rows) {
+    using B = const BoundaryRow&;
+    TableWriter<BoundaryRow> w(g, rows);
+    w.real("p", pressure_units, "imposed pressure p/(rho_p V^2)", [](B x) { return x.spec.scene.pressure; });
+    w.real("A", length_units, "vibration amplitude A/d", [](B x) { return x.spec.scene.amplitude; });
+    write_settings(w);
+    w.text("boundary", h5::StringLayout::variable,
+           "weakening (no weakening below, weakening or superlubric above) or superlubric (mu's interval above "
+           "analysis.superlubric_mu below it, under it above)",
+           [](B x) { return std::string(boundary_name(x.boundary)); });
+    w.real("u_low", velocity_units, "u of the last point below the boundary's first crossing (NaN: none below)",
+           [](B x) { return x.u_low; });
+    w.real("u_high", velocity_units, "u of the first point above it (NaN: none above)", [](B x) { return x.u_high; });
+    w.real("Gamma_low", none, "Gamma of the point at u_low", [](B x) { return x.Gamma_low; });
+    w.real("Gamma_high", none, "Gamma of the point at u_high", [](B x) { return x.Gamma_high; });
+    w.real("f_low", frequency_units, "f of the point at u_low", [](B x) { return x.f_low; });
+    w.real("f_high", frequency_units, "f of the point at u_high", [](B x) { return x.f_high; });
+    w.text("status", h5::StringLayout::variable,
+           "bracketed (u_high/u_low within grid.refine.ratio), capped (grid.refine.max_points reached first), none "
+           "(no crossing among the points: u_low alone when all are below, u_high alone when all are above), open "
+           "(wider than the ratio, refinement off or not finished)",
+           [](B x) { return x.status; });
+    w.integer<std::int64_t>("points", none, "vibrated points at this (p, A) and settings", [](B x) { return x.points; });
+    w.integer<std::int64_t>("refined", none, "of them, added by grid.refine", [](B x) { return x.refined; });
+    w.integer<std::int64_t>("transitions", none,
+                            "changes of side along u among the points whose side is known (1: a single crossing)",
+                            [](B x) { return x.transitions; });
 }
 
 // A numerical setting that varies between points (a setting axis of the config): a
@@ -632,6 +697,13 @@ void write_results(const std::filesystem::path& path, const SweepConfig& config,
     points.write_attribute("description", "one element per state point (its replicas combined), in grid order");
     write_points_table(points, summary.points);
     index_scale(points, "point", summary.points.size(), "row index of the state point (dimension scale of the table)");
+
+    h5::Group boundaries = file.create_group("boundaries");
+    boundaries.write_attribute("description",
+                               "one element per (settings, p, A) with vibrated points and phase boundary: the bracket "
+                               "of the boundary's first crossing in u");
+    write_boundaries_table(boundaries, summary.boundaries);
+    index_scale(boundaries, "row", summary.boundaries.size(), "row index (dimension scale of the table)");
 
     h5::Group diagram = file.create_group("phase_diagram");
     write_phase_diagram(diagram, summary.points);

@@ -130,6 +130,11 @@ RewindowReport rewindow(const fs::path& source, const fs::path& out, const Rewin
                                  (folder / "config.json").string() +
                                  " is missing): the samples are in the journal a sweep keeps next to its file");
     const SweepConfig from = parse_config(*source_json);
+    if (from.adaptive())
+        throw std::invalid_argument("rewindow: " + source.string() +
+                                    " is an adaptive sweep (run.replicas {\"min\", \"max\"} or grid.refine): its jobs "
+                                    "were planned from the results of the window it ran, which a shorter window would "
+                                    "change; run a sweep of the shorter window instead");
     const SweepConfig to = parse_config(rewindow_config(from.resolved, options));
     const std::vector<JobSpec> from_jobs = expand_grid(from), to_jobs = expand_grid(to);
     if (from_jobs.size() != to_jobs.size())

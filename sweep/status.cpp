@@ -1,5 +1,7 @@
 #include "sweep/status.hpp"
 
+#include "sweep/adaptive.hpp"
+
 #include <signal.h>
 
 #include <cerrno>
@@ -64,8 +66,6 @@ SweepStatus sweep_status(const fs::path& given) {
     nlohmann::json resolved = std::move(*read);
     const std::string shard = take_shard_key(resolved);
     const SweepConfig config = parse_config(resolved);
-    std::vector<JobSpec> jobs = expand_grid(config);
-    if (!shard.empty()) jobs = shard_jobs(jobs, parse_shard(shard));
 
     std::map<std::uint64_t, JobOutcome> records;
     std::set<std::string> marked, checkpoints;
@@ -78,6 +78,9 @@ SweepStatus sweep_status(const fs::path& given) {
         } catch (const std::exception&) {  // damaged: the sweep sets it aside and runs the job again
         }
     }
+    // The jobs planned so far (with adaptive replicas or refinement, from the records).
+    std::vector<JobSpec> jobs = plan_sweep(config, records).jobs;
+    if (!shard.empty()) jobs = shard_jobs(config, jobs, parse_shard(shard));
     for (const auto& e : fs::directory_iterator(folder / "running", ec)) marked.insert(e.path().filename().string());
     for (const auto& e : fs::directory_iterator(folder / "checkpoints", ec))
         if (e.path().extension() != ".tmp") checkpoints.insert(e.path().filename().string());

@@ -79,6 +79,7 @@ void mark_failed(JobSummary& js, std::string reason, double max_overlap) {
     js.mser_transient = nan;
     js.Fz_top = js.Fz_bottom = js.vibration_power = js.shear_power = nan;
     js.max_overlap = max_overlap;
+    js.overlap_exceeded = max_overlap > js.spec.scene.max_overlap;
     js.mu0 = js.mu0_err = nan;
     js.mu_ratio = {nan, nan};
     js.energy_penalty = nan;
@@ -115,6 +116,7 @@ void measure(JobSummary& js, const JobOutcome& o, const SweepConfig& config, dou
     constexpr double V = 1.0;  // shearing speed, the unit of velocity
     js.shear_power = js.mu.value * o.spec.scene.pressure * V * area;
     js.max_overlap = std::max(o.max_overlap, *std::max_element(s.max_overlap.begin(), s.max_overlap.end()));
+    js.overlap_exceeded = js.max_overlap > o.spec.scene.max_overlap;
 
     // H/d histogram over the observed range; a constant H gets a unit-wide range.
     const auto [lo, hi] = std::minmax_element(s.H.begin(), s.H.end());
@@ -185,6 +187,7 @@ void combine_point(PointSummary& pt, const std::vector<JobSummary>& jobs, double
         sigma.push_back(js.sigma_H_over_H);
         power += js.vibration_power;
     }
+    for (const std::size_t row : pt.jobs) pt.overlap_exceeded = pt.overlap_exceeded || jobs[row].overlap_exceeded;
     pt.mu = combine_runs(mu, confidence);
     pt.H = combine_runs(H, confidence);
     pt.sigma_H_over_H = combine_runs(sigma, confidence);
@@ -195,7 +198,135 @@ void combine_point(PointSummary& pt, const std::vector<JobSummary>& jobs, double
     pt.mu_ratio = {nan, nan};
 }
 
+// Two branches among a point's finished replicas: their H_bar sorted, the widest gap
+// that is wider than rule.bistable_gap times the mean H_bar below it and than
+// rule.bistable_sigmas combined errors of the two runs beside it splits them (dense
+// below, dilated above). Marks the point and its replicas; nothing when there is no such gap.
+void find_branches(PointSummary& pt, std::vector<JobSummary>& jobs, const AnalysisParams& rule, double confidence) {
+    pt.n_dilated = 0;
+    pt.mu_dense = pt.mu_dilated = pt.H_dense = pt.H_dilated = nan;
+    std::vector<std::size_t> rows;
+    for (const std::size_t row : pt.jobs)
+        if (jobs[row].status != JobStatus::failed && std::isfinite(jobs[row].H.value)) rows.push_back(row);
+    if (rows.size() < 2) return;
+    std::stable_sort(rows.begin(), rows.end(),
+                     [&jobs](std::size_t a, std::size_t b) { return jobs[a].H.value < jobs[b].H.value; });
+    double best = 0, below_sum = 0;
+    std::size_t split = 0;  // replicas [0, split) dense
+    for (std::size_t k = 0; k + 1 < rows.size(); ++k) {
+        const JobSummary& a = jobs[rows[k]];
+        const JobSummary& b = jobs[rows[k + 1]];
+        below_sum += a.H.value;
+        const double gap = b.H.value - a.H.value;
+        const double ea = widen_for_drift(a.H, a.drift_H, confidence).std_error;
+        const double eb = widen_for_drift(b.H, b.drift_H, confidence).std_error;
+        const double combined = std::sqrt(ea * ea + eb * eb);
+        const double below_mean = below_sum / static_cast<double>(k + 1);
+        if (gap > rule.bistable_gap * below_mean && !(gap <= rule.bistable_sigmas * combined) && gap > best) {
+            best = gap;
+            split = k + 1;
+        }
+    }
+    if (split == 0) return;
+    pt.bistable = true;
+    double mu_lo = 0, mu_hi = 0, h_lo = 0, h_hi = 0;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        JobSummary& js = jobs[rows[k]];
+        js.branch = k < split ? 0 : 1;
+        (k < split ? mu_lo : mu_hi) += js.mu.value;
+        (k < split ? h_lo : h_hi) += js.H.value;
+    }
+    const double n_lo = static_cast<double>(split), n_hi = static_cast<double>(rows.size() - split);
+    pt.n_dilated = static_cast<int>(rows.size() - split);
+    pt.mu_dense = mu_lo / n_lo;
+    pt.mu_dilated = mu_hi / n_hi;
+    pt.H_dense = h_lo / n_lo;
+    pt.H_dilated = h_hi / n_hi;
+}
+
+// The phase boundaries of every (settings, p, A) (BoundaryRow).
+std::vector<BoundaryRow> find_boundaries(const SweepConfig& config, const std::vector<PointSummary>& points) {
+    std::map<std::tuple<decltype(settings_key(JobSpec{})), double, double>, std::vector<std::size_t>> groups;
+    std::vector<decltype(groups)::key_type> order;  // groups in the order of their first point
+    for (std::size_t row = 0; row < points.size(); ++row) {
+        const PointSummary& pt = points[row];
+        if (pt.spec.reference || !(pt.spec.scene.frequency > 0)) continue;
+        const auto key = std::make_tuple(settings_key(pt.spec), pt.spec.scene.pressure, pt.spec.scene.amplitude);
+        auto [it, added] = groups.try_emplace(key);
+        if (added) order.push_back(key);
+        it->second.push_back(row);
+    }
+    std::vector<BoundaryRow> out;
+    for (const auto& key : order) {
+        std::vector<std::size_t> group = groups[key];
+        std::stable_sort(group.begin(), group.end(),
+                         [&points](std::size_t a, std::size_t b) { return points[a].u < points[b].u; });
+        int refined = 0;
+        for (const std::size_t row : group) refined += points[row].refined ? 1 : 0;
+        for (const Boundary b : {Boundary::weakening, Boundary::superlubric}) {
+            BoundaryRow r;
+            r.spec = points[group.front()].spec;
+            r.boundary = b;
+            r.group = group;
+            r.points = static_cast<int>(group.size());
+            r.refined = refined;
+            r.u_low = r.u_high = r.Gamma_low = r.Gamma_high = r.f_low = r.f_high = nan;
+            std::vector<std::size_t> known;
+            std::vector<Side> sides;
+            for (const std::size_t row : group) {
+                const Side side = boundary_side(points[row], b, config.analysis.phase);
+                if (side == Side::unknown) continue;
+                if (!sides.empty() && side != sides.back()) ++r.transitions;
+                known.push_back(row);
+                sides.push_back(side);
+            }
+            const auto set_low = [&](std::size_t row) {
+                r.low = row;
+                r.u_low = points[row].u, r.Gamma_low = points[row].Gamma, r.f_low = points[row].spec.scene.frequency;
+            };
+            const auto set_high = [&](std::size_t row) {
+                r.high = row;
+                r.u_high = points[row].u, r.Gamma_high = points[row].Gamma, r.f_high = points[row].spec.scene.frequency;
+            };
+            std::size_t first = known.size();
+            for (std::size_t k = 1; k < known.size(); ++k)
+                if (sides[k - 1] == Side::below && sides[k] == Side::above) {
+                    first = k;
+                    break;
+                }
+            if (first < known.size()) {
+                set_low(known[first - 1]);
+                set_high(known[first]);
+                if (r.u_high <= config.refine.ratio * r.u_low) r.status = "bracketed";
+                else if (config.refine.on() && refined >= config.refine.max_points) r.status = "capped";
+                else r.status = "open";
+            } else {
+                r.status = "none";
+                if (!known.empty() && sides.front() == Side::above) set_high(known.front());
+                else if (!known.empty()) set_low(known.back());
+            }
+            out.push_back(std::move(r));
+        }
+    }
+    return out;
+}
+
 }  // namespace
+
+Side boundary_side(const PointSummary& pt, Boundary boundary, const PhaseRule& rule) {
+    if (pt.n_finished == 0 || !std::isfinite(pt.mu.value)) return Side::unknown;
+    const Side superlubric = pt.mu.ci_high < rule.superlubric_mu   ? Side::above
+                             : pt.mu.ci_low >= rule.superlubric_mu ? Side::below
+                                                                   : Side::unknown;
+    if (boundary == Boundary::superlubric) return superlubric;
+    if (superlubric == Side::above) return Side::above;
+    const Ratio r = friction_ratio(pt.mu.value, pt.mu.std_error, pt.mu0, pt.mu0_err);
+    if (!(pt.mu0 > 0) || !std::isfinite(r.value) || !std::isfinite(r.error)) return Side::unknown;
+    const double margin = rule.weakening_sigmas * r.error;
+    if (r.value + margin < rule.weakening_ratio) return Side::above;
+    if (r.value - margin >= rule.weakening_ratio && superlubric == Side::below) return Side::below;
+    return Side::unknown;
+}
 
 SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>& outcomes,
                        JobSummaryCache* cache) {
@@ -256,7 +387,13 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
 
     group_points(sweep);
     const double confidence = config.bootstrap.confidence;
-    for (PointSummary& pt : sweep.points) combine_point(pt, sweep.jobs, confidence);
+    for (PointSummary& pt : sweep.points) {
+        combine_point(pt, sweep.jobs, confidence);
+        find_branches(pt, sweep.jobs, config.analysis, confidence);
+        const double f = pt.spec.scene.frequency;
+        pt.refined = !pt.spec.reference && std::find(config.frequency.values.begin(), config.frequency.values.end(), f) ==
+                                               config.frequency.values.end();
+    }
 
     // mu0 of each pressure: the first reference point with exactly that pressure and settings.
     auto reference_of = [&](const JobSpec& spec) -> const PointSummary* {
@@ -301,6 +438,7 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
                                       rule);
         }
         pt.energy_penalty = energy_penalty(pt.mu.value, pt.mu0, sc.pressure, sc.frequency, sc.amplitude, eta);
+        pt.decided = pt.spec.reference ? pt.n_finished > 0 : pt.bistable || (pt.phase != Phase::undetermined && pt.phase != Phase::none);
     }
 
     // Sweep-level counts (jobs), the comparison with eqs. 2-3 and the fit of mu = c/u (points).
@@ -331,6 +469,8 @@ SweepSummary summarise(const SweepConfig& config, const std::vector<JobOutcome>&
         }
     }
     sweep.fit = fit_inverse_velocity(fit_u, fit_mu, fit_err);
+    for (const PointSummary& pt : sweep.points) sweep.bistable += pt.bistable ? 1 : 0;
+    sweep.boundaries = find_boundaries(config, sweep.points);
     return sweep;
 }
 

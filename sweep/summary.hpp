@@ -41,6 +41,8 @@ struct JobSummary {
     double vibration_power_estimate = 0;  // p (2/pi) 2 pi f A Lx Ly
     double shear_power = 0;               // mu p V Lx Ly
     double max_overlap = 0;               // / d, largest reached over the whole run
+    bool overlap_exceeded = false;        // max_overlap passed the scene's max_overlap (scene.max_overlap)
+    int branch = -1;                      // of a bistable point's replicas: 0 dense, 1 dilated; -1 otherwise
     JobEnergy energy;                     // the window's energy account, as run (output.energy)
     double k_n = 0;                       // normal stiffness used (scene.stiffness p d, or raised by auto)
     double predicted_overlap = 0;         // predicted peak overlap / d at k_n (predicted_peak_overlap)
@@ -79,17 +81,55 @@ struct PointSummary {
     Phase predicted = Phase::no_weakening;
     double vibration_power = 0;         // mean over finished replicas
     double max_overlap = 0;             // largest over all replicas, failed ones included
+    bool overlap_exceeded = false;      // some replica's max_overlap passed scene.max_overlap
+    // Decided: a reference point with a finished replica; a vibrated point whose phase is
+    // determined (not undetermined, not none), or that is bistable. Adaptive replicas
+    // (sweep/adaptive.hpp) stop at a decided point.
+    bool decided = false;
+    // Bistable: its finished replicas' H_bar fall on two branches (analysis.bistable_gap,
+    // bistable_sigmas; docs/model.md §3): the replicas above the gap are "dilated".
+    bool bistable = false;
+    int n_dilated = 0;                  // replicas on the dilated branch (0 unless bistable)
+    double mu_dense = 0, mu_dilated = 0;  // mean mu of each branch's replicas (NaN unless bistable)
+    double H_dense = 0, H_dilated = 0;    // mean H_bar of each branch's replicas (NaN unless bistable)
+    bool refined = false;               // its frequency was added by grid.refine (not on the grid's axis)
     std::int64_t steps = 0;             // summed over replicas
     double wall_time = 0;               // summed over replicas
 };
+
+// Where a point lies against a phase boundary, from its interval (sweep/summary.cpp).
+enum class Side : int { unknown = 0, below = 1, above = 2 };
+
+// One phase boundary at one (settings, p, A): the bracket of the first transition in u from
+// a point below it to a point above it (points of unknown side between are passed over).
+// status: bracketed (u_high / u_low <= grid.refine.ratio), capped (grid.refine added its
+// max_points at this (p, A) first), none (no transition: u_low is then the largest u when
+// every point is below, u_high the smallest when every point is above, the other NaN),
+// open (a transition wider than the ratio that refinement has not finished, or is off).
+struct BoundaryRow {
+    JobSpec spec;                // the (settings, p, A): a vibrated point's spec of the group
+    Boundary boundary = Boundary::weakening;
+    double u_low = 0, u_high = 0, Gamma_low = 0, Gamma_high = 0, f_low = 0, f_high = 0;
+    std::string status;          // bracketed, capped, none, open
+    int points = 0;              // vibrated points of the group
+    int refined = 0;             // of them, added by grid.refine
+    int transitions = 0;         // changes of side along u among points of known side (1: monotonic)
+    std::vector<std::size_t> group;  // rows of the group's vibrated points in SweepSummary::points, by u
+    std::size_t low = 0, high = 0;   // rows of the bracketing points (when a transition exists)
+};
+
+// The side of a point against `boundary`: above or below when its interval says so.
+Side boundary_side(const PointSummary& point, Boundary boundary, const PhaseRule& rule);
 
 struct SweepSummary {
     std::vector<JobSummary> jobs;     // in the order of the outcomes given
     std::vector<PointSummary> points; // in the order of their first replica among the jobs
     InverseFit fit;                   // mu = c/u over finished points with Gamma > fit_gamma_min
+    std::vector<BoundaryRow> boundaries;  // every (settings, p, A) with vibrated points x both boundaries
     int finished = 0, drifting = 0, failed = 0;
     int phase_compared = 0, phase_agree = 0;  // points with f > 0 whose measured phase is determined
     int undetermined = 0;                     // points with f > 0 whose phase is undetermined
+    int bistable = 0;                         // points whose replicas fall on two branches
 };
 
 // The statistics of single jobs (bootstraps, drift checks, histograms), kept by job

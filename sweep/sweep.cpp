@@ -12,11 +12,13 @@
 #include <fstream>
 #include <mutex>
 #include <iostream>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <thread>
 
 #include "engine/system.hpp"
+#include "sweep/adaptive.hpp"
 #include "sweep/grid.hpp"
 #include "sweep/io_error.hpp"
 #include "sweep/job_runner.hpp"
@@ -246,6 +248,8 @@ std::string SweepReport::summary_line() const {
         os << "; measured phase agrees with eqs. 2-3 for " << phase_agree << " of " << phase_compared
            << " vibrated points";
     if (phase_undetermined > 0) os << " (" << phase_undetermined << " more undetermined)";
+    if (bistable > 0) os << "; " << bistable << " points on two branches (bistable)";
+    if (rounds > 0) os << "; " << rounds << " adaptive rounds";
     if (interrupted) os << "; interrupted: run the same command again to resume";
     return os.str();
 }
@@ -253,10 +257,15 @@ std::string SweepReport::summary_line() const {
 SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const SweepOptions& options) {
     stop_requested = false;
     stop_signals = 0;
-    const std::vector<JobSpec> jobs = options.select_jobs ? options.select_jobs(expand_grid(config)) : expand_grid(config);
-    check_snapshot_times(config, jobs);  // before the journal: a refused config leaves nothing
+    const auto select = [&options](std::vector<JobSpec> jobs) {
+        return options.select_jobs ? options.select_jobs(std::move(jobs)) : jobs;
+    };
+    check_snapshot_times(config, select(expand_grid(config)));  // before the journal: a refused config leaves nothing
     Journal journal(out, config);
-    const auto done = journal.finished();
+    std::map<std::uint64_t, JobOutcome> done = journal.finished();
+    JobSummaryCache plan_cache;  // the planner's statistics of finished jobs, across waves
+    SweepPlan plan = plan_sweep(config, done, &plan_cache);
+    std::vector<JobSpec> jobs = select(plan.jobs);
     if (!journal.growth().empty()) {
         std::size_t reused = 0;
         for (const JobSpec& j : jobs) reused += done.count(j.id);
@@ -264,20 +273,8 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                   << " finished jobs reused, " << (jobs.size() - reused) << " jobs to run\n";
     }
 
-    std::vector<std::size_t> pending;
-    std::vector<double> cost(jobs.size());
-    for (std::size_t k = 0; k < jobs.size(); ++k) {
-        cost[k] = job_cost(jobs[k]);
-        if (!done.count(jobs[k].id)) pending.push_back(k);
-    }
-    sort_in_schedule_order(pending, jobs, cost);
-    const double pending_cost = std::accumulate(pending.begin(), pending.end(), 0.0,
-                                                [&](double s, std::size_t k) { return s + cost[k]; });
-
     SweepReport report;
-    report.jobs = static_cast<int>(jobs.size());
-    report.already_done = static_cast<int>(jobs.size() - pending.size());
-
+    for (const JobSpec& j : jobs) report.already_done += done.count(j.id) > 0 ? 1 : 0;
     const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
     set_provenance_threads(threads);
     SweepSummary final_summary;
@@ -285,83 +282,111 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     const auto sweep_start = std::chrono::steady_clock::now();
     std::vector<JobTiming> slot_timing(static_cast<std::size_t>(threads));
     std::vector<double> slot_in_jobs(static_cast<std::size_t>(threads), 0.0);
-    {
-        Writer writer(journal, config, jobs, options.rebuild_interval, io_error);
-        Progress progress(report.jobs, report.already_done, pending_cost, threads, options.progress,
-                          options.progress_interval);
-        std::atomic<int> ran{0};
-        const auto n_pending = static_cast<std::int64_t>(pending.size());
-        if (!config.output.snapshot_times.empty()) {
-            std::error_code ec;
-            fs::create_directories(snapshot_folder(out), ec);
-            if (ec) throw_io_error("cannot create the snapshot folder", snapshot_folder(out), ec.value());
+    if (!config.output.snapshot_times.empty()) {
+        std::error_code ec;
+        fs::create_directories(snapshot_folder(out), ec);
+        if (ec) throw_io_error("cannot create the snapshot folder", snapshot_folder(out), ec.value());
+    }
+
+    // Waves: the jobs planned and not yet finished run; with adaptive replicas or
+    // refinement (sweep/adaptive.hpp) their outcomes may plan more, which run in the next
+    // wave. A plain sweep has one wave. Every wave ends with the results file rebuilt.
+    for (int wave = 0;; ++wave) {
+        std::vector<std::size_t> pending;
+        std::vector<double> cost(jobs.size());
+        for (std::size_t k = 0; k < jobs.size(); ++k) {
+            cost[k] = job_cost(jobs[k]);
+            if (!done.count(jobs[k].id)) pending.push_back(k);
         }
+        report.jobs = static_cast<int>(jobs.size());
+        if (pending.empty() && wave > 0) break;
+        if (wave > 0)
+            std::cerr << "vibroshear: round " << plan.rounds << " of the adaptive plan: " << pending.size()
+                      << " more jobs (" << jobs.size() << " planned in all)\n";
+        sort_in_schedule_order(pending, jobs, cost);
+        const double pending_cost = std::accumulate(pending.begin(), pending.end(), 0.0,
+                                                    [&](double s, std::size_t k) { return s + cost[k]; });
+        std::mutex done_mutex;
+        {
+            Writer writer(journal, config, jobs, options.rebuild_interval, io_error);
+            Progress progress(report.jobs, report.jobs - static_cast<int>(pending.size()), pending_cost, threads,
+                              options.progress, options.progress_interval);
+            std::atomic<int> ran{0};
+            const auto n_pending = static_cast<std::int64_t>(pending.size());
 
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-        for (std::int64_t q = 0; q < n_pending; ++q) {
-            if (stop_requested) continue;
-            const JobSpec& job = jobs[pending[q]];
-            const int slot = omp_get_thread_num();
-            progress.started(slot, cost[pending[q]]);
+            for (std::int64_t q = 0; q < n_pending; ++q) {
+                if (stop_requested) continue;
+                const JobSpec& job = jobs[pending[q]];
+                const int slot = omp_get_thread_num();
+                progress.started(slot, cost[pending[q]]);
+                try {
+                    journal.mark_running(job);
+                } catch (const IoError&) {
+                    io_error.set(std::current_exception());
+                }
+                JobOutcome outcome;
+                bool stopped = false;
+                const auto job_start = std::chrono::steady_clock::now();
+                try {
+                    // Only the job's own checkpoint: a damaged or foreign one is set aside.
+                    const std::optional<JobCheckpoint> resume = journal.checkpoint(job);
+                    JobHooks hooks;
+                    hooks.checkpoint = [&](const JobCheckpoint& c) { journal.save_checkpoint(c); };
+                    // The fraction of the job's estimated cost (its base window): beyond 1 while
+                    // an adaptive job extends its window, which grows the display's estimate.
+                    const double base_steps = cost[pending[q]] / static_cast<double>(job.scene.particles);
+                    hooks.progress = [&progress, slot, base_steps](std::int64_t step, std::int64_t) {
+                        progress.advanced(slot, static_cast<double>(step) / base_steps);
+                        if (stop_signals.load() >= 2) throw AbandonJob{};
+                    };
+                    hooks.snapshot_times = config.output.snapshot_times;
+                    hooks.energy = config.output.energy;
+                    hooks.snapshot = [&](const System& system, double t) {
+                        write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, t);
+                    };
+                    hooks.stop = &stop_requested;
+                    hooks.timing = &slot_timing[static_cast<std::size_t>(slot)];
+                    auto result = options.run_job ? options.run_job(job, resume, hooks) : run_job(job, resume, hooks);
+                    if (result) outcome = std::move(*result);
+                    else stopped = true;
+                } catch (const AbandonJob&) {
+                    stopped = true;
+                } catch (const IoError&) {  // not the job's fault: the sweep stops, the job resumes later
+                    io_error.set(std::current_exception());
+                    stopped = true;
+                } catch (const std::exception& e) {
+                    outcome = {};
+                    outcome.spec = job;
+                    outcome.failed = true;
+                    outcome.failure = e.what();
+                }
+                slot_in_jobs[static_cast<std::size_t>(slot)] +=
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - job_start).count();
+                if (stopped) progress.stopped(slot);
+                else progress.finished(slot, outcome.failed, job_line(outcome, config));
+                if (!stopped) {
+                    ++ran;
+                    {
+                        std::lock_guard lock(done_mutex);
+                        done[outcome.spec.id] = outcome;
+                    }
+                    writer.push(std::move(outcome));
+                }
+            }
+            report.ran += ran;
+            report.interrupted = stop_requested.load();
             try {
-                journal.mark_running(job);
-            } catch (const IoError&) {
+                writer.finish();
+            } catch (...) {
                 io_error.set(std::current_exception());
             }
-            JobOutcome outcome;
-            bool stopped = false;
-            const auto job_start = std::chrono::steady_clock::now();
-            try {
-                // Only the job's own checkpoint: a damaged or foreign one is set aside.
-                const std::optional<JobCheckpoint> resume = journal.checkpoint(job);
-                JobHooks hooks;
-                hooks.checkpoint = [&](const JobCheckpoint& c) { journal.save_checkpoint(c); };
-                // The fraction of the job's estimated cost (its base window): beyond 1 while
-                // an adaptive job extends its window, which grows the display's estimate.
-                const double base_steps = cost[pending[q]] / static_cast<double>(job.scene.particles);
-                hooks.progress = [&progress, slot, base_steps](std::int64_t step, std::int64_t) {
-                    progress.advanced(slot, static_cast<double>(step) / base_steps);
-                    if (stop_signals.load() >= 2) throw AbandonJob{};
-                };
-                hooks.snapshot_times = config.output.snapshot_times;
-                hooks.energy = config.output.energy;
-                hooks.snapshot = [&](const System& system, double t) {
-                    write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, t);
-                };
-                hooks.stop = &stop_requested;
-                hooks.timing = &slot_timing[static_cast<std::size_t>(slot)];
-                auto result = options.run_job ? options.run_job(job, resume, hooks) : run_job(job, resume, hooks);
-                if (result) outcome = std::move(*result);
-                else stopped = true;
-            } catch (const AbandonJob&) {
-                stopped = true;
-            } catch (const IoError&) {  // not the job's fault: the sweep stops, the job resumes later
-                io_error.set(std::current_exception());
-                stopped = true;
-            } catch (const std::exception& e) {
-                outcome = {};
-                outcome.spec = job;
-                outcome.failed = true;
-                outcome.failure = e.what();
-            }
-            slot_in_jobs[static_cast<std::size_t>(slot)] +=
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - job_start).count();
-            if (stopped) progress.stopped(slot);
-            else progress.finished(slot, outcome.failed, job_line(outcome, config));
-            if (!stopped) {
-                ++ran;
-                writer.push(std::move(outcome));
-            }
+            final_summary = writer.summary();
+            report.timing.writer_cpu += writer.cpu_seconds();
         }
-        report.ran = ran;
-        report.interrupted = stop_requested.load();
-        try {
-            writer.finish();
-        } catch (...) {
-            io_error.set(std::current_exception());
-        }
-        final_summary = writer.summary();
-        report.timing.writer_cpu = writer.cpu_seconds();
+        if (report.interrupted || io_error.get()) break;
+        plan = plan_sweep(config, done, &plan_cache);
+        jobs = select(plan.jobs);
     }
     report.timing.threads = threads;
     report.timing.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - sweep_start).count();
@@ -383,6 +408,8 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     report.phase_compared = summary.phase_compared;
     report.phase_agree = summary.phase_agree;
     report.phase_undetermined = summary.undetermined;
+    report.bistable = summary.bistable;
+    report.rounds = plan.rounds;
     if (static_cast<int>(summary.jobs.size()) < report.jobs && !report.interrupted) report.interrupted = true;
     return report;
 }

@@ -47,6 +47,8 @@ struct SweepReport {
     int failed = 0, drifting = 0;  // over the whole sweep
     int phase_compared = 0, phase_agree = 0;  // points whose measured phase is determined, against eqs. 2 and 3
     int phase_undetermined = 0;               // vibrated points whose interval straddles a phase boundary
+    int bistable = 0;                         // points whose replicas fall on two branches
+    int rounds = 0;                           // rounds of the adaptive plan (0: none, or not adaptive)
     std::vector<std::string> failures;  // "p=.. f=.. A=..: reason"
     bool interrupted = false;
     SweepTiming timing;  // this run's (the jobs it ran or continued)
