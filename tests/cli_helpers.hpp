@@ -95,6 +95,18 @@ inline std::filesystem::path write_config(const std::filesystem::path& dir,
     return p;
 }
 
+// configs/tiny.json made adaptive (sweep/adaptive.hpp): 2 to 4 replicas, the weakening
+// boundary refined within a factor 1.5 in u (at most 3 added frequencies), at the given
+// pressures; a few seconds on one thread.
+inline void make_adaptive(nlohmann::json& j, const std::vector<double>& pressures = {1}) {
+    j["run"]["replicas"] = {{"min", 2}, {"max", 4}};
+    j["run"]["reference_replicas"] = 2;
+    j["grid"]["pressure"] = pressures;
+    j["grid"]["frequency"] = {0.05, 0.5};
+    j["grid"]["amplitude"] = {1};
+    j["grid"]["refine"] = {{"boundaries", {"weakening", "superlubric"}}, {"ratio", 1.5}, {"max_points", 3}};
+}
+
 // Every dataset of /jobs (series included), /points and /phase_diagram, as text with full
 // precision, except the timings (wall_time): two files with equal contents hold the same
 // results bit for bit.
@@ -125,7 +137,7 @@ inline std::map<std::string, std::string> contents(const std::filesystem::path& 
             out[path] = os.str();
         }
     };
-    for (const char* group : {"jobs", "points", "phase_diagram"})
+    for (const char* group : {"jobs", "points", "phase_diagram", "boundaries"})
         if (f.is_group(group)) walk(f.open_group(group), std::string("/") + group);
     return out;
 }

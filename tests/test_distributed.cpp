@@ -225,6 +225,53 @@ TEST_CASE("3 shards merged give the plain sweep's file, and the plain command fi
     CHECK(twice.err.find("0 records copied from the shards, 6 already merged") != std::string::npos);
 }
 
+TEST_CASE("adaptive: 2 shards (each owning whole pressures) merged give the plain sweep's file") {
+    const fs::path dir = scratch("merge_adaptive");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { vibroshear::testing::make_adaptive(j, {1, 4}); });
+    const fs::path plain = dir / "plain.h5", merged = dir / "merged.h5";
+    REQUIRE(run({"sweep", config.string(), "--out", plain.string(), "--progress", "never"}, dir).status == 0);
+    std::vector<std::string> merge_args{"merge", merged.string()};
+    std::set<double> pressures_seen;
+    for (int i = 1; i <= 2; ++i) {
+        const fs::path shard = dir / ("shard" + std::to_string(i) + ".h5");
+        const Run r = run({"sweep", config.string(), "--out", shard.string(), "--shard", std::to_string(i) + "/2",
+                           "--threads", "2", "--progress", "never"},
+                          dir);
+        CAPTURE(r.err);
+        REQUIRE(r.status == 0);
+        // A shard holds one whole pressure: its reference and every point of it.
+        const h5::File f = h5::File::open_read(shard);
+        const auto p = f.open_group("jobs").open_dataset("p").read<double>();
+        REQUIRE_FALSE(p.empty());
+        CHECK(std::all_of(p.begin(), p.end(), [&](double x) { return x == p.front(); }));
+        CHECK(pressures_seen.insert(p.front()).second);
+        merge_args.push_back(shard.string());
+    }
+    const Run m = run(merge_args, dir);
+    CAPTURE(m.err);
+    REQUIRE(m.status == 0);
+    check_same(contents(plain), contents(merged));
+}
+
+TEST_CASE("adaptive: mpirun -np 3 writes the plain sweep's file (later rounds' jobs made on the workers)") {
+    const std::string mpirun = find_mpirun();
+    if (mpirun.empty()) {
+        const std::string why = built_with_mpi() ? "skipped: mpirun not found" : "skipped: built without MPI (VIBROSHEAR_MPI=OFF)";
+        MESSAGE(why);
+        return;
+    }
+    const fs::path dir = scratch("mpi_adaptive");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { vibroshear::testing::make_adaptive(j); });
+    const fs::path plain = dir / "plain.h5", mpi = dir / "mpi.h5";
+    REQUIRE(run({"sweep", config.string(), "--out", plain.string(), "--progress", "never"}, dir).status == 0);
+    const Run r = run(mpirun_args(3, {"sweep", config.string(), "--out", mpi.string(), "--threads", "1",
+                                      "--progress", "never"}),
+                      dir, mpirun);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    check_same(contents(plain), contents(mpi));
+}
+
 TEST_CASE("merge refuses shards of different sweeps, naming the difference - reports missing jobs") {
     const fs::path dir = scratch("merge_refuse");
     const fs::path other = write_config(dir, [](nlohmann::json& j) { j["seed"] = 2; });

@@ -167,6 +167,63 @@ TEST_CASE("1 thread and 2 threads give identical files (apart from timings)") {
     check_same(contents(dir / "one.h5"), contents(dir / "two.h5"));
 }
 
+TEST_CASE("adaptive: rounds of replicas and refined frequencies, the same file on 1 and 2 threads") {
+    const fs::path dir = scratch("adaptive_threads");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { make_adaptive(j); });
+    const Run one = run({"sweep", config.string(), "--out", (dir / "one.h5").string(), "--threads", "1"}, dir);
+    const Run two = run({"sweep", config.string(), "--out", (dir / "two.h5").string(), "--threads", "2"}, dir);
+    CAPTURE(two.err);
+    REQUIRE(one.status == 0);
+    REQUIRE(two.status == 0);
+    CHECK(two.err.find("adaptive rounds") != std::string::npos);
+    const auto a = contents(dir / "one.h5");
+    check_same(a, contents(dir / "two.h5"));
+    // The file has the adaptive columns and the boundaries; more jobs than the first round's 6.
+    CHECK(a.count("/points/decided") == 1);
+    CHECK(a.count("/points/refined") == 1);
+    CHECK(a.count("/jobs/overlap_exceeded") == 1);
+    CHECK(a.at("/boundaries/boundary") == "weakening;superlubric;");
+    const h5::File f = h5::File::open_read(dir / "one.h5");
+    CHECK(f.open_group("jobs").open_dataset("id").read<std::uint64_t>().size() > 6);
+    // Done: the same command runs nothing more.
+    const Run again = run({"sweep", config.string(), "--out", (dir / "one.h5").string(), "--threads", "2"}, dir);
+    CHECK(again.status == 0);
+    CHECK(again.err.find("time:") == std::string::npos);
+    check_same(a, contents(dir / "one.h5"));
+    // export --boundaries: one row per (p, A) and boundary.
+    const Run exported = run({"export", (dir / "one.h5").string(), "--csv", (dir / "b.csv").string(), "--boundaries"}, dir);
+    REQUIRE(exported.status == 0);
+    CHECK(slurp(dir / "b.csv").rfind("p,A,boundary,u_low,u_high,status,", 0) == 0);
+}
+
+TEST_CASE("adaptive: a sweep killed with SIGKILL between and inside rounds resumes to the uninterrupted file") {
+    const fs::path dir = scratch("adaptive_kill");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        make_adaptive(j);
+        j["run"]["production"] = 12;
+        j["run"]["checkpoint_interval"] = 0.7;
+    });
+    const Run reference = run({"sweep", config.string(), "--out", (dir / "reference.h5").string()}, dir);
+    REQUIRE(reference.status == 0);
+    const fs::path out = dir / "killed.h5";
+    std::mt19937 rng(std::random_device{}());
+    std::uniform_int_distribution<int> delay_ms(200, 1500);
+    int kills = 0;
+    for (int attempt = 0; attempt < 4; ++attempt) {
+        const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
+        const int ms = delay_ms(rng);
+        std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+        if (::kill(pid, SIGKILL) == 0 && wait_for(pid) == -SIGKILL) ++kills;
+        else wait_for(pid);
+        MESSAGE("killed after " << ms << " ms");
+    }
+    CHECK(kills >= 1);
+    const Run resumed = run({"sweep", config.string(), "--out", out.string()}, dir);
+    CAPTURE(resumed.err);
+    REQUIRE(resumed.status == 0);
+    check_same(contents(dir / "reference.h5"), contents(out));
+}
+
 TEST_CASE("a sweep says where its time went: the shares of the engine, checkpoints, the jobs' rest and outside sum to 100 %") {
     const fs::path dir = scratch("timing");
     const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["checkpoint_interval"] = 1.0; });
