@@ -670,8 +670,12 @@ SweepConfig parse_config(const json& given) {
     parse_grid(top.find("grid"), c);
     if (const json* v = top.find("seed")) c.seed = unsigned64(*v, "seed");
     if (const json* v = top.find("bootstrap")) {
-        const Section sec(*v, "bootstrap", {"resamples", "confidence"});
+        const Section sec(*v, "bootstrap", {"resamples", "confidence", "period_batches"});
         c.bootstrap.resamples = sec.integer("resamples", c.bootstrap.resamples, 10);
+        if (const json* b = sec.find("period_batches")) {
+            if (!b->is_boolean()) wrong_type(*b, sec.path("period_batches"), "a boolean");
+            c.bootstrap.period_batches = b->get<bool>();
+        }
         c.bootstrap.confidence = sec.num("confidence", c.bootstrap.confidence, [](double x) { return x > 0 && x < 1; },
                                          "is outside (0, 1)");
     }
@@ -829,6 +833,7 @@ json to_json(const SweepConfig& c) {
         out["grid"]["refine"] = {{"boundaries", names}, {"ratio", c.refine.ratio}, {"max_points", c.refine.max_points}};
     }
     if (c.gamma_min > 0) out["grid"]["gamma_min"] = c.gamma_min;
+    if (!c.bootstrap.period_batches) out["bootstrap"]["period_batches"] = false;
     const AnalysisParams defaults;
     if (a.bistable_gap != defaults.bistable_gap || a.bistable_sigmas != defaults.bistable_sigmas) {
         out["analysis"]["bistable_gap"] = a.bistable_gap;

@@ -25,6 +25,10 @@ struct Axis {
 struct BootstrapParams {
     int resamples = 1000;     // B
     double confidence = 0.95;  // of the reported interval
+    // A vibrated run's errors of mean mu and H from batch means over whole vibration
+    // periods (period_batch_mean, sweep/statistics.hpp) where its window holds enough of
+    // them; false: the stationary bootstrap for every run.
+    bool period_batches = true;
 };
 
 // How jobs are classified (SPEC section 3). A job is superlubric when mu < superlubric_mu;

@@ -140,13 +140,22 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.real("Gamma", none, "vibration intensity Gamma = rho_p d A (2 pi f)^2 / p", [](J j) { return j.Gamma; });
     w.real("mu", none, "macroscopic friction: mean of mu(t) = -Fx_top/(p Lx Ly) over the window",
            [](J j) { return j.mu.value; });
-    w.real("mu_err", none, "standard error of mu within this run (stationary block bootstrap); /points/mu_err is the honest one",
+    w.real("mu_err", none,
+           "standard error of mu within this run (f > 0: batch means over whole vibration periods where the window "
+           "holds 10 batches, see mu_batches; otherwise the stationary block bootstrap); /points/mu_err is the "
+           "honest one",
            [](J j) { return j.mu.std_error; });
     w.real("mu_run_err", none, "mu_err widened by the run's own trend where it drifts (the error of a lone run)",
            [](J j) { return j.mu_run.std_error; });
-    w.real("mu_ci_low", none, "lower end of the bootstrap percentile interval of mu", [](J j) { return j.mu.ci_low; });
-    w.real("mu_ci_high", none, "upper end of the bootstrap percentile interval of mu", [](J j) { return j.mu.ci_high; });
-    w.real("mu_block_length", "samples", "mean block length of the bootstrap of mu",
+    w.real("mu_ci_low", none,
+           "lower end of mu's interval (bootstrap percentile; with period batches mu +- Student's t with mu_batches - 1 "
+           "dof)",
+           [](J j) { return j.mu.ci_low; });
+    w.real("mu_ci_high", none, "upper end of mu's interval", [](J j) { return j.mu.ci_high; });
+    w.integer<std::int64_t>("mu_batches", none,
+                            "whole-period batches behind mu_err (0: the stationary bootstrap)",
+                            [](J j) { return static_cast<std::int64_t>(j.mu.batches); });
+    w.real("mu_block_length", "samples", "mean block length of the bootstrap of mu, or the length of a period batch",
            [](J j) { return j.mu.block_length; });
     w.real("mu_naive_err", none, "i.i.d. error of mu, std/sqrt(n), for comparison", [](J j) { return j.mu.naive_error; });
     w.integer<std::int64_t>("samples", none, "samples of the production window", [](J j) { return j.mu.samples; });
@@ -157,7 +166,10 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.real("mu_over_mu0_err", none, "standard error of mu/mu0 (first-order propagation)",
            [](J j) { return j.mu_ratio.error; });
     w.real("H_mean", length_units, "mean plane separation H_bar over the window", [](J j) { return j.H.value; });
-    w.real("H_err", length_units, "standard error of H_bar (block bootstrap)", [](J j) { return j.H.std_error; });
+    w.real("H_err", length_units, "standard error of H_bar (as mu_err: period batches, see H_batches, or the block bootstrap)",
+           [](J j) { return j.H.std_error; });
+    w.integer<std::int64_t>("H_batches", none, "whole-period batches behind H_err (0: the stationary bootstrap)",
+                            [](J j) { return static_cast<std::int64_t>(j.H.batches); });
     w.real("sigma_H_over_H", none, "standard deviation of H(t) over H_bar", [](J j) { return j.sigma_H_over_H.value; });
     w.real("sigma_H_over_H_err", none, "standard error of sigma_H/H_bar (block bootstrap)",
            [](J j) { return j.sigma_H_over_H.std_error; });

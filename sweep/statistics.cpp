@@ -254,6 +254,60 @@ Estimate bootstrap_mean(std::span<const double> x, const BootstrapOptions& optio
     return e;
 }
 
+std::optional<Estimate> period_batch_mean(std::span<const double> t, std::span<const double> x, double period,
+                                          double confidence, std::size_t min_batches) {
+    if (t.size() != x.size())
+        throw std::invalid_argument("period_batch_mean: " + std::to_string(t.size()) + " times for " +
+                                    std::to_string(x.size()) + " values");
+    if (!(period > 0) || !std::isfinite(period))
+        throw std::invalid_argument("period_batch_mean: period " + std::to_string(period) + " must be > 0");
+    const std::size_t n = x.size();
+    if (n < 2 * min_batches || n < 4) return std::nullopt;
+    const double dt = t[1] - t[0];
+    const double start = t[0] - dt;
+    // The noise: the series less its mean profile over a period (phase bins of about a
+    // sample, at least one).
+    const auto bins = static_cast<std::size_t>(std::max(1.0, std::floor(period / dt)));
+    std::vector<double> sum(bins, 0.0), count(bins, 0.0);
+    std::vector<std::size_t> bin_of(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double phase = std::fmod((t[i] - 0.5 * dt - start) / period, 1.0);
+        bin_of[i] = std::min(bins - 1, static_cast<std::size_t>(phase * static_cast<double>(bins)));
+        sum[bin_of[i]] += x[i];
+        count[bin_of[i]] += 1.0;
+    }
+    std::vector<double> noise(n);
+    for (std::size_t i = 0; i < n; ++i) noise[i] = x[i] - sum[bin_of[i]] / count[bin_of[i]];
+    const double tau = integrated_autocorrelation_time(noise);
+    const double least = std::max(period, 10.0 * (std::isfinite(tau) ? tau : 1.0) * dt);
+    const double periods_per_batch = std::ceil(least / period - 1e-9);
+    const double batch = periods_per_batch * period;
+    const double window = t[n - 1] - start;
+    const auto nb = static_cast<std::size_t>(std::floor(window / batch + 1e-6));
+    if (nb < min_batches) return std::nullopt;
+    std::vector<double> batch_sum(nb, 0.0), batch_count(nb, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto k = static_cast<std::size_t>(std::ceil((t[i] - start) / batch - 1e-9)) - 1;
+        if (k < nb) batch_sum[k] += x[i], batch_count[k] += 1.0;
+    }
+    std::vector<double> means(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+        if (batch_count[k] == 0) return std::nullopt;  // a batch shorter than a sample
+        means[k] = batch_sum[k] / batch_count[k];
+    }
+    Estimate e;
+    e.samples = n;
+    e.value = mean(x);
+    e.std_error = standard_deviation(means) / std::sqrt(static_cast<double>(nb));
+    const double half = student_t_quantile(0.5 + confidence / 2.0, static_cast<double>(nb - 1)) * e.std_error;
+    e.ci_low = e.value - half;
+    e.ci_high = e.value + half;
+    e.block_length = batch / dt;
+    e.batches = nb;
+    e.naive_error = standard_deviation(x) / std::sqrt(static_cast<double>(n));
+    return e;
+}
+
 // ---------------------------------------------------------------------------------
 // replicas
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct Estimate {
     double block_length = 1;  // mean block length used, in samples
     double naive_error = 0;   // i.i.d. error (std / sqrt(n)) for comparison, for means
     std::size_t samples = 0;
+    std::size_t batches = 0;  // period_batch_mean: the whole-period batches; 0 for the bootstrap
 };
 
 // Integrated autocorrelation time tau_int = 1/2 + sum_k rho(k), in samples, with
@@ -47,6 +49,21 @@ Estimate bootstrap(std::span<const double> x, const Statistic& statistic, const 
 
 // The same for the mean (the common case), with naive_error filled in.
 Estimate bootstrap_mean(std::span<const double> x, const BootstrapOptions& options);
+
+// The mean of a vibrated run's series over whole vibration periods, with the error of
+// non-overlapping batch means whose batches are whole periods (docs/model.md §4): the
+// forced oscillation at the vibration's period averages out of every batch, so that it
+// is not taken for noise, as a bootstrap that cuts the series anywhere would take it.
+// x[i] is the mean over the sample interval that ends at t[i] (equal intervals dt,
+// the window starting at t[0] - dt). A batch is m whole periods, m the fewest with
+// m period >= max(period, 10 tau_int dt), tau_int that of the series less its mean
+// profile over a period (the noise alone); batch k holds the samples that end in
+// (t0 + k m period, t0 + (k + 1) m period]. std_error = sd(batch means) / sqrt(nb) over
+// the nb whole batches, interval value +- t_{nb-1} std_error; block_length the batch in
+// samples, batches nb. Returns nullopt with fewer than min_batches batches (a window of
+// few periods, or noise that outlasts them): the caller then bootstraps.
+std::optional<Estimate> period_batch_mean(std::span<const double> t, std::span<const double> x, double period,
+                                          double confidence, std::size_t min_batches = 10);
 
 double mean(std::span<const double> x);
 double standard_deviation(std::span<const double> x);  // with n - 1

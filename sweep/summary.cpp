@@ -94,8 +94,16 @@ void measure(JobSummary& js, const JobOutcome& o, const SweepConfig& config, dou
     auto options = [&](Stream stream) {
         return BootstrapOptions{config.bootstrap.resamples, config.bootstrap.confidence, derive_seed(seed, stream)};
     };
-    js.mu = bootstrap_mean(s.mu, options(stream_mu));
-    js.H = bootstrap_mean(s.H, options(stream_H));
+    // A vibrated run's means over whole periods, with whole-period batch means' errors
+    // (period_batch_mean) where the window holds enough batches; else the bootstrap.
+    const double f = o.spec.scene.frequency;
+    const auto mean_of = [&](const std::vector<double>& x, Stream stream) {
+        if (f > 0 && config.bootstrap.period_batches)
+            if (const auto e = period_batch_mean(s.t, x, 1.0 / f, config.bootstrap.confidence)) return *e;
+        return bootstrap_mean(x, options(stream));
+    };
+    js.mu = mean_of(s.mu, stream_mu);
+    js.H = mean_of(s.H, stream_H);
     js.sigma_H_over_H = bootstrap(
         s.H, [](std::span<const double> h) { return standard_deviation(h) / mean(h); }, options(stream_sigma_H));
 

@@ -198,8 +198,8 @@ TEST_CASE("h5: no identifier is left open, also after an exception") {
 
 // A field added to these structs must be added to the job record (job_record.cpp).
 static_assert(sizeof(SceneParams) == 152, "SceneParams changed: store the new field in the job record");
-static_assert(sizeof(RunParams) == 56, "RunParams changed: store the new field in the job record");
-static_assert(sizeof(JobSpec) == 224, "JobSpec changed: store the new field in the job record");
+static_assert(sizeof(RunParams) == 64, "RunParams changed: store the new field in the job record");
+static_assert(sizeof(JobSpec) == 232, "JobSpec changed: store the new field in the job record");
 
 TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     JobOutcome o;
@@ -229,6 +229,7 @@ TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     r.histogram_bins = 17;
     r.target_error = 0.0123;
     r.max_production = 99.5;
+    r.start = StartKind::dilated;
     o.failed = true;
     o.failure = "non-finite force, \"sphere 12\"";
     o.failure_time = 17.25;
@@ -270,6 +271,7 @@ TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
                         {b.max_overlap, o.max_overlap}})
         CHECK(same_bits(x, y));
     CHECK(b.spec.run.histogram_bins == r.histogram_bins);
+    CHECK(b.spec.run.start == StartKind::dilated);
     CHECK(b.failed == o.failed);
     CHECK(b.failure == o.failure);
     CHECK(b.production_stop == o.production_stop);

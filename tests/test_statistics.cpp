@@ -400,3 +400,70 @@ TEST_CASE("replicas: a drifting run's error is widened by its trend, a steady on
     CHECK(w.ci_high - w.value == near(1.959964 * w.std_error, 1e-6));
     CHECK(w.value - w.ci_low == near(1.959964 * w.std_error, 1e-6));
 }
+
+namespace {
+
+// A vibrated run's series: a forced oscillation of amplitude `swing` at `period` (d/V),
+// sampled every 0.05, on AR(1) noise of correlation phi (true mean 0).
+std::vector<double> forced(std::size_t n, double period, double swing, double phi, std::uint64_t seed) {
+    std::vector<double> x = ar1(phi, n, seed);
+    for (std::size_t i = 0; i < n; ++i) {
+        // the mean over the sample interval ((i) 0.05, (i + 1) 0.05] of swing sin(2 pi t / period)
+        const double a = 0.05 * static_cast<double>(i), b = a + 0.05, w = 2 * std::numbers::pi / period;
+        x[i] += swing * (std::cos(w * a) - std::cos(w * b)) / (w * 0.05);
+    }
+    return x;
+}
+
+}  // namespace
+
+TEST_CASE("period batches: a forced oscillation is not noise - 95 % intervals cover the mean in 95 % of runs") {
+    // 300 d/V sampled every 0.05 (6000 samples). Two cases: a period of 1.6 d/V on AR(1)
+    // noise of phi 0.9 (tau_int 9.5 samples), and a period of 10 d/V, swing 3 on noise of
+    // phi 0.5, where the bootstrap takes the swing for noise.
+    struct Case {
+        double period, swing, phi;
+    };
+    const std::size_t n = 6000;
+    const auto t = times(n, 0.05);
+    for (const Case c : {Case{1.6, 3.0, 0.9}, Case{10.0, 3.0, 0.5}}) {
+        CAPTURE(c.period);
+        int covered = 0, bootstrap_covered = 0, runs = 0;
+        double batch_err = 0, boot_err = 0, means_sq = 0;
+        for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+            const auto x = forced(n, c.period, c.swing, c.phi, 7000 + seed);
+            const auto e = period_batch_mean(t, x, c.period, 0.95);
+            REQUIRE(e.has_value());
+            CHECK(e->batches >= 10);
+            CHECK(e->block_length >= c.period / 0.05 - 1e-9);  // at least a period
+            covered += e->ci_low <= 0 && 0 <= e->ci_high;
+            batch_err += e->std_error;
+            means_sq += e->value * e->value;
+            const Estimate b = bootstrap_mean(x, {200, 0.95, seed});
+            bootstrap_covered += b.ci_low <= 0 && 0 <= b.ci_high;
+            boot_err += b.std_error;
+            ++runs;
+        }
+        const double spread = std::sqrt(means_sq / runs);  // the true error of one run's mean
+        MESSAGE("period " << c.period << ": period batches cover " << static_cast<double>(covered) / runs
+                << ", mean error " << batch_err / runs << "; bootstrap covers "
+                << static_cast<double>(bootstrap_covered) / runs << ", mean error " << boot_err / runs
+                << "; spread of the means " << spread);
+        // Binomial sd of a 95 % coverage over 300 runs: 1.3 %.
+        CHECK(static_cast<double>(covered) / runs > 0.90);
+        CHECK(static_cast<double>(covered) / runs < 0.985);
+        CHECK(batch_err / runs == doctest::Approx(spread).epsilon(0.15));
+        // With a slow swing the bootstrap's error is several times the true one.
+        if (c.period == 10.0) CHECK(boot_err / runs > 3 * spread);
+    }
+}
+
+TEST_CASE("period batches: too few whole periods, or noise that outlasts them, leave the bootstrap to it") {
+    const auto t = times(6000, 0.05);
+    // f = 0.01: three periods in the window.
+    CHECK_FALSE(period_batch_mean(t, forced(6000, 100, 1.0, 0.5, 3), 100, 0.95).has_value());
+    // noise correlated over ~ 2000 samples: 10 tau_int is longer than the window
+    CHECK_FALSE(period_batch_mean(t, ar1(0.999, 6000, 4), 1.0, 0.95).has_value());
+    CHECK_THROWS_AS(period_batch_mean(t, forced(6000, 1.0, 1.0, 0.5, 5), 0.0, 0.95), std::invalid_argument);
+    CHECK_THROWS_AS(period_batch_mean(times(5, 0.05), std::vector<double>(6, 0.0), 1.0, 0.95), std::invalid_argument);
+}

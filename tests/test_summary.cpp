@@ -316,13 +316,17 @@ TEST_CASE("summarise is a deterministic function of config and outcomes, seeded 
     CHECK(same(a.fit.c, b.fit.c));
     CHECK(same(a.fit.c_err, b.fit.c_err));
 
-    // The job's seed drives its bootstrap: another seed, other replicates.
+    // The job's seed drives its bootstrap: another seed, other replicates (the reference,
+    // f = 0, is bootstrapped; a vibrated job's whole-period batches use no random numbers).
     auto reseeded = in;
+    reseeded[0].spec.scene.seed += 1;
     reseeded[1].spec.scene.seed += 1;
     const SweepSummary c = summarise(cfg, reseeded);
-    CHECK(c.jobs[1].mu.value == a.jobs[1].mu.value);
-    CHECK(c.jobs[1].mu.std_error != a.jobs[1].mu.std_error);
-    CHECK(same(c.jobs[0].mu, a.jobs[0].mu));  // other jobs untouched
+    CHECK(c.jobs[0].mu.value == a.jobs[0].mu.value);
+    CHECK(c.jobs[0].mu.std_error != a.jobs[0].mu.std_error);
+    REQUIRE(a.jobs[1].mu.batches > 0);
+    CHECK(same(c.jobs[1].mu, a.jobs[1].mu));
+    CHECK(same(c.jobs[2].mu, a.jobs[2].mu));  // other jobs untouched
 
     // mu and H use different streams: the same series gives different replicates.
     auto twin = in;
