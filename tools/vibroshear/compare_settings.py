@@ -1,0 +1,125 @@
+"""Numerical settings against a reference, as ensembles of independent vibroshear runs.
+
+    vibroshear-compare-settings REF.h5 [...] --vs FILE.h5 [...] [--tolerance T] [--csv OUT.csv]
+
+REF files: the reference runs (typically the study's settings); --vs files: runs at other
+settings (the setting axes of a sweep, e.g. scene.dt_fraction = [0.05, 0.1]). Every /jobs
+row that did not fail is one run; runs are grouped by state point (p, f, A) and by their
+numerical settings (dt_fraction, stiffness, particles, production), so seeds and
+replicas of one setting form its ensemble, across files (a job id met twice counts once).
+At f = 0 the amplitude is irrelevant (A is taken as 0).
+
+For each state point, each setting of the --vs files beside the reference's: R, the mean
+and the standard error sd/sqrt(R) of mu, H_mean and sigma_H_over_H; the difference from
+the reference in combined standard errors sqrt(se^2 + se_ref^2) and relative to the
+reference; the mean CPU seconds per run (/jobs/wall_time) and its ratio to the
+reference's. Verdict per observable: "ok" when |diff| <= 2 combined errors or within
+T |x_ref| (T = --tolerance, default 0.05); else "DIFFERS". With fewer than 2 runs on a
+side there is no standard error ("n/a").
+"""
+import argparse
+import csv
+import math
+import sys
+
+import numpy as np
+
+# The state-point key, ensemble statistics, combined-error comparison and Markdown table
+# of the vibroshear-against-LAMMPS comparison, so that both tools count alike.
+from . import compare_ensembles as ce
+from . import results as vr  # the one reader of results files
+
+OBS = ("mu", "H_mean", "sigma_H_over_H")
+SETTINGS = ("dt_fraction", "stiffness", "particles", "production")
+
+
+def runs(paths):
+    seen, out = set(), []
+    for path in paths:
+        j = vr.load(path).jobs
+        status = j.code("status")  # the status enum: ok, drifting, failed
+        col = {k: j[k] for k in ("id", "p", "f", "A", "wall_time") + OBS + SETTINGS if k in j.stored}
+        for r in range(len(status)):
+            if int(status[r]) == ce.STATUS_FAILED or int(col["id"][r]) in seen:
+                continue
+            seen.add(int(col["id"][r]))
+            point = ce.key_of(col["p"][r], col["f"][r], col["A"][r])
+            setting = tuple(float(col[k][r]) if k in col else math.nan for k in SETTINGS)
+            out.append({"point": point, "setting": setting, "wall": float(col["wall_time"][r]),
+                        **{k: float(col[k][r]) for k in OBS}})
+    return out
+
+
+def ensemble(rows):
+    e = {"R": len(rows), "wall": float(np.mean([r["wall"] for r in rows]))}
+    for k in OBS:
+        e[k] = ce.ensemble(rows, k)  # (n, mean, sd, se)
+    return e
+
+
+def label(setting):
+    parts = []
+    for k, v in zip(SETTINGS, setting):
+        if not math.isnan(v):
+            parts.append(f"{k}={v:g}")
+    return " ".join(parts)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument("ref", nargs="+")
+    ap.add_argument("--vs", nargs="+", required=True)
+    ap.add_argument("--tolerance", type=float, default=0.05)
+    ap.add_argument("--csv")
+    a = ap.parse_args(argv)
+    try:
+        ref, other = runs(a.ref), runs(a.vs)
+    except vr.ResultsError as e:
+        print(f"compare_settings.py: error: {e}", file=sys.stderr)
+        return 2
+    points = sorted({r["point"] for r in ref} & {r["point"] for r in other})
+    if not points:
+        print("compare_settings.py: no state point in both the reference and the --vs files", file=sys.stderr)
+        return 2
+    table = []
+    for pt in points:
+        e0 = ensemble([r for r in ref if r["point"] == pt])
+        for s in sorted({r["setting"] for r in other if r["point"] == pt}):
+            e = ensemble([r for r in other if r["point"] == pt and r["setting"] == s])
+            row = {"p": pt[0], "f": pt[1], "A": pt[2], "setting": label(s), "R": e["R"], "R_ref": e0["R"],
+                   "cpu_s": e["wall"], "cpu_ref_s": e0["wall"], "speedup": e0["wall"] / e["wall"]}
+            for k in OBS:
+                diff, _, sig, agree = ce.compare(e[k], e0[k])
+                rel = abs(diff) / abs(e0[k][1]) if e0[k][1] != 0 else math.nan
+                if agree == "n/a":
+                    verdict = "n/a"
+                else:
+                    verdict = "ok" if (agree == "agree" or rel <= a.tolerance) else "DIFFERS"
+                row.update({k: e[k][1], k + "_se": e[k][3], k + "_ref": e0[k][1], k + "_ref_se": e0[k][3],
+                            k + "_sigmas": sig, k + "_rel": rel, k + "_verdict": verdict})
+            table.append(row)
+    print(f"Settings against the reference, ensembles of independent runs; verdict ok: within 2 combined "
+          f"standard errors or {a.tolerance:g} relative.\n")
+    columns = ["p", "f", "A", "setting", "R (ref)"]
+    for k in OBS:
+        columns += [k, f"{k} ref", "diff (sigmas, rel.)"]
+    columns += ["CPU s/run (ref)", "speed-up"]
+    lines = []
+    for r in table:
+        cells = [f"{r['p']:g}", f"{r['f']:g}", f"{r['A']:g}", r["setting"], f"{r['R']} ({r['R_ref']})"]
+        for k in OBS:
+            cells += [f"{r[k]:.4g} +- {r[k + '_se']:.2g}", f"{r[k + '_ref']:.4g} +- {r[k + '_ref_se']:.2g}",
+                      f"{r[k + '_sigmas']:.1f}, {100 * r[k + '_rel']:.1f} % {r[k + '_verdict']}"]
+        cells += [f"{r['cpu_s']:.0f} ({r['cpu_ref_s']:.0f})", f"{r['speedup']:.2f}"]
+        lines.append(cells)
+    print(ce.md_table(columns, lines))
+    if a.csv:
+        with open(a.csv, "w", newline="") as out:
+            w = csv.DictWriter(out, fieldnames=list(table[0].keys()))
+            w.writeheader()
+            w.writerows(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
