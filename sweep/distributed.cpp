@@ -577,8 +577,8 @@ bool run_worker(const SweepConfig& config, const fs::path& out, int threads) {
                 };
                 hooks.snapshot_times = config.output.snapshot_times;
                 hooks.energy = config.output.energy;
-                hooks.snapshot = [&](const System& system, double t) {
-                    write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, t);
+                hooks.snapshot = [&](const System& system, double requested, double t) {
+                    write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, requested, t);
                 };
                 hooks.stop = &slot.stop;
                 std::optional<JobOutcome> o = run_job(job, resume, hooks);

@@ -204,7 +204,7 @@ std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCh
         }
         while (next_snapshot < hooks.snapshot_times.size() &&
                plan.transient_steps + std::llround(hooks.snapshot_times[next_snapshot] / plan.dt) <= step) {
-            if (hooks.snapshot) hooks.snapshot(system, production_time(step));
+            if (hooks.snapshot) hooks.snapshot(system, hooks.snapshot_times[next_snapshot], production_time(step));
             ++next_snapshot;
         }
         if (hooks.progress) hooks.progress(step, total);

@@ -85,8 +85,10 @@ struct JobHooks {
     // After each sample interval; total: the steps planned so far (it grows when an
     // adaptive job extends its window).
     std::function<void(std::int64_t step, std::int64_t total)> progress;
-    // Snapshot of the spheres and both planes, at the requested production times.
-    std::function<void(const System&, double production_time)> snapshot;
+    // Snapshot of the spheres and both planes, at the requested production times: the time
+    // asked for (an entry of snapshot_times) and the production time of the step it is
+    // taken at (the nearest whole time step, which may differ from it by up to dt/2).
+    std::function<void(const System&, double requested_time, double production_time)> snapshot;
     std::vector<double> snapshot_times;  // d/V from the start of production
     const std::atomic<bool>* stop = nullptr;  // set: stop at the next checkpoint step and return nullopt
     bool energy = false;  // keep the energy account over the production window (output.energy)

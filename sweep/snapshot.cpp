@@ -65,7 +65,8 @@ std::string frames_before(const std::filesystem::path& path, double t) {
 
 }  // namespace
 
-void write_snapshot(const std::filesystem::path& path, const System& s, const JobSpec& job, double t) {
+void write_snapshot(const std::filesystem::path& path, const System& s, const JobSpec& job, double requested,
+                    double t) {
     const Scene& sc = s.scene();
     const WallLattice& lat = s.lattice();
     std::ostringstream os;
@@ -76,22 +77,34 @@ void write_snapshot(const std::filesystem::path& path, const System& s, const Jo
     const double Lz = s.top_z() + 0.5 - z0;
     os << s.size() + 2 * lat.size() << "\n";
     os << "Lattice=\"" << sc.Lx << " 0 0 0 " << sc.Ly << " 0 0 0 " << Lz << "\" Origin=\"0 0 " << z0 << "\" "
-       << "Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3 Time=" << t << " pbc=\"T T F\" p="
+       << "Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3:masses:R:1:momenta:R:3 Time=" << t
+       << " Time_requested=" << requested << " pbc=\"T T F\" p="
        << sc.params.pressure << " f=" << sc.params.frequency << " A=" << sc.params.amplitude
        << " replica=" << job.replica << " species_roles=\"" << grain_species << " grain, " << bottom_species
-       << " vibrating plane (bottom), " << top_species << " shearing plane (top)\" units=\"d, d/V, V\"\n";
+       << " vibrating plane (bottom), " << top_species << " shearing plane (top)\" units=\"d, d/V, V\" "
+       << "mass_units=\"rho_p d^3\" momentum_units=\"rho_p d^3 V\"\n";
     auto wrap = [](double v, double L) { return v - L * std::floor(v / L); };
-    for (int i = 0; i < s.size(); ++i)
+    // velo, masses, momenta of a sphere of mass m moving at (vx, vy, vz).
+    auto motion = [&os](double m, double vx, double vy, double vz) {
+        os << ' ' << vx << ' ' << vy << ' ' << vz << ' ' << m << ' ' << m * vx << ' ' << m * vy << ' ' << m * vz;
+    };
+    for (int i = 0; i < s.size(); ++i) {
         os << grain_species << ' ' << wrap(s.x()[i], sc.Lx) << ' ' << wrap(s.y()[i], sc.Ly) << ' ' << s.z()[i]
-           << ' ' << (s.diameters().empty() ? 0.5 : 0.5 * s.diameters()[i]) << ' ' << s.vx()[i] << ' ' << s.vy()[i]
-           << ' ' << s.vz()[i] << "\n";
+           << ' ' << (s.diameters().empty() ? 0.5 : 0.5 * s.diameters()[i]);
+        motion(s.mass(i), s.vx()[i], s.vy()[i], s.vz()[i]);  // m_i = pi/6 d_i^3 (rho_p = 1)
+        os << "\n";
+    }
+    // A wall sphere (diameter d) has the mass of a grain of diameter d, pi/6; its plane
+    // moves as one rigid body at the velocity written.
     const double vb = sc.omega * sc.params.amplitude * std::cos(sc.omega * s.time());
     for (int j = 0; j < lat.ny(); ++j)
         for (int i = 0; i < lat.nx(); ++i) {
             const WallSite b = lat.site(i, j, 0.0), top = lat.site(i, j, s.top_x());
-            os << bottom_species << ' ' << b.x << ' ' << b.y << ' ' << s.bottom_z() << " 0.5 0 0 " << vb << "\n";
-            os << top_species << ' ' << wrap(top.x, sc.Lx) << ' ' << top.y << ' ' << s.top_z() << " 0.5 "
-               << sc.params.shear_speed << " 0 " << s.top_vz() << "\n";
+            os << bottom_species << ' ' << b.x << ' ' << b.y << ' ' << s.bottom_z() << " 0.5";
+            motion(sc.mass, 0.0, 0.0, vb);
+            os << "\n" << top_species << ' ' << wrap(top.x, sc.Lx) << ' ' << top.y << ' ' << s.top_z() << " 0.5";
+            motion(sc.mass, sc.params.shear_speed, 0.0, s.top_vz());
+            os << "\n";
         }
     write_file_atomically(path, frames_before(path, t) + os.str());
 }

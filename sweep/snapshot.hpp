@@ -2,7 +2,11 @@
 // "Snapshots"), which ASE, OVITO and ParaView read: one frame per snapshot time, the
 // flowing spheres and the wall spheres of both planes as element-like species
 // (Si grains, B the vibrating bottom plane, Ti the shearing top plane; the comment line
-// says so), with the box as Lattice and Origin.
+// says so), with the box as Lattice and Origin. Per sphere its radius, velocity (velo,
+// as OVITO names it), mass (masses) and momentum (momenta: ASE's names, so that
+// get_masses() and get_velocities() of ase.io.read return them); the comment line has
+// the time of the frame (Time, the step it was taken at) and the time asked for
+// (Time_requested).
 #pragma once
 
 #include <cstdint>
@@ -25,10 +29,12 @@ std::filesystem::path snapshot_folder(const std::filesystem::path& results);  //
 // (`with_settings`) also its settings, _N150_k1000_dt0.02_w300 (particles, stiffness,
 // dt_fraction, production), so that no two jobs share a name.
 std::filesystem::path snapshot_path(const std::filesystem::path& results, const JobSpec& job, bool with_settings);
-// Adds the frame at production time t to the trajectory at `path` (atomically: the file
-// holds its frames before t, then this one; a frame at t or later, left by a run that was
-// killed and resumed from an earlier checkpoint, is replaced).
-void write_snapshot(const std::filesystem::path& path, const System& system, const JobSpec& job, double t);
+// Adds the frame at production time t, asked for as `requested` (the output.snapshots
+// entry; t is the nearest whole time step to it), to the trajectory at `path`
+// (atomically: the file holds its frames before t, then this one; a frame at t or later,
+// left by a run that was killed and resumed from an earlier checkpoint, is replaced).
+void write_snapshot(const std::filesystem::path& path, const System& system, const JobSpec& job,
+                    double requested, double t);
 
 // Refuses (ConfigError naming output.snapshots[i] and its value) a snapshot time past the
 // production window of some job (the window rounded to whole periods; with adaptive

@@ -325,8 +325,8 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                 };
                 hooks.snapshot_times = config.output.snapshot_times;
                 hooks.energy = config.output.energy;
-                hooks.snapshot = [&](const System& system, double t) {
-                    write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, t);
+                hooks.snapshot = [&](const System& system, double requested, double t) {
+                    write_snapshot(snapshot_path(out, job, config.settings.any()), system, job, requested, t);
                 };
                 hooks.stop = &stop_requested;
                 hooks.timing = &slot_timing[static_cast<std::size_t>(slot)];

@@ -46,6 +46,10 @@ vibroshear_test(test_results
   SOURCES test_results.cpp
   LIBS vibroshear_results)
 include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
+# The Python checks of results_tests.cmake import the package from the checkout, as the
+# tools' tests do (tools_tests.cmake).
+set_property(TEST results_validate results_validate_no_series results_validator_rejects_broken_files
+                  results_xarray_phase_diagram APPEND PROPERTY ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 vibroshear_test(test_sweep
   SOURCES test_sweep.cpp
   LIBS vibroshear_sweep)

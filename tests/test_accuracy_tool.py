@@ -1,13 +1,11 @@
-#!/usr/bin/python3
-"""Tests of tools/accuracy.py on results files crafted with h5py: a stiffness ladder at
+"""Tests of vibroshear.accuracy on results files crafted with h5py: a stiffness ladder at
 two state points (known mu, errors, wall_time), a second file (a dt ladder), and the
 error paths (no /points, no setting that varies).
 
-    /usr/bin/python3 tests/test_accuracy_tool.py [-v]
+    PYTHONPATH=tools /usr/bin/python3 tests/test_accuracy_tool.py [-v]
 """
 
 import csv
-import importlib.util
 import math
 import os
 import subprocess
@@ -19,19 +17,12 @@ import numpy as np
 import h5py
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOL = os.path.join(os.path.dirname(HERE), "tools", "accuracy.py")
+TOOL = "vibroshear.accuracy"
 PHASE_ENUM = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2, "undetermined": 3}
 STATUS_ENUM = {"ok": 0, "drifting": 1, "failed": 2}
 
 
-def load_tool():
-    spec = importlib.util.spec_from_file_location("accuracy_tool", TOOL)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-acc = load_tool()
+import vibroshear.accuracy as acc  # noqa: E402
 
 # One state point per key; per setting (stiffness, dt_fraction, particles, production):
 # mu, mu_err, H, H_err, sigma, sigma_err, wall_time (s, replicas summed).
@@ -128,7 +119,7 @@ def write_results(path, ladder, replicas=3, with_points=True, with_settings=True
 
 
 def run_tool(*args):
-    return subprocess.run([sys.executable, TOOL, *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", TOOL, *args], capture_output=True, text=True,
                           env=dict(os.environ, MPLBACKEND="Agg"))
 
 

@@ -1,5 +1,4 @@
-#!/usr/bin/python3
-"""tools/compare_ensembles.py on synthetic /jobs tables and LAMMPS lines of known ensembles."""
+"""vibroshear.compare_ensembles on synthetic /jobs tables and LAMMPS lines of known ensembles."""
 import csv
 import json
 import math
@@ -13,13 +12,14 @@ import h5py
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOL = os.path.join(os.path.dirname(HERE), "tools", "compare_ensembles.py")
+TOOL = "vibroshear.compare_ensembles"
 STATUS = {"ok": 0, "drifting": 1, "failed": 2}
 
 
 def write_h5(path, rows, settings=("dt_fraction", "production"), points=None):
     """rows: dicts with id, p, f, A, mu, mu_err, H_mean, status and the settings columns."""
     with h5py.File(path, "w") as h:
+        h.attrs["program"] = "vibroshear"  # as every results file (the loader checks it)
         g = h.create_group("jobs")
         for k in ("p", "f", "A", "mu", "mu_err", "H_mean", "wall_time", "transient", "window"):
             g[k] = np.array([r[k] for r in rows], dtype=float)
@@ -32,6 +32,13 @@ def write_h5(path, rows, settings=("dt_fraction", "production"), points=None):
             pg = h.create_group("points")
             for k in points[0]:
                 pg[k] = np.array([q[k] for q in points], dtype=float)
+            # As in a results file with /points: each job's point row and replica number,
+            # each point's count of replicas.
+            keys = [k for k in points[0] if k in rows[0] and k not in ("mu", "mu_err")]
+            point = [next(i for i, q in enumerate(points) if all(q[k] == r[k] for k in keys)) for r in rows]
+            g["point"] = np.array(point, dtype=np.int64)
+            g["replica"] = np.array([point[:i].count(point[i]) for i in range(len(rows))], dtype=np.int64)
+            pg["n_replicas"] = np.array([point.count(i) for i in range(len(points))], dtype=np.int64)
 
 
 def job(i, mu, f=0.0, A=0.0, dt=0.02, status="ok", H=12.0, p=100.0, production=50.0):
@@ -70,7 +77,7 @@ class CompareEnsemblesTest(unittest.TestCase):
         return os.path.join(self.d, name)
 
     def run_tool(self, *args):
-        return subprocess.run([sys.executable, TOOL, *args], capture_output=True, text=True)
+        return subprocess.run([sys.executable, "-m", TOOL, *args], capture_output=True, text=True)
 
     def table(self, *args):
         out = self.path("t.csv")

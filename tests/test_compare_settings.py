@@ -1,5 +1,4 @@
-#!/usr/bin/python3
-"""tools/compare_settings.py on synthetic /jobs tables with known ensembles."""
+"""vibroshear.compare_settings on synthetic /jobs tables with known ensembles."""
 import csv
 import os
 import subprocess
@@ -11,12 +10,13 @@ import h5py
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOL = os.path.join(os.path.dirname(HERE), "tools", "compare_settings.py")
+TOOL = "vibroshear.compare_settings"
 
 
 def write(path, rows, with_settings=True):
     """rows: dicts with id, p, f, A, mu, H_mean, sigma_H_over_H, wall_time, status, dt_fraction."""
     with h5py.File(path, "w") as h:
+        h.attrs["program"] = "vibroshear"  # as every results file (the loader checks it)
         g = h.create_group("jobs")
         for k in ("p", "f", "A", "mu", "H_mean", "sigma_H_over_H", "wall_time"):
             g[k] = np.array([r[k] for r in rows], dtype=float)
@@ -36,7 +36,7 @@ def row(i, mu, dt, status="ok", f=0.5, H=10.0, wall=100.0):
 
 class CompareSettingsTest(unittest.TestCase):
     def run_tool(self, *args):
-        return subprocess.run([sys.executable, TOOL, *args], capture_output=True, text=True)
+        return subprocess.run([sys.executable, "-m", TOOL, *args], capture_output=True, text=True)
 
     def test_ensembles_differences_and_verdicts(self):
         with tempfile.TemporaryDirectory() as d:

@@ -1,5 +1,4 @@
-#!/usr/bin/python3
-"""tools/compare_windows.py on synthetic /jobs tables of known pairs (a long window and
+"""vibroshear.compare_windows on synthetic /jobs tables of known pairs (a long window and
 `vibroshear rewindow`'s shorter one of the same runs)."""
 import csv
 import json
@@ -14,7 +13,7 @@ import h5py
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOL = os.path.join(os.path.dirname(HERE), "tools", "compare_windows.py")
+TOOL = "vibroshear.compare_windows"
 STATUS = {"ok": 0, "drifting": 1, "failed": 2}
 COLUMNS = ("p", "f", "A", "mu", "mu_run_err", "H_mean", "H_err", "sigma_H_over_H", "sigma_H_over_H_err",
            "window", "transient")
@@ -22,6 +21,7 @@ COLUMNS = ("p", "f", "A", "mu", "mu_run_err", "H_mean", "H_err", "sigma_H_over_H
 
 def write_h5(path, rows, derived_from=None):
     with h5py.File(path, "w") as h:
+        h.attrs["program"] = "vibroshear"  # as every results file (the loader checks it)
         h.attrs["config"] = json.dumps({"run": {}})
         if derived_from is not None:
             h.attrs["derived_from"] = derived_from
@@ -53,7 +53,7 @@ class CompareWindowsTest(unittest.TestCase):
         self.tmp.cleanup()
 
     def run_tool(self, *args):
-        return subprocess.run([sys.executable, TOOL, *args], capture_output=True, text=True)
+        return subprocess.run([sys.executable, "-m", TOOL, *args], capture_output=True, text=True)
 
     def files(self, long_rows, short_rows, derived="/x/long.h5 (skip 0 d/V, window 100 d/V)"):
         lo, so = os.path.join(self.dir, "long.h5"), os.path.join(self.dir, "short.h5")

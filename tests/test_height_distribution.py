@@ -1,5 +1,4 @@
-#!/usr/bin/python3
-"""tools/height_distribution.py: LAMMPS series of known shape (their statistics by hand,
+"""vibroshear.height_distribution: LAMMPS series of known shape (their statistics by hand,
 the time step from the name), a real tiny sweep's series against its own /jobs H_mean,
 and bad inputs refused by name."""
 import csv
@@ -13,13 +12,12 @@ import unittest
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tools"))
-import height_distribution as hd  # noqa: E402
-import tiny_sweep  # noqa: E402
+import tiny_sweep
+import vibroshear
+import vibroshear.height_distribution as hd
 
-TOOL = os.path.join(os.path.dirname(HERE), "tools", "height_distribution.py")
+HERE = os.path.dirname(os.path.abspath(__file__))
+TOOL = "vibroshear.height_distribution"
 
 
 def write_series(path, H):
@@ -31,7 +29,7 @@ def write_series(path, H):
 
 
 def run_tool(*args):
-    return subprocess.run([sys.executable, TOOL, *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", TOOL, *args], capture_output=True, text=True)
 
 
 class LammpsSeries(unittest.TestCase):
@@ -176,7 +174,7 @@ class RealSweep(tiny_sweep.SweptOnce):
         self.assertIn("vibroshear's scene.friction is 0, LAMMPS's mu_p 0.5", r.stderr)
 
     def test_series_mean_is_the_jobs_H(self):
-        import vibroshear_results as vr
+        vr = vibroshear
         out = os.path.join(self.tmp.name, "runs.csv")
         r = run_tool(self.h5, "--point", "4,0.5,1", "--csv", out)
         self.assertEqual(r.returncode, 0, r.stderr)

@@ -1,15 +1,13 @@
-#!/usr/bin/python3
-"""Tests of tools/reproduce.py (the study's claims against a results file).
+"""Tests of vibroshear.reproduce (the study's claims against a results file).
 
 Builds synthetic results files whose truth is known (the study's picture, or a picture
 changed where a claim should then fail), runs the claim checks on them and the command
 line as a user would; the helpers (onsets, intervals, the dip test, chi^2) on
 constructed inputs; and a real tiny sweep (tests/tiny_sweep.py) through the whole tool.
 
-    /usr/bin/python3 tests/test_reproduce.py [-v] [TestCase[.test]]
+    PYTHONPATH=tools /usr/bin/python3 tests/test_reproduce.py [-v] [TestCase[.test]]
 """
 
-import importlib.util
 import json
 import math
 import os
@@ -22,12 +20,13 @@ import numpy as np
 import h5py
 
 import tiny_sweep
+import vibroshear
+import vibroshear.plot
+import vibroshear.reproduce as rp
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOLS = os.path.join(os.path.dirname(HERE), "tools")
-REPRODUCE = os.path.join(TOOLS, "reproduce.py")
+REPRODUCE = "vibroshear.reproduce"
 PYTHON = sys.executable
-sys.path.insert(0, TOOLS)
 
 PHASE_ENUM = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2, "undetermined": 3}
 STATUS_ENUM = {"ok": 0, "drifting": 1, "failed": 2}
@@ -38,14 +37,6 @@ SAMPLES = 6000
 AREA = 20 * 12 * math.sqrt(3) / 2
 
 
-def load_module(path, name):
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-rp = load_module(REPRODUCE, "reproduce")
 
 
 # ----------------------------------------------------------------------------------
@@ -224,7 +215,7 @@ def points(path):
 
 
 def run(*args):
-    return subprocess.run([PYTHON, REPRODUCE, *args], capture_output=True, text=True, timeout=300,
+    return subprocess.run([PYTHON, "-m", REPRODUCE, *args], capture_output=True, text=True, timeout=300,
                           env=dict(os.environ, MPLBACKEND="Agg"))
 
 
@@ -558,7 +549,7 @@ class StagesTest(TempDir, unittest.TestCase):
                 self.assertEqual(joined[number].markdown(), whole[number].markdown(), "claim %d" % number)
 
     def test_joined_tables_keep_replicas_with_their_points(self):
-        import vibroshear_results as vr
+        vr = vibroshear
 
         res = vr.load_many(self.stages)
         self.assertEqual(res.points.n, vr.load(self.whole).points.n)
@@ -587,7 +578,7 @@ class StagesTest(TempDir, unittest.TestCase):
 
     def test_the_same_point_with_the_same_numbers_kept_once(self):
         """A pressure's reference run in two parts: identical rows, kept once."""
-        import vibroshear_results as vr
+        vr = vibroshear
 
         joined = vr.load_many([self.stages[0], self.whole])  # p = 1 rows identical (same picture, same draws)
         whole = vr.load(self.whole)
@@ -616,7 +607,7 @@ class StagesTest(TempDir, unittest.TestCase):
     def test_points_at_other_settings_are_other_points(self):
         """Two rows of one (p, f, A) at different settings (a setting axis) are two points."""
         import h5py
-        import vibroshear_results as vr
+        vr = vibroshear
 
         path = self.file("two_settings", pressures=[5.0])
         with h5py.File(path, "a") as h5:
@@ -634,7 +625,7 @@ class StagesTest(TempDir, unittest.TestCase):
 
     def test_replicas_may_differ(self):
         import h5py
-        import vibroshear_results as vr
+        vr = vibroshear
 
         path = self.file("more_replicas", pressures=[5.0])
         with h5py.File(path, "a") as h5:
@@ -719,7 +710,7 @@ class CommandLineTest(TempDir, unittest.TestCase):
         self.assertNotIn("particles", proc.stderr)  # one value: not an axis
 
     def test_fig5_is_the_unit_amplitude_only(self):
-        import plot_results as pr
+        pr = vibroshear.plot
         import matplotlib.pyplot as plt
 
         pts = points(self.path)
@@ -749,7 +740,7 @@ class RealSweepTest(TempDir, unittest.TestCase):
         """configs/tiny.json's two pressures as one sweep and as two: the joined tables are
         the one sweep's, every number (job ids and seeds do not depend on the grid), and a
         job's series is read from its own file."""
-        import vibroshear_results as vr
+        vr = vibroshear
 
         tiny_sweep.vibroshear_bin()
         _, whole = tiny_sweep.run(self.tmp.name, "tiny_whole", lambda c: None)

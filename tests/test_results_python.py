@@ -1,6 +1,5 @@
-#!/usr/bin/python3
 """Python-side checks of a results file written by tests/make_sample_results:
-tools/validate_results.py accepts it (and a copy turned into a file written before
+vibroshear.validate accepts it (and a copy turned into a file written before
 replicas and /points existed) and rejects broken copies, and xarray (engine h5netcdf)
 opens /phase_diagram as a grid labelled by p, f, A.
 
@@ -18,13 +17,13 @@ import h5py
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-VALIDATOR = os.path.join(HERE, os.pardir, "tools", "validate_results.py")
+VALIDATOR = "vibroshear.validate"
 SAMPLE = None
 SAMPLE_NO_SERIES = None
 
 
 def run_validator(path):
-    r = subprocess.run([sys.executable, VALIDATOR, path], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", VALIDATOR, path], capture_output=True, text=True)
     return r.returncode, r.stdout + r.stderr
 
 

@@ -1,5 +1,4 @@
-#!/usr/bin/python3
-"""Tests of tools/snapshot_structure.py on synthetic snapshots whose answers are known.
+"""Tests of vibroshear.snapshot_structure on synthetic snapshots whose answers are known.
 
 An fcc crystal gives the averaged bond order of fcc (0.575) inside it, an hcp one hcp's
 (0.485), a dense disordered packing a low one; a linear velocity profile spreads the shear over the layer and a step
@@ -18,9 +17,8 @@ import unittest
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOL = os.path.join(os.path.dirname(HERE), "tools", "snapshot_structure.py")
-sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tools"))
-import snapshot_structure as ss  # noqa: E402
+TOOL = "vibroshear.snapshot_structure"
+import vibroshear.snapshot_structure as ss  # noqa: E402
 
 
 def write_snapshot(path, grains, velocities, box, H, frames=1, velo=True):
@@ -182,7 +180,7 @@ class StructureTest(unittest.TestCase):
         snap = self.path("a.xyz")
         write_snapshot(snap, pts, vel, box, 8.0, frames=3)
         csv_path, png = self.path("a.csv"), self.path("a.png")
-        out = subprocess.run([sys.executable, TOOL, snap, snap, "--frames", "0,-1", "--csv", csv_path, "--out", png,
+        out = subprocess.run([sys.executable, "-m", TOOL, snap, snap, "--frames", "0,-1", "--csv", csv_path, "--out", png,
                               "--labels", "one,two"], capture_output=True, text=True)
         self.assertEqual(out.returncode, 0, out.stderr)
         rows = [ln for ln in out.stdout.splitlines() if ln.startswith("| one") or ln.startswith("| two")]
@@ -194,18 +192,18 @@ class StructureTest(unittest.TestCase):
         with open(png, "rb") as fh:
             self.assertEqual(fh.read(8), b"\x89PNG\r\n\x1a\n")
         # Errors name what is wrong.
-        bad = subprocess.run([sys.executable, TOOL, snap, "--frames", "7"], capture_output=True, text=True)
+        bad = subprocess.run([sys.executable, "-m", TOOL, snap, "--frames", "7"], capture_output=True, text=True)
         self.assertEqual(bad.returncode, 2)
         self.assertIn("no frame 7 (the file has 3)", bad.stderr)
         novel = self.path("novel.xyz")
         write_snapshot(novel, pts, vel, box, 8.0, velo=False)
-        bad = subprocess.run([sys.executable, TOOL, novel], capture_output=True, text=True)
+        bad = subprocess.run([sys.executable, "-m", TOOL, novel], capture_output=True, text=True)
         self.assertEqual(bad.returncode, 2)
         self.assertIn("no velocities", bad.stderr)
-        bad = subprocess.run([sys.executable, TOOL, snap, "--cutoff", "5"], capture_output=True, text=True)
+        bad = subprocess.run([sys.executable, "-m", TOOL, snap, "--cutoff", "5"], capture_output=True, text=True)
         self.assertEqual(bad.returncode, 2)
         self.assertIn("--cutoff 5 d is not below half the box", bad.stderr)
-        bad = subprocess.run([sys.executable, TOOL, snap, "--labels", "x,y"], capture_output=True, text=True)
+        bad = subprocess.run([sys.executable, "-m", TOOL, snap, "--labels", "x,y"], capture_output=True, text=True)
         self.assertEqual(bad.returncode, 2)
         self.assertIn("--labels has 2 labels for 1 files", bad.stderr)
 

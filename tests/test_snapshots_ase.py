@@ -1,11 +1,14 @@
-#!/usr/bin/python3
 """Snapshots of a real tiny sweep read with ASE (ase.io.read, extended XYZ): one trajectory
 per job named by its point, a frame per snapshot time, the species Si (grains), B (the
 vibrating plane) and Ti (the shearing plane), the box as Lattice with Origin, every sphere
-inside it; and tools/render_snapshot.py draws the last frame. Skips, saying so, when ASE
-is not installed (Debian: python3-ase, tools/setup.sh). Needs VIBROSHEAR_BIN (ctest sets it)."""
+inside it; ASE's get_masses() and get_velocities() are the spheres' (pi/6 d^3 each, also for
+a sweep of dispersed sizes; the velocities the program writes); each frame has the time
+asked for and the time of its step; vibroshear.snapshots reads the same; and
+vibroshear.render_snapshot draws the last frame. Skips, saying so, when ASE is not
+installed (Debian: python3-ase, tools/setup.sh). Needs VIBROSHEAR_BIN (ctest sets it)."""
 
 import importlib.util
+import math
 import os
 import subprocess
 import sys
@@ -15,9 +18,9 @@ import unittest
 import numpy as np
 
 import tiny_sweep
+from vibroshear.snapshots import read_frames, read_snapshot
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
+TIMES = [0, 1.5, 3]  # output.snapshots of the sweep
 
 
 class SnapshotAseTest(unittest.TestCase):
@@ -30,10 +33,17 @@ class SnapshotAseTest(unittest.TestCase):
 
         def snapshots(config):
             config["grid"] = {"pressure": [1], "frequency": [0.5], "amplitude": [1]}
-            config["output"] = {"snapshots": [0, 1.5, 3]}
+            config["output"] = {"snapshots": TIMES}
+
+        def dispersed(config):
+            config["grid"] = {"pressure": [1], "frequency": [0], "amplitude": [0]}
+            config["scene"]["dispersity"] = {"distribution": "uniform", "width": 0.2}
+            config["output"] = {"snapshots": [1]}
 
         _, cls.h5 = tiny_sweep.run(cls.tmp.name, "s", snapshots)
         cls.folder = cls.h5 + ".snapshots"
+        _, cls.h5_dispersed = tiny_sweep.run(cls.tmp.name, "d", dispersed)
+        cls.dispersed = os.path.join(cls.h5_dispersed + ".snapshots", "p1_f0_A0_r0.xyz")
 
     @classmethod
     def tearDownClass(cls):
@@ -72,9 +82,63 @@ class SnapshotAseTest(unittest.TestCase):
                     self.assertTrue(np.all((xy >= 0) & (xy <= cell[:2] + 1e-9)))
                     np.testing.assert_allclose(atoms.arrays["radius"], 0.5)
 
+    def check_masses_and_velocities(self, atoms, moving):
+        """ASE's masses: pi/6 d^3 of each sphere's own diameter (rho_p = 1); its velocities:
+        the velo columns the program writes (momenta / masses), finite, and moving ones
+        nonzero; the shearing plane at V = 1 along x."""
+        masses = atoms.get_masses()
+        d = 2 * atoms.arrays["radius"]
+        np.testing.assert_allclose(masses, math.pi / 6 * d ** 3, rtol=1e-8)
+        v = atoms.get_velocities()
+        self.assertTrue(np.all(np.isfinite(v)))
+        np.testing.assert_allclose(v, atoms.arrays["velo"], rtol=1e-8, atol=1e-12)
+        sym = np.array(atoms.get_chemical_symbols())
+        np.testing.assert_allclose(v[sym == "Ti", 0], 1.0, rtol=1e-12)
+        if moving:
+            speed = np.linalg.norm(v[sym == "Si"], axis=1)
+            self.assertGreater(float(np.mean(speed > 0)), 0.99)
+        return masses
+
+    def test_ase_masses_and_velocities(self):
+        import ase.io
+        for name in os.listdir(self.folder):
+            frames = ase.io.read(os.path.join(self.folder, name), index=":", format="extxyz")
+            for k, atoms in enumerate(frames):
+                with self.subTest(file=name, frame=k):
+                    masses = self.check_masses_and_velocities(atoms, moving=k > 0)
+                    np.testing.assert_allclose(masses, math.pi / 6, rtol=1e-8)  # one size: d
+
+    def test_ase_masses_of_dispersed_spheres(self):
+        import ase.io
+        atoms = ase.io.read(self.dispersed, index=-1, format="extxyz")
+        masses = self.check_masses_and_velocities(atoms, moving=True)
+        sym = np.array(atoms.get_chemical_symbols())
+        d = 2 * atoms.arrays["radius"][sym == "Si"]
+        self.assertGreater(d.max() - d.min(), 0.1)  # width 0.2: the sizes differ
+        self.assertTrue(np.all((d >= 0.9 - 1e-9) & (d <= 1.1 + 1e-9)))
+        self.assertGreater(masses[sym == "Si"].max() / masses[sym == "Si"].min(), 1.3)
+
+    def test_requested_and_actual_times(self):
+        import ase.io
+        for name in os.listdir(self.folder):
+            path = os.path.join(self.folder, name)
+            frames = ase.io.read(path, index=":", format="extxyz")
+            with self.subTest(file=name):
+                self.assertEqual([a.info["Time_requested"] for a in frames], TIMES)
+                actual = np.array([a.info["Time"] for a in frames])
+                np.testing.assert_allclose(actual, TIMES, atol=0.01)  # the nearest step
+                # vibroshear.snapshots reads the same times, masses and velocities
+                for k, atoms in enumerate(frames):
+                    snap = read_snapshot(path, k)
+                    self.assertEqual(snap["time_requested"], TIMES[k])
+                    self.assertEqual(snap["time"], actual[k])
+                    np.testing.assert_array_equal(snap["masses"], atoms.get_masses())
+                    np.testing.assert_array_equal(snap["velo"], atoms.arrays["velo"])
+                self.assertEqual(len(read_frames(path)), len(TIMES))
+
     def test_render_draws_the_last_frame(self):
         out = os.path.join(self.tmp.name, "snap.png")
-        proc = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "render_snapshot.py"),
+        proc = subprocess.run([sys.executable, "-m", "vibroshear.render_snapshot",
                                os.path.join(self.folder, "p1_f0.5_A1_r0.xyz"), "--out", out, "--dpi", "60"],
                               capture_output=True, text=True, timeout=300)
         self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)

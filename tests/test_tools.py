@@ -1,16 +1,18 @@
-#!/usr/bin/python3
-"""Tests of tools/vibroshear_results.py, tools/plot_results.py and tools/render_snapshot.py.
+"""Tests of the package vibroshear: vibroshear.results (the loader), vibroshear.plot and
+vibroshear.render_snapshot.
 
 Builds small synthetic results files (the layout of results_schema/, with replicas and
 as written before /points existed) and a
 synthetic snapshot in a temporary directory, runs both tools on them as a user
 would, and checks the images they write; checks the error paths too.
 
-    /usr/bin/python3 tests/test_tools.py [-v] [TestCase[.test]]
+    PYTHONPATH=tools /usr/bin/python3 tests/test_tools.py [-v] [TestCase[.test]]
+
+(or with the package installed: docs/python.md). The tools run as `python3 -m
+vibroshear.<module>`, as a user would.
 """
 
 import hashlib
-import importlib.util
 import json
 import math
 import os
@@ -23,12 +25,13 @@ import numpy as np
 import h5py
 
 import tiny_sweep
+import vibroshear
+import vibroshear.plot
+import vibroshear.results
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOLS = os.path.join(os.path.dirname(HERE), "tools")
-PLOT = os.path.join(TOOLS, "plot_results.py")
-RENDER = os.path.join(TOOLS, "render_snapshot.py")
-READER = os.path.join(TOOLS, "vibroshear_results.py")
+PLOT = "vibroshear.plot"
+RENDER = "vibroshear.render_snapshot"
 PYTHON = sys.executable
 
 FIGURES = ["mu_vs_u", "mu_ratio_vs_gamma", "sigmaH_vs_gamma", "phase_diagram", "H_histograms",
@@ -37,13 +40,6 @@ PHASE_ENUM = {"none": -1, "no_weakening": 0, "weakening": 1, "superlubric": 2, "
 PHASE_ENUM_V1 = {"no_weakening": 0, "weakening": 1, "superlubric": 2}  # before /points
 STATUS_ENUM = {"ok": 0, "drifting": 1, "failed": 2}
 BINS = 40
-
-
-def load_module(path, name):
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 # ----------------------------------------------------------------------------------
@@ -399,8 +395,8 @@ def write_snapshot(path, grains=600, seed=11, count=None, species_override=None)
 # Checks
 # ----------------------------------------------------------------------------------
 
-def run(script, *args):
-    return subprocess.run([PYTHON, script, *args], capture_output=True, text=True, timeout=300)
+def run(module, *args):
+    return subprocess.run([PYTHON, "-m", module, *args], capture_output=True, text=True, timeout=300)
 
 
 class ImageChecks:
@@ -476,7 +472,7 @@ class PlotLogicTest(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.mod = load_module(PLOT, "plot_results")
+        cls.mod = vibroshear.plot
         cls.tmp = tempfile.TemporaryDirectory()
         cls.h5 = os.path.join(cls.tmp.name, "results.h5")
         cls.meta = write_results(cls.h5)
@@ -592,12 +588,12 @@ class PlotLogicTest(unittest.TestCase):
 
 
 class LoaderTest(unittest.TestCase):
-    """tools/vibroshear_results.py: the one reader, on files with replicas (R = 2) and
+    """vibroshear.results: the one reader, on files with replicas (R = 2) and
     on files written before /points existed."""
 
     @classmethod
     def setUpClass(cls):
-        cls.vr = load_module(READER, "vibroshear_results")
+        cls.vr = vibroshear.results
         cls.tmp = tempfile.TemporaryDirectory()
         cls.h5 = os.path.join(cls.tmp.name, "replicas.h5")
         cls.meta = write_results(cls.h5, replicas=2)
@@ -611,16 +607,45 @@ class LoaderTest(unittest.TestCase):
         cls.tmp.cleanup()
 
     def test_import_has_no_side_effects(self):
-        code = ("import sys; sys.path.insert(0, %r); before = set(sys.modules); "
-                "import vibroshear_results; new = set(sys.modules) - before; "
-                "print(sorted(m for m in new if m.split('.')[0] in ('h5py', 'matplotlib', 'pandas')))"
-                % TOOLS)
-        proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60,
-                              cwd=self.tmp.name)
-        self.assertEqual(proc.returncode, 0, proc.stderr)
-        self.assertEqual(proc.stdout.strip(), "[]")
-        self.assertEqual(proc.stderr, "")
-        self.assertEqual(sorted(os.listdir(self.tmp.name)), ["old.h5", "replicas.h5"])
+        for module in ("vibroshear", "vibroshear.results", "vibroshear.points", "vibroshear.snapshots"):
+            with self.subTest(module=module):
+                code = ("import sys; before = set(sys.modules); import %s; new = set(sys.modules) - before; "
+                        "print(sorted(m for m in new if m.split('.')[0] in ('h5py', 'matplotlib', 'pandas', "
+                        "'xarray', 'scipy')))" % module)
+                proc = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=60,
+                                      cwd=self.tmp.name)
+                self.assertEqual(proc.returncode, 0, proc.stderr)
+                self.assertEqual(proc.stdout.strip(), "[]")
+                self.assertEqual(proc.stderr, "")
+                self.assertEqual(sorted(os.listdir(self.tmp.name)), ["old.h5", "replicas.h5"])
+
+    def test_package_exports_the_loader(self):
+        self.assertIs(vibroshear.load, vibroshear.results.load)
+        res = vibroshear.load(self.h5)
+        self.assertIsInstance(res, vibroshear.Results)
+        self.assertEqual(res.points.n, self.res.points.n)
+        with self.assertRaises(vibroshear.ResultsError) as cm:
+            vibroshear.load(os.path.join(self.tmp.name, "absent.h5"))
+        self.assertIn("absent.h5: no such file", str(cm.exception))
+
+    def test_phases_spelled_as_the_file_enum(self):
+        # The loader's names are the HDF5 enum's member names (and the CSV's), one spelling.
+        with h5py.File(self.h5, "r") as h5:
+            members = h5py.check_enum_dtype(h5["points/phase"].dtype)
+            raw = np.asarray(h5["points/phase"][()]).astype(np.int64)
+        by_value = {int(v): k for k, v in members.items()}
+        self.assertEqual(list(self.res.points["phase"]), [by_value[int(v)] for v in raw])
+        self.assertEqual(set(vibroshear.PHASE_NAMES.values()),
+                         {"none", "no_weakening", "weakening", "superlubric", "undetermined"})
+        self.assertEqual(vibroshear.phase_label("no_weakening"), "no weakening")
+        self.assertEqual(vibroshear.phase_label(0), "no weakening")
+        self.assertEqual(vibroshear.phase_label(np.int8(2)), "superlubric")
+        self.assertEqual(vibroshear.phase_label(-1), "none")
+        for bad in ("no weakening", "superfluid", 7, 1.0, None):
+            with self.subTest(bad=bad):
+                with self.assertRaises(ValueError) as cm:
+                    vibroshear.phase_label(bad)
+                self.assertIn(repr(bad), str(cm.exception))
 
     def test_points_and_replicas(self):
         res, meta = self.res, self.meta
@@ -647,9 +672,9 @@ class LoaderTest(unittest.TestCase):
         self.assertEqual(pts["status"][meta["partial"]], "ok")
         self.assertEqual(pts.codes["phase"][meta["failed"]], -1)
         np.testing.assert_array_equal(pts.codes["phase"], meta["phase"])
-        self.assertTrue(set(pts["phase"]) <= {"none", "no weakening", "weakening", "superlubric",
+        self.assertTrue(set(pts["phase"]) <= {"none", "no_weakening", "weakening", "superlubric",
                                                "undetermined"})
-        self.assertTrue({"no weakening", "weakening", "superlubric"} <= set(pts["phase"]))
+        self.assertTrue({"no_weakening", "weakening", "superlubric"} <= set(pts["phase"]))
         jobs = res.jobs
         failed_jobs = np.flatnonzero(jobs["status"] == "failed")
         self.assertEqual(list(failed_jobs), [2 * meta["failed"], 2 * meta["failed"] + 1,
@@ -735,7 +760,7 @@ class PlotPointsTest(unittest.TestCase, ImageChecks):
 
     @classmethod
     def setUpClass(cls):
-        cls.mod = load_module(PLOT, "plot_results")
+        cls.mod = vibroshear.plot
         cls.tmp = tempfile.TemporaryDirectory()
         cls.h5 = os.path.join(cls.tmp.name, "replicas.h5")
         cls.meta = write_results(cls.h5, replicas=2)
@@ -842,12 +867,12 @@ class RealSweepTest(tiny_sweep.SweptOnce, ImageChecks):
     def setUpClass(cls):
         super().setUpClass()
         cls.sample = os.environ.get("VIBROSHEAR_SAMPLE_RESULTS")
-        cls.vr = load_module(READER, "vibroshear_results")
-        cls.mod = load_module(PLOT, "plot_results")
+        cls.vr = vibroshear.results
+        cls.mod = vibroshear.plot
         cls.res = cls.vr.load(cls.h5)
 
     def test_file_is_valid(self):
-        proc = run(os.path.join(TOOLS, "validate_results.py"), self.h5)
+        proc = run("vibroshear.validate", self.h5)
         self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
 
     def test_points_combine_their_replicas(self):

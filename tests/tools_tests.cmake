@@ -1,14 +1,17 @@
-# Tests of the Python tools (tools/vibroshear_results.py, tools/plot_results.py, tools/reproduce.py,
-# tools/render_snapshot.py) on synthetic files (with replicas and of the layout before /points).
+# Tests of the Python package vibroshear (tools/vibroshear/: the loader, plot, reproduce,
+# render_snapshot, ...) on synthetic files (with replicas and of the layout before /points).
 # Included from tests/CMakeLists.txt; needs VIBROSHEAR_PYTHON (a python3 with numpy,
 # h5py and matplotlib). Each test case class is one ctest test. CMAKE_CURRENT_LIST_DIR
-# is this file's directory (tests/), wherever it is included from.
+# is this file's directory (tests/), wherever it is included from. The tests import the
+# package from the checkout (PYTHONPATH=tools, as docs/python.md describes);
+# tools.PackageInstall installs it into a fresh venv instead.
+set(VIBROSHEAR_PYTHONPATH "PYTHONPATH=${CMAKE_CURRENT_LIST_DIR}/../tools")
 foreach(case LoaderTest PlotResultsTest PlotLogicTest PlotPointsTest PlotErrorTest RenderSnapshotTest)
   add_test(NAME tools.${case}
            COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_tools.py -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600
-                       ENVIRONMENT "MPLBACKEND=Agg")
+                       ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg")
 endforeach()
 # The reader and the figures on files the C++ wrote: a tiny sweep with two replicas per
 # point (run by the test, about a second) and make_sample_results's file
@@ -18,8 +21,9 @@ add_test(NAME tools.RealSweepTest
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.RealSweepTest PROPERTIES LABELS "tools" TIMEOUT 600
                      FIXTURES_REQUIRED results_sample
-                     ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
 add_test(NAME tools.AccuracyTool COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_accuracy_tool.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.AccuracyTool PROPERTIES LABELS "tools" TIMEOUT 300 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 # The CSV export read back with numpy.genfromtxt, pandas and the csv module, value by value
 # against the results file (a tiny sweep run by the test; make_sample_results's file for a
 # failure reason with a comma and quotes).
@@ -28,24 +32,24 @@ foreach(case TinySweepCsvTest SampleCsvTest)
            COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_csv_export.py -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600 FIXTURES_REQUIRED results_sample
-                       ENVIRONMENT "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
+                       ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
 endforeach()
 # tools/snapshot_structure.py (layering, bond order, velocity profile) on synthetic
 # snapshots with known answers (fcc, hcp, a dense disordered packing, shear profiles).
 add_test(NAME tools.SnapshotStructure
          COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_snapshot_structure.py -v
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.SnapshotStructure PROPERTIES LABELS "tools" TIMEOUT 600 ENVIRONMENT "MPLBACKEND=Agg")
+set_tests_properties(tools.SnapshotStructure PROPERTIES LABELS "tools" TIMEOUT 600 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg")
 # A real sweep's snapshots read with ASE (skips, saying so, without python3-ase).
 add_test(NAME tools.SnapshotAseTest
          COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_snapshots_ase.py -v
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.SnapshotAseTest PROPERTIES LABELS "tools" TIMEOUT 600
-                     ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # tools/compare_settings.py (numerical settings against a reference, as ensembles).
 add_test(NAME tools.CompareSettings COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_settings.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120)
+set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 # tools/reproduce.py (the study's claims against a results file): synthetic files of known
 # truth, partial grids, the command line; RealSweepTest runs a tiny sweep through it.
 foreach(case HelpersTest BimodalityTest StudyPictureTest BrokenPictureTest PartialGridTest CommandLineTest RealSweepTest)
@@ -53,22 +57,22 @@ foreach(case HelpersTest BimodalityTest StudyPictureTest BrokenPictureTest Parti
            COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_reproduce.py -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(tools.Reproduce${case} PROPERTIES LABELS "tools" TIMEOUT 600
-                       ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+                       ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 endforeach()
 # tools/compare_ensembles.py (vibroshear against LAMMPS, ensemble against ensemble).
 add_test(NAME tools.CompareEnsembles COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_ensembles.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 120)
+set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 # tools/compare_windows.py (a rewindow file's shorter windows against the long ones, run by run).
 add_test(NAME tools.CompareWindows COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_windows.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120)
+set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 # tools/lammps/reference.sh (one short LAMMPS run; skipped without lmp).
 add_test(NAME tools.LammpsReference COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_lammps_reference.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.LammpsReference PROPERTIES LABELS "tools" TIMEOUT 300)
+set_tests_properties(tools.LammpsReference PROPERTIES LABELS "tools" TIMEOUT 300 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 # tools/height_distribution.py (how H is distributed over an ensemble's runs, both programs).
 add_test(NAME tools.HeightDistribution COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_height_distribution.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.HeightDistribution PROPERTIES LABELS "tools" TIMEOUT 300
-                     ENVIRONMENT "MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
