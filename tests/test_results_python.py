@@ -318,6 +318,66 @@ class XarrayTests(unittest.TestCase):
             self.assertEqual(series["mu"].dims, ("t",))
             np.testing.assert_array_equal(series["t"].values, t)
 
+    def test_grid_values_selected_without_float_equality(self):
+        # The package's view of the grid: float coordinates p, f, A as in the file, their
+        # integer positions alongside, and select() matching within a relative tolerance.
+        import vibroshear
+        res = vibroshear.load(SAMPLE)
+        grid = res.to_xarray("phase_diagram")
+        self.assertEqual(grid["mu"].dims, ("p", "f", "A"))
+        for axis in ("p", "f", "A"):
+            np.testing.assert_array_equal(grid[axis + "_index"].values, np.arange(grid.sizes[axis]))
+        pts = res.points
+        cells = 0
+        for i in np.flatnonzero((pts["f"] > 0) & (pts["n_finished"] > 0)):
+            # a value as a user types it: not the file's float bit for bit
+            asked = {k: float(pts[k][i]) * (1 + 1e-9) for k in ("p", "f", "A")}
+            with self.assertRaises(KeyError):
+                grid["mu"].sel(**asked)
+            cell = vibroshear.select(grid["mu"], **asked)
+            self.assertEqual(float(cell), pts["mu"][i])
+            self.assertEqual(float(grid["mu"].sel(**asked, method="nearest")), pts["mu"][i])
+            k = {a: int(cell[a + "_index"]) for a in ("p", "f", "A")}
+            self.assertEqual(float(grid["mu"].isel(p=k["p"], f=k["f"], A=k["A"])), pts["mu"][i])
+            cells += 1
+        self.assertGreater(cells, 0)
+        f = grid["f"].values
+        off = float(f[-1]) * 1.5
+        with self.assertRaises(KeyError) as cm:
+            vibroshear.select(grid, f=off)
+        self.assertIn("f=%r is not on the grid" % off, str(cm.exception))
+        with self.assertRaises(ValueError) as cm:
+            vibroshear.select(grid, q=1)
+        self.assertIn("q is not a coordinate", str(cm.exception))
+        with self.assertRaises(ValueError) as cm:
+            vibroshear.select(grid, f="fast")
+        self.assertIn("f='fast' is not a number", str(cm.exception))
+
+    def test_tables_have_strings_as_str(self):
+        import vibroshear
+        import xarray as xr
+        res = vibroshear.load(SAMPLE)
+        jobs = res.to_xarray("jobs")
+        self.assertEqual(jobs["mu"].dims, ("job",))
+        first = jobs["id_hex"].values[0]
+        self.assertIsInstance(first, str)
+        self.assertEqual(len(first), 16)
+        with h5py.File(SAMPLE, "r") as h5:
+            self.assertEqual(first, h5["jobs/id_hex"][0].decode())
+            self.assertIn(first, h5["jobs/series"])
+        self.assertIsInstance(jobs["status_reason"].values[0], str)
+        self.assertTrue(set(jobs["phase"].values) <= set(vibroshear.PHASE_CODES))
+        np.testing.assert_array_equal(jobs["phase_code"].values, res.jobs.codes["phase"])
+        points = res.to_xarray("points")
+        self.assertEqual(points.sizes["point"], res.points.n)
+        np.testing.assert_array_equal(points["mu"].values, res.points["mu"])
+        # xarray's own reading keeps the file's fixed-length bytes: the reason for to_xarray
+        with xr.open_dataset(SAMPLE, engine="h5netcdf", group="jobs") as raw:
+            self.assertIsInstance(raw["id_hex"].values[0], bytes)
+        with self.assertRaises(ValueError) as cm:
+            res.to_xarray("grid")
+        self.assertIn("'grid'", str(cm.exception))
+
 
 if __name__ == "__main__":
     if len(sys.argv) < 3:

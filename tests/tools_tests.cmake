@@ -76,3 +76,11 @@ add_test(NAME tools.HeightDistribution COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURR
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.HeightDistribution PROPERTIES LABELS "tools" TIMEOUT 300
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+# The package installed as docs/python.md says: a fresh venv in the build tree
+# (--system-site-packages), pip install --no-build-isolation of tools/ offline, then
+# import vibroshear, vibroshear.load and the console commands, without PYTHONPATH.
+add_test(NAME tools.PackageInstall
+         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_package_install.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5 ${CMAKE_CURRENT_BINARY_DIR}/package_install
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.PackageInstall PROPERTIES LABELS "tools" TIMEOUT 300 FIXTURES_REQUIRED results_sample)

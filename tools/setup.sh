@@ -11,12 +11,13 @@ packages=(
   libcli11-dev                                   # command line
   doctest-dev                                    # unit and physics tests
   libboost-dev                                   # Boost.Math (header-only): Student's t quantiles of replica intervals
-  python3-numpy python3-h5py python3-matplotlib  # figures (tools/plot_results.py)
+  python3-numpy python3-h5py python3-matplotlib  # the Python package vibroshear (tools/vibroshear/, docs/python.md)
+  python3-setuptools python3-pip python3-venv    # pip install --no-build-isolation ./tools into a venv, offline
   python3-jsonschema                             # config and results schema checks in tests
   python3-xarray python3-h5netcdf                # tests open the phase diagram as a labelled grid
   python3-pandas                                 # tests read the CSV tables as pandas does
   python3-ase                                    # tests read the snapshots (extended XYZ) as ASE does
-  python3-scipy                                  # tools/snapshot_structure.py (neighbours, bond order)
+  python3-scipy                                  # vibroshear.snapshot_structure (neighbours, bond order)
   lammps                                         # outside reference (tools/lammps_reference.sh)
   hyperfine                                      # whole-command timing in benchmarks
   openmpi-bin libopenmpi-dev                     # MPI: mpirun and the library of the MPI job farm (docs/cluster.md)
