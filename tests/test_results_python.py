@@ -345,7 +345,14 @@ class XarrayTests(unittest.TestCase):
         off = float(f[-1]) * 1.5
         with self.assertRaises(KeyError) as cm:
             vibroshear.select(grid, f=off)
-        self.assertIn("f=%r is not on the grid" % off, str(cm.exception))
+        self.assertIn("f=%r is not on the grid within rtol=1e-05" % off, str(cm.exception))
+        # a value as "%g" prints it is on the grid; a wider rtol is the caller's choice
+        for value in f:
+            self.assertEqual(float(vibroshear.select(grid, f=float("%g" % value))["f"]), value)
+        near = float(f[0]) * 1.001
+        with self.assertRaises(KeyError):
+            vibroshear.select(grid, f=near)
+        self.assertEqual(float(vibroshear.select(grid, f=near, rtol=0.01)["f"]), f[0])
         with self.assertRaises(ValueError) as cm:
             vibroshear.select(grid, q=1)
         self.assertIn("q is not a coordinate", str(cm.exception))

@@ -579,11 +579,11 @@ def load(path):
     return Results(os.fspath(path))
 
 
-def select(data, rtol=1e-6, **values):
+def select(data, rtol=1e-5, **values):
     """The cells of an xarray Dataset or DataArray at the grid values given (select(grid,
     p=10, f=0.171, A=1)), each matched to the nearest coordinate within a relative
-    tolerance `rtol` (the file's 0.17099999999999998 for 0.171) instead of float
-    equality. Raises KeyError naming the coordinate, the value asked for and the nearest
+    tolerance `rtol` (the file's 0.17099999999999998 for 0.171; the default 1e-5 also
+    takes a value as "%g" prints it, 1.58489 for 1.584893...) instead of float equality. Raises KeyError naming the coordinate, the value asked for and the nearest
     one when none is within rtol, ValueError for a name that is not a coordinate."""
     chosen = {}
     for name, value in values.items():
@@ -599,8 +599,8 @@ def select(data, rtol=1e-6, **values):
             raise ValueError("select: %s is not a one-dimensional coordinate" % name)
         k = int(np.nanargmin(np.abs(axis - value)))
         if not abs(axis[k] - value) <= rtol * max(abs(value), abs(axis[k])):
-            raise KeyError("select: %s=%r is not on the grid (nearest %r; values %s)"
-                           % (name, value, float(axis[k]), ", ".join("%g" % v for v in axis)))
+            raise KeyError("select: %s=%r is not on the grid within rtol=%g (nearest %r; values %s)"
+                           % (name, value, rtol, float(axis[k]), ", ".join("%g" % v for v in axis)))
         chosen[name] = k
     return data.isel(chosen)
 
