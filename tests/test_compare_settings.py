@@ -75,6 +75,25 @@ class CompareSettingsTest(unittest.TestCase):
             self.assertEqual(r.returncode, 2)
             self.assertIn("no state point", r.stderr)
 
+    def test_files_that_are_not_results_are_named(self):
+        # Read through the package's loader: a missing file, a file that is not HDF5 and one
+        # without the status of its jobs are refused with their names, not a traceback.
+        with tempfile.TemporaryDirectory() as d:
+            ref, text, absent = os.path.join(d, "ref.h5"), os.path.join(d, "notes.h5"), os.path.join(d, "absent.h5")
+            write(ref, [row(1, 0.1, 0.02), row(2, 0.1, 0.02)])
+            with open(text, "w") as fh:
+                fh.write("not hdf5\n")
+            for bad, says in ((absent, "absent.h5: no such file"), (text, "notes.h5: not an HDF5 file")):
+                r = self.run_tool(ref, "--vs", bad)
+                self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+                self.assertIn(says, r.stderr)
+                self.assertNotIn("Traceback", r.stderr)
+            with h5py.File(ref, "a") as h:
+                del h["jobs/status"]
+            r = self.run_tool(ref, "--vs", ref)
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("ref.h5: /jobs/status is missing", r.stderr)
+
 
 if __name__ == "__main__":
     unittest.main()

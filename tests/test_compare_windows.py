@@ -161,6 +161,21 @@ class CompareWindowsTest(unittest.TestCase):
         self.assertEqual(r.returncode, 1)
         self.assertIn("no pairs", r.stderr)
 
+    def test_files_that_are_not_results_are_named(self):
+        # Read through the package's loader: refused with the file's name, no traceback.
+        lo, so = self.files([row(1, 0.1)], [row(1, 0.1)])
+        absent = os.path.join(self.dir, "absent.h5")
+        r = self.run_tool(lo, "--vs", absent)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("absent.h5: no such file", r.stderr)
+        self.assertNotIn("Traceback", r.stderr)
+        with h5py.File(so, "a") as h:
+            del h["jobs/status"]
+            del h["jobs/seed"]
+        r = self.run_tool(lo, "--vs", so)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("short.h5: /jobs/seed, /jobs/status are missing", r.stderr)
+
 
 if __name__ == "__main__":
     unittest.main()

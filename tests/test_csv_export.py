@@ -1,4 +1,3 @@
-#!/usr/bin/python3
 """The CSV tables of `vibroshear export` read back by the usual readers and compared with
 the results file they came from, value by value:
 
@@ -9,7 +8,9 @@ the results file they came from, value by value:
 - tests/make_sample_results's file, whose failed job has the reason
   'sphere through a plane, "bottom"' (a comma and quotes), read with pandas and the csv
   module: the reason survives whole;
-- the sidecar FILE.csv.json: one entry per column, in order, with the file's units.
+- the sidecar FILE.csv.json: one entry per column, in order, with the file's units;
+- the enum columns (phase, phase_predicted, status) spelled as the package's loader
+  (vibroshear.load) spells them.
 
 Needs VIBROSHEAR_BIN and VIBROSHEAR_SAMPLE_RESULTS (ctest sets both: tests/tools_tests.cmake).
 """
@@ -136,6 +137,20 @@ class TinySweepCsvTest(tiny_sweep.SweptOnce, CsvChecks):
         self.check_sidecar(self.h5, path, header, "points")
         self.check_genfromtxt(self.h5, path, "points")
         self.check_pandas(self.h5, path, "points")
+
+    def test_enum_names_are_the_loaders(self):
+        # One spelling per phase: a filter written for the CSV matches the package's loader.
+        import vibroshear
+        res = vibroshear.load(self.h5)
+        for points, table in ((False, res.jobs), (True, res.points)):
+            path = os.path.join(self.tmp.name, "enums_%s.csv" % ("points" if points else "jobs"))
+            self.export(self.h5, path, points=points)
+            with open(path, newline="") as fh:
+                rows = list(csv.DictReader(fh))
+            for name in ("phase", "phase_predicted", "status"):
+                with self.subTest(points=points, column=name):
+                    self.assertEqual([r[name] for r in rows], list(table[name]))
+            self.assertTrue({r["phase"] for r in rows} <= set(vibroshear.PHASE_CODES))
 
 
 class SampleCsvTest(unittest.TestCase, CsvChecks):

@@ -37,6 +37,10 @@ def runs(paths):
     seen, out = set(), []
     for path in paths:
         j = vr.load(path).jobs
+        missing = [k for k in ("id", "p", "f", "A", "wall_time", "status") + OBS if k not in j.stored]
+        if missing:
+            raise vr.ResultsError("%s: %s %s missing" % (path, ", ".join("/jobs/" + k for k in missing),
+                                                           "is" if len(missing) == 1 else "are"))
         status = j.code("status")  # the status enum: ok, drifting, failed
         col = {k: j[k] for k in ("id", "p", "f", "A", "wall_time") + OBS + SETTINGS if k in j.stored}
         for r in range(len(status)):

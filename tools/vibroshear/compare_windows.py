@@ -46,9 +46,12 @@ SETTINGS = (("particles", "N"), ("stiffness", "k_n/(p d)"), ("dt_fraction", "dt/
 def rows_of(path):
     res = vr.load(path)
     j = res.jobs
-    cols = {k: np.asarray(j.code(k) if k == "status" else j[k]) for k in
-            ("seed", "p", "f", "A", "status", "steps", "window", "transient")
-            + tuple(n for pair in OBS for n in pair)}
+    need = ("seed", "p", "f", "A", "status", "steps", "window", "transient") + tuple(n for pair in OBS for n in pair)
+    missing = [k for k in need if k not in j.stored]
+    if missing:
+        raise vr.ResultsError("%s: %s %s missing" % (path, ", ".join("/jobs/" + k for k in missing),
+                                                       "is" if len(missing) == 1 else "are"))
+    cols = {k: np.asarray(j.code(k) if k == "status" else j[k]) for k in need}
     for name, _ in SETTINGS:  # tables from before the setting axes lack them
         cols[name] = (np.asarray(j[name], dtype=float) if name in j.stored
                       else np.full(len(cols["seed"]), np.nan))
