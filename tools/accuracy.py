@@ -1,6 +1,8 @@
-"""The former path of vibroshear.accuracy, kept so that existing commands and scripts work:
-`python3 tools/accuracy.py ARGS` runs `python3 -m vibroshear.accuracy ARGS` (the command vibroshear-accuracy). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.accuracy (the command vibroshear-accuracy), kept so that
+existing commands and scripts work: `python3 tools/accuracy.py ARGS` is
+`python3 -m vibroshear.accuracy ARGS`, and `import accuracy` (tools/ on the module
+path) is `import vibroshear.accuracy`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

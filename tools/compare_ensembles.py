@@ -1,6 +1,8 @@
-"""The former path of vibroshear.compare_ensembles, kept so that existing commands and scripts work:
-`python3 tools/compare_ensembles.py ARGS` runs `python3 -m vibroshear.compare_ensembles ARGS` (the command vibroshear-compare-ensembles). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.compare_ensembles (the command vibroshear-compare-ensembles), kept so that
+existing commands and scripts work: `python3 tools/compare_ensembles.py ARGS` is
+`python3 -m vibroshear.compare_ensembles ARGS`, and `import compare_ensembles` (tools/ on the module
+path) is `import vibroshear.compare_ensembles`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

@@ -1,6 +1,8 @@
-"""The former path of vibroshear.compare_settings, kept so that existing commands and scripts work:
-`python3 tools/compare_settings.py ARGS` runs `python3 -m vibroshear.compare_settings ARGS` (the command vibroshear-compare-settings). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.compare_settings (the command vibroshear-compare-settings), kept so that
+existing commands and scripts work: `python3 tools/compare_settings.py ARGS` is
+`python3 -m vibroshear.compare_settings ARGS`, and `import compare_settings` (tools/ on the module
+path) is `import vibroshear.compare_settings`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

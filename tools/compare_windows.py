@@ -1,6 +1,8 @@
-"""The former path of vibroshear.compare_windows, kept so that existing commands and scripts work:
-`python3 tools/compare_windows.py ARGS` runs `python3 -m vibroshear.compare_windows ARGS` (the command vibroshear-compare-windows). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.compare_windows (the command vibroshear-compare-windows), kept so that
+existing commands and scripts work: `python3 tools/compare_windows.py ARGS` is
+`python3 -m vibroshear.compare_windows ARGS`, and `import compare_windows` (tools/ on the module
+path) is `import vibroshear.compare_windows`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

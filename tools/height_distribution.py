@@ -1,6 +1,8 @@
-"""The former path of vibroshear.height_distribution, kept so that existing commands and scripts work:
-`python3 tools/height_distribution.py ARGS` runs `python3 -m vibroshear.height_distribution ARGS` (the command vibroshear-height-distribution). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.height_distribution (the command vibroshear-height-distribution), kept so that
+existing commands and scripts work: `python3 tools/height_distribution.py ARGS` is
+`python3 -m vibroshear.height_distribution ARGS`, and `import height_distribution` (tools/ on the module
+path) is `import vibroshear.height_distribution`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

@@ -1,6 +1,8 @@
-"""The former path of vibroshear.render_snapshot, kept so that existing commands and scripts work:
-`python3 tools/render_snapshot.py ARGS` runs `python3 -m vibroshear.render_snapshot ARGS` (the command vibroshear-render-snapshot). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.render_snapshot (the command vibroshear-render-snapshot), kept so that
+existing commands and scripts work: `python3 tools/render_snapshot.py ARGS` is
+`python3 -m vibroshear.render_snapshot ARGS`, and `import render_snapshot` (tools/ on the module
+path) is `import vibroshear.render_snapshot`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

@@ -1,6 +1,8 @@
-"""The former path of vibroshear.reproduce, kept so that existing commands and scripts work:
-`python3 tools/reproduce.py ARGS` runs `python3 -m vibroshear.reproduce ARGS` (the command vibroshear-reproduce). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.reproduce (the command vibroshear-reproduce), kept so that
+existing commands and scripts work: `python3 tools/reproduce.py ARGS` is
+`python3 -m vibroshear.reproduce ARGS`, and `import reproduce` (tools/ on the module
+path) is `import vibroshear.reproduce`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

@@ -1,6 +1,8 @@
-"""The former path of vibroshear.validate, kept so that existing commands and scripts work:
-`python3 tools/validate_results.py ARGS` runs `python3 -m vibroshear.validate ARGS` (the command vibroshear-validate). Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.validate (the command vibroshear-validate), kept so that
+existing commands and scripts work: `python3 tools/validate_results.py ARGS` is
+`python3 -m vibroshear.validate ARGS`, and `import validate_results` (tools/ on the module
+path) is `import vibroshear.validate`. Python puts this file's folder first on the module
+path when it runs the file, so the package next to it is found. docs/python.md."""
 
 import sys
 

@@ -1,6 +1,7 @@
-"""The former path of vibroshear.results, kept so that existing commands and scripts work:
-`import vibroshear_results` (tools/ on the path) is `vibroshear.results`. Python puts this file's folder, tools/, first on the module path, so the
-package next to it is found. New code: `import vibroshear` (docs/python.md)."""
+"""The former path of vibroshear.results, the reader of results files, kept so that
+existing scripts work: `import vibroshear_results` (tools/ on the module path) is
+`import vibroshear.results`. New code: `import vibroshear; vibroshear.load(path)`
+(docs/python.md)."""
 
 import sys
 

@@ -37,7 +37,7 @@ the key is 50): the LAMMPS runs of one state point must share it, --lammps-dtfra
 only those at N, and a note says where vibroshear's dt_fraction is not 1/dtfrac.
 
 Where H varies between the runs of either side by more than 10 % of its mean, a note says
-the state is intermittent and points to tools/height_distribution.py: a few windows of a
+the state is intermittent and points to vibroshear.height_distribution: a few windows of a
 gas that collapses and rises again sample its mean H poorly, however small their standard
 error looks.
 

@@ -497,7 +497,7 @@ class Results:
                                "output.time_series false)" % self.path)
         if key not in self._series_groups:
             raise ResultsError("%s: /jobs/series/%s is missing (job %d)" % (self.path, key, row))
-        with h5py.File(self.path, "r") as h5:
+        with open_h5(self.path) as h5:
             group = h5["jobs/series/" + key]
             return {name: np.asarray(ds[()]) for name, ds in group.items()
                     if isinstance(ds, h5py.Dataset)}
