@@ -136,6 +136,20 @@ class SnapshotAseTest(unittest.TestCase):
                     np.testing.assert_array_equal(snap["velo"], atoms.arrays["velo"])
                 self.assertEqual(len(read_frames(path)), len(TIMES))
 
+    def test_structure_reads_the_frames(self):
+        # vibroshear.snapshot_structure on the real trajectories (masses and momenta among
+        # the columns): a row per file, every frame of it measured, its 150 grains.
+        path = os.path.join(self.folder, "p1_f0.5_A1_r0.xyz")
+        csv_path = os.path.join(self.tmp.name, "profiles.csv")
+        proc = subprocess.run([sys.executable, "-m", "vibroshear.snapshot_structure", path, self.dispersed,
+                               "--frames", "all", "--csv", csv_path], capture_output=True, text=True, timeout=300)
+        self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
+        self.assertTrue(os.path.getsize(csv_path) > 0)
+        rows = [line.split("|") for line in proc.stdout.splitlines() if line.startswith("| p1_")]
+        self.assertEqual([r[1].strip() for r in rows], ["p1_f0.5_A1_r0.xyz", "p1_f0_A0_r0.xyz"])
+        self.assertEqual([r[2].strip() for r in rows], [str(len(TIMES)), "1"])  # frames
+        self.assertEqual([r[3].strip() for r in rows], ["150", "150"])  # grains
+
     def test_render_draws_the_last_frame(self):
         out = os.path.join(self.tmp.name, "snap.png")
         proc = subprocess.run([sys.executable, "-m", "vibroshear.render_snapshot",
