@@ -384,6 +384,12 @@ class XarrayTests(unittest.TestCase):
         with self.assertRaises(ValueError) as cm:
             res.to_xarray("grid")
         self.assertIn("'grid'", str(cm.exception))
+        # a joined Results: its tables, but no grid of its own
+        joined = vibroshear.combine([res, vibroshear.load(SAMPLE)])
+        self.assertEqual(joined.to_xarray("points").sizes["point"], res.points.n)
+        with self.assertRaises(vibroshear.ResultsError) as cm:
+            joined.to_xarray("phase_diagram")
+        self.assertIn("joined files have no /phase_diagram", str(cm.exception))
 
 
 if __name__ == "__main__":

@@ -470,6 +470,7 @@ class Results:
 
     # A joined Results (combine) keeps its parts and, per joined job row, (part, row there).
     _parts = ()
+    _phase_diagram_attrs = {}
     _job_source = ()
 
     @property
@@ -530,6 +531,9 @@ class Results:
                                "(Debian: apt-get install python3-xarray)")
         if table == "phase_diagram":
             pd = self.phase_diagram
+            if not pd and self._parts:
+                raise ResultsError("%s: joined files have no /phase_diagram of their own (each file's "
+                                   "is load(path).to_xarray())" % self.path)
             if not pd:
                 raise ResultsError("%s: group /phase_diagram is missing" % self.path)
             axes = [a for a in ("p", "f", "A") if a in pd]
