@@ -1,5 +1,4 @@
-#!/usr/bin/python3
-"""tools/compare_settings.py on synthetic /jobs tables with known ensembles."""
+"""vibroshear.compare_settings on synthetic /jobs tables with known ensembles."""
 import csv
 import os
 import subprocess
@@ -11,12 +10,13 @@ import h5py
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TOOL = os.path.join(os.path.dirname(HERE), "tools", "compare_settings.py")
+TOOL = "vibroshear.compare_settings"
 
 
 def write(path, rows, with_settings=True):
     """rows: dicts with id, p, f, A, mu, H_mean, sigma_H_over_H, wall_time, status, dt_fraction."""
     with h5py.File(path, "w") as h:
+        h.attrs["program"] = "vibroshear"  # as every results file (the loader checks it)
         g = h.create_group("jobs")
         for k in ("p", "f", "A", "mu", "H_mean", "sigma_H_over_H", "wall_time"):
             g[k] = np.array([r[k] for r in rows], dtype=float)
@@ -36,7 +36,7 @@ def row(i, mu, dt, status="ok", f=0.5, H=10.0, wall=100.0):
 
 class CompareSettingsTest(unittest.TestCase):
     def run_tool(self, *args):
-        return subprocess.run([sys.executable, TOOL, *args], capture_output=True, text=True)
+        return subprocess.run([sys.executable, "-m", TOOL, *args], capture_output=True, text=True)
 
     def test_ensembles_differences_and_verdicts(self):
         with tempfile.TemporaryDirectory() as d:
@@ -74,6 +74,25 @@ class CompareSettingsTest(unittest.TestCase):
             r = self.run_tool(ref, "--vs", vs)
             self.assertEqual(r.returncode, 2)
             self.assertIn("no state point", r.stderr)
+
+    def test_files_that_are_not_results_are_named(self):
+        # Read through the package's loader: a missing file, a file that is not HDF5 and one
+        # without the status of its jobs are refused with their names, not a traceback.
+        with tempfile.TemporaryDirectory() as d:
+            ref, text, absent = os.path.join(d, "ref.h5"), os.path.join(d, "notes.h5"), os.path.join(d, "absent.h5")
+            write(ref, [row(1, 0.1, 0.02), row(2, 0.1, 0.02)])
+            with open(text, "w") as fh:
+                fh.write("not hdf5\n")
+            for bad, says in ((absent, "absent.h5: no such file"), (text, "notes.h5: not an HDF5 file")):
+                r = self.run_tool(ref, "--vs", bad)
+                self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+                self.assertIn(says, r.stderr)
+                self.assertNotIn("Traceback", r.stderr)
+            with h5py.File(ref, "a") as h:
+                del h["jobs/status"]
+            r = self.run_tool(ref, "--vs", ref)
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("ref.h5: /jobs/status is missing", r.stderr)
 
 
 if __name__ == "__main__":

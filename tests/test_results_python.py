@@ -1,6 +1,5 @@
-#!/usr/bin/python3
 """Python-side checks of a results file written by tests/make_sample_results:
-tools/validate_results.py accepts it (and a copy turned into a file written before
+vibroshear.validate accepts it (and a copy turned into a file written before
 replicas and /points existed) and rejects broken copies, and xarray (engine h5netcdf)
 opens /phase_diagram as a grid labelled by p, f, A.
 
@@ -18,13 +17,13 @@ import h5py
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-VALIDATOR = os.path.join(HERE, os.pardir, "tools", "validate_results.py")
+VALIDATOR = "vibroshear.validate"
 SAMPLE = None
 SAMPLE_NO_SERIES = None
 
 
 def run_validator(path):
-    r = subprocess.run([sys.executable, VALIDATOR, path], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", VALIDATOR, path], capture_output=True, text=True)
     return r.returncode, r.stdout + r.stderr
 
 
@@ -318,6 +317,79 @@ class XarrayTests(unittest.TestCase):
         with xr.open_dataset(SAMPLE, engine="h5netcdf", group="jobs/series/" + first) as series:
             self.assertEqual(series["mu"].dims, ("t",))
             np.testing.assert_array_equal(series["t"].values, t)
+
+    def test_grid_values_selected_without_float_equality(self):
+        # The package's view of the grid: float coordinates p, f, A as in the file, their
+        # integer positions alongside, and select() matching within a relative tolerance.
+        import vibroshear
+        res = vibroshear.load(SAMPLE)
+        grid = res.to_xarray("phase_diagram")
+        self.assertEqual(grid["mu"].dims, ("p", "f", "A"))
+        for axis in ("p", "f", "A"):
+            np.testing.assert_array_equal(grid[axis + "_index"].values, np.arange(grid.sizes[axis]))
+        pts = res.points
+        cells = 0
+        for i in np.flatnonzero((pts["f"] > 0) & (pts["n_finished"] > 0)):
+            # a value as a user types it: not the file's float bit for bit
+            asked = {k: float(pts[k][i]) * (1 + 1e-9) for k in ("p", "f", "A")}
+            with self.assertRaises(KeyError):
+                grid["mu"].sel(**asked)
+            cell = vibroshear.select(grid["mu"], **asked)
+            self.assertEqual(float(cell), pts["mu"][i])
+            self.assertEqual(float(grid["mu"].sel(**asked, method="nearest")), pts["mu"][i])
+            k = {a: int(cell[a + "_index"]) for a in ("p", "f", "A")}
+            self.assertEqual(float(grid["mu"].isel(p=k["p"], f=k["f"], A=k["A"])), pts["mu"][i])
+            cells += 1
+        self.assertGreater(cells, 0)
+        f = grid["f"].values
+        off = float(f[-1]) * 1.5
+        with self.assertRaises(KeyError) as cm:
+            vibroshear.select(grid, f=off)
+        self.assertIn("f=%r is not on the grid within rtol=1e-05" % off, str(cm.exception))
+        # a value as "%g" prints it is on the grid; a wider rtol is the caller's choice
+        for value in f:
+            self.assertEqual(float(vibroshear.select(grid, f=float("%g" % value))["f"]), value)
+        near = float(f[0]) * 1.001
+        with self.assertRaises(KeyError):
+            vibroshear.select(grid, f=near)
+        self.assertEqual(float(vibroshear.select(grid, f=near, rtol=0.01)["f"]), f[0])
+        with self.assertRaises(ValueError) as cm:
+            vibroshear.select(grid, q=1)
+        self.assertIn("q is not a coordinate", str(cm.exception))
+        with self.assertRaises(ValueError) as cm:
+            vibroshear.select(grid, f="fast")
+        self.assertIn("f='fast' is not a number", str(cm.exception))
+
+    def test_tables_have_strings_as_str(self):
+        import vibroshear
+        import xarray as xr
+        res = vibroshear.load(SAMPLE)
+        jobs = res.to_xarray("jobs")
+        self.assertEqual(jobs["mu"].dims, ("job",))
+        first = jobs["id_hex"].values[0]
+        self.assertIsInstance(first, str)
+        self.assertEqual(len(first), 16)
+        with h5py.File(SAMPLE, "r") as h5:
+            self.assertEqual(first, h5["jobs/id_hex"][0].decode())
+            self.assertIn(first, h5["jobs/series"])
+        self.assertIsInstance(jobs["status_reason"].values[0], str)
+        self.assertTrue(set(jobs["phase"].values) <= set(vibroshear.PHASE_CODES))
+        np.testing.assert_array_equal(jobs["phase_code"].values, res.jobs.codes["phase"])
+        points = res.to_xarray("points")
+        self.assertEqual(points.sizes["point"], res.points.n)
+        np.testing.assert_array_equal(points["mu"].values, res.points["mu"])
+        # xarray's own reading keeps the file's fixed-length bytes: the reason for to_xarray
+        with xr.open_dataset(SAMPLE, engine="h5netcdf", group="jobs") as raw:
+            self.assertIsInstance(raw["id_hex"].values[0], bytes)
+        with self.assertRaises(ValueError) as cm:
+            res.to_xarray("grid")
+        self.assertIn("'grid'", str(cm.exception))
+        # a joined Results: its tables, but no grid of its own
+        joined = vibroshear.combine([res, vibroshear.load(SAMPLE)])
+        self.assertEqual(joined.to_xarray("points").sizes["point"], res.points.n)
+        with self.assertRaises(vibroshear.ResultsError) as cm:
+            joined.to_xarray("phase_diagram")
+        self.assertIn("joined files have no /phase_diagram", str(cm.exception))
 
 
 if __name__ == "__main__":
