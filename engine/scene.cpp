@@ -120,7 +120,41 @@ double damping_ratio(double restitution) {
 // The heaviest flowing sphere's mass (the one that overlaps most in a given impact).
 static double heaviest_mass(const SceneParams& p) { return std::numbers::pi / 6.0 * std::pow(1.0 + 0.5 * p.dispersity, 3); }
 
+const char* overlap_model_name(OverlapModel model) {
+    return model == OverlapModel::calibrated ? "calibrated" : "impact";
+}
+
+namespace {
+
+// The calibrated model's three sources (predicted_peak_overlap): the force chains' force,
+// and the squares of the two impact speeds.
+struct OverlapSources {
+    double chain_force = 0, plane_speed_sq = 0, load_speed_sq = 0;
+};
+OverlapSources overlap_sources(const SceneParams& p) {
+    using C = OverlapCalibration;
+    const double w = 2.0 * std::numbers::pi * p.frequency;
+    const double u = w * p.amplitude;
+    const double gamma = p.amplitude * w * w / p.pressure;
+    return {C::chain * p.pressure, C::plane * C::plane * u * u,
+            C::load * C::load * p.pressure * std::pow(std::min(gamma, 1.0), C::lift)};
+}
+
+}  // namespace
+
 double predicted_peak_overlap(const SceneParams& p, double k_n) {
+    if (p.overlap_model == OverlapModel::calibrated) {
+        const double m = heaviest_mass(p);
+        const OverlapSources s = overlap_sources(p);
+        if (p.contact_law == ContactLaw::hertz) {
+            const double chain = std::pow(s.chain_force / k_n, 2.0 / 3.0);
+            const double plane = std::pow(1.25 * m * s.plane_speed_sq / k_n, 0.4);
+            const double load = std::pow(1.25 * m * s.load_speed_sq / k_n, 0.4);
+            return std::sqrt(chain * chain + plane * plane + load * load);
+        }
+        const double chain = s.chain_force / k_n;
+        return std::sqrt(chain * chain + m / k_n * (s.plane_speed_sq + s.load_speed_sq));
+    }
     const double m = heaviest_mass(p);
     const double v = 2.0 * std::numbers::pi * p.frequency * p.amplitude;
     const double approach = (2.0 + p.restitution) * v;
@@ -134,15 +168,25 @@ double predicted_peak_overlap(const SceneParams& p, double k_n) {
 // Hertz: the predicted overlap falls with k_h; bisection on log k_h.
 double stiffness_for_overlap(const SceneParams& p) {
     const double floor = configured_stiffness(p);
-    if (predicted_peak_overlap(p, floor) <= p.max_overlap) return floor;
+    const bool calibrated = p.overlap_model == OverlapModel::calibrated;
+    const double bound = calibrated ? p.max_overlap / p.overlap_margin : p.max_overlap;
+    if (predicted_peak_overlap(p, floor) <= bound) return floor;
     if (p.contact_law == ContactLaw::hertz) {
         double lo = floor, hi = 2.0 * floor;
-        while (predicted_peak_overlap(p, hi) > p.max_overlap) lo = hi, hi *= 2.0;
+        while (predicted_peak_overlap(p, hi) > bound) lo = hi, hi *= 2.0;
         for (int iter = 0; iter < 200 && hi - lo > 1e-13 * hi; ++iter) {
             const double mid = std::sqrt(lo * hi);
-            (predicted_peak_overlap(p, mid) > p.max_overlap ? lo : hi) = mid;
+            (predicted_peak_overlap(p, mid) > bound ? lo : hi) = mid;
         }
         return hi;
+    }
+    if (calibrated) {
+        // With x = 1/k: A^2 x^2 + B x = bound^2, A the chain force, B = m (the speeds'
+        // squares); the positive root in the form that does not cancel.
+        const OverlapSources s = overlap_sources(p);
+        const double A = s.chain_force, B = heaviest_mass(p) * (s.plane_speed_sq + s.load_speed_sq);
+        const double x = 2.0 * bound * bound / (B + std::sqrt(B * B + 4.0 * A * A * bound * bound));
+        return std::max(floor, 1.0 / x);
     }
     const double m = heaviest_mass(p);
     const double b = (2.0 + p.restitution) * 2.0 * std::numbers::pi * p.frequency * p.amplitude * std::sqrt(m);
@@ -207,6 +251,8 @@ Scene make_scene(const SceneParams& p) {
     s.plane_mass = s.n_wall * s.mass;
     if (!(p.max_overlap > 0.0 && p.max_overlap < 0.3))
         refuse("max_overlap", p.max_overlap, "the bound on the predicted overlap is outside (0, 0.3) d");
+    if (!(p.overlap_margin >= 1.0 && p.overlap_margin <= 10.0))
+        refuse("overlap_margin", p.overlap_margin, "the margin of the predicted overlap under max_overlap is outside [1, 10]");
     if (p.contact_law != ContactLaw::linear && p.contact_law != ContactLaw::hertz)
         refuse("contact_law", static_cast<int>(p.contact_law), "is neither linear (0) nor hertz (1)");
     const bool hertz = p.contact_law == ContactLaw::hertz;

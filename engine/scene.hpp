@@ -15,6 +15,12 @@ enum class ContactLaw : int {
 };
 const char* contact_law_name(ContactLaw law);  // "linear", "hertz"
 
+// How auto stiffness predicts a job's peak overlap (predicted_peak_overlap):
+// impact, one grain between the vibrating plane and its return; calibrated, the
+// three sources measured over the study's grid (docs/model.md §10).
+enum class OverlapModel : int { impact = 0, calibrated = 1 };
+const char* overlap_model_name(OverlapModel model);  // "impact", "calibrated"
+
 // What a user chooses for one simulation: the scene and its state point.
 struct SceneParams {
     // --- scene (SPEC section 1 and 2) ---
@@ -27,6 +33,10 @@ struct SceneParams {
                                    // same number d / delta_0, delta_0 the overlap under a force p d^2 (Scene::k_n)
     bool auto_stiffness = false;   // raise k_n just enough that the predicted peak overlap stays under max_overlap
     double max_overlap = 0.05;     // bound on the predicted peak overlap / d (auto_stiffness target, check warning)
+    // With auto_stiffness: the prediction (a record of an older version, without it, was
+    // of the impact model) and the factor it is multiplied by against max_overlap.
+    OverlapModel overlap_model = OverlapModel::impact;
+    double overlap_margin = 1.0;
     double dt_fraction = 0.02;     // dt / t_c
     double gravity = 0.0;          // g d / V^2, along -z (0: no gravity term at all)
     int wall_nx = 20;              // wall spheres per row (Lx = nx d)
@@ -81,17 +91,36 @@ struct Scene {
 // message naming the offending parameter and its value.
 Scene make_scene(const SceneParams& params);
 
-// The predicted peak overlap / d of a scene at normal stiffness k_n (Hertz: k_h): the
-// plane's peak speed v = 2 pi f A meets a grain that the plane launched at up to (1 + e) v
-// and that comes back at that speed, an approach of (2 + e) v; the spring stops it
-// (m_eff = m against the infinitely heavy plane, the dashpot neglected: an upper bound)
-// within (2 + e) v sqrt(m/k_n) (Hertz: (5 m ((2 + e) v)^2 / (4 k_h))^(2/5)). Plus the
-// static overlap of the load on one wall sphere's contact, F = p (sqrt 3 / 2) d^2:
-// F / k_n (Hertz: (F / k_h)^(2/3)).
+// The predicted peak overlap / d of a scene at normal stiffness k_n (Hertz: k_h).
+//
+// Impact model (overlap_model impact): the plane's peak speed v = 2 pi f A meets a grain
+// that the plane launched at up to (1 + e) v and that comes back at that speed, an
+// approach of (2 + e) v; the spring stops it (m_eff = m against the infinitely heavy plane,
+// the dashpot neglected) within (2 + e) v sqrt(m/k_n) (Hertz: (5 m ((2 + e) v)^2 /
+// (4 k_h))^(2/5)). Plus the static overlap of the load on one wall sphere's contact,
+// F = p (sqrt 3 / 2) d^2: F / k_n (Hertz: (F / k_h)^(2/3)).
+//
+// Calibrated model (docs/model.md (10.1)): the largest overlap a run reaches, as measured
+// over the study's grid, is the quadrature sum of three sources, each the overlap of one
+// contact: a force chain of the sheared layer carrying F = a p d^2; the vibrating plane's
+// impacts at b u; and the impacts at the load's own speed, c sqrt(p / rho_p) min(Gamma,
+// 1)^(d/2), once the vibration lifts the layer (the shearing plane falling back on it):
+//   delta^2 = (a p / k_n)^2 + (m / k_n) ((b u)^2 + c^2 p min(Gamma, 1)^d),
+// a = 173, b = 2.81, c = 5.15, d = 0.92 (fitted to the 436 jobs of the study's grid at
+// k_n = 1e4 p d or raised, linear law, e_n = 0.9; within a factor 2 of the measured peak
+// for 97 % of them, 97 % when each pressure is left out of the fit in turn). Hertz: each
+// source's overlap by Hertz's law (F: (F / k_h)^(2/3); speed v: (5 m v^2 / (4 k_h))^(2/5)),
+// the same constants (not calibrated for Hertz).
 double predicted_peak_overlap(const SceneParams& params, double k_n);
 
+// The calibrated model's constants (predicted_peak_overlap).
+struct OverlapCalibration {
+    static constexpr double chain = 173.0, plane = 2.81, load = 5.15, lift = 0.92;
+};
+
 // The least stiffness at or above the configured one (k_n >= stiffness p d, Hertz
-// k_h >= stiffness^(3/2) p d^(1/2)) whose predicted peak overlap is at most max_overlap.
+// k_h >= stiffness^(3/2) p d^(1/2)) whose predicted peak overlap times overlap_margin
+// (calibrated model; 1 for the impact model) is at most max_overlap.
 double stiffness_for_overlap(const SceneParams& params);
 // The configured normal stiffness of the scene's law: stiffness p d, or Hertz's
 // stiffness^(3/2) p d^(1/2).

@@ -194,7 +194,7 @@ const auto unit_open_closed = [](double x) { return x > 0 && x <= 1; };
 void parse_scene(const json& j, SceneParams& s) {
     const Section sec(j, "scene", {"particles", "restitution", "friction", "tangential_stiffness", "stiffness", "dt_fraction",
                                    "gravity", "wall_cells", "initial_packing", "skin", "max_overlap", "contact_law",
-                                   "dispersity"});
+                                   "dispersity", "overlap_model", "overlap_margin"});
     s.particles = sec.integer("particles", s.particles, 1);
     if (const json* law = sec.find("contact_law")) {
         const std::string p = sec.path("contact_law");
@@ -211,11 +211,29 @@ void parse_scene(const json& j, SceneParams& s) {
         if (k->get<std::string>() != "auto")
             fail(sec.path("stiffness"), show(*k) + " is neither a number (k_n/(p d)) nor \"auto\"");
         s.auto_stiffness = true;  // from the study's 1e4 p d up, as the predicted overlap needs
+        s.overlap_model = OverlapModel::calibrated;
+        s.overlap_margin = default_overlap_margin;
     } else {
         s.stiffness = sec.num("stiffness", s.stiffness, positive, "must be > 0");
     }
     s.max_overlap = sec.num("max_overlap", s.max_overlap, [](double x) { return x > 0 && x < 0.3; },
                             "is outside (0, 0.3) d (0.3 d is the overlap that fails a job)");
+    // How auto stiffness predicts the peak overlap, and the margin it keeps under max_overlap.
+    if (const json* m = sec.find("overlap_model")) {
+        const std::string p = sec.path("overlap_model");
+        if (!m->is_string()) wrong_type(*m, p, "a string, \"calibrated\" or \"impact\"");
+        if (!s.auto_stiffness) fail(p, show(*m) + " is given but scene.stiffness is not \"auto\"");
+        if (*m == "calibrated") s.overlap_model = OverlapModel::calibrated;
+        else if (*m == "impact") s.overlap_model = OverlapModel::impact, s.overlap_margin = 1.0;
+        else fail(p, show(*m) + " is not an overlap model: use \"calibrated\" or \"impact\"");
+    }
+    if (const json* m = sec.find("overlap_margin")) {
+        if (s.overlap_model != OverlapModel::calibrated)
+            fail(sec.path("overlap_margin"), show(*m) + " is given but the overlap model is not calibrated (scene.stiffness "
+                                             "\"auto\" with scene.overlap_model \"calibrated\")");
+        s.overlap_margin = sec.num("overlap_margin", s.overlap_margin, [](double x) { return x >= 1 && x <= 10; },
+                                   "is outside [1, 10]");
+    }
     s.dt_fraction = sec.num("dt_fraction", s.dt_fraction, [](double x) { return x > 0 && x <= 0.1; }, "is outside (0, 0.1]");
     s.gravity = sec.num("gravity", s.gravity, non_negative, "must be >= 0");
     if (const json* w = sec.find("wall_cells")) {
@@ -833,6 +851,10 @@ json to_json(const SweepConfig& c) {
         out["grid"]["refine"] = {{"boundaries", names}, {"ratio", c.refine.ratio}, {"max_points", c.refine.max_points}};
     }
     if (c.gamma_min > 0) out["grid"]["gamma_min"] = c.gamma_min;
+    if (s.auto_stiffness) {
+        out["scene"]["overlap_model"] = overlap_model_name(s.overlap_model);
+        out["scene"]["overlap_margin"] = s.overlap_margin;
+    }
     if (!c.bootstrap.period_batches) out["bootstrap"]["period_batches"] = false;
     const AnalysisParams defaults;
     if (a.bistable_gap != defaults.bistable_gap || a.bistable_sigmas != defaults.bistable_sigmas) {

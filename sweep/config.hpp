@@ -123,6 +123,11 @@ struct SweepConfig {
     nlohmann::json resolved;  // the whole config with every default filled in (canonical)
 };
 
+// scene.overlap_margin's default with "stiffness": "auto" (the calibrated overlap model): on
+// the study's grid 91 % of the jobs' measured peaks lie below 1.5 times the prediction
+// (docs/model.md §10).
+inline constexpr double default_overlap_margin = 1.5;
+
 // A number in a message, to six significant digits ("%.6g").
 std::string format_g6(double x);
 

@@ -27,7 +27,8 @@ constexpr std::int64_t record_version = 1;
 bool added_later(std::string_view name) {
     for (const std::string_view n : {"replica", "run.target_error", "run.max_production", "production_stop",
                                       "scene.auto_stiffness", "scene.max_overlap", "scene.tangential_stiffness",
-                                      "scene.contact_law", "scene.dispersity", "run.start"})
+                                      "scene.contact_law", "scene.dispersity", "run.start",
+                                      "scene.overlap_model", "scene.overlap_margin"})
         if (n == name) return true;
     return false;
 }
@@ -99,6 +100,12 @@ public:
             u64(static_cast<std::uint64_t>(value));
             return;
         }
+        if constexpr (std::is_same_v<V, OverlapModel>) {
+            if (value == OverlapModel::impact) return;
+            name(n);
+            u64(static_cast<std::uint64_t>(value));
+            return;
+        }
         if constexpr (std::is_same_v<V, StartKind>) {
             if (value == StartKind::dense) return;
             name(n);
@@ -107,6 +114,7 @@ public:
         }
         if constexpr (std::is_same_v<V, double>) {
             if (std::string_view(n) == "scene.dispersity" && value == 0.0) return;
+            if (std::string_view(n) == "scene.overlap_margin" && value == 1.0) return;
             if (std::string_view(n) == "scene.tangential_stiffness" && value == SceneParams{}.tangential_stiffness) return;
         }
         name(n);
@@ -151,6 +159,8 @@ void write_job_record(const std::filesystem::path& path, const JobOutcome& outco
         else if constexpr (std::is_same_v<V, int>) file.write_attribute(name, std::int64_t{value});
         else if constexpr (std::is_same_v<V, ContactLaw>) file.write_attribute(name, std::string_view(contact_law_name(value)));
         else if constexpr (std::is_same_v<V, StartKind>) file.write_attribute(name, std::string_view(start_name(value)));
+        else if constexpr (std::is_same_v<V, OverlapModel>)
+            file.write_attribute(name, std::string_view(overlap_model_name(value)));
         else if constexpr (std::is_same_v<V, std::string>) file.write_attribute(name, std::string_view(value));
         else file.write_attribute(name, value);  // double, int64, uint64
     });
@@ -192,6 +202,11 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
             if (law == "linear") value = ContactLaw::linear;
             else if (law == "hertz") value = ContactLaw::hertz;
             else throw std::runtime_error(where + ": attribute " + name + " is \"" + law + "\", not a contact law");
+        } else if constexpr (std::is_same_v<V, OverlapModel>) {
+            const std::string model = file.string_attribute(name);
+            if (model == "impact") value = OverlapModel::impact;
+            else if (model == "calibrated") value = OverlapModel::calibrated;
+            else throw std::runtime_error(where + ": attribute " + name + " is \"" + model + "\", not an overlap model");
         } else if constexpr (std::is_same_v<V, StartKind>) {
             const std::string start = file.string_attribute(name);
             if (start == "dense") value = StartKind::dense;

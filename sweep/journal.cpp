@@ -191,6 +191,12 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
                                                              nlohmann::json{{"distribution", "uniform"}, {"width", 0.0}}}})
             if (before.contains(section) && before[section].is_object() && !before[section].contains(key))
                 before[section][key] = value;
+        // An auto-stiffness sweep from before the calibrated overlap model ran the impact model.
+        if (before.contains("scene") && before["scene"].is_object() && before["scene"].value("stiffness", nlohmann::json()) == "auto" &&
+            !before["scene"].contains("overlap_model")) {
+            before["scene"]["overlap_model"] = "impact";
+            before["scene"]["overlap_margin"] = 1.0;
+        }
         // run.reference_replicas came later still; its default is run.replicas.
         if (before.contains("run") && before["run"].is_object() && !before["run"].contains("reference_replicas"))
             before["run"]["reference_replicas"] = before["run"]["replicas"];

@@ -197,9 +197,9 @@ TEST_CASE("h5: no identifier is left open, also after an exception") {
 }
 
 // A field added to these structs must be added to the job record (job_record.cpp).
-static_assert(sizeof(SceneParams) == 152, "SceneParams changed: store the new field in the job record");
+static_assert(sizeof(SceneParams) == 168, "SceneParams changed: store the new field in the job record");
 static_assert(sizeof(RunParams) == 64, "RunParams changed: store the new field in the job record");
-static_assert(sizeof(JobSpec) == 232, "JobSpec changed: store the new field in the job record");
+static_assert(sizeof(JobSpec) == 248, "JobSpec changed: store the new field in the job record");
 
 TEST_CASE("job record: every field of an outcome reads back bitwise equal") {
     JobOutcome o;
