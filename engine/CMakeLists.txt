@@ -4,7 +4,14 @@ add_library(vibroshear_engine STATIC
   wall_lattice.cpp
   neighbour_list.cpp
   contact_list.cpp
+  placement.cpp
   system.cpp
+  run.cpp
+  lists.cpp
+  histories.cpp
+  energy.cpp
+  checkpoint.cpp
+  diagnostics.cpp
 )
 target_include_directories(vibroshear_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_engine PUBLIC Eigen3::Eigen PRIVATE vibroshear_warnings vibroshear_arch)

@@ -28,51 +28,12 @@
 
 #include "engine/contact_law.hpp"
 #include "engine/contact_list.hpp"
+#include "engine/kernel_buffers.hpp"
 #include "engine/pair_loop.hpp"
 #include "engine/records.hpp"
 #include "engine/simd.hpp"
 
 namespace vibroshear {
-
-// The chunk buffers of the frictional loop, reused every chunk so they stay in L1.
-// 256 entries a chunk (measured on the frictional dense state, 4 alternated rounds:
-// 20.4-20.9 ns, against 20.7-21.1 for 192, 20.6-21.3 for 384, 20.7-22.5 for 128 and
-// 23.7-25.2 for 64; before the forces and torques were one line per record, 128 was
-// about 2 % faster than 256).
-struct FrictionBuffers {
-    static constexpr std::size_t chunk = 256;
-    std::vector<double> dx, dy, dz;          // in reach: position differences
-    std::vector<std::uint32_t> i, j, src;    // in reach: ends, and the entry's history slot
-    // Of each entry in reach, as the lines it is added to: the force on i and the torque
-    // on each end (zero for an entry that does not touch).
-    std::vector<ForceTorque> sums;
-    // The touching entries, packed by the normal pass for the tangential one: the unit
-    // normal, the dashpot velocities' difference and the normal force.
-    struct alignas(64) Line {
-        double v[8];
-    };
-    static constexpr int normal_arrays = 7;
-    std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
-    // Between the tangential pass's loops: each touching entry's stretch (turned, then
-    // stretched over the step; then, for the fourth loop, the tangential force), the
-    // contact point's tangential velocity, the stretch's squared length before the step
-    // (Energy), and per register which entries have a live history.
-    static constexpr int stretch_arrays = 7;
-    std::vector<Line> stretch;
-    std::vector<std::uint8_t> live = std::vector<std::uint8_t>(chunk / 8 + 1);  // per register of touching entries
-    double* stretch_array(int a) { return stretch[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
-    std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
-    std::vector<std::uint32_t> acting;          // the places in reach of the entries with a force (Newton pass)
-    double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
-    FrictionBuffers()
-        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), sums(chunk + 8),
-          normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8),
-          ts(chunk + 8), tp(chunk + 8), acting(chunk + 8) {}
-    std::size_t bytes() const {
-        return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + sums.size() * sizeof(ForceTorque) +
-               (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 5 * ti.size() * sizeof(std::uint32_t);
-    }
-};
 
 // The entries [begin, end) of `contacts`, as frictional_segment (the wall spheres' torques
 // are summed too, and not used: they do not turn).

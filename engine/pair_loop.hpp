@@ -27,34 +27,11 @@
 
 #include "engine/contact_law.hpp"
 #include "engine/contact_list.hpp"
+#include "engine/kernel_buffers.hpp"
 #include "engine/records.hpp"
 #include "engine/simd.hpp"
 
 namespace vibroshear {
-
-// The entries of a chunk between its passes, reused every chunk so they stay in L1.
-struct PairBuffers {
-    static constexpr std::size_t force_chunk = 256;
-    // The nonzero pair forces of a chunk, between the force pass and the Newton pass.
-    struct KeptForces {
-        std::vector<double> gx, gy, gz;   // force on the entry's first sphere
-        std::vector<std::uint32_t> i, j;  // the entry's offsets
-        explicit KeptForces(std::size_t n) : gx(n), gy(n), gz(n), i(n), j(n) {}
-    };
-    // The entries within reach of a force now, between the reach pass and the force
-    // pass: their ends' offsets and position differences.
-    struct InReach {
-        std::vector<double> dx, dy, dz;
-        std::vector<std::uint32_t> i, j;
-        explicit InReach(std::size_t n) : dx(n), dy(n), dz(n), i(n), j(n) {}
-    };
-    KeptForces kept{force_chunk + 8};  // + 8: the last block's full-width stores
-    InReach reach{force_chunk + 8};
-    std::size_t bytes() const {
-        return (kept.gx.capacity() * 3 + reach.dx.capacity() * 3) * sizeof(double) +
-               (kept.i.capacity() * 2 + reach.i.capacity() * 2) * sizeof(std::uint32_t);
-    }
-};
 
 // The force of a register (or one) of listed entries, on their first spheres (-g on the
 // second), from the differences of the two ends' positions (d, shifts applied) and
@@ -314,21 +291,6 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     return max_overlap;
 }
 
-
-// Sizes of the spheres, for scenes with size dispersity (SceneParams::dispersity): per
-// record (offset o names record o / 32) its radius and inverse mass (0 for a wall sphere,
-// infinitely heavy for the contact), and the dashpots per sqrt(m_eff): each pair's are
-// c_unit sqrt(m_eff) and ct_unit sqrt(m_eff), m_eff = 1 / (1/m_i + 1/m_j), so that
-// every contact has restitution e_n.
-struct PairSizes {
-    const double* radius = nullptr;
-    const double* inv_mass = nullptr;
-    double c_unit = 0, ct_unit = 0;
-    double contact(std::uint32_t oi, std::uint32_t oj) const { return radius[oi >> 5] + radius[oj >> 5]; }
-    double sqrt_m_eff(std::uint32_t oi, std::uint32_t oj) const {
-        return std::sqrt(1.0 / (inv_mass[oi >> 5] + inv_mass[oj >> 5]));
-    }
-};
 
 // The entries [begin, end) of a scene with size dispersity, frictionless, one at a time
 // (the overlap R_i + R_j - r and each pair's dashpot, PairSizes): as pair_segment, in

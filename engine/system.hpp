@@ -1,12 +1,23 @@
-// One DEM system of the study's scene (SPEC sections 1-3): N flowing spheres between
+// One DEM system of the study's scene (docs/model.md §1-§3): N flowing spheres between
 // a vibrating bumpy plane (bottom, prescribed motion) and a shearing bumpy plane (top,
 // a rigid body of mass Nw m moving at V along x and freely along z under the load
 // p Lx Ly). Velocity Verlet; no I/O, no threads: one System per job, one job per thread.
+//
+// The class's members are defined by role, one file each:
+//   system.cpp       start-up (both constructors), the dispersity sizes, the records
+//   run.cpp          the hot loop: advance, run, kick-drift, the forces (the only file
+//                    that includes the force kernels, pair_loop.hpp, frictional_avx512.hpp)
+//   lists.cpp        the Verlet and contact lists' builds and their staleness check
+//   histories.cpp    the frictional contacts' tangential histories across list builds
+//   energy.cpp       the energy account and the energies, the momentum
+//   checkpoint.cpp   save and restore
+//   diagnostics.cpp  health and memory
+// and by other types: the planes (planes.hpp), the random start (placement.cpp), the
+// state types (state.hpp), the effects' dispatch (effects.hpp).
 #pragma once
 
 #include <cstdint>
 #include <span>
-#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -15,107 +26,17 @@
 
 #include "engine/contact_law.hpp"
 #include "engine/contact_list.hpp"
-#include "engine/frictional_avx512.hpp"
+#include "engine/effects.hpp"
 #include "engine/history_map.hpp"
+#include "engine/kernel_buffers.hpp"
 #include "engine/neighbour_list.hpp"
-#include "engine/pair_loop.hpp"
+#include "engine/planes.hpp"
 #include "engine/records.hpp"
 #include "engine/scene.hpp"
+#include "engine/state.hpp"
 #include "engine/wall_lattice.hpp"
 
 namespace vibroshear {
-
-// Positions and velocities of the flowing spheres (one entry per sphere).
-// d: their diameters, for a scene with size dispersity only (each within the scene's
-// [min_diameter, max_diameter]); empty otherwise.
-struct ParticleState {
-    std::vector<double> x, y, z, vx, vy, vz;
-    std::vector<double> d;
-};
-
-// Sums over steps of the per-step measurements (SPEC section 3). A sample is the
-// mean of every step's value over its interval: divide by `steps`.
-struct StepSums {
-    std::int64_t steps = 0;
-    double H = 0;           // plane separation (centre layers)
-    double Fx_top = 0;      // x force of the grains on the shearing plane
-    double Fz_top = 0;      // z force of the grains on the shearing plane
-    double Fz_bottom = 0;   // z force of the grains on the vibrating plane
-    double power = 0;       // power the vibrating plane delivers to the grains, -Fz_b v_b
-    double max_overlap = 0;  // the largest overlap / d over these steps (a maximum, not a sum)
-};
-
-// The energy account of a run, kept only when asked (System::start_energy_account).
-// The system is the flowing spheres and the shearing plane (its z motion; its x motion
-// is prescribed). What enters it: the work of the vibrating plane's contact forces on
-// the spheres, the work of the load -p Lx Ly on the shearing plane, the work of what
-// holds the shearing plane at V along x (against the spheres' Fx on it), and gravity's.
-// What leaves it: the energy the normal dashpots dissipate. What it holds: the kinetic
-// energy (spheres, shearing plane along z) and the elastic energy of the contacts.
-// The works are summed over each step as the mean of the force at its two ends times
-// the displacement over it (exact for velocity Verlet's kinetic energy); a dashpot's
-// dissipation at a step is its force, applied over the step around the sampled instant,
-// times the relative normal displacement over that step (engine/contact_law.hpp):
-// c v_n^2 dt inside a contact, its share in the steps where a contact begins or ends.
-struct EnergyAccount {
-    std::int64_t steps = 0;   // steps accounted
-    double work_bottom = 0;   // of the vibrating plane's contact forces on the spheres
-    double work_load = 0;     // of the load on the shearing plane, -p Lx Ly dz_top
-    double work_shear = 0;    // of the prescribed x motion of the shearing plane, -Fx_top V dt
-    double work_gravity = 0;  // of gravity on the spheres and the shearing plane (0 without)
-    double dissipated = 0;    // by the normal dashpots
-    double kinetic_start = 0, elastic_start = 0;  // held at the account's start
-    double kinetic_end = 0, elastic_end = 0;      // held now (System::energy_account fills them)
-    double input() const { return work_bottom + work_load + work_shear + work_gravity; }
-    // What the balance misses: input - dissipated - (change of kinetic + elastic energy).
-    double imbalance() const {
-        return input() - dissipated - (kinetic_end - kinetic_start) - (elastic_end - elastic_start);
-    }
-};
-
-// Whether the state is still physical (SPEC section 7).
-struct Health {
-    bool finite = true;       // every position, velocity and force finite
-    int escaped = 0;          // flowing spheres whose centre is outside the planes
-    double max_overlap = 0;   // largest current overlap / d
-    double H = 0;
-    bool ok(const Scene& s) const { return finite && escaped == 0 && max_overlap <= s.max_overlap && H > 0; }
-    std::string problem(const Scene& s) const;  // empty when ok
-};
-
-// The whole dynamic state, for checkpoints: the spheres and planes, and what the lists
-// were built from (their reference positions, skin and margin), so that restore()
-// rebuilds the very lists in use and a restored system continues bit for bit as one
-// never saved. Saving does not touch the system (see System::save).
-struct SystemState {
-    std::int64_t step = 0;
-    std::vector<double> x, y, z, vx, vy, vz, fx, fy, fz;
-    double top_z = 0, top_vz = 0;
-    double Fx_top = 0, Fz_top = 0, Fz_bottom = 0;
-    std::int64_t rebuilds = 0;
-    // The lists' references. Without them (lists false: a state saved by a version that
-    // rebuilt the lists at save()), restore() rebuilds the lists from x ... z.
-    bool lists = false;
-    double skin = 0;                    // Verlet skin of the lists in use
-    double top_wrap = 0;                // whole periods taken off the shearing plane's x at the last build
-    std::vector<double> x_ref, y_ref, z_ref;   // positions at the last Verlet build (wrapped, in the spheres' order)
-    double bottom_z_ref = 0, top_z_ref = 0, top_x_ref = 0;  // planes at that build
-    std::vector<double> x_contact, y_contact, z_contact;  // positions at the contact list's build
-    double contact_margin = 0;          // the margin of that build
-    double max_overlap = 0;             // largest overlap at the current step
-    std::int64_t contact_builds = 0;
-    bool energy_on = false;             // the energy account is kept
-    EnergyAccount energy;               // its sums so far
-    // Frictional spheres only (empty without friction): each sphere's tag (its index at
-    // the start, which names it in contact keys), its spin, and every contact's history.
-    std::vector<int> tag;
-    std::vector<double> wx, wy, wz;     // spins
-    std::vector<double> tx, ty, tz;     // torques of the last force evaluation
-    std::vector<std::uint64_t> history_key;   // System::ContactHistory::key
-    std::vector<double> history_x, history_y, history_z;
-    // Size dispersity only (empty without): each sphere's diameter, in the spheres' order.
-    std::vector<double> diameter;
-};
 
 class System {
 public:
@@ -151,11 +72,11 @@ public:
     int size() const { return n_; }
     std::int64_t step() const { return step_; }
     double time() const { return static_cast<double>(step_) * scene_.dt; }
-    double bottom_z() const { return bottom_z_; }
-    double top_z() const { return top_z_; }
-    double top_x() const { return top_x_; }
-    double top_vz() const { return top_vz_; }
-    double H() const { return top_z_ - bottom_z_; }
+    double bottom_z() const { return planes_.bottom_z; }
+    double top_z() const { return planes_.top_z; }
+    double top_x() const { return planes_.top_x; }
+    double top_vz() const { return planes_.top_vz; }
+    double H() const { return planes_.top_z - planes_.bottom_z; }
     double Fx_top() const { return Fx_top_; }
     double Fz_top() const { return Fz_top_; }
     double Fz_bottom() const { return Fz_bottom_; }
@@ -210,6 +131,19 @@ public:
     std::size_t bytes() const;
 
 private:
+    // --- start-up and records (system.cpp) ---
+    void start();
+    void set_sizes();  // mass_ ... sizes_ from diameter_
+    void pack_state();    // records from x_ ... fz_ (the dashpot velocities live only in rec_)
+    void unpack_state();  // x_ ... fz_ from the records
+    void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
+    void set_reach_pads();  // the flowing spheres' records' reach pads from their dashpot velocities
+    // The scene's effects (effects.hpp), for with_effects; energy: the energy account.
+    Effects effects(bool energy) const {
+        return {scene_.params.gravity > 0.0, energy, friction_, hertz_, dispersed_};
+    }
+
+    // --- the hot loop (run.cpp) ---
     template <bool Gravity, bool Energy, bool Friction, class Law, bool Dispersed>
     void run(std::int64_t steps, StepSums& sums);
     struct Drift {
@@ -223,10 +157,6 @@ private:
     void spin_kick();  // the spins' half kicks (Kicks 1 or 2), the predicted spins, torques reset (Kicks 0: the last half kick alone)
     template <int Kicks, bool Dispersed>
     void spin_kick_one(int i, double h);  // sphere i's, h = dt / (2 I)
-    template <bool Gravity>
-    void plane_kick_drift(double half_inv_M, double plane_weight);  // the shearing plane's first half kick and drift
-    template <bool Gravity>
-    void plane_kick(double half_inv_M, double plane_weight);        // and its second half kick
     // The forces of the current state, summed into force_ (unpack_state() copies them
     // into fx_, fy_, fz_). Started: the flowing spheres' slots hold their start value
     // already (kick_drift puts it there). Energy: also the dashpots' dissipation over
@@ -234,23 +164,17 @@ private:
     // or HertzSpringDashpot), the scene's, chosen once per run as the other effects.
     template <bool Gravity, bool Started, bool Energy, bool Friction, class Law, bool Dispersed>
     double compute_forces();
+    void compute_forces_now();  // compute_forces from scratch for this scene's effects, no energy account
     // The pair and wall instances of a law.
     template <class Law>
     std::pair<Law, Law> laws() const {
         if constexpr (std::is_same_v<Law, HertzSpringDashpot>) return {pair_hertz_, wall_hertz_};
         else return {pair_law_, wall_law_};
     }
-    template <class Law>
-    double normal_elastic_energy() const;  // elastic_energy() with the scene's normal law
-    template <bool Started>
-    double compute_forces_now();  // compute_forces for this scene's effects, no energy account
-    void update_planes();
-    void set_reach_pads();  // the flowing spheres' records' reach pads from their dashpot velocities
+
+    // --- the lists (lists.cpp) ---
     bool lists_stale(double max_displacement) const;
-    void place_at_random();
-    void start();
     double max_speed() const;                 // of the flowing spheres, from vx_, vy_, vz_
-    double plane_speed(double top_vz) const;  // the faster plane's speed, the shearing one at top_vz
     void update_speed_bound();
     void choose_skin();
     void build_lists();  // from the current (wrapped, sorted) positions
@@ -258,11 +182,17 @@ private:
     void build_contacts();  // the contact list from the Verlet list and the current positions
     void build_contacts(double margin);  // the same with a given margin
     void permute(const std::vector<int>& order);
+
+    // --- the contact histories (histories.cpp) ---
     // Histories across a Verlet build: keyed by tags before it, put back on the new
     // entries after it (a contact's history belongs to its two spheres, not to an entry).
     HistoryMap history_by_key() const;   // the live histories (updated at this step or the one before)
     void set_histories(const HistoryMap& by_key);
     std::uint64_t entry_key(std::size_t e, bool& swapped) const;  // of Verlet entry e
+
+    // --- the energies (energy.cpp) ---
+    template <class Law>
+    double normal_elastic_energy() const;  // elastic_energy() with the scene's normal law
 
     Scene scene_;
     WallLattice lattice_;
@@ -283,7 +213,7 @@ private:
     std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last Verlet build
 
     // Flowing spheres first, then the vibrating plane's wall spheres, then the shearing
-    // plane's (n_ + 2 lattice_.size() records; see place_walls).
+    // plane's (n_ + 2 lattice_.size() records; see Planes::place_walls).
     std::vector<PairRecord> rec_;
     std::vector<Vec4> vel_;    // velocities
     std::vector<Vec4> force_;  // forces being summed (one load-add-store per pair end), as rec_ (no friction)
@@ -303,12 +233,7 @@ private:
     };
     template <bool Friction>
     ForceSlots<Friction> force_slots() { return {force_.data(), force_torque_.data()}; }
-    std::vector<double> wall_x_, wall_y_;  // wall sphere w of a plane at (wall_x_[w] + its x, wall_y_[w])
-    void place_walls();   // the wall spheres' records at the current step
     std::vector<Vec4> cref_;   // positions at the contact list's build
-    void pack_state();    // records from x_ ... fz_ (the dashpot velocities live only in rec_)
-    void unpack_state();  // x_ ... fz_ from the records
-    void reset_dashpot_velocities();  // rec_ dashpot velocities from vx_, vy_, vz_
 
     // The contact list (engine/contact_list.hpp) below the Verlet entries; see
     // build_contacts for why it is exact.
@@ -341,16 +266,14 @@ private:
     std::vector<double> half_spin_kick_;  // dt / (2 I_i), I_i = m_i d_i^2 / 10 (friction)
     std::vector<double> record_radius_, record_inv_mass_;
     PairSizes sizes_;
-    void set_sizes();  // mass_ ... sizes_ from diameter_
 
-    double bottom_z_ = 0, bottom_vz_ = 0;
-    double top_z_ = 0, top_vz_ = 0, top_vz_predicted_ = 0, top_x_ = 0, top_wrap_ = 0;
+    Planes planes_;           // both planes' motion and their wall spheres (engine/planes.hpp)
     double Fx_top_ = 0, Fz_top_ = 0, Fz_bottom_ = 0, max_overlap_ = 0;
     double skin_ = 0;         // the Verlet skin of the current lists (see choose_skin)
     bool energy_on_ = false;  // the energy account is kept (start_energy_account)
     EnergyAccount energy_;    // its sums (the end values filled by energy_account())
     double speed_bound_ = 0;  // largest speed of a flowing sphere at this step (bounds the dashpot's reach)
-    double bottom_z_ref_ = 0, top_z_ref_ = 0, top_x_ref_ = 0;  // at the last build
+    double bottom_z_ref_ = 0, top_z_ref_ = 0, top_x_ref_ = 0;  // the planes at the last build
 
     NeighbourList list_;
     WallPairs bottom_, top_;
