@@ -9,7 +9,7 @@
 
 namespace vibroshear {
 
-// Linear spring-dashpot on the overlap (SPEC section 2):
+// Linear spring-dashpot on the overlap (docs/model.md §2):
 //   F_n = (k delta - c v_n) n,  v_n = (v_i - v_j) . n  (negative when approaching).
 // No clipping of the (slightly attractive) force at the end of a contact, so that the
 // restitution of an isolated collision is exactly e_n (as LAMMPS gran/hooke).
@@ -138,7 +138,7 @@ struct HertzSpringDashpot {
 namespace vibroshear {
 
 // Cundall-Strack tangential spring with history and a tangential dashpot, capped by
-// Coulomb's limit (SPEC section 2), as LAMMPS's gran/hooke/history:
+// Coulomb's limit (docs/model.md §2), as LAMMPS's gran/hooke/history:
 //   xi <- xi rotated onto the tangent plane (its length kept) + v_t dt,
 //   F_t = -k_t xi - c_t v_t;  if |F_t| > mu |F_n|: F_t <- mu |F_n| F_t/|F_t| and
 //   xi <- -(F_t + c_t v_t)/k_t (the spring stretched only as far as sliding allows).

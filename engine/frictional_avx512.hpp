@@ -151,7 +151,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             // the normal pass stores (F, 0) only of a register with an entry that has a
             // force but does not touch (a dashpot's force in the step before a contact:
             // 0.4 % of the entries in reach on the frictional dense state; storing every
-            // entry's was 9 % of this loop).
+            // entry's would cost about 9 % of this loop).
             if (acting & ~touching) [[unlikely]] {
                 // v[k] holds entries 2k and 2k + 1 in its halves.
                 __m512d v[4];
@@ -173,8 +173,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // Tangential pass, on the touching entries, in four loops, each short enough
         // (80 to 220 instructions a register) for the out-of-order core to overlap
         // consecutive registers' chains; one loop of all four (450 instructions, about
-        // its reorder window's size) made the frictional step 4 % slower (22.2 against
-        // 21.3 ns on the dense state, quiet machine).
+        // its reorder window's size) makes the frictional step about 4 % slower on the
+        // dense state.
         // The lanes of the register at q that hold touching entries (all but in the last).
         auto touching_at = [&lanes_below, c](std::size_t q) { return lanes_below(c, q); };
         // The histories of the register at q (x y z and the step of the last update),
@@ -351,8 +351,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         }
         // Newton pass, in list order over the entries with a force: each one's force
         // added to i's line and taken from j's, its torque added to both. An entry that
-        // does not touch adds a zero torque, which changes no sum. (One 512-bit
-        // read-modify-write per line instead of two of 256 bits was slower.)
+        // does not touch adds a zero torque, which changes no sum. (Two 256-bit
+        // read-modify-writes per line: one of 512 bits is slower.)
         for (std::size_t k = 0; k < a; ++k) {
             const std::uint32_t t = Ac[k];
             const ForceTorque g = Ek[t];

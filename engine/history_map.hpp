@@ -1,8 +1,8 @@
 // The contact histories by key across a Verlet build (System::history_by_key and
 // set_histories): a flat hash table, open addressing with linear probing into a
-// power-of-two table of indices into the entries, kept in insertion order. It replaced
-// std::unordered_map, whose node per entry and prime modulus per look-up made the
-// hand-over of a dense frictional layer's histories about 3 % of its step.
+// power-of-two table of indices into the entries, kept in insertion order (no node per
+// entry and no prime modulus per look-up, as std::unordered_map would have: with those
+// the hand-over of a dense frictional layer's histories costs about 3 % of its step).
 #pragma once
 
 #include <cstdint>

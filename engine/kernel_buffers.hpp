@@ -55,8 +55,7 @@ struct PairSizes {
 // The chunk buffers of the frictional loop, reused every chunk so they stay in L1.
 // 256 entries a chunk (measured on the frictional dense state, 4 alternated rounds:
 // 20.4-20.9 ns, against 20.7-21.1 for 192, 20.6-21.3 for 384, 20.7-22.5 for 128 and
-// 23.7-25.2 for 64; before the forces and torques were one line per record, 128 was
-// about 2 % faster than 256).
+// 23.7-25.2 for 64).
 struct FrictionBuffers {
     static constexpr std::size_t chunk = 256;
     std::vector<double> dx, dy, dz;          // in reach: position differences

@@ -99,9 +99,8 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
         const __m512d reach = o.add(one, w);
         const __mmask8 in = _mm512_cmp_pd_mask(r2, o.mul(o.mul(reach, reach), slack), _CMP_NGE_UQ);  // NaN in, to be seen
         // Packed by packed_lanes' permutes (engine/records.hpp; one compress of the lane
-        // numbers, then a permute per array, against a compress per array: measured on
-        // both dense states, about 1 % faster without friction and 3 % with it, once the
-        // frictional loop's forces and torques were in one line). The lanes past the
+        // numbers, then a permute per array, against a compress per array: on both
+        // dense states about 1 % faster without friction and 3 % with it). The lanes past the
         // packed ones are written over later.
         const PackedLanes lanes = packed_lanes(in);
         auto pack_pd = [&](double* __restrict to, __m512d v) __attribute__((always_inline)) {

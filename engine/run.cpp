@@ -100,8 +100,8 @@ double System::compute_forces() {
 // velocity, the predicted full-step velocity v(t + dt) ~ v(t + dt/2) + dt/2 F(t)/m, and
 // the two maxima the list checks need (returned: squared displacement since the
 // contact list's build, squared dashpot speed). Spins (friction): also the spins' half
-// kicks, the predicted spins and the torques' reset, as spin_kick (in the same pass:
-// a pass of its own was 5 % of the frictional step).
+// kicks, the predicted spins and the torques' reset, as spin_kick (in the same pass,
+// which saves a pass over the records).
 template <int Kicks, bool Gravity, bool Dispersed, bool Spins>
 System::Drift System::kick_drift() {
     const double dt = scene_.dt, h = 0.5 * dt / scene_.mass;

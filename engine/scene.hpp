@@ -10,14 +10,14 @@ namespace vibroshear {
 
 // The normal contact law (engine/contact_law.hpp), chosen once per scene.
 enum class ContactLaw : int {
-    linear = 0,  // linear spring-dashpot (SPEC section 2): k_n = stiffness p d
+    linear = 0,  // linear spring-dashpot (docs/model.md §2): k_n = stiffness p d
     hertz = 1,   // Hertzian spring-dashpot with velocity-independent restitution: k_h = stiffness^(3/2) p d^(1/2)
 };
 const char* contact_law_name(ContactLaw law);  // "linear", "hertz"
 
 // What a user chooses for one simulation: the scene and its state point.
 struct SceneParams {
-    // --- scene (SPEC section 1 and 2) ---
+    // --- scene (docs/model.md §1 and §2) ---
     int particles = 3150;          // N flowing spheres
     double restitution = 0.9;      // e_n, in (0, 1]
     ContactLaw contact_law = ContactLaw::linear;  // the normal law
@@ -36,7 +36,7 @@ struct SceneParams {
     double initial_packing = 0.3;  // packing fraction of the random initial placement
     double skin = 0.2;             // Verlet skin / d, the least (System::choose_skin widens it for fast states)
     double shear_speed = 1.0;      // V of the shearing plane; 1 by the choice of units (0: layer at rest, for tests)
-    // --- state point (SPEC section 3) ---
+    // --- state point (docs/model.md §3) ---
     double pressure = 1.0;         // p / (rho_p V^2)
     double frequency = 0.0;        // f d / V   (0: plane at rest)
     double amplitude = 0.0;        // A / d
@@ -63,7 +63,7 @@ struct Scene {
     double c_pw = 0;          // dashpot between a flowing and a wall sphere (m_eff = m)
     double contact_time = 0;  // t_c of two flowing spheres, the smallest with dispersity (Hertz: at the relative impact speed V)
     double dt = 0;            // time step = t_c * dt_fraction
-    // With friction (params.friction > 0; SPEC section 2):
+    // With friction (params.friction > 0; docs/model.md §2):
     double k_t = 0;           // tangential stiffness k_t = tangential_stiffness k_n (Hertz: of the secant k_h delta_0^(1/2))
     double ct_pp = 0, ct_pw = 0;  // tangential dashpots, c_n / 2 of each kind (LAMMPS's gamma_t = gamma_n / 2;
                                   // Hertz: of the linear c_n at that secant stiffness)

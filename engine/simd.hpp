@@ -16,8 +16,8 @@ namespace vibroshear::simd {
 // 1/sqrt(x) to within an ulp (measured: 1.4e-16 relative over x in [0.25, 4]) from an
 // estimate y good to 14 bits and one correction of fourth order in e = 1 - x y^2:
 //   1/sqrt(x) = y (1 - e)^(-1/2) = y (1 + e/2 + 3e^2/8 + 5e^3/16 + 35e^4/128 + ...).
-// (The divider, sqrt and div, was the bottleneck of the force pass; two Newton steps
-// were slower, a longer chain, and less accurate, 2.7e-16.)
+// (sqrt and div would load the divider, the force pass's bottleneck; two Newton steps
+// are a longer chain, and less accurate, 2.7e-16.)
 template <class Ops, class V>
 inline V refine_rsqrt(const Ops& o, V x, V y) {
     const V e = o.fnmadd(o.mul(x, y), y, o.set1(1.0));

@@ -1,5 +1,5 @@
 // A bumpy plane: a hexagonal (2D close-packed) layer of nx * ny glued spheres of
-// diameter d, periodic in x and y (SPEC section 1). Wall spheres sit at
+// diameter d, periodic in x and y (docs/model.md §1). Wall spheres sit at
 //   x = (i + (j mod 2)/2) d + x0,  y = (j + 1/2) (sqrt(3)/2) d,  i < nx, j < ny.
 // Contacts with flowing spheres are found by lattice arithmetic, never by scanning
 // all wall spheres.

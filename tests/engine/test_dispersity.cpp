@@ -183,7 +183,7 @@ TEST_CASE("dispersity: the placement has no overlaps and its diameters are unifo
     bool masses = true;  // m_i = pi/6 d_i^3 (rho_p = 1)
     for (int i = 0; i < sys.size(); ++i) masses = masses && sys.mass(i) == doctest::Approx(std::numbers::pi / 6.0 * d[i] * d[i] * d[i]);
     CHECK(masses);
-    // A scene without dispersity has no diameters and the same placement as before.
+    // A scene without dispersity has no diameters.
     CHECK(System(make_scene(SceneParams{.particles = 50, .wall_nx = 10, .wall_ny = 8})).diameters().empty());
 }
 

@@ -1,4 +1,4 @@
-// Frictional spheres (SPEC section 2): the Cundall-Strack contact against analytic
+// Frictional spheres (docs/model.md §2): the Cundall-Strack contact against analytic
 // results, and its history through the system's list builds, re-sorts and checkpoints.
 //
 // The analytic cases are a sphere on a flat plane (sphere_on_plane.hpp); oblique impacts
@@ -84,7 +84,7 @@ TEST_CASE("friction: oblique impacts, sliding and sticking, against the known ta
         const double before = 0.3, after = s.v[0] - s.w[1] * R;  // contact point: v + n x (R w) with n = z
         CAPTURE(after);
         CHECK(std::abs(s.v[2] - 1.0) < 1e-3);
-        CHECK(std::abs(after / before + 1.0) < 1e-4);  // 5 % before the spring took the drift velocities
+        CHECK(std::abs(after / before + 1.0) < 1e-4);  // (5 % off were the spring stretched by the full-step velocities)
         // The angular momentum about the contact point is conserved: m v_x R - I w_y.
         CHECK(std::abs((s.m * s.v[0] * R + s.inertia * s.w[1]) - s.m * before * R) < 1e-9);
     }

@@ -25,7 +25,7 @@ bool contains(const std::string& s, const std::string& part) { return s.find(par
 
 }  // namespace
 
-TEST_CASE("derived quantities follow SPEC section 2") {
+TEST_CASE("derived quantities follow docs/model.md §2") {
     SceneParams p;
     p.pressure = 10.0;
     const Scene s = make_scene(p);
@@ -46,7 +46,7 @@ TEST_CASE("derived quantities follow SPEC section 2") {
     CHECK(s.load == doctest::Approx(10.0 * s.area));
     // the analytic restitution of the law is e_n: exp(-zeta pi / sqrt(1 - zeta^2))
     CHECK(std::exp(-zeta * std::numbers::pi / std::sqrt(1 - zeta * zeta)) == doctest::Approx(0.9));
-    // initial layer about 20 d to 30 d tall (SPEC section 1)
+    // initial layer about 20 d to 30 d tall (docs/model.md §1)
     CHECK(s.initial_height > 20.0);
     CHECK(s.initial_height < 30.0);
 }
