@@ -313,6 +313,8 @@ void System::run(std::int64_t steps, StepSums& sums) {
     }
 }
 
+// The effects a scene calls for are chosen here, once per call (engine/effects.hpp), not
+// per step or contact.
 void System::advance(std::int64_t steps, StepSums& sums) {
     with_effects(effects(energy_on_), [&]<class E>(E) {
         run<E::gravity, E::energy, E::friction, typename E::Law, E::dispersed>(steps, sums);
