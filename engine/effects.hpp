@@ -7,6 +7,7 @@
 #pragma once
 
 #include "engine/contact_law.hpp"
+#include "engine/scene.hpp"
 
 namespace vibroshear {
 
@@ -15,7 +16,7 @@ struct Effects {
     bool gravity = false;    // a weight along -z (scene.params.gravity > 0)
     bool energy = false;     // the energy account is kept (System::start_energy_account)
     bool friction = false;   // tangential springs, spins and torques (scene.params.friction > 0)
-    bool hertz = false;      // the normal law is Hertz's, else the linear spring-dashpot
+    ContactLaw law = ContactLaw::linear;  // the normal contact law
     bool dispersed = false;  // size dispersity (scene.params.dispersity > 0)
 };
 
@@ -26,17 +27,23 @@ struct EffectChoice {
     using Law = L;
 };
 
+// Calls f.template operator()<Law>() with the type of the normal law `law`
+// (engine/contact_law.hpp), and returns what it returns. A new law goes here too.
+template <class Fn>
+decltype(auto) with_law(ContactLaw law, Fn&& f) {
+    if (law == ContactLaw::hertz) return f.template operator()<HertzSpringDashpot>();
+    return f.template operator()<LinearSpringDashpot>();
+}
+
 // Calls f(EffectChoice<...>{}) with the choice that matches `e`, and returns what f
 // returns (every instantiation of f must return the same type).
 template <class Fn>
 decltype(auto) with_effects(const Effects& e, Fn&& f) {
-    auto law = [&]<bool G, bool E, bool F, bool D>() -> decltype(auto) {
-        if (e.hertz) return f(EffectChoice<G, E, F, HertzSpringDashpot, D>{});
-        return f(EffectChoice<G, E, F, LinearSpringDashpot, D>{});
-    };
     auto sizes = [&]<bool G, bool E, bool F>() -> decltype(auto) {
-        if (e.dispersed) return law.template operator()<G, E, F, true>();
-        return law.template operator()<G, E, F, false>();
+        return with_law(e.law, [&]<class L>() -> decltype(auto) {
+            if (e.dispersed) return f(EffectChoice<G, E, F, L, true>{});
+            return f(EffectChoice<G, E, F, L, false>{});
+        });
     };
     auto friction = [&]<bool G, bool E>() -> decltype(auto) {
         if (e.friction) return sizes.template operator()<G, E, true>();

@@ -92,7 +92,7 @@ double System::normal_elastic_energy() const {
 }
 
 double System::elastic_energy() const {
-    return hertz_ ? normal_elastic_energy<HertzSpringDashpot>() : normal_elastic_energy<LinearSpringDashpot>();
+    return with_law(scene_.params.contact_law, [&]<class Law>() { return normal_elastic_energy<Law>(); });
 }
 
 Eigen::Vector3d System::momentum() const {

@@ -13,7 +13,7 @@ namespace vibroshear {
 System::System(const Scene& scene)
     : scene_(scene), lattice_(scene.params.wall_nx, scene.params.wall_ny),
       pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt},
-      hertz_(scene.params.contact_law == ContactLaw::hertz), pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
+      pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
       wall_hertz_{scene.k_n, scene.c_pw, scene.dt}, n_(scene.params.particles), friction_(scene.params.friction > 0.0),
       pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
       wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt}, dispersed_(scene.params.dispersity > 0.0) {
@@ -33,7 +33,7 @@ System::System(const Scene& scene)
 System::System(const Scene& scene, ParticleState initial, double top_z, bool top_fixed)
     : scene_(scene), lattice_(scene.params.wall_nx, scene.params.wall_ny),
       pair_law_{scene.k_n, scene.c_pp, scene.dt}, wall_law_{scene.k_n, scene.c_pw, scene.dt},
-      hertz_(scene.params.contact_law == ContactLaw::hertz), pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
+      pair_hertz_{scene.k_n, scene.c_pp, scene.dt},
       wall_hertz_{scene.k_n, scene.c_pw, scene.dt}, n_(static_cast<int>(initial.x.size())), top_fixed_(top_fixed), friction_(scene.params.friction > 0.0),
       pair_tangential_{scene.k_t, scene.ct_pp, scene.params.friction, scene.dt},
       wall_tangential_{scene.k_t, scene.ct_pw, scene.params.friction, scene.dt}, dispersed_(scene.params.dispersity > 0.0) {

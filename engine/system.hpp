@@ -140,7 +140,7 @@ private:
     void set_reach_pads();  // the flowing spheres' records' reach pads from their dashpot velocities
     // The scene's effects (effects.hpp), for with_effects; energy: the energy account.
     Effects effects(bool energy) const {
-        return {scene_.params.gravity > 0.0, energy, friction_, hertz_, dispersed_};
+        return {scene_.params.gravity > 0.0, energy, friction_, scene_.params.contact_law, dispersed_};
     }
 
     // --- the hot loop (run.cpp) ---
@@ -165,7 +165,7 @@ private:
     template <bool Gravity, bool Started, bool Energy, bool Friction, class Law, bool Dispersed>
     double compute_forces();
     void compute_forces_now();  // compute_forces from scratch for this scene's effects, no energy account
-    // The pair and wall instances of a law.
+    // The pair and wall instances of a law (a new law: its two members below, its branch here).
     template <class Law>
     std::pair<Law, Law> laws() const {
         if constexpr (std::is_same_v<Law, HertzSpringDashpot>) return {pair_hertz_, wall_hertz_};
@@ -196,8 +196,8 @@ private:
 
     Scene scene_;
     WallLattice lattice_;
+    // The normal laws' pair and wall instances (laws<Law>() returns the scene's).
     LinearSpringDashpot pair_law_, wall_law_;
-    bool hertz_ = false;  // the scene's normal law is Hertz's (then these two are in use)
     HertzSpringDashpot pair_hertz_, wall_hertz_;
     int n_ = 0;
     bool top_fixed_ = false;
