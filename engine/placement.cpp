@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "engine/random.hpp"
@@ -21,11 +22,7 @@ ParticleState random_placement(const Scene& scene, int n, double height) {
     Random rng(scene.params.seed);
     const bool dispersed = scene.params.dispersity > 0.0;
     const double Lx = scene.Lx, Ly = scene.Ly, widest = scene.max_diameter;
-    ParticleState out;
-    std::vector<double>& x = out.x;
-    std::vector<double>& y = out.y;
-    std::vector<double>& z = out.z;
-    std::vector<double>& diameter = out.d;
+    std::vector<double> x, y, z, diameter;
     if (dispersed) {
         diameter.resize(n);
         for (double& d : diameter) d = rng.uniform(scene.min_diameter, scene.max_diameter);
@@ -75,6 +72,7 @@ ParticleState random_placement(const Scene& scene, int n, double height) {
         grid[key(cx, cy, cz)].push_back(static_cast<int>(x.size()));
         x.push_back(px); y.push_back(py); z.push_back(pz);
     }
+    ParticleState out{std::move(x), std::move(y), std::move(z), {}, {}, {}, std::move(diameter)};
     out.vx.assign(n, 0.0); out.vy.assign(n, 0.0); out.vz.assign(n, 0.0);
     return out;
 }
