@@ -28,51 +28,12 @@
 
 #include "engine/contact_law.hpp"
 #include "engine/contact_list.hpp"
+#include "engine/kernel_buffers.hpp"
 #include "engine/pair_loop.hpp"
 #include "engine/records.hpp"
 #include "engine/simd.hpp"
 
 namespace vibroshear {
-
-// The chunk buffers of the frictional loop, reused every chunk so they stay in L1.
-// 256 entries a chunk (measured on the frictional dense state, 4 alternated rounds:
-// 20.4-20.9 ns, against 20.7-21.1 for 192, 20.6-21.3 for 384, 20.7-22.5 for 128 and
-// 23.7-25.2 for 64; before the forces and torques were one line per record, 128 was
-// about 2 % faster than 256).
-struct FrictionBuffers {
-    static constexpr std::size_t chunk = 256;
-    std::vector<double> dx, dy, dz;          // in reach: position differences
-    std::vector<std::uint32_t> i, j, src;    // in reach: ends, and the entry's history slot
-    // Of each entry in reach, as the lines it is added to: the force on i and the torque
-    // on each end (zero for an entry that does not touch).
-    std::vector<ForceTorque> sums;
-    // The touching entries, packed by the normal pass for the tangential one: the unit
-    // normal, the dashpot velocities' difference and the normal force.
-    struct alignas(64) Line {
-        double v[8];
-    };
-    static constexpr int normal_arrays = 7;
-    std::vector<Line> normal;  // normal_arrays arrays of chunk / 8 + 1 lines
-    // Between the tangential pass's loops: each touching entry's stretch (turned, then
-    // stretched over the step; then, for the fourth loop, the tangential force), the
-    // contact point's tangential velocity, the stretch's squared length before the step
-    // (Energy), and per register which entries have a live history.
-    static constexpr int stretch_arrays = 7;
-    std::vector<Line> stretch;
-    std::vector<std::uint8_t> live = std::vector<std::uint8_t>(chunk / 8 + 1);  // per register of touching entries
-    double* stretch_array(int a) { return stretch[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
-    std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
-    std::vector<std::uint32_t> acting;          // the places in reach of the entries with a force (Newton pass)
-    double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
-    FrictionBuffers()
-        : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), sums(chunk + 8),
-          normal(normal_arrays * (chunk / 8 + 1)), stretch(stretch_arrays * (chunk / 8 + 1)), ti(chunk + 8), tj(chunk + 8),
-          ts(chunk + 8), tp(chunk + 8), acting(chunk + 8) {}
-    std::size_t bytes() const {
-        return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + sums.size() * sizeof(ForceTorque) +
-               (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 5 * ti.size() * sizeof(std::uint32_t);
-    }
-};
 
 // The entries [begin, end) of `contacts`, as frictional_segment (the wall spheres' torques
 // are summed too, and not used: they do not turn).
@@ -190,7 +151,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             // the normal pass stores (F, 0) only of a register with an entry that has a
             // force but does not touch (a dashpot's force in the step before a contact:
             // 0.4 % of the entries in reach on the frictional dense state; storing every
-            // entry's was 9 % of this loop).
+            // entry's would cost about 9 % of this loop).
             if (acting & ~touching) [[unlikely]] {
                 // v[k] holds entries 2k and 2k + 1 in its halves.
                 __m512d v[4];
@@ -212,8 +173,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // Tangential pass, on the touching entries, in four loops, each short enough
         // (80 to 220 instructions a register) for the out-of-order core to overlap
         // consecutive registers' chains; one loop of all four (450 instructions, about
-        // its reorder window's size) made the frictional step 4 % slower (22.2 against
-        // 21.3 ns on the dense state, quiet machine).
+        // its reorder window's size) makes the frictional step about 4 % slower on the
+        // dense state.
         // The lanes of the register at q that hold touching entries (all but in the last).
         auto touching_at = [&lanes_below, c](std::size_t q) { return lanes_below(c, q); };
         // The histories of the register at q (x y z and the step of the last update),
@@ -390,8 +351,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         }
         // Newton pass, in list order over the entries with a force: each one's force
         // added to i's line and taken from j's, its torque added to both. An entry that
-        // does not touch adds a zero torque, which changes no sum. (One 512-bit
-        // read-modify-write per line instead of two of 256 bits was slower.)
+        // does not touch adds a zero torque, which changes no sum. (Two 256-bit
+        // read-modify-writes per line: one of 512 bits is slower.)
         for (std::size_t k = 0; k < a; ++k) {
             const std::uint32_t t = Ac[k];
             const ForceTorque g = Ek[t];
