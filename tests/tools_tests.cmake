@@ -84,3 +84,8 @@ add_test(NAME tools.PackageInstall
                  ${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5 ${CMAKE_CURRENT_BINARY_DIR}/package_install
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.PackageInstall PROPERTIES LABELS "tools" TIMEOUT 300 FIXTURES_REQUIRED results_sample)
+# vibroshear.coverage (how often one run's and R replicas' intervals hold the others' mean).
+add_test(NAME tools.Coverage COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_coverage.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.Coverage PROPERTIES LABELS "tools" TIMEOUT 120
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")

@@ -1,0 +1,166 @@
+"""How honest a state point's error bars are, from an ensemble of its replicas.
+
+For every state point of the files with at least 4 finished replicas, and for each of mu,
+H_bar and sigma_H/H_bar, it reports:
+
+- the spread of the replicas' values (sd, n - 1) against the median of their one-run
+  errors (/jobs ..._err: the error a lone run reports);
+- how often one run's 95 % interval holds the mean of the others (every run in turn);
+- how often the combined interval of R = 2 and R = 4 replicas (the sweep's rule,
+  combine_runs: sqrt(max(spread^2, mean err^2) / R) times Student's t with R - 1 degrees
+  of freedom) holds the mean of the remaining replicas, over every choice of the R.
+
+The remaining replicas' mean has an error of its own, so with few replicas these are
+descriptive figures, not a test: an interval that holds the others' mean in 95 % of
+draws is honest.
+
+    python3 -m vibroshear.coverage FILE.h5 [FILE.h5 ...] [--min-replicas 4] [--markdown]
+"""
+
+import argparse
+import itertools
+import math
+import sys
+
+import numpy as np
+
+from . import results as vr
+
+QUANTITIES = (
+    ("mu", "mu", "mu_err", "mu_ci_low", "mu_ci_high"),
+    ("H_bar", "H_mean", "H_err", None, None),
+    ("sigma_H/H_bar", "sigma_H_over_H", "sigma_H_over_H_err", None, None),
+)
+
+
+def _t_quantile(dof, confidence=0.95):
+    """Student's t quantile; scipy when present, else a table of the few dof used."""
+    try:
+        from scipy import stats
+
+        return float(stats.t.ppf(0.5 + confidence / 2, dof))
+    except ImportError:  # pragma: no cover - Debian's python3-scipy is installed with the rest
+        table = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365}
+        if confidence != 0.95 or dof not in table:
+            raise
+        return table[dof]
+
+
+def combined_interval(values, errors, confidence=0.95):
+    """The sweep's combined interval of R runs (combine_runs, sweep/statistics.hpp)."""
+    values = np.asarray(values, float)
+    errors = np.asarray(errors, float)
+    r = len(values)
+    mean = float(values.mean())
+    per_run = max(float(values.var(ddof=1)), float(np.mean(errors**2)))
+    half = _t_quantile(r - 1, confidence) * math.sqrt(per_run / r)
+    return mean - half, mean + half
+
+
+def point_coverage(values, errors, lows=None, highs=None, confidence=0.95, sizes=(2, 4)):
+    """The figures of one quantity at one point: a dict (see the module's text)."""
+    values = np.asarray(values, float)
+    errors = np.asarray(errors, float)
+    n = len(values)
+    z = _t_quantile(10**9, confidence)  # the normal quantile
+    out = {
+        "n": n,
+        "mean": float(values.mean()),
+        "spread": float(values.std(ddof=1)),
+        "median_err": float(np.median(errors)),
+    }
+    out["ratio"] = out["spread"] / out["median_err"] if out["median_err"] > 0 else math.nan
+    hits = 0
+    for i in range(n):
+        others = float(np.delete(values, i).mean())
+        lo = lows[i] if lows is not None else values[i] - z * errors[i]
+        hi = highs[i] if highs is not None else values[i] + z * errors[i]
+        hits += lo <= others <= hi
+    out["single"] = hits / n
+    for r in sizes:
+        if n - r < 1:
+            out["R%d" % r] = (0, 0)
+            continue
+        held = total = 0
+        for chosen in itertools.combinations(range(n), r):
+            rest = np.delete(values, chosen).mean()
+            lo, hi = combined_interval(values[list(chosen)], errors[list(chosen)], confidence)
+            held += lo <= rest <= hi
+            total += 1
+        out["R%d" % r] = (held, total)
+    return out
+
+
+def coverage(paths, min_replicas=4):
+    """Rows (dicts) for every point with at least min_replicas finished replicas."""
+    rows = []
+    for path in paths:
+        res = vr.load(path)
+        jobs, points = res.jobs, res.points
+        status = jobs.code("status") if "status" in jobs else None
+        for row in range(len(points["p"])):
+            replicas = [j for j in res.replicas_of(row) if status is None or status[j] != 2]
+            if len(replicas) < min_replicas:
+                continue
+            for name, value, error, low, high in QUANTITIES:
+                if value not in jobs or error not in jobs:
+                    continue
+                v = np.asarray(jobs[value])[replicas]
+                e = np.asarray(jobs[error])[replicas]
+                lo = np.asarray(jobs[low])[replicas] if low and low in jobs else None
+                hi = np.asarray(jobs[high])[replicas] if high and high in jobs else None
+                ok = np.isfinite(v) & np.isfinite(e)
+                if ok.sum() < min_replicas:
+                    continue
+                c = point_coverage(v[ok], e[ok], lo[ok] if lo is not None else None, hi[ok] if hi is not None else None)
+                c.update(
+                    file=path,
+                    quantity=name,
+                    p=float(points["p"][row]),
+                    f=float(points["f"][row]),
+                    A=float(points["A"][row]),
+                    Gamma=float(points["Gamma"][row]),
+                )
+                rows.append(c)
+    return rows
+
+
+def markdown(rows):
+    lines = [
+        "| p | f | A | Gamma | quantity | n | mean | spread | median one-run error | spread / error | "
+        "one run covers the others | R = 2 covers the rest | R = 4 covers the rest |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        def frac(t):
+            return "%d/%d (%.0f %%)" % (t[0], t[1], 100 * t[0] / t[1]) if t[1] else "-"
+
+        lines.append(
+            "| %g | %.4g | %g | %.3g | %s | %d | %.5g | %.3g | %.3g | %.2f | %.0f %% | %s | %s |"
+            % (r["p"], r["f"], r["A"], r["Gamma"], r["quantity"], r["n"], r["mean"], r["spread"],
+               r["median_err"], r["ratio"], 100 * r["single"], frac(r["R2"]), frac(r["R4"]))
+        )
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="vibroshear-coverage", description=__doc__.split("\n\n")[0])
+    ap.add_argument("files", nargs="+", help="results files (HDF5) whose points have replicas")
+    ap.add_argument("--min-replicas", type=int, default=4, help="points with at least this many finished replicas")
+    args = ap.parse_args(argv)
+    if args.min_replicas < 3:
+        ap.error("--min-replicas %d: at least 3 (one run against the mean of at least two others)" % args.min_replicas)
+    try:
+        rows = coverage(args.files, args.min_replicas)
+    except (OSError, vr.ResultsError) as e:
+        print("vibroshear-coverage: %s" % e, file=sys.stderr)
+        return 2
+    if not rows:
+        print("vibroshear-coverage: no point has %d finished replicas" % args.min_replicas, file=sys.stderr)
+        return 2
+    print(markdown(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
