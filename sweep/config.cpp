@@ -407,7 +407,7 @@ void parse_refine(const json& v, const std::string& path, RefineParams& r) {
 void parse_grid(const json* j, SweepConfig& c) {
     const std::string forms = "a list, {\"linspace\": [a, b, n]} or {\"logspace\": [a, b, n]}";
     if (!j) fail("grid", "missing; the grid needs the axes \"pressure\", \"frequency\" and \"amplitude\", each " + forms);
-    const Section sec(*j, "grid", {"pressure", "frequency", "amplitude", "refine", "gamma_min"});
+    const Section sec(*j, "grid", {"pressure", "frequency", "amplitude", "refine", "gamma_min", "u_max"});
     auto axis = [&](const std::string& key, const std::function<bool(double)>& ok, const std::string& rule) {
         const json* v = sec.find(key);
         if (!v) fail(sec.path(key), "missing; every axis is required: " + forms);
@@ -422,6 +422,7 @@ void parse_grid(const json* j, SweepConfig& c) {
         c.amplitude = axis("amplitude", non_negative, "must be >= 0");
 
     c.gamma_min = sec.num("gamma_min", c.gamma_min, non_negative, "must be >= 0 (0: every point runs)");
+    c.u_max = sec.num("u_max", c.u_max, non_negative, "must be >= 0 (0: every point runs)");
     if (const json* v = sec.find("refine")) parse_refine(*v, sec.path("refine"), c.refine);
 
     const std::size_t np = distinct(c.pressure.values, false);
@@ -851,6 +852,7 @@ json to_json(const SweepConfig& c) {
         out["grid"]["refine"] = {{"boundaries", names}, {"ratio", c.refine.ratio}, {"max_points", c.refine.max_points}};
     }
     if (c.gamma_min > 0) out["grid"]["gamma_min"] = c.gamma_min;
+    if (c.u_max > 0) out["grid"]["u_max"] = c.u_max;
     if (s.auto_stiffness) {
         out["scene"]["overlap_model"] = overlap_model_name(s.overlap_model);
         out["scene"]["overlap_margin"] = s.overlap_margin;

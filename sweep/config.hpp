@@ -114,6 +114,7 @@ struct SweepConfig {
     int replicas_of(bool reference) const { return reference ? reference_replicas : replicas; }
     RefineParams refine;   // grid.refine (off: no frequencies are added)
     double gamma_min = 0;  // grid.gamma_min: vibrated points with Gamma below it are not run (0: all run)
+    double u_max = 0;      // grid.u_max: vibrated points with u = 2 pi f A above it are not run (0: all run)
     // True when the jobs depend on finished results (adaptive replicas or refinement).
     bool adaptive() const { return replicas_max > replicas || refine.on(); }
     SettingAxes settings;  // numerical settings given as axes (empty: none)

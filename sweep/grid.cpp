@@ -137,7 +137,9 @@ std::vector<JobSpec> expand_grid(const SweepConfig& config) {
             for (const double f : config.frequency.values)
                 if (f != 0.0)
                     for (const double a : config.amplitude.values)
-                        if (!(vibration_intensity(p, f, a) < config.gamma_min)) add(p, f, a, false);
+                        if (!(vibration_intensity(p, f, a) < config.gamma_min) &&
+                            !(config.u_max > 0 && velocity_amplitude(f, a) > config.u_max))
+                            add(p, f, a, false);
         }
     }
     std::vector<std::size_t> order(jobs.size());

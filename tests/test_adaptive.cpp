@@ -157,7 +157,13 @@ TEST_CASE("run.replicas {min, max}, grid.refine, grid.gamma_min and run.start: p
     CHECK(parse_config(with("/run/start", "dilated")).run.start == StartKind::dilated);
 }
 
-TEST_CASE("run.start dilated and grid.gamma_min: a dilated job is another job, points below gamma_min are not planned") {
+json with_u_max(double u) {
+    json j = base();
+    j["grid"]["u_max"] = u;
+    return j;
+}
+
+TEST_CASE("run.start dilated, grid.gamma_min and grid.u_max: a dilated job is another job, points outside are not planned") {
     json j = base();
     const auto dense = expand_grid(parse_config(j));
     j["run"]["start"] = "dilated";
@@ -173,6 +179,12 @@ TEST_CASE("run.start dilated and grid.gamma_min: a dilated job is another job, p
     for (const JobSpec& job : kept)
         if (!job.reference) CHECK(vibration_intensity(job.scene.pressure, job.scene.frequency, job.scene.amplitude) >= 0.05);
     CHECK(kept.size() < dense.size());
+
+    j = base();
+    j["grid"]["u_max"] = 3.0;
+    for (const JobSpec& job : expand_grid(parse_config(j)))
+        if (!job.reference) CHECK(velocity_amplitude(job.scene.frequency, job.scene.amplitude) <= 3.0);
+    CHECK(error_of(with_u_max(-2)) == "grid.u_max: -2 must be >= 0 (0: every point runs)");
 }
 
 TEST_CASE("adaptive replicas: more only where the phase is undetermined, in batches of min, up to max") {
