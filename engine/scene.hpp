@@ -100,7 +100,7 @@ Scene make_scene(const SceneParams& params);
 // (4 k_h))^(2/5)). Plus the static overlap of the load on one wall sphere's contact,
 // F = p (sqrt 3 / 2) d^2: F / k_n (Hertz: (F / k_h)^(2/3)).
 //
-// Calibrated model (docs/model.md (10.1)): the largest overlap a run reaches, as measured
+// Calibrated model (docs/model.md (10.2)): the largest overlap a run reaches, as measured
 // over the study's grid, is the quadrature sum of three sources, each the overlap of one
 // contact: a force chain of the sheared layer carrying F = a p d^2; the vibrating plane's
 // impacts at b u; and the impacts at the load's own speed, c sqrt(p / rho_p) min(Gamma,

@@ -50,8 +50,9 @@ Estimate bootstrap(std::span<const double> x, const Statistic& statistic, const 
 // The same for the mean (the common case), with naive_error filled in.
 Estimate bootstrap_mean(std::span<const double> x, const BootstrapOptions& options);
 
-// The mean of a vibrated run's series over whole vibration periods, with the error of
-// non-overlapping batch means whose batches are whole periods (docs/model.md §4): the
+// The mean of a vibrated run's series (every sample of its window, which spans whole
+// periods), with the error of non-overlapping batch means whose batches are whole
+// periods (docs/model.md (4.5)): the
 // forced oscillation at the vibration's period averages out of every batch, so that it
 // is not taken for noise, as a bootstrap that cuts the series anywhere would take it.
 // x[i] is the mean over the sample interval that ends at t[i] (equal intervals dt,

@@ -230,7 +230,7 @@ void find_branches(PointSummary& pt, std::vector<JobSummary>& jobs, const Analys
         const double eb = widen_for_drift(b.H, b.drift_H, confidence).std_error;
         const double combined = std::sqrt(ea * ea + eb * eb);
         const double below_mean = below_sum / static_cast<double>(k + 1);
-        if (gap > rule.bistable_gap * below_mean && !(gap <= rule.bistable_sigmas * combined) && gap > best) {
+        if (gap > rule.bistable_gap * below_mean && gap > rule.bistable_sigmas * combined && gap > best) {
             best = gap;
             split = k + 1;
         }
