@@ -1369,3 +1369,43 @@ TEST_CASE("progress: a job that runs past its estimated cost (adaptive productio
     CHECK(p.estimated_cost() == 350.0);
     CHECK(p.line().starts_with("jobs 2/3 done"));
 }
+
+TEST_CASE("run.start dilated: the placement with random velocities of the vibration's speed, no net momentum, seeded") {
+    SceneParams p;
+    p.particles = 400;
+    p.wall_nx = 10;
+    p.wall_ny = 8;
+    p.stiffness = 1e3;
+    p.pressure = 1;
+    p.frequency = 1.0;
+    p.amplitude = 0.5;  // u = pi
+    System a(make_scene(p));
+    const std::vector<double> x0(a.x().begin(), a.x().end());
+    start_dilated(a, 42);
+    double sum_sq = 0, mx = 0, my = 0, mz = 0;
+    for (int i = 0; i < a.size(); ++i) {
+        sum_sq += a.vx()[i] * a.vx()[i] + a.vy()[i] * a.vy()[i] + a.vz()[i] * a.vz()[i];
+        mx += a.vx()[i], my += a.vy()[i], mz += a.vz()[i];
+    }
+    const double rms = std::sqrt(sum_sq / (3.0 * a.size()));
+    CHECK(rms == doctest::Approx(std::numbers::pi).epsilon(0.1));
+    CHECK(std::abs(mx) < 1e-9);
+    CHECK(std::abs(my) < 1e-9);
+    CHECK(std::abs(mz) < 1e-9);
+    CHECK(std::equal(x0.begin(), x0.end(), a.x().begin()));  // the placement is kept
+    // The same seed gives the same velocities; another seed others.
+    System b(make_scene(p)), c(make_scene(p));
+    start_dilated(b, 42);
+    start_dilated(c, 43);
+    CHECK(std::equal(a.vx().begin(), a.vx().end(), b.vx().begin()));
+    CHECK_FALSE(std::equal(a.vx().begin(), a.vx().end(), c.vx().begin()));
+    // A dilated sweep runs end to end and records its start in /jobs and /points.
+    const fs::path dir = scratch("dilated");
+    const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["start"] = "dilated"; });
+    const Run r = run({"sweep", config.string(), "--out", (dir / "d.h5").string(), "--threads", "2"}, dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    const auto got = contents(dir / "d.h5");
+    CHECK(got.at("/jobs/start").find("dense") == std::string::npos);
+    CHECK(got.at("/points/start").rfind("dilated;", 0) == 0);
+}
