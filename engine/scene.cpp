@@ -257,7 +257,10 @@ Scene make_scene(const SceneParams& p) {
         refuse("contact_law", static_cast<int>(p.contact_law), "is neither linear (0) nor hertz (1)");
     const bool hertz = p.contact_law == ContactLaw::hertz;
     s.k_n = p.auto_stiffness ? stiffness_for_overlap(p) : configured_stiffness(p);
-    s.predicted_overlap = predicted_peak_overlap(p, s.k_n);
+    // The calibrated prediction, whichever model chose k_n: the best estimate of the peak.
+    SceneParams calibrated = p;
+    calibrated.overlap_model = OverlapModel::calibrated;
+    s.predicted_overlap = predicted_peak_overlap(calibrated, s.k_n);
     s.zeta = damping_ratio(p.restitution);
     // The stiffness of a linear spring as stiff as this contact: k_n, or Hertz's secant
     // stiffness at the overlap delta_0 under a force p d^2, k_h delta_0^(1/2) =

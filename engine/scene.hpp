@@ -66,7 +66,7 @@ struct Scene {
     // under a force p d^2 both laws overlap by delta_0 = d / stiffness and the Hertz
     // contact's secant stiffness there, k_h delta_0^(1/2), is the linear k_n.
     double k_n = 0;
-    double predicted_overlap = 0;  // predicted peak overlap / d at k_n (predicted_peak_overlap)
+    double predicted_overlap = 0;  // predicted peak overlap / d at k_n by the calibrated model, whichever chose k_n
     double zeta = 0;          // damping ratio from e_n (linear law; with Hertz, of the tangential dashpot)
     double hertz_alpha = 0;   // Hertz: c_h = alpha sqrt(k_h m_eff) for restitution e_n (hertz_damping)
     double c_pp = 0;          // dashpot between flowing spheres (m_eff = m/2): c_n, or Hertz's c_h

@@ -507,6 +507,13 @@ void compare_defaults(const json& schema, const json& resolved, const std::strin
         // adaptive production resolves only when on (see below)
         if (path == "run" && (key == "target_error" || key == "max_production")) continue;
         if (path == "output" && key == "energy") continue;  // likewise the energy account
+        // and the keys that resolve only away from their defaults (the start, the branch
+        // rule, the period batches) or with auto stiffness (the overlap model)
+        if (path == "run" && key == "start") continue;
+        if (path == "analysis" && (key == "bistable_gap" || key == "bistable_sigmas")) continue;
+        if (path == "bootstrap" && key == "period_batches") continue;
+        if (path == "scene" && (key == "overlap_model" || key == "overlap_margin")) continue;
+        if (path == "grid") continue;
         CHECK(resolved.contains(key));
     }
 }

@@ -822,7 +822,8 @@ TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs pred
     CHECK(std::regex_search(r.err, std::regex(R"(\n +4 +3 +[0-9.e+]+ +66\.7 % )")));
     // k_n = 1e3 p d is far too soft for f = 10, A = 2: predicted overlaps past 0.3 d
     CHECK(r.err.find("jobs predicted to fail: 3 (3 state points)") != std::string::npos);
-    CHECK(r.err.find("  p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d") != std::string::npos);
+    // (the calibrated prediction, docs/model.md (10.2): force chains, the plane's and the load's impacts)
+    CHECK(r.err.find("  p=1 f=10 A=2: predicted peak overlap 8.08 d beyond the failure bound 0.3 d") != std::string::npos);
     CHECK(r.err.find("  p=4 f=0.5 A=2") == std::string::npos);  // 0.209 d: warned of, not predicted to fail
     // two threads: the longest-first schedule's end
     const Run two = run({"check", config.string(), "--threads", "2"}, dir);
@@ -1000,15 +1001,29 @@ TEST_CASE("auto stiffness: k_n just large enough for the predicted peak overlap,
     CHECK(k == doctest::Approx(std::numbers::pi / 6 * std::pow(2.9 * 40 * std::numbers::pi / 0.05, 2)).epsilon(1e-3));
     const Scene scene = make_scene(s);
     CHECK(scene.k_n == k);
-    CHECK(scene.predicted_overlap == doctest::Approx(0.05).epsilon(1e-12));
+    // the scene reports the calibrated prediction at that k_n, whichever model chose it
+    SceneParams calibrated = s;
+    calibrated.overlap_model = OverlapModel::calibrated;
+    CHECK(scene.predicted_overlap == predicted_peak_overlap(calibrated, k));
     CHECK(scene.dt < make_scene(SceneParams{}).dt);
+    // the calibrated model with its margin: margin x prediction lands on the bound
+    calibrated.overlap_margin = 1.5;
+    const double kc = stiffness_for_overlap(calibrated);
+    CHECK(1.5 * predicted_peak_overlap(calibrated, kc) == doctest::Approx(0.05).epsilon(1e-12));
+    CHECK(make_scene(calibrated).predicted_overlap == doctest::Approx(0.05 / 1.5).epsilon(1e-12));
+    // its three sources by hand: chains 173 p / k, impacts at 2.81 u and 5.15 sqrt(p) (Gamma >= 1)
+    const double u = 2 * std::numbers::pi * 10 * 2, m = std::numbers::pi / 6;
+    CHECK(predicted_peak_overlap(calibrated, kc) ==
+          doctest::Approx(std::sqrt(std::pow(173.0 / kc, 2) + m / kc * (std::pow(2.81 * u, 2) + 5.15 * 5.15)))
+              .epsilon(1e-12));
     // a gentle vibration and the plane at rest keep the study's k_n = 1e4 p d
     s.frequency = 0.1;
     s.amplitude = 0.1;
     CHECK(stiffness_for_overlap(s) == 1e4);
     s.frequency = 0;
     CHECK(make_scene(s).k_n == 1e4);
-    CHECK(make_scene(s).predicted_overlap == doctest::Approx(std::sqrt(3.0) / 2 / 1e4).epsilon(1e-12));
+    CHECK(predicted_peak_overlap(s, 1e4) == doctest::Approx(std::sqrt(3.0) / 2 / 1e4).epsilon(1e-12));
+    CHECK(make_scene(s).predicted_overlap == doctest::Approx(173.0 / 1e4).epsilon(1e-12));  // the force chains
     // the identity: auto enters it, off it leaves the identity of the plain job
     SceneParams plain;
     SceneParams with = plain;

@@ -182,13 +182,13 @@ TEST_CASE("hertz: the peak overlap of an impact is (5 m_eff v^2 / (4 k_h))^(2/5)
     const double k_h = std::pow(1e4, 1.5), approach = 2.9 * 2.0 * std::numbers::pi * 20.0;
     const double expected = std::pow(1.25 * m * approach * approach / k_h, 0.4) + std::pow(std::sqrt(3.0) / 2.0 / k_h, 2.0 / 3.0);
     CHECK(predicted_peak_overlap(p, k_h) == doctest::Approx(expected).epsilon(1e-12));
-    CHECK(make_scene(p).predicted_overlap == doctest::Approx(expected).epsilon(1e-12));
+    CHECK(predicted_peak_overlap(p, make_scene(p).k_n) == doctest::Approx(expected).epsilon(1e-12));
     CHECK(expected > p.max_overlap);  // too soft for the corner at 1e4
     p.auto_stiffness = true;
     const Scene raised = make_scene(p);
     CHECK(raised.k_n > k_h);
-    CHECK(raised.predicted_overlap == doctest::Approx(p.max_overlap).epsilon(1e-9));
-    CHECK(raised.predicted_overlap <= p.max_overlap);
+    CHECK(predicted_peak_overlap(p, raised.k_n) == doctest::Approx(p.max_overlap).epsilon(1e-9));
+    CHECK(predicted_peak_overlap(p, raised.k_n) <= p.max_overlap);
     CHECK(stiffness_setting(raised) == doctest::Approx(std::cbrt(raised.k_n * raised.k_n)));
     CHECK(stiffness_setting(make_scene(SceneParams{.contact_law = ContactLaw::hertz, .pressure = 4.0})) == doctest::Approx(1e4));
     // Where 1e4 is enough, auto keeps it.
