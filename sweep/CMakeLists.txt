@@ -32,7 +32,8 @@ target_compile_definitions(vibroshear_results PRIVATE
 add_dependencies(vibroshear_results vibroshear_version)
 
 # Running jobs: one job with checkpoints, the journal, the OpenMP scheduler, progress.
-add_library(vibroshear_sweep STATIC job_runner.cpp checkpoint.cpp journal.cpp sweep.cpp progress.cpp snapshot.cpp bench.cpp)
+add_library(vibroshear_sweep STATIC job_runner.cpp checkpoint.cpp journal.cpp sweep.cpp progress.cpp snapshot.cpp bench.cpp
+            preflight.cpp)
 target_include_directories(vibroshear_sweep PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_sweep PUBLIC vibroshear_results vibroshear_engine OpenMP::OpenMP_CXX
                       PRIVATE vibroshear_warnings vibroshear_arch)

@@ -3,6 +3,7 @@
 #include "sweep/export.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <functional>
 #include <cmath>
@@ -165,11 +166,12 @@ void export_csv(const std::filesystem::path& results, const std::filesystem::pat
     }
     const auto to_file = [](const std::filesystem::path& path, const std::function<void(std::ostream&)>& put) {
         write_atomically(path, [&](const std::filesystem::path& tmp) {
+            errno = 0;
             std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-            if (!out) throw std::runtime_error("cannot create it");
+            if (!out) throw_io_error("cannot create", tmp, errno != 0 ? errno : EIO);
             put(out);
             out.close();
-            if (!out) throw std::runtime_error("cannot write it");
+            if (!out) throw_io_error("cannot write", tmp, errno != 0 ? errno : EIO);
         });
     };
     to_file(csv, write);

@@ -1,11 +1,17 @@
-// vibroshear: the command line. The only place where exceptions become exit codes.
+// vibroshear: the command line. The only place where exceptions become exit codes
+// (exit_statuses below, also in --help):
 //   0  everything asked for was done
-//   1  bad input (config, arguments, files): nothing was run
-//   2  the sweep ran, but some jobs failed (see the last line and the results file)
-//   3  interrupted (signal): the same command resumes
-//   4  I/O error (journal or results file not writable, disk full): the sweep stopped
-//      cleanly, no job recorded as failed; the same command resumes once it is fixed
+//   1  bad input (config, arguments, files; an output path that is a directory, in a
+//      folder that does not exist or cannot be written): nothing was run or written
+//   2  sweep, merge: some jobs failed (see the last line and the results file)
+//   3  sweep: interrupted (signal), the same command resumes; merge: some jobs missing
+//   4  I/O error while writing (disk full, the journal not writable): the sweep stopped
+//      cleanly, no job recorded as failed, the same command resumes once it is fixed;
+//      other commands: their output was not written, their inputs are untouched
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <cmath>
 #include <csignal>
@@ -28,7 +34,9 @@
 #include "sweep/adaptive.hpp"
 #include "sweep/grid.hpp"
 #include "sweep/io_error.hpp"
+#include "sweep/journal.hpp"
 #include "sweep/merge.hpp"
+#include "sweep/preflight.hpp"
 #include "sweep/results_file.hpp"
 #include "sweep/rewindow.hpp"
 #include "sweep/snapshot.hpp"
@@ -64,10 +72,153 @@ CLI::Validator number_rule(bool strictly_positive) {
         strictly_positive ? "POSITIVE" : "NONNEGATIVE");
 }
 
+// An input file that must exist: "nope.json does not exist" (CLI11 prefixes the argument's name).
+CLI::Validator existing_file() {
+    return CLI::Validator(
+        [](std::string& text) -> std::string {
+            std::error_code ec;
+            const auto st = std::filesystem::status(text, ec);
+            if (!std::filesystem::exists(st)) return text + " does not exist";
+            if (std::filesystem::is_directory(st)) return text + " is a directory, not a file";
+            return {};
+        },
+        "FILE");
+}
+
+const char* const exit_statuses =
+    "Exit status: 0 done; 1 bad input (config, command line, a file that does not exist, an output path that is a "
+    "directory, in a folder that does not exist or cannot be written): nothing was run or written; 2 sweep, merge: "
+    "some jobs failed; 3 sweep: interrupted (the same command resumes), merge: some jobs missing; 4 I/O error while "
+    "writing (disk full, the journal not writable): the sweep stops cleanly and the same command resumes once it is "
+    "fixed; other commands write nothing and leave their inputs as they are.";
+
+// Optimal string alignment distance (as sweep/config.cpp's for the config's keys):
+// insertions, deletions, substitutions and transpositions of neighbours each cost 1.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i)
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0u : 1u)});
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+        }
+    return d[a.size()][b.size()];
+}
+
+// The name of `names` nearest to `word`, when near enough to be a typo of it; else empty.
+std::string nearest(const std::string& word, const std::vector<std::string>& names) {
+    std::string best;
+    std::size_t best_d = SIZE_MAX;
+    for (const auto& n : names)
+        if (const std::size_t d = edit_distance(word, n); d < best_d) best_d = d, best = n;
+    const bool prefix = !best.empty() && word.size() >= 3 && best.rfind(word, 0) == 0;  // --thr for --threads
+    return best_d <= std::max<std::size_t>(2, best.size() / 3) || prefix ? best : std::string();
+}
+
+std::string joined(const std::vector<std::string>& names, const std::string& sep = ", ") {
+    std::string text;
+    for (const auto& n : names) text += (text.empty() ? "" : sep) + n;
+    return text;
+}
+
+std::vector<std::string> command_names(const CLI::App& app) {
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+    return names;
+}
+
+// A subcommand's option names as typed: "--threads", "-h".
+std::vector<std::string> option_names(const CLI::App& app) {
+    std::vector<std::string> names;
+    for (const CLI::Option* o : app.get_options()) {
+        for (const auto& l : o->get_lnames()) names.push_back("--" + l);
+        for (const auto& s : o->get_snames()) names.push_back("-" + s);
+    }
+    return names;
+}
+
+// A command-line mistake: exit 1, every line prefixed, with a did-you-mean for a mistyped
+// option or command.
+int command_line_error(CLI::App& app, const CLI::ParseError& e, int argc, char** argv) {
+    const std::vector<std::string> commands = command_names(app);
+    const std::vector<CLI::App*> parsed = app.get_subcommands();
+    if (parsed.empty() && argc < 2) {
+        std::cerr << app.help() << "\nvibroshear: a command is required: " << joined(commands) << "\n";
+        return 1;
+    }
+    if (parsed.empty() && argv[1][0] != '-') {
+        const std::string first = argv[1];
+        const std::string near = nearest(first, commands);
+        std::cerr << "vibroshear: unknown command \"" << first << "\""
+                  << (near.empty() ? "" : " (did you mean \"" + near + "\"?)") << " (commands: " << joined(commands)
+                  << ")\nvibroshear: run 'vibroshear help' for more information\n";
+        return 1;
+    }
+    CLI::App& where = parsed.empty() ? app : *parsed.front();
+    const std::string prefix = parsed.empty() ? "vibroshear: " : "vibroshear: " + where.get_name() + ": ";
+    // The options given that the command does not know, in the order given (before the
+    // mistake CLI11 names first, often "config is required" for "check --bogus").
+    const std::vector<std::string> names = option_names(where);
+    std::vector<std::string> unknown;
+    for (int k = parsed.empty() ? 1 : 2; k < argc; ++k) {
+        const std::string a = argv[k];
+        if (a == "--") break;
+        if (a.size() < 2 || a[0] != '-') continue;
+        char* end = nullptr;
+        std::strtod(a.c_str(), &end);
+        if (end != nullptr && *end == '\0') continue;  // a negative number: an option's value
+        const std::string name = a.rfind("--", 0) == 0 ? a.substr(0, a.find('=')) : a.substr(0, 2);
+        if (std::find(names.begin(), names.end(), name) == names.end() &&
+            std::find(unknown.begin(), unknown.end(), name) == unknown.end())
+            unknown.push_back(name);
+    }
+    if (unknown.empty()) {
+        std::cerr << prefix << e.what() << "\n";
+    } else {
+        for (const std::string& name : unknown) {
+            const std::string near = nearest(name, names);
+            std::cerr << prefix << "unknown option " << name
+                      << (near.empty() ? " (options: " + joined(names) + ")" : " (did you mean " + near + "?)") << "\n";
+        }
+    }
+    std::cerr << "vibroshear: run 'vibroshear help" << (parsed.empty() ? "" : " " + where.get_name())
+              << "' for " << (parsed.empty() ? "the commands" : "its options") << "\n";
+    return 1;
+}
+
+// An output path refused before anything runs (exit 1): a directory, in a folder that does
+// not exist, is not a folder or cannot be written (a file created and removed there: root
+// passes every permission check, a read-only file system does not).
+void check_output_path(const std::string& flag, const std::filesystem::path& path) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (path.empty()) throw std::invalid_argument(flag + ": the file name is empty");
+    if (fs::is_directory(path, ec))
+        throw std::invalid_argument(flag + " " + path.string() + " is a directory: give a file's name");
+    const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+    if (!fs::exists(parent, ec))
+        throw std::invalid_argument(flag + " " + path.string() + ": its folder " + parent.string() +
+                                    " does not exist (create it first)");
+    if (!fs::is_directory(parent, ec))
+        throw std::invalid_argument(flag + " " + path.string() + ": " + parent.string() + " is not a folder");
+    const fs::path probe = parent / (path.filename().string() + ".probe." + std::to_string(::getpid()) + ".tmp");
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+    if (fd < 0)
+        throw std::invalid_argument(flag + " " + path.string() + ": cannot create files in its folder " +
+                                    parent.string() + ": " + std::strerror(errno));
+    ::close(fd);
+    ::unlink(probe.c_str());
+}
+
 int sweep_command(const std::string& config_file, const std::string& out, int threads, const std::string& progress,
-                  double progress_interval, const std::string& shard) {
+                  double progress_interval, const std::string& shard, bool verbose) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
+    for (const auto& w : duplicate_grid_values(config)) std::cerr << "vibroshear: warning: " << w << "\n";
+    check_results_path(out);  // "--out X is a directory", ...
+    check_output_path("--out", out);
     SweepOptions options;
     options.threads = threads;
     options.progress = progress == "always" ? ProgressMode::always
@@ -83,7 +234,7 @@ int sweep_command(const std::string& config_file, const std::string& out, int th
     const SweepReport& report = *ran;
     for (const auto& f : report.failures) std::cerr << "vibroshear: failed: " << f << "\n";
     std::cerr << report.summary_line() << "\n";
-    if (report.timing.in_jobs > 0) std::cerr << report.timing.line() << "\n";
+    if (verbose && report.timing.in_jobs > 0) std::cerr << report.timing.line() << "\n";
     if (report.interrupted) return 3;
     return report.failed > 0 ? 2 : 0;
 }
@@ -103,13 +254,10 @@ int merge_command(const std::string& out, const std::vector<std::string>& shards
     return report.failed > 0 ? 2 : 0;
 }
 
-// The estimate's default: ns per flowing particle-step of `vibroshear bench` (dense sheared
-// default state, one thread) on this project's 2-core machine (README, "Speed": 20.6-20.9).
-constexpr double bench_ns_per_particle_step = 20.0;
-
-int check_command(const std::string& config_file, int threads, double ns_per_particle_step) {
+int check_command(const std::string& config_file, int threads, double ns_per_particle_step, bool show_config) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
+    for (const auto& w : duplicate_grid_values(config)) std::cerr << "vibroshear: warning: " << w << "\n";
     const auto jobs = expand_grid(config);
     // The random initial placement, run for every job as the job will run it: a config
     // that check accepts does not fail at placement.
@@ -136,7 +284,7 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
     for (const auto& j : jobs) {
         if (j.replica != 0) continue;
         const Scene scene = make_scene(j.scene);
-        const bool warn = scene.predicted_overlap > j.scene.max_overlap * (1 + 1e-9);  // auto lands on the bound
+        const bool warn = overlap_past_bound(j);
         past += warn ? 1 : 0;
         char line[200];
         std::snprintf(line, sizeof line, "%9.4g %9.4g %9.4g %10.4g %10.4g %20.3g %15.4g%s\n", j.scene.pressure,
@@ -146,28 +294,18 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         std::cout << line;
     }
     if (past > 0)
-        std::cerr << "vibroshear: warning: " << past << " state points have a predicted peak overlap past scene.max_overlap ("
-                  << config.scene.max_overlap << " d): overlaps of that size are not the rigid-grain limit, and "
-                  << "beyond 0.3 d a job fails; set \"stiffness\": \"auto\" to raise k_n where needed\n";
-    // The estimate: the jobs in the sweep's order on `threads` slots, each taking cost x ns,
-    // each to the first free slot, so the wall time is that schedule's end, not just the
-    // sum / threads.
-    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    std::vector<double> costs;
+        std::cerr << overlap_warning(past, past == 1 ? "state point" : "state points", config.scene.max_overlap) << "\n";
+    // The estimate: the sweep's own schedule (sweep/preflight.hpp).
+    const HoursEstimate estimate = estimate_hours(jobs, threads, ns_per_particle_step);
+    threads = estimate.threads;
     std::map<double, std::pair<int, double>> by_pressure;  // p -> jobs, particle-steps
     for (const auto& j : jobs) {
-        costs.push_back(job_cost(j));
         auto& [n, c] = by_pressure[j.scene.pressure];
         ++n;
-        c += costs.back();
+        c += job_cost(j);
     }
-    std::vector<std::size_t> order(jobs.size());
-    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-    sort_in_schedule_order(order, jobs, costs);
-    std::vector<double> slot(static_cast<std::size_t>(threads), 0.0);
-    for (const std::size_t k : order) *std::min_element(slot.begin(), slot.end()) += costs[k];
     const double seconds_per_step = ns_per_particle_step * 1e-9;
-    const double wall_hours = *std::max_element(slot.begin(), slot.end()) * seconds_per_step / 3600;
+    const double wall_hours = estimate.wall_hours;
     char line[300];
     std::snprintf(line, sizeof line,
                   "estimate: %.3g hours on %d threads (%.3g core-hours) at %.3g ns per particle-step%s\n",
@@ -184,25 +322,12 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         std::cout << line;
     }
     // Jobs predicted to fail: a predicted peak overlap beyond the failure bound (Scene::max_overlap).
-    std::vector<std::string> doomed;
-    int doomed_jobs = 0;
-    for (const auto& j : jobs) {
-        const Scene scene = make_scene(j.scene);
-        if (!(scene.predicted_overlap > scene.max_overlap)) continue;
-        ++doomed_jobs;
-        if (j.replica != 0) continue;
-        std::snprintf(line, sizeof line,
-                      "p=%g f=%g A=%g: predicted peak overlap %.3g d beyond the failure bound %.3g d (stiffness %.4g; "
-                      "raise scene.stiffness or set it to \"auto\")",
-                      j.scene.pressure, j.scene.frequency, j.scene.amplitude, scene.predicted_overlap,
-                      scene.max_overlap, stiffness_setting(scene));
-        doomed.emplace_back(line);
-    }
-    if (doomed.empty()) {
+    const FailureForecast doomed = forecast_failures(jobs);
+    if (doomed.points.empty()) {
         std::cout << "jobs predicted to fail: none\n";
     } else {
-        std::cout << "jobs predicted to fail: " << doomed_jobs << " (" << doomed.size() << " state points)\n";
-        for (const auto& d : doomed) std::cout << "  " << d << "\n";
+        std::cout << "jobs predicted to fail: " << doomed.jobs << " (" << doomed.points.size() << " state points)\n";
+        for (const auto& d : doomed.points) std::cout << "  " << d << "\n";
     }
     if (config.adaptive()) {
         // Adaptive replicas and refinement: the cost lies between every point at
@@ -238,6 +363,8 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
         std::cout << "adaptive production (run.target_error " << config.run.target_error << "): at most " << worst
                   << " particle-steps if every job runs to run.max_production (" << config.run.max_production
                   << " d/V)\n";
+    if (show_config)
+        std::cout << "resolved config (every default filled in: what the sweep runs):\n" << config.resolved.dump(2) << "\n";
     return 0;
 }
 
@@ -254,11 +381,12 @@ int main(int argc, char** argv) {
     // Every option's help shows its default ("[auto]", "[0]"); subcommands inherit this.
     app.option_defaults()->always_capture_default();
     app.set_version_flag("--version", std::string(VIBROSHEAR_VERSION) + " (" + VIBROSHEAR_GIT_COMMIT + ")");
+    app.footer(exit_statuses);
 
     std::string config_file, out, progress = "auto", results, csv, shard;
     int threads = 0;
     auto* sweep = app.add_subcommand("sweep", "Run a sweep, or resume it when FILE.h5 exists");
-    sweep->add_option("config", config_file, "Sweep config (JSON)")->required()->check(CLI::ExistingFile);
+    sweep->add_option("config", config_file, "Sweep config (JSON)")->required()->check(existing_file());
     sweep->add_option("--out", out, "Results file (HDF5)")->required();
     sweep->add_option("--threads", threads, "Threads (default: all cores)")->check(number_rule(false));
     sweep->add_option("--progress", progress,
@@ -272,11 +400,22 @@ int main(int argc, char** argv) {
     sweep->add_option("--shard", shard,
                       "Run only the I-th of N cost-balanced shares of the jobs (I/N, I from 1 to N) into --out and "
                       "its own journal; join the shards with `vibroshear merge`");
+    bool verbose = false;
+    sweep->add_flag("--verbose", verbose,
+                    "At the end, also where this run's time went: the engine, checkpoints, the jobs' rest, outside "
+                    "the jobs (docs/performance.md)");
+    sweep->footer("Exit status: 0 every job finished; 1 bad input (config, command line, --out a directory, in a "
+                  "folder that does not exist or cannot be written): nothing run; 2 some jobs failed; 3 interrupted "
+                  "(run the same command again to resume); 4 I/O error (disk full, the journal not writable): the "
+                  "sweep stopped cleanly, no job recorded as failed; the same command resumes once it is fixed.");
 
     std::vector<std::string> shard_files;
     auto* merge = app.add_subcommand("merge", "Join the results files of --shard runs into one results file");
     merge->add_option("out", out, "Results file to write (HDF5), with its journal")->required();
     merge->add_option("shards", shard_files, "The shards' results files (each next to its .journal)")->required();
+    merge->footer("Exit status: 0 every job finished; 1 bad input (nothing written); 2 some jobs failed; 3 some jobs "
+                  "missing (the file holds what the shards have); 4 I/O error while writing OUT (the shards are only "
+                  "read: fix the cause and run the same command again).");
 
     std::string rewindow_source;
     vibroshear::RewindowOptions rewindow_options;
@@ -284,7 +423,7 @@ int main(int argc, char** argv) {
         "rewindow", "A finished sweep's results over a shorter window of each run (after a longer transient), "
                     "from the samples its journal keeps: nothing is run");
     rewindow->add_option("results", rewindow_source, "Results file of the sweep (next to its .journal)")
-        ->required()->check(CLI::ExistingFile);
+        ->required()->check(existing_file());
     rewindow->add_option("--window", rewindow_options.window, "the new production window, d/V (whole periods)")
         ->required()->check(number_rule(true));
     rewindow->add_option("--skip", rewindow_options.skip,
@@ -293,8 +432,8 @@ int main(int argc, char** argv) {
     rewindow->add_option("--out", out, "Results file to write (HDF5; must not exist)")->required();
 
     auto* exp = app.add_subcommand("export", "Export the phase-diagram table of a results file");
-    exp->add_option("results", results, "Results file (HDF5)")->required()->check(CLI::ExistingFile);
-    exp->add_option("--csv", csv, "CSV table to write")->required();
+    exp->add_option("results", results, "Results file (HDF5)")->required()->check(existing_file());
+    exp->add_option("--csv", csv, "CSV table to write (and its sidecar CSV.json); - for standard output")->required();
     bool points_table = false;
     bool boundaries_table = false;
     exp->add_flag("--points", points_table, "One row per state point (replicas combined) instead of one per job");
@@ -304,13 +443,16 @@ int main(int argc, char** argv) {
 
     auto* check = app.add_subcommand(
         "check", "Validate a sweep config: its jobs, their cost, an estimate of the hours, the jobs predicted to fail");
-    check->add_option("config", config_file, "Sweep config (JSON)")->required()->check(CLI::ExistingFile);
+    check->add_option("config", config_file, "Sweep config (JSON)")->required()->check(existing_file());
     int check_threads = 0;
-    double ns_per_particle_step = bench_ns_per_particle_step;
+    double ns_per_particle_step = vibroshear::bench_ns_per_particle_step;
     check->add_option("--threads", check_threads, "Threads of the estimate (0: all cores)")->check(number_rule(false));
     check->add_option("--ns-per-particle-step", ns_per_particle_step,
                       "Engine speed of the estimate (default: the bench on this project's machine)")
         ->check(number_rule(true));
+    bool show_config = false;
+    check->add_flag("--show-config", show_config,
+                    "Also print the resolved config: every key with its value, defaults filled in (JSON)");
 
     vibroshear::BenchOptions bench_options;
     auto* bench = app.add_subcommand("bench", "Time the engine on the default scene (one thread, or --threads N systems at once)");
@@ -359,7 +501,12 @@ int main(int argc, char** argv) {
     status->add_option("results", status_of, "Results file of the sweep (OUT.h5) or its journal (OUT.h5.journal)")
         ->required();
 
-    auto* help = app.add_subcommand("help", "Print this help");
+    auto* help = app.add_subcommand("help", "Print this help, or a command's (help COMMAND)");
+    std::string help_topic;
+    help->add_option("command", help_topic, "The command whose options to print");
+    for (CLI::App* sub : {exp, rewindow, check, bench, status, help})
+        sub->footer("Exit status: 0 done; 1 bad input (nothing written); 4 I/O error while writing (nothing "
+                    "written, the inputs untouched).");
 
     try {
         app.parse(argc, argv);
@@ -370,48 +517,68 @@ int main(int argc, char** argv) {
     } catch (const CLI::CallForVersion& e) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        // Exit 1 for every command-line mistake (README: "1 bad input"), with CLI11's message.
-        if (app.get_subcommands().empty()) {
-            if (argc < 2) {
-                std::cerr << app.help() << "\nvibroshear: a command is required: sweep, status, merge, rewindow, check, export, bench or help\n";
-            } else {
-                const std::string first = argv[1];
-                if (!first.empty() && first[0] != '-')
-                    std::cerr << "vibroshear: unknown command \"" << first
-                              << "\" (commands: sweep, status, merge, rewindow, check, export, bench, help)\nRun 'vibroshear --help' for more information.\n";
-                else
-                    app.exit(e);
-            }
-        } else {
-            app.exit(e);
-        }
-        return 1;
+        // Exit 1 for every command-line mistake (README: "1 bad input").
+        return command_line_error(app, e, argc, argv);
     }
+    // What an I/O error stopped (exit 4), by command: only a sweep resumes.
+    const auto io_failure = [&](const vibroshear::IoError& e) {
+        const std::string what = e.what();
+        if (*sweep)
+            std::cerr << "vibroshear: I/O error: " << what
+                      << "\nvibroshear: the sweep stopped; no job was recorded as a failure and every finished job "
+                         "recorded is kept: fix the cause and run the same command again to resume\n";
+        else if (*merge)
+            std::cerr << "vibroshear: merge: I/O error: " << what << "\nvibroshear: merge: " << out
+                      << " is not complete; the shards are untouched: fix the cause and run the same command again\n";
+        else if (*rewindow)
+            std::cerr << "vibroshear: rewindow: I/O error: " << what << "\nvibroshear: rewindow: " << out
+                      << " was not written; the source is untouched\n";
+        else if (*exp)
+            std::cerr << "vibroshear: export: cannot write the table: " << what
+                      << "\nvibroshear: export: the results file is untouched: fix the cause and run the same command "
+                         "again\n";
+        else
+            std::cerr << "vibroshear: " << (app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name() + ": ")
+                      << "I/O error: " << what << "\n";
+        return 4;
+    };
     try {
-        if (*help) {  // the whole program's help, every command's options with their defaults
-            std::cout << app.get_formatter()->make_help(&app, argv[0], CLI::AppFormatMode::All);
-            return 0;
-        }
-        if (*sweep) return sweep_command(config_file, out, threads, progress, progress_interval, shard);
-        if (*merge) return merge_command(out, shard_files);
-        if (*rewindow) {
-            try {
-                std::cout << vibroshear::rewindow(rewindow_source, out, rewindow_options).summary_line() << std::endl;
-            } catch (const vibroshear::IoError& e) {
-                std::cerr << "vibroshear: I/O error: " << e.what() << "\nvibroshear: " << out
-                          << " was not written; the source is untouched\n";
-                return 4;
+        if (*help) {
+            if (help_topic.empty()) {  // the whole program's help, every command's options with their defaults
+                std::cout << app.get_formatter()->make_help(&app, argv[0], CLI::AppFormatMode::All);
+                return 0;
             }
+            for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+                if (sub->get_name() == help_topic) {
+                    std::cout << sub->help(argv[0]);
+                    return 0;
+                }
+            const std::vector<std::string> commands = command_names(app);
+            const std::string near = nearest(help_topic, commands);
+            std::cerr << "vibroshear: help: unknown command \"" << help_topic << "\""
+                      << (near.empty() ? "" : " (did you mean \"" + near + "\"?)") << " (commands: " << joined(commands)
+                      << ")\n";
+            return 1;
+        }
+        if (*sweep) return sweep_command(config_file, out, threads, progress, progress_interval, shard, verbose);
+        if (*merge) {
+            check_output_path("merge: OUT", out);
+            return merge_command(out, shard_files);
+        }
+        if (*rewindow) {
+            check_output_path("rewindow: --out", out);
+            std::cout << vibroshear::rewindow(rewindow_source, out, rewindow_options).summary_line() << std::endl;
             return 0;
         }
         if (*exp) {
+            if (csv != "-") check_output_path("export: --csv", csv);
             vibroshear::export_csv(results, csv,
                                    points_table       ? vibroshear::Table::points
                                    : boundaries_table ? vibroshear::Table::boundaries
                                                       : vibroshear::Table::jobs);
             return 0;
         }
-        if (*check) return check_command(config_file, check_threads, ns_per_particle_step);
+        if (*check) return check_command(config_file, check_threads, ns_per_particle_step, show_config);
         if (*status) {
             std::cout << vibroshear::sweep_status(status_of).text();
             return 0;
@@ -424,12 +591,13 @@ int main(int argc, char** argv) {
             return 0;
         }
     } catch (const vibroshear::IoError& e) {
-        std::cerr << "vibroshear: I/O error: " << e.what()
-                  << "\nvibroshear: the sweep stopped; no job was recorded as a failure and every finished job "
-                     "recorded is kept: fix the cause and run the same command again to resume\n";
-        return 4;
+        return io_failure(e);
     } catch (const std::exception& e) {
-        std::cerr << "vibroshear: " << e.what() << "\n";
+        // sweep's and check's messages name the config file; the others' their command.
+        const std::string what = e.what();
+        std::string command = app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name();
+        if (command == "sweep" || command == "check" || what.rfind(command + ":", 0) == 0) command.clear();
+        std::cerr << "vibroshear: " << (command.empty() ? "" : command + ": ") << what << "\n";
         return 1;
     }
     return 1;

@@ -9,6 +9,8 @@
 
 namespace vibroshear {
 
+double first_summary_delay(double interval) { return std::min(interval, 60.0); }
+
 std::string format_duration(double seconds) {
     if (!std::isfinite(seconds) || seconds < 0) return "?";
     const auto s = static_cast<long long>(std::llround(seconds));
@@ -115,8 +117,9 @@ void Progress::loop() {
         }
         return;
     }
-    // Line mode: the summary every interval_ seconds (the end's comes from the destructor).
-    auto next = std::chrono::steady_clock::now() + std::chrono::duration<double>(interval_);
+    // Line mode: the first summary within a minute (a sweep's first jobs may take much
+    // longer), then every interval_ seconds (the end's comes from the destructor).
+    auto next = std::chrono::steady_clock::now() + std::chrono::duration<double>(first_summary_delay(interval_));
     while (!stop_) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (std::chrono::steady_clock::now() < next || stop_) continue;

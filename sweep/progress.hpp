@@ -1,8 +1,8 @@
 // The progress of a sweep, on stderr: jobs done / running / left, elapsed time and an ETA
 // from a cost model (steps x particles). On a terminal a live line redrawn in place (\r);
 // elsewhere (a batch log, a pipe, a file) line mode: one line per finished job, its point,
-// replica, mu, status and time, and the summary line every `interval` seconds and at the
-// end, each ending in \n, never a \r. --progress always: the display even off a terminal
+// replica, mu, status and time, and the summary line after at most a minute, then every
+// `interval` seconds, and at the end, each ending in \n, never a \r. --progress always: the display even off a terminal
 // (in line mode there); never: nothing.
 #pragma once
 
@@ -60,6 +60,10 @@ private:
     std::atomic<bool> stop_{false};
     std::thread thread_;
 };
+
+// Seconds from the start to the first summary line in line mode: within a minute (a
+// sweep's first jobs may take far longer than that), or `interval` when shorter.
+double first_summary_delay(double interval);
 
 // "1:02:03" / "12:05"
 std::string format_duration(double seconds);

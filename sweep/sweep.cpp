@@ -23,6 +23,7 @@
 #include "sweep/io_error.hpp"
 #include "sweep/job_runner.hpp"
 #include "sweep/journal.hpp"
+#include "sweep/preflight.hpp"
 #include "sweep/snapshot.hpp"
 #include "sweep/statistics.hpp"
 #include "sweep/results_file.hpp"
@@ -277,6 +278,12 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     for (const JobSpec& j : jobs) report.already_done += done.count(j.id) > 0 ? 1 : 0;
     const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
     set_provenance_threads(threads);
+    {  // The first lines, at once: what `vibroshear check` would say of the jobs to run (sweep/preflight.hpp).
+        std::vector<JobSpec> to_run;
+        for (const JobSpec& j : jobs)
+            if (!done.count(j.id)) to_run.push_back(j);
+        std::cerr << sweep_start_text(static_cast<int>(jobs.size()), to_run, threads) << std::flush;
+    }
     SweepSummary final_summary;
     FirstError io_error;
     const auto sweep_start = std::chrono::steady_clock::now();

@@ -227,7 +227,7 @@ TEST_CASE("adaptive: a sweep killed with SIGKILL between and inside rounds resum
 TEST_CASE("a sweep says where its time went: the shares of the engine, checkpoints, the jobs' rest and outside sum to 100 %") {
     const fs::path dir = scratch("timing");
     const fs::path config = write_config(dir, [](nlohmann::json& j) { j["run"]["checkpoint_interval"] = 1.0; });
-    const Run r = run({"sweep", config.string(), "--out", (dir / "out.h5").string(), "--threads", "2"}, dir);
+    const Run r = run({"sweep", config.string(), "--out", (dir / "out.h5").string(), "--threads", "2", "--verbose"}, dir);
     REQUIRE(r.status == 0);
     const std::regex line(R"(time: ([0-9.e+-]+) s x 2 threads = ([0-9.e+-]+) thread-s: engine ([0-9.]+) %, checkpoints )"
                           R"(([0-9.]+) %, the jobs' setup and samples ([0-9.-]+) %, outside the jobs \(.*\) ([0-9.-]+) %; )"
@@ -243,7 +243,7 @@ TEST_CASE("a sweep says where its time went: the shares of the engine, checkpoin
     CHECK(num(3) + num(4) + num(5) + num(6) == doctest::Approx(100.0).epsilon(1e-3));
     CHECK(num(7) > 0.0);  // the writer wrote records and the results file
     // Resumed with nothing left to run: no time line (nothing was timed).
-    const Run again = run({"sweep", config.string(), "--out", (dir / "out.h5").string(), "--threads", "2"}, dir);
+    const Run again = run({"sweep", config.string(), "--out", (dir / "out.h5").string(), "--threads", "2", "--verbose"}, dir);
     REQUIRE(again.status == 0);
     CHECK(again.err.find("time:") == std::string::npos);
 }
@@ -1368,4 +1368,52 @@ TEST_CASE("progress: a job that runs past its estimated cost (adaptive productio
     p.started(0, 0.0);
     CHECK(p.estimated_cost() == 350.0);
     CHECK(p.line().starts_with("jobs 2/3 done"));
+}
+
+TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check's warnings - the time line with --verbose") {
+    const fs::path dir = scratch("first_line");
+    // check's config of predicted failures: k_n = 1e3 p d is far too soft for f = 10, A = 2
+    const fs::path config = write_config(dir, [](nlohmann::json& j) {
+        j["grid"]["frequency"] = {0.5, 10};
+        j["grid"]["amplitude"] = {2};
+    });
+    const Run r = run({"sweep", config.string(), "--out", (dir / "s.h5").string(), "--threads", "1"}, dir);
+    CAPTURE(r.err);
+    CHECK(r.status == 2);  // the predicted failures did fail
+    std::smatch m;
+    // the very first line, before any job ran
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(^vibroshear: 6 jobs on 1 threads: an estimated ([0-9.e+-]+) hours \(([0-9.e+-]+) s\), ([0-9.e+-]+) core-hours, at 20 ns per particle-step \(as vibroshear check estimates)")));
+    const Run check = run({"check", config.string(), "--threads", "1"}, dir);
+    std::smatch c;
+    REQUIRE(std::regex_search(check.err, c, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 threads)")));
+    CHECK(std::stod(m[1]) == doctest::Approx(std::stod(c[1])).epsilon(0.01));  // check's estimate
+    CHECK(std::stod(m[2]) == doctest::Approx(std::stod(c[1]) * 3600).epsilon(0.02));
+    const std::size_t first_job = r.err.find("vibroshear [");
+    REQUIRE(first_job != std::string::npos);
+    const std::string start = r.err.substr(0, first_job);
+    CHECK(start.find("vibroshear: warning: 4 jobs to run have a predicted peak overlap past scene.max_overlap (0.05 d)") !=
+          std::string::npos);
+    CHECK(start.find("vibroshear: warning: 3 jobs predicted to fail (3 state points):\nvibroshear:   p=1 f=0.5 A=2: "
+                     "predicted peak overlap 0.418 d beyond the failure bound 0.3 d") != std::string::npos);
+    CHECK(start.find("\nvibroshear:   p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d (stiffness "
+                     "1000; raise scene.stiffness or set it to \"auto\")\n") != std::string::npos);
+    CHECK(r.err.find("time:") == std::string::npos);  // the time breakdown only with --verbose
+    // resumed: what is left to run
+    const Run again = run({"sweep", config.string(), "--out", (dir / "s.h5").string(), "--threads", "1", "--verbose"}, dir);
+    CHECK(again.err.rfind("vibroshear: 6 jobs (6 done in an earlier run, 0 to run) on 1 threads: an estimated 0 hours", 0) == 0);
+    CHECK(again.err.find("warning") == std::string::npos);  // nothing left to warn of
+    // tiny.json: no warning of overlaps on the first lines
+    const Run plain = run({"sweep", write_config(dir, [](nlohmann::json& j) { j["scene"]["stiffness"] = "auto"; }, "auto.json").string(),
+                           "--out", (dir / "auto.h5").string(), "--threads", "2", "--verbose"}, dir);
+    CAPTURE(plain.err);
+    CHECK(plain.status == 0);
+    CHECK(plain.err.rfind("vibroshear: 6 jobs on 2 threads: an estimated ", 0) == 0);
+    CHECK(plain.err.find("warning") == std::string::npos);
+    CHECK(plain.err.find("vibroshear: time: ") != std::string::npos);
+}
+
+TEST_CASE("progress off a terminal: the first summary within a minute, then every --progress-interval") {
+    CHECK(first_summary_delay(300) == 60);
+    CHECK(first_summary_delay(30) == 30);
+    CHECK(first_summary_delay(0.1) == 0.1);
 }
