@@ -1398,6 +1398,11 @@ TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check
     CHECK(start.find("\nvibroshear:   p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d (stiffness "
                      "1000; raise scene.stiffness or set it to \"auto\")\n") != std::string::npos);
     CHECK(r.err.find("time:") == std::string::npos);  // the time breakdown only with --verbose
+    // the last line says what drifting means, lest a first sweep look broken
+    CHECK(std::regex_search(r.err, std::regex(R"(\nvibroshear: 4 of 6 jobs finished, [1-4] not steady \(flagged drifting: mu or H )"
+                                              R"(trends over the window by more than analysis.drift_sigmas errors of the trend, each )"
+                                              R"(reason in /jobs/status_reason; kept, with errors widened by the trend; in a small )"
+                                              R"(system's short window often slow fluctuations rather than a transient\), 2 failed)")));
     // resumed: what is left to run
     const Run again = run({"sweep", config.string(), "--out", (dir / "s.h5").string(), "--threads", "1", "--verbose"}, dir);
     CHECK(again.err.rfind("vibroshear: 6 jobs (6 done in an earlier run, 0 to run) on 1 threads: an estimated 0 hours", 0) == 0);
@@ -1416,4 +1421,20 @@ TEST_CASE("progress off a terminal: the first summary within a minute, then ever
     CHECK(first_summary_delay(300) == 60);
     CHECK(first_summary_delay(30) == 30);
     CHECK(first_summary_delay(0.1) == 0.1);
+}
+
+TEST_CASE("configs/quick.json, the first sweep a user runs, is clean: no overlap warning, no job predicted to fail") {
+    const fs::path dir = scratch("quick_clean");
+    const Run r = run({"check", (source_dir / "configs" / "quick.json").string(), "--threads", "2"}, dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.err.find("valid, 18 jobs") != std::string::npos);
+    CHECK(r.err.find("warning") == std::string::npos);
+    CHECK(r.err.find("WARNING") == std::string::npos);
+    CHECK(r.err.find("jobs predicted to fail: none") != std::string::npos);
+    // minutes on 2 cores, as the README says
+    std::smatch m;
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(estimate: ([0-9.e+-]+) hours on 2 threads)")));
+    CHECK(std::stod(m[1]) * 60 > 1.0);
+    CHECK(std::stod(m[1]) * 60 < 5.0);  // at the bench's 20 ns; it ran in 203 s of CPU: about 1.7 minutes on 2 free cores
 }
