@@ -681,3 +681,24 @@ TEST_CASE("fault 12: check --show-config prints the resolved config, every defau
     CHECK(r.err.find("\n  \"scene\": {\n") != std::string::npos);  // pretty-printed
     CHECK(run({"check", config.string()}, dir).err.find("resolved config") == std::string::npos);
 }
+
+TEST_CASE("fault 12: merge's I/O error says what merge could not do - the same merge then finishes it") {
+    const fs::path dir = scratch("merge_io");
+    const fs::path config = write_config(dir, [](json&) {});
+    for (const char* shard : {"1/2", "2/2"}) {
+        const std::string name = std::string("s") + shard[0] + ".h5";
+        REQUIRE(run({"sweep", config.string(), "--out", (dir / name).string(), "--shard", shard, "--progress", "never"}, dir)
+                    .status == 0);
+    }
+    const fs::path out = dir / "m.h5";
+    const std::vector<std::string> merge = {"merge", out.string(), (dir / "s1.h5").string(), (dir / "s2.h5").string()};
+    const Run full = run(merge, dir, "VIBROSHEAR_TEST_IO_FAULT=m.h5.tmp");
+    CHECK(full.status == 4);
+    CHECK(full.err == "vibroshear: merge: I/O error: cannot write " + out.string() +
+                          ".tmp: No space left on device\nvibroshear: merge: " + out.string() +
+                          " is not complete; the shards are untouched: fix the cause and run the same command again\n");
+    const Run again = run(merge, dir);
+    CAPTURE(again.err);
+    CHECK(again.status == 0);
+    CHECK(again.err.find("vibroshear merge: 6 of 6 jobs finished") != std::string::npos);
+}
