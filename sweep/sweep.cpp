@@ -23,6 +23,7 @@
 #include "sweep/io_error.hpp"
 #include "sweep/job_runner.hpp"
 #include "sweep/journal.hpp"
+#include "sweep/preflight.hpp"
 #include "sweep/snapshot.hpp"
 #include "sweep/statistics.hpp"
 #include "sweep/results_file.hpp"
@@ -242,7 +243,14 @@ std::string SweepReport::summary_line() const {
     std::ostringstream os;
     os << "vibroshear: " << finished << " of " << jobs << " jobs finished";
     if (already_done > 0) os << " (" << already_done << " from an earlier run)";
-    if (drifting > 0) os << ", " << drifting << " not steady (flagged drifting)";
+    // Drifting jobs are kept, their errors widened by the trend (sweep/statistics.hpp); say so,
+    // lest a first sweep look broken: in a small system's short window the trend is often its
+    // slow fluctuations, which a longer transient does not remove.
+    if (drifting > 0)
+        os << ", " << drifting
+           << " not steady (flagged drifting: mu or H trends over the window by more than analysis.drift_sigmas "
+              "errors of the trend, each reason in /jobs/status_reason; kept, with errors widened by the trend; in a "
+              "small system's short window often slow fluctuations rather than a transient)";
     if (failed > 0) os << ", " << failed << " failed";
     if (phase_compared > 0)
         os << "; measured phase agrees with eqs. 2-3 for " << phase_agree << " of " << phase_compared
@@ -277,6 +285,12 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     for (const JobSpec& j : jobs) report.already_done += done.count(j.id) > 0 ? 1 : 0;
     const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
     set_provenance_threads(threads);
+    {  // The first lines, at once: what `vibroshear check` would say of the jobs to run (sweep/preflight.hpp).
+        std::vector<JobSpec> to_run;
+        for (const JobSpec& j : jobs)
+            if (!done.count(j.id)) to_run.push_back(j);
+        std::cerr << sweep_start_text(static_cast<int>(jobs.size()), to_run, threads) << std::flush;
+    }
     SweepSummary final_summary;
     FirstError io_error;
     const auto sweep_start = std::chrono::steady_clock::now();
