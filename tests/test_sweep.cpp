@@ -200,22 +200,39 @@ TEST_CASE("adaptive: a sweep killed with SIGKILL between and inside rounds resum
     const fs::path dir = scratch("adaptive_kill");
     const fs::path config = write_config(dir, [](nlohmann::json& j) {
         make_adaptive(j);
-        j["run"]["production"] = 12;
+        j["run"]["production"] = 30;
         j["run"]["checkpoint_interval"] = 0.7;
     });
     const Run reference = run({"sweep", config.string(), "--out", (dir / "reference.h5").string()}, dir);
     REQUIRE(reference.status == 0);
     const fs::path out = dir / "killed.h5";
+    const fs::path journal = fs::path(out.string() + ".journal");
     std::mt19937 rng(std::random_device{}());
-    std::uniform_int_distribution<int> delay_ms(200, 1500);
+    std::uniform_int_distribution<int> delay_ms(0, 300);
+    // The newest checkpoint or record (or the epoch): a kill waits until this run has
+    // written one more, so that it lands inside the sweep however fast the machine is,
+    // then a random moment later (inside a job, or between rounds).
+    auto newest = [&] {
+        auto t = fs::file_time_type::min();
+        std::error_code ec;
+        for (const char* sub : {"checkpoints", "jobs"})
+            for (const auto& e : fs::directory_iterator(journal / sub, ec)) {
+                const auto when = fs::last_write_time(e.path(), ec);  // a temporary may vanish meanwhile
+                if (!ec) t = std::max(t, when);
+            }
+        return t;
+    };
     int kills = 0;
     for (int attempt = 0; attempt < 4; ++attempt) {
+        const auto before = newest();
         const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
+        for (int waited = 0; waited < 60000 && newest() <= before; waited += 5)
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
         const int ms = delay_ms(rng);
         std::this_thread::sleep_for(std::chrono::milliseconds(ms));
         if (::kill(pid, SIGKILL) == 0 && wait_for(pid) == -SIGKILL) ++kills;
         else wait_for(pid);
-        MESSAGE("killed after " << ms << " ms");
+        MESSAGE("killed " << ms << " ms after a new checkpoint or record");
     }
     CHECK(kills >= 1);
     const Run resumed = run({"sweep", config.string(), "--out", out.string()}, dir);
