@@ -311,7 +311,7 @@ int check_command(const std::string& config_file, int threads, double ns_per_par
                   "estimate: %.3g hours on %d threads (%.3g core-hours) at %.3g ns per particle-step%s\n",
                   wall_hours, threads, cost * seconds_per_step / 3600, ns_per_particle_step,
                   ns_per_particle_step == bench_ns_per_particle_step
-                      ? " (an estimate: vibroshear bench's dense default state on this project's 2-core machine; "
+                      ? " (an estimate: vibroshear bench's dense default state on a 2-core AMD EPYC virtual machine; "
                         "time yours with `vibroshear bench` and pass --ns-per-particle-step)"
                       : " (an estimate, from --ns-per-particle-step)");
     std::cout << line;
@@ -448,7 +448,7 @@ int main(int argc, char** argv) {
     double ns_per_particle_step = vibroshear::bench_ns_per_particle_step;
     check->add_option("--threads", check_threads, "Threads of the estimate (0: all cores)")->check(number_rule(false));
     check->add_option("--ns-per-particle-step", ns_per_particle_step,
-                      "Engine speed of the estimate (default: the bench on this project's machine)")
+                      "Engine speed of the estimate, ns per particle-step (default: vibroshear bench on a 2-core AMD EPYC virtual machine; time yours with vibroshear bench)")
         ->check(number_rule(true));
     bool show_config = false;
     check->add_flag("--show-config", show_config,

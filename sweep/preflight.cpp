@@ -98,7 +98,7 @@ std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, 
     text += line;
     std::snprintf(line, sizeof line,
                   ", %.3g core-hours, at %.3g ns per particle-step (as vibroshear check estimates: the bench's "
-                  "default state on this project's 2-core machine)\n",
+                  "default state on a 2-core AMD EPYC virtual machine)\n",
                   e.core_hours, bench_ns_per_particle_step);
     text += line;
     int past = 0;

@@ -12,7 +12,7 @@
 namespace vibroshear {
 
 // The estimate's default: ns per flowing particle-step of `vibroshear bench` (dense sheared
-// default state, one thread) on this project's 2-core machine (README, "Speed": 20.6-20.9).
+// default state, one thread) on a loaded 2-core AMD EPYC virtual machine (docs/performance.md).
 inline constexpr double bench_ns_per_particle_step = 20.0;
 
 // The jobs in the sweep's order (sort_in_schedule_order) on `threads` slots (<= 0: all
