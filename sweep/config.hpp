@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -128,6 +129,11 @@ struct SweepConfig {
 // the study's grid 91 % of the jobs' measured peaks lie below 1.5 times the prediction
 // (docs/model.md §10).
 inline constexpr double default_overlap_margin = 1.5;
+
+// Optimal string alignment distance between two words (insertions, deletions,
+// substitutions and transpositions of neighbours each cost 1): the did-you-mean of the
+// config's keys and of the command line's options.
+std::size_t edit_distance(std::string_view a, std::string_view b);
 
 // A number in a message, to six significant digits ("%.6g").
 std::string format_g6(double x);

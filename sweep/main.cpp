@@ -92,27 +92,12 @@ const char* const exit_statuses =
     "writing (disk full, the journal not writable): the sweep stops cleanly and the same command resumes once it is "
     "fixed; other commands write nothing and leave their inputs as they are.";
 
-// Optimal string alignment distance (as sweep/config.cpp's for the config's keys):
-// insertions, deletions, substitutions and transpositions of neighbours each cost 1.
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
-    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
-    for (std::size_t i = 1; i <= a.size(); ++i)
-        for (std::size_t j = 1; j <= b.size(); ++j) {
-            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0u : 1u)});
-            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-        }
-    return d[a.size()][b.size()];
-}
-
 // The name of `names` nearest to `word`, when near enough to be a typo of it; else empty.
 std::string nearest(const std::string& word, const std::vector<std::string>& names) {
     std::string best;
     std::size_t best_d = SIZE_MAX;
     for (const auto& n : names)
-        if (const std::size_t d = edit_distance(word, n); d < best_d) best_d = d, best = n;
+        if (const std::size_t d = vibroshear::edit_distance(word, n); d < best_d) best_d = d, best = n;
     const bool prefix = !best.empty() && word.size() >= 3 && best.rfind(word, 0) == 0;  // --thr for --threads
     return best_d <= std::max<std::size_t>(2, best.size() / 3) || prefix ? best : std::string();
 }

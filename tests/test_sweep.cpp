@@ -59,6 +59,20 @@ void check_same_outcome(const JobOutcome& a, const JobOutcome& b) {
     CHECK(a.series.max_overlap == b.series.max_overlap);
 }
 
+// The newest write time of the files in the given folders of a journal (or the epoch): a
+// kill waits until a run has written one more, so that it lands inside the sweep however
+// slow or fast the machine is.
+fs::file_time_type newest_write(const fs::path& journal, std::initializer_list<const char*> folders) {
+    auto t = fs::file_time_type::min();
+    std::error_code ec;
+    for (const char* sub : folders)
+        for (const auto& e : fs::directory_iterator(journal / sub, ec)) {
+            const auto when = fs::last_write_time(e.path(), ec);  // a temporary may vanish meanwhile
+            if (!ec) t = std::max(t, when);
+        }
+    return t;
+}
+
 }  // namespace
 
 TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export writes the table") {
@@ -209,19 +223,9 @@ TEST_CASE("adaptive: a sweep killed with SIGKILL between and inside rounds resum
     const fs::path journal = fs::path(out.string() + ".journal");
     std::mt19937 rng(std::random_device{}());
     std::uniform_int_distribution<int> delay_ms(0, 300);
-    // The newest checkpoint or record (or the epoch): a kill waits until this run has
-    // written one more, so that it lands inside the sweep however fast the machine is,
-    // then a random moment later (inside a job, or between rounds).
-    auto newest = [&] {
-        auto t = fs::file_time_type::min();
-        std::error_code ec;
-        for (const char* sub : {"checkpoints", "jobs"})
-            for (const auto& e : fs::directory_iterator(journal / sub, ec)) {
-                const auto when = fs::last_write_time(e.path(), ec);  // a temporary may vanish meanwhile
-                if (!ec) t = std::max(t, when);
-            }
-        return t;
-    };
+    // A kill waits for a new checkpoint or record, then a random moment (inside a job, or
+    // between rounds).
+    auto newest = [&] { return newest_write(journal, {"checkpoints", "jobs"}); };
     int kills = 0;
     for (int attempt = 0; attempt < 4; ++attempt) {
         const auto before = newest();
@@ -288,19 +292,8 @@ TEST_CASE("a sweep killed with SIGKILL at random moments resumes to exactly the 
     const fs::path out = dir / "killed.h5";
     std::mt19937 rng(std::random_device{}());
     std::uniform_int_distribution<int> delay_ms(0, 200);
-    const fs::path checkpoint_dir = fs::path(out.string() + ".journal") / "checkpoints";
-    // The newest checkpoint's time (or the epoch): a kill waits until this run has written
-    // one more, so that it lands inside a job however slow the machine is, then a random
-    // moment later.
-    auto newest = [&] {
-        auto t = fs::file_time_type::min();
-        std::error_code ec;
-        for (const auto& e : fs::directory_iterator(checkpoint_dir, ec)) {
-            const auto when = fs::last_write_time(e.path(), ec);  // a temporary may vanish meanwhile
-            if (!ec) t = std::max(t, when);
-        }
-        return t;
-    };
+    // A kill waits for a new checkpoint, then a random moment later.
+    auto newest = [&] { return newest_write(fs::path(out.string() + ".journal"), {"checkpoints"}); };
     int kills = 0;
     for (int attempt = 0; attempt < 3; ++attempt) {
         const auto before = newest();
