@@ -1456,11 +1456,12 @@ TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check
     const std::size_t first_job = r.err.find("vibroshear [");
     REQUIRE(first_job != std::string::npos);
     const std::string start = r.err.substr(0, first_job);
-    CHECK(start.find("vibroshear: warning: 4 jobs to run have a predicted peak overlap past scene.max_overlap (0.05 d)") !=
+    // (the calibrated predictions: at k_n = 1e3 p d even the references' force chains pass 0.05 d)
+    CHECK(start.find("vibroshear: warning: 6 jobs to run have a predicted peak overlap past scene.max_overlap (0.05 d)") !=
           std::string::npos);
     CHECK(start.find("vibroshear: warning: 3 jobs predicted to fail (3 state points):\nvibroshear:   p=1 f=0.5 A=2: "
-                     "predicted peak overlap 0.418 d beyond the failure bound 0.3 d") != std::string::npos);
-    CHECK(start.find("\nvibroshear:   p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d (stiffness "
+                     "predicted peak overlap 0.455 d beyond the failure bound 0.3 d") != std::string::npos);
+    CHECK(start.find("\nvibroshear:   p=1 f=10 A=2: predicted peak overlap 8.08 d beyond the failure bound 0.3 d (stiffness "
                      "1000; raise scene.stiffness or set it to \"auto\")\n") != std::string::npos);
     CHECK(r.err.find("time:") == std::string::npos);  // the time breakdown only with --verbose
     // the last line says what drifting means, lest a first sweep look broken
