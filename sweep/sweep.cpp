@@ -244,13 +244,13 @@ std::string SweepReport::summary_line() const {
     os << "vibroshear: " << finished << " of " << jobs << " jobs finished";
     if (already_done > 0) os << " (" << already_done << " from an earlier run)";
     // Drifting jobs are kept, their errors widened by the trend (sweep/statistics.hpp); say so,
-    // lest a first sweep look broken: in a small system's short window the trend is often its
-    // slow fluctuations, which a longer transient does not remove.
+    // lest a first sweep look broken: the trend over a window is often the layer's slow
+    // fluctuations, which a longer transient does not remove (docs/model.md §4).
     if (drifting > 0)
         os << ", " << drifting
            << " not steady (flagged drifting: mu or H trends over the window by more than analysis.drift_sigmas "
-              "errors of the trend, each reason in /jobs/status_reason; kept, with errors widened by the trend; in a "
-              "small system's short window often slow fluctuations rather than a transient)";
+              "errors of the trend, each reason in /jobs/status_reason; kept, with errors widened by the trend; often "
+              "the layer's slow fluctuations rather than an unfinished transient)";
     if (failed > 0) os << ", " << failed << " failed";
     if (phase_compared > 0)
         os << "; measured phase agrees with eqs. 2-3 for " << phase_agree << " of " << phase_compared

@@ -1467,8 +1467,8 @@ TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check
     // the last line says what drifting means, lest a first sweep look broken
     CHECK(std::regex_search(r.err, std::regex(R"(\nvibroshear: 4 of 6 jobs finished, [1-4] not steady \(flagged drifting: mu or H )"
                                               R"(trends over the window by more than analysis.drift_sigmas errors of the trend, each )"
-                                              R"(reason in /jobs/status_reason; kept, with errors widened by the trend; in a small )"
-                                              R"(system's short window often slow fluctuations rather than a transient\), 2 failed)")));
+                                              R"(reason in /jobs/status_reason; kept, with errors widened by the trend; often the )"
+                                              R"(layer's slow fluctuations rather than an unfinished transient\), 2 failed)")));
     // resumed: what is left to run
     const Run again = run({"sweep", config.string(), "--out", (dir / "s.h5").string(), "--threads", "1", "--verbose"}, dir);
     CHECK(again.err.rfind("vibroshear: 6 jobs (6 done in an earlier run, 0 to run) on 1 threads: an estimated 0 hours", 0) == 0);
