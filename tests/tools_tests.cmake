@@ -89,3 +89,8 @@ add_test(NAME tools.Coverage COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_D
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.Coverage PROPERTIES LABELS "tools" TIMEOUT 120
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+# vibroshear.validate on /boundaries (an adaptive tiny sweep, and copies broken on purpose).
+add_test(NAME tools.ValidateBoundaries COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_validate_boundaries.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.ValidateBoundaries PROPERTIES LABELS "tools" TIMEOUT 120
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")

@@ -237,6 +237,21 @@ class Validator:
             self.check_phase_diagram(self.h5["/phase_diagram"], n)
         if "/summary" in self.h5:
             self.check_summary(self.h5["/summary"], jobs, n)
+        if "/boundaries" in self.h5 and "/boundaries" in groups:
+            self.check_boundaries(self.h5["/boundaries"], groups["/boundaries"])
+
+    def check_boundaries(self, group, spec):
+        found = self.check_datasets(group, "/boundaries", spec)
+        if "status" in found:
+            statuses = set(as_text(x) for x in np.asarray(found["status"][()]).reshape(-1).tolist())
+            bad = sorted(statuses - {"bracketed", "capped", "none", "open"})
+            if bad:
+                self.problem("/boundaries/status: %s not one of bracketed, capped, none, open" % ", ".join(bad))
+        if "u_low" in found and "u_high" in found:
+            lo, hi = np.asarray(found["u_low"][()], float), np.asarray(found["u_high"][()], float)
+            both = np.isfinite(lo) & np.isfinite(hi)
+            if np.any(lo[both] > hi[both]):
+                self.problem("/boundaries: u_low above u_high in %d rows" % int(np.sum(lo[both] > hi[both])))
 
     def config(self):
         try:

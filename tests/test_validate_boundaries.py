@@ -1,0 +1,61 @@
+"""vibroshear.validate on an adaptive sweep's /boundaries: a real tiny file passes; a
+status outside the four, or a bracket upside down, is refused."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import h5py
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def validate(path):
+    run = subprocess.run([sys.executable, "-m", "vibroshear.validate", path], capture_output=True, text=True)
+    return run.returncode, run.stdout + run.stderr
+
+
+class Boundaries(unittest.TestCase):
+    def test_real_file_and_broken_copies(self):
+        binary = os.environ.get("VIBROSHEAR_BIN")
+        if not binary:
+            self.skipTest("VIBROSHEAR_BIN not set")
+        with tempfile.TemporaryDirectory() as d:
+            cfg = json.load(open(os.path.join(HERE, "..", "configs", "tiny.json")))
+            cfg["run"]["replicas"] = {"min": 2, "max": 4}
+            cfg["run"]["reference_replicas"] = 2
+            cfg["grid"] = {"pressure": [1], "frequency": [0.05, 0.5], "amplitude": [1],
+                           "refine": {"boundaries": ["weakening", "superlubric"], "ratio": 1.5, "max_points": 3}}
+            path = os.path.join(d, "c.json")
+            json.dump(cfg, open(path, "w"))
+            out = os.path.join(d, "a.h5")
+            subprocess.run([binary, "sweep", path, "--out", out, "--progress", "never"], check=True, capture_output=True)
+            code, text = validate(out)
+            self.assertEqual(code, 0, text)
+            with h5py.File(out) as h:
+                self.assertEqual(len(h["boundaries/p"]), 2)
+            bad = os.path.join(d, "bad.h5")
+            with open(out, "rb") as src, open(bad, "wb") as dst:
+                dst.write(src.read())
+            with h5py.File(bad, "r+") as h:
+                b = h["boundaries"]
+                status = [s.decode() if isinstance(s, bytes) else s for s in b["status"][()]]
+                status[0] = "wrong"
+                attrs = dict(b["status"].attrs)
+                del b["status"]
+                b.create_dataset("status", data=np.array(status, dtype=object), dtype=h5py.string_dtype())
+                for k, v in attrs.items():
+                    b["status"].attrs[k] = v
+                b["u_low"][0] = 1e9
+                b["u_high"][0] = 1.0
+            code, text = validate(bad)
+            self.assertNotEqual(code, 0, text)
+            self.assertIn("/boundaries/status: wrong not one of bracketed, capped, none, open", text)
+            self.assertIn("/boundaries: u_low above u_high in 1 rows", text)
+
+
+if __name__ == "__main__":
+    unittest.main()
