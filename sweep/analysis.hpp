@@ -1,4 +1,4 @@
-// Derived physics per job (SPEC section 3): velocity amplitude, Gamma, the energy
+// Derived physics per job (docs/model.md §3): velocity amplitude, Gamma, the energy
 // penalty of eq. 1, the predicted boundaries of eqs. 2 and 3, and the phase.
 #pragma once
 

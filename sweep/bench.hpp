@@ -1,5 +1,5 @@
 // `vibroshear bench`: the engine's speed on the default scene in its dense sheared
-// steady state (SPEC section 11), on one thread.
+// steady state (docs/performance.md), on one thread.
 #pragma once
 
 #include <string>

@@ -1,4 +1,4 @@
-// The sweep configuration (SPEC section 11): JSON parsed once, at the edge, into
+// The sweep configuration (its keys: results_schema/config.schema.json, docs/usage.md): JSON parsed once, at the edge, into
 // typed structs. Nothing past this file sees a JSON key.
 #pragma once
 
@@ -32,7 +32,7 @@ struct BootstrapParams {
     bool period_batches = true;
 };
 
-// How jobs are classified (SPEC section 3). A job is superlubric when mu < superlubric_mu;
+// How jobs are classified (docs/model.md §3). A job is superlubric when mu < superlubric_mu;
 // weakening when mu/mu0 < weakening_ratio and mu0 - mu > weakening_sigmas * (combined error);
 // otherwise no weakening.
 struct PhaseRule {
@@ -53,7 +53,7 @@ struct AnalysisParams {
     double fit_gamma_min = 0.2;     // mu = c/u is fitted over jobs with Gamma above this
 };
 
-// Output options (SPEC section 8: nothing written unless asked).
+// Output options (docs/model.md §8: nothing written unless asked).
 struct OutputParams {
     bool time_series = true;            // per-job time series in the results file
     std::vector<double> snapshot_times;  // d/V from the start of production; empty: none
@@ -109,7 +109,7 @@ struct SweepConfig {
     int replicas_max = 1;
     // run.reference_replicas: those of each f = 0 reference point (at least run.replicas; its
     // default). mu0 divides every mu/mu0 and enters the phases and eps, and the dense
-    // reference's seeds scatter more than one run's bootstrap error says (SPEC section 4),
+    // reference's seeds scatter more than one run's bootstrap error says (docs/model.md §4),
     // while it is the cheapest job of its pressure.
     int reference_replicas = 1;
     int replicas_of(bool reference) const { return reference ? reference_replicas : replicas; }

@@ -1,4 +1,4 @@
-// Statistics of autocorrelated time series (SPEC section 4): block bootstrap with a
+// Statistics of autocorrelated time series (docs/model.md §4): block bootstrap with a
 // data-chosen block length, integrated autocorrelation time, steady-state checks.
 #pragma once
 

@@ -313,7 +313,7 @@ TEST_CASE("config: a grid of more than 100000 jobs is refused") {
 }
 
 TEST_CASE("config: the engine checks the scene at every state point, and its refusal is a config error") {
-    // A box too narrow for the engine's cell list (SPEC: a scene that does not fit is refused).
+    // A box too narrow for the engine's cell list (docs/model.md §7: a scene that does not fit is refused).
     const std::string narrow = error_of(with("/scene", {{"wall_cells", {3, 2}}, {"particles", 10}}));
     CHECK(narrow.starts_with("scene."));
     CHECK(narrow.ends_with(" (at pressure 1, frequency 0, amplitude 0)"));
@@ -455,10 +455,10 @@ TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
     CHECK(tiny.bootstrap.resamples == 200);
     CHECK(vibroshear::expand_grid(vibroshear::load_config(dir / "quick.json")).size() == 2 * (4 * 2 + 1));
     const auto paper = vibroshear::load_config(dir / "paper.json");
-    // the study's five pressures (SPEC section 5), each f = 0 reference run 4 times
+    // the study's five pressures (docs/model.md §5), each f = 0 reference run 4 times
     CHECK(vibroshear::expand_grid(paper).size() == 5 * (16 * 5 + 4));
     CHECK(paper.pressure.values == std::vector<double>{1, 5, 10, 50, 100});
-    // The paper's sweep is the study's: every scene, run and bootstrap setting at the SPEC
+    // The paper's sweep is the study's: every scene, run and bootstrap setting at the study's
     // default, but for the stiffness: auto, from the study's 1e4 p d up where the vibration
     // needs it (the p = 1 corners would overlap by 0.9 d and fail at 1e4); and mu0 from 4
     // runs of each reference.

@@ -1,7 +1,7 @@
-// Faults a new user meets (issue 10, "Faults found when tried as a new user would"), each
-// tried here as it was found: altered and truncated job records, foreign checkpoints, I/O
-// errors, step counts that overflow, two sweeps at once, keys wrongly blamed, -0.0,
-// placements that fail, a results path that is a directory, Ctrl-C, command-line mistakes.
+// Faults a new user meets (docs/reliability.md), each reproduced: altered and truncated
+// job records, foreign checkpoints, I/O errors, step counts that overflow, two sweeps at
+// once, keys wrongly blamed, -0.0, placements that fail, a results path that is a
+// directory, Ctrl-C, command-line mistakes.
 // docs/reliability.md lists them with what happens now and the test that shows it.
 #include <doctest/doctest.h>
 

@@ -168,7 +168,7 @@ def error_decimals(err):
 
 def gamma_and_u(p, f, A):
     """The dimensionless acceleration Gamma = A (2 pi f)^2 / p and velocity amplitude
-    u = 2 pi f A of the vibration (SPEC section 3), elementwise, as float arrays."""
+    u = 2 pi f A of the vibration (docs/model.md (3.3)), elementwise, as float arrays."""
     p, f, A = (np.asarray(x, dtype=float) for x in (p, f, A))
     with np.errstate(divide="ignore", invalid="ignore"):
         return A * (2 * np.pi * f) ** 2 / p, 2 * np.pi * f * A
