@@ -1,7 +1,5 @@
 """vibroshear.coverage: the honesty figures of replicated points, by hand and on a real tiny sweep."""
-import json
 import math
-import os
 import subprocess
 import sys
 import tempfile
@@ -11,8 +9,7 @@ import numpy as np
 
 from vibroshear import coverage
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-
+import tiny_sweep
 
 class ByHand(unittest.TestCase):
     def test_combined_interval_is_the_sweeps_rule(self):
@@ -44,19 +41,13 @@ class ByHand(unittest.TestCase):
 
 class RealSweep(unittest.TestCase):
     def test_a_tiny_sweep_with_four_replicas(self):
-        binary = os.environ.get("VIBROSHEAR_BIN")
-        if not binary:
-            self.skipTest("VIBROSHEAR_BIN not set")
-        with tempfile.TemporaryDirectory() as d:
-            cfg = json.load(open(os.path.join(HERE, "..", "configs", "tiny.json")))
+        def edit(cfg):
             cfg["run"]["replicas"] = 4
             cfg["grid"]["pressure"] = [1]
             cfg["grid"]["amplitude"] = [1]
-            path = os.path.join(d, "c.json")
-            json.dump(cfg, open(path, "w"))
-            out = os.path.join(d, "t.h5")
-            subprocess.run([binary, "sweep", path, "--out", out, "--progress", "never"], check=True,
-                           capture_output=True)
+
+        with tempfile.TemporaryDirectory() as d:
+            _, out = tiny_sweep.run(d, "four", edit)
             run = subprocess.run([sys.executable, "-m", "vibroshear.coverage", out], capture_output=True, text=True)
             self.assertEqual(run.returncode, 0, run.stderr)
             lines = run.stdout.strip().splitlines()

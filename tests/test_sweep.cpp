@@ -73,6 +73,32 @@ fs::file_time_type newest_write(const fs::path& journal, std::initializer_list<c
     return t;
 }
 
+// Runs `vibroshear sweep config --out out` `attempts` times, each killed with SIGKILL a
+// random 0 .. max_ms ms after it has written one more file into the journal's `folders`;
+// how many of the kills landed (a run that ended first is not counted).
+int kill_at_random(const fs::path& config, const fs::path& out, const fs::path& dir,
+                   std::initializer_list<const char*> folders, int attempts, int max_ms) {
+    const fs::path journal = fs::path(out.string() + ".journal");
+    std::mt19937 rng(std::random_device{}());
+    std::uniform_int_distribution<int> delay_ms(0, max_ms);
+    int kills = 0;
+    for (int attempt = 0; attempt < attempts; ++attempt) {
+        const auto before = newest_write(journal, folders);
+        const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
+        for (int waited = 0; waited < 60000 && newest_write(journal, folders) <= before; waited += 5)
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        const int ms = delay_ms(rng);
+        std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+        if (::kill(pid, SIGKILL) == 0 && wait_for(pid) == -SIGKILL) {
+            ++kills;
+            MESSAGE("killed " << ms << " ms after a new file in the journal");
+        } else {
+            wait_for(pid);
+        }
+    }
+    return kills;
+}
+
 }  // namespace
 
 TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export writes the table") {
@@ -220,24 +246,8 @@ TEST_CASE("adaptive: a sweep killed with SIGKILL between and inside rounds resum
     const Run reference = run({"sweep", config.string(), "--out", (dir / "reference.h5").string()}, dir);
     REQUIRE(reference.status == 0);
     const fs::path out = dir / "killed.h5";
-    const fs::path journal = fs::path(out.string() + ".journal");
-    std::mt19937 rng(std::random_device{}());
-    std::uniform_int_distribution<int> delay_ms(0, 300);
-    // A kill waits for a new checkpoint or record, then a random moment (inside a job, or
-    // between rounds).
-    auto newest = [&] { return newest_write(journal, {"checkpoints", "jobs"}); };
-    int kills = 0;
-    for (int attempt = 0; attempt < 4; ++attempt) {
-        const auto before = newest();
-        const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
-        for (int waited = 0; waited < 60000 && newest() <= before; waited += 5)
-            std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        const int ms = delay_ms(rng);
-        std::this_thread::sleep_for(std::chrono::milliseconds(ms));
-        if (::kill(pid, SIGKILL) == 0 && wait_for(pid) == -SIGKILL) ++kills;
-        else wait_for(pid);
-        MESSAGE("killed " << ms << " ms after a new checkpoint or record");
-    }
+    // Each kill lands inside a job or between rounds (after a new checkpoint or record).
+    const int kills = kill_at_random(config, out, dir, {"checkpoints", "jobs"}, 4, 300);
     CHECK(kills >= 1);
     const Run resumed = run({"sweep", config.string(), "--out", out.string()}, dir);
     CAPTURE(resumed.err);
@@ -290,26 +300,7 @@ TEST_CASE("a sweep killed with SIGKILL at random moments resumes to exactly the 
     REQUIRE(reference.status == 0);
 
     const fs::path out = dir / "killed.h5";
-    std::mt19937 rng(std::random_device{}());
-    std::uniform_int_distribution<int> delay_ms(0, 200);
-    // A kill waits for a new checkpoint, then a random moment later.
-    auto newest = [&] { return newest_write(fs::path(out.string() + ".journal"), {"checkpoints"}); };
-    int kills = 0;
-    for (int attempt = 0; attempt < 3; ++attempt) {
-        const auto before = newest();
-        const pid_t pid = spawn({"sweep", config.string(), "--out", out.string()}, dir / "killed.txt");
-        for (int waited = 0; waited < 60000 && newest() <= before; waited += 5)
-            std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        const int ms = delay_ms(rng);
-        std::this_thread::sleep_for(std::chrono::milliseconds(ms));
-        if (::kill(pid, SIGKILL) == 0) {
-            const int st = wait_for(pid);
-            if (st == -SIGKILL) ++kills;
-            MESSAGE("killed " << ms << " ms after a new checkpoint");
-        } else {
-            wait_for(pid);
-        }
-    }
+    const int kills = kill_at_random(config, out, dir, {"checkpoints"}, 3, 200);  // each inside a job
     // The kills landed inside jobs: checkpoints of unfinished jobs wait to be continued.
     int checkpoints = 0;
     for ([[maybe_unused]] const auto& e : fs::directory_iterator(fs::path(out.string() + ".journal") / "checkpoints"))

@@ -1,6 +1,5 @@
 """vibroshear.validate on an adaptive sweep's /boundaries: a real tiny file passes; a
 status outside the four, or a bracket upside down, is refused."""
-import json
 import os
 import subprocess
 import sys
@@ -10,8 +9,7 @@ import unittest
 import h5py
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-
+import tiny_sweep
 
 def validate(path):
     run = subprocess.run([sys.executable, "-m", "vibroshear.validate", path], capture_output=True, text=True)
@@ -20,19 +18,14 @@ def validate(path):
 
 class Boundaries(unittest.TestCase):
     def test_real_file_and_broken_copies(self):
-        binary = os.environ.get("VIBROSHEAR_BIN")
-        if not binary:
-            self.skipTest("VIBROSHEAR_BIN not set")
-        with tempfile.TemporaryDirectory() as d:
-            cfg = json.load(open(os.path.join(HERE, "..", "configs", "tiny.json")))
+        def edit(cfg):
             cfg["run"]["replicas"] = {"min": 2, "max": 4}
             cfg["run"]["reference_replicas"] = 2
             cfg["grid"] = {"pressure": [1], "frequency": [0.05, 0.5], "amplitude": [1],
                            "refine": {"boundaries": ["weakening", "superlubric"], "ratio": 1.5, "max_points": 3}}
-            path = os.path.join(d, "c.json")
-            json.dump(cfg, open(path, "w"))
-            out = os.path.join(d, "a.h5")
-            subprocess.run([binary, "sweep", path, "--out", out, "--progress", "never"], check=True, capture_output=True)
+
+        with tempfile.TemporaryDirectory() as d:
+            _, out = tiny_sweep.run(d, "adaptive", edit)
             code, text = validate(out)
             self.assertEqual(code, 0, text)
             with h5py.File(out) as h:
