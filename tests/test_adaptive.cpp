@@ -17,6 +17,8 @@
 #include "sweep/grid.hpp"
 #include "sweep/summary.hpp"
 
+#include "config_helpers.hpp"
+
 using namespace vibroshear;
 using json = nlohmann::json;
 
@@ -32,14 +34,10 @@ json base() {
     })");
 }
 
-std::string error_of(const json& j) {
-    try {
-        parse_config(j);
-    } catch (const ConfigError& e) {
-        return e.what();
-    }
-    return "";
-}
+using vibroshear::testing::error_of;
+
+// base() with the value at a JSON pointer replaced.
+json with(const char* pointer, json value) { return vibroshear::testing::with_value(base(), pointer, value); }
 
 // A model of the layer: mu0 = 0.25; weakened to 0.1/u above u = 0.4 (capped at mu0);
 // the replicas scatter by `scatter` (relative) around it, more near the weakening onset
@@ -135,11 +133,6 @@ TEST_CASE("run.replicas {min, max}, grid.refine, grid.gamma_min and run.start: p
     CHECK_FALSE(p.resolved["run"].contains("start"));
     CHECK(p.resolved["run"]["replicas"] == 1);
 
-    const auto with = [](const char* pointer, json value) {
-        json j = base();
-        j[json::json_pointer(pointer)] = std::move(value);
-        return j;
-    };
     CHECK(error_of(with("/run/replicas", json{{"min", 1}, {"max", 4}})) == "run.replicas.min: 1 must be >= 2");
     CHECK(error_of(with("/run/replicas", json{{"min", 3}, {"max", 2}})) ==
           "run.replicas.max: 2 is fewer than run.replicas.min (3)");
@@ -155,12 +148,6 @@ TEST_CASE("run.replicas {min, max}, grid.refine, grid.gamma_min and run.start: p
     CHECK(error_of(with("/grid/gamma_min", -1)) == "grid.gamma_min: -1 must be >= 0 (0: every point runs)");
     CHECK(error_of(with("/run/start", "hot")).find("run.start: \"hot\" is not a start") == 0);
     CHECK(parse_config(with("/run/start", "dilated")).run.start == StartKind::dilated);
-}
-
-json with_u_max(double u) {
-    json j = base();
-    j["grid"]["u_max"] = u;
-    return j;
 }
 
 TEST_CASE("run.start dilated, grid.gamma_min and grid.u_max: a dilated job is another job, points outside are not planned") {
@@ -184,7 +171,7 @@ TEST_CASE("run.start dilated, grid.gamma_min and grid.u_max: a dilated job is an
     j["grid"]["u_max"] = 3.0;
     for (const JobSpec& job : expand_grid(parse_config(j)))
         if (!job.reference) CHECK(velocity_amplitude(job.scene.frequency, job.scene.amplitude) <= 3.0);
-    CHECK(error_of(with_u_max(-2)) == "grid.u_max: -2 must be >= 0 (0: every point runs)");
+    CHECK(error_of(with("/grid/u_max", -2)) == "grid.u_max: -2 must be >= 0 (0: every point runs)");
 }
 
 TEST_CASE("adaptive replicas: more only where the phase is undetermined, in batches of min, up to max") {

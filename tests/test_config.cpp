@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "sweep/config.hpp"
+
+#include "config_helpers.hpp"
 #include "sweep/grid.hpp"
 
 using nlohmann::json;
@@ -20,20 +22,11 @@ namespace {
 
 json minimal() { return json::parse(R"({"grid": {"pressure": [1], "frequency": [0], "amplitude": [0]}})"); }
 
-// The message of the ConfigError that parsing j throws ("" when it parses).
-std::string error_of(const json& j) {
-    try {
-        parse_config(j);
-    } catch (const ConfigError& e) {
-        return e.what();
-    }
-    return "";
-}
+using vibroshear::testing::error_of;
 
 // minimal() with the value at a JSON pointer replaced.
 json with(const std::string& pointer, const json& value, json j = minimal()) {
-    j[json::json_pointer(pointer)] = value;
-    return j;
+    return vibroshear::testing::with_value(std::move(j), pointer, value);
 }
 
 std::filesystem::path temp_file(const std::string& name, const std::string& text) {
