@@ -88,10 +88,12 @@ std::string job_line(const JobOutcome& o, const SweepConfig& config) {
 // The one thread that writes HDF5: job records and the rebuilt results file.
 class Writer {
 public:
+    // `statistics`: each finished job's statistics, computed at its first rebuild and kept
+    // across the sweep's waves (only this thread touches it while the writer runs).
     Writer(Journal& journal, const SweepConfig& config, const std::vector<JobSpec>& jobs, double interval,
-           FirstError& io_error)
+           FirstError& io_error, JobSummaryCache& statistics)
         : journal_(journal), config_(config), jobs_(jobs), interval_(interval), io_error_(io_error),
-          thread_([this] { loop(); }) {}
+          job_statistics_(statistics), thread_([this] { loop(); }) {}
     ~Writer() {
         try {
             finish();
@@ -179,7 +181,7 @@ private:
     bool done_ = false;
     std::exception_ptr error_;
     SweepSummary summary_;
-    JobSummaryCache job_statistics_;  // each finished job's statistics, computed at its first rebuild
+    JobSummaryCache& job_statistics_;
     double cpu_seconds_ = 0;
     std::thread thread_;
 };
@@ -271,8 +273,10 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     check_snapshot_times(config, select(expand_grid(config)));  // before the journal: a refused config leaves nothing
     Journal journal(out, config);
     std::map<std::uint64_t, JobOutcome> done = journal.finished();
-    JobSummaryCache plan_cache;  // the planner's statistics of finished jobs, across waves
-    SweepPlan plan = plan_sweep(config, done, &plan_cache);
+    // Each finished job's statistics, computed once: the writer's rebuilds during a wave and
+    // the planner between waves share them.
+    JobSummaryCache job_statistics;
+    SweepPlan plan = plan_sweep(config, done, &job_statistics);
     std::vector<JobSpec> jobs = select(plan.jobs);
     if (!journal.growth().empty()) {
         std::size_t reused = 0;
@@ -322,7 +326,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                                                     [&](double s, std::size_t k) { return s + cost[k]; });
         std::mutex done_mutex;
         {
-            Writer writer(journal, config, jobs, options.rebuild_interval, io_error);
+            Writer writer(journal, config, jobs, options.rebuild_interval, io_error, job_statistics);
             Progress progress(report.jobs, report.jobs - static_cast<int>(pending.size()), pending_cost, threads,
                               options.progress, options.progress_interval);
             std::atomic<int> ran{0};
@@ -399,7 +403,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
             report.timing.writer_cpu += writer.cpu_seconds();
         }
         if (report.interrupted || io_error.get()) break;
-        plan = plan_sweep(config, done, &plan_cache);
+        plan = plan_sweep(config, done, &job_statistics);
         jobs = select(plan.jobs);
     }
     report.timing.threads = threads;
