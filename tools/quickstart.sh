@@ -4,7 +4,7 @@
 # every figure into out/figures/ (vibroshear-plot).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/build.sh
+bash tools/build.sh vibroshear   # the program; tools/test.sh builds the tests
 mkdir -p out
 ./build/vibroshear sweep configs/quick.json --out out/quick.h5
 ./build/vibroshear export out/quick.h5 --csv out/quick.csv
