@@ -94,3 +94,8 @@ add_test(NAME tools.ValidateBoundaries COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURR
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.ValidateBoundaries PROPERTIES LABELS "tools" TIMEOUT 120
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+# vibroshear.overlaps (peak overlaps against the bound and eq. (10.2); the fit).
+add_test(NAME tools.Overlaps COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_overlaps.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.Overlaps PROPERTIES LABELS "tools" TIMEOUT 120
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")

@@ -1,0 +1,195 @@
+"""The peak overlaps a sweep's jobs reached, against the bound and the prediction.
+
+For every finished job of the files it reads /jobs/max_overlap (the largest overlap the
+run reached, in d) and /jobs/k_n, and computes the calibrated prediction of docs/model.md
+eq. (10.2) at the job's k_n (whatever stiffness rule chose it: the files of a sweep run
+with the impact rule or a fixed stiffness are judged by the same model). Per pressure and
+over all jobs it prints:
+
+- jobs: finished jobs (failed ones are left out: they have no peak of a whole run);
+- above bound: jobs whose peak passed scene.max_overlap (the /jobs/overlap_exceeded flag);
+- largest: the largest peak;
+- measured/predicted: its median, and the 10 % and 90 % quantiles;
+- within x2: the share of jobs whose peak is within a factor 2 of the prediction;
+- below margin: the share below overlap_margin (default 1.5) times the prediction, the
+  share that auto stiffness's margin is meant to cover (docs/model.md eq. (10.3)).
+
+`--fit` refits the four constants of (10.2) to the files' jobs (least squares in the log
+of measured/predicted, scipy), and `--leave-out p` refits without each pressure in turn,
+judging the left-out pressure by the others' fit. Linear contacts only (the model's
+Hertz form is not calibrated).
+
+    python3 -m vibroshear.overlaps FILE.h5 [FILE.h5 ...] [--markdown] [--fit] [--leave-out p]
+"""
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from . import results as vr
+
+# docs/model.md eq. (10.2): chain force a p d^2, plane impacts at b u, the load's impacts
+# at c sqrt(p) min(Gamma, 1)^(q/2).
+CALIBRATION = {"a": 173.0, "b": 2.81, "c": 5.15, "q": 0.92}
+
+
+def heaviest_mass(config):
+    """The heaviest flowing grain's mass (rho_p = 1): pi/6 (d_max)^3, d_max from scene.dispersity."""
+    scene = (config or {}).get("scene", {})
+    dispersity = scene.get("dispersity") or {}
+    width = float(dispersity.get("width", 0.0)) if isinstance(dispersity, dict) else 0.0
+    return math.pi / 6.0 * (1.0 + width / 2.0) ** 3
+
+
+def predicted(p, f, A, k_n, m, constants=None):
+    """Eq. (10.2) for the linear law: the predicted peak overlap / d (arrays)."""
+    c = constants or CALIBRATION
+    w = 2.0 * np.pi * np.asarray(f, dtype=float)
+    u = w * np.asarray(A, dtype=float)
+    p = np.asarray(p, dtype=float)
+    gamma = np.asarray(A, dtype=float) * w * w / p
+    chain = c["a"] * p / k_n
+    speeds = (c["b"] * u) ** 2 + c["c"] ** 2 * p * np.minimum(gamma, 1.0) ** c["q"]
+    return np.sqrt(chain * chain + m / k_n * speeds)
+
+
+def collect(paths):
+    """Rows of every finished job: dict of arrays p, f, A, k_n, m, measured, bound, margin, file."""
+    cols = {k: [] for k in ("p", "f", "A", "k_n", "m", "measured", "bound", "margin", "law", "file")}
+    for path in paths:
+        res = vr.load(path)
+        jobs = res.jobs
+        for name in ("k_n", "max_overlap"):
+            if name not in jobs:
+                raise vr.ResultsError("%s: /jobs/%s is missing: the file has no peak overlaps" % (path, name))
+        scene = (res.config or {}).get("scene", {})
+        bound = float(scene.get("max_overlap", 0.05))
+        margin = float(scene.get("overlap_margin", 1.5))
+        law = str(scene.get("contact_law", "linear"))
+        finished = jobs.codes["status"] != vr.STATUS_CODES["failed"]
+        n = int(np.count_nonzero(finished))
+        for key, values in (("p", jobs["p"]), ("f", jobs["f"]), ("A", jobs["A"]), ("k_n", jobs["k_n"]),
+                            ("measured", jobs["max_overlap"])):
+            cols[key].append(np.asarray(values, dtype=float)[finished])
+        cols["m"].append(np.full(n, heaviest_mass(res.config)))
+        cols["bound"].append(np.full(n, bound))
+        cols["margin"].append(np.full(n, margin))
+        cols["law"].append(np.array([law] * n))
+        cols["file"].append(np.array([path] * n))
+    return {k: np.concatenate(v) if v else np.array([]) for k, v in cols.items()}
+
+
+def table(rows, constants=None):
+    """One dict per pressure and one for all jobs (p = None)."""
+    pred = predicted(rows["p"], rows["f"], rows["A"], rows["k_n"], rows["m"], constants)
+    ratio = rows["measured"] / pred
+    out = []
+    groups = [(p, rows["p"] == p) for p in sorted(set(rows["p"].tolist()))] + [(None, np.ones(len(ratio), bool))]
+    for p, sel in groups:
+        r = ratio[sel]
+        if r.size == 0:
+            continue
+        out.append({
+            "p": p,
+            "jobs": int(r.size),
+            "above_bound": int(np.count_nonzero(rows["measured"][sel] > rows["bound"][sel])),
+            "largest": float(rows["measured"][sel].max()),
+            "ratio_median": float(np.median(r)),
+            "ratio_q10": float(np.quantile(r, 0.1)),
+            "ratio_q90": float(np.quantile(r, 0.9)),
+            "within_2": float(np.mean((r >= 0.5) & (r <= 2.0))),
+            "below_margin": float(np.mean(r <= rows["margin"][sel])),
+        })
+    return out
+
+
+def fit(rows, start=None):
+    """The constants of (10.2) that minimise the squared log of measured/predicted."""
+    try:
+        from scipy.optimize import least_squares
+    except ImportError as exc:  # pragma: no cover - scipy is an optional dependency
+        raise SystemExit("vibroshear-overlaps: --fit needs scipy (%s)" % exc)
+    c0 = start or CALIBRATION
+    names = ("a", "b", "c", "q")
+    x0 = np.array([math.log(c0["a"]), math.log(c0["b"]), math.log(c0["c"]), c0["q"]])
+
+    def residuals(x):
+        c = {"a": math.exp(x[0]), "b": math.exp(x[1]), "c": math.exp(x[2]), "q": x[3]}
+        return np.log(rows["measured"] / predicted(rows["p"], rows["f"], rows["A"], rows["k_n"], rows["m"], c))
+
+    sol = least_squares(residuals, x0)
+    x = sol.x
+    return dict(zip(names, (math.exp(x[0]), math.exp(x[1]), math.exp(x[2]), float(x[3]))))
+
+
+def _subset(rows, sel):
+    return {k: v[sel] for k, v in rows.items()}
+
+
+def _print(tab, markdown, title):
+    head = ("p", "jobs", "above bound", "largest / d", "measured/predicted median (10-90 %)",
+            "within x2", "below margin")
+    lines = [("all" if row["p"] is None else "%g" % row["p"], "%d" % row["jobs"], "%d" % row["above_bound"],
+              "%.4f" % row["largest"],
+              "%.2f (%.2f-%.2f)" % (row["ratio_median"], row["ratio_q10"], row["ratio_q90"]),
+              "%.1f %%" % (100 * row["within_2"]), "%.1f %%" % (100 * row["below_margin"])) for row in tab]
+    print(title)
+    if markdown:
+        print("| " + " | ".join(head) + " |")
+        print("|" + "---|" * len(head))
+        for cells in lines:
+            print("| " + " | ".join(cells) + " |")
+        return
+    widths = [max(len(c) for c in column) for column in zip(head, *lines)]
+    for cells in [head] + lines:
+        print("  ".join(c.rjust(w) for c, w in zip(cells, widths)))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="vibroshear-overlaps",
+                                 description="Peak overlaps of a sweep's jobs against the bound and the "
+                                             "calibrated prediction (docs/model.md eq. (10.2)).")
+    ap.add_argument("files", nargs="+", help="results files (FILE.h5)")
+    ap.add_argument("--markdown", action="store_true", help="tables as Markdown")
+    ap.add_argument("--fit", action="store_true", help="refit the four constants of (10.2) to these jobs (scipy)")
+    ap.add_argument("--leave-out", choices=("p",), help="with --fit: refit without each pressure, judge it by the rest")
+    args = ap.parse_args(argv)
+    try:
+        rows = collect(args.files)
+    except (vr.ResultsError, OSError) as exc:
+        print("vibroshear-overlaps: %s" % exc, file=sys.stderr)
+        return 1
+    if rows["p"].size == 0:
+        print("vibroshear-overlaps: no finished job in %s" % ", ".join(args.files), file=sys.stderr)
+        return 1
+    hertz = rows["law"] != "linear"
+    if np.any(hertz):
+        print("vibroshear-overlaps: %d Hertz jobs left out (eq. (10.2) is calibrated for the linear law)"
+              % np.count_nonzero(hertz), file=sys.stderr)
+        rows = _subset(rows, ~hertz)
+        if rows["p"].size == 0:
+            return 1
+    constants = CALIBRATION
+    _print(table(rows, constants), args.markdown,
+           "calibrated prediction, a = %g, b = %g, c = %g, q = %g:" % tuple(constants[k] for k in "abcq"))
+    if args.fit:
+        fitted = fit(rows)
+        print()
+        _print(table(rows, fitted), args.markdown,
+               "refitted to these %d jobs, a = %.4g, b = %.4g, c = %.4g, q = %.3g:"
+               % ((rows["p"].size,) + tuple(fitted[k] for k in "abcq")))
+        if args.leave_out == "p":
+            print()
+            left = []
+            for p in sorted(set(rows["p"].tolist())):
+                rest = fit(_subset(rows, rows["p"] != p))
+                tab = table(_subset(rows, rows["p"] == p), rest)
+                left.append(tab[0])
+            _print(left, args.markdown, "each pressure judged by a fit to the others:")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
