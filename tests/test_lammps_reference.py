@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """tools/lammps/reference.sh: a short LAMMPS run of the study's scene prints one JSON
-line, and SERIES_DIR keeps its window's series, the rows its samples counted; bad
-arguments are refused by name. Skipped when LAMMPS (lmp) is not installed."""
+line, and SERIES_DIR keeps its window's series, the rows its samples counted; the
+vibration's phase runs on from the transient into the window; bad arguments are refused
+by name. Skipped when LAMMPS (lmp) is not installed."""
 import json
 import os
 import shutil
@@ -35,6 +36,21 @@ class ReferenceRun(unittest.TestCase):
             self.assertEqual(len(data), line["samples"])
             self.assertAlmostEqual(data[:, 1].mean(), line["H"], places=9)  # the same window's H
             self.assertAlmostEqual(data[:, 2].mean(), line["mu"], places=9)
+
+    def test_the_vibration_runs_on_into_the_window(self):
+        # A quarter-period transient at f = 0.5: the window starts with the plane at its
+        # top, +A (a reset of fix move's phase would put it back at the middle), and the
+        # series' fourth column, the plane's height, swings by A over the window.
+        with tempfile.TemporaryDirectory() as d:
+            series = os.path.join(d, "series")
+            r = run(["1", "0.5", "1", "0.5", "2", "1"], {"SERIES_DIR": series})
+            self.assertEqual(r.returncode, 0, r.stderr)
+            data = np.loadtxt(os.path.join(series, "lammps_study_mup0_p1_f0.5_A1_seed1.txt"))
+            z = data[:, 3]
+            middle, amplitude = (z.max() + z.min()) / 2, (z.max() - z.min()) / 2
+            self.assertAlmostEqual(amplitude, 1.0, delta=0.01)
+            self.assertGreater((z[0] - middle) / amplitude, 0.95)
+            self.assertGreater(data[0, 0], 0)  # steps count from the transient's start
 
     def test_time_step_fraction(self):
         # DTFRAC=100 halves the step: twice the steps over the same window, the JSON line

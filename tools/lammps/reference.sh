@@ -18,8 +18,12 @@
 # time of the window's run ("Loop time" of the last run) per step, per flowing sphere
 # and per sphere (counting the 480 wall spheres), on one process.
 #
-# SERIES_DIR=dir keeps the window's time series (LAMMPS's series.txt: step, H, mu
-# every 50 steps) as dir/lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>[_dt<DTFRAC>]_seed<seed>.txt
+# The window continues the transient's run: the step count and the vibrating plane's phase
+# run on (shear_vib.in), so a transient of any length leaves the vibration unbroken.
+#
+# SERIES_DIR=dir keeps the window's time series (LAMMPS's series.txt: step, H, mu and the
+# vibrating plane's height, each averaged over 50 steps; steps count from the transient's
+# start) as dir/lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>[_dt<DTFRAC>]_seed<seed>.txt
 # (_dt<DTFRAC> when DTFRAC is not 50).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -35,12 +39,6 @@ if [[ -n "${SERIES_DIR:-}" ]]; then
   mkdir -p "$SERIES_DIR" || { echo "reference.sh: SERIES_DIR '$SERIES_DIR' cannot be created" >&2; exit 2; }
   SERIES_DIR="$(cd "$SERIES_DIR" && pwd)"
 fi
-# shear_vib.in resets the timestep between transient and window, and LAMMPS's fix move
-# (the vibration) counts its phase from the timestep: the plane jumps back to z = 0 at the
-# window's start unless the transient is a whole number of periods (f * transient integer).
-/usr/bin/python3 -c "import sys; f, t = float(sys.argv[1]), float(sys.argv[2]); n = f * t
-sys.exit(0 if f == 0 or abs(n - round(n)) < 1e-6 else 1)" "$f" "$tinit" ||
-  echo "reference.sh: warning: f * transient = $f * $tinit is not a whole number of periods: the vibrating plane jumps at the window's start (fix move restarts its phase after reset_timestep)" >&2
 command -v lmp >/dev/null || { echo "lammps is not installed: run tools/setup.sh" >&2; exit 1; }
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
