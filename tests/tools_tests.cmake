@@ -1,14 +1,20 @@
 # Tests of the Python package vibroshear (tools/vibroshear/: the loader, plot, reproduce,
-# render_snapshot, ...) on synthetic files (with replicas and of the layout before /points).
-# Included from tests/CMakeLists.txt; needs VIBROSHEAR_PYTHON (a python3 with numpy,
-# h5py and matplotlib). Each test case class is one ctest test. CMAKE_CURRENT_LIST_DIR
-# is this file's directory (tests/), wherever it is included from. The tests import the
-# package from the checkout (PYTHONPATH=tools, as docs/python.md describes);
-# tools.PackageInstall installs it into a fresh venv instead.
+# render_snapshot, ...), each test case class one ctest test, tools.<class>. Included from
+# tests/CMakeLists.txt; needs VIBROSHEAR_PYTHON (a python3 with numpy, h5py and
+# matplotlib). CMAKE_CURRENT_LIST_DIR is this file's directory (tests/), wherever it is
+# included from. The tests import the package from the checkout (PYTHONPATH=tools, as
+# docs/python.md describes); tools.PackageInstall installs it into a fresh venv instead.
 set(VIBROSHEAR_PYTHONPATH "PYTHONPATH=${CMAKE_CURRENT_LIST_DIR}/../tools")
-foreach(case LoaderTest PlotResultsTest PlotLogicTest PlotPointsTest PlotErrorTest RenderSnapshotTest)
+# The loader (test_loader.py), the figures (test_plot.py) and render_snapshot
+# (test_render_snapshot.py) on synthetic files (tests/synthetic_results.py: with replicas
+# and of the layout before /points).
+foreach(file_case test_loader.py:LoaderTest test_plot.py:PlotResultsTest test_plot.py:PlotLogicTest
+                  test_plot.py:PlotPointsTest test_plot.py:PlotErrorTest test_render_snapshot.py:RenderSnapshotTest)
+  string(REPLACE ":" ";" file_case ${file_case})
+  list(GET file_case 0 py_file)
+  list(GET file_case 1 case)
   add_test(NAME tools.${case}
-           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_tools.py -v ${case}
+           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/${py_file} -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg")
@@ -17,7 +23,7 @@ endforeach()
 # point (run by the test, about a second) and make_sample_results's file
 # (tests/results_tests.cmake makes it; fixture results_sample).
 add_test(NAME tools.RealSweepTest
-         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_tools.py -v RealSweepTest
+         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_loader.py -v RealSweepTest
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.RealSweepTest PROPERTIES LABELS "tools" TIMEOUT 600
                      FIXTURES_REQUIRED results_sample
@@ -94,3 +100,14 @@ add_test(NAME tools.ValidateBoundaries COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURR
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.ValidateBoundaries PROPERTIES LABELS "tools" TIMEOUT 120
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+# Every test case class (class ...Test) of the files run case by case above is a ctest
+# test: a class left out would never run.
+foreach(py_file test_loader.py test_plot.py test_render_snapshot.py)
+  file(STRINGS ${CMAKE_CURRENT_LIST_DIR}/${py_file} classes REGEX "^class [A-Za-z0-9_]+Test\\(")
+  foreach(line ${classes})
+    string(REGEX REPLACE "^class ([A-Za-z0-9_]+Test)\\(.*" "\\1" case "${line}")
+    if(NOT TEST tools.${case} AND NOT TEST tools.Reproduce${case})
+      message(FATAL_ERROR "tests/${py_file}: test case ${case} is not a ctest test (tests/tools_tests.cmake)")
+    endif()
+  endforeach()
+endforeach()
