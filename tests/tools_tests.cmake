@@ -56,11 +56,19 @@ set_tests_properties(tools.SnapshotAseTest PROPERTIES LABELS "tools" TIMEOUT 600
 add_test(NAME tools.CompareSettings COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_settings.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
-# tools/reproduce.py (the study's claims against a results file): synthetic files of known
-# truth, partial grids, the command line; RealSweepTest runs a tiny sweep through it.
-foreach(case HelpersTest BimodalityTest StudyPictureTest BrokenPictureTest PartialGridTest CommandLineTest RealSweepTest)
+# vibroshear.reproduce (the study's claims against a results file): its helpers on
+# constructed inputs (test_reproduce_helpers.py), the claims on synthetic files of known
+# truth and on partial grids (test_reproduce_claims.py, tests/study_picture.py), files
+# joined, the command line, and a tiny sweep through it (test_reproduce.py).
+foreach(file_case test_reproduce_helpers.py:HelpersTest test_reproduce_helpers.py:BimodalityTest
+                  test_reproduce_claims.py:StudyPictureTest test_reproduce_claims.py:BrokenPictureTest
+                  test_reproduce_claims.py:PartialGridTest test_reproduce.py:StagesTest
+                  test_reproduce.py:CommandLineTest test_reproduce.py:RealSweepTest)
+  string(REPLACE ":" ";" file_case ${file_case})
+  list(GET file_case 0 py_file)
+  list(GET file_case 1 case)
   add_test(NAME tools.Reproduce${case}
-           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_reproduce.py -v ${case}
+           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/${py_file} -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(tools.Reproduce${case} PROPERTIES LABELS "tools" TIMEOUT 600
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
@@ -102,7 +110,8 @@ set_tests_properties(tools.ValidateBoundaries PROPERTIES LABELS "tools" TIMEOUT 
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # Every test case class (class ...Test) of the files run case by case above is a ctest
 # test: a class left out would never run.
-foreach(py_file test_loader.py test_plot.py test_render_snapshot.py)
+foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reproduce_helpers.py
+                test_reproduce_claims.py test_reproduce.py)
   file(STRINGS ${CMAKE_CURRENT_LIST_DIR}/${py_file} classes REGEX "^class [A-Za-z0-9_]+Test\\(")
   foreach(line ${classes})
     string(REGEX REPLACE "^class ([A-Za-z0-9_]+Test)\\(.*" "\\1" case "${line}")
