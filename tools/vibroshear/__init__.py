@@ -8,7 +8,9 @@ The modules (docs/python.md): results (the reader), points (the state points as 
 figures and the claims use them), plot, reproduce, validate, accuracy,
 compare_ensembles, compare_settings, compare_windows, height_distribution, snapshots
 (the extended XYZ reader), render_snapshot, snapshot_structure. Each tool is a
-console command (vibroshear-plot, ...) and `python3 -m vibroshear.<module>`.
+console command (vibroshear-plot, ...) and `python3 -m vibroshear.<module>`. The larger
+ones are in parts, modules of their own (plot_style, reproduce_rules, tables, ...), whose
+names the tool's module gives too.
 
 Importing the package has no side effects: it imports numpy, opens no file and imports
 neither h5py nor matplotlib (those come with the first load or figure).
