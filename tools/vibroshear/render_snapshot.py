@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 from matplotlib.lines import Line2D
 from mpl_toolkits.mplot3d import proj3d
 
-# The reader of the snapshot files (vibroshear.snapshots), here too under its old names.
+# The reader of the snapshot files (vibroshear.snapshots); its names are names of this module too.
 from .snapshots import (SPECIES_ROLE, SnapshotError, parse_comment, parse_frame,  # noqa: F401
                         parse_properties, read_frames, read_snapshot)
 
