@@ -1,6 +1,6 @@
 # The results file seen from Python: make_sample_results writes the hand-built sweep of
-# sample_results.hpp (with and without time series), then tools/validate_results.py
-# must accept both and reject broken copies, and xarray (engine h5netcdf) must open
+# sample_results.hpp (with and without time series), then vibroshear.validate must
+# accept both and reject broken copies, and xarray (engine h5netcdf) must open
 # /phase_diagram as a grid labelled by p, f, A. Included from tests/CMakeLists.txt.
 add_executable(make_sample_results ${CMAKE_CURRENT_LIST_DIR}/make_sample_results.cpp)
 target_include_directories(make_sample_results PRIVATE ${CMAKE_CURRENT_LIST_DIR})
@@ -17,10 +17,9 @@ add_test(NAME results_sample_file_no_series
 set_tests_properties(results_sample_file results_sample_file_no_series PROPERTIES FIXTURES_SETUP results_sample)
 
 add_test(NAME results_validate
-         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/../tools/validate_results.py ${VIBROSHEAR_SAMPLE_RESULTS})
+         COMMAND ${VIBROSHEAR_PYTHON} -m vibroshear.validate ${VIBROSHEAR_SAMPLE_RESULTS})
 add_test(NAME results_validate_no_series
-         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/../tools/validate_results.py
-                 ${VIBROSHEAR_SAMPLE_RESULTS_NO_SERIES})
+         COMMAND ${VIBROSHEAR_PYTHON} -m vibroshear.validate ${VIBROSHEAR_SAMPLE_RESULTS_NO_SERIES})
 add_test(NAME results_validator_rejects_broken_files
          COMMAND ${VIBROSHEAR_PYTHON} ${_results_py} ${VIBROSHEAR_SAMPLE_RESULTS}
                  ${VIBROSHEAR_SAMPLE_RESULTS_NO_SERIES} ValidateTests)

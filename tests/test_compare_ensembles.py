@@ -166,7 +166,7 @@ class CompareEnsemblesTest(unittest.TestCase):
         write_jsonl(self.path("l.jsonl"), [(0.105, 38.0), (0.115, 69.0), (0.11, 47.0)])
         _, md = self.table(self.path("a.h5"), self.path("l.jsonl"))
         self.assertIn("H varies between runs by LAMMPS 31% of its mean", md)
-        self.assertIn("tools/height_distribution.py", md)
+        self.assertIn("vibroshear-height-distribution", md)
         self.assertNotIn("vibroshear 0%", md)
         write_jsonl(self.path("l.jsonl"), [(0.105, 12.1), (0.115, 12.3), (0.11, 12.2)])
         _, md = self.table(self.path("a.h5"), self.path("l.jsonl"))

@@ -40,7 +40,7 @@ foreach(case TinySweepCsvTest SampleCsvTest)
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600 FIXTURES_REQUIRED results_sample
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
 endforeach()
-# tools/snapshot_structure.py (layering, bond order, velocity profile) on synthetic
+# vibroshear.snapshot_structure (layering, bond order, velocity profile) on synthetic
 # snapshots with known answers (fcc, hcp, a dense disordered packing, shear profiles).
 add_test(NAME tools.SnapshotStructure
          COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_snapshot_structure.py -v
@@ -52,7 +52,7 @@ add_test(NAME tools.SnapshotAseTest
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.SnapshotAseTest PROPERTIES LABELS "tools" TIMEOUT 600
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
-# tools/compare_settings.py (numerical settings against a reference, as ensembles).
+# vibroshear.compare_settings (numerical settings against a reference, as ensembles).
 add_test(NAME tools.CompareSettings COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_settings.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
@@ -73,11 +73,11 @@ foreach(file_case test_reproduce_helpers.py:HelpersTest test_reproduce_helpers.p
   set_tests_properties(tools.Reproduce${case} PROPERTIES LABELS "tools" TIMEOUT 600
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 endforeach()
-# tools/compare_ensembles.py (vibroshear against LAMMPS, ensemble against ensemble).
+# vibroshear.compare_ensembles (vibroshear against LAMMPS, ensemble against ensemble).
 add_test(NAME tools.CompareEnsembles COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_ensembles.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
-# tools/compare_windows.py (a rewindow file's shorter windows against the long ones, run by run).
+# vibroshear.compare_windows (a rewindow file's shorter windows against the long ones, run by run).
 add_test(NAME tools.CompareWindows COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_windows.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
@@ -85,7 +85,7 @@ set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120 
 add_test(NAME tools.LammpsReference COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_lammps_reference.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.LammpsReference PROPERTIES LABELS "tools" TIMEOUT 300 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
-# tools/height_distribution.py (how H is distributed over an ensemble's runs, both programs).
+# vibroshear.height_distribution (how H is distributed over an ensemble's runs, both programs).
 add_test(NAME tools.HeightDistribution COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_height_distribution.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.HeightDistribution PROPERTIES LABELS "tools" TIMEOUT 300

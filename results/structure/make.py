@@ -11,7 +11,7 @@ boxes_p100.json (p = 100 in the study's box, N = 3150, and in a wider and thicke
 N = 7300, snapshots at 0, 100, 200, 299, 299.5, 300 d/V). Each file's snapshots are in
 FILE.snapshots/. --dispersed: that of dispersity_f0.json (the grid's scene with
 diameters uniform in [0.8, 1.2] d, 2 runs at p = 1 and 100). Writes into --out (default:
-this directory) structure_f0.md (a row per run: its mu, and tools/snapshot_structure.py's
+this directory) structure_f0.md (a row per run: its mu, and vibroshear.snapshot_structure's
 measures over its frames; then per pressure), structure_f0.csv (the slab profiles),
 f0_p*.png (a pressure's runs), dispersity_f0.md, .csv and .png, boxes_p100.md,
 boxes_p100.csv and boxes_p100.png. --ladder: that of ladder_p100.json (p = 100, N = 800,
@@ -34,7 +34,7 @@ import h5py
 HERE = os.path.dirname(os.path.abspath(__file__))
 TOOLS = os.path.join(os.path.dirname(os.path.dirname(HERE)), "tools")
 sys.path.insert(0, TOOLS)
-import snapshot_structure as ss  # noqa: E402
+from vibroshear import snapshot_structure as ss  # noqa: E402
 
 
 def jobs(path):

@@ -394,7 +394,7 @@ def main(argv=None):
         if swings:
             notes.append(f"p={k[0]:g} f={k[1]:g} A={k[2]:g}: H varies between runs by {', '.join(swings)} of its "
                          f"mean (sd/mean): an intermittent state, whose window means a few runs sample poorly; "
-                         f"compare the runs' series with tools/height_distribution.py before trusting the H verdict")
+                         f"compare the runs' series with vibroshear-height-distribution before trusting the H verdict")
 
     print(f"## mu: vibroshear (vs) against LAMMPS (lmp), ensembles of independent runs\n")
     print(md_table(["p", "f", "A", "vs R", "vs mu", "vs sd", "vs se", "vs /points mu_err",

@@ -131,7 +131,7 @@ def build_report(pts, path, rules, figures=None, notes=()):
         made = figures is not None and any(os.path.basename(f) == name + ".png" for f in figures)
         out.append("- `%s.png`%s: %s" % (name, "" if made or figures is None else " (not made)", text))
     out += ["- %s" % n for n in notes]
-    out += ["", "## Rules", "", "Every threshold above, set in `Rules` of tools/reproduce.py and changeable on "
+    out += ["", "## Rules", "", "Every threshold above, set in `Rules` of vibroshear.reproduce and changeable on "
             "its command line (`--name-with-dashes VALUE`):", "", rules_table(rules), ""]
     return "\n".join(out) + "\n", sections
 

@@ -20,6 +20,6 @@ for w in 50 100 200; do
     [ -f "$f" ] || ./build/vibroshear rewindow results/paper/paper_fast_$s.h5 --window $w --out "$f"
     short="$short $f"
   done
-  /usr/bin/python3 tools/compare_windows.py $long --vs $short --markdown $out/windows_w$w.md --csv $out/windows_w$w.csv > /dev/null
-  /usr/bin/python3 tools/reproduce.py $short --no-figures --report $out/report_w$w.md > /dev/null
+  PYTHONPATH=tools /usr/bin/python3 -m vibroshear.compare_windows $long --vs $short --markdown $out/windows_w$w.md --csv $out/windows_w$w.csv > /dev/null
+  PYTHONPATH=tools /usr/bin/python3 -m vibroshear.reproduce $short --no-figures --report $out/report_w$w.md > /dev/null
 done
