@@ -1,14 +1,20 @@
 # Tests of the Python package vibroshear (tools/vibroshear/: the loader, plot, reproduce,
-# render_snapshot, ...) on synthetic files (with replicas and of the layout before /points).
-# Included from tests/CMakeLists.txt; needs VIBROSHEAR_PYTHON (a python3 with numpy,
-# h5py and matplotlib). Each test case class is one ctest test. CMAKE_CURRENT_LIST_DIR
-# is this file's directory (tests/), wherever it is included from. The tests import the
-# package from the checkout (PYTHONPATH=tools, as docs/python.md describes);
-# tools.PackageInstall installs it into a fresh venv instead.
+# render_snapshot, ...), each test case class one ctest test, tools.<class>. Included from
+# tests/CMakeLists.txt; needs VIBROSHEAR_PYTHON (a python3 with numpy, h5py and
+# matplotlib). CMAKE_CURRENT_LIST_DIR is this file's directory (tests/), wherever it is
+# included from. The tests import the package from the checkout (PYTHONPATH=tools, as
+# docs/python.md describes); tools.PackageInstall installs it into a fresh venv instead.
 set(VIBROSHEAR_PYTHONPATH "PYTHONPATH=${CMAKE_CURRENT_LIST_DIR}/../tools")
-foreach(case LoaderTest PlotResultsTest PlotLogicTest PlotPointsTest PlotErrorTest RenderSnapshotTest)
+# The loader (test_loader.py), the figures (test_plot.py) and render_snapshot
+# (test_render_snapshot.py) on synthetic files (tests/synthetic_results.py: with replicas
+# and of the layout before /points).
+foreach(file_case test_loader.py:LoaderTest test_plot.py:PlotResultsTest test_plot.py:PlotLogicTest
+                  test_plot.py:PlotPointsTest test_plot.py:PlotErrorTest test_render_snapshot.py:RenderSnapshotTest)
+  string(REPLACE ":" ";" file_case ${file_case})
+  list(GET file_case 0 py_file)
+  list(GET file_case 1 case)
   add_test(NAME tools.${case}
-           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_tools.py -v ${case}
+           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/${py_file} -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg")
@@ -17,7 +23,7 @@ endforeach()
 # point (run by the test, about a second) and make_sample_results's file
 # (tests/results_tests.cmake makes it; fixture results_sample).
 add_test(NAME tools.RealSweepTest
-         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_tools.py -v RealSweepTest
+         COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_loader.py -v RealSweepTest
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.RealSweepTest PROPERTIES LABELS "tools" TIMEOUT 600
                      FIXTURES_REQUIRED results_sample
@@ -34,7 +40,7 @@ foreach(case TinySweepCsvTest SampleCsvTest)
   set_tests_properties(tools.${case} PROPERTIES LABELS "tools" TIMEOUT 600 FIXTURES_REQUIRED results_sample
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
 endforeach()
-# tools/snapshot_structure.py (layering, bond order, velocity profile) on synthetic
+# vibroshear.snapshot_structure (layering, bond order, velocity profile) on synthetic
 # snapshots with known answers (fcc, hcp, a dense disordered packing, shear profiles).
 add_test(NAME tools.SnapshotStructure
          COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_snapshot_structure.py -v
@@ -46,24 +52,32 @@ add_test(NAME tools.SnapshotAseTest
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.SnapshotAseTest PROPERTIES LABELS "tools" TIMEOUT 600
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
-# tools/compare_settings.py (numerical settings against a reference, as ensembles).
+# vibroshear.compare_settings (numerical settings against a reference, as ensembles).
 add_test(NAME tools.CompareSettings COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_settings.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
-# tools/reproduce.py (the study's claims against a results file): synthetic files of known
-# truth, partial grids, the command line; RealSweepTest runs a tiny sweep through it.
-foreach(case HelpersTest BimodalityTest StudyPictureTest BrokenPictureTest PartialGridTest CommandLineTest RealSweepTest)
+# vibroshear.reproduce (the study's claims against a results file): its helpers on
+# constructed inputs (test_reproduce_helpers.py), the claims on synthetic files of known
+# truth and on partial grids (test_reproduce_claims.py, tests/study_picture.py), files
+# joined, the command line, and a tiny sweep through it (test_reproduce.py).
+foreach(file_case test_reproduce_helpers.py:HelpersTest test_reproduce_helpers.py:BimodalityTest
+                  test_reproduce_claims.py:StudyPictureTest test_reproduce_claims.py:BrokenPictureTest
+                  test_reproduce_claims.py:PartialGridTest test_reproduce.py:StagesTest
+                  test_reproduce.py:CommandLineTest test_reproduce.py:RealSweepTest)
+  string(REPLACE ":" ";" file_case ${file_case})
+  list(GET file_case 0 py_file)
+  list(GET file_case 1 case)
   add_test(NAME tools.Reproduce${case}
-           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_reproduce.py -v ${case}
+           COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/${py_file} -v ${case}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(tools.Reproduce${case} PROPERTIES LABELS "tools" TIMEOUT 600
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 endforeach()
-# tools/compare_ensembles.py (vibroshear against LAMMPS, ensemble against ensemble).
+# vibroshear.compare_ensembles (vibroshear against LAMMPS, ensemble against ensemble).
 add_test(NAME tools.CompareEnsembles COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_ensembles.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
-# tools/compare_windows.py (a rewindow file's shorter windows against the long ones, run by run).
+# vibroshear.compare_windows (a rewindow file's shorter windows against the long ones, run by run).
 add_test(NAME tools.CompareWindows COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_windows.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
@@ -71,7 +85,7 @@ set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120 
 add_test(NAME tools.LammpsReference COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_lammps_reference.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.LammpsReference PROPERTIES LABELS "tools" TIMEOUT 300 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
-# tools/height_distribution.py (how H is distributed over an ensemble's runs, both programs).
+# vibroshear.height_distribution (how H is distributed over an ensemble's runs, both programs).
 add_test(NAME tools.HeightDistribution COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_height_distribution.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.HeightDistribution PROPERTIES LABELS "tools" TIMEOUT 300
@@ -99,3 +113,15 @@ add_test(NAME tools.Overlaps COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_D
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.Overlaps PROPERTIES LABELS "tools" TIMEOUT 120
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+# Every test case class (class ...Test) of the files run case by case above is a ctest
+# test: a class left out would never run.
+foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reproduce_helpers.py
+                test_reproduce_claims.py test_reproduce.py)
+  file(STRINGS ${CMAKE_CURRENT_LIST_DIR}/${py_file} classes REGEX "^class [A-Za-z0-9_]+Test\\(")
+  foreach(line ${classes})
+    string(REGEX REPLACE "^class ([A-Za-z0-9_]+Test)\\(.*" "\\1" case "${line}")
+    if(NOT TEST tools.${case} AND NOT TEST tools.Reproduce${case})
+      message(FATAL_ERROR "tests/${py_file}: test case ${case} is not a ctest test (tests/tools_tests.cmake)")
+    endif()
+  endforeach()
+endforeach()
