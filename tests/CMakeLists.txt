@@ -40,7 +40,7 @@ vibroshear_test(test_stats
 # depend on whether the compiler fuses multiply-adds (as the library itself).
 target_compile_options(test_stats PRIVATE -ffp-contract=off)
 vibroshear_test(test_config
-  SOURCES test_config.cpp test_grid.cpp test_adaptive.cpp
+  SOURCES test_config.cpp test_config_axes.cpp test_config_files.cpp test_grid.cpp test_adaptive.cpp
   LIBS vibroshear_config)
 vibroshear_test(test_results
   SOURCES test_results.cpp

@@ -1,11 +1,11 @@
-// The config: defaults, every kind of error and its message, round trip, diffs, files.
+// The config's keys: defaults, every key read, every kind of error and its message
+// (unknown keys, wrong types, values out of range, scenes the engine refuses), friction,
+// the contact law, size dispersity, adaptive production.
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
+#include <cstdint>
 #include <limits>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -17,34 +17,9 @@
 using nlohmann::json;
 using vibroshear::ConfigError;
 using vibroshear::parse_config;
-
-namespace {
-
-json minimal() { return json::parse(R"({"grid": {"pressure": [1], "frequency": [0], "amplitude": [0]}})"); }
-
 using vibroshear::testing::error_of;
-
-// minimal() with the value at a JSON pointer replaced.
-json with(const std::string& pointer, const json& value, json j = minimal()) {
-    return vibroshear::testing::with_value(std::move(j), pointer, value);
-}
-
-std::filesystem::path temp_file(const std::string& name, const std::string& text) {
-    const auto path = std::filesystem::temp_directory_path() / ("vibroshear_test_config_" + name);
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
-
-std::string load_error(const std::filesystem::path& path) {
-    try {
-        vibroshear::load_config(path);
-    } catch (const ConfigError& e) {
-        return e.what();
-    }
-    return "";
-}
-
-}  // namespace
+using vibroshear::testing::config_tests::minimal;
+using vibroshear::testing::config_tests::with;
 
 TEST_CASE("config: a grid alone gets every default") {
     const auto c = parse_config(minimal());
@@ -239,72 +214,6 @@ TEST_CASE("config: size dispersity, off by default, and errors naming key and va
     CHECK(error_of(with("/scene/dispersity", json::parse(R"({"widht": 0.2})"))).find("unknown key \"scene.dispersity.widht\"") == 0);
 }
 
-TEST_CASE("config: axes as lists, linspaces and logspaces") {
-    json j = minimal();
-    j["grid"] = json::parse(R"({"pressure": {"linspace": [1, 2, 5]}, "frequency": {"logspace": [0.01, 10, 4]},
-                               "amplitude": [2, 0.5]})");
-    const auto c = parse_config(j);
-    CHECK(c.pressure.kind == vibroshear::Axis::Kind::linspace);
-    CHECK(c.pressure.values == std::vector<double>{1, 1.25, 1.5, 1.75, 2});
-    CHECK(c.frequency.kind == vibroshear::Axis::Kind::logspace);
-    REQUIRE(c.frequency.values.size() == 4);
-    CHECK(c.frequency.values.front() == 0.01);  // endpoints exactly a and b
-    CHECK(c.frequency.values.back() == 10);
-    CHECK(c.frequency.values[1] == doctest::Approx(0.1));
-    CHECK(c.frequency.values[2] == doctest::Approx(1));
-    CHECK(c.amplitude.kind == vibroshear::Axis::Kind::list);
-    CHECK(c.amplitude.values == std::vector<double>{2, 0.5});  // in the order given
-    // n = 1 gives a alone.
-    CHECK(parse_config(with("/grid/pressure", json{{"logspace", {3, 30, 1}}})).pressure.values == std::vector<double>{3});
-    CHECK(parse_config(with("/grid/pressure", json{{"linspace", {3, 30, 1}}})).pressure.values == std::vector<double>{3});
-    // The endpoints of a long logspace are still exact.
-    const auto many = parse_config(with("/grid/pressure", json{{"logspace", {0.3, 70, 33}}})).pressure.values;
-    CHECK(many.front() == 0.3);
-    CHECK(many.back() == 70);
-}
-
-TEST_CASE("config: bad axes are named with their value") {
-    CHECK(error_of(with("/grid/pressure", json{{"logspace", {1, 100, 0}}})) == "grid.pressure.logspace: [1, 100, 0] needs n >= 1");
-    CHECK(error_of(with("/grid/pressure", json{{"linspace", {1, 100, 2.5}}})) ==
-          "grid.pressure.linspace: [1, 100, 2.5] needs an integer n");
-    CHECK(error_of(with("/grid/pressure", json{{"linspace", {100, 1, 3}}})) == "grid.pressure.linspace: [100, 1, 3] needs a <= b");
-    CHECK(error_of(with("/grid/frequency", json{{"logspace", {0, 1, 3}}})) ==
-          "grid.frequency.logspace: [0, 1, 3] needs a > 0 and b > 0");
-    CHECK(error_of(with("/grid/pressure", json{{"linspace", {1, 100}}})) == "grid.pressure.linspace: [1, 100] is not of the form [a, b, n]");
-    CHECK(error_of(with("/grid/pressure", json{{"linspace", {1, 100, 1e6}}})) ==
-          "grid.pressure.linspace: [1, 100, 1000000] needs n <= 100000");
-    CHECK(error_of(with("/grid/pressure", json{{"linspace", {1, 2, 2}}, {"logspace", {1, 2, 2}}})) ==
-          R"(grid.pressure: {"linspace": [1, 2, 2], "logspace": [1, 2, 2]} needs exactly one of "linspace" or "logspace")");
-    CHECK(error_of(with("/grid/pressure", json::array())) == "grid.pressure: [] is empty, expected at least one value");
-    CHECK(error_of(with("/grid/pressure", {1, 0})) == "grid.pressure[1]: 0 must be > 0");
-    CHECK(error_of(with("/grid/pressure", json{{"linspace", {0, 10, 3}}})) ==
-          "grid.pressure.linspace: [0, 10, 3] gives the value 0, which must be > 0");
-    CHECK(error_of(with("/grid/frequency", {1, -1})) == "grid.frequency[1]: -1 must be >= 0");
-    json vibrated = with("/grid/frequency", {0, 1});
-    CHECK(error_of(with("/grid/amplitude", {0.5, 0}, vibrated)) ==
-          "grid.amplitude[1]: 0 must be > 0 (the frequency axis has values > 0)");
-    CHECK(error_of(with("/grid/amplitude", {-1})) == "grid.amplitude[0]: -1 must be >= 0");
-    CHECK(error_of(with("/grid/amplitude", {0})).empty());  // unused when every frequency is 0
-    json no_grid = minimal();
-    no_grid.erase("grid");
-    CHECK(error_of(no_grid).starts_with("grid: missing; the grid needs the axes"));
-    json no_axis = minimal();
-    no_axis["grid"].erase("amplitude");
-    CHECK(error_of(no_axis).starts_with("grid.amplitude: missing; every axis is required"));
-}
-
-TEST_CASE("config: a grid of more than 100000 jobs is refused") {
-    json j = minimal();
-    j["grid"] = json::parse(R"({"pressure": {"linspace": [1, 10, 100]}, "frequency": {"logspace": [0.1, 1, 100]},
-                               "amplitude": {"linspace": [0.1, 1, 11]}})");
-    CHECK(error_of(j) == "grid: 110100 jobs (100 pressures x (100 frequencies > 0 x 11 amplitudes x 1 replicas + 1 reference x 1 "
-                         "replicas) "
-                         "is more than the limit of 100000");
-    j["grid"]["amplitude"] = json{{"linspace", {0.1, 1, 9}}};  // 100 x (100 x 9 + 1) = 90100
-    j["scene"] = {{"particles", 100}, {"wall_cells", {6, 6}}};  // a layer >= 2 d thick in a small box
-    CHECK(error_of(j).empty());
-}
-
 TEST_CASE("config: the engine checks the scene at every state point, and its refusal is a config error") {
     // A box too narrow for the engine's cell list (docs/model.md §7: a scene that does not fit is refused).
     const std::string narrow = error_of(with("/scene", {{"wall_cells", {3, 2}}, {"particles", 10}}));
@@ -317,37 +226,6 @@ TEST_CASE("config: the engine checks the scene at every state point, and its ref
     CHECK(too_fast.starts_with("scene."));
     CHECK(too_fast.ends_with(" (at pressure 1, frequency 1000000000, amplitude 0.5)"));
     CHECK(error_of(with("/grid/frequency", {1, 2}, fast)).empty());
-}
-
-TEST_CASE("config: to_json and parse_config round trip") {
-    json j = json::parse(R"({
-      "scene": {"particles": 400, "restitution": 0.55, "stiffness": 3.3e3, "wall_cells": [10, 6], "gravity": 0.1},
-      "run": {"transient": 7.5, "production": 12.25, "sample_interval": 0.07},
-      "grid": {"pressure": {"linspace": [0.5, 5, 4]}, "frequency": {"logspace": [0.013, 7.1, 6]},
-               "amplitude": [0.3, 0.1]},
-      "seed": 12345678901234567890,
-      "bootstrap": {"resamples": 99, "confidence": 0.683},
-      "analysis": {"efficiency": 0.37, "weakening_sigmas": 1.5},
-      "output": {"time_series": false, "snapshots": [0.1, 1e-3]}})");
-    const auto a = parse_config(j);
-    const auto b = parse_config(vibroshear::to_json(a));
-    CHECK(vibroshear::to_json(b) == vibroshear::to_json(a));
-    CHECK(b.resolved == a.resolved);
-    CHECK(b.seed == 12345678901234567890ull);
-    CHECK(b.scene.restitution == 0.55);
-    CHECK(b.scene.wall_ny == 6);
-    CHECK(b.run.production == 12.25);
-    CHECK(b.frequency.kind == vibroshear::Axis::Kind::logspace);
-    CHECK(b.frequency.values == a.frequency.values);
-    CHECK(b.pressure.values == a.pressure.values);
-    CHECK(b.amplitude.values == std::vector<double>{0.3, 0.1});
-    CHECK(b.bootstrap.resamples == 99);
-    CHECK(b.analysis.efficiency == 0.37);
-    CHECK(b.output.snapshot_times == a.output.snapshot_times);
-    // Axes are stored as given, so that a change reads as the user wrote it.
-    CHECK(a.resolved["grid"]["frequency"] == json{{"logspace", {0.013, 7.1, 6}}});
-    CHECK(a.resolved["grid"]["amplitude"] == json::array({0.3, 0.1}));
-    CHECK(vibroshear::expand_grid(a).size() == vibroshear::expand_grid(b).size());
 }
 
 TEST_CASE("config: adaptive production (run.target_error, run.max_production)") {
@@ -383,229 +261,4 @@ TEST_CASE("config: adaptive production (run.target_error, run.max_production)") 
     json zero = with("/run/max_production", 900);
     zero["run"]["target_error"] = 0;
     CHECK(error_of(zero).starts_with("run.max_production: 900 is given but run.target_error is 0 (off)"));
-}
-
-TEST_CASE("config: describe_changes lists what differs, one line per key") {
-    json j = minimal();
-    j["grid"]["pressure"] = {1, 10};
-    const auto before = parse_config(j).resolved;
-    j["grid"]["pressure"] = {1, 10, 100};
-    j["scene"]["restitution"] = 0.8;
-    j["grid"]["frequency"] = json{{"logspace", {0.01, 10, 16}}};
-    j["grid"]["amplitude"] = {0.5};
-    const auto after = parse_config(j).resolved;
-    const std::vector<std::string> expected = {
-        "grid.amplitude: [0] -> [0.5]",
-        R"(grid.frequency: [0] -> {"logspace": [0.01, 10, 16]})",
-        "grid.pressure: [1, 10] -> [1, 10, 100]",
-        "scene.restitution: 0.9 -> 0.8",
-    };
-    CHECK(vibroshear::describe_changes(before, after) == expected);
-    CHECK(vibroshear::describe_changes(before, before).empty());
-    json older = before;
-    older["run"].erase("histogram_bins");
-    older["run"]["window"] = 3;
-    const std::vector<std::string> added = {"run.window: 3 -> (absent)", "run.histogram_bins: (absent) -> 60"};
-    CHECK(vibroshear::describe_changes(older, before) == added);
-}
-
-TEST_CASE("config: load_config names the file, and the line and column of broken JSON") {
-    const auto broken = temp_file("broken.json", "{\n  \"seed\": 1,\n  \"grid\": }\n");
-    const std::string e = load_error(broken);
-    CHECK(e.starts_with(broken.string() + ":3:11: invalid JSON: "));
-    CHECK(e.find("[json.exception") == std::string::npos);
-    const auto truncated = temp_file("truncated.json", "{\"seed\": 1,\n\"grid\": {");
-    CHECK(load_error(truncated).starts_with(truncated.string() + ":2:10: invalid JSON: "));
-    const auto empty = temp_file("empty.json", "");
-    CHECK(load_error(empty).starts_with(empty.string() + ":1:1: invalid JSON: "));
-
-    const auto bad = temp_file("bad.json", R"({"grid": {"pressure": [1], "frequency": [0], "amplitude": [0]},
-                                              "scene": {"restitution": 1.5}})");
-    CHECK(load_error(bad) == bad.string() + ": scene.restitution: 1.5 is outside (0, 1]");
-    const auto dup = temp_file("dup.json", R"({"grid": {"pressure": [1], "frequency": [0], "amplitude": [0]},
-                                              "scene": {"friction": 0, "friction": 0.5}})");
-    CHECK(load_error(dup) == dup.string() + ": duplicate key \"scene.friction\"");
-    const auto missing = std::filesystem::temp_directory_path() / "vibroshear_test_config_does_not_exist.json";
-    CHECK(load_error(missing) == missing.string() + ": cannot open the config: No such file or directory");
-    const auto good = temp_file("good.json", minimal().dump());
-    CHECK(vibroshear::load_config(good).scene.particles == 3150);
-    for (const auto& p : {broken, truncated, empty, bad, dup, good}) std::filesystem::remove(p);
-}
-
-TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
-    const std::filesystem::path dir = std::filesystem::path(VIBROSHEAR_SOURCE_DIR) / "configs";
-    int loaded = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-        if (entry.path().extension() != ".json") continue;
-        CAPTURE(entry.path().string());
-        CHECK_NOTHROW(vibroshear::load_config(entry.path()));
-        ++loaded;
-    }
-    CHECK(loaded >= 3);
-    const auto tiny = vibroshear::load_config(dir / "tiny.json");
-    CHECK(vibroshear::expand_grid(tiny).size() == 6);
-    CHECK(tiny.scene.particles == 150);
-    CHECK(tiny.bootstrap.resamples == 200);
-    CHECK(vibroshear::expand_grid(vibroshear::load_config(dir / "quick.json")).size() == 2 * (4 * 2 + 1));
-    const auto paper = vibroshear::load_config(dir / "paper.json");
-    // the study's five pressures (docs/model.md §5), each f = 0 reference run 4 times
-    CHECK(vibroshear::expand_grid(paper).size() == 5 * (16 * 5 + 4));
-    CHECK(paper.pressure.values == std::vector<double>{1, 5, 10, 50, 100});
-    // The paper's sweep is the study's: every scene, run and bootstrap setting at the study's
-    // default, but for the stiffness: auto, from the study's 1e4 p d up where the vibration
-    // needs it (the p = 1 corners would overlap by 0.9 d and fail at 1e4); and mu0 from 4
-    // runs of each reference.
-    auto defaults = parse_config(minimal()).resolved;
-    CHECK(paper.resolved["scene"]["stiffness"] == "auto");
-    CHECK(paper.scene.stiffness == 1e4);
-    CHECK(paper.replicas == 1);
-    CHECK(paper.reference_replicas == 4);
-    defaults["scene"]["stiffness"] = "auto";
-    defaults["scene"]["overlap_model"] = "calibrated";  // auto's defaults
-    defaults["scene"]["overlap_margin"] = vibroshear::default_overlap_margin;
-    defaults["run"]["reference_replicas"] = 4;
-    for (const char* key : {"scene", "run", "bootstrap", "analysis", "output", "seed"}) {
-        CAPTURE(key);
-        CHECK(paper.resolved[key] == defaults[key]);
-    }
-    // paper_fast.json: the same grid and everything else, but dt = t_c/20 (README "What
-    // accuracy costs in time": the cheapest time step within the observables' errors).
-    const auto fast = vibroshear::load_config(dir / "paper_fast.json");
-    CHECK(fast.scene.dt_fraction == 0.05);
-    auto fast_resolved = fast.resolved;
-    fast_resolved["scene"]["dt_fraction"] = paper.resolved["scene"]["dt_fraction"];
-    CHECK(fast_resolved == paper.resolved);
-}
-
-namespace {
-// Checks that every key of the resolved config is in the schema with the parser's default.
-void compare_defaults(const json& schema, const json& resolved, const std::string& path, int& compared) {
-    const json& props = schema.at("properties");
-    for (const auto& [key, value] : resolved.items()) {
-        const std::string where = path.empty() ? key : path + "." + key;
-        CAPTURE(where);
-        REQUIRE(props.contains(key));
-        const json& sub = props[key];
-        if (where == "grid") continue;  // required, no default
-        if (value.is_object()) {
-            compare_defaults(sub, value, where, compared);
-        } else {
-            REQUIRE(sub.contains("default"));
-            CHECK(sub["default"] == value);
-            ++compared;
-        }
-    }
-    for (const auto& [key, sub] : props.items()) {
-        CAPTURE(key);
-        // adaptive production resolves only when on (see below)
-        if (path == "run" && (key == "target_error" || key == "max_production")) continue;
-        if (path == "output" && key == "energy") continue;  // likewise the energy account
-        // and the keys that resolve only away from their defaults (the start, the branch
-        // rule, the period batches) or with auto stiffness (the overlap model)
-        if (path == "run" && key == "start") continue;
-        if (path == "analysis" && (key == "bistable_gap" || key == "bistable_sigmas")) continue;
-        if (path == "bootstrap" && key == "period_batches") continue;
-        if (path == "scene" && (key == "overlap_model" || key == "overlap_margin")) continue;
-        if (path == "grid") continue;
-        CHECK(resolved.contains(key));
-    }
-}
-}  // namespace
-
-TEST_CASE("config: the schema's keys and defaults are the parser's") {
-    std::ifstream in(std::filesystem::path(VIBROSHEAR_SOURCE_DIR) / "results_schema" / "config.schema.json");
-    REQUIRE(in);
-    const json schema = json::parse(in);
-    int compared = 0;
-    compare_defaults(schema, parse_config(minimal()).resolved, "", compared);
-    CHECK(compared == 32);  // 14 scene (with max_overlap, tangential_stiffness, contact_law, dispersity's 2) + 7 run (with replicas, reference_replicas) + seed + 2 bootstrap + 6 analysis + 2 output
-    // Adaptive production, resolved only when on: target_error's default is off, the cap's
-    // 4 x production.
-    const json run = schema["properties"]["run"]["properties"];
-    CHECK(run["target_error"]["default"] == 0);
-    CHECK(parse_config(minimal()).run.target_error == 0);
-    CHECK(parse_config(with("/run/target_error", 0.01)).resolved["run"]["max_production"] == run["max_production"]["default"]);
-    CHECK(schema["required"] == json::array({"grid"}));
-}
-
-TEST_CASE("config: run.reference_replicas - the f = 0 points' replicas, run.replicas by default, never fewer") {
-    json j = minimal();
-    j["grid"] = json::parse(R"({"pressure": [1, 10], "frequency": [0.5], "amplitude": [0.5, 1]})");
-    j["run"]["replicas"] = 2;
-    const vibroshear::SweepConfig plain = parse_config(j);
-    CHECK(plain.reference_replicas == 2);
-    CHECK(plain.resolved["run"]["reference_replicas"] == 2);
-    j["run"]["reference_replicas"] = 5;
-    const vibroshear::SweepConfig more = parse_config(j);
-    CHECK(more.reference_replicas == 5);
-    const auto jobs = vibroshear::expand_grid(more);
-    CHECK(jobs.size() == 2 * (5 + 2 * 2));  // pressures x (reference x 5 + amplitudes x 2)
-    // The vibrated jobs and the reference's first two replicas are those of the plain config.
-    const auto plain_jobs = vibroshear::expand_grid(plain);
-    std::set<std::uint64_t> ids;
-    for (const auto& job : jobs) ids.insert(job.id);
-    for (const auto& job : plain_jobs) CHECK(ids.count(job.id) == 1);
-    int references = 0;
-    for (const auto& job : jobs)
-        if (job.reference) {
-            ++references;
-            CHECK(job.replica < 5);
-        } else {
-            CHECK(job.replica < 2);
-        }
-    CHECK(references == 2 * 5);
-    CHECK(parse_config(more.resolved).resolved == more.resolved);
-    j["run"]["reference_replicas"] = 1;
-    CHECK(error_of(j) == "run.reference_replicas: 1 is fewer than run.replicas (2): a reference point has at least the "
-                         "replicas of the others");
-    j["run"]["reference_replicas"] = 0;
-    CHECK(error_of(j).starts_with("run.reference_replicas: "));
-}
-
-TEST_CASE("config: numerical settings as axes expand the grid for every combination") {
-    json j = minimal();
-    j["grid"] = json::parse(R"({"pressure": [1, 10], "frequency": [0, 0.5], "amplitude": [1]})");
-    j["scene"]["particles"] = {800, 3150};
-    j["scene"]["wall_cells"] = {20, 12};
-    j["scene"]["dt_fraction"] = json::parse(R"({"logspace": [0.01, 0.04, 3]})");
-    j["run"]["production"] = {50, 100};
-    j["run"]["replicas"] = 2;
-    const vibroshear::SweepConfig c = parse_config(j);
-    CHECK(c.settings.any());
-    CHECK(c.settings.particles.values == std::vector<double>{800, 3150});
-    CHECK(c.settings.dt_fraction.values.size() == 3);
-    // the resolved config keeps the axes as written, and parses back to the same
-    CHECK(c.resolved["scene"]["particles"] == json({800, 3150}));
-    CHECK(c.resolved["scene"]["dt_fraction"] == json::parse(R"({"logspace": [0.01, 0.04, 3]})"));
-    CHECK(c.resolved["run"]["production"] == json({50, 100}));
-    CHECK(parse_config(c.resolved).resolved == c.resolved);
-    const auto combos = vibroshear::setting_combinations(c);
-    REQUIRE(combos.size() == 2 * 3 * 2);
-    // the smaller N gets walls scaled by (800/3150)^(1/3) = 0.634: 13 x 8
-    CHECK(combos.front().particles == 800);
-    CHECK(combos.front().wall_nx == 13);
-    CHECK(combos.front().wall_ny == 8);
-    CHECK(combos.back().particles == 3150);
-    CHECK(combos.back().wall_nx == 20);
-    CHECK(combos.back().wall_ny == 12);
-    const auto jobs = vibroshear::expand_grid(c);
-    CHECK(jobs.size() == 12 * 2 * 2 * 2);  // combinations x pressures x (reference + 1) x replicas
-    // the combinations outermost, each with its own reference points and identities
-    CHECK(jobs[0].scene.particles == 800);
-    CHECK(jobs[0].reference);
-    CHECK(jobs[0].run.production == 50);
-    CHECK(jobs[8].run.production == 100);
-    std::set<std::uint64_t> ids;
-    for (const auto& job : jobs) ids.insert(job.id);
-    CHECK(ids.size() == jobs.size());
-    // a plain config gets exactly its scene's values
-    CHECK(vibroshear::setting_combinations(parse_config(minimal())).size() == 1);
-    // a bad value of an axis is named with its place in the axis
-    CHECK(error_of(with("/scene/dt_fraction", {0.02, 0.5})).find("scene.dt_fraction: 0.5 is outside (0, 0.1]") !=
-          std::string::npos);
-    CHECK(error_of(with("/scene/dt_fraction", {0.02, 0.5})).find("value 1 of the axis scene.dt_fraction") !=
-          std::string::npos);
-    CHECK(error_of(with("/scene/particles", {800, 1000.5})).find("scene.particles[1]: 1000.5 is not an integer") !=
-          std::string::npos);
-    CHECK(error_of(with("/scene/stiffness", json::parse(R"({"logspace": [1e2, 1e5, 4]})"))) == "");
 }
