@@ -43,7 +43,7 @@ vibroshear_test(test_config
   SOURCES test_config.cpp test_config_axes.cpp test_config_files.cpp test_grid.cpp test_adaptive.cpp
   LIBS vibroshear_config)
 vibroshear_test(test_results
-  SOURCES test_results.cpp
+  SOURCES test_h5.cpp test_job_record.cpp test_results_file.cpp test_export.cpp
   LIBS vibroshear_results)
 include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 # The Python checks of results_tests.cmake import the package from the checkout, as the
