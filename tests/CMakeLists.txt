@@ -55,7 +55,7 @@ vibroshear_test(test_sweep
   LIBS vibroshear_sweep)
 # Faults a new user meets (docs/reliability.md), end to end through the executable.
 vibroshear_test(test_faults
-  SOURCES test_faults.cpp
+  SOURCES test_faults_journal.cpp test_faults_input.cpp test_faults_cli.cpp
   LIBS vibroshear_sweep)
 add_dependencies(test_faults vibroshear)
 # A sweep's results over a later, shorter window of its jobs (vibroshear rewindow).

@@ -1,4 +1,5 @@
-// Helpers of the config tests (tests/test_config*.cpp, tests/test_adaptive.cpp).
+// Helpers of the config tests (tests/test_config*.cpp, tests/test_adaptive.cpp); error_of
+// and with_value serve the fault tests too (tests/fault_helpers.hpp).
 #pragma once
 
 #include <string>
