@@ -51,7 +51,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 set_property(TEST results_validate results_validate_no_series results_validator_rejects_broken_files
                   results_xarray_phase_diagram APPEND PROPERTY ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 vibroshear_test(test_sweep
-  SOURCES test_sweep.cpp
+  SOURCES test_sweep_end_to_end.cpp test_sweep_resume.cpp test_sweep_checkpoint.cpp test_sweep_adaptive.cpp
+          test_sweep_reports.cpp test_sweep_corners.cpp test_sweep_bench.cpp
   LIBS vibroshear_sweep)
 # Faults a new user meets (docs/reliability.md), end to end through the executable.
 vibroshear_test(test_faults

@@ -1,4 +1,4 @@
-// Helpers of the end-to-end tests that run the real executable (tests/test_sweep.cpp,
+// Helpers of the end-to-end tests that run the real executable (tests/test_sweep_*.cpp,
 // tests/test_faults_*.cpp, tests/test_distributed.cpp, tests/test_rewindow.cpp): spawn
 // it, wait, read what it printed, derive configs from configs/tiny.json, and compare
 // results files dataset by dataset.
