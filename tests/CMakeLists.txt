@@ -40,10 +40,10 @@ vibroshear_test(test_stats
 # depend on whether the compiler fuses multiply-adds (as the library itself).
 target_compile_options(test_stats PRIVATE -ffp-contract=off)
 vibroshear_test(test_config
-  SOURCES test_config.cpp test_grid.cpp test_adaptive.cpp
+  SOURCES test_config.cpp test_config_axes.cpp test_config_files.cpp test_grid.cpp test_adaptive.cpp
   LIBS vibroshear_config)
 vibroshear_test(test_results
-  SOURCES test_results.cpp
+  SOURCES test_h5.cpp test_job_record.cpp test_results_file.cpp test_export.cpp
   LIBS vibroshear_results)
 include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 # The Python checks of results_tests.cmake import the package from the checkout, as the
@@ -51,11 +51,12 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 set_property(TEST results_validate results_validate_no_series results_validator_rejects_broken_files
                   results_xarray_phase_diagram APPEND PROPERTY ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 vibroshear_test(test_sweep
-  SOURCES test_sweep.cpp
+  SOURCES test_sweep_end_to_end.cpp test_sweep_resume.cpp test_sweep_checkpoint.cpp test_sweep_adaptive.cpp
+          test_sweep_reports.cpp test_sweep_corners.cpp test_sweep_bench.cpp
   LIBS vibroshear_sweep)
 # Faults a new user meets (docs/reliability.md), end to end through the executable.
 vibroshear_test(test_faults
-  SOURCES test_faults.cpp
+  SOURCES test_faults_journal.cpp test_faults_input.cpp test_faults_cli.cpp
   LIBS vibroshear_sweep)
 add_dependencies(test_faults vibroshear)
 # A sweep's results over a later, shorter window of its jobs (vibroshear rewindow).
