@@ -81,7 +81,8 @@ def predicted(p, f, A):
 
 def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
                   drifting_index=9, program="vibroshear", failed_keeps_values=False,
-                  replicas=None, partial_index=12, undetermined_index=16):
+                  replicas=None, partial_index=12, undetermined_index=16, flags=False,
+                  bistable_index=22, overlap_index=27):
     """A results file with the layout of results_schema/, from synthetic_jobs() (the
     state points).
 
@@ -94,7 +95,12 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
     plain_enums: the small deviations a reader must survive (phase and status as plain
     int8, id_hex as fixed-length strings, no /summary when with_summary is False).
     failed_keeps_values: the failed jobs (and their point) keep finite statistics, so
-    that only the status can keep them out of the figures."""
+    that only the status can keep them out of the figures.
+    flags (with replicas R > 1): the datasets of two branches and of the overlap bound
+    (/points bistable, n_dilated, mu_dense, mu_dilated, H_dense, H_dilated,
+    overlap_exceeded, decided; /jobs branch, overlap_exceeded): point bistable_index is
+    bistable (replica 0 dense, the others dilated), a replica of point overlap_index
+    overlaps grains by 0.08 d (the bound 0.05 d), and every failed job by 0.31 d."""
     points = synthetic_jobs()
     R = replicas or 1
     new = replicas is not None
@@ -108,6 +114,8 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
                 j["H"] = pt["H"] * (1 + 0.002 * (r - (R - 1) / 2))
             j["failed"] = k == failed_index or (new and R > 1 and k == partial_index and r == R - 1)
             j["drifting"] = k == drifting_index and r == 0
+            if flags and k == bistable_index:
+                j["H"] = pt["H"] * (1.0 if r == 0 else 1.4)
             jobs.append(j)
     n, m = len(jobs), len(points)
 
@@ -177,6 +185,8 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
         steps[i] = int(4e5 * math.sqrt(p)) + 1000
         col["wall_time"][i] = steps[i] * 3150 * 5e-8
         col["max_overlap"][i] = 0.01 + 0.001 * j["replica"]
+        if flags and j["point"] == overlap_index and j["replica"] == 0:
+            col["max_overlap"][i] = 0.08
         if j["failed"]:
             status[i] = STATUS_ENUM["failed"]
             reason[i] = "overlap 0.31 d exceeds the bound 0.2 d at t = 12.5 d/V"
@@ -303,6 +313,8 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
             pg.create_dataset("steady", data=(pstatus == STATUS_ENUM["ok"]).astype(np.int8))
             pg.create_dataset("first_job", data=np.arange(m, dtype=np.int64) * R)
             pg.create_dataset("steps", data=steps.reshape(m, R).sum(axis=1))
+            if flags:
+                write_flags(h5, jobs, col, m, bistable_index)
             pg.create_dataset("wall_time", data=col["wall_time"].reshape(m, R).sum(axis=1))
         if with_summary:
             # The fit mu = c/u over the weakened points with Gamma > 0.2.
@@ -320,6 +332,7 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
             if new:
                 sm.attrs["points"] = np.int64(m)
     meta = dict(n=n, points=m, replicas=R, failed=failed_index, drifting=drifting_index,
+                bistable=bistable_index if flags else None, overlap=overlap_index if flags else None,
                 partial=partial_index if new and R > 1 else None,
                 undetermined=undetermined_index if new else None,
                 job_point=np.array([j["point"] for j in jobs]), n_finished=n_finished)
@@ -329,6 +342,34 @@ def write_results(path, plain_enums=False, with_summary=True, failed_index=5,
     else:
         meta.update(u=col["u"], Gamma=col["Gamma"], phase=phase, phase_predicted=phase_pred)
     return meta
+
+
+def write_flags(h5, jobs, col, m, bistable_index):
+    """/points and /jobs datasets of two branches and of the overlap bound (0.05 d)."""
+    n = len(jobs)
+    exceeded = (col["max_overlap"] > 0.05).astype(np.int8)
+    branch = np.full(n, -1, dtype=np.int8)
+    pts = {k: np.full(m, np.nan) for k in ("mu_dense", "mu_dilated", "H_dense", "H_dilated")}
+    bistable, n_dilated = np.zeros(m, dtype=np.int8), np.zeros(m, dtype=np.int64)
+    point_exceeded = np.zeros(m, dtype=np.int8)
+    for i, j in enumerate(jobs):
+        point_exceeded[j["point"]] |= exceeded[i]
+    rows = [i for i, j in enumerate(jobs) if j["point"] == bistable_index and not j["failed"]]
+    dense, dilated = rows[:1], rows[1:]
+    branch[dense], branch[dilated] = 0, 1
+    bistable[bistable_index], n_dilated[bistable_index] = 1, len(dilated)
+    for name, side in (("dense", dense), ("dilated", dilated)):
+        pts["mu_" + name][bistable_index] = np.mean([jobs[i]["mu"] for i in side])
+        pts["H_" + name][bistable_index] = np.mean([jobs[i]["H"] for i in side])
+    g, pg = h5["jobs"], h5["points"]
+    g.create_dataset("branch", data=branch)
+    g.create_dataset("overlap_exceeded", data=exceeded)
+    pg.create_dataset("bistable", data=bistable)
+    pg.create_dataset("n_dilated", data=n_dilated)
+    for k, v in pts.items():
+        pg.create_dataset(k, data=v)
+    pg.create_dataset("overlap_exceeded", data=point_exceeded)
+    pg.create_dataset("decided", data=np.ones(m, dtype=np.int8))
 
 
 def write_snapshot(path, grains=600, seed=11, count=None, species_override=None):

@@ -18,7 +18,8 @@ import h5py
 
 import vibroshear.plot
 from synthetic_results import predicted, write_results
-from tool_checks import FIGURES, PLOT, ImageChecks, matplotlib_rgba, plotted_points, run
+from tool_checks import (FIGURES, PLOT, ImageChecks, legend_labels, matplotlib_rgba, overlay_points,
+                         plotted_points, run)
 
 
 class PlotResultsTest(unittest.TestCase, ImageChecks):
@@ -277,6 +278,159 @@ class PlotPointsTest(unittest.TestCase, ImageChecks):
         self.assertIn("3 job(s) failed", proc.stdout)
         self.assertIn("1 failed point(s)", proc.stdout)
         self.assertIn("1 point(s) of undetermined phase", proc.stdout)
+
+
+class PlotFlagsTest(unittest.TestCase):
+    """Bistable points (ringed, both branches drawn), points whose peak overlap passed the
+    bound (a cross), and the statement of what the error bars are, on the figure objects:
+    a file with two replicas and the flags' datasets, one of lone runs in the layout
+    before /points, one with replicas but without the flags' datasets."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.mod = vibroshear.plot
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.h5 = os.path.join(cls.tmp.name, "flags.h5")
+        cls.meta = write_results(cls.h5, replicas=2, flags=True)
+        cls.res = cls.mod.read(cls.h5)
+        cls.lone = os.path.join(cls.tmp.name, "lone.h5")
+        write_results(cls.lone)
+        cls.noflags = os.path.join(cls.tmp.name, "noflags.h5")
+        cls.noflags_meta = write_results(cls.noflags, replicas=2)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def figures(self, res):
+        colours = self.mod.pressure_colours(res.pressures())
+        return {
+            "mu_vs_u": (self.mod.fig_mu_vs_u(res, colours), "u", "mu"),
+            "mu_ratio": (self.mod.fig_vs_gamma(res, colours, "mu_over_mu0", "mu_over_mu0_err", "r",
+                                               branches=(self.mod.branch_ratio(res, "mu_dense"),
+                                                         self.mod.branch_ratio(res, "mu_dilated"))),
+                         "Gamma", "mu_over_mu0"),
+            "H": (self.mod.fig_vs_gamma(res, colours, "H_mean", "H_err", "H",
+                                        branches=(res["H_dense"], res["H_dilated"])), "Gamma", "H_mean"),
+            "sigma": (self.mod.fig_vs_gamma(res, colours, "sigma_H_over_H", "sigma_H_over_H_err", "s"),
+                      "Gamma", "sigma_H_over_H"),
+            "eps": (self.mod.fig_energy_penalty(res, colours), "u", "energy_penalty"),
+        }
+
+    def labels(self, fig):
+        return [t.replace("\n", " ") for t in legend_labels(fig)]
+
+    def test_reads_the_flags(self):
+        res, meta = self.res, self.meta
+        self.assertEqual(list(np.flatnonzero(res.bistable)), [meta["bistable"]])
+        # The replica that overlapped 0.08 d, and the point whose other replica failed at 0.31 d.
+        self.assertEqual(list(np.flatnonzero(res.overlap_exceeded)), sorted([meta["overlap"], meta["partial"]]))
+        self.assertEqual(res.max_overlap_bound, 0.05)
+
+    def test_bistable_ringed_with_both_branches(self):
+        import matplotlib.pyplot as plt
+
+        res, k = self.res, self.meta["bistable"]
+        pts = res.results.points
+        for name, (fig, xname, yname) in self.figures(res).items():
+            labels = self.labels(fig)
+            self.assertEqual(overlay_points(fig, "bistable"), [(res[xname][k], res[yname][k])], name)
+            self.assertIn(self.mod.bistable_label(), labels, name)
+            dense, dilated = overlay_points(fig, "branch:dense"), overlay_points(fig, "branch:dilated")
+            if name == "mu_vs_u":
+                self.assertEqual(dense, [(res["u"][k], pts["mu_dense"][k])])
+                self.assertEqual(dilated, [(res["u"][k], pts["mu_dilated"][k])])
+            elif name == "H":
+                self.assertEqual(dense, [(res["Gamma"][k], pts["H_dense"][k])])
+                self.assertEqual(dilated, [(res["Gamma"][k], pts["H_dilated"][k])])
+                self.assertLess(pts["H_dense"][k], pts["H_dilated"][k])
+            elif name == "mu_ratio":
+                self.assertAlmostEqual(dense[0][1], pts["mu_dense"][k] / pts["mu0"][k])
+            else:  # no branch values of sigma_H/H_bar or eps
+                self.assertEqual(dense + dilated, [])
+            if dense:
+                self.assertIn("dense branch's mean", labels)
+                self.assertIn("dilated branch's mean", labels)
+            plt.close(fig)
+
+    def test_overlap_exceeded_crossed(self):
+        import matplotlib.pyplot as plt
+
+        res = self.res
+        flagged = np.flatnonzero(res.overlap_exceeded)
+        for name, (fig, xname, yname) in self.figures(res).items():
+            self.assertEqual(overlay_points(fig, "overlap_exceeded"),
+                             sorted((res[xname][k], res[yname][k]) for k in flagged), name)
+            self.assertIn("×: peak overlap > scene.max_overlap (0.05 d)", self.labels(fig), name)
+            plt.close(fig)
+        fig = self.mod.fig_phase_diagram(res)
+        want = sorted((res["p"][k], 2 * math.pi * res["f"][k]) for k in flagged)
+        self.assertEqual(overlay_points(fig, "overlap_exceeded"), want)
+        self.assertEqual(overlay_points(fig, "bistable"),
+                         [(res["p"][self.meta["bistable"]], 2 * math.pi * res["f"][self.meta["bistable"]])])
+        labels = self.labels(fig)
+        self.assertIn(self.mod.bistable_label(), labels)
+        self.assertIn("×: peak overlap > scene.max_overlap (0.05 d)", labels)
+        plt.close(fig)
+
+    def test_error_bars_stated_mixed(self):
+        import matplotlib.pyplot as plt
+
+        # Two replicas everywhere but at the point whose second replica failed: a mix.
+        vibrated = self.res.valid & ~self.res.reference
+        n_lone = int(np.sum(vibrated & (self.res.n_finished == 1)))
+        self.assertEqual(n_lone, 1)
+        for name, (fig, _, _) in self.figures(self.res).items():
+            labels = self.labels(fig)
+            self.assertIn("bars: combined error of 2 replicas (docs/model.md §4), %d point(s)"
+                          % (vibrated.sum() - n_lone), labels, name)
+            self.assertIn("bars: one run's error (a lower bound: runs differing only in seed scatter 1.6 to 12 "
+                          "times more), 1 point(s)", labels, name)
+            plt.close(fig)
+
+    def test_error_bars_stated_lone_runs_and_no_flags(self):
+        import matplotlib.pyplot as plt
+
+        res = self.mod.read(self.lone)  # before /points: no flags' datasets, one run per point
+        self.assertFalse(res.bistable.any())
+        self.assertFalse(res.overlap_exceeded.any())  # the one job past the bound failed
+        for name, (fig, _, _) in self.figures(res).items():
+            labels = self.labels(fig)
+            self.assertIn("bars: " + self.mod.ONE_RUN_ERROR, labels, name)
+            self.assertFalse([t for t in labels if "combined error" in t], name)
+            self.assertEqual(overlay_points(fig, "bistable"), [])
+            plt.close(fig)
+        fig = self.mod.fig_phase_diagram(res)
+        self.assertIn("phase intervals: " + self.mod.ONE_RUN_ERROR, self.labels(fig))
+        plt.close(fig)
+
+    def test_without_flag_datasets_overlap_from_max_overlap(self):
+        import matplotlib.pyplot as plt
+
+        res = self.mod.read(self.noflags)
+        self.assertNotIn("overlap_exceeded", res.results.points)
+        self.assertFalse(res.bistable.any())
+        # The partial point's failed replica reached 0.31 d: its max_overlap passes 0.05.
+        self.assertEqual(list(np.flatnonzero(res.overlap_exceeded)), [self.noflags_meta["partial"]])
+        fig = self.mod.fig_mu_vs_u(res, self.mod.pressure_colours(res.pressures()))
+        self.assertEqual(len(overlay_points(fig, "overlap_exceeded")), 1)
+        plt.close(fig)
+
+    def test_error_statement(self):
+        st = self.mod.error_statement
+        self.assertEqual(st([4, 4, 4]), ["bars: combined error of 4 replicas (docs/model.md §4)"])
+        self.assertEqual(st([2, 4, 3]), ["bars: combined error of 2 to 4 replicas (docs/model.md §4)"])
+        self.assertEqual(st([1, 1]), ["bars: " + self.mod.ONE_RUN_ERROR])
+        self.assertEqual(st([1, 4, 4, 0]), ["bars: combined error of 4 replicas (docs/model.md §4), 2 point(s)",
+                                            "bars: %s, 1 point(s)" % self.mod.ONE_RUN_ERROR])
+        self.assertEqual(st([]), [])
+
+    def test_command_line_draws_the_flags(self):
+        out = os.path.join(self.tmp.name, "figs")
+        proc = run(PLOT, self.h5, "--out", out, "--dpi", "60")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        for name in FIGURES:
+            self.assertTrue(os.path.isfile(os.path.join(out, name + ".png")), name)
 
 
 class PlotErrorTest(unittest.TestCase):

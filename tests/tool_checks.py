@@ -12,7 +12,7 @@ PLOT = "vibroshear.plot"
 RENDER = "vibroshear.render_snapshot"
 PYTHON = sys.executable
 
-FIGURES = ["mu_vs_u", "mu_ratio_vs_gamma", "sigmaH_vs_gamma", "phase_diagram", "H_histograms",
+FIGURES = ["mu_vs_u", "mu_ratio_vs_gamma", "sigmaH_vs_gamma", "H_vs_gamma", "phase_diagram", "H_histograms",
            "energy_penalty_vs_u"]
 
 
@@ -40,10 +40,28 @@ class ImageChecks:
         self.assertGreater(ink, 0.01, "%s is almost empty" % path)
 
 
+OVERLAYS = ("bistable", "branch:dense", "branch:dilated", "overlap_exceeded")
+
+
+def overlay_points(fig, gid):
+    """(x, y) of the markers of the overlay `gid` (plot_style.flag_overlays) in every axes."""
+    return sorted((float(x), float(y)) for ax in fig.axes for line in ax.lines if line.get_gid() == gid
+                  for x, y in zip(line.get_xdata(), line.get_ydata()))
+
+
+def legend_labels(fig):
+    """The labels of every legend of the figure and its axes."""
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    return [t.get_text() for leg in legends for t in leg.get_texts()]
+
+
 def plotted_points(fig):
-    """(x, y, marker face colour) of every data marker of the first axes."""
+    """(x, y, marker face colour) of every data marker of the first axes (not the flags'
+    overlays)."""
     out = []
     for line in fig.axes[0].lines:
+        if line.get_gid() in OVERLAYS:
+            continue
         if line.get_linestyle() not in ("None", "none", " ", ""):
             continue
         if line.get_marker() in (None, "None", "none", ""):

@@ -9,7 +9,7 @@ set(VIBROSHEAR_PYTHONPATH "PYTHONPATH=${CMAKE_CURRENT_LIST_DIR}/../tools")
 # (test_render_snapshot.py) on synthetic files (tests/synthetic_results.py: with replicas
 # and of the layout before /points).
 foreach(file_case test_loader.py:LoaderTest test_plot.py:PlotResultsTest test_plot.py:PlotLogicTest
-                  test_plot.py:PlotPointsTest test_plot.py:PlotErrorTest test_render_snapshot.py:RenderSnapshotTest)
+                  test_plot.py:PlotPointsTest test_plot.py:PlotFlagsTest test_plot.py:PlotErrorTest test_render_snapshot.py:RenderSnapshotTest)
   string(REPLACE ":" ";" file_case ${file_case})
   list(GET file_case 0 py_file)
   list(GET file_case 1 case)

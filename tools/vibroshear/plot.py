@@ -14,6 +14,8 @@ Figures (all quantities in the study's units: d = rho_p = V = 1):
                           /summary and each pressure's mu0 (short dashed line at left)
   mu_ratio_vs_gamma.png   mu/mu0 against Gamma (log x), Gamma = 0.1 and 0.2 marked
   sigmaH_vs_gamma.png     sigma_H / H_bar against Gamma (log x)
+  H_vs_gamma.png          H_bar/d against Gamma (log x), both branches' H_bar at bistable
+                          points
   phase_diagram.png       measured phases in the (p/(rho V^2), 2 pi f d/V) plane with
                           the boundaries predicted by eqs. 2 and 3, one panel per
                           amplitude A/d (the boundaries depend on A, so a point can only
@@ -33,7 +35,15 @@ vibroshear.reproduce draws the study's figures with them (and fig_histograms_at_
 one series' histograms at chosen Gamma); the data they draw come from vibroshear.points.
 
 Points without a finished replica are left out of the other figures (and counted);
-drifting points (a finished replica drifts) are drawn with hollow markers.
+drifting points (a finished replica drifts) are drawn with hollow markers. In every
+figure that draws points, a bistable point (/points/bistable: its replicas ended on two
+branches, dense and dilated; docs/model.md §3.3) is ringed, with both branches' values
+where the figure's quantity has them (mu_dense, mu_dilated; H_dense, H_dilated), and a
+point whose peak overlap passed scene.max_overlap (/points/overlap_exceeded; in a file
+without it, /points/max_overlap against the config's bound) carries a small cross. Each
+legend says what the error bars are: the combined error of R replicas (docs/model.md §4),
+or one run's error, a lower bound (runs differing only in seed scatter 1.6 to 12 times
+more: docs/validation.md), or both, counted, in a file that mixes them.
 """
 
 import argparse
@@ -48,15 +58,17 @@ import matplotlib.pyplot as plt
 from . import results as vr  # the one reader of results files
 # The figures, their look and the data they show (vibroshear.points), as names of this
 # module for the callers that draw one figure.
-from .plot_figures import (EPS_CLAIM, GAMMA_MARKS_EQS, draw_histogram, fig_energy_penalty,  # noqa: F401
-                           fig_histograms, fig_histograms_at_gamma, fig_mu_vs_u, fig_vs_gamma, gamma_lines,
-                           vibrated_text)
+from .plot_figures import (EPS_CLAIM, GAMMA_MARKS_EQS, amplitude_title, at_amplitudes,  # noqa: F401
+                           branch_ratio, draw_histogram, fig_energy_penalty, fig_histograms,
+                           fig_histograms_at_gamma, fig_mu_vs_u, fig_vs_gamma, gamma_lines, vibrated_text)
 from .plot_phase_diagram import fig_phase_diagram, phase_marker_size  # noqa: F401
-from .plot_style import (AMPLITUDE_MARKERS, FAILED_STYLE, GAMMA_INDEPENDENT, GAMMA_ONSET,  # noqa: F401
+from .plot_style import (AMPLITUDE_MARKERS, BISTABLE_STYLE, BRANCH_STYLE, COMBINED_ERROR,  # noqa: F401
+                         FAILED_STYLE, ONE_RUN_ERROR, OVERLAP_STYLE, error_handles, error_statement,
+                         flag_overlays, GAMMA_INDEPENDENT, GAMMA_ONSET,
                          MU_SUPERLUBRIC, NONE, P_LABEL, PHASE_LABEL, PHASE_STYLE, PHASES, REFERENCE_DASHES,
                          REGION_ALPHA, STATUS, U_SUPERLUBRIC, UNDETERMINED, UNDETERMINED_STYLE, a_label,
-                         amplitude_handles, amplitude_markers, draw_by_pressure, errorbar_points, fmt_num,
-                         fmt_pm, log_limits, no_data, no_minor_labels, p_label, pressure_colours,
+                         amplitude_handles, amplitude_markers, bistable_label, draw_by_pressure, errorbar_points, fmt_num,
+                         fmt_pm, log_limits, no_data, no_minor_labels, overlap_label, p_label, pressure_colours,
                          reference_marks, save_figure, setup_style, side_legend, status_handles)
 from .points import (Points, energy_penalty_err, histogram_density, histogram_rows_near_gamma,  # noqa: F401
                      histogram_selection, read, reference_sigma)
@@ -121,11 +133,14 @@ def main(argv=None):
         ("mu_vs_u", lambda: fig_mu_vs_u(res, colours)),
         ("mu_ratio_vs_gamma", lambda: fig_vs_gamma(
             res, colours, "mu_over_mu0", "mu_over_mu0_err", r"friction ratio $\mu / \mu_0$",
-            hline=1.0)),
+            hline=1.0, branches=(branch_ratio(res, "mu_dense"), branch_ratio(res, "mu_dilated")))),
         ("sigmaH_vs_gamma", lambda: fig_vs_gamma(
             res, colours, "sigma_H_over_H", "sigma_H_over_H_err",
             r"relative gap fluctuation $\sigma_H / \bar{H}$",
             reference_value=reference_sigma(res))),
+        ("H_vs_gamma", lambda: fig_vs_gamma(
+            res, colours, "H_mean", "H_err", r"mean gap $\bar{H}/d$",
+            branches=(res["H_dense"], res["H_dilated"]))),
         ("phase_diagram", lambda: fig_phase_diagram(res)),
         ("energy_penalty_vs_u", lambda: fig_energy_penalty(res, colours)),
     ]

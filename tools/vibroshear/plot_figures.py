@@ -10,17 +10,40 @@ from matplotlib.lines import Line2D
 from matplotlib.transforms import blended_transform_factory
 
 from .plot_style import (GAMMA_INDEPENDENT, GAMMA_ONSET, MU_SUPERLUBRIC, PHASES, STATUS, U_SUPERLUBRIC,
-                         a_label, amplitude_markers, draw_by_pressure, fmt_num, fmt_pm, log_limits, no_data,
-                         p_label, reference_marks, side_legend)
+                         a_label, amplitude_markers, draw_by_pressure, flag_overlays, fmt_num, fmt_pm, log_limits,
+                         no_data, p_label, reference_marks, side_legend)
 from .points import histogram_density, histogram_rows_near_gamma, histogram_selection  # the data
 
-def fig_mu_vs_u(res, colours):
+
+def at_amplitudes(res, amplitudes):
+    """The points at the amplitudes of `amplitudes` (all when None)."""
+    if amplitudes is None:
+        return np.ones(res.n, dtype=bool)
+    return np.isin(res["A"], np.asarray(amplitudes, dtype=float))
+
+
+def amplitude_title(ax, amplitudes):
+    if amplitudes is not None and len(amplitudes) == 1:
+        ax.set_title(a_label(amplitudes[0]), fontsize=10, loc="left")
+
+
+def branch_ratio(res, name):
+    """A branch's mean mu over its pressure's mu0 (NaN but at bistable points)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return res[name] / res["mu0"]
+
+
+def fig_mu_vs_u(res, colours, amplitudes=None):
+    """mu against u (log-log) with mu = 0.1/u, mu = 0.01, the fit mu = c/u and each
+    pressure's mu0; every amplitude, or those of `amplitudes`."""
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     u, mu = res["u"], res["mu"]
-    sel = res.valid & ~res.reference & np.isfinite(u) & (u > 0) & np.isfinite(mu)
+    sel = res.valid & ~res.reference & np.isfinite(u) & (u > 0) & np.isfinite(mu) & at_amplitudes(res, amplitudes)
     hidden = sel & ~(mu > 0)
     sel = sel & (mu > 0)
     markers = amplitude_markers(res)
+    if amplitudes is not None:
+        markers = {A: m for A, m in markers.items() if np.isin(A, amplitudes)}
     ax.set_xscale("log")
     ax.set_yscale("log")
     xlo, xhi = log_limits(u[sel]) if sel.any() else (0.01, 100.0)
@@ -38,6 +61,7 @@ def fig_mu_vs_u(res, colours):
     ax.axhline(MU_SUPERLUBRIC, color="#cc3311", lw=1.0, ls=":", zorder=1,
                label=r"$\mu = 0.01$ (superlubric)")
     by_p = draw_by_pressure(ax, res, sel, "u", "mu", "mu_err", colours, markers)
+    flags = flag_overlays(ax, res, sel, u, mu, branches=(res["mu_dense"], res["mu_dilated"]))
     # Reference jobs (u = 0) have no place on a log axis: a short dashed mark at left.
     have_mu0 = reference_marks(ax, {p: m0 for p, m0 in mu0s.items() if np.isfinite(m0) and m0 > 0},
                                colours, 0.07)
@@ -45,7 +69,8 @@ def fig_mu_vs_u(res, colours):
     ax.set_ylim(ylo, yhi)
     ax.set_xlabel(r"velocity amplitude $u = 2\pi f A / V$")
     ax.set_ylabel(r"macroscopic friction $\mu$")
-    side_legend(ax, by_p, r"$\mu_0$ ($f = 0$), dashes at left" if have_mu0 else None, markers, res, sel)
+    side_legend(ax, by_p, r"$\mu_0$ ($f = 0$), dashes at left" if have_mu0 else None, markers, res, sel, flags)
+    amplitude_title(ax, amplitudes)
     if hidden.any():
         ax.text(0.98, 0.02, "%d job(s) with $\\mu \\leq 0$ not shown" % hidden.sum(),
                 transform=ax.transAxes, ha="right", va="bottom", fontsize=8.5, color="0.3")
@@ -68,17 +93,25 @@ def gamma_lines(ax, marks=GAMMA_MARKS_EQS):
 
 
 def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hline=None,
-                 marks=GAMMA_MARKS_EQS):
+                 marks=GAMMA_MARKS_EQS, amplitudes=None, branches=None, yscale=None):
+    """Column `yname` (error `errname`) against Gamma (log x), per pressure; every
+    amplitude or those of `amplitudes`; `branches`: the (dense, dilated) values drawn
+    at bistable points."""
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     g, y = res["Gamma"], res[yname]
-    sel = res.valid & ~res.reference & np.isfinite(g) & (g > 0) & np.isfinite(y)
+    sel = res.valid & ~res.reference & np.isfinite(g) & (g > 0) & np.isfinite(y) & at_amplitudes(res, amplitudes)
     markers = amplitude_markers(res)
+    if amplitudes is not None:
+        markers = {A: m for A, m in markers.items() if np.isin(A, amplitudes)}
+    if yscale:
+        ax.set_yscale(yscale)
     ax.set_xscale("log")
     xlo, xhi = log_limits(list(g[sel]) + [m[0] for m in marks])
     if hline is not None:
         ax.axhline(hline, color="0.6", lw=0.8, zorder=1)
     gamma_lines(ax, marks)
     by_p = draw_by_pressure(ax, res, sel, "Gamma", yname, errname, colours, markers)
+    flags = flag_overlays(ax, res, sel, g, y, branches=branches)
     have_ref = False
     if reference_value is not None:
         values = {p: reference_value(p) for p in res.pressures()}
@@ -87,7 +120,9 @@ def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hli
     ax.set_xlim(xlo, xhi)
     ax.set_xlabel(r"vibration intensity $\Gamma = \rho_p d A (2\pi f)^2 / p$")
     ax.set_ylabel(ylabel)
-    side_legend(ax, by_p, r"reference ($f = 0$), dashes at left" if have_ref else None, markers, res, sel)
+    side_legend(ax, by_p, r"reference ($f = 0$), dashes at left" if have_ref else None, markers, res, sel,
+                flags)
+    amplitude_title(ax, amplitudes)
     if not sel.any():
         no_data(ax)
     return fig
@@ -191,6 +226,7 @@ def fig_energy_penalty(res, colours, claim=EPS_CLAIM):
                label=r"$u = %s$" % fmt_num(U_SUPERLUBRIC))
     handles = draw_by_pressure(ax, res, sel, "u", "energy_penalty", "energy_penalty_err",
                                colours, markers)
+    flags = flag_overlays(ax, res, sel, u, eps)
     if res.phase is not None:
         sl = sel & (res.phase == PHASES["superlubric"])
         if sl.any():
@@ -202,7 +238,7 @@ def fig_energy_penalty(res, colours, claim=EPS_CLAIM):
     ax.set_xlim(xlo, xhi)
     ax.set_xlabel(r"velocity amplitude $u = 2\pi f A / V$")
     ax.set_ylabel(r"energy penalty $\epsilon$ (eq. 1)")
-    side_legend(ax, handles, None, markers, res, sel)
+    side_legend(ax, handles, None, markers, res, sel, flags)
     if not sel.any():
         no_data(ax)
     return fig

@@ -11,8 +11,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from .plot_style import (FAILED_STYLE, GAMMA_INDEPENDENT, GAMMA_ONSET, P_LABEL, PHASE_LABEL, PHASE_STYLE,
-                         REGION_ALPHA, U_SUPERLUBRIC, UNDETERMINED, UNDETERMINED_STYLE, a_label, fmt_num,
-                         log_limits, no_data, status_handles)
+                         REGION_ALPHA, U_SUPERLUBRIC, UNDETERMINED, UNDETERMINED_STYLE, a_label, flag_overlays,
+                         fmt_num, log_limits, no_data, status_handles)
 
 
 def phase_marker_size(marker):
@@ -47,6 +47,7 @@ def fig_phase_diagram(res, amplitudes=None):
     line_eq2 = dict(color="black", lw=1.1, ls="--")
     line_eq3 = dict(color="black", lw=1.1, ls=":")
     line_sl = dict(color="#cc3311", lw=1.3, ls="-")
+    flags = {}  # the flags' legend entries, by label (every panel's)
     for idx in range(nrow * ncol):
         ax = axes[idx // ncol][idx % ncol]
         ax.set_xscale("log")
@@ -89,6 +90,8 @@ def fig_phase_diagram(res, amplitudes=None):
         if r.any():
             ax.plot(p[r], w[r], ls="none", marker="o", ms=11, mfc="none", mec="black",
                     mew=1.0, zorder=5, gid="mismatch")
+        for h in flag_overlays(ax, res, rows, p, w):
+            flags.setdefault(h.get_label(), h)
         ax.set_title(a_label(a), fontsize=10)
         ax.set_xlim(xlo, xhi)
         ax.set_ylim(ylo, yhi)
@@ -109,7 +112,7 @@ def fig_phase_diagram(res, amplitudes=None):
     if failed.any():
         handles.append(Line2D([], [], ls="none", ms=6, mew=1.2,
                               label="failed: no replica finished (no phase)", **FAILED_STYLE))
-    handles += status_handles(res, sel)
+    handles += list(flags.values()) + status_handles(res, sel, what="phase intervals")
     predicted = [Patch(color=PHASE_STYLE[ph]["color"], alpha=2.5 * REGION_ALPHA[ph], lw=0,
                        label="tint: predicted " + PHASE_LABEL[ph].split(" (")[0])
                  for ph in PHASE_STYLE]

@@ -140,17 +140,96 @@ def errorbar_points(ax, x, y, yerr, colour, marker, hollow, zorder=3):
                     mfc=face, mec=colour, mew=1.0, elinewidth=0.9, ms=5, zorder=zorder)
 
 
-def status_handles(res, sel):
-    handles = []
-    replicas = res.n_replicas[sel & res.valid]
-    if replicas.size and replicas.max() > 1:
-        what = ("%d per point" % replicas.max()) if replicas.min() == replicas.max() else \
-            "%d to %d per point" % (replicas.min(), replicas.max())
-        handles.append(Line2D([], [], ls="none", marker="|", ms=9, mew=1.0, color="0.3",
-                              label="bars: standard error, replicas combined (%s)" % what))
+ONE_RUN_ERROR = ("one run's error (a lower bound: runs differing only in seed scatter 1.6 to 12 "
+                 "times more)")
+COMBINED_ERROR = "combined error of %s replicas (docs/model.md §4)"
+
+
+def replica_range(counts):
+    counts = np.asarray(counts)
+    lo, hi = int(counts.min()), int(counts.max())
+    return str(lo) if lo == hi else "%d to %d" % (lo, hi)
+
+
+def error_statement(n_finished, what="bars"):
+    """What the error bars of points with `n_finished` finished replicas each are, as
+    sentences: the combined error of R replicas, one run's error (a lower bound), or both
+    (each with its count of points) for a mix."""
+    n = np.asarray(n_finished, dtype=np.int64)
+    n = n[n > 0]
+    if not n.size:
+        return []
+    many, lone = n[n >= 2], n[n == 1]
+    if not lone.size:
+        return ["%s: %s" % (what, COMBINED_ERROR % replica_range(many))]
+    if not many.size:
+        return ["%s: %s" % (what, ONE_RUN_ERROR)]
+    return ["%s: %s, %d point(s)" % (what, COMBINED_ERROR % replica_range(many), many.size),
+            "%s: %s, %d point(s)" % (what, ONE_RUN_ERROR, lone.size)]
+
+
+def wrap(text, width=46):
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width))
+
+
+def error_handles(res, sel, what="bars"):
+    """Legend entries saying what the error bars of the points `sel` are."""
+    return [Line2D([], [], ls="none", marker="|", ms=9, mew=1.0, color="0.3", label=wrap(text), gid="errors")
+            for text in error_statement(res.n_finished[sel & res.valid], what)]
+
+
+def status_handles(res, sel, what="bars"):
+    handles = error_handles(res, sel, what)
     if (res.drifting & sel).any():
         handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="0.3",
                               label="hollow: drifting (not steady)"))
+    return handles
+
+
+# Bistable points (docs/model.md §3.3: replicas on two branches), their branches' values,
+# and points whose peak overlap passed scene.max_overlap (§10).
+BISTABLE_COLOUR = "#009988"
+BISTABLE_STYLE = dict(marker="o", ms=13, mfc="none", mec=BISTABLE_COLOUR, mew=1.5)
+BRANCH_STYLE = {"dense": dict(marker="v", ms=4.5, mfc=BISTABLE_COLOUR, mec=BISTABLE_COLOUR, mew=0.8),
+                "dilated": dict(marker="^", ms=4.5, mfc="white", mec=BISTABLE_COLOUR, mew=0.8)}
+OVERLAP_STYLE = dict(marker="x", ms=4.5, color="black", mew=1.0)
+
+
+def bistable_label():
+    return wrap("ring: bistable (replicas on two branches, dense and dilated)")
+
+
+def overlap_label(res):
+    return "×: peak overlap > scene.max_overlap (%s d)" % fmt_num(res.max_overlap_bound)
+
+
+def flag_overlays(ax, res, sel, x, y, branches=None, zorder=6):
+    """Over the points `sel` at (x, y): a ring on each bistable point (with, when
+    `branches` = (dense, dilated) values are given, both branches' values joined by a
+    dotted line) and a small cross on each point whose peak overlap passed the bound;
+    returns their legend entries."""
+    handles = []
+    b = sel & res.bistable & np.isfinite(x) & np.isfinite(y)
+    if b.any():
+        ax.plot(x[b], y[b], ls="none", zorder=zorder, gid="bistable", **BISTABLE_STYLE)
+        handles.append(Line2D([], [], ls="none", label=bistable_label(), **BISTABLE_STYLE))
+        if branches is not None:
+            dense, dilated = (np.asarray(v, dtype=float) for v in branches)
+            both = b & np.isfinite(dense) & np.isfinite(dilated)
+            for i in np.flatnonzero(both):
+                ax.plot([x[i], x[i]], [dense[i], dilated[i]], color=BISTABLE_COLOUR, lw=0.8, ls=":",
+                        zorder=zorder - 1)
+            for name, values in (("dense", dense), ("dilated", dilated)):
+                r = b & np.isfinite(values)
+                if r.any():
+                    ax.plot(x[r], values[r], ls="none", zorder=zorder, gid="branch:" + name, **BRANCH_STYLE[name])
+                    handles.append(Line2D([], [], ls="none", label="%s branch's mean" % name, **BRANCH_STYLE[name]))
+    o = sel & res.overlap_exceeded & np.isfinite(x) & np.isfinite(y)
+    if o.any():
+        ax.plot(x[o], y[o], ls="none", zorder=zorder + 1, gid="overlap_exceeded", **OVERLAP_STYLE)
+        handles.append(Line2D([], [], ls="none", label=overlap_label(res), **OVERLAP_STYLE))
     return handles
 
 
@@ -200,14 +279,15 @@ def reference_marks(ax, values, colours, length):
     return bool(values)
 
 
-def side_legend(ax, by_p, reference_label, markers, res, sel):
+def side_legend(ax, by_p, reference_label, markers, res, sel, flags=()):
     """The legend right of the axes: the plotted lines, the pressures, the reference
-    marks (if reference_label), the amplitudes and the status markers."""
+    marks (if reference_label), the amplitudes, the flags' overlays (flag_overlays), what
+    the error bars are and the status markers."""
     handles, _ = ax.get_legend_handles_labels()
     extra = list(by_p)
     if reference_label:
         extra.append(Line2D([], [], color="0.3", lw=2.0, ls=REFERENCE_DASHES, label=reference_label))
-    extra += amplitude_handles(markers) + status_handles(res, sel)
+    extra += amplitude_handles(markers) + list(flags) + status_handles(res, sel)
     ax.legend(handles=handles + extra, loc="upper left", bbox_to_anchor=(1.02, 1.0),
               borderaxespad=0.0)
 

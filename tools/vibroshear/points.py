@@ -12,7 +12,7 @@ import numpy as np
 
 from . import results as vr  # the one reader of results files
 
-__all__ = ["Points", "read", "energy_penalty_err", "reference_sigma", "histogram_selection",
+__all__ = ["Points", "read", "max_overlap_bound", "energy_penalty_err", "reference_sigma", "histogram_selection",
            "histogram_density", "histogram_rows_near_gamma"]
 
 STATUS = vr.STATUS_CODES
@@ -26,7 +26,9 @@ class Points:
 
     FLOAT_COLUMNS = ["p", "f", "A", "u", "Gamma", "mu", "mu_err", "mu0", "mu0_err",
                      "mu_over_mu0", "mu_over_mu0_err", "H_mean", "H_err", "mu_spread",
-                     "sigma_H_over_H", "sigma_H_over_H_err", "energy_penalty"]
+                     "sigma_H_over_H", "sigma_H_over_H_err", "energy_penalty", "max_overlap",
+                     "mu_dense", "mu_dilated", "H_dense", "H_dilated"]
+    MAX_OVERLAP = 0.05  # scene.max_overlap's default, d (docs/model.md §10)
 
     def __init__(self, results):
         if not isinstance(results, vr.Results):
@@ -46,6 +48,18 @@ class Points:
         self.valid = (self.n_finished > 0) & (self.status != STATUS["failed"])
         self.drifting = self.valid & (self.status == STATUS["drifting"])
         self.phase = pts.codes.get("phase")
+        # Two branches (docs/model.md §3.3) and the overlap bound (§10); a file without
+        # these datasets has no bistable point, and its overlap flag is its max_overlap
+        # against the config's scene.max_overlap.
+        self.bistable = self.valid & (np.asarray(pts.column("bistable", 0)) != 0)
+        self.n_dilated = np.asarray(pts.column("n_dilated", 0), dtype=np.int64)
+        self.max_overlap_bound = max_overlap_bound(results)
+        if "overlap_exceeded" in pts:
+            exceeded = np.asarray(pts["overlap_exceeded"]) != 0
+        else:
+            with np.errstate(invalid="ignore"):
+                exceeded = self.col["max_overlap"] > self.max_overlap_bound
+        self.overlap_exceeded = self.valid & exceeded
         self.phase_predicted = pts.code("phase_predicted")
         self.hist = results.hist
         summary = results.summary
@@ -81,6 +95,16 @@ class Points:
         that finished when replica 0 failed; None when none finished."""
         rows = self.results.finished_replicas_of(point)
         return int(rows[0]) if len(rows) else None
+
+
+def max_overlap_bound(results):
+    """scene.max_overlap of the file's config (d), or its default 0.05."""
+    scene = (results.config or {}).get("scene", {}) if isinstance(results.config, dict) else {}
+    value = scene.get("max_overlap", Points.MAX_OVERLAP) if isinstance(scene, dict) else Points.MAX_OVERLAP
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return Points.MAX_OVERLAP
 
 
 def read(path):
