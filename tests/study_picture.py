@@ -32,17 +32,19 @@ SAMPLES = 6000
 # ----------------------------------------------------------------------------------
 
 class Picture:
-    """The truth of a synthetic sweep: mu0 = mu0 (+ slope log10 p); mu = mu0 below
+    """The truth of a synthetic sweep: mu0 = mu0 + mu0_slope log10 p (falling with p, as the
+    study's SI has it, and inside 0.2 +- 0.05 at p >= 50); mu = mu0 below
     Gamma = gamma_weak, mu = max(mu_min, min(mu0, c/u)) above 2 gamma_weak (a log blend
     between), mu = floor above u = u_sl; sigma_H/H_bar flat at s0 below gamma_rise0, up to s_peak
     at gamma_peak, a drop to s_low after it, growing again above Gamma = 10, where the
     H distribution has two modes (when bimodal)."""
 
     def __init__(self, **kw):
-        self.mu0, self.mu0_slope, self.c = 0.2, 0.0, 0.1
+        self.mu0, self.mu0_slope, self.c = 0.22, -0.015, 0.1
         self.gamma_weak, self.u_sl, self.floor = 0.1, 10.0, 0.003
         self.s0, self.gamma_rise0, self.gamma_peak, self.s_peak, self.s_low = 0.002, 0.1, 1.5, 0.05, 0.005
         self.mu_min = 0.0
+        self.gamma_weak_at = {}  # A -> a factor on gamma_weak at that amplitude
         self.bimodal = True
         self.rel_err = 0.02
         self.__dict__.update(kw)
@@ -57,12 +59,13 @@ class Picture:
         u, g = 2 * math.pi * f * A, A * (2 * math.pi * f) ** 2 / p
         if u > self.u_sl:
             return self.floor
-        if g < self.gamma_weak:
+        gw = self.gamma_weak * self.gamma_weak_at.get(A, 1.0)
+        if g < gw:
             return mu0
         high = max(self.mu_min, min(mu0, self.c / u))
-        if g >= 2 * self.gamma_weak:
+        if g >= 2 * gw:
             return high
-        w = math.log(g / self.gamma_weak) / math.log(2.0)
+        w = math.log(g / gw) / math.log(2.0)
         return math.exp((1 - w) * math.log(mu0) + w * math.log(high))
 
     def sigma(self, p, f, A):

@@ -171,13 +171,15 @@ class CommandLineTest(TempDir, unittest.TestCase):
             self.assertIn(png, self.proc.stderr)
 
     def test_a_rule_from_the_command_line(self):
-        # mu0 = 0.2 exactly: a band of 0.001 around 0.25 makes it disagree.
+        # mu0 = 0.19 at p = 100: a band of 0.001 around 0.25 makes its part disagree.
         proc = run(self.path, "--no-figures", "--mu0-claim", "0.25", "--mu0-band", "0.001")
         self.assertEqual(proc.returncode, 0, proc.stderr)
-        self.assertIn("| 1. Friction at rest mu0 and its dependence on p | **disagrees** |", proc.stdout)
+        self.assertIn("| 1. Friction at rest mu0: falls with p; 0.25 at p >> 5 | **disagrees** (falls with p: agrees; "
+                      "0.25 at p >> 5: disagrees) |", proc.stdout)
         self.assertIn("| `mu0_claim` | 0.25 |", proc.stdout)
         proc = run(self.path, "--no-figures")
-        self.assertIn("| 1. Friction at rest mu0 and its dependence on p | **agrees** |", proc.stdout)
+        self.assertIn("| 1. Friction at rest mu0: falls with p; 0.2 at p >> 5 | **agrees** (falls with p: agrees; "
+                      "0.2 at p >> 5: agrees) |", proc.stdout)
 
     def test_missing_file_named(self):
         missing = os.path.join(self.tmp.name, "nope.h5")

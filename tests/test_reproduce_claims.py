@@ -31,10 +31,14 @@ class StudyPictureTest(TempDir, unittest.TestCase):
     def test_mu0_rows(self):
         text = self.sec[1].markdown()
         # H_bar = 15 d everywhere: I = 1 / (H_bar sqrt(p)).
-        self.assertIn("| 50 | 0.2000 ± 0.0040 | 1 | 15 | 0.0094 |", text)
-        self.assertIn("| 100 | 0.2000 ± 0.0040 | 1 | 15 | 0.0067 |", text)
-        self.assertIn("d mu0 / d log10 p = 0.0000 ±", text)
-        self.assertIn("mu0 = 0.2, 0.2, 0.2, 0.2, 0.2 at I = 0.067, 0.03, 0.021, 0.0094, 0.0067 (p = 1, 5, 10, 50, 100)", text)
+        # mu0 = 0.22 - 0.015 log10 p: 0.1945 at p = 50, 0.19 at p = 100, errors 2 %.
+        self.assertIn("| 50 | 0.1945 ± 0.0039 | 1 | 15 | 0.0094 | **agrees**: mu0 inside [0.15, 0.25] |", text)
+        self.assertIn("| 100 | 0.1900 ± 0.0038 | 1 | 15 | 0.0067 | **agrees**", text)
+        self.assertIn("| 1 | 0.2200 ± 0.0044 | 1 | 15 | 0.067 | — (p < 50: not claimed) |", text)
+        self.assertIn("d mu0 / d log10 p = -0.0150 ± 0.0026 per decade", text)
+        self.assertIn("falls with p: **agrees**", text)
+        self.assertIn("0.2 at p >> 5: **agrees**: measured 0.19 to 0.195 at p = 50, 100", text)
+        self.assertIn("at I = 0.067, 0.03, 0.021, 0.0094, 0.0067 (p = 1, 5, 10, 50, 100)", text)
 
     def test_sigma_parts_and_numbers(self):
         text = self.sec[2].markdown()
@@ -66,7 +70,7 @@ class StudyPictureTest(TempDir, unittest.TestCase):
         for row in limit:
             want = penalty(pts["mu"][row], pts["mu0"][row], pts["p"][row], pts["f"][row], pts["A"][row])
             self.assertAlmostEqual(pts["energy_penalty"][row], want, places=10)
-        self.assertIn("median eps at the limit", str(self.sec[6].verdict))
+        self.assertIn("2 of 2 series agree", str(self.sec[6].verdict))
 
     def test_phase_diagram_counts(self):
         pts = points(self.path)
@@ -160,9 +164,10 @@ class PartialGridTest(TempDir, unittest.TestCase):
 
     def test_mu0_trend_cannot_tell_and_missing_named(self):
         text = self.sec[1].markdown()
-        self.assertIn("Trend: cannot tell (needs the reference point at two pressures or more; has p = 1)", text)
-        self.assertIn("cannot tell at p = 5, 10, 50, 100", str(self.sec[1].verdict))
-        self.assertEqual(self.sec[1].verdict.word, rp.AGREES)
+        self.assertIn("falls with p: **cannot tell**: needs mu0 at two pressures or more; has p = 1", text)
+        self.assertIn("0.2 at p >> 5: **cannot tell**: no finished f = 0 point at p >= 50 (the file has p = 1)", text)
+        self.assertIn("no f = 0 point at p = 5, 10, 50, 100", str(self.sec[1].verdict))
+        self.assertEqual(self.sec[1].verdict.word, rp.CANNOT)
 
     def test_failed_points_and_missing_reference(self):
         failed = {(1.0, float(FREQS[5]), 1.0), (5.0, float(FREQS[9]), 0.1), (5.0, 0.0, 0.0)}
@@ -171,7 +176,7 @@ class PartialGridTest(TempDir, unittest.TestCase):
         self.assertIn("| 5 | — | — | — | — | **cannot tell** (no finished f = 0 point) |", sec[1].markdown())
         self.assertIn("| 10 | — | — | — | — | **cannot tell**", sec[1].markdown())
         # Pressures in the file whose reference failed or is missing are named too.
-        self.assertIn("cannot tell at p = 5, 10, 50, 100 (no finished reference point)", str(sec[1].verdict))
+        self.assertIn("no f = 0 point at p = 5, 10, 50, 100", str(sec[1].verdict))
         self.assertIn("none (no replica finished) | 0 | 1 | 0 |", sec[7].markdown())
         proc = run(path, "--out", os.path.join(self.tmp.name, "holes_figs"), "--dpi", "60")
         self.assertEqual(proc.returncode, 0, proc.stderr)
@@ -185,6 +190,130 @@ class PartialGridTest(TempDir, unittest.TestCase):
             self.assertEqual(sec[number].verdict.word, rp.CANNOT, "claim %d: %s" % (number, sec[number].verdict))
         proc = run(path, "--out", os.path.join(self.tmp.name, "allfailed_figs"), "--dpi", "60")
         self.assertEqual(proc.returncode, 0, proc.stderr)
+
+
+class FairVerdictsTest(TempDir, unittest.TestCase):
+    """The rules of the verdicts on synthetic points whose answer is known: mu0's two parts,
+    sigma_H/H_bar's floor at rest from the unvibrated runs, the verdicts at the study's
+    amplitude and over every amplitude, mu rising again with u, and eps at the onset as
+    a bracket."""
+
+    def test_mu0_parts(self):
+        sec = verdicts(self.file("rising", picture=Picture(mu0=0.2, mu0_slope=0.01)))[1]
+        self.assertEqual(dict(sec.parts)["falls with p"].word, rp.DISAGREES)
+        self.assertEqual(sec.verdict.word, rp.DISAGREES)
+        sec = verdicts(self.file("flat", picture=Picture(mu0=0.2, mu0_slope=0.0)))[1]
+        self.assertEqual(dict(sec.parts)["falls with p"].word, rp.CANNOT)
+        self.assertEqual(dict(sec.parts)["0.2 at p >> 5"].word, rp.AGREES)
+        # 0.3 - 0.1 log10 p: 0.13 at p = 50, 0.10 at p = 100.
+        sec = verdicts(self.file("low", picture=Picture(mu0=0.3, mu0_slope=-0.1)))[1]
+        self.assertEqual(dict(sec.parts)["falls with p"].word, rp.AGREES)
+        high = dict(sec.parts)["0.2 at p >> 5"]
+        self.assertEqual(high.word, rp.DISAGREES)
+        self.assertIn("measured 0.1 to 0.13 at p = 50, 100", high.why)
+        self.assertEqual(sec.verdict.word, rp.DISAGREES)
+
+    def quiet_file(self):
+        """p = 5: the f = 0 point at sigma_H/H_bar = 0.002, the 9 vibrated points with
+        Gamma < 0.01 scattered about it, the two of smallest Gamma at A/d = 0.1 at 0.0034."""
+        import h5py
+
+        path = self.file("quiet", pressures=[5.0])
+        values = [0.0034, 0.0034, 0.0011, 0.0029, 0.0012, 0.0028, 0.0013, 0.0027, 0.0014]
+        with h5py.File(path, "a") as h5:
+            g, A, f = h5["points/Gamma"][()], h5["points/A"][()], h5["points/f"][()]
+            quiet = [i for i in np.lexsort((g, -A)) if f[i] > 0 and g[i] < 0.01]  # A/d = 1 first, by Gamma
+            quiet = sorted(quiet, key=lambda i: (A[i] != 0.1, g[i]))
+            self.assertEqual(len(quiet), 9)
+            for table in ("points", "jobs"):
+                s, e = h5[table + "/sigma_H_over_H"], h5[table + "/sigma_H_over_H_err"]
+                sv, ev = s[()], e[()]
+                for i, v in zip(quiet, values):
+                    sv[i], ev[i] = v, 0.03 * v
+                s[...], e[...] = sv, ev
+        return path
+
+    def test_sigma_floor_from_the_unvibrated_runs(self):
+        path = self.quiet_file()
+        pts = points(path)
+        med, scatter, n = rp.sigma_floor(pts, 5.0, rp.Rules())
+        # The 10 runs: median 0.00235, median absolute deviation 0.001.
+        self.assertEqual(n, 10)
+        self.assertAlmostEqual(med, 0.00235, places=12)
+        self.assertAlmostEqual(scatter, 1.4826 * 0.001, places=12)
+        sec = verdicts(path)[2]
+        self.assertIn("| 5 | 0.1 | 7.9e-5–79 | 0.0024 ± 0.0015 (10 runs) | (0.125, 0.314] agrees", sec.markdown())
+        # Against the f = 0 point alone (too few runs for a floor) the two lone runs at 0.0034 fire.
+        sec = verdicts(path, rp.Rules(floor_min_runs=100))[2]
+        self.assertIn("| 5 | 0.1 | 7.9e-5–79 | 0.002000 ± 0.000060 (1 runs) | ≤ 7.9e-5 disagrees", sec.markdown())
+
+    def test_verdicts_at_the_study_amplitude_and_every_amplitude(self):
+        # Weakening 15 times later at A/d = 0.1 only: Fig. 4's amplitude agrees, the rest not.
+        path = self.file("late_small", picture=Picture(gamma_weak_at={0.1: 15.0}))
+        sec = verdicts(path)
+        parts = dict(sec[3].parts)
+        self.assertEqual(parts["at A/d = 1 (the study's)"].word, rp.AGREES)
+        self.assertEqual(parts["every amplitude"].word, rp.DISAGREES)
+        self.assertEqual(sec[3].verdict.word, rp.AGREES)
+        self.assertIn("5 of 5 series agree", parts["at A/d = 1 (the study's)"].why)
+        pts = points(path)
+        det = pts.valid & ~pts.reference & np.isin(pts.phase, [0, 1, 2])
+        same = det & (pts.phase == pts.phase_predicted)
+        self.assertIn("%d of %d determined points" % (same.sum(), det.sum()), dict(sec[7].parts)["every amplitude"].why)
+        self.assertEqual(dict(sec[7].parts)["at A/d = 1 (the study's)"].word, rp.AGREES)
+        for number in (2, 3, 7):
+            self.assertEqual([label for label, _ in sec[number].parts],
+                             ["at A/d = 1 (the study's)", "every amplitude"])
+        self.assertIn("| 3. Weakening from Gamma = 0.1 (eq. 2; Fig. 4 at A/d = 1) | **agrees** (at A/d = 1 (the "
+                      "study's): agrees; every amplitude: disagrees) |", run(path, "--no-figures").stdout)
+
+    def test_mu_rising_again_with_u(self):
+        import h5py
+
+        path = self.file("rise", pressures=[50.0])
+        with h5py.File(path, "a") as h5:
+            p, f, A, u = (h5["points/" + k][()] for k in ("p", "f", "A", "u"))
+            rows = [i for i in np.argsort(u) if A[i] == 0.1 and f[i] > 0]
+            k = [i for i in rows if u[i] > 2][:3]   # three points in the fall of mu(u)
+            for table in ("points", "jobs"):
+                mu, err = h5[table + "/mu"][()], h5[table + "/mu_err"][()]
+                mu[k], err[k] = [0.035, 0.066, 0.016], [0.002, 0.003, 0.001]
+                h5[table + "/mu"][...], h5[table + "/mu_err"][...] = mu, err
+        pts = points(path)
+        rises = rp.mu_rises(pts, rp.Rules())
+        self.assertEqual([(p_, A_, tuple(int(i) for i in trio)) for p_, A_, trio in rises], [(50.0, 0.1, tuple(k))])
+        self.assertEqual(rp.mu_rises(points(self.file("norise", pressures=[50.0])), rp.Rules()), [])
+        text = verdicts(path)[4].markdown()
+        self.assertIn("mu rises again with u beyond its errors", text)
+        self.assertIn("- p = 50, A/d = 0.1: mu = 0.0350 ± 0.0020", text)
+        self.assertIn("0.0660 ± 0.0030", text)
+
+    def test_c_errors_not_widened_twice(self):
+        text = verdicts(self.file("c_err"))[4].markdown()
+        self.assertIn("not widened further", text)
+        self.assertNotIn("too small", text)
+        i, j, z = rp.widest_pair(np.array([0.08, 0.1, 0.16]), np.array([0.004, 0.01, 0.015]))
+        self.assertEqual((i, j), (0, 2))
+        self.assertAlmostEqual(z, 0.08 / math.hypot(0.004, 0.015))
+
+    def test_eps_at_the_onset_as_a_bracket(self):
+        v = rp.eps_bracket_verdict(np.array([21.0, 97.0]), np.array([1.0, 2.0]), 50.0, 2.0)
+        self.assertEqual(v.word, rp.AGREES)
+        v = rp.eps_bracket_verdict(np.array([60.0, 97.0]), np.array([1.0, 2.0]), 50.0, 2.0)
+        self.assertEqual((v.word, v.why), (rp.DISAGREES, "eps 60 to 97, 50 below it"))
+        self.assertEqual(rp.eps_bracket_verdict(np.array([47.0, 49.0]), np.array([1.0, 1.0]), 50.0, 2.0).word,
+                         rp.AGREES)  # 49 + 2 errors reaches 50
+        pts = points(self.file("eps_bracket"))
+        sec = rp.claim_energy(pts, rp.Rules())
+        for p, A, last, first in rp.superlubric_brackets(pts, rp.Rules()):
+            if p < 50 or first is None:
+                continue
+            want = [penalty(pts["mu"][i], pts["mu0"][i], p, pts["f"][i], A) for i in (last, first)]
+            self.assertLess(pts["u"][last], pts["u"][first])
+            self.assertEqual(pts.phase[first], rp.PHASE["superlubric"])
+            self.assertNotEqual(pts.phase[last], rp.PHASE["superlubric"])
+            self.assertIn(rp.fmt_pm(want[0], rp.energy_penalty_err(pts)[last]), sec.markdown())
+        self.assertIn("(2/(pi mu0)) u alone is 31.8", sec.markdown())
 
 
 if __name__ == "__main__":

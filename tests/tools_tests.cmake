@@ -62,7 +62,8 @@ set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120
 # joined, the command line, and a tiny sweep through it (test_reproduce.py).
 foreach(file_case test_reproduce_helpers.py:HelpersTest test_reproduce_helpers.py:BimodalityTest
                   test_reproduce_claims.py:StudyPictureTest test_reproduce_claims.py:BrokenPictureTest
-                  test_reproduce_claims.py:PartialGridTest test_reproduce.py:StagesTest
+                  test_reproduce_claims.py:PartialGridTest test_reproduce_claims.py:FairVerdictsTest
+                  test_reproduce.py:StagesTest
                   test_reproduce.py:CommandLineTest test_reproduce.py:RealSweepTest)
   string(REPLACE ":" ";" file_case ${file_case})
   list(GET file_case 0 py_file)

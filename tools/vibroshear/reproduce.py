@@ -65,12 +65,15 @@ from .reproduce_data import (PHASE, STUDY_PRESSURES, describe_point, fit_selecti
                              series_rows, varying_settings)
 from .reproduce_figures import (FIGURES, HISTOGRAM_GAMMAS, figure_makers, histogram_series,  # noqa: F401
                                 write_figures)
-from .reproduce_friction import (claim_collapse, claim_mu0, claim_weakening, independence_verdict,  # noqa: F401
-                                 pressure_coverage_from)
-from .reproduce_gap import (bimodality_part, claim_sigma_h, drop_after_peak, histogram_tests,  # noqa: F401
-                            peak_verdict, rise_above, sigma_peak, sigma_state)
+from .reproduce_friction import (amplitude_parts, claim_collapse, claim_mu0, claim_weakening,  # noqa: F401
+                                 falls_verdict, independence_verdict, mu0_table, mu_rises,
+                                 pressure_coverage_from, rises_part, widest_pair)
+from .reproduce_gap import (MAD_SCALE, bimodality_part, claim_sigma_h, drop_after_peak,  # noqa: F401
+                            histogram_tests, peak_verdict, rise_above, series_parts, sigma_floor, sigma_peak,
+                            sigma_state)
 from .reproduce_phases import (PHASE_ROWS, claim_energy, claim_phase_diagram, claim_superlubric,  # noqa: F401
-                               listed, superlubric_onsets)
+                               eps_bracket_verdict, listed, superlubric_brackets, superlubric_onsets)
+from .points import energy_penalty_err  # noqa: F401
 from .reproduce_rules import (AGREES, BEFORE, CANNOT, DISAGREES, PAST, UNSURE, Rules, Section,  # noqa: F401
                               Verdict, band_verdict, fmt, fmt_interval, fmt_list, fmt_pm, interval_verdict,
                               onset_interval, rule, rules_table, tally, worst)
@@ -117,12 +120,14 @@ def overview(pts, path):
     return lines
 
 
-def build_report(pts, path, rules, figures=None, notes=()):
+def build_report(pts, path, rules, figures=None, notes=(), command=None):
     sections = [claim(pts, rules) for claim in CLAIMS]
     out = overview(pts, path)
+    if command:
+        out.append("- Regenerate this report and its figures (from the repository's root): `%s`" % command)
     out += ["", "## Summary", "", "| claim | verdict | measured |", "|---|---|---|"]
     for s in sections:
-        out.append("| %d. %s | **%s** | %s |" % (s.number, s.title, s.verdict.word, s.short or "—"))
+        out.append("| %d. %s | %s | %s |" % (s.number, s.title, s.verdict_cell(), s.short or "—"))
     out.append("")
     for s in sections:
         out.append(s.markdown())

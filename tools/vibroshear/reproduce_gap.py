@@ -14,13 +14,37 @@ from .reproduce_rules import (AGREES, BEFORE, CANNOT, DISAGREES, PAST, Section, 
 from .reproduce_stats import bimodality, sarle_coefficient
 
 
-def sigma_state(pts, rows, ref, rules):
-    """PAST where sigma_H/H_bar exceeds the reference value by rules.sigma_rise_rel of it
-    and by rules.sigmas combined errors, else BEFORE."""
+MAD_SCALE = 1.4826  # 1.4826 MAD estimates a normal distribution's standard deviation
+
+
+def sigma_floor(pts, p, rules):
+    """sigma_H/H_bar at rest at pressure p, from the ensemble of effectively unvibrated
+    runs (the jobs at f = 0 or with Gamma < rules.floor_gamma): (median, scatter of one
+    run as 1.4826 MAD, runs). With fewer than rules.floor_min_runs runs: the f = 0
+    point's value and error (runs: its replicas), or NaNs without one."""
+    jobs = pts.jobs
+    s = np.asarray(jobs.column("sigma_H_over_H"), dtype=float)
+    g = np.asarray(jobs["Gamma"], dtype=float)
+    ok = (jobs.code("status") != vr.STATUS_CODES["failed"]) & np.isfinite(s) & (np.asarray(jobs["p"]) == p)
+    quiet = ok & ((np.asarray(jobs["reference"]) != 0) | (np.nan_to_num(g, nan=np.inf) < rules.floor_gamma))
+    values = s[quiet]
+    if len(values) >= rules.floor_min_runs:
+        med = float(np.median(values))
+        return med, MAD_SCALE * float(np.median(np.abs(values - med))), int(len(values))
+    ref = reference_row(pts, p)
+    if ref is None or not np.isfinite(pts["sigma_H_over_H"][ref]):
+        return float("nan"), float("nan"), 0
+    return float(pts["sigma_H_over_H"][ref]), float(pts["sigma_H_over_H_err"][ref]), int(pts.n_finished[ref])
+
+
+def sigma_state(pts, rows, floor, rules):
+    """PAST where sigma_H/H_bar exceeds the floor (value, one run's scatter) by
+    rules.sigma_rise_rel of it and by rules.sigmas times the larger of the scatter and the
+    point's own error, else BEFORE."""
     s, e = pts["sigma_H_over_H"][rows], pts["sigma_H_over_H_err"][rows]
-    s0, e0 = pts["sigma_H_over_H"][ref], pts["sigma_H_over_H_err"][ref]
-    comb = np.hypot(np.nan_to_num(e), np.nan_to_num(e0))
-    margin = np.maximum(rules.sigmas * comb, rules.sigma_rise_rel * s0)
+    s0, spread = floor[0], floor[1]
+    scale = np.maximum(np.nan_to_num(e), np.nan_to_num(spread))
+    margin = np.maximum(rules.sigmas * scale, rules.sigma_rise_rel * s0)
     return np.where(np.isfinite(s) & (s - s0 > margin), PAST, BEFORE)
 
 
@@ -79,9 +103,9 @@ def rise_above(g, s, e, i, rules):
     return ratio, Verdict(DISAGREES, "ratio %s" % fmt(ratio, 2))
 
 
-def histogram_tests(pts, rules):
-    """The dip test and Sarle's coefficient on every finished vibrated job's H histogram:
-    a list of (job row, Gamma, bimodal, Sarle's BC)."""
+def histogram_tests(pts, rules, amplitude=None):
+    """The dip test and Sarle's coefficient on every finished vibrated job's H histogram
+    (at A/d = amplitude only when given): a list of (job row, Gamma, bimodal, Sarle's BC)."""
     res = pts.results
     jobs = res.jobs
     if res.hist is None:
@@ -91,6 +115,8 @@ def histogram_tests(pts, rules):
     lo_col, hi_col = jobs.column("H_hist_lo"), jobs.column("H_hist_hi")
     for row in range(jobs.n):
         if status[row] == vr.STATUS_CODES["failed"] or jobs["reference"][row] or not np.isfinite(jobs["Gamma"][row]):
+            continue
+        if amplitude is not None and not np.isclose(jobs["A"][row], amplitude):
             continue
         counts = res.hist[row]
         if counts.sum() <= 0 or not (np.isfinite(lo_col[row]) and np.isfinite(hi_col[row])):
@@ -102,8 +128,8 @@ def histogram_tests(pts, rules):
     return out
 
 
-def bimodality_part(pts, rules, sec):
-    tests = histogram_tests(pts, rules)
+def bimodality_part(pts, rules, sec, amplitude=None):
+    tests = histogram_tests(pts, rules, amplitude)
     if tests is None:
         sec.add("Bimodality: the file has no /jobs/H_histogram.")
         return Verdict(CANNOT, "no H histograms in the file")
@@ -117,10 +143,11 @@ def bimodality_part(pts, rules, sec):
     mb, m = share(below)
     bc_above = np.nanmedian([t[3] for t in above]) if above else float("nan")
     bc_below = np.nanmedian([t[3] for t in below]) if below else float("nan")
-    sec.add("Bimodality (dip test, every finished job's H histogram): %d of %d jobs bimodal above "
+    where = "every amplitude" if amplitude is None else "A/d = %s" % fmt(amplitude)
+    sec.add("Bimodality (dip test, every finished job's H histogram, %s): %d of %d jobs bimodal above "
             "Gamma = %s, %d of %d at or below it. Sarle's coefficient (not used for the verdict; > 5/9 "
             "suggests bimodality): median %s above, %s below."
-            % (nb, n, fmt(rules.gamma_rise), mb, m, fmt(bc_above, 2), fmt(bc_below, 2)))
+            % (where, nb, n, fmt(rules.gamma_rise), mb, m, fmt(bc_above, 2), fmt(bc_below, 2)))
     if n == 0:
         return Verdict(CANNOT, "no job above Gamma = %s (needs larger Gamma)" % fmt(rules.gamma_rise))
     word = AGREES if nb / n >= rules.bimodal_share else DISAGREES
@@ -128,85 +155,110 @@ def bimodality_part(pts, rules, sec):
                    % (nb, n, fmt(rules.gamma_rise), 100 * rules.bimodal_share))
 
 
+def series_parts(pts, p, A, floor, rules):
+    """The four parts of claim 2 on one series: (verdicts by part, table row, onset Gamma
+    or None, peak Gamma or None)."""
+    rows = series_rows(pts, p, A)
+    rows = rows[np.isfinite(pts["sigma_H_over_H"][rows])]
+    if not len(rows) or not np.isfinite(floor[0]):
+        v = Verdict(CANNOT, "no floor at rest at p = %s (no f = 0 point, no unvibrated run)" % fmt(p))
+        return ({k: v for k in ("onset", "peak", "drop", "rise")},
+                "| %s | %s | — | — | cannot tell (no floor at rest) | | | |" % (fmt(p), fmt(A)), None, None)
+    g, s, e = pts["Gamma"][rows], pts["sigma_H_over_H"][rows], pts["sigma_H_over_H_err"][rows]
+    # The onset is sought up to the claimed peak: past it the value falls back.
+    rising = g <= rules.gamma_peak
+    lo, hi = onset_interval(g[rising], sigma_state(pts, rows[rising], floor, rules), rules.persist)
+    v_on = interval_verdict(lo, hi, rules.gamma_onset, rules.gamma_factor)
+    if not rising.any():
+        v_on = Verdict(CANNOT, "no point at Gamma <= %s" % fmt(rules.gamma_peak))
+    peak = sigma_peak(g, s, rules)
+    if peak is None:
+        v_pk = Verdict(CANNOT, "no point below Gamma = %s" % fmt(rules.gamma_rise))
+        r, r_err, v_dr = float("nan"), float("nan"), Verdict(CANNOT, "no peak")
+        rise, v_ri = float("nan"), Verdict(CANNOT, "no peak")
+        peak_text, g_peak = "—", None
+    else:
+        i, (plo, phi) = peak
+        v_pk = peak_verdict(g, i, (plo, phi), rules)
+        g_peak = g[i] if v_pk.word != CANNOT else None
+        r, r_err, v_dr = drop_after_peak(g, s, e, i, rules)
+        rise, v_ri = rise_above(g, s, e, i, rules)
+        peak_text = "%s (%s) %s" % (fmt(g[i]), fmt(s[i]), v_pk.word)
+    row = "| %s | %s | %s–%s | %s (%d runs) | %s %s | %s | %s %s | %s %s |" % (
+        fmt(p), fmt(A), fmt(g[0], 2), fmt(g[-1], 2), fmt_pm(floor[0], floor[1]), floor[2],
+        fmt_interval(lo, hi), v_on.word, peak_text, fmt_pm(r, r_err), v_dr.word, fmt(rise, 2), v_ri.word)
+    onset = hi if v_on.word != CANNOT and np.isfinite(hi) else None
+    return dict(onset=v_on, peak=v_pk, drop=v_dr, rise=v_ri), row, onset, g_peak
+
+
 def claim_sigma_h(pts, rules):
-    sec = Section(2, "Fluctuations of the gap: sigma_H/H_bar against Gamma",
+    A0 = rules.phase_amplitude
+    sec = Section(2, "Fluctuations of the gap: sigma_H/H_bar against Gamma (Fig. 2c at A/d = %s)" % fmt(A0),
                   "sigma_H/H_bar starts to grow at Gamma about %s, peaks near Gamma = %s and falls "
                   "abruptly after; it rises again above Gamma = %s, where the H distribution is "
-                  "bifurcated (bimodal)." % (fmt(rules.gamma_onset), fmt(rules.gamma_peak), fmt(rules.gamma_rise)),
-                  "per (p, A) series against its pressure's f = 0 value. Onset (sought at Gamma up "
-                  "to the claimed peak, past which the value falls back): first Gamma where "
-                  "sigma_H/H_bar exceeds the f = 0 value by %s of it and by %s combined errors (for %d "
-                  "consecutive points); peak: the largest value below Gamma = %s; both agree when their "
-                  "bracket (neighbouring grid points) overlaps [claim / %s, claim x %s]. Abrupt fall: the "
-                  "next point below %s of the peak, beyond errors. Rise: the largest value above Gamma = %s "
-                  "over the smallest between peak and %s, by %s and beyond errors. Each part: at least "
-                  "%.0f %% of the decided series. Bimodality: dip test (see rules). The claim agrees "
-                  "when every part does."
-                  % (fmt(rules.sigma_rise_rel), fmt(rules.sigmas), rules.persist, fmt(rules.gamma_rise),
-                     fmt(rules.gamma_factor), fmt(rules.gamma_factor), fmt(rules.drop_ratio),
-                     fmt(rules.gamma_rise), fmt(rules.gamma_rise), fmt(1 + rules.rise_rel),
-                     100 * rules.majority))
-    sec.add("| p | A/d | Gamma range | f = 0 value | onset Gamma | peak Gamma (value) | drop ratio | rise above %s |"
+                  "bifurcated (bimodal) (the study's Fig. 2c: A/d = %s)."
+                  % (fmt(rules.gamma_onset), fmt(rules.gamma_peak), fmt(rules.gamma_rise), fmt(A0)),
+                  "per (p, A) series against its pressure's floor at rest: the median of sigma_H/H_bar over the "
+                  "effectively unvibrated runs (f = 0 or Gamma < %s), their scatter one run's error (1.4826 MAD). "
+                  "Onset (sought at Gamma up to the claimed peak, past which the value falls back): first Gamma "
+                  "where sigma_H/H_bar exceeds the floor by %s of it and by %s times the larger of that scatter "
+                  "and its own error (for %d consecutive points); peak: the largest value below Gamma = %s; both "
+                  "agree when their bracket (neighbouring grid points) overlaps [claim / %s, claim x %s]. Abrupt "
+                  "fall: the next point below %s of the peak, beyond errors. Rise: the largest value above "
+                  "Gamma = %s over the smallest between peak and %s, by %s and beyond errors. Each part: at least "
+                  "%.0f %% of the decided series. Bimodality: dip test (see rules). Agrees when every part does; "
+                  "judged at A/d = %s (the verdict) and over every amplitude."
+                  % (fmt(rules.floor_gamma), fmt(rules.sigma_rise_rel), fmt(rules.sigmas), rules.persist,
+                     fmt(rules.gamma_rise), fmt(rules.gamma_factor), fmt(rules.gamma_factor), fmt(rules.drop_ratio),
+                     fmt(rules.gamma_rise), fmt(rules.gamma_rise), fmt(1 + rules.rise_rel), 100 * rules.majority,
+                     fmt(A0)),
+                  numbers="sigma_H/H_bar and its error per point (/points; a lone run's error is a lower bound); "
+                  "the floor from /jobs sigma_H_over_H of the unvibrated runs, median ± 1.4826 MAD (runs counted).")
+    sec.add("| p | A/d | Gamma range | floor at rest | onset Gamma | peak Gamma (value) | drop ratio | rise above %s |"
             % fmt(rules.gamma_rise), "|---|---|---|---|---|---|---|---|")
-    parts = {"onset": [], "peak": [], "drop": [], "rise": []}
-    onsets, peaks = [], []
-    for p, A in series_keys(pts):
-        ref = reference_row(pts, p)
-        rows = series_rows(pts, p, A)
-        rows = rows[np.isfinite(pts["sigma_H_over_H"][rows])]
-        if ref is None or not len(rows) or not np.isfinite(pts["sigma_H_over_H"][ref]):
-            for key in parts:
-                parts[key].append(Verdict(CANNOT, "no f = 0 reference at p = %s" % fmt(p)))
-            sec.add("| %s | %s | — | — | cannot tell (no f = 0 reference) | | | |" % (fmt(p), fmt(A)))
-            continue
-        g, s, e = pts["Gamma"][rows], pts["sigma_H_over_H"][rows], pts["sigma_H_over_H_err"][rows]
-        # The onset is sought up to the claimed peak: past it the value falls back.
-        rising = g <= rules.gamma_peak
-        lo, hi = onset_interval(g[rising], sigma_state(pts, rows[rising], ref, rules), rules.persist)
-        v_on = interval_verdict(lo, hi, rules.gamma_onset, rules.gamma_factor)
-        if not rising.any():
-            v_on = Verdict(CANNOT, "no point at Gamma <= %s" % fmt(rules.gamma_peak))
-        parts["onset"].append(v_on)
-        if v_on.word != CANNOT and np.isfinite(hi):
-            onsets.append(hi)
-        peak = sigma_peak(g, s, rules)
-        if peak is None:
-            v_pk = Verdict(CANNOT, "no point below Gamma = %s" % fmt(rules.gamma_rise))
-            r, r_err, v_dr = float("nan"), float("nan"), Verdict(CANNOT, "no peak")
-            rise, v_ri = float("nan"), Verdict(CANNOT, "no peak")
-            peak_text = "—"
-        else:
-            i, (plo, phi) = peak
-            v_pk = peak_verdict(g, i, (plo, phi), rules)
-            if v_pk.word != CANNOT:
-                peaks.append(g[i])
-            r, r_err, v_dr = drop_after_peak(g, s, e, i, rules)
-            rise, v_ri = rise_above(g, s, e, i, rules)
-            peak_text = "%s (%s) %s" % (fmt(g[i]), fmt(s[i]), v_pk.word)
-        parts["peak"].append(v_pk)
-        parts["drop"].append(v_dr)
-        parts["rise"].append(v_ri)
-        sec.add("| %s | %s | %s–%s | %s | %s %s | %s | %s %s | %s %s |" % (
-            fmt(p), fmt(A), fmt(g[0], 2), fmt(g[-1], 2), fmt_pm(pts["sigma_H_over_H"][ref], pts["sigma_H_over_H_err"][ref]),
-            fmt_interval(lo, hi), v_on.word, peak_text, fmt_pm(r, r_err), v_dr.word, fmt(rise, 2), v_ri.word))
+    keys = series_keys(pts)
+    floors = {p: sigma_floor(pts, p, rules) for p in sorted({k[0] for k in keys})}
+    per_series, onsets, peaks = [], {}, {}
+    for p, A in keys:
+        parts, row, onset, peak = series_parts(pts, p, A, floors[p], rules)
+        per_series.append(parts)
+        sec.add(row)
+        onsets[(p, A)], peaks[(p, A)] = onset, peak
     sec.add("")
-    verdicts = {key: tally(vs, rules) for key, vs in parts.items()}
-    verdicts["bimodal"] = bimodality_part(pts, rules, sec)
-    sec.add("", "| part | verdict |", "|---|---|")
     names = {"onset": "onset near Gamma = %s" % fmt(rules.gamma_onset),
              "peak": "peak near Gamma = %s" % fmt(rules.gamma_peak),
              "drop": "abrupt fall after the peak", "rise": "rise above Gamma = %s" % fmt(rules.gamma_rise),
              "bimodal": "bimodal H above Gamma = %s" % fmt(rules.gamma_rise)}
-    for key, v in verdicts.items():
-        sec.add("| %s | %s |" % (names[key], v))
-    if onsets:
-        sec.add("", "Onset Gamma of the decided series (first point past the threshold): median %s, range %s to %s."
-                % (fmt(np.median(onsets)), fmt(min(onsets)), fmt(max(onsets))))
-    if peaks:
-        sec.add("Peak Gamma of the decided series: median %s, range %s to %s."
-                % (fmt(np.median(peaks)), fmt(min(peaks)), fmt(max(peaks))))
-    word = worst(list(verdicts.values()))
-    sec.verdict = Verdict(word, "; ".join("%s: %s" % (names[k], v.word) for k, v in verdicts.items()))
-    sec.short = "onset median %s, peak median %s" % (fmt(np.median(onsets)) if onsets else "n/a",
-                                                    fmt(np.median(peaks)) if peaks else "n/a")
+    judged = []
+    for label, amplitude in (("at A/d = %s (the study's)" % fmt(A0), A0), ("every amplitude", None)):
+        chosen = [i for i, k in enumerate(keys) if amplitude is None or np.isclose(k[1], amplitude)]
+        verdicts = {key: tally([per_series[i][key] for i in chosen], rules) for key in ("onset", "peak", "drop", "rise")}
+        verdicts["bimodal"] = bimodality_part(pts, rules, sec, amplitude)
+        sec.add("", "| part, %s | verdict |" % label, "|---|---|")
+        for key, v in verdicts.items():
+            sec.add("| %s | %s |" % (names[key], v))
+        sec.add("")
+        judged.append((label, Verdict(worst(list(verdicts.values())),
+                                      "; ".join("%s: %s" % (names[k], v.word) for k, v in verdicts.items()))))
+        on = [onsets[keys[i]] for i in chosen if onsets[keys[i]] is not None]
+        pk = [peaks[keys[i]] for i in chosen if peaks[keys[i]] is not None]
+        if on:
+            sec.add("Onset Gamma of the decided series, %s (first point past the threshold): median %s, range %s "
+                    "to %s." % (label, fmt(np.median(on)), fmt(min(on)), fmt(max(on))))
+        if pk:
+            sec.add("Peak Gamma of the decided series, %s: median %s, range %s to %s."
+                    % (label, fmt(np.median(pk)), fmt(min(pk)), fmt(max(pk))))
+    at_rest = {p: int(np.sum((np.asarray(pts.jobs["p"]) == p) & (np.asarray(pts.jobs["reference"]) != 0)
+                             & (pts.jobs.code("status") != vr.STATUS_CODES["failed"]))) for p in floors}
+    sec.add("", "Floor at rest per pressure (median ± 1.4826 MAD of the unvibrated runs: the f = 0 runs and the "
+            "vibrated ones with Gamma < %s): %s." % (fmt(rules.floor_gamma), "; ".join(
+                "p = %s: %s (%d runs, %d at f = 0)" % (fmt(p), fmt_pm(f[0], f[1]), f[2], at_rest[p])
+                for p, f in floors.items())))
+    sec.parts = judged
+    sec.verdict = Verdict(judged[0][1].word, "at A/d = %s: %s; every amplitude: %s"
+                          % (fmt(A0), judged[0][1].why, judged[1][1].word))
+    on = [v for v in onsets.values() if v is not None]
+    pk = [v for v in peaks.values() if v is not None]
+    sec.short = "onset median %s, peak median %s" % (fmt(np.median(on)) if on else "n/a",
+                                                    fmt(np.median(pk)) if pk else "n/a")
     return sec

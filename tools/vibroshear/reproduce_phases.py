@@ -45,7 +45,9 @@ def claim_superlubric(pts, rules):
                   "beyond which every point is superlubric], from %s; agrees when it overlaps [u_pred / %s, "
                   "u_pred x %s]; at least %.0f %% of the decided series must agree. Also counted: points "
                   "predicted superlubric (the file's phase_predicted) that are not, and the reverse."
-                  % (phase_rule_text(pts.results), fmt(rules.u_factor), fmt(rules.u_factor), 100 * rules.majority))
+                  % (phase_rule_text(pts.results), fmt(rules.u_factor), fmt(rules.u_factor), 100 * rules.majority),
+                  numbers="u of the grid points (eq. 3.3); the phases are /points/phase, decided from mu's "
+                  "interval (docs/model.md §3).")
     if pts.phase is None:
         sec.verdict = Verdict(CANNOT, "the file has no /points/phase")
         return sec
@@ -75,14 +77,42 @@ def claim_superlubric(pts, rules):
     return sec
 
 
+def superlubric_brackets(pts, rules):
+    """Per (p, A) series by u: (p, A, row of the last point not superlubric before the
+    superlubric tail or None, row of the tail's first point or None); undetermined
+    points are neither (claim 5's onset bracket)."""
+    out = []
+    for p, A, lo, hi, _, first in superlubric_onsets(pts, rules):
+        rows = series_rows(pts, p, A, by="u")
+        last = rows[np.flatnonzero(pts["u"][rows] == lo)[0]] if lo > 0 else None
+        out.append((p, A, last, first))
+    return out
+
+
+def eps_bracket_verdict(eps, err, claim, k):
+    """Does the bracket between two eps (each widened by k errors) hold `claim`?"""
+    e = np.nan_to_num(np.asarray(err, dtype=float))
+    lo, hi = float(np.min(eps - k * e)), float(np.max(eps + k * e))
+    text = "eps %s to %s" % (fmt(float(min(eps)), 3), fmt(float(max(eps)), 3))
+    if lo <= claim <= hi:
+        return Verdict(AGREES, "%s holds %s" % (text, fmt(claim)))
+    return Verdict(DISAGREES, "%s, %s %s" % (text, fmt(claim), "below it" if claim < lo else "above it"))
+
+
 def claim_energy(pts, rules):
-    lo, hi = rules.eps_claim / rules.eps_factor, rules.eps_claim * rules.eps_factor
+    k = rules.sigmas
+    study = (2 / math.pi) * rules.u_superlubric / rules.mu0_claim
     sec = Section(6, "Energy penalty at the superlubric limit for p >> 5",
-                  "eps (eq. 1) is about %s at the superlubric limit for p >> 5." % fmt(rules.eps_claim),
-                  "the points at p >= %s measured superlubric; 'at the limit': per (p, A) series the "
-                  "first point of its superlubric tail (claim 5's onset). Agrees when the median eps at "
-                  "the limit lies in [%s, %s] (a factor %s); the error of eps propagates mu's and mu0's."
-                  % (fmt(rules.eps_p_min), fmt(lo), fmt(hi), fmt(rules.eps_factor)))
+                  "eps (eq. 1) is about %s at the superlubric limit for p >> 5 (with mu0 = %s and u = %s, eq. 1's "
+                  "term (2/(pi mu0)) u alone is %s)." % (fmt(rules.eps_claim), fmt(rules.mu0_claim),
+                                                        fmt(rules.u_superlubric), fmt(study, 3)),
+                  "per (p, A) series at p >= %s, the onset of superlubricity is bracketed by the last point not "
+                  "superlubric and the first of the superlubric tail (claim 5's bracket); eps at the two, each "
+                  "± %s errors, bracket eps at the onset. A series agrees when its bracket holds %s; at least "
+                  "%.0f %% of the decided series must agree."
+                  % (fmt(rules.eps_p_min), fmt(k), fmt(rules.eps_claim), 100 * rules.majority),
+                  numbers="eps per point (/points/energy_penalty, eq. 1 with the point's mu and its pressure's "
+                  "mu0); its error propagates mu's and mu0's errors (a lone run's error is a lower bound).")
     eps, err = pts["energy_penalty"], energy_penalty_err(pts)
     high = pts.valid & ~pts.reference & (pts["p"] >= rules.eps_p_min) & np.isfinite(eps)
     wanted = [p for p in STUDY_PRESSURES if p >= rules.eps_p_min]
@@ -96,25 +126,33 @@ def claim_energy(pts, rules):
         sec.verdict = Verdict(CANNOT, "no superlubric point at p >= %s (p = %s measured)"
                               % (fmt(rules.eps_p_min), fmt_list(have)))
         return sec
-    e = eps[sl]
     sec.add("All superlubric points at p >= %s: %d, eps median %s, range %s to %s."
-            % (fmt(rules.eps_p_min), sl.sum(), fmt(np.median(e)), fmt(e.min()), fmt(e.max())))
-    limit = [row for p, A, lo_, hi_, u_pred, row in superlubric_onsets(pts, rules)
-             if row is not None and p >= rules.eps_p_min]
-    sec.add("", "| p | A/d | u | eps at the limit |", "|---|---|---|---|")
-    for row in limit:
-        sec.add("| %s | %s | %s | %s |" % (fmt(pts["p"][row]), fmt(pts["A"][row]), fmt(pts["u"][row]),
-                                          fmt_pm(eps[row], err[row])))
+            % (fmt(rules.eps_p_min), sl.sum(), fmt(np.median(eps[sl])), fmt(eps[sl].min()), fmt(eps[sl].max())))
+    sec.add("", "| p | A/d | onset u | eps, last not superlubric | eps, first superlubric | verdict |",
+            "|---|---|---|---|---|---|")
+    verdicts = []
+    for p, A, last, first in superlubric_brackets(pts, rules):
+        if p < rules.eps_p_min or first is None:
+            continue
+        if last is None:
+            v = Verdict(CANNOT, "the series is superlubric from its first point")
+            cells = "— | %s" % fmt_pm(eps[first], err[first])
+        else:
+            v = eps_bracket_verdict(eps[[last, first]], err[[last, first]], rules.eps_claim, k)
+            cells = "%s (u %s) | %s" % (fmt_pm(eps[last], err[last]), fmt(pts["u"][last]), fmt_pm(eps[first], err[first]))
+        verdicts.append(v)
+        lo_u = pts["u"][last] if last is not None else 0.0
+        sec.add("| %s | %s | %s | %s (u %s) | %s |" % (fmt(p), fmt(A), fmt_interval(lo_u, pts["u"][first]), cells,
+                                                     fmt(pts["u"][first]), v))
     missing = [p for p in wanted if p not in have]
     note = ("; p = %s missing" % fmt_list(missing)) if missing else ""
-    if not limit:
+    if not verdicts:
         sec.verdict = Verdict(CANNOT, "no series at p >= %s with a superlubric tail%s" % (fmt(rules.eps_p_min), note))
         return sec
-    med = float(np.median(eps[limit]))
-    word = AGREES if lo <= med <= hi else DISAGREES
-    sec.verdict = Verdict(word, "median eps at the limit %s over %d series (range %s to %s)%s"
-                          % (fmt(med), len(limit), fmt(eps[limit].min()), fmt(eps[limit].max()), note))
-    sec.short = "eps at the limit median %s" % fmt(med)
+    sec.verdict = tally(verdicts, rules)
+    sec.verdict.why += note
+    n_ok = sum(v.word == AGREES for v in verdicts)
+    sec.short = "the onset's eps bracket holds %s in %d of %d series" % (fmt(rules.eps_claim), n_ok, len(verdicts))
     return sec
 
 
@@ -129,8 +167,12 @@ def claim_phase_diagram(pts, rules):
                   "u > max(10, eq. 3), weakening in between.",
                   "each vibrated point at A/d = %s: measured phase (/points/phase) against predicted "
                   "(/points/phase_predicted); agrees when at least %.0f %% of the points with a determined "
-                  "phase have the predicted one." % (fmt(A0), 100 * rules.phase_agreement))
+                  "phase have the predicted one; also counted over every amplitude."
+                  % (fmt(A0), 100 * rules.phase_agreement),
+                  numbers="/points/phase (measured: mu's and mu/mu0's intervals, docs/model.md §3) against "
+                  "/points/phase_predicted (eqs. 2 and 3 at the point's Gamma and u).")
     rows = np.flatnonzero(~pts.reference & np.isclose(pts["A"], A0) & (pts["f"] > 0))
+    every = np.flatnonzero(~pts.reference & (pts["f"] > 0))
     if pts.phase is None or not len(rows):
         sec.verdict = Verdict(CANNOT, "no point at A/d = %s in the file" % fmt(A0))
         return sec
@@ -162,7 +204,16 @@ def claim_phase_diagram(pts, rules):
         sec.add("Points whose measured phase differs from the predicted one:", *lines)
     word = AGREES if frac >= rules.phase_agreement else DISAGREES
     note = ("; p = %s missing at this amplitude" % fmt_list(missing)) if missing else ""
-    sec.verdict = Verdict(word, "%.0f %% of %d determined points agree (rule: at least %.0f %%)%s"
-                          % (100 * frac, len(det), 100 * rules.phase_agreement, note))
+    v_at = Verdict(word, "%.0f %% of %d determined points agree (rule: at least %.0f %%)%s"
+                   % (100 * frac, len(det), 100 * rules.phase_agreement, note))
+    det_all = every[np.isin(pts.phase[every], [PHASE[c] for c in cols])]
+    n_all = int(np.sum(pts.phase[det_all] == pts.phase_predicted[det_all]))
+    frac_all = n_all / len(det_all)
+    v_all = Verdict(AGREES if frac_all >= rules.phase_agreement else DISAGREES,
+                    "%d of %d determined points (%.0f %%) over every amplitude" % (n_all, len(det_all), 100 * frac_all))
+    sec.add("", "Every amplitude: %d of %d determined points (%.0f %%) in the predicted phase." % (
+        n_all, len(det_all), 100 * frac_all))
+    sec.parts = [("at A/d = %s (the study's)" % fmt(A0), v_at), ("every amplitude", v_all)]
+    sec.verdict = v_at
     sec.short = "%d of %d agree" % (len(agree), len(det))
     return sec

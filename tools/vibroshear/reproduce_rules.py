@@ -28,8 +28,10 @@ class Rules:
     sigmas: float = rule(2.0, "'beyond errors' means by more than this many combined standard errors")
     majority: float = rule(0.75, "a claim checked series by series agrees when at least this fraction of the decided series agree")
     gamma_factor: float = rule(3.0, "a measured Gamma agrees with a claimed one within this factor either way (the grid steps Gamma by 2.5)")
-    mu0_claim: float = rule(0.2, "claimed mu0 (f = 0)")
+    mu0_claim: float = rule(0.2, "mu0 (f = 0) the study takes for eps at p >> 5 (p >= eps_p_min)")
     mu0_band: float = rule(0.05, "'about 0.2': mu0 +- sigmas err inside mu0_claim +- mu0_band")
+    floor_gamma: float = rule(0.01, "sigma_H/H_bar's floor at rest: the runs of a pressure at f = 0 or with Gamma below this (effectively unvibrated), their median and 1.4826 MAD")
+    floor_min_runs: int = rule(3, "least runs for that floor; with fewer the f = 0 point's value and error")
     gamma_onset: float = rule(0.1, "claimed Gamma where sigma_H/H_bar starts to grow and mu starts to weaken (eq. 2)")
     sigma_rise_rel: float = rule(0.2, "sigma_H/H_bar has grown when it exceeds the f = 0 value by this fraction of it and by sigmas errors")
     persist: int = rule(2, "an onset is the first of this many consecutive points past the threshold (or the last point)")
@@ -51,7 +53,6 @@ class Rules:
     u_superlubric: float = rule(10.0, "predicted superlubric for u > max(u_superlubric, sqrt(fit_gamma_min A p)) (eq. 3)")
     u_factor: float = rule(2.0, "a measured superlubric onset u agrees with the predicted one within this factor (the grid steps u by 1.6)")
     eps_claim: float = rule(50.0, "claimed energy penalty eps at the superlubric limit for p >> 5")
-    eps_factor: float = rule(2.0, "eps agrees when the median at the limit is within this factor of eps_claim")
     eps_p_min: float = rule(50.0, "'p >> 5': the pressures at or above this")
     phase_amplitude: float = rule(1.0, "amplitude A/d of the phase diagram (Fig. 5)")
     phase_agreement: float = rule(0.8, "the phase diagram agrees when at least this fraction of its determined points have the predicted phase")
@@ -213,15 +214,28 @@ def tally(verdicts, rules, unit="series"):
 # A claim's section of the report
 # ----------------------------------------------------------------------------------
 
+CLAIM_MODULES = {1: "reproduce_friction", 2: "reproduce_gap", 3: "reproduce_friction", 4: "reproduce_friction",
+                 5: "reproduce_phases", 6: "reproduce_phases", 7: "reproduce_phases"}
+
+
 class Section:
     """One claim of the report: what the study says, the rule, what was measured
     (markdown lines), the verdict."""
 
-    def __init__(self, number, title, claim, rule_text):
+    def __init__(self, number, title, claim, rule_text, numbers=""):
         self.number, self.title, self.claim, self.rule = number, title, claim, rule_text
+        self.numbers = numbers  # what the section's numbers are
         self.lines = []
         self.verdict = Verdict(CANNOT, "not checked")
+        self.parts = []  # (label, Verdict) of the claim's parts, when it has several
         self.short = ""
+
+    def verdict_cell(self):
+        """The verdict with its parts' words, for the report's summary."""
+        text = "**%s**" % self.verdict.word
+        if self.parts:
+            text += " (%s)" % "; ".join("%s: %s" % (label, v.word) for label, v in self.parts)
+        return text
 
     def add(self, *lines):
         self.lines.extend(lines)
@@ -230,5 +244,10 @@ class Section:
         out = ["## %d. %s" % (self.number, self.title), "",
                "- **Claim** (the study): %s" % self.claim,
                "- **Rule**: %s" % self.rule,
-               "- **Verdict**: %s" % self.verdict, ""]
+               "- **Verdict**: %s" % self.verdict]
+        out += ["  - %s: %s" % (label, v) for label, v in self.parts]
+        if self.numbers:
+            out.append("- **Numbers**: %s" % self.numbers)
+        out += ["- **Regenerate**: the command at the top of this report (vibroshear.reproduce, the claim's "
+                "function in %s)" % CLAIM_MODULES.get(self.number, "vibroshear.reproduce"), ""]
         return "\n".join(out + self.lines + [""])
