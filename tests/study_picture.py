@@ -120,10 +120,11 @@ def h_histogram(rng, H, sd, two):
 
 
 def write_file(path, picture=None, pressures=STUDY_P, amplitudes=(0.1, 1.0), freqs=FREQS,
-               failed=(), missing_reference=(), seed=5):
+               failed=(), missing_reference=(), seed=5, series=False):
     """A results file (one replica per point, /points and /jobs) of `picture` on the grid;
     points in `failed` ((p, f, A) tuples) have no finished replica; pressures in
-    `missing_reference` lack their f = 0 point. Returns the rows written as dicts."""
+    `missing_reference` lack their f = 0 point; `series`: every finished job's time series
+    (/jobs/series/<id_hex>: t, H, mu over 20 d/V). Returns the rows written as dicts."""
     pic = picture or Picture()
     rng = np.random.default_rng(seed)
     rows = []
@@ -195,6 +196,16 @@ def write_file(path, picture=None, pressures=STUDY_P, amplitudes=(0.1, 1.0), fre
         g.create_dataset("point", data=np.arange(n, dtype=np.int64))
         g.create_dataset("replica", data=np.zeros(n, dtype=np.int64))
         g.create_dataset("H_histogram", data=hist)
+        if series:
+            ids = ["%016x" % (i + 1) for i in range(n)]
+            g.create_dataset("id_hex", data=ids, dtype=h5py.string_dtype())
+            t = np.arange(1, 401) * 0.05
+            for i in np.flatnonzero(finished):
+                s = g.create_group("series/" + ids[i])
+                s.create_dataset("t", data=t)
+                H, sd = col["H_mean"][i], col["sigma_H_over_H"][i] * col["H_mean"][i]
+                s.create_dataset("H", data=H + sd * math.sqrt(2) * np.sin(2 * math.pi * col["f"][i] * t))
+                s.create_dataset("mu", data=np.full(len(t), col["mu"][i]))
         g = h5["points"]
         g.create_dataset("n_replicas", data=np.ones(n, dtype=np.int64))
         g.create_dataset("n_finished", data=finished.astype(np.int64))

@@ -161,6 +161,9 @@ class CommandLineTest(TempDir, unittest.TestCase):
 
         self.assertEqual(self.proc.returncode, 0, self.proc.stderr)
         for name in rp.FIGURES:
+            if name in ("fig2a_H_series", "fig2b_snapshots"):  # no time series, no snapshots: not made
+                self.assertFalse(os.path.exists(os.path.join(self.out, name + ".png")), name)
+                continue
             png = os.path.join(self.out, name + ".png")
             self.assertTrue(os.path.isfile(png), png)
             self.assertGreater(os.path.getsize(png), 10000, png)
@@ -225,7 +228,7 @@ class RealSweepTest(TempDir, unittest.TestCase):
         for k in range(1, 8):
             self.assertIn("\n## %d. " % k, proc.stdout)
         self.assertIn("the study's p = 5, 10, 50, 100 missing", proc.stdout)
-        self.assertTrue(os.path.isfile(os.path.join(out, "fig3b_mu_vs_u.png")))
+        self.assertTrue(os.path.isfile(os.path.join(out, "fig3a_mu_vs_u.png")))
         self.assertNotIn("Traceback", proc.stderr)
 
     def test_stages_join_to_the_one_sweep_bit_for_bit(self):

@@ -59,12 +59,14 @@ set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120
 # vibroshear.reproduce (the study's claims against a results file): its helpers on
 # constructed inputs (test_reproduce_helpers.py), the claims on synthetic files of known
 # truth and on partial grids (test_reproduce_claims.py, tests/study_picture.py), files
-# joined, the command line, and a tiny sweep through it (test_reproduce.py).
+# joined, the command line, and a tiny sweep through it (test_reproduce.py); the figures
+# numbered as the study's, from time series, snapshots and polydisperse runs too
+# (test_reproduce_figures.py).
 foreach(file_case test_reproduce_helpers.py:HelpersTest test_reproduce_helpers.py:BimodalityTest
                   test_reproduce_claims.py:StudyPictureTest test_reproduce_claims.py:BrokenPictureTest
                   test_reproduce_claims.py:PartialGridTest test_reproduce_claims.py:FairVerdictsTest
-                  test_reproduce.py:StagesTest
-                  test_reproduce.py:CommandLineTest test_reproduce.py:RealSweepTest)
+                  test_reproduce.py:StagesTest test_reproduce.py:CommandLineTest test_reproduce.py:RealSweepTest
+                  test_reproduce_figures.py:FiguresTest)
   string(REPLACE ":" ";" file_case ${file_case})
   list(GET file_case 0 py_file)
   list(GET file_case 1 case)
@@ -117,7 +119,7 @@ set_tests_properties(tools.Overlaps PROPERTIES LABELS "tools" TIMEOUT 120
 # Every test case class (class ...Test) of the files run case by case above is a ctest
 # test: a class left out would never run.
 foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reproduce_helpers.py
-                test_reproduce_claims.py test_reproduce.py)
+                test_reproduce_claims.py test_reproduce.py test_reproduce_figures.py)
   file(STRINGS ${CMAKE_CURRENT_LIST_DIR}/${py_file} classes REGEX "^class [A-Za-z0-9_]+Test\\(")
   foreach(line ${classes})
     string(REGEX REPLACE "^class ([A-Za-z0-9_]+Test)\\(.*" "\\1" case "${line}")

@@ -69,7 +69,7 @@ from .plot_style import (AMPLITUDE_MARKERS, BISTABLE_STYLE, BRANCH_STYLE, COMBIN
                          REGION_ALPHA, STATUS, U_SUPERLUBRIC, UNDETERMINED, UNDETERMINED_STYLE, a_label,
                          amplitude_handles, amplitude_markers, bistable_label, draw_by_pressure, errorbar_points, fmt_num,
                          fmt_pm, log_limits, no_data, no_minor_labels, overlap_label, p_label, pressure_colours,
-                         reference_marks, save_figure, setup_style, side_legend, status_handles)
+                         reference_marks, save_figure, setup_style, side_legend, status_handles, wrap)
 from .points import (Points, energy_penalty_err, histogram_density, histogram_rows_near_gamma,  # noqa: F401
                      histogram_selection, read, reference_sigma)
 

@@ -44,6 +44,8 @@ def fig_mu_vs_u(res, colours, amplitudes=None):
     markers = amplitude_markers(res)
     if amplitudes is not None:
         markers = {A: m for A, m in markers.items() if np.isin(A, amplitudes)}
+        if len(markers) == 1:
+            markers = {A: "o" for A in markers}
     ax.set_xscale("log")
     ax.set_yscale("log")
     xlo, xhi = log_limits(u[sel]) if sel.any() else (0.01, 100.0)
@@ -103,6 +105,8 @@ def fig_vs_gamma(res, colours, yname, errname, ylabel, reference_value=None, hli
     markers = amplitude_markers(res)
     if amplitudes is not None:
         markers = {A: m for A, m in markers.items() if np.isin(A, amplitudes)}
+        if len(markers) == 1:
+            markers = {A: "o" for A in markers}
     if yscale:
         ax.set_yscale(yscale)
     ax.set_xscale("log")

@@ -35,26 +35,35 @@ the claims in reproduce_friction (1, 3, 4), reproduce_gap (2) and reproduce_phas
 (5, 6, 7), reproduce_figures; this module puts the report together and is the command
 line. Every name of the parts is a name of this module too.
 
-Figures (from the file, drawn by vibroshear.plot's functions), named after the
-study's figures as we read them (a reading, not the study's captions):
+Figures, numbered and drawn as the study's (reproduce_figures.FIGURES, which --help
+and the report print), then extras named extra_...:
 
-  fig2c_sigma_H.png        Fig. 2c: sigma_H/H_bar against Gamma (log x), every pressure
-                           and amplitude, Gamma = 0.1, 1.5 and 10 marked
-  fig2c_H_histograms.png   Fig. 2c (inset): H/d histograms of one series at the points
-                           nearest Gamma = 0.1, 1.5, 10 and 100 (the bifurcation)
-  fig3a_mu_over_mu0.png    Fig. 3a: mu/mu0 against Gamma per pressure, Gamma = 0.1, 0.2
-  fig3b_mu_vs_u.png        Fig. 3b: mu against u with mu = 0.1/u and mu = 0.01 (collapse)
-  fig4_energy_penalty.png  Fig. 4: eps against u per pressure
-  fig5_phase_diagram.png   Fig. 5: phases at A/d = 1 in the (p, 2 pi f d/V) plane with
-                           eqs. 2, 3 and u = 10
+  fig2a_H_series.png       Fig. 2a: H(t)/d of single runs at p = 1, A/d = 1, f d/V = 0,
+                           0.1, 0.2, 1 (from the files with /jobs/series: --series FILE.h5)
+  fig2b_snapshots.png      Fig. 2b: side views of the layer at f d/V = 0 and 0.2 (p = 1,
+                           A/d = 1; --snapshots DIR, or FILE.h5.snapshots/ next to a file)
+  fig2c_sigma_H.png        Fig. 2c: sigma_H/H_bar against Gamma at A/d = 1
+  fig3a_mu_vs_u.png        Fig. 3a: mu against u with mu = 0.1/u and mu = 0.01
+  fig3b_mu_vs_omega.png    Fig. 3b: mu against 2 pi f d/V (linear) at A/d = 1, filled
+                           weakening, open superlubric
+  fig4_mu_over_mu0.png     Fig. 4: mu/mu0 against Gamma at A/d = 1
+  fig5_phase_diagram.png   Fig. 5: the phases at A/d = 1 in the (p, 2 pi f d/V) plane
+  c_and_mu0_vs_p.png       c of mu = c/u and mu0 per pressure, monodisperse and (with
+                           --polydisperse FILE.h5) polydisperse
+  extra_sigma_H_every_amplitude.png, extra_mu_over_mu0_every_amplitude.png,
+  extra_H_histograms.png, extra_energy_penalty.png: every amplitude, claim 2's H
+                           histograms, eps against u
 
-State points are the file's /points (replicas combined, mu_err includes their spread);
-the H histograms are per job (/jobs/H_histogram, every finished replica).
+Every legend says what the error bars are: the combined error of R replicas, or one run's
+error (a lower bound), or both for a grid that mixes them. State points are the file's
+/points (replicas combined, mu_err includes their spread); the H histograms are per job
+(/jobs/H_histogram, every finished replica).
 """
 
 import argparse
 import dataclasses
 import os
+import shlex
 import sys
 
 import numpy as np
@@ -63,8 +72,11 @@ from . import results as vr  # the one reader of results files
 from .reproduce_data import (PHASE, STUDY_PRESSURES, describe_point, fit_selection, load_points,  # noqa: F401
                              phase_rule_text, phase_state, pressure_coverage, reference_row, series_keys,
                              series_rows, varying_settings)
-from .reproduce_figures import (FIGURES, HISTOGRAM_GAMMAS, figure_makers, histogram_series,  # noqa: F401
-                                write_figures)
+from .reproduce_figures import (FIGURES, HISTOGRAM_GAMMAS, Context, figure_list, figure_makers,  # noqa: F401
+                                histogram_series, write_figures)
+from .reproduce_series_figures import (fig_h_series, fig_snapshots, find_series, find_snapshots,  # noqa: F401
+                                       snapshot_folders)
+from .reproduce_study_figures import c_per_pressure, fig_c_and_mu0, fig_mu_vs_omega, mu0_per_pressure  # noqa: F401
 from .reproduce_friction import (amplitude_parts, claim_collapse, claim_mu0, claim_weakening,  # noqa: F401
                                  falls_verdict, independence_verdict, mu0_table, mu_rises,
                                  pressure_coverage_from, rises_part, widest_pair)
@@ -131,7 +143,10 @@ def build_report(pts, path, rules, figures=None, notes=(), command=None):
     out.append("")
     for s in sections:
         out.append(s.markdown())
-    out += ["## Figures", "", "Our reading of the study's figures (a reading, not its captions):", ""]
+    out += ["## Figures", "", "Numbered as the study's figures (our reading of them, not its captions), then the "
+            "extras. Every legend says what its error bars are: the combined error of R replicas (docs/model.md §4), "
+            "or one run's error, a lower bound (runs differing only in seed scatter 1.6 to 12 times more), or both, "
+            "counted.", ""]
     for name, text in FIGURES.items():
         made = figures is not None and any(os.path.basename(f) == name + ".png" for f in figures)
         out.append("- `%s.png`%s: %s" % (name, "" if made or figures is None else " (not made)", text))
@@ -142,7 +157,9 @@ def build_report(pts, path, rules, figures=None, notes=(), command=None):
 
 
 def parse_args(argv):
-    parser = argparse.ArgumentParser(description="Check a vibroshear results file against the study's claims.")
+    parser = argparse.ArgumentParser(description="Check a vibroshear results file against the study's claims.",
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog="figures (into --out):\n" + "\n".join("  " + t for t in figure_list()))
     parser.add_argument("results", nargs="+",
                         help="results file (HDF5) written by vibroshear sweep; several are joined into one grid")
     parser.add_argument("--out", default=".", help="directory for the figures (made if absent; default .)")
@@ -150,6 +167,15 @@ def parse_args(argv):
     parser.add_argument("--pdf", action="store_true", help="also write each figure as PDF")
     parser.add_argument("--dpi", type=int, default=200, help="PNG resolution (default 200)")
     parser.add_argument("--no-figures", action="store_true", help="the report only")
+    parser.add_argument("--series", action="append", default=[], metavar="FILE.h5",
+                        help="a results file with time series (and snapshots next to it) for Figs. 2a and 2b, not "
+                             "joined into the grid judged (repeatable); the files judged are searched too")
+    parser.add_argument("--snapshots", action="append", default=[], metavar="DIR",
+                        help="a sweep's snapshot folder for Fig. 2b (repeatable; default: FILE.h5.snapshots/ next "
+                             "to each file given)")
+    parser.add_argument("--polydisperse", metavar="FILE.h5",
+                        help="a results file of polydisperse runs (e.g. results/structure/dispersity_f0.h5): its "
+                             "mu0 (and c, where it has vibrated points) beside the grid's in c_and_mu0_vs_p.png")
     group = parser.add_argument_group("rules (every threshold of the verdicts)")
     for f in dataclasses.fields(Rules):
         group.add_argument("--" + f.name.replace("_", "-"), type=type(f.default), default=f.default,
@@ -157,6 +183,16 @@ def parse_args(argv):
     args = parser.parse_args(argv)
     rules = Rules(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Rules)})
     return args, rules
+
+
+def figure_context(args):
+    """The series files, snapshot folders and polydisperse points of the command line."""
+    from .points import Points
+
+    series = [vr.load(path) for path in args.series]
+    folders = snapshot_folders(list(args.series) + list(args.results), args.snapshots)
+    poly = Points(vr.load(args.polydisperse)) if args.polydisperse else None
+    return Context(series, folders, poly)
 
 
 def main(argv=None):
@@ -168,8 +204,15 @@ def main(argv=None):
         return 2
     figures, notes = None, []
     if not args.no_figures:
-        figures, notes = write_figures(pts, rules, args.out, args.dpi, args.pdf)
-    text, _ = build_report(pts, " + ".join(args.results), rules, figures, notes)
+        try:
+            context = figure_context(args)
+        except vr.ResultsError as exc:
+            print("reproduce: error: %s" % exc, file=sys.stderr)
+            return 2
+        figures, notes = write_figures(pts, rules, args.out, args.dpi, args.pdf, context)
+    command = "PYTHONPATH=tools python3 -m vibroshear.reproduce " + " ".join(
+        shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+    text, _ = build_report(pts, " + ".join(args.results), rules, figures, notes, command)
     if args.report:
         with open(args.report, "w") as fh:
             fh.write(text)
