@@ -64,7 +64,7 @@ class FiguresTest(TempDir, unittest.TestCase):
     def test_fig2a_from_time_series(self):
         res = vibroshear.load(self.series)
         fig, notes = rp.fig_h_series([res])
-        self.assertEqual(notes, [])
+        self.assertEqual(notes, ["fig2a_H_series: drawn from `%s` (f d/V = 0, 0.1, 0.2, 1)" % self.series])
         axes = [ax for ax in fig.axes if ax.lines]
         self.assertEqual(len(axes), 4)  # f d/V = 0, 0.1, 0.2, 1
         self.assertEqual([len(ax.lines) for ax in axes], [1, 1, 1, 1])  # one replica each
@@ -90,7 +90,7 @@ class FiguresTest(TempDir, unittest.TestCase):
         found = rp.find_snapshots(folders, 1.0, 0.2, 1.0)
         self.assertEqual([r for r, _ in found], [0, 1])
         fig, notes = rp.fig_snapshots(folders)
-        self.assertEqual(notes, [])
+        self.assertEqual(notes, ["fig2b_snapshots: drawn from `%s` (each file's last frame)" % folders[0]])
         panels = [ax for ax in fig.axes if ax.get_visible() and ax.collections]
         self.assertEqual(len(panels), 3)  # f = 0: replica 0; f = 0.2: replicas 0 and 1
         self.assertEqual(len(panels[0].collections[0].get_offsets()), 480 + 200)  # both planes and the grains

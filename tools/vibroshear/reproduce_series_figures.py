@@ -80,6 +80,11 @@ def fig_h_series(sources, p=FIG2_PRESSURE, A=1.0, freqs=FIG2A_FREQUENCIES):
                      % (fmt_num(p), fmt_num(A), ", ".join(fmt_num(f) for f in missing)))
     if not have:
         return None, notes
+    by_file = {}
+    for f in have:
+        by_file.setdefault(found[f][0].path, []).append(fmt_num(f))
+    notes.append("fig2a_H_series: drawn from %s" % "; ".join("`%s` (f d/V = %s)" % (path, ", ".join(fs))
+                                                             for path, fs in by_file.items()))
     fig, axes = plt.subplots(len(have), 1, figsize=(6.6, 1.75 * len(have) + 0.9), sharex=True, squeeze=False)
     for ax, f in zip(axes[:, 0], have):
         res, rows = found[f]
@@ -188,6 +193,8 @@ def fig_snapshots(folders, branches=None, p=FIG2_PRESSURE, A=1.0, freqs=FIG2B_FR
     rows = [f for f in freqs if found[f]]
     if not rows:
         return None, notes
+    notes.append("fig2b_snapshots: drawn from %s (each file's last frame)" % ", ".join(
+        sorted({"`%s`" % os.path.dirname(path) for f in rows for _, path in found[f]})))
     ncol = max(len(found[f]) for f in rows)
     fig, axes = plt.subplots(len(rows), ncol, figsize=(3.6 * ncol + 0.4, 2.9 * len(rows) + 0.8), squeeze=False)
     for i, f in enumerate(rows):
