@@ -335,7 +335,7 @@ class PlotFlagsTest(unittest.TestCase):
         for name, (fig, xname, yname) in self.figures(res).items():
             labels = self.labels(fig)
             self.assertEqual(overlay_points(fig, "bistable"), [(res[xname][k], res[yname][k])], name)
-            self.assertIn(self.mod.bistable_label(), labels, name)
+            self.assertIn(self.mod.bistable_label().replace("\n", " "), labels, name)
             dense, dilated = overlay_points(fig, "branch:dense"), overlay_points(fig, "branch:dilated")
             if name == "mu_vs_u":
                 self.assertEqual(dense, [(res["u"][k], pts["mu_dense"][k])])
@@ -369,7 +369,7 @@ class PlotFlagsTest(unittest.TestCase):
         self.assertEqual(overlay_points(fig, "bistable"),
                          [(res["p"][self.meta["bistable"]], 2 * math.pi * res["f"][self.meta["bistable"]])])
         labels = self.labels(fig)
-        self.assertIn(self.mod.bistable_label(), labels)
+        self.assertIn(self.mod.bistable_label().replace("\n", " "), labels)
         self.assertIn("×: peak overlap > scene.max_overlap (0.05 d)", labels)
         plt.close(fig)
 
@@ -431,6 +431,8 @@ class PlotFlagsTest(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, proc.stderr)
         for name in FIGURES:
             self.assertTrue(os.path.isfile(os.path.join(out, name + ".png")), name)
+        self.assertIn("1 bistable point(s) (replicas on two branches) ringed", proc.stdout)
+        self.assertIn("2 point(s) whose peak overlap passed scene.max_overlap (0.05 d) marked with a cross", proc.stdout)
 
 
 class PlotErrorTest(unittest.TestCase):

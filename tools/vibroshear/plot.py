@@ -101,6 +101,12 @@ def report(res, name):
     if drifting:
         print("%d drifting point(s) (a finished replica drifts) drawn with hollow markers"
               % drifting)
+    if res.bistable.any():
+        print("%d bistable point(s) (replicas on two branches) ringed, with both branches' values"
+              % int(res.bistable.sum()))
+    if res.overlap_exceeded.any():
+        print("%d point(s) whose peak overlap passed scene.max_overlap (%g d) marked with a cross"
+              % (int(res.overlap_exceeded.sum()), res.max_overlap_bound))
     if res.phase is not None:
         undetermined = int((res.valid & (res.phase == UNDETERMINED)).sum())
         if undetermined:

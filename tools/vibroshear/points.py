@@ -21,8 +21,9 @@ GAMMA_INDEPENDENT = vr.GAMMA_INDEPENDENT  # eq. 3
 
 class Points:
     """The state points of a results file (/points; an old file's jobs), as the figures
-    use them: float columns by name, flags, phase codes; `results` is the file read by
-    vibroshear.results (the one reader), `jobs` its /jobs table (histograms)."""
+    use them: float columns by name, flags (valid, drifting, bistable, overlap_exceeded),
+    phase codes; `results` is the file read by vibroshear.results (the one reader), `jobs`
+    its /jobs table (histograms)."""
 
     FLOAT_COLUMNS = ["p", "f", "A", "u", "Gamma", "mu", "mu_err", "mu0", "mu0_err",
                      "mu_over_mu0", "mu_over_mu0_err", "H_mean", "H_err", "mu_spread",

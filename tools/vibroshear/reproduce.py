@@ -1,6 +1,7 @@
 """Check a vibroshear results file against the study's claims, claim by claim.
 
     vibroshear-reproduce RESULTS.h5 [MORE.h5 ...] [--out DIR] [--report FILE]
+                         [--series FILE.h5] [--snapshots DIR] [--polydisperse FILE.h5]
                          [--pdf] [--dpi N] [--no-figures] [--RULE VALUE ...]
     python3 -m vibroshear.reproduce ...          (the same)
 
@@ -17,14 +18,22 @@ errors too large, the grid does not reach the claimed value...). It works on a p
 grid (some pressures, failed or missing jobs): what the data cannot decide is
 "cannot tell", never a guess. The claims:
 
-  1. mu0 (f = 0) of about 0.2, per pressure, and its trend with log p;
-  2. sigma_H/H_bar against Gamma: onset near Gamma = 0.1, peak near 1.5 with an abrupt
-     fall after it, a rise again above Gamma = 10 with a bimodal H distribution;
-  3. weakening from Gamma = 0.1 (eq. 2), from the file's measured phases;
-  4. mu = c/u with c = 0.1 above Gamma = 0.2 (eq. 3), the same at every pressure;
+  1. mu0 (f = 0): falls with p (the study's SI), and 0.2 at p >> 5 (the value the study
+     takes for eps there): two parts;
+  2. sigma_H/H_bar against Gamma (Fig. 2c): onset near Gamma = 0.1 against the floor at
+     rest of the effectively unvibrated runs, peak near 1.5 with an abrupt fall after it,
+     a rise again above Gamma = 10 with a bimodal H distribution;
+  3. weakening from Gamma = 0.1 (eq. 2; Fig. 4), from the file's measured phases;
+  4. mu = c/u with c = 0.1 above Gamma = 0.2 (eq. 3), the same at every pressure, and
+     where mu rises again with u;
   5. superlubricity (mu < 0.01) for u > max(10, eq. 3);
-  6. energy penalty eps (eq. 1) of about 50 at the superlubric limit for p >> 5;
+  6. energy penalty eps (eq. 1) of about 50 at the superlubric limit for p >> 5, as the
+     bracket of eps across each series' onset;
   7. the phase diagram at A/d = 1 (Fig. 5): measured against predicted phases.
+
+The claims the study makes at its own amplitude (2, 3 and 7: Figs. 2c, 4, 5) are judged
+at A/d = 1 (their verdict) and over every amplitude. Each section says what its numbers
+are; the report starts with the command that regenerates it.
 
 Every rule and threshold is a field of `Rules` (the one place), printed in the
 report, and each can be changed on the command line (--mu0-band 0.03, ...).
@@ -32,7 +41,8 @@ report, and each can be changed on the command line (--mu0-band 0.03, ...).
 The parts: reproduce_rules (Rules, the verdicts, numbers in text), reproduce_stats
 (chi^2, the fits, the dip test), reproduce_data (the state points and their series),
 the claims in reproduce_friction (1, 3, 4), reproduce_gap (2) and reproduce_phases
-(5, 6, 7), reproduce_figures; this module puts the report together and is the command
+(5, 6, 7), the figures in reproduce_figures (the list), reproduce_series_figures (Figs.
+2a, 2b) and reproduce_study_figures (Fig. 3b, c and mu0 per pressure); this module puts the report together and is the command
 line. Every name of the parts is a name of this module too.
 
 Figures, numbered and drawn as the study's (reproduce_figures.FIGURES, which --help

@@ -1,6 +1,8 @@
-"""Claims 1, 3 and 4 of vibroshear.reproduce, on friction: mu0 (f = 0) of about 0.2 and its
-trend with log p; the weakening from Gamma = 0.1 (eq. 2), from the file's measured
-phases; mu = c/u with c = 0.1 above Gamma = 0.2 (eq. 3), the same at every pressure.
+"""Claims 1, 3 and 4 of vibroshear.reproduce, on friction: mu0 (f = 0) falls with p and is
+0.2 at p >> 5 (two parts); the weakening from Gamma = 0.1 (eq. 2), from the file's
+measured phases, at the study's amplitude and over every amplitude; mu = c/u with c = 0.1
+above Gamma = 0.2 (eq. 3), the same at every pressure, and the series where mu rises
+again with u.
 """
 
 import math

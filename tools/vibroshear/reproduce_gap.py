@@ -1,6 +1,8 @@
 """Claim 2 of vibroshear.reproduce, on the gap's fluctuations: sigma_H/H_bar against Gamma
 grows from Gamma = 0.1, peaks near 1.5 and falls abruptly after it, rises again above
-Gamma = 10, where the H distribution is bimodal (the dip test of every job's histogram).
+Gamma = 10, where the H distribution is bimodal (the dip test of every job's histogram);
+against each pressure's floor at rest (the effectively unvibrated runs), at the study's
+amplitude and over every amplitude.
 """
 
 import math

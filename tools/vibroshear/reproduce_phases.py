@@ -1,6 +1,7 @@
 """Claims 5 to 7 of vibroshear.reproduce, on the phases: superlubricity (mu < 0.01) for
 u > max(10, eq. 3); the energy penalty eps (eq. 1) of about 50 at the superlubric limit
-for p >> 5; the phase diagram at A/d = 1 (Fig. 5), measured against predicted phases.
+for p >> 5, bracketed across each series' onset; the phase diagram at A/d = 1 (Fig. 5),
+measured against predicted phases, and over every amplitude.
 """
 
 import math

@@ -53,8 +53,8 @@ class Rules:
     u_superlubric: float = rule(10.0, "predicted superlubric for u > max(u_superlubric, sqrt(fit_gamma_min A p)) (eq. 3)")
     u_factor: float = rule(2.0, "a measured superlubric onset u agrees with the predicted one within this factor (the grid steps u by 1.6)")
     eps_claim: float = rule(50.0, "claimed energy penalty eps at the superlubric limit for p >> 5")
-    eps_p_min: float = rule(50.0, "'p >> 5': the pressures at or above this")
-    phase_amplitude: float = rule(1.0, "amplitude A/d of the phase diagram (Fig. 5)")
+    eps_p_min: float = rule(50.0, "'p >> 5': the pressures at or above this (claims 1 and 6)")
+    phase_amplitude: float = rule(1.0, "the study's amplitude A/d: of its Figs. 2a-c, 3b, 4 and 5, and of claims 2, 3 and 7's verdicts")
     phase_agreement: float = rule(0.8, "the phase diagram agrees when at least this fraction of its determined points have the predicted phase")
     list_max: int = rule(25, "disagreeing points listed at most (the rest counted)")
 
