@@ -165,7 +165,7 @@ def claim_weakening(pts, rules):
 def claim_collapse(pts, rules):
     lo, hi = rules.c_claim * (1 - rules.c_rel_tol), rules.c_claim * (1 + rules.c_rel_tol)
     sec = Section(4, "Pressure-independent mu = c/u above Gamma = 0.2 (eq. 3)",
-                  "above Gamma = %s, mu = c/u with c = %s, the same at every pressure (Fig. 3b)."
+                  "above Gamma = %s, mu = c/u with c = %s, the same at every pressure (Fig. 3a)."
                   % (fmt(rules.fit_gamma_min), fmt(rules.c_claim)),
                   "weighted least squares (weights 1/mu_err^2) of mu = c/u on the points with Gamma > %s, "
                   "measured phase weakening and mu > %s (mu = c/u cannot hold where it would exceed mu0, and "
