@@ -384,8 +384,8 @@ class PlotFlagsTest(unittest.TestCase):
             labels = self.labels(fig)
             self.assertIn("bars: combined error of 2 replicas (docs/model.md §4), %d point(s)"
                           % (vibrated.sum() - n_lone), labels, name)
-            self.assertIn("bars: one run's error (a lower bound: runs differing only in seed scatter 1.6 to 12 "
-                          "times more), 1 point(s)", labels, name)
+            self.assertIn("bars: one run's error (a lower bound: runs differing only in seed scatter 2 to 13 "
+                          "times more at rest), 1 point(s)", labels, name)
             plt.close(fig)
 
     def test_error_bars_stated_lone_runs_and_no_flags(self):

@@ -42,8 +42,8 @@ where the figure's quantity has them (mu_dense, mu_dilated; H_dense, H_dilated),
 point whose peak overlap passed scene.max_overlap (/points/overlap_exceeded; in a file
 without it, /points/max_overlap against the config's bound) carries a small cross. Each
 legend says what the error bars are: the combined error of R replicas (docs/model.md §4),
-or one run's error, a lower bound (runs differing only in seed scatter 1.6 to 12 times
-more: docs/validation.md), or both, counted, in a file that mixes them.
+or one run's error, a lower bound (runs differing only in seed scatter 2 to 13 times
+more at rest: docs/validation.md), or both, counted, in a file that mixes them.
 """
 
 import argparse

@@ -140,8 +140,8 @@ def errorbar_points(ax, x, y, yerr, colour, marker, hollow, zorder=3):
                     mfc=face, mec=colour, mew=1.0, elinewidth=0.9, ms=5, zorder=zorder)
 
 
-ONE_RUN_ERROR = ("one run's error (a lower bound: runs differing only in seed scatter 1.6 to 12 "
-                 "times more)")
+ONE_RUN_ERROR = ("one run's error (a lower bound: runs differing only in seed scatter 2 to 13 "
+                 "times more at rest)")
 COMBINED_ERROR = "combined error of %s replicas (docs/model.md §4)"
 
 

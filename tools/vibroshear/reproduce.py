@@ -155,7 +155,7 @@ def build_report(pts, path, rules, figures=None, notes=(), command=None):
         out.append(s.markdown())
     out += ["## Figures", "", "Numbered as the study's figures (our reading of them, not its captions), then the "
             "extras. Every legend says what its error bars are: the combined error of R replicas (docs/model.md §4), "
-            "or one run's error, a lower bound (runs differing only in seed scatter 1.6 to 12 times more), or both, "
+            "or one run's error, a lower bound (runs differing only in seed scatter 2 to 13 times more at rest), or both, "
             "counted.", ""]
     for name, text in FIGURES.items():
         made = figures is not None and any(os.path.basename(f) == name + ".png" for f in figures)
