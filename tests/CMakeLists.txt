@@ -41,10 +41,10 @@ vibroshear_test(test_stats
 target_compile_options(test_stats PRIVATE -ffp-contract=off)
 vibroshear_test(test_config
   SOURCES test_config.cpp test_grid.cpp test_adaptive.cpp
-  LIBS vibroshear_config)
+  LIBS vibroshear_plan)
 vibroshear_test(test_results
   SOURCES test_results.cpp
-  LIBS vibroshear_results)
+  LIBS vibroshear_io)
 include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 # The Python checks of results_tests.cmake import the package from the checkout, as the
 # tools' tests do (tools_tests.cmake).
@@ -52,18 +52,18 @@ set_property(TEST results_validate results_validate_no_series results_validator_
                   results_xarray_phase_diagram APPEND PROPERTY ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
 vibroshear_test(test_sweep
   SOURCES test_sweep.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)
 # Faults a new user meets (docs/reliability.md), end to end through the executable.
 vibroshear_test(test_faults
   SOURCES test_faults.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)
 add_dependencies(test_faults vibroshear)
 # A sweep's results over a later, shorter window of its jobs (vibroshear rewindow).
 vibroshear_test(test_rewindow
   SOURCES test_rewindow.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)
 add_dependencies(test_rewindow vibroshear)
 # Shards, merge and the MPI farm (the MPI cases skip, with a message, without MPI or mpirun).
 vibroshear_test(test_distributed
   SOURCES test_distributed.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)

@@ -20,7 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sweep/h5.hpp"
+#include "sweep/io/h5.hpp"
 
 namespace vibroshear::testing {
 

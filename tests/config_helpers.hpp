@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sweep/config.hpp"
+#include "sweep/config/config.hpp"
 
 namespace vibroshear::testing {
 

@@ -6,7 +6,7 @@
 #include <exception>
 
 #include "sample_results.hpp"
-#include "sweep/results_file.hpp"
+#include "sweep/io/results_file.hpp"
 
 int main(int argc, char** argv) {
     if (argc < 2 || argc > 3 || (argc == 3 && std::strcmp(argv[2], "--no-series") != 0)) {

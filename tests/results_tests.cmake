@@ -5,7 +5,7 @@
 add_executable(make_sample_results ${CMAKE_CURRENT_LIST_DIR}/make_sample_results.cpp)
 target_include_directories(make_sample_results PRIVATE ${CMAKE_CURRENT_LIST_DIR})
 target_compile_features(make_sample_results PRIVATE cxx_std_20)
-target_link_libraries(make_sample_results PRIVATE vibroshear_results vibroshear_warnings)
+target_link_libraries(make_sample_results PRIVATE vibroshear_io vibroshear_warnings)
 
 set(VIBROSHEAR_SAMPLE_RESULTS ${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5)
 set(VIBROSHEAR_SAMPLE_RESULTS_NO_SERIES ${CMAKE_CURRENT_BINARY_DIR}/sample_results_no_series.h5)

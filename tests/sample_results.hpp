@@ -19,9 +19,9 @@
 #include <limits>
 #include <vector>
 
-#include "sweep/config.hpp"
-#include "sweep/job.hpp"
-#include "sweep/summary.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/config/job.hpp"
+#include "sweep/stats/summary.hpp"
 
 namespace vibroshear::testing {
 

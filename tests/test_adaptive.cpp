@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "sweep/adaptive.hpp"
-#include "sweep/analysis.hpp"
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/summary.hpp"
+#include "sweep/plan/adaptive.hpp"
+#include "sweep/stats/analysis.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/stats/summary.hpp"
 
 #include "config_helpers.hpp"
 

@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "sweep/analysis.hpp"
-#include "sweep/statistics.hpp"
+#include "sweep/stats/analysis.hpp"
+#include "sweep/stats/statistics.hpp"
 
 #include "near.hpp"
 

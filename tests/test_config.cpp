@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "sweep/config.hpp"
+#include "sweep/config/config.hpp"
 
 #include "config_helpers.hpp"
-#include "sweep/grid.hpp"
+#include "sweep/plan/grid.hpp"
 
 using nlohmann::json;
 using vibroshear::ConfigError;

@@ -20,11 +20,11 @@
 #include <sstream>
 #include <thread>
 
-#include "sweep/config.hpp"
-#include "sweep/distributed.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/sweep.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/cluster/distributed.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/run/sweep.hpp"
 
 #include "cli_helpers.hpp"
 

@@ -22,13 +22,13 @@
 
 #include <hdf5.h>
 
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_record.hpp"
-#include "sweep/job_runner.hpp"
-#include "sweep/journal.hpp"
-#include "sweep/sweep.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/io/job_record.hpp"
+#include "sweep/run/job_runner.hpp"
+#include "sweep/run/journal.hpp"
+#include "sweep/run/sweep.hpp"
 
 #include "cli_helpers.hpp"
 

@@ -8,8 +8,8 @@
 #include <tuple>
 #include <vector>
 
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
 #include "engine/random.hpp"
 
 using vibroshear::JobSpec;

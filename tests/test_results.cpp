@@ -16,11 +16,11 @@
 #include <nlohmann/json.hpp>
 
 #include "sample_results.hpp"
-#include "sweep/export.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_record.hpp"
-#include "sweep/results_file.hpp"
+#include "sweep/io/export.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/io/job_record.hpp"
+#include "sweep/io/results_file.hpp"
 
 using namespace vibroshear;
 namespace fs = std::filesystem;

@@ -9,13 +9,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_record.hpp"
-#include "sweep/job_runner.hpp"
-#include "sweep/journal.hpp"
-#include "sweep/rewindow.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/io/job_record.hpp"
+#include "sweep/run/job_runner.hpp"
+#include "sweep/run/journal.hpp"
+#include "sweep/run/rewindow.hpp"
 
 #include "cli_helpers.hpp"
 

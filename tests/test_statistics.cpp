@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "sweep/statistics.hpp"
+#include "sweep/stats/statistics.hpp"
 
 #include "near.hpp"
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "sweep/summary.hpp"
+#include "sweep/stats/summary.hpp"
 
 #include "near.hpp"
 

@@ -23,16 +23,16 @@
 #include <sstream>
 #include <thread>
 
-#include "sweep/bench.hpp"
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_runner.hpp"
-#include "sweep/journal.hpp"
+#include "sweep/run/bench.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/run/job_runner.hpp"
+#include "sweep/run/journal.hpp"
 
 #include "cli_helpers.hpp"
-#include "sweep/progress.hpp"
-#include "sweep/snapshot.hpp"
+#include "sweep/run/progress.hpp"
+#include "sweep/run/snapshot.hpp"
 
 namespace fs = std::filesystem;
 using namespace vibroshear;

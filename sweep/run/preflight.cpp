@@ -1,0 +1,118 @@
+#include "sweep/run/preflight.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "engine/scene.hpp"
+#include "sweep/run/sweep.hpp"
+
+namespace vibroshear {
+
+HoursEstimate estimate_hours(const std::vector<JobSpec>& jobs, int threads, double ns_per_particle_step) {
+    HoursEstimate e;
+    e.threads = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<double> costs;
+    for (const auto& j : jobs) costs.push_back(job_cost(j)), e.particle_steps += costs.back();
+    std::vector<std::size_t> order(jobs.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    sort_in_schedule_order(order, jobs, costs);
+    std::vector<double> slot(static_cast<std::size_t>(e.threads), 0.0);
+    for (const std::size_t k : order) *std::min_element(slot.begin(), slot.end()) += costs[k];
+    const double seconds_per_step = ns_per_particle_step * 1e-9;
+    e.wall_hours = *std::max_element(slot.begin(), slot.end()) * seconds_per_step / 3600;
+    e.core_hours = e.particle_steps * seconds_per_step / 3600;
+    return e;
+}
+
+std::vector<std::string> duplicate_grid_values(const SweepConfig& config) {
+    std::vector<std::string> out;
+    const auto look = [&out](const Axis& axis, const std::string& path) {
+        std::vector<double> seen;
+        std::vector<int> times;
+        for (const double x : axis.values) {  // in the order given; -0.0 and 0.0 are one value (one job)
+            const auto it = std::find(seen.begin(), seen.end(), x);
+            if (it == seen.end()) seen.push_back(x), times.push_back(1);
+            else ++times[static_cast<std::size_t>(it - seen.begin())];
+        }
+        for (std::size_t k = 0; k < seen.size(); ++k)
+            if (times[k] > 1)
+                out.push_back(path + ": " + format_g6(seen[k]) + " is given " + std::to_string(times[k]) +
+                              " times; its jobs run once");
+    };
+    look(config.pressure, "grid.pressure");
+    look(config.frequency, "grid.frequency");
+    look(config.amplitude, "grid.amplitude");
+    look(config.settings.particles, "scene.particles");
+    look(config.settings.stiffness, "scene.stiffness");
+    look(config.settings.dt_fraction, "scene.dt_fraction");
+    look(config.settings.production, "run.production");
+    return out;
+}
+
+std::string overlap_warning(int count, const std::string& what, double max_overlap) {
+    std::string text = "vibroshear: warning: " + std::to_string(count) + " " + what +
+                       (count == 1 ? " has" : " have") + " a predicted peak overlap past scene.max_overlap (" + format_g6(max_overlap) +
+                       " d): overlaps of that size are not the rigid-grain limit, and beyond 0.3 d a job fails; set "
+                       "\"stiffness\": \"auto\" to raise k_n where needed";
+    return text;
+}
+
+bool overlap_past_bound(const JobSpec& job) {
+    const Scene scene = make_scene(job.scene);
+    return scene.predicted_overlap > job.scene.max_overlap * (1 + 1e-9);  // auto lands on the bound
+}
+
+FailureForecast forecast_failures(const std::vector<JobSpec>& jobs) {
+    FailureForecast f;
+    std::set<std::string> said;
+    for (const auto& j : jobs) {
+        const Scene scene = make_scene(j.scene);
+        if (!(scene.predicted_overlap > scene.max_overlap)) continue;
+        ++f.jobs;
+        char line[300];
+        std::snprintf(line, sizeof line,
+                      "p=%g f=%g A=%g: predicted peak overlap %.3g d beyond the failure bound %.3g d (stiffness %.4g; "
+                      "raise scene.stiffness or set it to \"auto\")",
+                      j.scene.pressure, j.scene.frequency, j.scene.amplitude, scene.predicted_overlap,
+                      scene.max_overlap, stiffness_setting(scene));
+        if (said.insert(line).second) f.points.emplace_back(line);  // replicas: one line per point
+    }
+    return f;
+}
+
+std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, int threads) {
+    const HoursEstimate e = estimate_hours(to_run, threads, bench_ns_per_particle_step);
+    char line[400];
+    std::string text = "vibroshear: " + std::to_string(grid_jobs) + " jobs";
+    const int done = grid_jobs - static_cast<int>(to_run.size());
+    if (done > 0) text += " (" + std::to_string(done) + " done in an earlier run, " + std::to_string(to_run.size()) + " to run)";
+    std::snprintf(line, sizeof line,
+                  " on %d threads: an estimated %.3g hours", e.threads, e.wall_hours);
+    text += line;
+    if (e.wall_hours < 1.0 / 60) std::snprintf(line, sizeof line, " (%.2g s)", e.wall_hours * 3600);
+    else if (e.wall_hours < 1) std::snprintf(line, sizeof line, " (%.2g minutes)", e.wall_hours * 60);
+    else line[0] = '\0';
+    text += line;
+    std::snprintf(line, sizeof line,
+                  ", %.3g core-hours, at %.3g ns per particle-step (as vibroshear check estimates: the bench's "
+                  "default state on a 2-core AMD EPYC virtual machine)\n",
+                  e.core_hours, bench_ns_per_particle_step);
+    text += line;
+    int past = 0;
+    double max_overlap = 0;
+    for (const auto& j : to_run)
+        if (overlap_past_bound(j)) ++past, max_overlap = j.scene.max_overlap;
+    if (past > 0) text += overlap_warning(past, past == 1 ? "job to run" : "jobs to run", max_overlap) + "\n";
+    const FailureForecast f = forecast_failures(to_run);
+    if (f.jobs > 0) {
+        text += "vibroshear: warning: " + std::to_string(f.jobs) + " jobs predicted to fail (" +
+                std::to_string(f.points.size()) + " state points):\n";
+        for (const auto& p : f.points) text += "vibroshear:   " + p + "\n";
+    }
+    return text;
+}
+
+}  // namespace vibroshear

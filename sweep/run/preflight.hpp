@@ -1,0 +1,53 @@
+// What `vibroshear check` says of a config before anything runs, shared with the first
+// lines of `vibroshear sweep`: the estimate of the hours of the sweep's own schedule, the
+// grid values given twice, the predicted peak overlaps past scene.max_overlap and the jobs
+// predicted to fail.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "sweep/config/config.hpp"
+
+namespace vibroshear {
+
+// The estimate's default: ns per flowing particle-step of `vibroshear bench` (dense sheared
+// default state, one thread) on a loaded 2-core AMD EPYC virtual machine (docs/performance.md).
+inline constexpr double bench_ns_per_particle_step = 20.0;
+
+// The jobs in the sweep's order (sort_in_schedule_order) on `threads` slots (<= 0: all
+// cores), each taking job_cost x ns, each to the first free slot: the schedule's end, not
+// just the sum / threads.
+struct HoursEstimate {
+    int threads = 0;
+    double particle_steps = 0;  // the jobs' total cost
+    double wall_hours = 0, core_hours = 0;
+};
+HoursEstimate estimate_hours(const std::vector<JobSpec>& jobs, int threads, double ns_per_particle_step);
+
+// One line per value an axis of the grid (or a setting axis) holds more than once, e.g.
+// "grid.frequency: 0.5 is given 2 times; its jobs run once". The sweep merges them.
+std::vector<std::string> duplicate_grid_values(const SweepConfig& config);
+
+// The warning of `count` state points (or jobs) whose predicted peak overlap is past
+// scene.max_overlap (`max_overlap` d), with what to do.
+std::string overlap_warning(int count, const std::string& what, double max_overlap);
+
+// True when a job's predicted peak overlap is past its scene.max_overlap.
+bool overlap_past_bound(const JobSpec& job);
+
+// Jobs predicted to fail: their predicted peak overlap beyond the failure bound
+// (Scene::max_overlap). `jobs`: how many; `points`: one line per state point, e.g.
+// "p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d (...)".
+struct FailureForecast {
+    int jobs = 0;
+    std::vector<std::string> points;
+};
+FailureForecast forecast_failures(const std::vector<JobSpec>& jobs);
+
+// The first lines of a sweep, printed before any job runs: the jobs in the grid and to
+// run, the threads, the estimated hours as `check` computes them at the bench's default
+// speed, and check's warnings on the jobs to run. Each line ends in \n.
+std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, int threads);
+
+}  // namespace vibroshear
