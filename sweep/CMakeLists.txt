@@ -8,7 +8,8 @@
 # Includes are written from the project root: #include "sweep/config/config.hpp".
 
 # JSON config parsed once into typed structs: SweepConfig, JobSpec and their fields.
-add_library(vibroshear_config STATIC config/config.cpp)
+add_library(vibroshear_config STATIC config/config.cpp config/json_checks.cpp config/sections.cpp config/physics_checks.cpp
+            config/setting_axes.cpp config/resolved.cpp)
 target_include_directories(vibroshear_config PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_config PUBLIC vibroshear_engine nlohmann_json::nlohmann_json
                       PRIVATE vibroshear_warnings)
