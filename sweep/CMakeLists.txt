@@ -61,10 +61,12 @@ target_include_directories(vibroshear_cluster PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_cluster PUBLIC vibroshear_run
                       PRIVATE vibroshear_warnings vibroshear_arch)
 if(VIBROSHEAR_MPI)
+  # The farm (rank 0), the workers and their messages: the files that include mpi.h.
+  target_sources(vibroshear_cluster PRIVATE cluster/mpi_wire.cpp cluster/mpi_farm.cpp cluster/mpi_worker.cpp)
   target_link_libraries(vibroshear_cluster PUBLIC MPI::MPI_C)
   # The C API only (OpenMPI's mpi.h would pull in the removed C++ bindings).
-  set_source_files_properties(cluster/distributed.cpp PROPERTIES COMPILE_DEFINITIONS
-                              "VIBROSHEAR_HAVE_MPI=1;OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
+  set_source_files_properties(cluster/distributed.cpp cluster/mpi_wire.cpp cluster/mpi_farm.cpp cluster/mpi_worker.cpp
+                              PROPERTIES COMPILE_DEFINITIONS "VIBROSHEAR_HAVE_MPI=1;OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
 endif()
 
 # The command line.
