@@ -70,8 +70,9 @@ if(VIBROSHEAR_MPI)
                               PROPERTIES COMPILE_DEFINITIONS "VIBROSHEAR_HAVE_MPI=1;OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
 endif()
 
-# The command line.
-add_executable(vibroshear cli/main.cpp)
+# The command line: main (the app, exit statuses, dispatch) and the subcommands by group.
+add_executable(vibroshear cli/main.cpp cli/cli_support.cpp cli/sweep_commands.cpp cli/results_commands.cpp
+               cli/check_commands.cpp)
 target_link_libraries(vibroshear PRIVATE vibroshear_cluster CLI11::CLI11 vibroshear_warnings)
 target_link_libraries(vibroshear PRIVATE vibroshear_version_info)
 add_dependencies(vibroshear vibroshear_version)
