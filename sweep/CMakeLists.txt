@@ -31,7 +31,7 @@ target_link_libraries(vibroshear_plan PUBLIC vibroshear_config vibroshear_stats 
 
 # HDF5: RAII wrappers, the results file, job records of the journal, CSV export.
 add_library(vibroshear_io STATIC io/h5.cpp io/h5_data.cpp io/results_file.cpp io/results_jobs.cpp io/results_points.cpp
-            io/results_phase_diagram.cpp io/job_record.cpp io/export.cpp io/io_error.cpp)
+            io/results_phase_diagram.cpp io/provenance.cpp io/job_record.cpp io/export.cpp io/io_error.cpp)
 target_include_directories(vibroshear_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_io PUBLIC vibroshear_plan vibroshear_config vibroshear_stats hdf5::hdf5 hdf5::hdf5_hl
                       PRIVATE vibroshear_warnings)

@@ -509,9 +509,10 @@ TEST_CASE("results: root attributes, summary and the stored config") {
     CHECK(read_results_config(path) == sample.config.resolved);
     {
         // provenance: when, where, what command, which build
-        set_provenance_command_line("vibroshear sweep c.json --out x.h5");
-        set_provenance_threads(2);
-        write_results(path, sample.config, sample.summary, sample.outcomes);
+        Provenance provenance;
+        provenance.command_line = "vibroshear sweep c.json --out x.h5";
+        provenance.threads = 2;
+        write_results(path, sample.config, sample.summary, sample.outcomes, provenance);
         h5::File f = open_results(path);
         const std::string created = f.string_attribute("created");
         CHECK(created.size() == 20);

@@ -1,7 +1,8 @@
 // The subcommands of the command line, by group. Each adds itself and its options to the
 // app (add_*_command, called by main in the order of the help), binding them to a struct
 // of its arguments, and runs from that struct (*_command), returning the exit status or
-// throwing: main (sweep/cli/main.cpp) turns exceptions into exit statuses.
+// throwing: main (sweep/cli/main.cpp) turns exceptions into exit statuses. Those that
+// write a results file take the Provenance that main makes of the command line.
 #pragma once
 
 #include <string>
@@ -9,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "sweep/io/provenance.hpp"
 #include "sweep/run/bench.hpp"
 #include "sweep/run/preflight.hpp"
 #include "sweep/run/rewindow.hpp"
@@ -24,14 +26,14 @@ struct SweepArgs {
 };
 CLI::App* add_sweep_command(CLI::App& app, SweepArgs& a);
 // 0 every job finished, 2 some failed, 3 interrupted; 0 on an MPI worker rank (rank 0 reports).
-int sweep_command(const SweepArgs& a);
+int sweep_command(const SweepArgs& a, const Provenance& provenance);
 
 struct MergeArgs {
     std::string out;
     std::vector<std::string> shards;
 };
 CLI::App* add_merge_command(CLI::App& app, MergeArgs& a);
-int merge_command(const MergeArgs& a);
+int merge_command(const MergeArgs& a, const Provenance& provenance);
 
 // rewindow, export, status (results_commands.cpp).
 struct RewindowArgs {
@@ -39,7 +41,7 @@ struct RewindowArgs {
     RewindowOptions options;
 };
 CLI::App* add_rewindow_command(CLI::App& app, RewindowArgs& a);
-int rewindow_command(const RewindowArgs& a);
+int rewindow_command(const RewindowArgs& a, const Provenance& provenance);
 
 struct ExportArgs {
     std::string results, csv;

@@ -20,7 +20,7 @@
 #include "sweep/cli/cli_support.hpp"
 #include "sweep/cli/commands.hpp"
 #include "sweep/io/io_error.hpp"
-#include "sweep/io/results_file.hpp"
+#include "sweep/io/provenance.hpp"
 
 #include "vibroshear_version.hpp"  // generated: VIBROSHEAR_VERSION, VIBROSHEAR_GIT_COMMIT
 
@@ -37,11 +37,9 @@ const char* const exit_statuses =
 
 int main(int argc, char** argv) {
     using namespace vibroshear;
-    {
-        std::string line;
-        for (int i = 0; i < argc; ++i) line += (i ? " " : "") + std::string(argv[i]);
-        vibroshear::set_provenance_command_line(line);
-    }
+    // What every results file this command writes records of it (the sweep adds its threads).
+    Provenance provenance;
+    for (int i = 0; i < argc; ++i) provenance.command_line += (i ? " " : "") + std::string(argv[i]);
     CLI::App app{"vibroshear: parameter sweeps of DEM simulations of vibrated granular shear flows"};
     app.require_subcommand(1);
     // Every option's help shows its default ("[auto]", "[0]"); subcommands inherit this.
@@ -123,9 +121,9 @@ int main(int argc, char** argv) {
                       << ")\n";
             return 1;
         }
-        if (*sweep) return cli::sweep_command(sweep_args);
-        if (*merge) return cli::merge_command(merge_args);
-        if (*rewindow) return cli::rewindow_command(rewindow_args);
+        if (*sweep) return cli::sweep_command(sweep_args, provenance);
+        if (*merge) return cli::merge_command(merge_args, provenance);
+        if (*rewindow) return cli::rewindow_command(rewindow_args, provenance);
         if (*exp) return cli::export_command(export_args);
         if (*check) return cli::check_command(check_args);
         if (*status) return cli::status_command(status_args);

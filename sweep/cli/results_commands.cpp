@@ -27,9 +27,9 @@ CLI::App* add_rewindow_command(CLI::App& app, RewindowArgs& a) {
     return rewindow;
 }
 
-int rewindow_command(const RewindowArgs& a) {
+int rewindow_command(const RewindowArgs& a, const Provenance& provenance) {
     check_output_path("rewindow: --out", a.out);
-    std::cout << vibroshear::rewindow(a.source, a.out, a.options).summary_line() << std::endl;
+    std::cout << vibroshear::rewindow(a.source, a.out, a.options, provenance).summary_line() << std::endl;
     return 0;
 }
 

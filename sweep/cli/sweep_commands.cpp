@@ -61,7 +61,7 @@ CLI::App* add_sweep_command(CLI::App& app, SweepArgs& a) {
     return sweep;
 }
 
-int sweep_command(const SweepArgs& a) {
+int sweep_command(const SweepArgs& a, const Provenance& provenance) {
     using namespace vibroshear;
     const SweepConfig config = load_config(a.config_file);
     for (const auto& w : duplicate_grid_values(config)) std::cerr << "vibroshear: warning: " << w << "\n";
@@ -73,6 +73,7 @@ int sweep_command(const SweepArgs& a) {
                        : a.progress == "never" ? ProgressMode::never
                                                : ProgressMode::automatic;
     options.progress_interval = a.progress_interval;
+    options.provenance = provenance;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     // A --shard's share, an MPI run (under mpirun), or the plain sweep: sweep/cluster/distributed.hpp.
@@ -99,10 +100,11 @@ CLI::App* add_merge_command(CLI::App& app, MergeArgs& a) {
 
 // vibroshear merge OUT.h5 SHARD.h5...: 0 every job finished, 2 some failed, 3 some missing
 // (the file holds what the shards have, as an interrupted sweep's does).
-int merge_command(const MergeArgs& a) {
+int merge_command(const MergeArgs& a, const Provenance& provenance) {
     using namespace vibroshear;
     check_output_path("merge: OUT", a.out);
-    const MergeReport report = merge_shards(a.out, std::vector<std::filesystem::path>(a.shards.begin(), a.shards.end()));
+    const MergeReport report = merge_shards(a.out, std::vector<std::filesystem::path>(a.shards.begin(), a.shards.end()),
+                                            provenance);
     for (const auto& w : report.warnings) std::cerr << "vibroshear merge: warning: " << w << "\n";
     const std::size_t shown = std::min<std::size_t>(report.missing.size(), 20);
     for (std::size_t k = 0; k < shown; ++k) std::cerr << "vibroshear merge: missing: " << report.missing[k] << "\n";

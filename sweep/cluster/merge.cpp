@@ -54,7 +54,7 @@ std::string MergeReport::summary_line() const {
     return os.str();
 }
 
-MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard_files) {
+MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard_files, const Provenance& provenance) {
     if (shard_files.empty()) throw std::invalid_argument("merge: give at least one shard's results file");
     std::vector<ShardJournal> shards;
     std::error_code ec;
@@ -134,7 +134,7 @@ MergeReport merge_shards(const fs::path& out, const std::vector<fs::path>& shard
         }
     }
 
-    const SweepSummary summary = journal.rebuild_results(config, jobs);
+    const SweepSummary summary = journal.rebuild_results(config, jobs, provenance);
     report.failed = summary.failed;
     report.finished = static_cast<int>(summary.jobs.size()) - summary.failed;
     // Which shard each missing job belongs to, when the shards agree on N.

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "sweep/io/provenance.hpp"
+
 namespace vibroshear {
 
 struct MergeReport {
@@ -23,10 +25,11 @@ struct MergeReport {
     std::string summary_line() const;
 };
 
-// Joins the shards into `out`. Throws std::runtime_error when a shard has no journal, or
+// Joins the shards into `out`, whose results file records `provenance`. Throws std::runtime_error when a shard has no journal, or
 // when the shards' configs differ apart from their shard spec (naming the difference), or
 // when `out` exists with another config (as the sweep refuses it). With jobs missing the
 // file is written with what there is (like an interrupted sweep's): the report lists them.
-MergeReport merge_shards(const std::filesystem::path& out, const std::vector<std::filesystem::path>& shards);
+MergeReport merge_shards(const std::filesystem::path& out, const std::vector<std::filesystem::path>& shards,
+                         const Provenance& provenance);
 
 }  // namespace vibroshear

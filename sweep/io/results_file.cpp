@@ -3,9 +3,6 @@
 // results_tables.hpp, under the root attributes; opened and checked for reading.
 #include "sweep/io/results_file.hpp"
 
-#include <unistd.h>
-
-#include <ctime>
 #include <stdexcept>
 #include <string>
 
@@ -88,43 +85,8 @@ void write_summary(h5::Group& g, const SweepConfig& config, const SweepSummary& 
 
 }  // namespace
 
-namespace {
-
-struct Provenance {
-    std::string command_line;
-    int threads = 0;
-    std::string derived_from;
-};
-
-Provenance& provenance() {
-    static Provenance p;
-    return p;
-}
-
-// "2026-12-16T17:50:03Z"
-std::string utc_now() {
-    const std::time_t now = std::time(nullptr);
-    std::tm utc{};
-    ::gmtime_r(&now, &utc);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &utc);
-    return buf;
-}
-
-}  // namespace
-
-std::string host_name() {
-    char buf[256] = {};
-    if (::gethostname(buf, sizeof buf - 1) != 0) return "unknown";
-    return buf;
-}
-
-void set_provenance_command_line(std::string command_line) { provenance().command_line = std::move(command_line); }
-void set_provenance_threads(int threads) { provenance().threads = threads; }
-void set_provenance_derived_from(std::string source) { provenance().derived_from = std::move(source); }
-
 void write_results(const std::filesystem::path& path, const SweepConfig& config, const SweepSummary& summary,
-                   const std::vector<JobOutcome>& outcomes) {
+                   const std::vector<JobOutcome>& outcomes, const Provenance& provenance) {
     h5::File file = h5::File::create(path);
     file.write_attribute("program", "vibroshear");
     file.write_attribute("version", VIBROSHEAR_VERSION);
@@ -134,10 +96,10 @@ void write_results(const std::filesystem::path& path, const SweepConfig& config,
     file.write_attribute("layout_version", static_cast<std::int64_t>(results_layout_version));
     file.write_attribute("created", utc_now());
     file.write_attribute("host", host_name());
-    file.write_attribute("command_line", provenance().command_line);
-    file.write_attribute("threads", static_cast<std::int64_t>(provenance().threads));
+    file.write_attribute("command_line", provenance.command_line);
+    file.write_attribute("threads", static_cast<std::int64_t>(provenance.threads));
     file.write_attribute("build", VIBROSHEAR_BUILD);
-    if (!provenance().derived_from.empty()) file.write_attribute("derived_from", provenance().derived_from);
+    if (!provenance.derived_from.empty()) file.write_attribute("derived_from", provenance.derived_from);
 
     h5::Group jobs = file.create_group("jobs");
     jobs.write_attribute("description", "one element per job, in grid order");
@@ -178,12 +140,13 @@ h5::File open_results(const std::filesystem::path& path) {
 }
 
 void write_results_atomically(const std::filesystem::path& path, const SweepConfig& config,
-                              const SweepSummary& summary, const std::vector<JobOutcome>& outcomes) {
+                              const SweepSummary& summary, const std::vector<JobOutcome>& outcomes,
+                              const Provenance& provenance) {
     // An error writing the file is an I/O error (no space, folder gone...): the temporary
     // file goes, the previous results file stays as it was.
     write_atomically(path, [&](const std::filesystem::path& tmp) {
         try {
-            write_results(tmp, config, summary, outcomes);
+            write_results(tmp, config, summary, outcomes, provenance);
         } catch (const IoError&) {
             throw;
         } catch (const std::exception& e) {

@@ -354,7 +354,7 @@ void Journal::save_checkpoint(const JobCheckpoint& c) {
 }
 
 SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs,
-                                      JobSummaryCache* cache) const {
+                                      const Provenance& provenance, JobSummaryCache* cache) const {
     const auto done = finished();
     std::vector<JobOutcome> outcomes;
     for (const JobSpec& j : jobs) {
@@ -362,7 +362,7 @@ SweepSummary Journal::rebuild_results(const SweepConfig& config, const std::vect
         if (it != done.end()) outcomes.push_back(it->second);
     }
     const SweepSummary summary = summarise(config, outcomes, cache);
-    write_results_atomically(results_, config, summary, outcomes);
+    write_results_atomically(results_, config, summary, outcomes, provenance);
     return summary;
 }
 

@@ -22,6 +22,7 @@
 
 #include "sweep/config/config.hpp"
 #include "sweep/config/job.hpp"
+#include "sweep/io/provenance.hpp"
 #include "sweep/run/checkpoint.hpp"
 #include "sweep/stats/summary.hpp"
 
@@ -70,11 +71,11 @@ public:
     std::filesystem::path snapshot_folder() const { return folder_ / "snapshots"; }
 
     // Rebuilds the results file from the records of `jobs` that are finished (in the
-    // order of `jobs`): written to a temporary name, then renamed over the old file.
-    // Returns the summary written.
+    // order of `jobs`), with the root attributes of `provenance`: written to a temporary
+    // name, then renamed over the old file. Returns the summary written.
     // With a cache (one per sweep), each job's statistics are computed once across rebuilds.
     SweepSummary rebuild_results(const SweepConfig& config, const std::vector<JobSpec>& jobs,
-                                 JobSummaryCache* cache = nullptr) const;
+                                 const Provenance& provenance, JobSummaryCache* cache = nullptr) const;
 
 private:
     void open_locked(const SweepConfig& config, const std::filesystem::path& config_file);

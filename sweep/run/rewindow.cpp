@@ -112,7 +112,8 @@ std::string RewindowReport::summary_line() const {
     return os.str();
 }
 
-RewindowReport rewindow(const fs::path& source, const fs::path& out, const RewindowOptions& options) {
+RewindowReport rewindow(const fs::path& source, const fs::path& out, const RewindowOptions& options,
+                        const Provenance& provenance) {
     std::error_code ec;
     if (fs::exists(out, ec) && fs::equivalent(source, out, ec))
         throw std::invalid_argument("rewindow: " + out.string() + " is the source itself");
@@ -169,10 +170,11 @@ RewindowReport rewindow(const fs::path& source, const fs::path& out, const Rewin
     }
     report.rewindowed = static_cast<int>(outcomes.size());
 
-    set_provenance_derived_from(fs::absolute(source).lexically_normal().string() + " (skip " + format_g6(options.skip) +
-                                " d/V, window " + format_g6(options.window) + " d/V)");
+    Provenance derived = provenance;
+    derived.derived_from = fs::absolute(source).lexically_normal().string() + " (skip " + format_g6(options.skip) +
+                           " d/V, window " + format_g6(options.window) + " d/V)";
     const SweepSummary summary = summarise(to, outcomes);
-    write_results_atomically(out, to, summary, outcomes);
+    write_results_atomically(out, to, summary, outcomes, derived);
     return report;
 }
 

@@ -28,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sweep/config/job.hpp"
+#include "sweep/io/provenance.hpp"
 
 namespace vibroshear {
 
@@ -58,11 +59,12 @@ struct RewindowReport {
     std::string summary_line() const;
 };
 
-// Writes `out` (a new results file, no journal) from `source`'s journal. Throws
+// Writes `out` (a new results file, no journal) from `source`'s journal; the file records
+// `provenance` with derived_from set to the source and the options. Throws
 // std::invalid_argument (bad options, a job too short, `out` existing or being the source)
 // or std::runtime_error (no journal, a damaged record) naming the file; nothing is written
 // then.
 RewindowReport rewindow(const std::filesystem::path& source, const std::filesystem::path& out,
-                        const RewindowOptions& options);
+                        const RewindowOptions& options, const Provenance& provenance);
 
 }  // namespace vibroshear

@@ -16,7 +16,7 @@
 
 #include "sweep/config/config.hpp"
 #include "sweep/io/job_record.hpp"
-#include "sweep/io/results_file.hpp"
+#include "sweep/io/provenance.hpp"
 #include "sweep/plan/grid.hpp"
 #include "sweep/plan/shards.hpp"
 #include "sweep/run/checkpoint.hpp"

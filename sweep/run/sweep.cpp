@@ -91,9 +91,9 @@ public:
     // `statistics`: each finished job's statistics, computed at its first rebuild and kept
     // across the sweep's waves (only this thread touches it while the writer runs).
     Writer(Journal& journal, const SweepConfig& config, const std::vector<JobSpec>& jobs, double interval,
-           FirstError& io_error, JobSummaryCache& statistics)
+           FirstError& io_error, JobSummaryCache& statistics, const Provenance& provenance)
         : journal_(journal), config_(config), jobs_(jobs), interval_(interval), io_error_(io_error),
-          job_statistics_(statistics), thread_([this] { loop(); }) {}
+          job_statistics_(statistics), provenance_(provenance), thread_([this] { loop(); }) {}
     ~Writer() {
         try {
             finish();
@@ -152,7 +152,7 @@ private:
                 const auto now = std::chrono::steady_clock::now();
                 const double since = std::chrono::duration<double>(now - last).count();
                 if (ending || (dirty && since >= std::max(interval_, 10.0 * rebuild_seconds))) {
-                    summary_ = journal_.rebuild_results(config_, jobs_, &job_statistics_);
+                    summary_ = journal_.rebuild_results(config_, jobs_, provenance_, &job_statistics_);
                     last = std::chrono::steady_clock::now();
                     rebuild_seconds = std::chrono::duration<double>(last - now).count();
                     dirty = false;
@@ -182,6 +182,7 @@ private:
     std::exception_ptr error_;
     SweepSummary summary_;
     JobSummaryCache& job_statistics_;
+    const Provenance& provenance_;
     double cpu_seconds_ = 0;
     std::thread thread_;
 };
@@ -278,7 +279,8 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     SweepReport report;
     for (const JobSpec& j : jobs) report.already_done += done.count(j.id) > 0 ? 1 : 0;
     const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
-    set_provenance_threads(threads);
+    Provenance provenance = options.provenance;  // the results file's root attributes
+    provenance.threads = threads;
     {  // The first lines, at once: what `vibroshear check` would say of the jobs to run (sweep/run/preflight.hpp).
         std::vector<JobSpec> to_run;
         for (const JobSpec& j : jobs)
@@ -316,7 +318,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
                                                     [&](double s, std::size_t k) { return s + cost[k]; });
         std::mutex done_mutex;
         {
-            Writer writer(journal, config, jobs, options.rebuild_interval, io_error, job_statistics);
+            Writer writer(journal, config, jobs, options.rebuild_interval, io_error, job_statistics, provenance);
             Progress progress(report.jobs, report.jobs - static_cast<int>(pending.size()), pending_cost, threads,
                               options.progress, options.progress_interval);
             std::atomic<int> ran{0};

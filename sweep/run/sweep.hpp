@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sweep/config/config.hpp"
+#include "sweep/io/provenance.hpp"
 #include "sweep/plan/job_plan.hpp"
 #include "sweep/run/progress.hpp"
 
@@ -28,6 +29,9 @@ struct SweepOptions {
     std::function<std::vector<JobSpec>(std::vector<JobSpec>)> select_jobs;
     std::function<std::optional<JobOutcome>(const JobSpec&, const std::optional<JobCheckpoint>&, const JobHooks&)>
         run_job;
+    // What the results file records of the command (command_line, derived_from); the
+    // sweep writes it with the threads it runs.
+    Provenance provenance;
 };
 
 // Where a sweep's time went in this run of it: thread-seconds (wall x threads) against
