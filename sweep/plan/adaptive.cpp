@@ -1,3 +1,5 @@
+// The adaptive plan: a sweep's jobs round by round, group by group, from finished outcomes
+// (see adaptive.hpp).
 #include "sweep/plan/adaptive.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// `vibroshear bench`: the engine timed on the default scene (see bench.hpp).
 #include "sweep/run/bench.hpp"
 
 #include <algorithm>

@@ -1,3 +1,5 @@
+// A job's checkpoint: the engine state and the samples so far, written atomically and
+// checksummed, and read back with its checks (see checkpoint.hpp).
 #include "sweep/run/checkpoint.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,5 @@
+// One job: the transient, the production window in samples, checkpoints at fixed steps,
+// adaptive production (see job_runner.hpp).
 #include "sweep/run/job_runner.hpp"
 
 #include <algorithm>

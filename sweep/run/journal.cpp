@@ -1,3 +1,5 @@
+// The journal of a sweep: its config, job records, checkpoints, running marks and lock,
+// and the results file rebuilt from its records (see journal.hpp).
 #include "sweep/run/journal.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,5 @@
+// What `vibroshear check` and a sweep's first lines say of the jobs before anything runs
+// (see preflight.hpp).
 #include "sweep/run/preflight.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// The progress display of a sweep on stderr (see progress.hpp).
 #include "sweep/run/progress.hpp"
 
 #include <unistd.h>

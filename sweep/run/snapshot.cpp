@@ -1,3 +1,5 @@
+// Snapshots: one extended XYZ trajectory per job, at the times the config asks for
+// (see snapshot.hpp).
 #include "sweep/run/snapshot.hpp"
 
 #include <cmath>

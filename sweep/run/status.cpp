@@ -1,3 +1,4 @@
+// `vibroshear status`: what a sweep has done, read from its journal alone (see status.hpp).
 #include "sweep/run/status.hpp"
 
 #include "sweep/plan/adaptive.hpp"

@@ -1,3 +1,5 @@
+// A whole sweep: its jobs over OpenMP threads in waves, one writer thread for the journal
+// and the results file (see sweep.hpp).
 #include "sweep/run/sweep.hpp"
 
 #include <omp.h>
