@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git          # compiler and build system
   libeigen3-dev                                  # small fixed-size vector algebra in the engine
-  libhdf5-dev                                    # results file (C API, wrapped in sweep/h5)
+  libhdf5-dev                                    # results file (C API, wrapped in sweep/io/h5)
   nlohmann-json3-dev                             # config parsing
   libcli11-dev                                   # command line
   doctest-dev                                    # unit and physics tests
