@@ -41,10 +41,10 @@ vibroshear_test(test_stats
 target_compile_options(test_stats PRIVATE -ffp-contract=off)
 vibroshear_test(test_config
   SOURCES test_config.cpp test_config_axes.cpp test_config_files.cpp test_grid.cpp test_adaptive.cpp
-  LIBS vibroshear_config)
+  LIBS vibroshear_plan)
 vibroshear_test(test_results
   SOURCES test_h5.cpp test_job_record.cpp test_results_file.cpp test_export.cpp
-  LIBS vibroshear_results)
+  LIBS vibroshear_io)
 include(${CMAKE_CURRENT_SOURCE_DIR}/results_tests.cmake)
 # The Python checks of results_tests.cmake import the package from the checkout, as the
 # tools' tests do (tools_tests.cmake).
@@ -53,18 +53,18 @@ set_property(TEST results_validate results_validate_no_series results_validator_
 vibroshear_test(test_sweep
   SOURCES test_sweep_end_to_end.cpp test_sweep_resume.cpp test_sweep_checkpoint.cpp test_sweep_adaptive.cpp
           test_sweep_reports.cpp test_sweep_corners.cpp test_sweep_bench.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)
 # Faults a new user meets (docs/reliability.md), end to end through the executable.
 vibroshear_test(test_faults
   SOURCES test_faults_journal.cpp test_faults_input.cpp test_faults_cli.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)
 add_dependencies(test_faults vibroshear)
 # A sweep's results over a later, shorter window of its jobs (vibroshear rewindow).
 vibroshear_test(test_rewindow
   SOURCES test_rewindow.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)
 add_dependencies(test_rewindow vibroshear)
 # Shards, merge and the MPI farm (the MPI cases skip, with a message, without MPI or mpirun).
 vibroshear_test(test_distributed
   SOURCES test_distributed.cpp
-  LIBS vibroshear_sweep)
+  LIBS vibroshear_cluster)

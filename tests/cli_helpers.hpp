@@ -20,7 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sweep/h5.hpp"
+#include "sweep/io/h5.hpp"
 
 namespace vibroshear::testing {
 
@@ -95,7 +95,7 @@ inline std::filesystem::path write_config(const std::filesystem::path& dir,
     return p;
 }
 
-// configs/tiny.json made adaptive (sweep/adaptive.hpp): 2 to 4 replicas, the weakening
+// configs/tiny.json made adaptive (sweep/plan/adaptive.hpp): 2 to 4 replicas, the weakening
 // boundary refined within a factor 1.5 in u (at most 3 added frequencies), at the given
 // pressures; a few seconds on one thread.
 inline void make_adaptive(nlohmann::json& j, const std::vector<double>& pressures = {1}) {

@@ -16,7 +16,7 @@
 #include <system_error>
 #include <thread>
 
-#include "sweep/job.hpp"
+#include "sweep/config/job.hpp"
 
 #include "cli_helpers.hpp"
 

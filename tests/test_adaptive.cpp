@@ -1,4 +1,4 @@
-// Adaptive replicas and boundary refinement (sweep/adaptive.hpp) on synthetic outcomes: a
+// Adaptive replicas and boundary refinement (sweep/plan/adaptive.hpp) on synthetic outcomes: a
 // model of mu(u) stands in for the simulations, so that whole adaptive sweeps are planned
 // in milliseconds. Also the keys that ask for them, and the bistable points.
 #include <doctest/doctest.h>
@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "sweep/adaptive.hpp"
-#include "sweep/analysis.hpp"
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/summary.hpp"
+#include "sweep/plan/adaptive.hpp"
+#include "sweep/stats/analysis.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/stats/summary.hpp"
 
 #include "config_helpers.hpp"
 

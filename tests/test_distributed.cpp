@@ -1,4 +1,4 @@
-// Beyond one workstation (sweep/distributed.hpp, sweep/merge.hpp, docs/cluster.md): shards
+// Beyond one workstation (sweep/cluster/distributed.hpp, sweep/cluster/merge.hpp, docs/cluster.md): shards
 // merged equal the plain sweep; the shards' configs must agree; a missing job is reported
 // and the plain command completes it; under mpirun the file is the plain sweep's, also
 // after the whole MPI job is killed and run again. Everything on configs/tiny.json.
@@ -20,11 +20,11 @@
 #include <sstream>
 #include <thread>
 
-#include "sweep/config.hpp"
-#include "sweep/distributed.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/sweep.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/cluster/distributed.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/run/sweep.hpp"
 
 #include "cli_helpers.hpp"
 

@@ -1,4 +1,4 @@
-// The CSV export (sweep/export.hpp) of the hand-built sweep of sample_results.hpp: the
+// The CSV export (sweep/io/export.hpp) of the hand-built sweep of sample_results.hpp: the
 // header and a row read from the file, fields quoted as a CSV reader needs, the sidecar
 // of units, errors naming the file.
 #include <doctest/doctest.h>
@@ -14,10 +14,10 @@
 #include <nlohmann/json.hpp>
 
 #include "sample_results.hpp"
-#include "sweep/export.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/job_record.hpp"
-#include "sweep/results_file.hpp"
+#include "sweep/io/export.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/job_record.hpp"
+#include "sweep/io/results_file.hpp"
 
 #include "results_helpers.hpp"
 

@@ -13,8 +13,8 @@
 #include <utility>
 #include <vector>
 
-#include "sweep/config.hpp"
-#include "sweep/journal.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/run/journal.hpp"
 
 #include "cli_helpers.hpp"
 #include "fault_helpers.hpp"

@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/journal.hpp"
-#include "sweep/sweep.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/run/journal.hpp"
+#include "sweep/run/sweep.hpp"
 
 #include "cli_helpers.hpp"
 #include "fault_helpers.hpp"

@@ -15,12 +15,12 @@
 
 #include <hdf5.h>
 
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_record.hpp"
-#include "sweep/job_runner.hpp"
-#include "sweep/journal.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/io/job_record.hpp"
+#include "sweep/run/job_runner.hpp"
+#include "sweep/run/journal.hpp"
 
 #include "cli_helpers.hpp"
 #include "fault_helpers.hpp"
@@ -235,7 +235,7 @@ TEST_CASE("fault 3: a disk full under the records, the checkpoints or the result
         const fs::path out = dir / "s.h5";
         fs::remove_all(journal_folder(out));
         fs::remove(out);
-        // Test hook (sweep/io_error.hpp): writes whose path contains `where` fail with ENOSPC.
+        // Test hook (sweep/io/io_error.hpp): writes whose path contains `where` fail with ENOSPC.
         const Run r = run({"sweep", config.string(), "--out", out.string(), "--threads", "2"}, dir,
                           "VIBROSHEAR_TEST_IO_FAULT=" + where);
         CAPTURE(r.err);

@@ -1,4 +1,4 @@
-// The HDF5 layer's RAII wrappers (sweep/h5.hpp): datasets of every element type and
+// The HDF5 layer's RAII wrappers (sweep/io/h5.hpp): datasets of every element type and
 // attributes round trip, errors name the file and the object, no identifier is left open.
 #include <doctest/doctest.h>
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "sweep/h5.hpp"
+#include "sweep/io/h5.hpp"
 
 #include "results_helpers.hpp"
 

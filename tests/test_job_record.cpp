@@ -1,4 +1,4 @@
-// Job records (sweep/job_record.hpp): every field of an outcome reads back bitwise equal,
+// Job records (sweep/io/job_record.hpp): every field of an outcome reads back bitwise equal,
 // records written before later fields read with their defaults, the checksum, and a file
 // that is not a record refused by name.
 #include <doctest/doctest.h>
@@ -9,9 +9,9 @@
 #include <limits>
 #include <string>
 
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_record.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/io/job_record.hpp"
 
 #include "results_helpers.hpp"
 

@@ -1,4 +1,4 @@
-// The results file (sweep/results_file.hpp) on the hand-built sweep of sample_results.hpp:
+// The results file (sweep/io/results_file.hpp) on the hand-built sweep of sample_results.hpp:
 // every /jobs dataset, the root attributes and stored config, time series only when
 // asked, the phase diagram, /points.
 #include <doctest/doctest.h>
@@ -14,11 +14,11 @@
 #include <nlohmann/json.hpp>
 
 #include "sample_results.hpp"
-#include "sweep/export.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_record.hpp"
-#include "sweep/results_file.hpp"
+#include "sweep/io/export.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/io/job_record.hpp"
+#include "sweep/io/results_file.hpp"
 
 #include "results_helpers.hpp"
 
@@ -156,9 +156,10 @@ TEST_CASE("results: root attributes, summary and the stored config") {
     CHECK(read_results_config(path) == sample.config.resolved);
     {
         // provenance: when, where, what command, which build
-        set_provenance_command_line("vibroshear sweep c.json --out x.h5");
-        set_provenance_threads(2);
-        write_results(path, sample.config, sample.summary, sample.outcomes);
+        Provenance provenance;
+        provenance.command_line = "vibroshear sweep c.json --out x.h5";
+        provenance.threads = 2;
+        write_results(path, sample.config, sample.summary, sample.outcomes, provenance);
         h5::File f = open_results(path);
         const std::string created = f.string_attribute("created");
         CHECK(created.size() == 20);

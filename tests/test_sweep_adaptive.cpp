@@ -1,4 +1,4 @@
-// Adaptive sweeps: rounds of replicas and refined frequencies (sweep/adaptive.hpp), the
+// Adaptive sweeps: rounds of replicas and refined frequencies (sweep/plan/adaptive.hpp), the
 // same file on 1 and 2 threads and after SIGKILL; adaptive production (run.target_error,
 // run.max_production): where a job decides, the cap, a job resumed in an extension, and
 // the same end to end through the executable.
@@ -17,11 +17,11 @@
 #include <thread>
 #include <vector>
 
-#include "sweep/checkpoint.hpp"
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/h5.hpp"
-#include "sweep/job_runner.hpp"
+#include "sweep/run/checkpoint.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/run/job_runner.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep_helpers.hpp"

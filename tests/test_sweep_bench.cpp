@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sweep/bench.hpp"
+#include "sweep/run/bench.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep_helpers.hpp"

@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "sweep/checkpoint.hpp"
-#include "sweep/config.hpp"
-#include "sweep/grid.hpp"
-#include "sweep/job_runner.hpp"
+#include "sweep/run/checkpoint.hpp"
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/run/job_runner.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep_helpers.hpp"

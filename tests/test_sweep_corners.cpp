@@ -7,8 +7,8 @@
 #include <numbers>
 #include <utility>
 
-#include "sweep/grid.hpp"
-#include "sweep/job_runner.hpp"
+#include "sweep/plan/grid.hpp"
+#include "sweep/run/job_runner.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep_helpers.hpp"

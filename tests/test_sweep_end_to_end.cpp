@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "sweep/h5.hpp"
-#include "sweep/job_runner.hpp"
-#include "sweep/snapshot.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/run/job_runner.hpp"
+#include "sweep/run/snapshot.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep_helpers.hpp"

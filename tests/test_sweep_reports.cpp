@@ -14,8 +14,8 @@
 #include <thread>
 #include <vector>
 
-#include "sweep/journal.hpp"
-#include "sweep/progress.hpp"
+#include "sweep/run/journal.hpp"
+#include "sweep/run/progress.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep_helpers.hpp"

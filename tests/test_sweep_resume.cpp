@@ -9,8 +9,8 @@
 #include <map>
 #include <string>
 
-#include "sweep/h5.hpp"
-#include "sweep/journal.hpp"
+#include "sweep/io/h5.hpp"
+#include "sweep/run/journal.hpp"
 
 #include "cli_helpers.hpp"
 #include "sweep_helpers.hpp"

@@ -47,7 +47,7 @@ def _t_quantile(dof, confidence=0.95):
 
 
 def combined_interval(values, errors, confidence=0.95):
-    """The sweep's combined interval of R runs (combine_runs, sweep/statistics.hpp)."""
+    """The sweep's combined interval of R runs (combine_runs, sweep/stats/statistics.hpp)."""
     values = np.asarray(values, float)
     errors = np.asarray(errors, float)
     r = len(values)

@@ -19,7 +19,7 @@ import numpy as np
 __all__ = ["SnapshotError", "read_frames", "read_snapshot", "parse_frame", "parse_comment",
            "parse_properties", "SPECIES_ROLE"]
 
-# Element-like species of the files (sweep/snapshot.hpp) and their roles.
+# Element-like species of the files (sweep/run/snapshot.hpp) and their roles.
 SPECIES_ROLE = {"Si": "grain", "Ti": "top", "B": "bottom",
                 "grain": "grain", "top": "top", "bottom": "bottom"}
 TYPE_WIDTH = {"S": 1, "R": 1, "I": 1, "L": 1}
