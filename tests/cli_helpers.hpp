@@ -27,6 +27,12 @@ namespace vibroshear::testing {
 inline const std::filesystem::path source_dir = VIBROSHEAR_SOURCE_DIR;
 inline const std::filesystem::path executable = std::filesystem::path(VIBROSHEAR_BINARY_DIR) / "vibroshear";
 
+// The shell command that runs a module of the Python package from this checkout:
+// "PYTHONPATH=<source>/tools <python> -m vibroshear.<module>" (docs/python.md).
+inline std::string python_module(const std::string& module) {
+    return "PYTHONPATH=" + (source_dir / "tools").string() + " " + VIBROSHEAR_PYTHON + " -m vibroshear." + module;
+}
+
 // A fresh, empty folder build/tests/scratch/<name>.
 inline std::filesystem::path scratch_folder(const std::string& name) {
     const std::filesystem::path dir = std::filesystem::path(VIBROSHEAR_BINARY_DIR) / "tests" / "scratch" / name;

@@ -1,5 +1,5 @@
 // Writes the hand-built sample sweep of sample_results.hpp as a results file, for the
-// Python checks of tests/results_tests.cmake (validate_results.py, xarray).
+// Python checks of tests/results_tests.cmake (vibroshear.validate, xarray).
 // Usage: make_sample_results OUT.h5 [--no-series]
 #include <cstdio>
 #include <cstring>

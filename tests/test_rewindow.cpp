@@ -69,9 +69,7 @@ TEST_CASE("rewindow: the whole window with no skip gives the source's numbers bi
     CHECK(h5::File::open_read(s.results).has_attribute("derived_from") == false);
     CHECK(!fs::exists(journal_folder(out)));
     // Valid against results_schema/ (derived_from included).
-    const std::string validate = std::string(VIBROSHEAR_PYTHON) + " " +
-                                 (vibroshear::testing::source_dir / "tools" / "validate_results.py").string() + " " +
-                                 out.string() + " > " + (s.dir / "validate.txt").string() + " 2>&1";
+    const std::string validate = vibroshear::testing::python_module("validate") + " " + out.string() + " > " + (s.dir / "validate.txt").string() + " 2>&1";
     CHECK_MESSAGE(std::system(validate.c_str()) == 0, vibroshear::testing::slurp(s.dir / "validate.txt"));
 }
 

@@ -37,7 +37,7 @@ TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export wr
     CAPTURE(r.err);
     REQUIRE(r.status == 0);
     CHECK(r.err.find("6 of 6 jobs finished") != std::string::npos);
-    const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "validate_results.py").string() + " " +
+    const int rc = std::system((python_module("validate") + " " +
                                 out.string() + " > " + (dir / "validate.txt").string() + " 2>&1")
                                    .c_str());
     CAPTURE(slurp(dir / "validate.txt"));
@@ -58,7 +58,7 @@ TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export wr
     CHECK_FALSE(fs::exists(fs::current_path() / "-"));  // where a file named "-" would land
     // Every figure, drawn from this sweep's file by the one figure command.
     const fs::path figures = dir / "figures";
-    const int plotted = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "plot_results.py").string() + " " +
+    const int plotted = std::system((python_module("plot") + " " +
                                      out.string() + " --out " + figures.string() + " > " +
                                      (dir / "plot.txt").string() + " 2>&1")
                                         .c_str());
@@ -134,7 +134,7 @@ TEST_CASE("output.energy: each job's balance closes to 1 %, the rest of the file
     REQUIRE(on.status == 0);
     const Run off = run({"sweep", (source_dir / "configs" / "tiny.json").string(), "--out", (dir / "off.h5").string()}, dir);
     REQUIRE(off.status == 0);
-    const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "validate_results.py").string() + " " +
+    const int rc = std::system((python_module("validate") + " " +
                                 (dir / "on.h5").string() + " > " + (dir / "validate.txt").string() + " 2>&1")
                                    .c_str());
     CAPTURE(slurp(dir / "validate.txt"));

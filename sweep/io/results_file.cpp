@@ -1,5 +1,5 @@
 // The results file: every group written in the order of its layout (results_schema/README.md
-// and, for tools/validate_results.py, results_schema/results_layout.json) by the writers of
+// and, for vibroshear.validate, results_schema/results_layout.json) by the writers of
 // results_tables.hpp, under the root attributes; opened and checked for reading.
 #include "sweep/io/results_file.hpp"
 

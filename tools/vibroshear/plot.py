@@ -127,7 +127,7 @@ def main(argv=None):
     try:
         res = read(args.results)
     except ResultsError as exc:
-        print("plot_results: error: %s" % exc, file=sys.stderr)
+        print("vibroshear-plot: error: %s" % exc, file=sys.stderr)
         return 2
 
     os.makedirs(args.out, exist_ok=True)
