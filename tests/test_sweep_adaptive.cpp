@@ -55,7 +55,7 @@ TEST_CASE("adaptive: rounds of replicas and refined frequencies, the same file o
     CAPTURE(two.err);
     REQUIRE(one.status == 0);
     REQUIRE(two.status == 0);
-    CHECK(two.err.find("adaptive rounds") != std::string::npos);
+    CHECK(two.err.find(" adaptive round") != std::string::npos);
     const auto a = contents(dir / "one.h5");
     check_same(a, contents(dir / "two.h5"));
     // The file has the adaptive columns and the boundaries; more jobs than the first round's 6.

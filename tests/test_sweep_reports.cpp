@@ -38,7 +38,7 @@ TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check
     CHECK(r.status == 2);  // the predicted failures did fail
     std::smatch m;
     // the very first line, before any job ran
-    REQUIRE(std::regex_search(r.err, m, std::regex(R"(^vibroshear: 6 jobs on 1 threads: an estimated ([0-9.e+-]+) hours \(([0-9.e+-]+) s\), ([0-9.e+-]+) core-hours, at 20 ns per particle-step \(as vibroshear check estimates)")));
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(^vibroshear: 6 jobs on 1 thread: an estimated ([0-9.e+-]+) hours \(([0-9.e+-]+) s\), ([0-9.e+-]+) core-hours, at 20 ns per particle-step \(as vibroshear check estimates)")));
     const Run check = run({"check", config.string(), "--threads", "1"}, dir);
     std::smatch c;
     REQUIRE(std::regex_search(check.err, c, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 threads)")));
@@ -62,7 +62,7 @@ TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check
                                               R"(layer's slow fluctuations rather than an unfinished transient\), 2 failed)")));
     // resumed: what is left to run
     const Run again = run({"sweep", config.string(), "--out", (dir / "s.h5").string(), "--threads", "1", "--verbose"}, dir);
-    CHECK(again.err.rfind("vibroshear: 6 jobs (6 done in an earlier run, 0 to run) on 1 threads: an estimated 0 hours", 0) == 0);
+    CHECK(again.err.rfind("vibroshear: 6 jobs (6 done in an earlier run, 0 to run) on 1 thread: an estimated 0 hours", 0) == 0);
     CHECK(again.err.find("warning") == std::string::npos);  // nothing left to warn of
     // tiny.json: no warning of overlaps on the first lines
     const Run plain = run({"sweep", write_config(dir, [](nlohmann::json& j) { j["scene"]["stiffness"] = "auto"; }, "auto.json").string(),

@@ -134,7 +134,7 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
     w.enumeration("phase", phase_type(),
                   "phase from this run alone (rule in the config, analysis.phase; none if it failed)",
                   [](J j) { return static_cast<int>(j.phase); });
-    w.enumeration("phase_predicted", phase_type(), "phase predicted by eqs. 2 and 3",
+    w.enumeration("phase_predicted", phase_type(), "phase predicted by the study's eqs. 2 and 3 (docs/model.md (3.6), (3.7))",
                   [](J j) { return static_cast<int>(j.predicted); });
     w.enumeration("status", status_type(), "how the job ended", [](J j) { return static_cast<int>(j.status); });
     w.text("status_reason", h5::StringLayout::variable, "why it failed or what drifts; empty when ok",

@@ -176,7 +176,7 @@ void write_phase_diagram(h5::Group& g, const std::vector<PointSummary>& points) 
                "measured phase: 0 no_weakening, 1 weakening, 2 superlubric, 3 undetermined, -1 none (no finished point)"),
           phase_flags, "none no_weakening weakening superlubric undetermined");
     flags(grid(g.write<std::int8_t>("phase_predicted", predicted, shape), none,
-               "phase predicted by eqs. 2 and 3: 0 no_weakening, 1 weakening, 2 superlubric, -1 no point"),
+               "phase predicted by the study's eqs. 2 and 3 (docs/model.md (3.6), (3.7)): 0 no_weakening, 1 weakening, 2 superlubric, -1 no point"),
           std::span<const std::int8_t>(phase_flags, 4), "none no_weakening weakening superlubric");
     const std::int8_t status_flags[] = {0, 1, 2};
     flags(grid(g.write<std::int8_t>("status", status, shape), none,

@@ -79,7 +79,7 @@ void write_points_table(h5::Group& g, const std::vector<PointSummary>& points) {
     w.enumeration("phase", phase_type(),
                   "measured phase from mu's interval (rule in the config, analysis.phase; none: no replica finished)",
                   [](P x) { return static_cast<int>(x.phase); });
-    w.enumeration("phase_predicted", phase_type(), "phase predicted by eqs. 2 and 3",
+    w.enumeration("phase_predicted", phase_type(), "phase predicted by the study's eqs. 2 and 3 (docs/model.md (3.6), (3.7))",
                   [](P x) { return static_cast<int>(x.predicted); });
     w.enumeration("status", status_type(), "ok; drifting (a finished replica drifts); failed (none finished)",
                   [](P x) { return static_cast<int>(x.status); });

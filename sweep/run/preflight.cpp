@@ -92,7 +92,7 @@ std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, 
     const int done = grid_jobs - static_cast<int>(to_run.size());
     if (done > 0) text += " (" + std::to_string(done) + " done in an earlier run, " + std::to_string(to_run.size()) + " to run)";
     std::snprintf(line, sizeof line,
-                  " on %d threads: an estimated %.3g hours", e.threads, e.wall_hours);
+                  " on %d thread%s: an estimated %.3g hours", e.threads, e.threads == 1 ? "" : "s", e.wall_hours);
     text += line;
     if (e.wall_hours < 1.0 / 60) std::snprintf(line, sizeof line, " (%.2g s)", e.wall_hours * 3600);
     else if (e.wall_hours < 1) std::snprintf(line, sizeof line, " (%.2g minutes)", e.wall_hours * 60);

@@ -248,11 +248,11 @@ std::string SweepReport::summary_line() const {
               "the layer's slow fluctuations rather than an unfinished transient)";
     if (failed > 0) os << ", " << failed << " failed";
     if (phase_compared > 0)
-        os << "; measured phase agrees with eqs. 2-3 for " << phase_agree << " of " << phase_compared
-           << " vibrated points";
+        os << "; measured phase agrees with the predicted one (the study's eqs. 2-3, docs/model.md (3.6)-(3.7)) for "
+           << phase_agree << " of " << phase_compared << " vibrated points";
     if (phase_undetermined > 0) os << " (" << phase_undetermined << " more undetermined)";
-    if (bistable > 0) os << "; " << bistable << " points on two branches (bistable)";
-    if (rounds > 0) os << "; " << rounds << " adaptive rounds";
+    if (bistable > 0) os << "; " << bistable << (bistable == 1 ? " point" : " points") << " on two branches (bistable)";
+    if (rounds > 0) os << "; " << rounds << (rounds == 1 ? " adaptive round" : " adaptive rounds");
     if (interrupted) os << "; interrupted: run the same command again to resume";
     return os.str();
 }

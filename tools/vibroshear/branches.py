@@ -33,6 +33,7 @@ import sys
 import numpy as np
 
 from . import results as vr
+from .text_table import print_table
 
 DENSE, DILATED = 0, 1
 NAMES = {DENSE: "dense", DILATED: "dilated"}
@@ -161,7 +162,7 @@ def _fmt(x, spec="%.3g"):
     return "-" if x is None or (isinstance(x, float) and not np.isfinite(x)) else spec % x
 
 
-def print_rows(rows, markdown=False, out=sys.stdout):
+def print_rows(rows, markdown=False, out=None):
     head = ("p", "f", "A", "bistable", "H* (rule)", "runs", "switches", "dilated share",
             "mu dense", "mu dilated", "H dense", "H dilated",
             "longest stay dense (censored)", "longest stay dilated (censored)")
@@ -173,15 +174,7 @@ def print_rows(rows, markdown=False, out=sys.stdout):
                       _fmt(r["H_dense"], "%.1f"), _fmt(r["H_dilated"], "%.1f"),
                       "%s (%s)" % (_fmt(r["longest_dense"], "%.0f"), _fmt(r["censored_dense"], "%.0f")),
                       "%s (%s)" % (_fmt(r["longest_dilated"], "%.0f"), _fmt(r["censored_dilated"], "%.0f"))))
-    if markdown:
-        print("| " + " | ".join(head) + " |", file=out)
-        print("|" + "---|" * len(head), file=out)
-        for cells in lines:
-            print("| " + " | ".join(cells) + " |", file=out)
-        return
-    widths = [max(len(c) for c in col) for col in zip(head, *lines)]
-    for cells in [head] + lines:
-        print("  ".join(c.rjust(w) for c, w in zip(cells, widths)), file=out)
+    print_table(head, lines, markdown, out)
 
 
 def main(argv=None):

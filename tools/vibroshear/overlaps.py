@@ -29,6 +29,7 @@ import sys
 import numpy as np
 
 from . import results as vr
+from .text_table import print_table
 
 # docs/model.md eq. (10.2): chain force a p d^2, plane impacts at b u, the load's impacts
 # at c sqrt(p) min(Gamma, 1)^(q/2).
@@ -136,15 +137,7 @@ def _print(tab, markdown, title):
               "%.2f (%.2f-%.2f)" % (row["ratio_median"], row["ratio_q10"], row["ratio_q90"]),
               "%.1f %%" % (100 * row["within_2"]), "%.1f %%" % (100 * row["below_margin"])) for row in tab]
     print(title)
-    if markdown:
-        print("| " + " | ".join(head) + " |")
-        print("|" + "---|" * len(head))
-        for cells in lines:
-            print("| " + " | ".join(cells) + " |")
-        return
-    widths = [max(len(c) for c in column) for column in zip(head, *lines)]
-    for cells in [head] + lines:
-        print("  ".join(c.rjust(w) for c, w in zip(cells, widths)))
+    print_table(head, lines, markdown)
 
 
 def main(argv=None):
