@@ -70,7 +70,7 @@ TEST_CASE("a tiny sweep runs end to end - its file passes the schema - export wr
         CHECK(fs::exists(figures / png));
         if (fs::exists(figures / png)) CHECK(fs::file_size(figures / png) > 10000);
     }
-    CHECK(r.err.find("measured phase agrees with eqs. 2-3 for") != std::string::npos);
+    CHECK(r.err.find("measured phase agrees with the predicted one (the study's eqs. 2-3, docs/model.md (3.6)-(3.7)) for") != std::string::npos);
     // Running the same command again on the finished file changes nothing.
     const auto before = contents(out);
     const Run again = run({"sweep", (source_dir / "configs" / "tiny.json").string(), "--out", out.string()}, dir);
@@ -117,7 +117,7 @@ TEST_CASE("snapshots asked for are written as extended XYZ and render like Fig. 
           std::string::npos);
     CHECK(run({"sweep", late.string(), "--out", (dir / "late.h5").string()}, dir).status == 1);
     CHECK_FALSE(fs::exists(dir / "late.h5.journal"));
-    const int rc = std::system(("/usr/bin/python3 " + (source_dir / "tools" / "render_snapshot.py").string() + " " +
+    const int rc = std::system((python_module("render_snapshot") + " " +
                                 (snapshot_folder(out) / snaps.front()).string() + " --out " + (dir / "snap.png").string() + " > " +
                                 (dir / "render.txt").string() + " 2>&1")
                                    .c_str());
