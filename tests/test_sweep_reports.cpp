@@ -41,7 +41,7 @@ TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check
     REQUIRE(std::regex_search(r.err, m, std::regex(R"(^vibroshear: 6 jobs on 1 thread: an estimated ([0-9.e+-]+) hours \(([0-9.e+-]+) s\), ([0-9.e+-]+) core-hours, at 20 ns per particle-step \(as vibroshear check estimates)")));
     const Run check = run({"check", config.string(), "--threads", "1"}, dir);
     std::smatch c;
-    REQUIRE(std::regex_search(check.err, c, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 threads)")));
+    REQUIRE(std::regex_search(check.err, c, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 thread )")));
     CHECK(std::stod(m[1]) == doctest::Approx(std::stod(c[1])).epsilon(0.01));  // check's estimate
     CHECK(std::stod(m[2]) == doctest::Approx(std::stod(c[1]) * 3600).epsilon(0.02));
     const std::size_t first_job = r.err.find("vibroshear [");
@@ -165,7 +165,7 @@ TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs pred
     std::smatch m;
     REQUIRE(std::regex_search(r.err, m, std::regex(R"(valid, 6 jobs, ([0-9.e+]+) particle-steps)")));
     const double steps = std::stod(m[1]);
-    REQUIRE(std::regex_search(r.err, m, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 threads)")));
+    REQUIRE(std::regex_search(r.err, m, std::regex(R"(estimate: ([0-9.e+-]+) hours on 1 thread )")));
     CHECK(std::stod(m[1]) == doctest::Approx(steps * 1e-6 / 3600).epsilon(0.01));  // one thread: the sum
     CHECK(r.err.find("(an estimate, from --ns-per-particle-step)") != std::string::npos);
     // per pressure: p = 4 costs twice p = 1 (dt ~ 1/sqrt(p k_n) with k_n ~ p)
@@ -182,6 +182,28 @@ TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs pred
     CHECK(two.err.find("at 20 ns per particle-step (an estimate: vibroshear bench") != std::string::npos);
     const Run tiny = run({"check", write_config(dir, [](nlohmann::json&) {}, "tiny.json").string()}, dir);
     CHECK(tiny.err.find("jobs predicted to fail: none") != std::string::npos);
+}
+
+TEST_CASE("check: the default speed is scaled to the scene (friction x 1.54), a speed given is the scene's own") {
+    const fs::path dir = scratch("check_scene_cost");
+    const auto core_hours = [](const std::string& err) {
+        std::smatch m;
+        REQUIRE(std::regex_search(err, m, std::regex(R"(estimate: [0-9.e+-]+ hours on 1 thread \(([0-9.e+-]+) core-hours\))")));
+        return std::stod(m[1]);
+    };
+    const fs::path plain = write_config(dir, [](nlohmann::json&) {}, "plain.json");
+    const fs::path rough = write_config(dir, [](nlohmann::json& j) { j["scene"]["friction"] = 0.5; }, "rough.json");
+    const Run a = run({"check", plain.string(), "--threads", "1"}, dir);
+    const Run b = run({"check", rough.string(), "--threads", "1"}, dir);
+    CAPTURE(b.err);
+    REQUIRE(a.status == 0);
+    REQUIRE(b.status == 0);
+    CHECK(a.err.find(" for this scene (") == std::string::npos);
+    CHECK(b.err.find("at 20 ns per particle-step x 1.54 for this scene (friction)") != std::string::npos);
+    CHECK(core_hours(b.err) == doctest::Approx(1.54 * core_hours(a.err)).epsilon(0.01));
+    const Run given = run({"check", rough.string(), "--threads", "1", "--ns-per-particle-step", "20"}, dir);
+    CHECK(given.err.find(" for this scene (") == std::string::npos);
+    CHECK(core_hours(given.err) == doctest::Approx(core_hours(a.err)).epsilon(0.01));
 }
 
 TEST_CASE("configs/quick.json, the first sweep a user runs, is clean: no overlap warning, no job predicted to fail") {

@@ -29,8 +29,8 @@ CLI::App* add_check_command(CLI::App& app, CheckArgs& a) {
         "check", "Validate a sweep config: its jobs, their cost, an estimate of the hours, the jobs predicted to fail");
     check->add_option("config", a.config_file, "Sweep config (JSON)")->required()->check(existing_file());
     check->add_option("--threads", a.threads, "Threads of the estimate (0: all cores)")->check(number_rule(false));
-    check->add_option("--ns-per-particle-step", a.ns_per_particle_step,
-                      "Engine speed of the estimate, ns per particle-step (default: vibroshear bench on a 2-core AMD EPYC virtual machine; time yours with vibroshear bench)")
+    a.ns_option = check->add_option("--ns-per-particle-step", a.ns_per_particle_step,
+                      "Engine speed of the estimate, ns per particle-step of this scene (default: vibroshear bench of the default scene on a 2-core AMD EPYC virtual machine, times the scene's factor: friction x 1.54, size dispersity x 1.92, Hertz x 0.95; time yours with vibroshear bench and the scene's flags)")
         ->check(number_rule(true));
     check->add_flag("--show-config", a.show_config,
                     "Also print the resolved config: every key with its value, defaults filled in (JSON)");
@@ -39,7 +39,8 @@ CLI::App* add_check_command(CLI::App& app, CheckArgs& a) {
 
 namespace {
 
-int check_config(const std::string& config_file, int threads, double ns_per_particle_step, bool show_config) {
+int check_config(const std::string& config_file, int threads, double ns_per_particle_step, bool ns_given,
+                 bool show_config) {
     using namespace vibroshear;
     const SweepConfig config = load_config(config_file);
     for (const auto& w : duplicate_grid_values(config)) std::cerr << "vibroshear: warning: " << w << "\n";
@@ -81,7 +82,10 @@ int check_config(const std::string& config_file, int threads, double ns_per_part
     if (past > 0)
         std::cerr << overlap_warning(past, past == 1 ? "state point" : "state points", config.scene.max_overlap) << "\n";
     // The estimate: the sweep's own schedule (sweep/run/preflight.hpp).
-    const HoursEstimate estimate = estimate_hours(jobs, threads, ns_per_particle_step);
+    // The default speed is the default scene's, scaled to this one's (scene_cost_factor); a
+    // speed given on the command line is taken as this scene's own.
+    const bool default_speed = !ns_given;
+    const HoursEstimate estimate = estimate_hours(jobs, threads, ns_per_particle_step, default_speed);
     threads = estimate.threads;
     std::map<double, std::pair<int, double>> by_pressure;  // p -> jobs, particle-steps
     for (const auto& j : jobs) {
@@ -89,15 +93,18 @@ int check_config(const std::string& config_file, int threads, double ns_per_part
         ++n;
         c += job_cost(j);
     }
-    const double seconds_per_step = ns_per_particle_step * 1e-9;
+    const double seconds_per_step =
+        ns_per_particle_step * (default_speed ? scene_cost_factor(config.scene) : 1.0) * 1e-9;
     const double wall_hours = estimate.wall_hours;
-    char line[300];
+    const std::string scene_note = default_speed ? scene_cost_note(config.scene) : std::string();
+    char line[512];
     std::snprintf(line, sizeof line,
-                  "estimate: %.3g hours on %d threads (%.3g core-hours) at %.3g ns per particle-step%s\n",
-                  wall_hours, threads, cost * seconds_per_step / 3600, ns_per_particle_step,
-                  ns_per_particle_step == bench_ns_per_particle_step
+                  "estimate: %.3g hours on %d thread%s (%.3g core-hours) at %.3g ns per particle-step%s%s\n",
+                  wall_hours, threads, threads == 1 ? "" : "s", cost * seconds_per_step / 3600, ns_per_particle_step,
+                  scene_note.c_str(),
+                  default_speed
                       ? " (an estimate: vibroshear bench's dense default state on a 2-core AMD EPYC virtual machine; "
-                        "time yours with `vibroshear bench` and pass --ns-per-particle-step)"
+                        "time this scene with `vibroshear bench` and its scene flags, and pass --ns-per-particle-step)"
                       : " (an estimate, from --ns-per-particle-step)");
     std::cout << line;
     std::cout << "cost by pressure:\n        p   jobs   particle-steps   share   core-hours\n";
@@ -155,7 +162,10 @@ int check_config(const std::string& config_file, int threads, double ns_per_part
 
 }  // namespace
 
-int check_command(const CheckArgs& a) { return check_config(a.config_file, a.threads, a.ns_per_particle_step, a.show_config); }
+int check_command(const CheckArgs& a) {
+    return check_config(a.config_file, a.threads, a.ns_per_particle_step, a.ns_option && a.ns_option->count() > 0,
+                        a.show_config);
+}
 
 CLI::App* add_bench_command(CLI::App& app, BenchArgs& a) {
     auto* bench = app.add_subcommand("bench", "Time the engine on the default scene (one thread, or --threads N systems at once)");

@@ -61,6 +61,7 @@ struct CheckArgs {
     std::string config_file;
     int threads = 0;
     double ns_per_particle_step = bench_ns_per_particle_step;
+    const CLI::Option* ns_option = nullptr;  // --ns-per-particle-step: given or the default
     bool show_config = false;
 };
 CLI::App* add_check_command(CLI::App& app, CheckArgs& a);

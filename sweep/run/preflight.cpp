@@ -13,19 +13,47 @@
 
 namespace vibroshear {
 
-HoursEstimate estimate_hours(const std::vector<JobSpec>& jobs, int threads, double ns_per_particle_step) {
+double scene_cost_factor(const SceneParams& scene) {
+    double factor = 1.0;
+    if (scene.friction > 0) factor *= 1.54;
+    if (scene.dispersity > 0) factor *= 1.92;
+    if (scene.contact_law == ContactLaw::hertz) factor *= 0.95;
+    return factor;
+}
+
+std::string scene_cost_note(const SceneParams& scene) {
+    std::vector<std::string> what;
+    if (scene.friction > 0) what.push_back("friction");
+    if (scene.dispersity > 0) what.push_back("size dispersity");
+    if (scene.contact_law == ContactLaw::hertz) what.push_back("Hertz contacts");
+    if (what.empty()) return "";
+    std::string list = what.front();
+    for (std::size_t k = 1; k < what.size(); ++k) list += ", " + what[k];
+    char line[160];
+    std::snprintf(line, sizeof line, " x %.3g for this scene (%s)", scene_cost_factor(scene), list.c_str());
+    return line;
+}
+
+HoursEstimate estimate_hours(const std::vector<JobSpec>& jobs, int threads, double ns_per_particle_step,
+                             bool ns_is_default_scene) {
     HoursEstimate e;
     e.threads = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    std::vector<double> costs;
-    for (const auto& j : jobs) costs.push_back(job_cost(j)), e.particle_steps += costs.back();
+    std::vector<double> costs, times;
+    double weighted = 0;
+    for (const auto& j : jobs) {
+        costs.push_back(job_cost(j));
+        times.push_back(costs.back() * (ns_is_default_scene ? scene_cost_factor(j.scene) : 1.0));
+        e.particle_steps += costs.back();
+        weighted += times.back();
+    }
     std::vector<std::size_t> order(jobs.size());
     for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
     sort_in_schedule_order(order, jobs, costs);
     std::vector<double> slot(static_cast<std::size_t>(e.threads), 0.0);
-    for (const std::size_t k : order) *std::min_element(slot.begin(), slot.end()) += costs[k];
+    for (const std::size_t k : order) *std::min_element(slot.begin(), slot.end()) += times[k];
     const double seconds_per_step = ns_per_particle_step * 1e-9;
     e.wall_hours = *std::max_element(slot.begin(), slot.end()) * seconds_per_step / 3600;
-    e.core_hours = e.particle_steps * seconds_per_step / 3600;
+    e.core_hours = weighted * seconds_per_step / 3600;
     return e;
 }
 
@@ -87,7 +115,7 @@ FailureForecast forecast_failures(const std::vector<JobSpec>& jobs) {
 
 std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, int threads) {
     const HoursEstimate e = estimate_hours(to_run, threads, bench_ns_per_particle_step);
-    char line[400];
+    char line[512];
     std::string text = "vibroshear: " + std::to_string(grid_jobs) + " jobs";
     const int done = grid_jobs - static_cast<int>(to_run.size());
     if (done > 0) text += " (" + std::to_string(done) + " done in an earlier run, " + std::to_string(to_run.size()) + " to run)";
@@ -98,10 +126,11 @@ std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, 
     else if (e.wall_hours < 1) std::snprintf(line, sizeof line, " (%.2g minutes)", e.wall_hours * 60);
     else line[0] = '\0';
     text += line;
+    const std::string note = to_run.empty() ? std::string() : scene_cost_note(to_run.front().scene);
     std::snprintf(line, sizeof line,
-                  ", %.3g core-hours, at %.3g ns per particle-step (as vibroshear check estimates: the bench's "
+                  ", %.3g core-hours, at %.3g ns per particle-step%s (as vibroshear check estimates: the bench's "
                   "default state on a 2-core AMD EPYC virtual machine)\n",
-                  e.core_hours, bench_ns_per_particle_step);
+                  e.core_hours, bench_ns_per_particle_step, note.c_str());
     text += line;
     int past = 0;
     double max_overlap = 0;

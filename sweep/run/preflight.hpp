@@ -15,15 +15,25 @@ namespace vibroshear {
 // default state, one thread) on a loaded 2-core AMD EPYC virtual machine (docs/performance.md).
 inline constexpr double bench_ns_per_particle_step = 20.0;
 
+// How much dearer a particle-step of a job's scene is than the default scene's, from the
+// engine's own dense states (docs/performance.md, "Each scene"): friction x 1.54, size
+// dispersity x 1.92, Hertz contacts x 0.95, their product when combined; 1 for the
+// default linear, frictionless, equal spheres. The time step's own change is in job_cost.
+double scene_cost_factor(const SceneParams& scene);
+// "" for the default scene; else " x 1.54 for this scene (friction)" and the like.
+std::string scene_cost_note(const SceneParams& scene);
+
 // The jobs in the sweep's order (sort_in_schedule_order) on `threads` slots (<= 0: all
-// cores), each taking job_cost x ns, each to the first free slot: the schedule's end, not
-// just the sum / threads.
+// cores), each taking job_cost x ns (x scene_cost_factor when `ns_is_default_scene`: ns
+// is then the default scene's, as bench_ns_per_particle_step is), each to the first free
+// slot: the schedule's end, not just the sum / threads.
 struct HoursEstimate {
     int threads = 0;
     double particle_steps = 0;  // the jobs' total cost
     double wall_hours = 0, core_hours = 0;
 };
-HoursEstimate estimate_hours(const std::vector<JobSpec>& jobs, int threads, double ns_per_particle_step);
+HoursEstimate estimate_hours(const std::vector<JobSpec>& jobs, int threads, double ns_per_particle_step,
+                             bool ns_is_default_scene = true);
 
 // One line per value an axis of the grid (or a setting axis) holds more than once, e.g.
 // "grid.frequency: 0.5 is given 2 times; its jobs run once". The sweep merges them.
