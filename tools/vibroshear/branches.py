@@ -18,9 +18,10 @@ one to the other within its window (docs/model.md §3.3). From each job's time s
 H* is, for a bistable point (/points/bistable), the geometric mean of its branches'
 H_dense and H_dilated; for any other point `threshold` times the H_bar of the pressure's
 f = 0 reference (default 1.5: a layer 50 % thicker than at rest), or an absolute
-`--H-star`. Per point it reports the share of window time on the dilated branch, mu and
-H_bar averaged over the samples on each branch, the switches, the longest completed stay
-on each branch and the longest censored one (a lower bound on how long a branch lasts).
+`--H-star`. Per point it reports the share of window time on the dilated branch (the mean of
+its runs' shares), mu and H_bar averaged over the samples on each branch, the switches, the
+longest completed stay on each branch and the longest censored one (a lower bound on how
+long a branch lasts).
 
     python3 -m vibroshear.branches FILE.h5 [FILE.h5 ...] [--all] [--smooth 5] [--band 0.1]
                                    [--threshold 1.5 | --H-star H] [--markdown]
