@@ -54,6 +54,7 @@ import sys
 import numpy as np
 
 from . import results as vr  # the one reader of results files
+from .text_table import md_table  # noqa: F401 (also used as compare_ensembles.md_table)
 
 SIGMAS = 2.0  # the agreement bound, in combined standard errors; fixed on purpose
 # H's spread between runs (sd/mean) above which a state point is flagged as intermittent.
@@ -271,12 +272,6 @@ def compare(a, b):
 def windows(rs):
     tw = sorted({(r["transient"], r["window"]) for r in rs})
     return "; ".join(sorted({f"{t:.4g}+{w:.4g}" for t, w in tw}))
-
-
-def md_table(header, rows):
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(out)
 
 
 def main(argv=None):

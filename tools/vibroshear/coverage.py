@@ -25,6 +25,7 @@ import sys
 import numpy as np
 
 from . import results as vr
+from .text_table import md_table
 
 QUANTITIES = (
     ("mu", "mu", "mu_err", "mu_ci_low", "mu_ci_high"),
@@ -126,21 +127,16 @@ def coverage(paths, min_replicas=4):
 
 
 def markdown(rows):
-    lines = [
-        "| p | f | A | Gamma | quantity | n | mean | spread | median one-run error | spread / error | "
-        "one run covers the others | R = 2 covers the rest | R = 4 covers the rest |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for r in rows:
-        def frac(t):
-            return "%d/%d (%.0f %%)" % (t[0], t[1], 100 * t[0] / t[1]) if t[1] else "-"
+    header = ["p", "f", "A", "Gamma", "quantity", "n", "mean", "spread", "median one-run error", "spread / error",
+              "one run covers the others", "R = 2 covers the rest", "R = 4 covers the rest"]
 
-        lines.append(
-            "| %g | %.4g | %g | %.3g | %s | %d | %.5g | %.3g | %.3g | %.2f | %.0f %% | %s | %s |"
-            % (r["p"], r["f"], r["A"], r["Gamma"], r["quantity"], r["n"], r["mean"], r["spread"],
-               r["median_err"], r["ratio"], 100 * r["single"], frac(r["R2"]), frac(r["R4"]))
-        )
-    return "\n".join(lines)
+    def frac(t):
+        return "%d/%d (%.0f %%)" % (t[0], t[1], 100 * t[0] / t[1]) if t[1] else "-"
+
+    cells = [["%g" % r["p"], "%.4g" % r["f"], "%g" % r["A"], "%.3g" % r["Gamma"], r["quantity"], "%d" % r["n"],
+              "%.5g" % r["mean"], "%.3g" % r["spread"], "%.3g" % r["median_err"], "%.2f" % r["ratio"],
+              "%.0f %%" % (100 * r["single"]), frac(r["R2"]), frac(r["R4"])] for r in rows]
+    return md_table(header, cells)
 
 
 def main(argv=None):
