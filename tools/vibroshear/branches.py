@@ -136,8 +136,8 @@ def point_rows(res, all_points=False, smooth=5.0, band=0.1, threshold=1.5, H_sta
             star, rule = threshold * refs[pts["p"][i]], "reference"
         else:
             continue
-        jobs = [j for j in res.finished_replicas_of(i)]
-        per_job = [job_branches(res.series(j), float(pts["f"][i]), star, smooth, band) for j in jobs]
+        per_job = [job_branches(res.series(j), float(pts["f"][i]), star, smooth, band)
+                   for j in res.finished_replicas_of(i)]
         if not per_job:
             continue
         all_stays = [s for pj in per_job for s in pj["stays"]]
