@@ -24,8 +24,8 @@ void visit_scene(Scene& s, F&& f) {
     f("scene.frequency", s.frequency);
     f("scene.amplitude", s.amplitude);
     f("scene.seed", s.seed);
-    // Auto stiffness: in a job's canonical text only when on (grid.cpp), so that jobs
-    // without it keep the identities they had before these fields existed.
+    // Auto stiffness: in a job's canonical text only when on (grid.cpp), so that the
+    // identity of a job without it does not depend on these fields.
     f("scene.auto_stiffness", s.auto_stiffness);
     f("scene.max_overlap", s.max_overlap);
     // The overlap model and its margin: in a job's canonical text only with auto stiffness
@@ -50,7 +50,7 @@ void visit_run(Run& r, F&& f) {
     f("run.checkpoint_interval", r.checkpoint_interval);
     f("run.histogram_bins", r.histogram_bins);
     // Adaptive production: in a job's canonical text only when target_error > 0 (grid.cpp),
-    // so that jobs without it keep the identities they had before these fields existed.
+    // so that the identity of a job without it does not depend on these fields.
     f("run.target_error", r.target_error);
     f("run.max_production", r.max_production);
     // The start: in a job's canonical text only when not dense (grid.cpp).

@@ -54,7 +54,7 @@ template <class Outcome, class F> void visit_outcome(Outcome& o, F&& f) {
 }
 
 // The energy account (output.energy): in a record only when it was kept, so that the
-// records and checksums of jobs without it are those of before it existed.
+// record and checksum of a job without it do not depend on these fields.
 template <class Energy, class F> void visit_energy(Energy& e, F&& f) {
     f("energy.work_bottom", e.work_bottom);
     f("energy.work_load", e.work_load);
@@ -91,9 +91,9 @@ public:
     }
     void name(const char* n) { bytes(n, std::char_traits<char>::length(n) + 1); }
     template <class V> void field(const char* n, const V& value) {
-        // Fields added since the checksum existed are left out at their defaults (the
-        // linear law, no dispersity, k_t/k_n = 2/7), so that a record of a job without
-        // them has the checksum it had before they could be chosen.
+        // The optional scene fields are left out at their defaults (the linear law, no
+        // dispersity, k_t/k_n = 2/7), so that the checksum of a record of a job that does
+        // not use them does not depend on them.
         if constexpr (std::is_same_v<V, ContactLaw>) {
             if (value == ContactLaw::linear) return;
             name(n);
@@ -227,9 +227,9 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
     visit_series(outcome.series, [&where, n](const char* name, const std::vector<double>& v) {
         if (v.size() != n) throw std::runtime_error(where + ": series " + name + " is not as long as series t");
     });
-    // Records written since the checksum existed carry it: a changed byte of any field
-    // or series refuses the record. Older ones (no checksum) are read as they are; the
-    // journal still checks their identity (sweep/run/journal.cpp).
+    // A record with a checksum is refused when a byte of any field or series changed; one
+    // without (written by versions without checksums) is read as it is, and the journal
+    // still checks its identity (sweep/run/journal.cpp).
     if (file.has_attribute("checksum") && file.attribute<std::uint64_t>("checksum") != checksum_of(outcome))
         throw std::runtime_error(where + ": checksum mismatch: the record was altered or damaged");
     // An older record of a finished job ran the window of run.production.
