@@ -43,10 +43,16 @@ json with(const char* pointer, json value) { return vibroshear::testing::with_va
 // the replicas scatter by `scatter` (relative) around it, more near the weakening onset
 // at u = 0.4 where a lone run could not decide; H = 20 (or `dilated` on odd replicas
 // where u lies in [dilated_lo, dilated_hi]).
+// With plateau_hi > 0, mu sits at the superlubric threshold 0.01 for u in [plateau_lo,
+// plateau_hi]: a gradual transition no count of replicas decides.
 struct Model {
     double scatter = 0.02;
     double dilated_lo = 0, dilated_hi = 0, dilated = 60;
-    double mu(double u) const { return u < 0.4 ? 0.25 : std::min(0.25, 0.1 / u); }
+    double plateau_lo = 0, plateau_hi = 0;
+    double mu(double u) const {
+        if (plateau_hi > 0 && u >= plateau_lo && u <= plateau_hi) return 0.01;
+        return u < 0.4 ? 0.25 : std::min(0.25, 0.1 / u);
+    }
 };
 
 JobOutcome outcome(const JobSpec& spec, const Model& model) {
@@ -205,24 +211,24 @@ TEST_CASE("adaptive replicas: more only where the phase is undetermined, in batc
         for (std::size_t k = 0; k < pt.jobs.size(); ++k) CHECK(summary.jobs[pt.jobs[k]].spec.replica == static_cast<int>(k));
 }
 
-TEST_CASE("refinement: each boundary at each (p, A) bracketed within the ratio, or capped, or none in range") {
+TEST_CASE("refinement: each boundary at each (p, A) bracketed within the ratio, a zone, capped, or none in range") {
     const SweepConfig config = parse_config(base());
     const Swept s = sweep(config, Model{});
     CHECK(s.plan.complete);
     CHECK(s.plan.rounds > 1);
     const SweepSummary summary = summary_of(config, s);
     REQUIRE(summary.boundaries.size() == 2 * 2 * 2);  // (p, A) x 2 boundaries
-    int bracketed = 0;
+    int bracketed = 0;  // bracketed or zone: either holds the model's boundary
     for (const BoundaryRow& b : summary.boundaries) {
         CAPTURE(b.spec.scene.pressure);
         CAPTURE(b.spec.scene.amplitude);
         CAPTURE(boundary_name(b.boundary));
         CAPTURE(b.status);
-        CHECK((b.status == "bracketed" || b.status == "capped" || b.status == "none"));
+        CHECK((b.status == "bracketed" || b.status == "zone" || b.status == "capped" || b.status == "none"));
         CHECK(b.refined <= config.refine.max_points);
-        if (b.status == "bracketed") {
+        if (b.status == "bracketed" || b.status == "zone") {
             ++bracketed;
-            CHECK(b.u_high / b.u_low <= 1.3);
+            if (b.status == "bracketed") CHECK(b.u_high / b.u_low <= 1.3);
             // The model's boundaries: weakening where 0.1/u = 0.9 mu0, superlubric at u = 10.
             const double u_true = b.boundary == Boundary::weakening ? 0.1 / (0.9 * 0.25) : 10.0;
             // Within the model's run-to-run scatter near the onset (+-14 % in mu, hence in u).
@@ -237,6 +243,46 @@ TEST_CASE("refinement: each boundary at each (p, A) bracketed within the ratio, 
     int refined = 0;
     for (const PointSummary& pt : summary.points) refined += pt.refined ? 1 : 0;
     CHECK(refined > 0);
+}
+
+TEST_CASE("refinement stops at an undetermined zone: a gradual transition sampled within the ratio is a result") {
+    const SweepConfig config = parse_config(with("/grid/refine/ratio", 1.5));
+    Model model;
+    model.plateau_lo = 5;
+    model.plateau_hi = 15;
+    const Swept s = sweep(config, model);
+    CHECK(s.plan.complete);
+    const SweepSummary summary = summary_of(config, s);
+    int zones = 0;
+    for (const BoundaryRow& b : summary.boundaries) {
+        CAPTURE(b.spec.scene.pressure);
+        CAPTURE(b.spec.scene.amplitude);
+        CAPTURE(boundary_name(b.boundary));
+        CAPTURE(b.status);
+        CHECK(b.status != "open");
+        if (b.status != "zone") continue;
+        CHECK(b.u_high > 1.5 * b.u_low);
+        // The undetermined points lie where the model leaves the phase open: on the plateau
+        // (superlubric), or where the replicas scatter most, around the weakening onset
+        // at u = 0.44 (weakening).
+        const double open_lo = b.boundary == Boundary::superlubric ? model.plateau_lo : 0.25;
+        const double open_hi = b.boundary == Boundary::superlubric ? model.plateau_hi : 0.7;
+        zones += b.boundary == Boundary::superlubric ? 1 : 0;
+        // Stopped by the zone, not by the cap.
+        CHECK(b.refined < config.refine.max_points);
+        const auto lo = std::find(b.group.begin(), b.group.end(), b.low);
+        const auto hi = std::find(b.group.begin(), b.group.end(), b.high);
+        REQUIRE(hi - lo >= 2);
+        for (auto it = lo; it < hi; ++it) CHECK(summary.points[*(it + 1)].u <= 1.5 * summary.points[*it].u * (1 + 1e-9));
+        for (auto it = lo + 1; it < hi; ++it) {
+            CHECK(summary.points[*it].u >= open_lo);
+            CHECK(summary.points[*it].u <= open_hi);
+            CHECK_FALSE(summary.points[*it].decided);
+            CHECK(summary.points[*it].n_replicas == config.replicas_max);
+        }
+    }
+    // A/d = 2 crosses the plateau at both pressures (u from 2.5 to 25 on the grid).
+    CHECK(zones >= 2);
 }
 
 TEST_CASE("the plan is a function of finished outcomes: group by group, whatever else has run") {

@@ -46,7 +46,7 @@ class Boundaries(unittest.TestCase):
                 b["u_high"][0] = 1.0
             code, text = validate(bad)
             self.assertNotEqual(code, 0, text)
-            self.assertIn("/boundaries/status: wrong not one of bracketed, capped, none, open", text)
+            self.assertIn("/boundaries/status: wrong not one of bracketed, zone, capped, none, open", text)
             self.assertIn("/boundaries: u_low above u_high in 1 rows", text)
 
 

@@ -109,7 +109,8 @@ void write_boundaries_table(h5::Group& g, const std::vector<BoundaryRow>& rows) 
     w.real("f_low", frequency_units, "f of the point at u_low", [](B x) { return x.f_low; });
     w.real("f_high", frequency_units, "f of the point at u_high", [](B x) { return x.f_high; });
     w.text("status", h5::StringLayout::variable,
-           "bracketed (u_high/u_low within grid.refine.ratio), capped (grid.refine.max_points reached first), none "
+           "bracketed (u_high/u_low within grid.refine.ratio), zone (wider, every point between undetermined at "
+           "run.replicas.max, neighbours within the ratio), capped (grid.refine.max_points reached first), none "
            "(no crossing among the points: u_low alone when all are below, u_high alone when all are above), open "
            "(wider than the ratio, refinement off or not finished)",
            [](B x) { return x.status; });

@@ -16,7 +16,8 @@
 //      settled (decided, at the replica cap, or none finished) and whose (p, A) has had
 //      fewer than max_points frequencies added gets one new frequency, at the geometric
 //      mean u of the widest gap in log u between neighbouring points inside the bracket,
-//      with run.replicas.min replicas.
+//      with run.replicas.min replicas. A zone (status "zone": the points between are all
+//      undetermined at run.replicas.max, neighbours within the ratio) is not refined.
 // A round that adds nothing ends the group. What runs next is thereby a function of the
 // finished outcomes only: another thread count, a resumed sweep, MPI and shards (which
 // own whole groups: sweep/plan/shards.hpp) plan the same jobs and write the same file.

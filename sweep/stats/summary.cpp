@@ -252,6 +252,24 @@ void find_branches(PointSummary& pt, std::vector<JobSummary>& jobs, const Analys
     pt.H_dilated = h_hi / n_hi;
 }
 
+// Whether a crossing wider than grid.refine.ratio from row `low` to row `high` of `group`
+// (rows by u) is an undetermined zone: every point between them is settled undetermined
+// (at run.replicas.max, or none finished) and neighbouring points are at most the ratio
+// apart in u, so that no added frequency can narrow the bracket, only more replicas could.
+bool undetermined_zone(const SweepConfig& config, const std::vector<PointSummary>& points,
+                       const std::vector<std::size_t>& group, std::size_t low, std::size_t high) {
+    const auto lo = std::find(group.begin(), group.end(), low);
+    const auto hi = std::find(group.begin(), group.end(), high);
+    if (lo == group.end() || hi == group.end() || hi - lo < 2) return false;
+    for (auto it = lo + 1; it < hi; ++it) {
+        const PointSummary& pt = points[*it];
+        if (pt.decided || !(pt.n_finished == 0 || pt.n_replicas >= config.replicas_max)) return false;
+    }
+    for (auto it = lo; it < hi; ++it)
+        if (points[*(it + 1)].u > config.refine.ratio * points[*it].u * (1 + 1e-9)) return false;
+    return true;
+}
+
 // The phase boundaries of every (settings, p, A) (BoundaryRow).
 std::vector<BoundaryRow> find_boundaries(const SweepConfig& config, const std::vector<PointSummary>& points) {
     std::map<std::tuple<decltype(settings_key(JobSpec{})), double, double>, std::vector<std::size_t>> groups;
@@ -306,6 +324,7 @@ std::vector<BoundaryRow> find_boundaries(const SweepConfig& config, const std::v
                 set_low(known[first - 1]);
                 set_high(known[first]);
                 if (r.u_high <= config.refine.ratio * r.u_low) r.status = "bracketed";
+                else if (undetermined_zone(config, points, group, r.low, r.high)) r.status = "zone";
                 else if (config.refine.on() && refined >= config.refine.max_points) r.status = "capped";
                 else r.status = "open";
             } else {

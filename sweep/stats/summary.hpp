@@ -102,15 +102,18 @@ enum class Side : int { unknown = 0, below = 1, above = 2 };
 
 // One phase boundary at one (settings, p, A): the bracket of the first transition in u from
 // a point below it to a point above it (points of unknown side between are passed over).
-// status: bracketed (u_high / u_low <= grid.refine.ratio), capped (grid.refine added its
-// max_points at this (p, A) first), none (no transition: u_low is then the largest u when
-// every point is below, u_high the smallest when every point is above, the other NaN),
-// open (a transition wider than the ratio that refinement has not finished, or is off).
+// status: bracketed (u_high / u_low <= grid.refine.ratio), zone (wider, but every point
+// between is undetermined at run.replicas.max and neighbours are at most the ratio apart:
+// the transition is gradual at this many replicas, and no added frequency narrows it),
+// capped (grid.refine added its max_points at this (p, A) first), none (no transition:
+// u_low is then the largest u when every point is below, u_high the smallest when every
+// point is above, the other NaN), open (a transition wider than the ratio that refinement
+// has not finished, or is off).
 struct BoundaryRow {
     JobSpec spec;                // the (settings, p, A): a vibrated point's spec of the group
     Boundary boundary = Boundary::weakening;
     double u_low = 0, u_high = 0, Gamma_low = 0, Gamma_high = 0, f_low = 0, f_high = 0;
-    std::string status;          // bracketed, capped, none, open
+    std::string status;          // bracketed, zone, capped, none, open
     int points = 0;              // vibrated points of the group
     int refined = 0;             // of them, added by grid.refine
     int transitions = 0;         // changes of side along u among points of known side (1: monotonic)

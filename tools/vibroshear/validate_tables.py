@@ -50,9 +50,9 @@ class Validator(LayoutChecks):
         found = self.check_datasets(group, "/boundaries", spec)
         if "status" in found:
             statuses = set(as_text(x) for x in np.asarray(found["status"][()]).reshape(-1).tolist())
-            bad = sorted(statuses - {"bracketed", "capped", "none", "open"})
+            bad = sorted(statuses - {"bracketed", "zone", "capped", "none", "open"})
             if bad:
-                self.problem("/boundaries/status: %s not one of bracketed, capped, none, open" % ", ".join(bad))
+                self.problem("/boundaries/status: %s not one of bracketed, zone, capped, none, open" % ", ".join(bad))
         if "u_low" in found and "u_high" in found:
             lo, hi = np.asarray(found["u_low"][()], float), np.asarray(found["u_high"][()], float)
             both = np.isfinite(lo) & np.isfinite(hi)
