@@ -233,6 +233,21 @@ class RealSweepTest(tiny_sweep.SweptOnce, ImageChecks):
         series = res.series(res.replicas_of(1)[1])
         self.assertEqual(len(series["t"]), len(series["mu"]))
 
+    def test_boundaries_read_as_the_file_holds_them(self):
+        b = self.res.boundaries
+        self.assertIsNotNone(b)
+        with h5py.File(self.h5, "r") as h5:
+            g = h5["boundaries"]
+            self.assertEqual(b.n, g["p"].shape[0])
+            self.assertEqual(list(b["status"]), [x.decode() if isinstance(x, bytes) else x for x in g["status"][()]])
+            np.testing.assert_array_equal(b["u_low"], g["u_low"][()])
+        self.assertEqual(set(b["boundary"]), {"weakening", "superlubric"})
+        self.assertNotIn("status", b.codes)   # text, not the jobs' status enum
+        # Joined with itself: each (settings, p, A) and boundary once.
+        joined = vibroshear.results.combine([self.res, self.vr.load(self.h5)])
+        self.assertEqual(joined.boundaries.n, b.n)
+        self.assertEqual(list(joined.boundaries["row"]), list(range(b.n)))
+
     def test_figures_draw_the_points(self):
         import matplotlib.pyplot as plt
 

@@ -1,6 +1,6 @@
 """Tests of the helpers of vibroshear.reproduce on constructed inputs: onsets, intervals,
 bands and tallies of verdicts, chi^2, the fit mu = c/u, numbers in text, and the dip
-test of an H histogram's bimodality.
+test of an H histogram's bimodality; the section on the boundaries found.
 
     PYTHONPATH=tools /usr/bin/python3 tests/test_reproduce_helpers.py [-v] [TestCase[.test]]
 """
@@ -74,6 +74,71 @@ class HelpersTest(unittest.TestCase):
         self.assertEqual(rp.fmt_pm(0.1034567, 0.00123), "0.1035 ± 0.0012")
         self.assertEqual(rp.fmt_pm(49.6, 3.2), "49.6 ± 3.2")
         self.assertEqual(rp.fmt_pm(float("nan"), 1), "n/a")
+
+
+class BoundariesTest(unittest.TestCase):
+    """The report's section on /boundaries (reproduce_boundaries): an onset's interval
+    from a row's status, whether onsets at several pressures are one, and the section on
+    a constructed table."""
+
+    @staticmethod
+    def table(rows):
+        from vibroshear.tables import Table
+
+        t = Table("made.h5", "/boundaries", len(rows))
+        names = ("p", "A", "boundary", "u_low", "u_high", "Gamma_low", "Gamma_high", "status", "points",
+                 "refined")
+        for k, name in enumerate(names):
+            values = [r[k] for r in rows]
+            t[name] = np.array(values, dtype=str if isinstance(values[0], str) else float)
+        return t
+
+    def test_interval_of_each_status(self):
+        nan, inf = math.nan, math.inf
+        t = self.table([
+            (1, 1, "weakening", 0.2, 0.3, 0.05, 0.11, "bracketed", 9, 3),
+            (1, 1, "superlubric", 5.0, 9.0, 20.0, 60.0, "zone", 9, 3),
+            (5, 1, "weakening", 0.4, nan, 0.2, nan, "none", 7, 0),
+            (5, 1, "superlubric", nan, 2.0, nan, 1.0, "none", 7, 0),
+            (10, 1, "weakening", 0.2, 0.6, 0.05, 0.3, "open", 7, 1),
+            (10, 1, "superlubric", nan, nan, nan, nan, "none", 7, 0)])
+        of = rp.onset_interval_of
+        self.assertEqual(of(t, 0, "weakening"), (0.05, 0.11))      # weakening in Gamma
+        self.assertEqual(of(t, 1, "superlubric"), (5.0, 9.0))      # superlubricity in u
+        self.assertEqual(of(t, 2, "weakening"), (0.2, inf))        # all below: above the range
+        self.assertEqual(of(t, 3, "superlubric"), (0.0, 2.0))      # all above: below it
+        self.assertIsNone(of(t, 4, "weakening"))                   # not finished
+        self.assertIsNone(of(t, 5, "superlubric"))                 # no point of known side
+
+    def test_movement(self):
+        mv, inf = rp.movement, math.inf
+        self.assertEqual(mv({1: (0.05, 0.2), 5: (0.1, 0.3), 10: (0.15, inf)}), ("one", (0.15, 0.2)))
+        self.assertEqual(mv({1: (1, 2), 5: (3, 4), 10: (5, 6)}), ("rises", [(1, 5), (1, 10), (5, 10)]))
+        self.assertEqual(mv({1: (5, 6), 10: (1, 2)}), ("falls", [(1, 10)]))
+        word, pairs = mv({1: (1, 2), 5: (5, 6), 10: (3, 4)})
+        self.assertEqual(word, "moves")
+        self.assertEqual(sorted(pairs), [(1, 5), (1, 10), (5, 10)])
+        self.assertIn("one onset fits every pressure: Gamma 0.15 to 0.2",
+                      rp.movement_text("one", (0.15, 0.2), "Gamma"))
+        self.assertIn("rises with p (p = 1 and 5 disjoint)", rp.movement_text("rises", [(1, 5)], "u"))
+
+    def test_section(self):
+        class Res:
+            pass
+
+        res = Res()
+        res.boundaries = self.table([
+            (1, 1, "weakening", 0.2, 0.3, 0.05, 0.11, "bracketed", 9, 3),
+            (10, 1, "weakening", 0.3, 0.4, 0.09, 0.16, "zone", 9, 3),
+            (1, 1, "superlubric", 5.0, 6.0, 20.0, 30.0, "bracketed", 9, 3),
+            (10, 1, "superlubric", 12.0, 14.0, 80.0, 110.0, "capped", 9, 8)])
+        text = "\n".join(rp.boundaries_section(res, rp.Rules()))
+        self.assertIn("4 rows: 2 bracketed, 1 zone, 1 capped.", text)
+        self.assertIn("| 1 | 10 | 0.3 – 0.4 | 0.09 – 0.16 | 0.09 – 0.16 | 0.1 | zone | 9 (3) |", text)
+        self.assertIn("- A/d = 1: one onset fits every pressure: Gamma 0.09 to 0.11", text)
+        self.assertIn("- A/d = 1: the onset rises with p (p = 1 and 10 disjoint)", text)
+        res.boundaries = None
+        self.assertIn("no /boundaries table", "\n".join(rp.boundaries_section(res, rp.Rules())))
 
 
 class BimodalityTest(unittest.TestCase):

@@ -63,6 +63,7 @@ set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120
 # numbered as the study's, from time series, snapshots and polydisperse runs too
 # (test_reproduce_figures.py).
 foreach(file_case test_reproduce_helpers.py:HelpersTest test_reproduce_helpers.py:BimodalityTest
+                  test_reproduce_helpers.py:BoundariesTest
                   test_reproduce_claims.py:StudyPictureTest test_reproduce_claims.py:BrokenPictureTest
                   test_reproduce_claims.py:PartialGridTest test_reproduce_claims.py:FairVerdictsTest
                   test_reproduce.py:StagesTest test_reproduce.py:CommandLineTest test_reproduce.py:RealSweepTest

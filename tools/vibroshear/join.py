@@ -166,6 +166,24 @@ def combine(results, path=None):
     else:
         joined.hist = None
         joined.jobs.pop("H_histogram", None)
+    # The boundaries are per (settings, p, A): each file's rows, one after another (a (p, A)
+    # two files both hold is kept from the first); None when no file has them.
+    bounds = [r.boundaries for r in results if r.boundaries is not None and r.boundaries.n]
+    joined.boundaries = None
+    if bounds:
+        keys = ("p", "A", "boundary") + tuple(c for c in SETTING_COLUMNS if all(c in b for b in bounds))
+        seen_rows, masks = set(), []
+        for b in bounds:
+            mask = np.zeros(b.n, dtype=bool)
+            for row in range(b.n):
+                key = tuple(str(b[c][row]) if c == "boundary" else float(b[c][row]) for c in keys)
+                if key not in seen_rows:
+                    seen_rows.add(key)
+                    mask[row] = True
+            masks.append(mask)
+        joined.boundaries = _concat_tables(bounds, masks, "/boundaries", joined.path)
+        if "row" in joined.boundaries:
+            joined.boundaries["row"] = np.arange(joined.boundaries.n, dtype=np.int64)
     joined.phase_diagram = {}
     joined.summary = {}
     joined._series_groups = None

@@ -31,6 +31,10 @@ grid (some pressures, failed or missing jobs): what the data cannot decide is
      bracket of eps across each series' onset;
   7. the phase diagram at A/d = 1 (Fig. 5): measured against predicted phases.
 
+After the claims, the phase boundaries the sweep found (/boundaries; reproduce_boundaries):
+each (p, A)'s weakening and superlubric bracket with its status, and whether each onset
+moves with p (weakening in Gamma, superlubricity in u).
+
 The claims the study makes at its own amplitude (2, 3 and 7: Figs. 2c, 4, 5) are judged
 at A/d = 1 (their verdict) and over every amplitude. Each section says what its numbers
 are; the report starts with the command that regenerates it.
@@ -41,7 +45,7 @@ report, and each can be changed on the command line (--mu0-band 0.03, ...).
 The parts: reproduce_rules (Rules, the verdicts, numbers in text), reproduce_stats
 (chi^2, the fits, the dip test), reproduce_data (the state points and their series),
 the claims in reproduce_friction (1, 3, 4), reproduce_gap (2) and reproduce_phases
-(5, 6, 7), the figures in reproduce_figures (the list), reproduce_series_figures (Figs.
+(5, 6, 7), the boundaries found in reproduce_boundaries, the figures in reproduce_figures (the list), reproduce_series_figures (Figs.
 2a, 2b) and reproduce_study_figures (Fig. 3b, c and mu0 per pressure); this module puts the report together and is the command
 line. Every name of the parts is a name of this module too.
 
@@ -93,6 +97,8 @@ from .reproduce_friction import (amplitude_parts, claim_collapse, claim_mu0, cla
 from .reproduce_gap import (MAD_SCALE, bimodality_part, claim_sigma_h, drop_after_peak,  # noqa: F401
                             histogram_tests, peak_verdict, rise_above, series_parts, sigma_floor, sigma_peak,
                             sigma_state)
+from .reproduce_boundaries import (boundaries_section, movement, movement_text,  # noqa: F401
+                                   onset_interval_of)
 from .reproduce_phases import (PHASE_ROWS, claim_energy, claim_phase_diagram, claim_superlubric,  # noqa: F401
                                eps_bracket_verdict, listed, superlubric_brackets, superlubric_onsets)
 from .points import energy_penalty_err  # noqa: F401
@@ -153,6 +159,7 @@ def build_report(pts, path, rules, figures=None, notes=(), command=None):
     out.append("")
     for s in sections:
         out.append(s.markdown())
+    out += boundaries_section(pts.results, rules)
     out += ["## Figures", "", "Numbered as the study's figures (our reading of them, not its captions), then the "
             "extras. Every legend says what its error bars are: the combined error of R replicas (docs/model.md §4), "
             "or one run's error, a lower bound (runs differing only in seed scatter 2 to 13 times more at rest), or both, "

@@ -6,6 +6,7 @@ reader every tool of the package goes through.
     res = vibroshear.load("sweep.h5")
     res.points["mu"], res.points["mu_err"]        # one element per state point
     res.points["phase"]                           # names: "no_weakening", "weakening", ...
+    res.boundaries["u_low"], res.boundaries["status"]  # the phase boundaries' brackets
     res.points.codes["phase"]                     # the same as integers (none = -1)
     vibroshear.phase_label("no_weakening")        # "no weakening": for figure legends
     res.jobs["mu"][res.replicas_of(3)]            # the replicas of point 3
@@ -83,6 +84,8 @@ class Results:
 
     jobs, points   Tables (one row per job = replica; one row per state point)
     phase_diagram  dict of the arrays of /phase_diagram (empty when absent)
+    boundaries     Table of /boundaries (one row per (settings, p, A) and boundary;
+                   status as text), or None when the file has none
     summary        dict of the attributes of /summary (empty when absent)
     attrs          root attributes; config: the parsed root attribute `config`
     legacy         True for a file written before /points (points = jobs)
@@ -138,6 +141,10 @@ class Results:
                         self.phase_diagram[name] = ds[()]
                         self._phase_diagram_attrs[name] = {k: _attr(v) for k, v in ds.attrs.items()
                                                            if k in ("units", "description")}
+            self.boundaries = None
+            if "boundaries" in h5 and isinstance(h5["boundaries"], h5py.Group):
+                self.boundaries = _read_table(h5, path, "boundaries", ("p", "A", "boundary", "u_low", "u_high",
+                                                                      "status"), "p", enums=False)
             self.summary = {}
             if "summary" in h5:
                 self.summary = {k: _attr(v) for k, v in h5["summary"].attrs.items()}

@@ -135,8 +135,10 @@ class Table(dict):
         return "<Table %s: %d rows, columns %s>" % (self.group, self.n, ", ".join(self.keys()))
 
 
-def _read_table(h5, path, group_name, required, length_of):
-    """Every dataset of a group of equal-length columns, as a Table."""
+def _read_table(h5, path, group_name, required, length_of, enums=True):
+    """Every dataset of a group of equal-length columns, as a Table (the ENUMS columns as
+    names and codes; with enums False every text column stays text, as /boundaries'
+    status)."""
     import h5py
 
     where = "/" + group_name
@@ -158,7 +160,7 @@ def _read_table(h5, path, group_name, required, length_of):
         table.attrs[name] = {k: _attr(v) for k, v in ds.attrs.items()
                              if k in ("units", "description")}
         table.stored.add(name)
-        if name in ENUMS:
+        if enums and name in ENUMS:
             table.set_enum(name, _enum_codes(ds, "%s: %s/%s" % (path, where, name),
                                              ENUMS[name][0]))
         elif h5py.check_string_dtype(ds.dtype) is not None or ds.dtype.kind in "SO":
