@@ -129,6 +129,11 @@ foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reprodu
     endif()
   endforeach()
 endforeach()
+# vibroshear.hysteresis (runs started dense against runs started dilated).
+add_test(NAME tools.Hysteresis COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_hysteresis.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.Hysteresis PROPERTIES LABELS "tools" TIMEOUT 120
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.branches (stays on the dense and dilated branches from H(t)).
 add_test(NAME tools.Branches COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_branches.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -1,0 +1,124 @@
+"""vibroshear.hysteresis: a run's branches, the pooled per-branch statistics, where both
+branches live and their residence times, on constructed series; and the command on two
+tiny sweeps with time series, one started dense and one dilated.
+
+    PYTHONPATH=tools /usr/bin/python3 tests/test_hysteresis.py [-v]
+"""
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+from vibroshear import hysteresis as hy
+from vibroshear.branches import DENSE, DILATED
+
+import tiny_sweep
+
+
+def series(switch_at=None, back_at=None, T=200.0, dense=15.0, dilated=60.0, step=0.05):
+    """H(t) dense until switch_at, dilated until back_at, dense after; mu 0.1 dense, 0.02
+    dilated; a small alternating wiggle so that each branch has a known spread."""
+    t = np.arange(0, T, step)
+    on = np.zeros(len(t), dtype=bool)
+    if switch_at is not None:
+        on = t >= switch_at
+        if back_at is not None:
+            on &= t < back_at
+    wiggle = np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
+    H = np.where(on, dilated + 3 * wiggle, dense + 0.3 * wiggle)
+    mu = np.where(on, 0.02, 0.1)
+    return {"t": t, "H": H, "mu": mu}
+
+
+class ByHand(unittest.TestCase):
+    def test_a_run_that_switches_once(self):
+        r = hy.run_record(series(switch_at=80.0), f=0.0, H_star=24.0, smooth=1.0)
+        self.assertEqual(r["end"], DILATED)
+        self.assertEqual(r["switches"], 1)
+        self.assertAlmostEqual(r["first_switch"], 80.0, delta=1.0)
+        self.assertAlmostEqual(r["dilated_share"], 0.6, delta=0.01)
+        mu, H, sH = hy.pooled([r], "dense")
+        self.assertAlmostEqual(mu, 0.1, places=9)
+        self.assertAlmostEqual(H, 15.0, delta=0.05)
+        self.assertAlmostEqual(sH, 0.3 / 15.0, delta=0.003)
+        mu, H, sH = hy.pooled([r], "dilated")
+        # the samples near the switch, which the smoothing may put on either side, are left out
+        self.assertAlmostEqual(mu, 0.02, places=9)
+        self.assertAlmostEqual(sH, 3.0 / 60.0, delta=0.003)
+
+    def test_a_run_that_stays(self):
+        r = hy.run_record(series(), f=0.2, H_star=24.0)
+        self.assertEqual(r["end"], DENSE)
+        self.assertEqual(r["switches"], 0)
+        self.assertTrue(math.isnan(r["first_switch"]))
+        self.assertTrue(all(math.isnan(x) for x in hy.pooled([r], "dilated")))
+
+    def test_residence_counts_exits_not_cuts(self):
+        a = hy.run_record(series(switch_at=50.0, back_at=120.0), f=0.0, H_star=24.0, smooth=1.0)
+        b = hy.run_record(series(), f=0.0, H_star=24.0, smooth=1.0)
+        time, exits = hy.residence([a, b], DENSE)
+        self.assertAlmostEqual(time, 50 + 80 + 200, delta=1.0)
+        self.assertEqual(exits, 1)     # a left the dense branch once; its last stay and b are cut
+        time, exits = hy.residence([a, b], DILATED)
+        self.assertAlmostEqual(time, 70, delta=1.0)
+        self.assertEqual(exits, 1)
+
+    def test_both_branches_live_where_each_is_held_long_enough(self):
+        star = 24.0
+        rows = []
+        for u, dense_start, dilated_start in ((3.0, series(), series(switch_at=10.0)),        # dilated one gas
+                                              (10.0, series(), series(switch_at=0.0)),        # both hold
+                                              (30.0, series(switch_at=20.0), series(switch_at=0.0))):
+            for start, s in (("dense", dense_start), ("dilated", dilated_start)):
+                rec = hy.run_record(s, f=0.0, H_star=star, smooth=1.0)
+                rows.append(hy.point_row(10.0, 1.0, u / (2 * math.pi), u, start, [rec], star))
+        summary = hy.pressure_summary(rows, min_stay=50.0)
+        self.assertEqual(len(summary), 1)
+        # u = 3: the dilated-started run is dense for only 10 d/V, then gas for 190: both live.
+        # u = 10: each start stays on its own branch. u = 30: dense for only 20 d/V.
+        self.assertEqual(summary[0]["both"], [3.0, 10.0])
+        lines = hy.summary_lines(summary, 50.0)
+        self.assertIn("p = 10: both branches live", lines[0])
+        self.assertIn("at u = 3, 10 (of 3, 10, 30)", lines[0])
+        # a pressure with one branch only says so
+        none = hy.pressure_summary([r for r in rows if r["start"] == "dense" and r["u"] < 20], 50.0)
+        self.assertIn("no u with a stay", hy.summary_lines(none, 50.0)[0])
+
+
+class RealSweeps(unittest.TestCase):
+    def test_two_starts_and_the_figure(self):
+        def edit(start):
+            def change(cfg):
+                cfg["run"]["replicas"] = 2
+                cfg["run"]["start"] = start
+                cfg["grid"]["pressure"] = [1]
+                cfg["grid"]["amplitude"] = [1]
+                cfg["output"] = {"time_series": True}
+            return change
+
+        with tempfile.TemporaryDirectory() as d:
+            _, dense = tiny_sweep.run(d, "dense", edit("dense"))
+            _, dilated = tiny_sweep.run(d, "dilated", edit("dilated"))
+            png = os.path.join(d, "hysteresis.png")
+            run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, dilated, "--markdown",
+                                  "--figure", png], capture_output=True, text=True)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            lines = run.stdout.strip().splitlines()
+            table = [line for line in lines if line.startswith("| 1 |")]
+            self.assertEqual(len(table), 2)                  # the vibrated point, once per start
+            self.assertEqual(sorted(line.split(" | ")[2] for line in table), ["dense", "dilated"])
+            self.assertTrue(any(line.startswith("- p = 1: ") for line in lines))
+            self.assertGreater(os.path.getsize(png), 10000)
+            # bad options are refused by name
+            run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, "--min-stay", "-1"],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 2)
+            self.assertIn("--min-stay must be >= 0", run.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()

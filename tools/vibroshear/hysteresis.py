@@ -1,0 +1,257 @@
+"""The hysteresis near the superlubric onset: runs started dense against runs started
+dilated (run.start), branch by branch.
+
+Each file is one sweep (its runs share a start: /points/start); every vibrated point's
+runs are cut into stays on the dense or the dilated branch from H(t), as
+vibroshear.branches does (H smoothed over whole vibration periods, a band around H* =
+`threshold` times the H_bar of the pressure's f = 0 reference). Per pressure and u, and
+per start, it reports:
+
+- the runs, and on which branch they end;
+- the share of window time on the dilated branch;
+- mu, H_bar and sigma_H/H_bar on each branch (over the samples on it, pooled over the runs,
+  leaving out those within half a smoothing window of a switch; sigma_H is the spread of
+  the unsmoothed H about the branch's mean);
+- the switches, and the time of each run's first switch (from the window's start).
+
+Both branches live at a u where some run, of either start, stays at least `min_stay` d/V on
+each (a stay the window cuts counts with its length so far). Per pressure: that range of u,
+and each branch's mean residence time, estimated as the time spent on the branch over the
+number of times it was left (all runs of the pressure's points in the range; a branch never
+left has only a lower bound: the time spent).
+
+    vibroshear-hysteresis DENSE.h5 DILATED.h5 [MORE.h5 ...] [--smooth 5] [--band 0.1]
+                          [--threshold 1.5] [--min-stay 50] [--markdown] [--figure OUT.png]
+"""
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from . import results as vr
+from .branches import DENSE, DILATED, NAMES, classify, reference_H, smoothed, stays
+from .text_table import print_table
+
+
+def run_record(series, f, H_star, smooth=5.0, band=0.1):
+    """One run's branches from its series (dict of t, H, mu): the stays, the branch it ends
+    on, the dilated share, the time of its first switch (NaN: none), and per branch the
+    samples' count, sums of mu, H and H^2 (for pooled means and spreads)."""
+    t = np.asarray(series["t"], dtype=float)
+    H = np.asarray(series["H"], dtype=float)
+    mu = np.asarray(series["mu"], dtype=float)
+    window = max(1, math.ceil(smooth * f - 1e-9)) / f if f > 0 else smooth
+    b = classify(smoothed(t, H, window), H_star, band)
+    s = stays(t, b)
+    rec = {"stays": s, "end": s[-1]["branch"] if s else None,
+           "dilated_share": float(np.mean(b == DILATED)) if len(b) else math.nan,
+           "first_switch": float(s[1]["start"] - t[0]) if len(s) > 1 else math.nan,
+           "switches": max(0, len(s) - 1), "length": float(t[-1] - t[0]) if len(t) > 1 else 0.0}
+    # The branch statistics leave out the samples within half a smoothing window of a
+    # switch: the smoothed H crosses the band there a little before or after H itself.
+    clear = np.ones(len(t), dtype=bool)
+    for stay in s[1:]:
+        clear &= np.abs(t - stay["start"]) >= window / 2
+    for code, name in NAMES.items():
+        sel = (b == code) & clear
+        rec["n_" + name] = int(np.count_nonzero(sel))
+        rec["mu_sum_" + name] = float(np.sum(mu[sel]))
+        rec["H_sum_" + name] = float(np.sum(H[sel]))
+        rec["H2_sum_" + name] = float(np.sum(H[sel] ** 2))
+    return rec
+
+
+def pooled(records, name):
+    """mu, H_bar and sigma_H/H_bar over the samples on branch `name` of all records."""
+    n = sum(r["n_" + name] for r in records)
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    mu = sum(r["mu_sum_" + name] for r in records) / n
+    H = sum(r["H_sum_" + name] for r in records) / n
+    var = max(0.0, sum(r["H2_sum_" + name] for r in records) / n - H * H)
+    return mu, H, math.sqrt(var) / H if H > 0 else math.nan
+
+
+def longest(records, code):
+    """The longest stay on a branch among the records (cut by the window or not)."""
+    lengths = [s["length"] for r in records for s in r["stays"] if s["branch"] == code]
+    return max(lengths) if lengths else 0.0
+
+
+def point_row(p, A, f, u, start, records, H_star):
+    row = {"p": p, "A": A, "f": f, "u": u, "start": start, "runs": len(records), "H_star": H_star,
+           "end_dense": sum(r["end"] == DENSE for r in records),
+           "end_dilated": sum(r["end"] == DILATED for r in records),
+           "dilated_share": float(np.mean([r["dilated_share"] for r in records])),
+           "switches": sum(r["switches"] for r in records),
+           "first_switch": [r["first_switch"] for r in records if math.isfinite(r["first_switch"])],
+           "records": records}
+    for code, name in NAMES.items():
+        row["mu_" + name], row["H_" + name], row["sH_" + name] = pooled(records, name)
+        row["longest_" + name] = longest(records, code)
+    return row
+
+
+def residence(records, code):
+    """(time on the branch, times it was left) over the records: its mean residence time is
+    their ratio (an exponential stay's estimate with the window's cuts counted)."""
+    time = sum(s["length"] for r in records for s in r["stays"] if s["branch"] == code)
+    exits = sum(1 for r in records for s in r["stays"][:-1] if s["branch"] == code)
+    return time, exits
+
+
+def pressure_summary(rows, min_stay):
+    """Per pressure: the u where both branches live (a stay of at least min_stay on each,
+    over both starts), and each branch's residence estimate over the runs there."""
+    out = []
+    for p in sorted(set(r["p"] for r in rows)):
+        at_p = [r for r in rows if r["p"] == p]
+        both = []
+        for u in sorted(set(r["u"] for r in at_p)):
+            recs = [rec for r in at_p if r["u"] == u for rec in r["records"]]
+            if longest(recs, DENSE) >= min_stay and longest(recs, DILATED) >= min_stay:
+                both.append(u)
+        recs = [rec for r in at_p if r["u"] in both for rec in r["records"]]
+        summary = {"p": p, "both": both, "u_all": sorted(set(r["u"] for r in at_p)), "runs": len(recs)}
+        for code, name in NAMES.items():
+            summary["time_" + name], summary["exits_" + name] = residence(recs, code)
+        out.append(summary)
+    return out
+
+
+def rows_of(res, smooth=5.0, band=0.1, threshold=1.5):
+    """point_row for every vibrated point of a results file with time series."""
+    pts = res.points
+    refs = reference_H(res)
+    starts = pts.column("start", "dense")
+    rows = []
+    for i in range(pts.n):
+        if pts["f"][i] <= 0 or pts["p"][i] not in refs:
+            continue
+        star = threshold * refs[pts["p"][i]]
+        f = float(pts["f"][i])
+        records = [run_record(res.series(j), f, star, smooth, band) for j in res.finished_replicas_of(i)]
+        if records:
+            rows.append(point_row(float(pts["p"][i]), float(pts["A"][i]), f, float(pts["u"][i]), str(starts[i]),
+                                  records, star))
+    return rows
+
+
+def _f(x, spec):
+    return "-" if x is None or not math.isfinite(x) else spec % x
+
+
+def print_rows(rows, markdown=False, out=None):
+    head = ("p", "u", "start", "runs", "end dense / dilated", "dilated share", "mu dense", "mu dilated",
+            "H dense", "H dilated", "sigma_H/H dense", "sigma_H/H dilated", "switches", "first switch (d/V)")
+    lines = []
+    for r in sorted(rows, key=lambda r: (r["p"], r["u"], r["start"])):
+        first = ", ".join("%.0f" % x for x in sorted(r["first_switch"])) or "-"
+        lines.append(("%g" % r["p"], "%.3g" % r["u"], r["start"], "%d" % r["runs"],
+                      "%d / %d" % (r["end_dense"], r["end_dilated"]), "%.2f" % r["dilated_share"],
+                      _f(r["mu_dense"], "%.4f"), _f(r["mu_dilated"], "%.4f"), _f(r["H_dense"], "%.1f"),
+                      _f(r["H_dilated"], "%.1f"), _f(r["sH_dense"], "%.3f"), _f(r["sH_dilated"], "%.3f"),
+                      "%d" % r["switches"], first))
+    print_table(head, lines, markdown, out)
+
+
+def summary_lines(summaries, min_stay):
+    lines = []
+    for s in summaries:
+        if s["both"]:
+            where = "both branches live (a stay of %g d/V or more on each) at u = %s (of %s)" % (
+                min_stay, ", ".join("%.3g" % u for u in s["both"]), ", ".join("%.3g" % u for u in s["u_all"]))
+            parts = []
+            for name in ("dense", "dilated"):
+                time, exits = s["time_" + name], s["exits_" + name]
+                parts.append("%s left %d times in %.0f d/V (mean stay %s)" % (
+                    name, exits, time, "%.0f d/V" % (time / exits) if exits else "over %.0f d/V" % time))
+            where += "; over their %d runs: %s" % (s["runs"], "; ".join(parts))
+        else:
+            where = "no u with a stay of %g d/V or more on both branches (u = %s)" % (
+                min_stay, ", ".join("%.3g" % u for u in s["u_all"]))
+        lines.append("p = %g: %s" % (s["p"], where))
+    return lines
+
+
+def figure(rows, path):
+    """mu and H_bar on each branch against u, one column per pressure; filled markers:
+    runs started dense, open: started dilated."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ps = sorted(set(r["p"] for r in rows))
+    fig, axes = plt.subplots(2, len(ps), figsize=(max(7.0, 3.6 * len(ps)), 6.2), squeeze=False, sharex="col")
+    colour = {"dense": "#0077bb", "dilated": "#cc3311"}
+    for k, p in enumerate(ps):
+        at_p = [r for r in rows if r["p"] == p]
+        for start, filled in (("dense", True), ("dilated", False)):
+            sel = sorted((r for r in at_p if r["start"] == start), key=lambda r: r["u"])
+            for name in ("dense", "dilated"):
+                u = [r["u"] for r in sel]
+                for ax, key in ((axes[0][k], "mu_"), (axes[1][k], "H_")):
+                    ax.plot(u, [r[key + name] for r in sel], ls="-" if filled else "--", lw=0.8,
+                            marker="o" if filled else "s", ms=5, color=colour[name],
+                            mfc=colour[name] if filled else "white",
+                            label="%s branch, started %s" % (name, start))
+        axes[0][k].set_title("p = %g" % p)
+        axes[0][k].set_xscale("log")
+        axes[0][k].set_yscale("log")
+        axes[1][k].set_xscale("log")
+        axes[1][k].set_xlabel("u = 2 pi f A / V")
+    axes[0][0].set_ylabel("mu on the branch")
+    axes[1][0].set_ylabel("H_bar / d on the branch")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="vibroshear-hysteresis",
+                                 description="Runs started dense against runs started dilated: per pressure and u, "
+                                             "on which branch they end, each branch's mu, H_bar and sigma_H/H_bar, "
+                                             "where both branches live and how long they last (docs/model.md §3.3).")
+    ap.add_argument("files", nargs="+", help="results files with time series (output.time_series true), one start each")
+    ap.add_argument("--smooth", type=float, default=5.0, help="running mean of H over this many d/V, at least a period (5)")
+    ap.add_argument("--band", type=float, default=0.1, help="hysteresis band around H*, relative (0.1)")
+    ap.add_argument("--threshold", type=float, default=1.5,
+                    help="H* is this times the H_bar of the pressure's f = 0 reference (1.5)")
+    ap.add_argument("--min-stay", type=float, default=50.0,
+                    help="a branch lives at a u when some run stays on it this many d/V (50)")
+    ap.add_argument("--markdown", action="store_true", help="the table as Markdown")
+    ap.add_argument("--figure", metavar="OUT.png", help="also draw mu and H_bar per branch against u")
+    args = ap.parse_args(argv)
+    for name in ("smooth", "band", "min_stay"):
+        if not getattr(args, name) >= 0:
+            ap.error("--%s must be >= 0, got %r" % (name.replace("_", "-"), getattr(args, name)))
+    if not args.threshold > 0:
+        ap.error("--threshold must be > 0, got %r" % args.threshold)
+    rows = []
+    for path in args.files:
+        try:
+            rows += rows_of(vr.load(path), args.smooth, args.band, args.threshold)
+        except (vr.ResultsError, OSError) as exc:
+            print("vibroshear-hysteresis: %s" % exc, file=sys.stderr)
+            return 1
+    if not rows:
+        print("vibroshear-hysteresis: no vibrated point with finished runs and an f = 0 reference in %s"
+              % ", ".join(args.files), file=sys.stderr)
+        return 2
+    print_rows(rows, args.markdown)
+    print()
+    for line in summary_lines(pressure_summary(rows, args.min_stay), args.min_stay):
+        print(("- " if args.markdown else "") + line)
+    if args.figure:
+        figure(rows, args.figure)
+        print("wrote %s" % args.figure, file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
