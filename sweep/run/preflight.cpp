@@ -116,7 +116,7 @@ FailureForecast forecast_failures(const std::vector<JobSpec>& jobs) {
 std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, int threads) {
     const HoursEstimate e = estimate_hours(to_run, threads, bench_ns_per_particle_step);
     char line[512];
-    std::string text = "vibroshear: " + std::to_string(grid_jobs) + " jobs";
+    std::string text = "vibroshear: " + std::to_string(grid_jobs) + (grid_jobs == 1 ? " job" : " jobs");
     const int done = grid_jobs - static_cast<int>(to_run.size());
     if (done > 0) text += " (" + std::to_string(done) + " done in an earlier run, " + std::to_string(to_run.size()) + " to run)";
     std::snprintf(line, sizeof line,

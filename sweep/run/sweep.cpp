@@ -274,8 +274,10 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
     if (!journal.growth().empty()) {
         std::size_t reused = 0;
         for (const JobSpec& j : jobs) reused += done.count(j.id);
+        const std::size_t to_run = jobs.size() - reused;
         std::cerr << "vibroshear: config changes that keep every finished job (" << journal.growth() << "): " << reused
-                  << " finished jobs reused, " << (jobs.size() - reused) << " jobs to run\n";
+                  << (reused == 1 ? " finished job reused, " : " finished jobs reused, ") << to_run
+                  << (to_run == 1 ? " job to run\n" : " jobs to run\n");
     }
 
     SweepReport report;
@@ -314,7 +316,7 @@ SweepReport run_sweep(const SweepConfig& config, const fs::path& out, const Swee
         if (pending.empty() && wave > 0) break;
         if (wave > 0)
             std::cerr << "vibroshear: round " << plan.rounds << " of the adaptive plan: " << pending.size()
-                      << " more jobs (" << jobs.size() << " planned in all)\n";
+                      << (pending.size() == 1 ? " more job (" : " more jobs (") << jobs.size() << " planned in all)\n";
         sort_in_schedule_order(pending, jobs, cost);
         const double pending_cost = std::accumulate(pending.begin(), pending.end(), 0.0,
                                                     [&](double s, std::size_t k) { return s + cost[k]; });
