@@ -244,7 +244,7 @@ class ValidateTests(unittest.TestCase):
             g["H"] = data[:-1]
             g["H"].attrs.update(attrs)
             h5["/jobs/series"][groups[2]].attrs["job_index"] = 99
-        self.assert_rejected(edit, "/jobs/series: no group for 1 jobs", "/H: dimension samples", "job_index: 99")
+        self.assert_rejected(edit, "/jobs/series: no group for 1 job ", "/H: dimension samples", "job_index: 99")
 
     def test_series_present_although_not_asked(self):
         self.assert_rejected(lambda h5: h5["/jobs"].create_group("series"), "output.time_series is false",

@@ -75,7 +75,7 @@ class Validator(LayoutChecks):
         series = jobs_group["series"]
         missing = [h for h in ids if h not in series]
         if missing:
-            self.problem("/jobs/series: no group for %d jobs (first %s)" % (len(missing), missing[0]))
+            self.problem("/jobs/series: no group for %d job%s (first %s)" % (len(missing), "" if len(missing) == 1 else "s", missing[0]))
         extra = sorted(set(series.keys()) - set(ids))
         if extra:
             self.problem("/jobs/series: groups of no job: %s" % ", ".join(extra[:5]))
