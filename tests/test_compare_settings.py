@@ -27,6 +27,8 @@ def write(path, rows, with_settings=True):
                          dtype=h5py.enum_dtype(status, basetype="i1"))
         if with_settings:
             g["dt_fraction"] = np.array([r["dt_fraction"] for r in rows], dtype=float)
+        if all("k_n" in r for r in rows):
+            g["k_n"] = np.array([r["k_n"] for r in rows], dtype=float)
 
 
 def row(i, mu, dt, status="ok", f=0.5, H=10.0, wall=100.0):
@@ -65,6 +67,35 @@ class CompareSettingsTest(unittest.TestCase):
             self.assertEqual(coarse["mu_verdict"], "DIFFERS")
             self.assertAlmostEqual(float(coarse["speedup"]), 5.0, places=12)
             self.assertIn("DIFFERS", r.stdout)
+
+    def test_a_file_with_a_setting_axis_against_its_own_reference_setting(self):
+        # One sweep with dt axis [0.05, 0.02] run at two k_n (auto stiffness, two overlap
+        # margins): the reference is dt 0.05 at the smaller k_n; the other three are compared.
+        with tempfile.TemporaryDirectory() as d:
+            k1, k4 = os.path.join(d, "k1.h5"), os.path.join(d, "k4.h5")
+            rows1, rows4 = [], []
+            for k, m in enumerate((0.09, 0.10, 0.11)):
+                rows1 += [dict(row(10 + k, m, 0.05), k_n=1e5), dict(row(20 + k, m + 0.002, 0.02), k_n=1e5)]
+                rows4 += [dict(row(30 + k, m + 0.03, 0.05), k_n=4e5), dict(row(40 + k, m + 0.03, 0.02), k_n=4e5)]
+            write(k1, rows1)
+            write(k4, rows4)
+            out_csv = os.path.join(d, "t.csv")
+            r = self.run_tool(k1, "--ref-setting", "dt_fraction=0.05", "--vs", k1, k4, "--csv", out_csv)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            table = list(csv.DictReader(open(out_csv)))
+            self.assertEqual([t["setting"] for t in table],
+                             ["dt_fraction=0.02 k_n=100000", "dt_fraction=0.02 k_n=400000",
+                              "dt_fraction=0.05 k_n=400000"])
+            self.assertTrue(all(int(t["R_ref"]) == 3 for t in table))
+            self.assertAlmostEqual(float(table[0]["mu_ref"]), 0.10, places=12)
+            self.assertEqual([t["mu_verdict"] for t in table], ["ok", "DIFFERS", "DIFFERS"])
+            # a setting that is not one, or that no run has, is refused by name
+            r = self.run_tool(k1, "--ref-setting", "overlap_margin=3", "--vs", k4)
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("--ref-setting 'overlap_margin=3': give KEY=VALUE with KEY one of", r.stderr)
+            r = self.run_tool(k1, "--ref-setting", "dt_fraction=0.1", "--vs", k4)
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("no reference run has dt_fraction = 0.1", r.stderr)
 
     def test_no_common_point(self):
         with tempfile.TemporaryDirectory() as d:

@@ -1,13 +1,18 @@
 """Numerical settings against a reference, as ensembles of independent vibroshear runs.
 
-    vibroshear-compare-settings REF.h5 [...] --vs FILE.h5 [...] [--tolerance T] [--csv OUT.csv]
+    vibroshear-compare-settings REF.h5 [...] --vs FILE.h5 [...] [--ref-setting KEY=VALUE ...]
+                                [--tolerance T] [--csv OUT.csv]
 
 REF files: the reference runs (typically the study's settings); --vs files: runs at other
 settings (the setting axes of a sweep, e.g. scene.dt_fraction = [0.05, 0.1]). Every /jobs
 row that did not fail is one run; runs are grouped by state point (p, f, A) and by their
-numerical settings (dt_fraction, stiffness, particles, production), so seeds and
-replicas of one setting form its ensemble, across files (a job id met twice counts once).
-At f = 0 the amplitude is irrelevant (A is taken as 0).
+numerical settings (dt_fraction, stiffness, particles, production, and k_n, the normal
+stiffness the run used: with "stiffness": "auto" runs of different overlap_margin differ
+only there), so seeds and replicas of one setting form its ensemble, across files (a job
+id met twice counts once). At f = 0 the amplitude is irrelevant (A is taken as 0).
+--ref-setting KEY=VALUE keeps only the reference runs with that setting (repeatable; a
+file with a setting axis can then be its own reference: FILE.h5 --ref-setting
+dt_fraction=0.05 --vs FILE.h5).
 
 For each state point, each setting of the --vs files beside the reference's: R, the mean
 and the standard error sd/sqrt(R) of mu, H_mean and sigma_H_over_H; the difference from
@@ -30,7 +35,7 @@ from . import compare_ensembles as ce
 from . import results as vr  # the one reader of results files
 
 OBS = ("mu", "H_mean", "sigma_H_over_H")
-SETTINGS = ("dt_fraction", "stiffness", "particles", "production")
+SETTINGS = ("dt_fraction", "stiffness", "particles", "production", "k_n")
 
 
 def runs(paths):
@@ -49,9 +54,32 @@ def runs(paths):
             seen.add(int(col["id"][r]))
             point = ce.key_of(col["p"][r], col["f"][r], col["A"][r])
             setting = tuple(float(col[k][r]) if k in col else math.nan for k in SETTINGS)
-            out.append({"point": point, "setting": setting, "wall": float(col["wall_time"][r]),
+            out.append({"point": point, "setting": setting, "wall": float(col["wall_time"][r]), "id": int(col["id"][r]),
                         **{k: float(col[k][r]) for k in OBS}})
     return out
+
+
+def parse_ref_settings(items):
+    """--ref-setting KEY=VALUE items as {key: float}; ValueError naming a bad one."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or key not in SETTINGS:
+            raise ValueError("--ref-setting %r: give KEY=VALUE with KEY one of %s" % (item, ", ".join(SETTINGS)))
+        try:
+            out[key] = float(value)
+        except ValueError:
+            raise ValueError("--ref-setting %r: %r is not a number" % (item, value)) from None
+    return out
+
+
+def matches(setting, wanted):
+    """Whether a run's setting tuple has every wanted value (relative 1e-9)."""
+    for key, value in wanted.items():
+        have = setting[SETTINGS.index(key)]
+        if not (math.isfinite(have) and abs(have - value) <= 1e-9 * max(abs(value), 1e-300)):
+            return False
+    return True
 
 
 def ensemble(rows):
@@ -70,20 +98,39 @@ def label(setting):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    ap.add_argument("ref", nargs="+")
-    ap.add_argument("--vs", nargs="+", required=True)
-    ap.add_argument("--tolerance", type=float, default=0.05)
-    ap.add_argument("--csv")
+    ap = argparse.ArgumentParser(prog="vibroshear-compare-settings", description=__doc__.splitlines()[0],
+                                 epilog="Verdict per observable: ok within 2 combined standard errors or --tolerance "
+                                        "relative, else DIFFERS; n/a with fewer than 2 runs on a side.")
+    ap.add_argument("ref", nargs="+", metavar="REF.h5", help="results files of the reference runs")
+    ap.add_argument("--vs", nargs="+", required=True, metavar="FILE.h5",
+                    help="results files of the runs at other settings, each setting compared with the reference")
+    ap.add_argument("--ref-setting", action="append", default=[], metavar="KEY=VALUE",
+                    help="keep only the reference runs with this setting (%s; repeatable)" % ", ".join(SETTINGS))
+    ap.add_argument("--tolerance", type=float, default=0.05,
+                    help="a difference within this fraction of the reference's value is ok (0.05)")
+    ap.add_argument("--csv", metavar="OUT.csv", help="also write the table as CSV")
     a = ap.parse_args(argv)
+    try:
+        wanted = parse_ref_settings(a.ref_setting)
+    except ValueError as e:
+        ap.error(str(e))
     try:
         ref, other = runs(a.ref), runs(a.vs)
     except vr.ResultsError as e:
-        print(f"compare_settings.py: error: {e}", file=sys.stderr)
+        print(f"vibroshear-compare-settings: error: {e}", file=sys.stderr)
         return 2
+    if wanted:
+        ref = [r for r in ref if matches(r["setting"], wanted)]
+        if not ref:
+            print("vibroshear-compare-settings: no reference run has %s"
+                  % ", ".join("%s = %g" % kv for kv in wanted.items()), file=sys.stderr)
+            return 2
+        # A run of the reference is not compared with itself.
+        ids = {r["id"] for r in ref}
+        other = [r for r in other if r["id"] not in ids]
     points = sorted({r["point"] for r in ref} & {r["point"] for r in other})
     if not points:
-        print("compare_settings.py: no state point in both the reference and the --vs files", file=sys.stderr)
+        print("vibroshear-compare-settings: no state point in both the reference and the --vs files", file=sys.stderr)
         return 2
     table = []
     for pt in points:
