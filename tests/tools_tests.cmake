@@ -129,6 +129,11 @@ foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reprodu
     endif()
   endforeach()
 endforeach()
+# vibroshear.generality (a variant scene against the base one: mu0, c and the onsets).
+add_test(NAME tools.Generality COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_generality.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(tools.Generality PROPERTIES LABELS "tools" TIMEOUT 120
+                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.hysteresis (runs started dense against runs started dilated).
 add_test(NAME tools.Hysteresis COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_hysteresis.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

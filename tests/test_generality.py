@@ -1,0 +1,65 @@
+"""vibroshear.generality: the verdicts on values and on onset intervals, and the command on
+two tiny sweeps (the second with another seed, as a variant of the first).
+
+    PYTHONPATH=tools /usr/bin/python3 tests/test_generality.py [-v]
+"""
+import math
+import subprocess
+import sys
+import tempfile
+import unittest
+
+from vibroshear import generality as ge
+
+import tiny_sweep
+
+
+class Verdicts(unittest.TestCase):
+    def test_values(self):
+        self.assertEqual(ge.value_verdict((0.20, 0.01), (0.21, 0.01), 2.0)[0], ge.HOLDS)
+        verdict, z = ge.value_verdict((0.20, 0.003), (0.15, 0.004), 2.0)
+        self.assertEqual(verdict, ge.MOVES)
+        self.assertAlmostEqual(z, -0.05 / 0.005, places=9)
+        self.assertEqual(ge.value_verdict(None, (0.1, 0.01), 2.0)[0], ge.CANNOT)
+        self.assertEqual(ge.value_verdict((0.1, 0.0), (0.1, 0.0), 2.0)[0], ge.CANNOT)  # no error: no test
+
+    def test_intervals(self):
+        self.assertEqual(ge.interval_verdict((0.05, 0.2), (0.1, 0.3)), ge.HOLDS)
+        self.assertEqual(ge.interval_verdict((0.05, 0.1), (0.2, 0.3)), ge.MOVES)
+        self.assertEqual(ge.interval_verdict((10.0, math.inf), (3.0, 6.0)), ge.MOVES)  # beyond the range vs inside
+        self.assertEqual(ge.interval_verdict((10.0, math.inf), (20.0, 30.0)), ge.HOLDS)
+        self.assertEqual(ge.interval_verdict(None, (1.0, 2.0)), ge.CANNOT)
+
+
+class Command(unittest.TestCase):
+    def test_two_tiny_sweeps(self):
+        def edit(seed):
+            def change(cfg):
+                cfg["run"]["replicas"] = 2
+                cfg["grid"]["pressure"] = [1]
+                cfg["seed"] = seed
+            return change
+
+        with tempfile.TemporaryDirectory() as d:
+            _, base = tiny_sweep.run(d, "base", edit(1))
+            _, variant = tiny_sweep.run(d, "variant", edit(2))
+            run = subprocess.run([sys.executable, "-m", "vibroshear.generality", base, "--vs", variant, "--markdown"],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            lines = run.stdout.strip().splitlines()
+            self.assertTrue(lines[0].startswith("| p | mu0 base | mu0 variant | mu0 |"))
+            self.assertTrue(lines[2].startswith("| 1 | "))
+            self.assertIn("- mu0: ", run.stdout)
+            self.assertIn("over 1 pressure", run.stdout)
+            run = subprocess.run([sys.executable, "-m", "vibroshear.generality", base, "--vs", variant,
+                                  "--amplitude", "0"], capture_output=True, text=True)
+            self.assertEqual(run.returncode, 2)
+            self.assertIn("--amplitude must be > 0", run.stderr)
+            run = subprocess.run([sys.executable, "-m", "vibroshear.generality", base, "--vs", d + "/absent.h5"],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 1)
+            self.assertIn("absent.h5: no such file", run.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
