@@ -184,6 +184,25 @@ class CommandLineTest(TempDir, unittest.TestCase):
         self.assertIn("| 1. Friction at rest mu0: falls with p; 0.2 at p >> 5 | **agrees** (falls with p: agrees; "
                       "0.2 at p >> 5: agrees) |", proc.stdout)
 
+    def test_against_another_file(self):
+        # Against itself every claim is the same; against a grid without p = 100 the claims
+        # that need p >> 5 are not decidable there.
+        proc = run(self.path, "--no-figures", "--against", self.path)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("## Against `%s`" % self.path, proc.stdout)
+        table = proc.stdout.split("## Against", 1)[1].split("\n## ", 1)[0]
+        rows = [line for line in table.splitlines() if line.startswith("| ") and line[2].isdigit()]
+        self.assertEqual(len(rows), 7)
+        self.assertTrue(all(line.rstrip(" |").split("| ")[-1].startswith("the same") for line in rows), table)
+        low = self.file("against_low", pressures=[1.0, 10.0])
+        proc = run(self.path, "--no-figures", "--against", low)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        table = proc.stdout.split("## Against", 1)[1].split("\n## ", 1)[0]
+        self.assertIn("decidable now", table)
+        proc = run(self.path, "--no-figures", "--against", os.path.join(self.tmp.name, "nope.h5"))
+        self.assertEqual(proc.returncode, 2)
+        self.assertIn("nope.h5", proc.stderr)
+
     def test_missing_file_named(self):
         missing = os.path.join(self.tmp.name, "nope.h5")
         proc = run(missing, "--no-figures")

@@ -70,6 +70,14 @@ class HelpersTest(unittest.TestCase):
         self.assertEqual(rp.tally([ok, no, un], rules).word, rp.DISAGREES)
         self.assertEqual(rp.tally([un, un], rules).word, rp.CANNOT)
 
+    def test_change_word(self):
+        c = rp.change_word
+        self.assertEqual(c(rp.AGREES, rp.AGREES), "the same")
+        self.assertEqual(c(rp.CANNOT, rp.CANNOT), "the same (cannot tell)")
+        self.assertEqual(c(rp.AGREES, rp.CANNOT), "decidable now")
+        self.assertEqual(c(rp.CANNOT, rp.DISAGREES), "no longer decidable")
+        self.assertEqual(c(rp.DISAGREES, rp.AGREES), "moves")
+
     def test_fmt_pm(self):
         self.assertEqual(rp.fmt_pm(0.1034567, 0.00123), "0.1035 ± 0.0012")
         self.assertEqual(rp.fmt_pm(49.6, 3.2), "49.6 ± 3.2")

@@ -2,6 +2,7 @@
 
     vibroshear-reproduce RESULTS.h5 [MORE.h5 ...] [--out DIR] [--report FILE]
                          [--series FILE.h5] [--snapshots DIR] [--polydisperse FILE.h5]
+                         [--against OTHER.h5 ...]
                          [--pdf] [--dpi N] [--no-figures] [--RULE VALUE ...]
     python3 -m vibroshear.reproduce ...          (the same)
 
@@ -31,7 +32,9 @@ grid (some pressures, failed or missing jobs): what the data cannot decide is
      bracket of eps across each series' onset;
   7. the phase diagram at A/d = 1 (Fig. 5): measured against predicted phases.
 
-After the claims, the phase boundaries the sweep found (/boundaries; reproduce_boundaries):
+With --against OTHER.h5, a table after the summary gives each claim's verdict on the
+other file (another run of the grid: the lone-run grid against the adaptive one, say)
+beside this one's, and how it changed. After the claims, the phase boundaries the sweep found (/boundaries; reproduce_boundaries):
 each (p, A)'s weakening and superlubric bracket with its status, and whether each onset
 moves with p (weakening in Gamma, superlubricity in u).
 
@@ -148,7 +151,35 @@ def overview(pts, path):
     return lines
 
 
-def build_report(pts, path, rules, figures=None, notes=(), command=None):
+def change_word(now, before):
+    """How a verdict changed from another file's (`before`) to this one's (`now`)."""
+    if now == before:
+        return "the same" if now != CANNOT else "the same (cannot tell)"
+    if before == CANNOT:
+        return "decidable now"
+    if now == CANNOT:
+        return "no longer decidable"
+    return "moves"
+
+
+def against_lines(sections, other_sections, other_label):
+    """The report's table of each claim's verdict here against another file's."""
+    out = ["## Against %s" % other_label, "",
+           "Each claim's verdict on this file beside its verdict on %s (the same rules); parts as in the "
+           "summary." % other_label, "",
+           "| claim | this file | %s | change |" % other_label, "|---|---|---|---|"]
+    for s, o in zip(sections, other_sections):
+        change = change_word(s.verdict.word, o.verdict.word)
+        parts = [change_word(v.word, ov.word) for (_, v), (_, ov) in zip(s.parts, o.parts)]
+        if parts and any(p != parts[0] for p in parts) or (parts and parts[0] != change):
+            change += " (%s)" % "; ".join("%s: %s" % (label, c) for (label, _), c in zip(s.parts, parts))
+        out.append("| %d. %s | %s | %s | %s |" % (s.number, s.title, s.verdict_cell(), o.verdict_cell(), change))
+    return out + [""]
+
+
+def build_report(pts, path, rules, figures=None, notes=(), command=None, against=None):
+    """The Markdown report and its sections; `against` (label, Points) adds the table of
+    each claim's verdict here beside that file's."""
     sections = [claim(pts, rules) for claim in CLAIMS]
     out = overview(pts, path)
     if command:
@@ -157,6 +188,9 @@ def build_report(pts, path, rules, figures=None, notes=(), command=None):
     for s in sections:
         out.append("| %d. %s | %s | %s |" % (s.number, s.title, s.verdict_cell(), s.short or "—"))
     out.append("")
+    if against is not None:
+        label, other = against
+        out += against_lines(sections, [claim(other, rules) for claim in CLAIMS], label)
     for s in sections:
         out.append(s.markdown())
     out += boundaries_section(pts.results, rules)
@@ -184,6 +218,9 @@ def parse_args(argv):
     parser.add_argument("--pdf", action="store_true", help="also write each figure as PDF")
     parser.add_argument("--dpi", type=int, default=200, help="PNG resolution (default 200)")
     parser.add_argument("--no-figures", action="store_true", help="the report only")
+    parser.add_argument("--against", nargs="+", metavar="FILE.h5",
+                        help="another results file (or several, joined): each claim's verdict there beside this "
+                             "file's, and how it changed (the same, moves, decidable now, no longer decidable)")
     parser.add_argument("--series", action="append", default=[], metavar="FILE.h5",
                         help="a results file with time series (and snapshots next to it) for Figs. 2a and 2b, not "
                              "joined into the grid judged (repeatable); the files judged are searched too")
@@ -219,6 +256,13 @@ def main(argv=None):
     except vr.ResultsError as exc:
         print("reproduce: error: %s" % exc, file=sys.stderr)
         return 2
+    against = None
+    if args.against:
+        try:
+            against = ("`%s`" % " + ".join(args.against), load_points(args.against, rules))
+        except vr.ResultsError as exc:
+            print("reproduce: error: %s" % exc, file=sys.stderr)
+            return 2
     figures, notes = None, []
     if not args.no_figures:
         try:
@@ -229,7 +273,7 @@ def main(argv=None):
         figures, notes = write_figures(pts, rules, args.out, args.dpi, args.pdf, context)
     command = "PYTHONPATH=tools python3 -m vibroshear.reproduce " + " ".join(
         shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
-    text, _ = build_report(pts, " + ".join(args.results), rules, figures, notes, command)
+    text, _ = build_report(pts, " + ".join(args.results), rules, figures, notes, command, against)
     if args.report:
         with open(args.report, "w") as fh:
             fh.write(text)
