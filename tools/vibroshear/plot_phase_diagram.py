@@ -19,6 +19,34 @@ def phase_marker_size(marker):
     return 8 if marker == "*" else 5.5
 
 
+BRACKET_STYLE = {"weakening": dict(color="#555555", lw=3.0, marker="_", ms=7, mew=1.5),
+                 "superlubric": dict(color="#882255", lw=3.0, marker="_", ms=7, mew=1.5)}
+CLOSED = ("bracketed", "zone", "capped")
+
+
+def draw_brackets(ax, res, a, dx=1.25):
+    """The sweep's measured onset brackets at amplitude a (/boundaries, closed ones: bracketed,
+    zone, capped) as bars in 2 pi f from the last point below to the first above, beside
+    each pressure's points (weakening a little left, superlubric a little right). Returns
+    the boundaries drawn."""
+    b = getattr(getattr(res, "results", None), "boundaries", None)
+    drawn = set()
+    if b is None:
+        return drawn
+    for r in range(b.n):
+        name, status = str(b["boundary"][r]), str(b["status"][r])
+        if float(b["A"][r]) != a or status not in CLOSED or name not in BRACKET_STYLE:
+            continue
+        lo, hi = float(b.column("f_low")[r]), float(b.column("f_high")[r])
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            continue
+        x = float(b["p"][r]) * (1 / dx if name == "weakening" else dx)
+        ax.plot([x, x], [2 * np.pi * lo, 2 * np.pi * hi], solid_capstyle="butt", zorder=3,
+                gid="bracket:" + name, **BRACKET_STYLE[name])
+        drawn.add(name)
+    return drawn
+
+
 def fig_phase_diagram(res, amplitudes=None):
     """One panel per amplitude A/d (only those of `amplitudes` when given)."""
     p, f, A = res["p"], res["f"], res["A"]
@@ -48,6 +76,7 @@ def fig_phase_diagram(res, amplitudes=None):
     line_eq3 = dict(color="black", lw=1.1, ls=":")
     line_sl = dict(color="#cc3311", lw=1.3, ls="-")
     flags = {}  # the flags' legend entries, by label (every panel's)
+    brackets = set()  # the boundaries whose measured brackets are drawn (any panel)
     for idx in range(nrow * ncol):
         ax = axes[idx // ncol][idx % ncol]
         ax.set_xscale("log")
@@ -73,6 +102,7 @@ def fig_phase_diagram(res, amplitudes=None):
             ax.text(0.5, 0.98, "superlubric line above ($2\\pi f d/V \\geq %s$)"
                     % fmt_num(float("%.2g" % ysl.min())), transform=ax.transAxes,
                     ha="center", va="top", fontsize=7.5, color=line_sl["color"])
+        brackets |= draw_brackets(ax, res, a)
         rows = sel & (A == a)
         styles = list(PHASE_STYLE.items()) + [(UNDETERMINED, UNDETERMINED_STYLE)]
         for ph, style in styles:
@@ -112,6 +142,10 @@ def fig_phase_diagram(res, amplitudes=None):
     if failed.any():
         handles.append(Line2D([], [], ls="none", ms=6, mew=1.2,
                               label="failed: no replica finished (no phase)", **FAILED_STYLE))
+    for name in ("weakening", "superlubric"):
+        if name in brackets:
+            handles.append(Line2D([], [], label="measured %s onset: last point below to first above "
+                                  "(/boundaries)" % name, **BRACKET_STYLE[name]))
     handles += list(flags.values()) + status_handles(res, sel, what="phase intervals")
     predicted = [Patch(color=PHASE_STYLE[ph]["color"], alpha=2.5 * REGION_ALPHA[ph], lw=0,
                        label="tint: predicted " + PHASE_LABEL[ph].split(" (")[0])
