@@ -97,15 +97,16 @@ class RealSweeps(unittest.TestCase):
                 cfg["run"]["start"] = start
                 cfg["grid"]["pressure"] = [1]
                 cfg["grid"]["amplitude"] = [1]
-                cfg["output"] = {"time_series": True}
+                cfg["output"] = {"time_series": True, "snapshots": [1.5]}
             return change
 
         with tempfile.TemporaryDirectory() as d:
             _, dense = tiny_sweep.run(d, "dense", edit("dense"))
             _, dilated = tiny_sweep.run(d, "dilated", edit("dilated"))
-            png = os.path.join(d, "hysteresis.png")
+            png, series_png = os.path.join(d, "hysteresis.png"), os.path.join(d, "series.png")
             run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, dilated, "--markdown",
-                                  "--figure", png], capture_output=True, text=True)
+                                  "--figure", png, "--series-figure", series_png, "--p", "1", "--u", "3"],
+                                 capture_output=True, text=True)
             self.assertEqual(run.returncode, 0, run.stderr)
             lines = run.stdout.strip().splitlines()
             table = [line for line in lines if line.startswith("| 1 |")]
@@ -113,6 +114,12 @@ class RealSweeps(unittest.TestCase):
             self.assertEqual(sorted(line.split(" | ")[2] for line in table), ["dense", "dilated"])
             self.assertTrue(any(line.startswith("- p = 1: ") for line in lines))
             self.assertGreater(os.path.getsize(png), 10000)
+            self.assertGreater(os.path.getsize(series_png), 20000)
+            self.assertIn("wrote %s (p = 1, u = 3.14)" % series_png, run.stderr)
+            run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, "--series-figure", series_png],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 2)
+            self.assertIn("--series-figure needs --p and --u", run.stderr)
             # bad options are refused by name
             run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, "--min-stay", "-1"],
                                  capture_output=True, text=True)

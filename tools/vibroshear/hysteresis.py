@@ -22,6 +22,11 @@ left has only a lower bound: the time spent).
 
     vibroshear-hysteresis DENSE.h5 DILATED.h5 [MORE.h5 ...] [--smooth 5] [--band 0.1]
                           [--threshold 1.5] [--min-stay 50] [--markdown] [--figure OUT.png]
+                          [--series-figure OUT.png --p P --u U]
+
+--series-figure draws, at one point (p, the u nearest U), H(t) of every run of every file
+with the band around H*, and a side view of the layer from each file's snapshots
+(FILE.h5.snapshots/, the last frame of its first replica's file) when it has them.
 """
 
 import argparse
@@ -212,6 +217,63 @@ def figure(rows, path):
     plt.close(fig)
 
 
+def series_figure(results, p, u, path, band=0.1, threshold=1.5):
+    """H(t) of every run at (p, the u nearest `u`) of each Results, and their snapshots.
+    Returns the u drawn, or raises ValueError saying why nothing can be drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from .reproduce_series_figures import draw_side_view, find_snapshots
+    from .snapshots import read_snapshot
+
+    colour = {"dense": "#0077bb", "dilated": "#cc3311"}
+    picked = []   # (res, point row, start, H*)
+    for res in results:
+        pts = res.points
+        refs = reference_H(res)
+        rows = [i for i in range(pts.n) if pts["f"][i] > 0 and math.isclose(float(pts["p"][i]), p, rel_tol=1e-9)]
+        if not rows or p not in refs:
+            continue
+        best = min(rows, key=lambda i: abs(math.log(float(pts["u"][i]) / u)))
+        picked.append((res, best, str(pts.column("start", "dense")[best]), threshold * refs[p]))
+    if not picked:
+        raise ValueError("no vibrated point at p = %g with an f = 0 reference in the files" % p)
+    u_drawn = float(picked[0][0].points["u"][picked[0][1]])
+    snaps = []
+    for res, i, start, _ in picked:
+        found = find_snapshots([res.path + ".snapshots"], float(res.points["p"][i]), float(res.points["f"][i]),
+                               float(res.points["A"][i]))
+        if found:
+            snaps.append((start, found[0][0], found[0][1]))
+    fig = plt.figure(figsize=(9.0, 6.8 if snaps else 3.8))
+    grid = fig.add_gridspec(2 if snaps else 1, max(1, len(snaps)), height_ratios=[1.0, 1.1] if snaps else [1.0])
+    ax = fig.add_subplot(grid[0, :])
+    for res, i, start, star in picked:
+        f = float(res.points["f"][i])
+        for k, j in enumerate(res.finished_replicas_of(i)):
+            s = res.series(j)
+            ax.plot(s["t"], s["H"], lw=0.5, color=colour.get(start, "0.4"), alpha=0.85 - 0.15 * (k % 3),
+                    label="started %s (%d runs)" % (start, len(res.finished_replicas_of(i))) if k == 0 else None)
+            if k == 0:
+                ax.axhspan(star / (1 + band), star * (1 + band), color="0.85", zorder=0)
+    ax.set_xlabel("t V/d (window)")
+    ax.set_ylabel("H / d")
+    ax.set_title("p = %g, u = %.3g: H(t) of every run; grey: the band around H* = %g x the f = 0 H_bar (+- %g %%)"
+                 % (p, u_drawn, threshold, 100 * band), fontsize=9)
+    ax.legend(fontsize=8, frameon=False)
+    for k, (start, replica, snap_path) in enumerate(snaps):
+        sax = fig.add_subplot(grid[1, k])
+        gap = draw_side_view(sax, read_snapshot(snap_path))
+        sax.set_title("started %s, replica %d, last snapshot: gap %.1f d" % (start, replica, gap), fontsize=8.5)
+        sax.set_xlabel("x / d")
+        sax.set_ylabel("z / d")
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return u_drawn
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="vibroshear-hysteresis",
                                  description="Runs started dense against runs started dilated: per pressure and u, "
@@ -226,16 +288,23 @@ def main(argv=None):
                     help="a branch lives at a u when some run stays on it this many d/V (50)")
     ap.add_argument("--markdown", action="store_true", help="the table as Markdown")
     ap.add_argument("--figure", metavar="OUT.png", help="also draw mu and H_bar per branch against u")
+    ap.add_argument("--series-figure", metavar="OUT.png",
+                    help="also draw H(t) of every run at one point (--p, --u) and the layer's snapshots")
+    ap.add_argument("--p", type=float, help="the pressure of --series-figure")
+    ap.add_argument("--u", type=float, help="the u of --series-figure (the point nearest it)")
     args = ap.parse_args(argv)
     for name in ("smooth", "band", "min_stay"):
         if not getattr(args, name) >= 0:
             ap.error("--%s must be >= 0, got %r" % (name.replace("_", "-"), getattr(args, name)))
     if not args.threshold > 0:
         ap.error("--threshold must be > 0, got %r" % args.threshold)
-    rows = []
+    if args.series_figure and not (args.p is not None and args.p > 0 and args.u is not None and args.u > 0):
+        ap.error("--series-figure needs --p and --u, both > 0 (got --p %r, --u %r)" % (args.p, args.u))
+    rows, loaded = [], []
     for path in args.files:
         try:
-            rows += rows_of(vr.load(path), args.smooth, args.band, args.threshold)
+            loaded.append(vr.load(path))
+            rows += rows_of(loaded[-1], args.smooth, args.band, args.threshold)
         except (vr.ResultsError, OSError) as exc:
             print("vibroshear-hysteresis: %s" % exc, file=sys.stderr)
             return 1
@@ -250,6 +319,13 @@ def main(argv=None):
     if args.figure:
         figure(rows, args.figure)
         print("wrote %s" % args.figure, file=sys.stderr)
+    if args.series_figure:
+        try:
+            u = series_figure(loaded, args.p, args.u, args.series_figure, args.band, args.threshold)
+        except (ValueError, vr.ResultsError) as exc:
+            print("vibroshear-hysteresis: --series-figure: %s" % exc, file=sys.stderr)
+            return 2
+        print("wrote %s (p = %g, u = %.3g)" % (args.series_figure, args.p, u), file=sys.stderr)
     return 0
 
 
