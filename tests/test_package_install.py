@@ -16,9 +16,16 @@ import sys
 import unittest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-COMMANDS = ["vibroshear-plot", "vibroshear-reproduce", "vibroshear-validate", "vibroshear-accuracy",
-            "vibroshear-compare-ensembles", "vibroshear-compare-settings", "vibroshear-compare-windows",
-            "vibroshear-height-distribution", "vibroshear-render-snapshot", "vibroshear-snapshot-structure"]
+
+def console_commands():
+    """The console commands tools/pyproject.toml declares ([project.scripts])."""
+    import tomllib
+
+    with open(os.path.join(ROOT, "tools", "pyproject.toml"), "rb") as fh:
+        return sorted(tomllib.load(fh)["project"]["scripts"])
+
+
+COMMANDS = console_commands()
 
 
 def run(cmd, **kw):
@@ -66,8 +73,13 @@ class PackageInstallTest(unittest.TestCase):
     def test_console_commands(self):
         self.assertEqual(self.install.returncode, 0, self.install.stderr)
         bindir = os.path.join(self.venv, "bin")
+        self.assertIn("vibroshear-plot", COMMANDS)
         for name in COMMANDS:
             self.assertTrue(os.access(os.path.join(bindir, name), os.X_OK), name)
+            # each command starts outside the checkout and says how to use it
+            proc = run([os.path.join(bindir, name), "--help"], cwd=self.outside)
+            self.assertEqual(proc.returncode, 0, name + ": " + proc.stderr)
+            self.assertIn("usage:", proc.stdout.lower(), name)
         # the validator with the layout the package carries
         proc = run([os.path.join(bindir, "vibroshear-validate"), RESULTS], cwd=self.outside)
         self.assertEqual(proc.returncode, 0, proc.stdout + proc.stderr)
