@@ -117,6 +117,23 @@ TEST_CASE("config: load_config names the file, and the line and column of broken
     for (const auto& p : {broken, truncated, empty, bad, dup, good}) std::filesystem::remove(p);
 }
 
+TEST_CASE("config: every sweep config under results/ loads (the runs the docs cite)") {
+    // The JSON files there that are sweep configs (a "grid" section); the others are the
+    // tools' outputs (a CSV's column descriptions, ...).
+    const std::filesystem::path dir = std::filesystem::path(VIBROSHEAR_SOURCE_DIR) / "results";
+    int loaded = 0;
+    for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+        if (entry.path().extension() != ".json") continue;
+        std::ifstream in(entry.path());
+        const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+        if (!j.is_object() || !j.contains("grid")) continue;
+        CAPTURE(entry.path().string());
+        CHECK_NOTHROW(vibroshear::load_config(entry.path()));
+        ++loaded;
+    }
+    CHECK(loaded >= 20);
+}
+
 TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
     const std::filesystem::path dir = std::filesystem::path(VIBROSHEAR_SOURCE_DIR) / "configs";
     int loaded = 0;
