@@ -70,6 +70,12 @@ TEST_CASE("adaptive: rounds of replicas and refined frequencies, the same file o
     CHECK(again.status == 0);
     CHECK(again.err.find("time:") == std::string::npos);
     check_same(a, contents(dir / "one.h5"));
+    // status says the plan is adaptive and complete, with its rounds.
+    const Run status = run({"status", (dir / "one.h5").string()}, dir);
+    REQUIRE(status.status == 0);
+    CAPTURE(status.err);
+    CHECK(status.err.find("adaptive: the jobs of the grid's round and of ") != std::string::npos);
+    CHECK(status.err.find("planned after it; no round adds more: the plan is complete") != std::string::npos);
     // export --boundaries: one row per (p, A) and boundary.
     const Run exported = run({"export", (dir / "one.h5").string(), "--csv", (dir / "b.csv").string(), "--boundaries"}, dir);
     REQUIRE(exported.status == 0);

@@ -80,7 +80,11 @@ SweepStatus sweep_status(const fs::path& given) {
         }
     }
     // The jobs planned so far (with adaptive replicas or refinement, from the records).
-    std::vector<JobSpec> jobs = plan_sweep(config, records).jobs;
+    const SweepPlan plan = plan_sweep(config, records);
+    std::vector<JobSpec> jobs = plan.jobs;
+    st.adaptive = config.adaptive();
+    st.rounds = plan.rounds;
+    st.complete = plan.complete;
     if (!shard.empty()) jobs = shard_jobs(config, jobs, parse_shard(shard));
     for (const auto& e : fs::directory_iterator(folder / "running", ec)) marked.insert(e.path().filename().string());
     for (const auto& e : fs::directory_iterator(folder / "checkpoints", ec))
@@ -126,8 +130,14 @@ SweepStatus sweep_status(const fs::path& given) {
 
 std::string SweepStatus::text() const {
     std::ostringstream os;
-    os << results.string() << ": " << jobs << " jobs: " << finished << " finished, " << failed << " failed, "
-       << running << " running, " << interrupted << " interrupted, " << left << " left\n";
+    os << results.string() << ": " << jobs << (jobs == 1 ? " job: " : " jobs: ") << finished << " finished, " << failed
+       << " failed, " << running << " running, " << interrupted << " interrupted, " << left << " left\n";
+    if (adaptive) {
+        os << "adaptive: the jobs of the grid's round";
+        if (rounds > 0) os << " and of " << rounds << (rounds == 1 ? " round" : " rounds") << " planned after it";
+        os << (complete ? "; no round adds more: the plan is complete\n"
+                        : "; more rounds may follow as jobs finish (a round is planned from finished results)\n");
+    }
     if (sweep_running) os << "a sweep is running on it (" << holder << ")\n";
     else os << "no sweep is running on it" << (finished + failed < jobs ? ": the same sweep command resumes it" : "")
             << "\n";

@@ -21,6 +21,9 @@ struct JobStatusLine {
 struct SweepStatus {
     std::filesystem::path results;
     int jobs = 0, finished = 0, failed = 0, running = 0, interrupted = 0, left = 0;
+    bool adaptive = false;       // adaptive replicas or refinement: `jobs` counts the rounds planned so far
+    int rounds = 0;              // adaptive rounds planned after the grid's (SweepPlan::rounds)
+    bool complete = false;       // every planned job finished and no round adds more
     bool sweep_running = false;  // the journal's lock is held by a live process
     std::string holder;          // "pid 1234 on host" of that process
     std::vector<JobStatusLine> lines;  // every job of the grid, in grid order
