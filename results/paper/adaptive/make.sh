@@ -1,0 +1,27 @@
+#!/bin/sh
+# The adaptive run's results from its shards: joined with `vibroshear merge` when their
+# journals are here (paper_adaptive_sI.h5.journal, on the machine that ran them), the
+# tables, the report against the lone-run grid (results/paper/), the figures, the overlap
+# table and the honesty of the error bars. Run from the repository's root:
+#   sh results/paper/adaptive/make.sh
+set -e
+d=results/paper/adaptive
+shards=""
+for i in 1 2 3 4 5; do [ -f $d/paper_adaptive_s$i.h5 ] && shards="$shards $d/paper_adaptive_s$i.h5"; done
+[ -n "$shards" ] || { echo "make.sh: no shard in $d" >&2; exit 1; }
+joined=$shards
+if [ -f $d/paper_adaptive_s1.h5 ] && [ -f $d/paper_adaptive_s5.h5 ] && [ -d $d/paper_adaptive_s1.h5.journal ]; then
+  ./build/vibroshear merge $d/paper_adaptive.h5 $shards
+  joined=$d/paper_adaptive.h5
+fi
+for f in $shards; do
+  ./build/vibroshear export "$f" --csv "${f%.h5}_points.csv" --points
+  ./build/vibroshear export "$f" --csv "${f%.h5}_boundaries.csv" --boundaries
+done
+lone=""
+for s in p1_a p1_b p5 p10 p50_a p50_b p100_a p100_b p100_c; do lone="$lone results/paper/paper_fast_$s.h5"; done
+PYTHONPATH=tools /usr/bin/python3 -m vibroshear.reproduce $joined --against $lone \
+  --series results/paper/fig2/fig2.h5 --polydisperse results/structure/dispersity_f0.h5 \
+  --out $d/figures --report $d/report.md --dpi 150
+PYTHONPATH=tools /usr/bin/python3 -m vibroshear.overlaps $joined --markdown > $d/overlaps.md
+PYTHONPATH=tools /usr/bin/python3 -m vibroshear.coverage $joined > $d/coverage.md
