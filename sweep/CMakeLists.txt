@@ -15,7 +15,7 @@ target_link_libraries(vibroshear_config PUBLIC vibroshear_engine nlohmann_json::
                       PRIVATE vibroshear_warnings)
 
 # Statistics and derived physics: pure functions on numbers.
-add_library(vibroshear_stats STATIC stats/statistics.cpp stats/analysis.cpp stats/summary.cpp)
+add_library(vibroshear_stats STATIC stats/statistics.cpp stats/analysis.cpp stats/summary.cpp stats/boundaries.cpp)
 target_include_directories(vibroshear_stats PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vibroshear_stats PUBLIC vibroshear_config vibroshear_engine Eigen3::Eigen nlohmann_json::nlohmann_json
                       PRIVATE Boost::headers vibroshear_warnings)

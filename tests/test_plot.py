@@ -85,35 +85,6 @@ class PlotLogicTest(unittest.TestCase):
     def tearDownClass(cls):
         cls.tmp.cleanup()
 
-    def test_phase_diagram_draws_the_measured_brackets(self):
-        # The closed brackets of /boundaries (bracketed, zone, capped) are bars in 2 pi f at
-        # their pressure, in their amplitude's panel; open and none rows are not drawn.
-        import types
-
-        import matplotlib.pyplot as plt
-        from vibroshear.plot_phase_diagram import draw_brackets
-        from vibroshear.tables import Table
-
-        rows = [(1.0, 1.0, "weakening", 0.04, 0.06, "bracketed"), (1.0, 1.0, "superlubric", 1.5, 2.0, "zone"),
-                (10.0, 1.0, "weakening", 0.1, 0.3, "open"), (10.0, 2.0, "superlubric", 0.8, 1.2, "capped")]
-        t = Table("made.h5", "/boundaries", len(rows))
-        for k, name in enumerate(("p", "A", "boundary", "f_low", "f_high", "status")):
-            values = [r[k] for r in rows]
-            t[name] = np.array(values, dtype=str if isinstance(values[0], str) else float)
-        res = types.SimpleNamespace(results=types.SimpleNamespace(boundaries=t))
-        fig, ax = plt.subplots()
-        self.assertEqual(draw_brackets(ax, res, 1.0), {"weakening", "superlubric"})
-        bars = {line.get_gid(): line.get_ydata() for line in ax.lines}
-        np.testing.assert_allclose(bars["bracket:weakening"], [2 * np.pi * 0.04, 2 * np.pi * 0.06])
-        np.testing.assert_allclose(bars["bracket:superlubric"], [2 * np.pi * 1.5, 2 * np.pi * 2.0])
-        self.assertEqual(len(ax.lines), 2)  # the open row at p = 10 is not drawn
-        plt.close(fig)
-        fig, ax = plt.subplots()
-        self.assertEqual(draw_brackets(ax, res, 2.0), {"superlubric"})
-        self.assertEqual(draw_brackets(ax, types.SimpleNamespace(results=types.SimpleNamespace(boundaries=None)), 1.0),
-                         set())
-        plt.close(fig)
-
     def test_reads_enums_and_flags(self):
         res, meta = self.res, self.meta
         self.assertEqual(res.n, meta["n"])

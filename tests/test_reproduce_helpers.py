@@ -101,6 +101,34 @@ class BoundariesTest(unittest.TestCase):
             t[name] = np.array(values, dtype=str if isinstance(values[0], str) else float)
         return t
 
+    def test_phase_diagram_draws_the_closed_brackets(self):
+        # vibroshear.plot's phase diagram (Fig. 5 of the report): the closed brackets
+        # (bracketed, zone, capped) are bars in 2 pi f at their pressure, in their
+        # amplitude's panel; open and none rows are not drawn.
+        import types
+
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from vibroshear.plot_phase_diagram import draw_brackets
+
+        t = self.table([(1, 1, "weakening", 0.2, 0.3, 0.05, 0.11, "bracketed", 9, 3),
+                        (1, 1, "superlubric", 5.0, 9.0, 20.0, 60.0, "zone", 9, 3),
+                        (10, 1, "weakening", 0.2, 0.6, 0.05, 0.3, "open", 7, 1),
+                        (10, 2, "superlubric", 8.0, 12.0, 20.0, 60.0, "capped", 9, 8)])
+        t["f_low"], t["f_high"] = t["u_low"] / (2 * np.pi * t["A"]), t["u_high"] / (2 * np.pi * t["A"])
+        res = types.SimpleNamespace(results=types.SimpleNamespace(boundaries=t))
+        fig, ax = plt.subplots()
+        self.assertEqual(draw_brackets(ax, res, 1.0), {"weakening", "superlubric"})
+        bars = {line.get_gid(): line.get_ydata() for line in ax.lines}
+        np.testing.assert_allclose(bars["bracket:weakening"], [0.2, 0.3])      # 2 pi f = u / A
+        np.testing.assert_allclose(bars["bracket:superlubric"], [5.0, 9.0])
+        self.assertEqual(len(ax.lines), 2)  # the open row at p = 10 is not drawn
+        self.assertEqual(draw_brackets(ax, res, 2.0), {"superlubric"})
+        self.assertEqual(draw_brackets(ax, types.SimpleNamespace(results=types.SimpleNamespace(boundaries=None)), 1.0),
+                         set())
+        plt.close(fig)
+
     def test_interval_of_each_status(self):
         nan, inf = math.nan, math.inf
         t = self.table([

@@ -80,11 +80,11 @@ SweepStatus sweep_status(const fs::path& given) {
         }
     }
     // The jobs planned so far (with adaptive replicas or refinement, from the records).
-    const SweepPlan plan = plan_sweep(config, records);
-    std::vector<JobSpec> jobs = plan.jobs;
+    const SweepPlan planned = plan_sweep(config, records);
+    std::vector<JobSpec> jobs = planned.jobs;
     st.adaptive = config.adaptive();
-    st.rounds = plan.rounds;
-    st.complete = plan.complete;
+    st.rounds = planned.rounds;
+    st.complete = planned.complete;
     if (!shard.empty()) jobs = shard_jobs(config, jobs, parse_shard(shard));
     for (const auto& e : fs::directory_iterator(folder / "running", ec)) marked.insert(e.path().filename().string());
     for (const auto& e : fs::directory_iterator(folder / "checkpoints", ec))

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <vector>
 
@@ -121,8 +122,21 @@ struct BoundaryRow {
     std::size_t low = 0, high = 0;   // rows of the bracketing points (when a transition exists)
 };
 
-// The side of a point against `boundary`: above or below when its interval says so.
+// The side of a point against `boundary`: above or below when its interval says so
+// (sweep/stats/boundaries.cpp).
 Side boundary_side(const PointSummary& point, Boundary boundary, const PhaseRule& rule);
+
+// The numerical settings a job ran with (the setting axes of the config): points of
+// different settings are different points, and each has the reference of its own settings.
+inline auto settings_key(const JobSpec& j) {
+    return std::make_tuple(j.scene.particles, j.scene.wall_nx, j.scene.wall_ny, j.scene.stiffness,
+                           j.scene.auto_stiffness, j.scene.dt_fraction, j.run.production);
+}
+
+// The phase boundaries of every (settings, p, A) with vibrated points, from the points'
+// summaries (summarise's part; sweep/stats/boundaries.cpp), in the order of each group's
+// first point: weakening, then superlubric.
+std::vector<BoundaryRow> find_boundaries(const SweepConfig& config, const std::vector<PointSummary>& points);
 
 struct SweepSummary {
     std::vector<JobSummary> jobs;     // in the order of the outcomes given
