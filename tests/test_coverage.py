@@ -54,6 +54,14 @@ class RealSweep(unittest.TestCase):
             self.assertEqual(len(lines), 2 + 2 * 3)  # header, rule, 2 points x 3 quantities
             self.assertIn("| 1 | 0.5 | 1 |", run.stdout)
             self.assertIn("/6 (", run.stdout)  # C(4, 2) choices of R = 2
+            # pooled: one row per quantity over the 2 points (8 runs, 12 choices of R = 2)
+            run = subprocess.run([sys.executable, "-m", "vibroshear.coverage", out, "--pooled"],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            lines = run.stdout.strip().splitlines()
+            self.assertEqual(len(lines), 2 + 3)
+            self.assertTrue(lines[2].startswith("| mu | 2 | 8 | "), lines[2])
+            self.assertIn("/12 (", lines[2])
             # a file without enough replicas is refused with the reason
             run = subprocess.run([sys.executable, "-m", "vibroshear.coverage", out, "--min-replicas", "5"],
                                  capture_output=True, text=True)

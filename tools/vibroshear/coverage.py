@@ -139,10 +139,40 @@ def markdown(rows):
     return md_table(header, cells)
 
 
+def pooled(rows):
+    """The figures of every point pooled, one row per quantity: points, the median of
+    spread / error, one run's coverage over all runs, and R replicas' over all choices."""
+    out = []
+    for name in dict.fromkeys(r["quantity"] for r in rows):
+        sel = [r for r in rows if r["quantity"] == name]
+        runs = sum(r["n"] for r in sel)
+        ratios = [r["ratio"] for r in sel if math.isfinite(r["ratio"])]
+        out.append({"quantity": name, "points": len(sel), "runs": runs,
+                    "median_ratio": float(np.median(ratios)) if ratios else math.nan,
+                    "single": sum(r["single"] * r["n"] for r in sel) / runs,
+                    "R2": tuple(map(sum, zip(*(r["R2"] for r in sel)))),
+                    "R4": tuple(map(sum, zip(*(r["R4"] for r in sel))))})
+    return out
+
+
+def pooled_markdown(table):
+    header = ["quantity", "points", "runs", "median spread / error", "one run covers the others",
+              "R = 2 covers the rest", "R = 4 covers the rest"]
+
+    def frac(t):
+        return "%d/%d (%.0f %%)" % (t[0], t[1], 100 * t[0] / t[1]) if t[1] else "-"
+
+    cells = [[r["quantity"], "%d" % r["points"], "%d" % r["runs"], "%.2f" % r["median_ratio"],
+              "%.0f %%" % (100 * r["single"]), frac(r["R2"]), frac(r["R4"])] for r in table]
+    return md_table(header, cells)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="vibroshear-coverage", description=__doc__.split("\n\n")[0])
     ap.add_argument("files", nargs="+", help="results files (HDF5) whose points have replicas")
     ap.add_argument("--min-replicas", type=int, default=4, help="points with at least this many finished replicas")
+    ap.add_argument("--pooled", action="store_true",
+                    help="one row per quantity, every point pooled, instead of one row per point and quantity")
     args = ap.parse_args(argv)
     if args.min_replicas < 3:
         ap.error("--min-replicas %d: at least 3 (one run against the mean of at least two others)" % args.min_replicas)
@@ -154,7 +184,7 @@ def main(argv=None):
     if not rows:
         print("vibroshear-coverage: no point has %d finished replicas" % args.min_replicas, file=sys.stderr)
         return 2
-    print(markdown(rows))
+    print(pooled_markdown(pooled(rows)) if args.pooled else markdown(rows))
     return 0
 
 

@@ -25,3 +25,4 @@ PYTHONPATH=tools /usr/bin/python3 -m vibroshear.reproduce $joined --against $lon
   --out $d/figures --report $d/report.md --dpi 150
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.overlaps $joined --markdown > $d/overlaps.md
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.coverage $joined > $d/coverage.md
+PYTHONPATH=tools /usr/bin/python3 -m vibroshear.coverage $joined --pooled > $d/coverage_pooled.md
