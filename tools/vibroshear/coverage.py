@@ -126,12 +126,14 @@ def coverage(paths, min_replicas=4):
     return rows
 
 
+def frac(t):
+    """A count of held choices (held, total) as "held/total (percent)", "-" for none."""
+    return "%d/%d (%.0f %%)" % (t[0], t[1], 100 * t[0] / t[1]) if t[1] else "-"
+
+
 def markdown(rows):
     header = ["p", "f", "A", "Gamma", "quantity", "n", "mean", "spread", "median one-run error", "spread / error",
               "one run covers the others", "R = 2 covers the rest", "R = 4 covers the rest"]
-
-    def frac(t):
-        return "%d/%d (%.0f %%)" % (t[0], t[1], 100 * t[0] / t[1]) if t[1] else "-"
 
     cells = [["%g" % r["p"], "%.4g" % r["f"], "%g" % r["A"], "%.3g" % r["Gamma"], r["quantity"], "%d" % r["n"],
               "%.5g" % r["mean"], "%.3g" % r["spread"], "%.3g" % r["median_err"], "%.2f" % r["ratio"],
@@ -158,9 +160,6 @@ def pooled(rows):
 def pooled_markdown(table):
     header = ["quantity", "points", "runs", "median spread / error", "one run covers the others",
               "R = 2 covers the rest", "R = 4 covers the rest"]
-
-    def frac(t):
-        return "%d/%d (%.0f %%)" % (t[0], t[1], 100 * t[0] / t[1]) if t[1] else "-"
 
     cells = [[r["quantity"], "%d" % r["points"], "%d" % r["runs"], "%.2f" % r["median_ratio"],
               "%.0f %%" % (100 * r["single"]), frac(r["R2"]), frac(r["R4"])] for r in table]
