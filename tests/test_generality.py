@@ -4,10 +4,13 @@ two tiny sweeps (the second with another seed, as a variant of the first).
     PYTHONPATH=tools /usr/bin/python3 tests/test_generality.py [-v]
 """
 import math
+import os
 import subprocess
 import sys
 import tempfile
 import unittest
+
+import numpy as np
 
 from vibroshear import generality as ge
 
@@ -37,6 +40,8 @@ class Command(unittest.TestCase):
             def change(cfg):
                 cfg["run"]["replicas"] = 2
                 cfg["grid"]["pressure"] = [1]
+                cfg["grid"]["frequency"] = [0.25, 0.5]
+                cfg["grid"]["amplitude"] = [1]
                 cfg["seed"] = seed
             return change
 
@@ -51,6 +56,30 @@ class Command(unittest.TestCase):
             self.assertTrue(lines[2].startswith("| 1 | "))
             self.assertIn("- mu0: ", run.stdout)
             self.assertIn("over 1 pressure", run.stdout)
+            # a file written without /boundaries: its onsets from its points' phases, marked
+            import h5py
+            import shutil
+            old = os.path.join(d, "old.h5")
+            shutil.copy(base, old)
+            with h5py.File(old, "a") as h5:
+                del h5["boundaries"]
+                # its vibrated points at A/d = 1, by Gamma: no weakening at the first, weakened after
+                pts = h5["points"]
+                vib = np.flatnonzero((pts["f"][()] > 0) & (pts["A"][()] == 1.0))
+                order = vib[np.argsort(pts["Gamma"][()][vib])]
+                phase = pts["phase"][()]
+                phase[order[0]], phase[order[1:]] = 0, 1
+                pts["phase"][...] = phase
+                gammas = pts["Gamma"][()][order]
+            from vibroshear import results as vr
+            rows = ge.compare(vr.load(old), vr.load(variant))
+            self.assertEqual(rows[0]["weakening_from"], "points")
+            self.assertEqual(rows[0]["weakening_vs_from"], "boundaries")
+            self.assertEqual(rows[0]["weakening"], (gammas[0], gammas[1]))
+            run = subprocess.run([sys.executable, "-m", "vibroshear.generality", old, "--vs", variant],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            self.assertIn("(points)", run.stdout)
             run = subprocess.run([sys.executable, "-m", "vibroshear.generality", base, "--vs", variant,
                                   "--amplitude", "0"], capture_output=True, text=True)
             self.assertEqual(run.returncode, 2)

@@ -16,7 +16,9 @@ differs). For each pressure both have, at A/d = --amplitude:
 - the weakening onset (in Gamma) and the superlubric onset u* (in u) from each file's
   /boundaries: closed brackets (bracketed, zone, capped), half-open ones (none: the onset
   beyond the range), or none (open, or no point of known side); moves when the two
-  intervals are disjoint, holds when they overlap, cannot tell without both.
+  intervals are disjoint, holds when they overlap, cannot tell without both. A file
+  written without /boundaries gives the onset brackets of vibroshear.reproduce's claims 3
+  and 5 instead, read from its points' phases (marked "(points)").
 """
 
 import argparse
@@ -28,8 +30,8 @@ import numpy as np
 from . import results as vr
 from .points import Points
 from .reproduce_boundaries import fmt_onset, onset_interval_of
-from .reproduce_data import fit_selection, reference_row
-from .reproduce_rules import Rules, fmt, fmt_pm
+from .reproduce_data import PHASE, fit_selection, phase_state, reference_row, series_rows
+from .reproduce_rules import Rules, fmt, fmt_pm, onset_interval
 from .reproduce_stats import fit_c_over_u
 from .text_table import print_table
 
@@ -51,14 +53,32 @@ def c_of(pts, p, A, rules):
     return fit["c"], fit["err"], int(sel.sum())
 
 
-def onset_of(res, p, A, boundary):
+def onset_from_points(pts, p, A, boundary, rules):
+    """The onset bracket of claim 3 (weakening, in Gamma) or 5 (superlubric, in u) of
+    vibroshear.reproduce at (p, A), from the points' phases: (lo, hi), lo 0 or hi inf where
+    it lies beyond the range; None without points or phases."""
+    if pts.phase is None:
+        return None
+    key = "Gamma" if boundary == "weakening" else "u"
+    rows = series_rows(pts, p, A, by=key)
+    if not len(rows):
+        return None
+    past = [PHASE["weakening"], PHASE["superlubric"]] if boundary == "weakening" else [PHASE["superlubric"]]
+    lo, hi = onset_interval(pts[key][rows], phase_state(pts.phase[rows], past),
+                            rules.persist if boundary == "weakening" else None)
+    return None if (lo <= 0 and math.isinf(hi)) else (lo, hi)
+
+
+def onset_of(res, p, A, boundary, pts=None, rules=None):
+    """The onset interval at (p, A) from /boundaries, or from the points' phases when the
+    file has no /boundaries; with the source ("boundaries" or "points")."""
     b = res.boundaries
     if b is None:
-        return None
+        return (onset_from_points(pts, p, A, boundary, rules or Rules()), "points") if pts is not None else (None, "")
     for r in range(b.n):
         if float(b["p"][r]) == p and float(b["A"][r]) == A and str(b["boundary"][r]) == boundary:
-            return onset_interval_of(b, r, boundary)
-    return None
+            return onset_interval_of(b, r, boundary), "boundaries"
+    return None, "boundaries"
 
 
 def value_verdict(a, b, sigmas):
@@ -90,8 +110,8 @@ def compare(base, variant, amplitude=1.0, sigmas=2.0, rules=None):
         row["c"], row["c_vs"] = c_of(pb, p, amplitude, rules), c_of(pv, p, amplitude, rules)
         row["c_verdict"], row["c_z"] = value_verdict(row["c"], row["c_vs"], sigmas)
         for key, boundary in (("weakening", "weakening"), ("u_star", "superlubric")):
-            row[key] = onset_of(base, p, amplitude, boundary)
-            row[key + "_vs"] = onset_of(variant, p, amplitude, boundary)
+            row[key], row[key + "_from"] = onset_of(base, p, amplitude, boundary, pb, rules)
+            row[key + "_vs"], row[key + "_vs_from"] = onset_of(variant, p, amplitude, boundary, pv, rules)
             row[key + "_verdict"] = interval_verdict(row[key], row[key + "_vs"])
         rows.append(row)
     return rows
@@ -99,6 +119,11 @@ def compare(base, variant, amplitude=1.0, sigmas=2.0, rules=None):
 
 def _pm(x):
     return "—" if x is None else fmt_pm(x[0], x[1])
+
+
+def _onset(row, key):
+    text = fmt_onset(row[key])
+    return text + " (points)" if row[key] is not None and row[key + "_from"] == "points" else text
 
 
 def _z(v, z):
@@ -112,8 +137,8 @@ def print_rows(rows, markdown=False, out=None):
     for r in rows:
         lines.append((fmt(r["p"]), _pm(r["mu0"]), _pm(r["mu0_vs"]), _z(r["mu0_verdict"], r["mu0_z"]),
                       _pm(r["c"]), _pm(r["c_vs"]), _z(r["c_verdict"], r["c_z"]),
-                      fmt_onset(r["weakening"]), fmt_onset(r["weakening_vs"]), r["weakening_verdict"],
-                      fmt_onset(r["u_star"]), fmt_onset(r["u_star_vs"]), r["u_star_verdict"]))
+                      _onset(r, "weakening"), _onset(r, "weakening_vs"), r["weakening_verdict"],
+                      _onset(r, "u_star"), _onset(r, "u_star_vs"), r["u_star_verdict"]))
     print_table(head, lines, markdown, out)
 
 
