@@ -5,6 +5,15 @@
 # included from. The tests import the package from the checkout (PYTHONPATH=tools, as
 # docs/python.md describes); tools.PackageInstall installs it into a fresh venv instead.
 set(VIBROSHEAR_PYTHONPATH "PYTHONPATH=${CMAKE_CURRENT_LIST_DIR}/../tools")
+# A test file run whole as the ctest test tools.<name>: labelled tools, within `timeout`
+# seconds, from the build tree, the package on PYTHONPATH and the environment entries
+# given after the timeout (MPLBACKEND=Agg, VIBROSHEAR_BIN=...).
+function(vibroshear_tool_test name file timeout)
+  add_test(NAME tools.${name} COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/${file}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set(environment "${VIBROSHEAR_PYTHONPATH}" ${ARGN})
+  set_tests_properties(tools.${name} PROPERTIES LABELS "tools" TIMEOUT ${timeout} ENVIRONMENT "${environment}")
+endfunction()
 # The loader (test_loader.py), the figures (test_plot.py) and render_snapshot
 # (test_render_snapshot.py) on synthetic files (tests/synthetic_results.py: with replicas
 # and of the layout before /points).
@@ -28,8 +37,7 @@ add_test(NAME tools.RealSweepTest
 set_tests_properties(tools.RealSweepTest PROPERTIES LABELS "tools" TIMEOUT 600
                      FIXTURES_REQUIRED results_sample
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>;VIBROSHEAR_SAMPLE_RESULTS=${CMAKE_CURRENT_BINARY_DIR}/sample_results.h5")
-add_test(NAME tools.AccuracyTool COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_accuracy_tool.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.AccuracyTool PROPERTIES LABELS "tools" TIMEOUT 300 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
+vibroshear_tool_test(AccuracyTool test_accuracy_tool.py 300)
 # The CSV export read back with numpy.genfromtxt, pandas and the csv module, value by value
 # against the results file (a tiny sweep run by the test; make_sample_results's file for a
 # failure reason with a comma and quotes).
@@ -53,9 +61,7 @@ add_test(NAME tools.SnapshotAseTest
 set_tests_properties(tools.SnapshotAseTest PROPERTIES LABELS "tools" TIMEOUT 600
                      ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.compare_settings (numerical settings against a reference, as ensembles).
-add_test(NAME tools.CompareSettings COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_settings.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.CompareSettings PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
+vibroshear_tool_test(CompareSettings test_compare_settings.py 120)
 # vibroshear.reproduce (the study's claims against a results file): its helpers on
 # constructed inputs (test_reproduce_helpers.py), the claims on synthetic files of known
 # truth and on partial grids (test_reproduce_claims.py, tests/study_picture.py), files
@@ -78,22 +84,13 @@ foreach(file_case test_reproduce_helpers.py:HelpersTest test_reproduce_helpers.p
                        ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 endforeach()
 # vibroshear.compare_ensembles (vibroshear against LAMMPS, ensemble against ensemble).
-add_test(NAME tools.CompareEnsembles COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_ensembles.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.CompareEnsembles PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
+vibroshear_tool_test(CompareEnsembles test_compare_ensembles.py 120)
 # vibroshear.compare_windows (a rewindow file's shorter windows against the long ones, run by run).
-add_test(NAME tools.CompareWindows COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_compare_windows.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.CompareWindows PROPERTIES LABELS "tools" TIMEOUT 120 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
+vibroshear_tool_test(CompareWindows test_compare_windows.py 120)
 # tools/lammps/reference.sh (one short LAMMPS run; skipped without lmp).
-add_test(NAME tools.LammpsReference COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_lammps_reference.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.LammpsReference PROPERTIES LABELS "tools" TIMEOUT 300 ENVIRONMENT "${VIBROSHEAR_PYTHONPATH}")
+vibroshear_tool_test(LammpsReference test_lammps_reference.py 300)
 # vibroshear.height_distribution (how H is distributed over an ensemble's runs, both programs).
-add_test(NAME tools.HeightDistribution COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_height_distribution.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.HeightDistribution PROPERTIES LABELS "tools" TIMEOUT 300
-                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+vibroshear_tool_test(HeightDistribution test_height_distribution.py 300 "MPLBACKEND=Agg" "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # The package installed as docs/python.md says: a fresh venv in the build tree
 # (--system-site-packages), pip install --no-build-isolation of tools/ offline, then
 # import vibroshear, vibroshear.load and the console commands, without PYTHONPATH.
@@ -103,20 +100,11 @@ add_test(NAME tools.PackageInstall
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(tools.PackageInstall PROPERTIES LABELS "tools" TIMEOUT 300 FIXTURES_REQUIRED results_sample)
 # vibroshear.coverage (how often one run's and R replicas' intervals hold the others' mean).
-add_test(NAME tools.Coverage COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_coverage.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.Coverage PROPERTIES LABELS "tools" TIMEOUT 120
-                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+vibroshear_tool_test(Coverage test_coverage.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.validate on /boundaries (an adaptive tiny sweep, and copies broken on purpose).
-add_test(NAME tools.ValidateBoundaries COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_validate_boundaries.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.ValidateBoundaries PROPERTIES LABELS "tools" TIMEOUT 120
-                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+vibroshear_tool_test(ValidateBoundaries test_validate_boundaries.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.overlaps (peak overlaps against the bound and eq. (10.2); the fit).
-add_test(NAME tools.Overlaps COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_overlaps.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.Overlaps PROPERTIES LABELS "tools" TIMEOUT 120
-                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+vibroshear_tool_test(Overlaps test_overlaps.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # Every test case class (class ...Test) of the files run case by case above is a ctest
 # test: a class left out would never run.
 foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reproduce_helpers.py
@@ -130,17 +118,8 @@ foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reprodu
   endforeach()
 endforeach()
 # vibroshear.generality (a variant scene against the base one: mu0, c and the onsets).
-add_test(NAME tools.Generality COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_generality.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.Generality PROPERTIES LABELS "tools" TIMEOUT 120
-                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+vibroshear_tool_test(Generality test_generality.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.hysteresis (runs started dense against runs started dilated).
-add_test(NAME tools.Hysteresis COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_hysteresis.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.Hysteresis PROPERTIES LABELS "tools" TIMEOUT 120
-                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};MPLBACKEND=Agg;VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+vibroshear_tool_test(Hysteresis test_hysteresis.py 120 "MPLBACKEND=Agg" "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.branches (stays on the dense and dilated branches from H(t)).
-add_test(NAME tools.Branches COMMAND ${VIBROSHEAR_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/test_branches.py
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(tools.Branches PROPERTIES LABELS "tools" TIMEOUT 120
-                     ENVIRONMENT "${VIBROSHEAR_PYTHONPATH};VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+vibroshear_tool_test(Branches test_branches.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
