@@ -92,12 +92,19 @@ def stays(t, branch):
     return out
 
 
+def classified(series, f, H_star, smooth=5.0, band=0.1):
+    """A job's sample times, the branch of each sample (DENSE, DILATED) from its H(t)
+    smoothed over the least whole number of periods 1/f that spans `smooth` d/V (`smooth`
+    itself at f = 0), and that window."""
+    t = np.asarray(series["t"], dtype=float)
+    window = max(1, math.ceil(smooth * f - 1e-9)) / f if f > 0 else smooth
+    return t, classify(smoothed(t, series["H"], window), H_star, band), window
+
+
 def job_branches(series, f, H_star, smooth=5.0, band=0.1):
     """One job's stays and per-branch means from its series (dict of t, H, mu)."""
-    t, H, mu = series["t"], series["H"], series["mu"]
-    # whole periods, at least one and at least `smooth`
-    window = max(1, math.ceil(smooth * f - 1e-9)) / f if f > 0 else smooth
-    b = classify(smoothed(t, H, window), H_star, band)
+    H, mu = series["H"], series["mu"]
+    t, b, _ = classified(series, f, H_star, smooth, band)
     out = {"stays": stays(t, b), "samples": len(t), "dilated_share": float(np.mean(b == DILATED)) if len(b) else math.nan}
     for code, name in NAMES.items():
         sel = b == code

@@ -36,7 +36,7 @@ import sys
 import numpy as np
 
 from . import results as vr
-from .branches import DENSE, DILATED, NAMES, classify, reference_H, smoothed, stays
+from .branches import DENSE, DILATED, NAMES, classified, reference_H, stays
 from .text_table import print_table
 
 
@@ -44,16 +44,14 @@ def run_record(series, f, H_star, smooth=5.0, band=0.1):
     """One run's branches from its series (dict of t, H, mu): the stays, the branch it ends
     on, the dilated share, the time of its first switch (NaN: none), and per branch the
     samples' count, sums of mu, H and H^2 (for pooled means and spreads)."""
-    t = np.asarray(series["t"], dtype=float)
     H = np.asarray(series["H"], dtype=float)
     mu = np.asarray(series["mu"], dtype=float)
-    window = max(1, math.ceil(smooth * f - 1e-9)) / f if f > 0 else smooth
-    b = classify(smoothed(t, H, window), H_star, band)
+    t, b, window = classified(series, f, H_star, smooth, band)
     s = stays(t, b)
     rec = {"stays": s, "end": s[-1]["branch"] if s else None,
            "dilated_share": float(np.mean(b == DILATED)) if len(b) else math.nan,
            "first_switch": float(s[1]["start"] - t[0]) if len(s) > 1 else math.nan,
-           "switches": max(0, len(s) - 1), "length": float(t[-1] - t[0]) if len(t) > 1 else 0.0}
+           "switches": max(0, len(s) - 1)}
     # The branch statistics leave out the samples within half a smoothing window of a
     # switch: the smoothed H crosses the band there a little before or after H itself.
     clear = np.ones(len(t), dtype=bool)
@@ -250,7 +248,6 @@ def series_figure(results, p, u, path, band=0.1, threshold=1.5):
     grid = fig.add_gridspec(2 if snaps else 1, max(1, len(snaps)), height_ratios=[1.0, 1.1] if snaps else [1.0])
     ax = fig.add_subplot(grid[0, :])
     for res, i, start, star in picked:
-        f = float(res.points["f"][i])
         for k, j in enumerate(res.finished_replicas_of(i)):
             s = res.series(j)
             ax.plot(s["t"], s["H"], lw=0.5, color=colour.get(start, "0.4"), alpha=0.85 - 0.15 * (k % 3),
