@@ -28,11 +28,6 @@ JobSpec make_job(const SweepConfig& config, const JobSpec& like, double f, doubl
     return j;
 }
 
-// Settled for refinement: nothing more will be run at the point by the replica rule.
-bool settled(const PointSummary& pt, const SweepConfig& config) {
-    return pt.decided || pt.n_finished == 0 || pt.n_replicas >= config.replicas_max;
-}
-
 // The order of the grid (expand_grid): settings combination, pressure, reference first,
 // frequency, amplitude, replica.
 struct GridOrder {
@@ -66,7 +61,7 @@ std::vector<JobSpec> next_round(const SweepConfig& config, const std::vector<Job
     // 1. Replicas where the phase is undetermined.
     if (config.replicas_max > config.replicas) {
         for (const PointSummary& pt : summary.points) {
-            if (pt.spec.reference || pt.decided || pt.n_finished == 0 || pt.n_replicas >= config.replicas_max) continue;
+            if (pt.spec.reference || settled(pt, config)) continue;
             const int last = summary.jobs[pt.jobs.back()].spec.replica;
             const int more = std::min(config.replicas, config.replicas_max - pt.n_replicas);
             for (int k = 1; k <= more; ++k)

@@ -26,7 +26,7 @@ bool undetermined_zone(const SweepConfig& config, const std::vector<PointSummary
     if (lo == group.end() || hi == group.end() || hi - lo < 2) return false;
     for (auto it = lo + 1; it < hi; ++it) {
         const PointSummary& pt = points[*it];
-        if (pt.decided || !(pt.n_finished == 0 || pt.n_replicas >= config.replicas_max)) return false;
+        if (pt.decided || !settled(pt, config)) return false;
     }
     for (auto it = lo; it < hi; ++it)
         if (points[*(it + 1)].u > config.refine.ratio * points[*it].u * (1 + 1e-9)) return false;

@@ -122,6 +122,12 @@ struct BoundaryRow {
     std::size_t low = 0, high = 0;   // rows of the bracketing points (when a transition exists)
 };
 
+// Settled: the replica rule runs nothing more at the point (sweep/plan/adaptive.hpp): it is
+// decided, none of its replicas finished, or it has run.replicas.max.
+inline bool settled(const PointSummary& pt, const SweepConfig& config) {
+    return pt.decided || pt.n_finished == 0 || pt.n_replicas >= config.replicas_max;
+}
+
 // The side of a point against `boundary`: above or below when its interval says so
 // (sweep/stats/boundaries.cpp).
 Side boundary_side(const PointSummary& point, Boundary boundary, const PhaseRule& rule);
