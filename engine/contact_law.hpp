@@ -66,6 +66,8 @@ struct LinearSpringDashpot {
     double dissipation(double overlap, double normal_velocity) const {
         return dissipation(simd::Scalar{}, overlap, normal_velocity);
     }
+    // The spring's part of the normal force of an overlapping contact (overlap > 0), k delta.
+    constexpr double spring_force(double overlap) const { return k * overlap; }
     // Elastic energy stored in a contact.
     constexpr double elastic_energy(double overlap) const { return 0.5 * k * overlap * overlap; }
 };
@@ -129,6 +131,8 @@ struct HertzSpringDashpot {
     double dissipation(double overlap, double normal_velocity) const {
         return dissipation(simd::Scalar{}, overlap, normal_velocity);
     }
+    // The spring's part of the normal force of an overlapping contact (overlap > 0), k delta^(3/2).
+    double spring_force(double overlap) const { return k * overlap * std::sqrt(overlap); }
     // Elastic energy stored in a contact: the integral of k delta^(3/2), 2/5 k delta^(5/2).
     double elastic_energy(double overlap) const { return 0.4 * k * overlap * overlap * std::sqrt(overlap); }
 };

@@ -94,6 +94,87 @@ double System::compute_forces() {
     return dissipated;
 }
 
+// The dissipation compute_forces returns is, for each dashpot force (and with friction
+// each tangential force and its torques), the force times the relative displacement
+// over the step that the dashpot velocities predict, -u dt, u = v(t - dt/2) + dt/2
+// F(t - dt)/m. Velocity Verlet applies the force of step t over [t - dt/2, t + dt/2],
+// over which it moves every sphere by v(t) dt, v(t) = v(t - dt/2) + dt/2 F(t)/m (the
+// velocity its kinetic energy sees). The difference is O(dt^2) of the dissipation (about
+// 1 % at dt = t_c/20 on the study's scene) and always of one sign, so the account would
+// not close without it:
+//   -dt sum_r G_r . (v_r - u_r)  -  dt sum_i T_i . (w_i - w_pred,i)
+// over the records r (flowing spheres and both planes' wall spheres), G_r the force on r
+// less its normal springs (summed again here, from the records' positions) and its
+// weight; T_i the torque on sphere i, w_i its spin at t and w_pred,i the predicted spin
+// the tangential dashpots used. The vibrating plane's v is its mean velocity over the
+// step around t, the shearing plane's its z velocity at t; its x motion is exact. With
+// friction, also the energy of the tangential springs of the contacts that ended at this
+// step, which no longer count in the elastic energy.
+template <bool Gravity, bool Friction, class Law, bool Dispersed>
+double System::dissipation_correction(double half_inv_M, double plane_weight) {
+    const int n = n_, nw = lattice_.size(), records = n + 2 * nw;
+    spring_.assign(static_cast<std::size_t>(records), Vec4{0.0, 0.0, 0.0, 0.0});
+    const PairRecord* P = rec_.data();
+    Vec4* E = spring_.data();
+    const auto [pair_law, wall_law] = laws<Law>();
+    const double Lx = scene_.Lx, Ly = scene_.Ly;
+    for (std::size_t k = 0; k < contact_.size; ++k) {
+        const std::uint32_t oi = contact_.i[k], oj = contact_.j[k];
+        const double* ri = record_at(P, oi);
+        const double* rj = record_at(P, oj);
+        const double dx = ri[0] - rj[0] + contact_.sx[k] * Lx, dy = ri[1] - rj[1] + contact_.sy[k] * Ly, dz = ri[2] - rj[2];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        const double contact = Dispersed ? sizes_.contact(oi, oj) : 1.0;
+        if (!(r2 < contact * contact)) continue;
+        const double r = std::sqrt(r2);
+        const double s = (k < contact_.wall_begin ? pair_law : wall_law).spring_force(contact - r) / r;
+        const Vec4 f = {s * dx, s * dy, s * dz, 0.0};
+        *slot_at(E, oi) += f;
+        *slot_at(E, oj) -= f;
+    }
+    const auto F = force_slots<Friction>();
+    const double dt = scene_.dt, h = 0.5 * dt / scene_.mass, g = Gravity ? scene_.params.gravity : 0.0;
+    double sum = 0.0;
+    auto dot3 = [](const Vec4& a, const Vec4& b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
+    for (int i = 0; i < n; ++i) {
+        const Vec4 f = F(i);
+        const double hi = Dispersed ? half_kick_[i] : h;
+        const double weight = Dispersed ? mass_[i] * g : scene_.mass * g;
+        Vec4 dissipative = f - E[i];
+        dissipative[2] += weight;
+        sum += dot3(dissipative, (vel_[i] + hi * f) - rec_[i].u);
+        if constexpr (Friction) {
+            const double hs = Dispersed ? half_spin_kick_[i] : 0.5 * dt / scene_.inertia;
+            const Vec4& t = force_torque_[i].t;
+            sum += dot3(t, (spin_[i].drift + hs * t) - spin_[i].predicted);
+        }
+    }
+    // The planes' wall spheres move as their plane: only z differs from the dashpot velocity.
+    double bottom = Fz_bottom_, top = Fz_top_;
+    for (int w = 0; w < nw; ++w) {
+        bottom -= E[n + w][2];
+        top -= E[n + nw + w][2];
+    }
+    if (scene_.omega > 0.0) {
+        const double a = scene_.params.amplitude, om = scene_.omega, t = static_cast<double>(step_) * dt;
+        const double mean = a * (std::sin(om * (t + dt)) - std::sin(om * (t - dt))) / (2.0 * dt);
+        sum += bottom * (mean - planes_.bottom_vz);
+    }
+    if (!top_fixed_) {
+        const double v = planes_.top_vz + half_inv_M * ((Fz_top_ - scene_.load) - plane_weight);
+        sum += top * (v - planes_.top_vz_predicted);
+    }
+    double ended = 0.0;
+    if constexpr (Friction) {
+        // A contact that ended at this step (its history updated at the step before, not
+        // at this one) takes its tangential spring's energy with it.
+        const double previous = static_cast<double>(step_) - 1.0;
+        for (const Vec4& xi : history_)
+            if (xi[3] == previous) ended += pair_tangential_.elastic_energy({xi[0], xi[1], xi[2]});
+    }
+    return ended - dt * sum;
+}
+
 // Velocity Verlet. The second half kick of one step and the first of the next use the
 // same force and follow each other, so they run in one pass over the spheres together
 // with the drift (Kicks = 2; Kicks = 1 starts a run). With the drift come the dashpot
@@ -265,7 +346,8 @@ void System::run(std::int64_t steps, StepSums& sums) {
         } else if (2.0 * moved + dt * speed_bound_ >= contact_.margin) {
             build_contacts();
         }
-        const double dissipated = compute_forces<Gravity, true, Energy, Friction, Law, Dispersed>();
+        double dissipated = compute_forces<Gravity, true, Energy, Friction, Law, Dispersed>();
+        if constexpr (Energy) dissipated += dissipation_correction<Gravity, Friction, Law, Dispersed>(half_inv_M, plane_weight);
         if (!top_fixed_) planes_.kick<Gravity>(scene_, Fz_top_, half_inv_M, plane_weight);
 
         sums.steps += 1;

@@ -216,7 +216,7 @@ TEST_CASE("dispersity: a dispersed sheared layer finds every contact of its larg
             CAPTURE(e.imbalance());
             CHECK(e.work_bottom > 0.0);
             CHECK(e.dissipated > 0.0);
-            CHECK(std::abs(e.imbalance()) < 0.01 * e.dissipated);
+            CHECK(std::abs(e.imbalance()) < 0.002 * e.dissipated);  // 0.01 to 0.04 % at t_c/50
             CHECK(listed > 0.0);
         }
     }

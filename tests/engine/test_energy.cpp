@@ -3,7 +3,9 @@
 // change a run.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "helpers.hpp"
 
@@ -69,13 +71,61 @@ TEST_CASE("a collision's dissipation is the kinetic energy it loses, (1 - e^2) o
             }
             CAPTURE(worst[0]);
             CAPTURE(worst[1]);
-            CHECK(worst[0] < 1e-2);  // O(dt^2): 0.6 % at most (e_n = 0.1) at t_c/50
+            CHECK(worst[0] < 2.5e-3);  // O(dt^2): 0.18 % at most (e_n = 0.9 against a wall) at t_c/50
             CHECK(worst[1] < worst[0] / 3.0);
         }
     }
 }
 
-TEST_CASE("a vibrated sheared layer: work in = dissipated + change of kinetic and elastic energy, to 1 %") {
+// Velocity Verlet's own energy error in one contact: the spring's work over the steps,
+// each step's force times the displacement over the step around it, against the elastic
+// energy it stores, zero before and after. Inside a contact these telescope; what is left
+// is the kink where the contact starts and ends, (k/2) (delta_M delta_(M+1) -
+// delta_m delta_(m-1)) over the first and last overlapping steps m and M: O(dt^2) of
+// the collision's energy, lost at the start, given back at the end.
+TEST_CASE("the account is exact: a collision's imbalance is velocity Verlet's energy error where the contact starts and ends") {
+    for (const bool wall : {false, true}) {
+        for (const double e : {0.1, 0.5, 0.9, 1.0}) {
+            for (const double fraction : {0.05, 0.02}) {
+                const Scene s = scene_with(e, fraction);
+                for (const double phase : phases) {
+                    CAPTURE(wall);
+                    CAPTURE(e);
+                    CAPTURE(fraction);
+                    CAPTURE(phase);
+                    const WallLattice lat(s.params.wall_nx, s.params.wall_ny);
+                    const WallSite w = lat.site(0, 0, 0.0);
+                    const ParticleState start =
+                        wall ? particles({{{w.x, w.y, 1.1 + phase * s.dt, 0, 0, -1.0}}})
+                             : particles({{{5.0, 3.0, 10.0, 0.5, 0, 0}}, {{6.2 + 2 * phase * s.dt, 3.0, 10.0, -0.5, 0, 0}}});
+                    System sys(s, start, 20.0, true);
+                    sys.start_energy_account();
+                    auto overlap = [&] { return wall ? 1.0 - (sys.z()[0] - sys.bottom_z()) : 1.0 - (sys.x()[1] - sys.x()[0]); };
+                    std::vector<double> delta = {overlap()};
+                    while (delta.size() < 100000 && !(delta.back() < -0.05 && *std::max_element(delta.begin(), delta.end()) > 0.0)) {
+                        sys.advance(1);
+                        delta.push_back(overlap());
+                    }
+                    // The spring's work: sum over the overlapping steps n of k delta_n (-(delta_(n+1) - delta_(n-1))/2).
+                    double work = 0.0;
+                    for (std::size_t n = 1; n + 1 < delta.size(); ++n)
+                        if (delta[n] > 0.0) work -= s.k_n * delta[n] * 0.5 * (delta[n + 1] - delta[n - 1]);
+                    const EnergyAccount a = sys.energy_account();
+                    REQUIRE(a.elastic_end == 0.0);
+                    // imbalance = -(spring work + change of elastic energy), to rounding.
+                    CAPTURE(a.imbalance());
+                    CAPTURE(work);
+                    CHECK(std::abs(a.imbalance() + work) < 1e-12 * s.mass);
+                    // and that error, O(dt^2), is at most 0.47 % of the collision's energy at t_c/20
+                    // and 0.074 % at t_c/50 (the worst phase).
+                    CHECK(std::abs(work) < (fraction > 0.03 ? 6e-3 : 1e-3) * 0.5 * s.mass);
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("a vibrated sheared layer: work in = dissipated + change of kinetic and elastic energy, to 0.2 %") {
     for (const double gravity : {0.0, 0.5}) {
         CAPTURE(gravity);
         SceneParams p = vibrated_layer();
@@ -100,7 +150,7 @@ TEST_CASE("a vibrated sheared layer: work in = dissipated + change of kinetic an
         CHECK(e.work_shear > 0.0);   // so does the shear
         CHECK(e.dissipated > 0.0);
         CHECK((gravity > 0.0) == (e.work_gravity != 0.0));
-        CHECK(std::abs(e.imbalance()) < 0.01 * e.dissipated);
+        CHECK(std::abs(e.imbalance()) < 0.002 * e.dissipated);  // 0.06 to 0.07 % at t_c/50
     }
 }
 
@@ -173,7 +223,8 @@ SceneParams corner(double p, double f, double A, double e) {
 }
 
 // Runs `transient` d/V, then keeps the account over `window` d/V: finite, every sphere
-// between the planes, and the balance closed to 1 % of what flows through.
+// between the planes, and the balance closed to 0.2 % of what flows through (0.005 to
+// 0.11 % at the corners below, t_c/50).
 void check_window(System& s, double transient, double window) {
     const double dt = s.scene().dt;
     s.advance(std::llround(transient / dt));
@@ -190,7 +241,7 @@ void check_window(System& s, double transient, double window) {
     CAPTURE(e.elastic_end - e.elastic_start);
     CAPTURE(e.imbalance() / flow);
     CHECK(flow > 0.0);
-    CHECK(std::abs(e.imbalance()) < 0.01 * flow);
+    CHECK(std::abs(e.imbalance()) < 0.002 * flow);
 }
 
 }  // namespace

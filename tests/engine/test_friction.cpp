@@ -235,7 +235,7 @@ TEST_CASE("friction: the sheared frictional layer spins and closes its energy ba
     CAPTURE(e.imbalance());
     CAPTURE(e.dissipated);
     CHECK(e.dissipated > 0.0);
-    CHECK(std::abs(e.imbalance()) < 0.01 * e.dissipated);
+    CHECK(std::abs(e.imbalance()) < 0.002 * e.dissipated);  // 0.02 % at t_c/50
     double spin = 0.0;
     for (int i = 0; i < s.size(); ++i) spin = std::max(spin, s.spin(i).norm());
     CHECK(spin > 0.1);

@@ -212,7 +212,7 @@ TEST_CASE("hertz: a collision's dissipation is the kinetic energy it loses") {
             CAPTURE(e);
             CAPTURE(worst[0]);
             CAPTURE(worst[1]);
-            CHECK(worst[0] < 1e-2);
+            CHECK(worst[0] < 2e-3);  // 0.14 % at most at t_c/50
             CHECK(worst[1] < worst[0] / 3.0);  // about as dt^2
         }
     }
@@ -265,7 +265,7 @@ TEST_CASE("hertz: friction: an oblique impact sliding throughout loses mu (1 + e
     CHECK(std::abs(w[1] * R - 2.5 * mu * (1.0 + e)) < 5e-3);
 }
 
-TEST_CASE("hertz: a vibrated sheared layer, frictionless and frictional: work in = dissipated + change of kinetic and elastic energy, to 1 %") {
+TEST_CASE("hertz: a vibrated sheared layer, frictionless and frictional: work in = dissipated + change of kinetic and elastic energy, to 0.2 %") {
     for (const double friction : {0.0, 0.3}) {
         CAPTURE(friction);
         SceneParams p = vibrated_layer();
@@ -289,7 +289,7 @@ TEST_CASE("hertz: a vibrated sheared layer, frictionless and frictional: work in
         CHECK(e.work_shear > 0.0);
         CHECK(e.dissipated > 0.0);
         CHECK(e.elastic_end > 0.0);
-        CHECK(std::abs(e.imbalance()) < 0.01 * e.dissipated);
+        CHECK(std::abs(e.imbalance()) < 0.002 * e.dissipated);  // 0.10 % frictionless, 0.04 % frictional at t_c/50
     }
 }
 
