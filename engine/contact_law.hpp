@@ -47,6 +47,20 @@ struct LinearSpringDashpot {
         const V dashpot = o.mul(o.set1(c / dt), o.sub(o.max(ahead, zero), o.max(behind, zero)));
         return o.add(spring, dashpot);
     }
+    // Its two parts (for the energy account; normal_force is written out whole, so that
+    // the compiler rounds it as one expression wherever it is inlined): the spring's,
+    // k max(0, delta), and the dashpot's.
+    template <class Ops, class V>
+    V spring(const Ops& o, V overlap) const {
+        return o.mul(o.set1(k), o.max(overlap, o.set1(0.0)));
+    }
+    template <class Ops, class V>
+    V dashpot(const Ops& o, V overlap, V normal_velocity) const {
+        const V zero = o.set1(0.0);
+        const V h = o.mul(o.set1(-0.5 * dt), normal_velocity);
+        const V ahead = o.add(overlap, h), behind = o.sub(overlap, h);
+        return o.mul(o.set1(c / dt), o.sub(o.max(ahead, zero), o.max(behind, zero)));
+    }
     double normal_force(double overlap, double normal_velocity) const {
         return normal_force(simd::Scalar{}, overlap, normal_velocity);
     }
@@ -66,8 +80,6 @@ struct LinearSpringDashpot {
     double dissipation(double overlap, double normal_velocity) const {
         return dissipation(simd::Scalar{}, overlap, normal_velocity);
     }
-    // The spring's part of the normal force of an overlapping contact (overlap > 0), k delta.
-    constexpr double spring_force(double overlap) const { return k * overlap; }
     // Elastic energy stored in a contact.
     constexpr double elastic_energy(double overlap) const { return 0.5 * k * overlap * overlap; }
 };
@@ -115,6 +127,20 @@ struct HertzSpringDashpot {
         const V dashpot = o.mul(o.set1(0.8 * c / dt), o.sub(five_quarters(o, ahead), five_quarters(o, behind)));
         return o.add(spring, dashpot);
     }
+    // Its two parts (for the energy account; normal_force is written out whole, as the
+    // linear law's): the spring's, k max(0, delta)^(3/2), and the dashpot's.
+    template <class Ops, class V>
+    V spring(const Ops& o, V overlap) const {
+        const V inside = o.max(overlap, o.set1(0.0));
+        return o.mul(o.set1(k), o.mul(inside, o.sqrt(inside)));
+    }
+    template <class Ops, class V>
+    V dashpot(const Ops& o, V overlap, V normal_velocity) const {
+        const V zero = o.set1(0.0);
+        const V h = o.mul(o.set1(-0.5 * dt), normal_velocity);
+        const V ahead = o.max(o.add(overlap, h), zero), behind = o.max(o.sub(overlap, h), zero);
+        return o.mul(o.set1(0.8 * c / dt), o.sub(five_quarters(o, ahead), five_quarters(o, behind)));
+    }
     double normal_force(double overlap, double normal_velocity) const {
         return normal_force(simd::Scalar{}, overlap, normal_velocity);
     }
@@ -131,8 +157,6 @@ struct HertzSpringDashpot {
     double dissipation(double overlap, double normal_velocity) const {
         return dissipation(simd::Scalar{}, overlap, normal_velocity);
     }
-    // The spring's part of the normal force of an overlapping contact (overlap > 0), k delta^(3/2).
-    double spring_force(double overlap) const { return k * overlap * std::sqrt(overlap); }
     // Elastic energy stored in a contact: the integral of k delta^(3/2), 2/5 k delta^(5/2).
     double elastic_energy(double overlap) const { return 0.4 * k * overlap * overlap * std::sqrt(overlap); }
 };

@@ -42,7 +42,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                                  std::size_t begin, std::size_t end, const PairRecord* records,
                                  const Spin* spins, const Vec4* drift, ForceTorque* sums,
                                  Vec4* history, double step, double Lx, double Ly, FrictionBuffers& buf,
-                                 double& dissipated) {
+                                 double& dissipated, Vec4* dashpots) {
+    if constexpr (Energy) buf.keep_damping();
     using V = __m512d;
     const simd::Avx512 o;
     const PairRecord* __restrict P = records;
@@ -60,6 +61,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
     double* __restrict Uy = buf.normal_array(4);
     double* __restrict Uz = buf.normal_array(5);
     double* __restrict Fn = buf.normal_array(6);
+    double* __restrict Sp = Energy ? buf.springs[0].v : nullptr;
+    Vec4* __restrict Dk = Energy ? buf.damping.data() : nullptr;
     std::uint32_t* __restrict Ti = buf.ti.data();
     std::uint32_t* __restrict Tj = buf.tj.data();
     std::uint32_t* __restrict Ts = buf.ts.data();
@@ -130,6 +133,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             pack(Nx, nx); pack(Ny, ny); pack(Nz, nz);
             pack(Ux, ux); pack(Uy, uy); pack(Uz, uz);
             pack(Fn, fn);
+            if constexpr (Energy) pack(Sp, law.spring(o, overlap));
             auto pack_index = [&](std::uint32_t* to, __m256i v) __attribute__((always_inline)) {
                 _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + c), lanes(v));
             };
@@ -159,6 +163,10 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                 for (int k = 0; k < 4; ++k) {
                     _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k), _mm512_maskz_mov_pd(0x0F, v[k]));
                     _mm512_store_pd(reinterpret_cast<double*>(Ek + q + 2 * k + 1), _mm512_maskz_shuffle_f64x2(0x0F, v[k], v[k], 0x0E));
+                    if constexpr (Energy) {  // no spring out of contact: all of it the dashpot's
+                        _mm256_store_pd(&Dk[q + 2 * k][0], _mm512_castpd512_pd256(v[k]));
+                        _mm256_store_pd(&Dk[q + 2 * k + 1][0], _mm512_extractf64x4_pd(v[k], 1));
+                    }
                 }
             }
         }
@@ -168,6 +176,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         for (std::size_t t = c; t % 8 != 0; ++t) {
             Nx[t] = 1.0; Ny[t] = 0.0; Nz[t] = 0.0; Ux[t] = 0.0; Uy[t] = 0.0; Uz[t] = 0.0;
             Fn[t] = 0.0;
+            if constexpr (Energy) Sp[t] = 0.0;
             Ti[t] = 0; Tj[t] = 0; Ts[t] = 0; Tp[t] = static_cast<std::uint32_t>(m);
         }
         // Tangential pass, on the touching entries, in four loops, each short enough
@@ -348,6 +357,16 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
                     _mm512_store_pd(reinterpret_cast<double*>(Ek + Tp[q + 2 * k + 1]), _mm512_shuffle_f64x2(f[k], tq[k], 0xEE));
                 }
             }
+            if constexpr (Energy) {
+                // The force less its spring's: the dashpot's and the tangential force.
+                const V fd = o.sub(fn, _mm512_load_pd(Sp + q));
+                __m512d d[4];
+                untranspose8(o.add(o.mul(fd, nx), gx), o.add(o.mul(fd, ny), gy), o.add(o.mul(fd, nz), gz), zero, d);
+                for (int k = 0; k < 4; ++k) {
+                    _mm256_store_pd(&Dk[Tp[q + 2 * k]][0], _mm512_castpd512_pd256(d[k]));
+                    _mm256_store_pd(&Dk[Tp[q + 2 * k + 1]][0], _mm512_extractf64x4_pd(d[k], 1));
+                }
+            }
         }
         // Newton pass, in list order over the entries with a force: each one's force
         // added to i's line and taken from j's, its torque added to both. An entry that
@@ -362,6 +381,13 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             sj->f -= g.f;
             si->t += g.t;
             sj->t += g.t;
+        }
+        if constexpr (Energy) {
+            for (std::size_t k = 0; k < a; ++k) {
+                const std::uint32_t t = Ac[k];
+                *slot_at(dashpots, Ai[t]) += Dk[t];
+                *slot_at(dashpots, Aj[t]) -= Dk[t];
+            }
         }
     }
     alignas(64) double lanes[8];

@@ -19,7 +19,12 @@ struct PairBuffers {
     struct KeptForces {
         std::vector<double> gx, gy, gz;   // force on the entry's first sphere
         std::vector<std::uint32_t> i, j;  // the entry's offsets
+        // Energy only (empty otherwise): the dashpot's part of that force.
+        std::vector<double> dx, dy, dz;
         explicit KeptForces(std::size_t n) : gx(n), gy(n), gz(n), i(n), j(n) {}
+        void keep_dashpots() {
+            if (dx.size() != gx.size()) dx.assign(gx.size(), 0.0), dy.assign(gx.size(), 0.0), dz.assign(gx.size(), 0.0);
+        }
     };
     // The entries within reach of a force now, between the reach pass and the force
     // pass: their ends' offsets and position differences.
@@ -31,7 +36,7 @@ struct PairBuffers {
     KeptForces kept{force_chunk + 8};  // + 8: the last block's full-width stores
     InReach reach{force_chunk + 8};
     std::size_t bytes() const {
-        return (kept.gx.capacity() * 3 + reach.dx.capacity() * 3) * sizeof(double) +
+        return (kept.gx.capacity() * 3 + kept.dx.capacity() * 3 + reach.dx.capacity() * 3) * sizeof(double) +
                (kept.i.capacity() * 2 + reach.i.capacity() * 2) * sizeof(std::uint32_t);
     }
 };
@@ -80,6 +85,13 @@ struct FrictionBuffers {
     double* stretch_array(int a) { return stretch[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     std::vector<std::uint32_t> ti, tj, ts, tp;  // and their ends, history slots and places in reach (force)
     std::vector<std::uint32_t> acting;          // the places in reach of the entries with a force (Newton pass)
+    // Energy only (empty otherwise): the touching entries' spring forces, packed as the
+    // normal arrays, and each entry's force less its spring's, in its place as sums.
+    std::vector<Line> springs;
+    std::vector<Vec4> damping;
+    void keep_damping() {
+        if (damping.size() != sums.size()) springs.assign(chunk / 8 + 1, Line{}), damping.assign(sums.size(), Vec4{});
+    }
     double* normal_array(int a) { return normal[static_cast<std::size_t>(a) * (chunk / 8 + 1)].v; }
     FrictionBuffers()
         : dx(chunk + 8), dy(chunk + 8), dz(chunk + 8), i(chunk + 8), j(chunk + 8), src(chunk + 8), sums(chunk + 8),
@@ -87,7 +99,8 @@ struct FrictionBuffers {
           ts(chunk + 8), tp(chunk + 8), acting(chunk + 8) {}
     std::size_t bytes() const {
         return (3 * (chunk + 8)) * sizeof(double) + 3 * (chunk + 8) * sizeof(std::uint32_t) + sums.size() * sizeof(ForceTorque) +
-               (normal.size() + stretch.size()) * sizeof(Line) + live.size() + 5 * ti.size() * sizeof(std::uint32_t);
+               (normal.size() + stretch.size() + springs.size()) * sizeof(Line) + damping.size() * sizeof(Vec4) + live.size() +
+               5 * ti.size() * sizeof(std::uint32_t);
     }
 };
 #endif

@@ -40,6 +40,7 @@ template <class Ops>
 struct EntryForce {
     typename Ops::V gx, gy, gz, overlap, fn;
     typename Ops::V dissipated;  // by the dashpot over the step (Energy only)
+    typename Ops::V dx, dy, dz;  // the dashpot's part of g (Energy only)
 };
 template <bool Energy = false, class Ops, class Law, class V = typename Ops::V>
 inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V dz, V ux, V uy, V uz) {
@@ -49,8 +50,14 @@ inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V d
     const V nx = o.mul(dx, inv_r), ny = o.mul(dy, inv_r), nz = o.mul(dz, inv_r);
     const V vn = o.add(o.add(o.mul(ux, nx), o.mul(uy, ny)), o.mul(uz, nz));
     const V fn = law.normal_force(o, overlap, vn);
-    if constexpr (Energy) return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, law.dissipation(o, overlap, vn)};
-    else return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, o.set1(0.0)};
+    if constexpr (Energy) {
+        const V fd = law.dashpot(o, overlap, vn);
+        return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, law.dissipation(o, overlap, vn),
+                o.mul(fd, nx), o.mul(fd, ny), o.mul(fd, nz)};
+    } else {
+        const V zero = o.set1(0.0);
+        return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, zero, zero, zero, zero};
+    }
 }
 
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
@@ -138,14 +145,15 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
 
 // The entries [begin, end) of `contacts` with one normal law, on the records' positions
 // and dashpot velocities; forces summed into `forces` (one slot per record). Returns the
-// largest overlap; adds the dashpots' dissipation over the step to `dissipated` (Energy
-// only). (The AVX-512 reach pass bounds each entry's reach by the records' reach pads; the
+// largest overlap; adds the dashpots' dissipation over the step to `dissipated` and
+// their forces to `dashpots` (one slot per record) (Energy only). (The AVX-512 reach pass bounds each entry's reach by the records' reach pads; the
 // other builds run the law on every entry.)
 template <bool Energy, class Law>
 double pair_segment(const Law law_in, const ContactList& contacts, std::size_t begin, std::size_t end,
                     const PairRecord* records, Vec4* forces, PairBuffers& buffers, double Lx, double Ly,
-                    double& dissipated) {
+                    double& dissipated, Vec4* dashpots) {
     constexpr std::size_t force_chunk = PairBuffers::force_chunk;
+    if constexpr (Energy) buffers.kept.keep_dashpots();
     // Local copies, so that the compiler keeps them in registers: stores through the
     // buffers (vector types may alias anything) would otherwise force reloads.
     const Law law = law_in;
@@ -158,6 +166,9 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
     double* __restrict Gz = buffers.kept.gz.data();
     std::uint32_t* __restrict Gi = buffers.kept.i.data();
     std::uint32_t* __restrict Gj = buffers.kept.j.data();
+    double* __restrict Dx = buffers.kept.dx.data();
+    double* __restrict Dy = buffers.kept.dy.data();
+    double* __restrict Dz = buffers.kept.dz.data();
     const PairRecord* __restrict P = records;
     Vec4* __restrict slots = forces;
     auto rec_at = [P](std::uint32_t o) { return record_at(P, o); };
@@ -169,6 +180,11 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
             const Vec4 g = {Gx[q], Gy[q], Gz[q], 0.0};
             *force_at(Gi[q]) += g;
             *force_at(Gj[q]) -= g;
+            if constexpr (Energy) {
+                const Vec4 d = {Dx[q], Dy[q], Dz[q], 0.0};
+                *slot_at(dashpots, Gi[q]) += d;
+                *slot_at(dashpots, Gj[q]) -= d;
+            }
         }
         kept = 0;
     };
@@ -181,6 +197,7 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
                         ri[4] - rj[4], ri[5] - rj[5], ri[6] - rj[6]);
         Gx[kept] = g.gx; Gy[kept] = g.gy; Gz[kept] = g.gz;
         Gi[kept] = pi[k]; Gj[kept] = pj[k];
+        if constexpr (Energy) Dx[kept] = g.dx, Dy[kept] = g.dy, Dz[kept] = g.dz;
         ++kept;
         max_overlap = std::max(max_overlap, g.overlap);
         if constexpr (Energy) dissipated += g.dissipated;
@@ -215,6 +232,11 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
             _mm512_storeu_pd(Gx + kept, lanes(g.gx));
             _mm512_storeu_pd(Gy + kept, lanes(g.gy));
             _mm512_storeu_pd(Gz + kept, lanes(g.gz));
+            if constexpr (Energy) {
+                _mm512_storeu_pd(Dx + kept, lanes(g.dx));
+                _mm512_storeu_pd(Dy + kept, lanes(g.dy));
+                _mm512_storeu_pd(Dz + kept, lanes(g.dz));
+            }
             _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gi + kept), lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(Ai + q))));
             _mm256_storeu_si256(reinterpret_cast<__m256i*>(Gj + kept), lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(Aj + q))));
             kept += static_cast<std::size_t>(__builtin_popcount(nonzero));
@@ -266,6 +288,11 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
             _mm256_storeu_pd(Gx + kept, g.gx);
             _mm256_storeu_pd(Gy + kept, g.gy);
             _mm256_storeu_pd(Gz + kept, g.gz);
+            if constexpr (Energy) {
+                _mm256_storeu_pd(Dx + kept, g.dx);
+                _mm256_storeu_pd(Dy + kept, g.dy);
+                _mm256_storeu_pd(Dz + kept, g.dz);
+            }
             std::memcpy(Gi + kept, pi + k, 4 * sizeof(std::uint32_t));
             std::memcpy(Gj + kept, pj + k, 4 * sizeof(std::uint32_t));
             kept += 4;
@@ -297,7 +324,7 @@ double pair_segment(const Law law_in, const ContactList& contacts, std::size_t b
 template <bool Energy, class Law>
 double dispersed_segment(const Law law_in, const PairSizes& sizes, const ContactList& contacts, std::size_t begin,
                          std::size_t end, double reach, const PairRecord* records, Vec4* forces, double Lx, double Ly,
-                         double& dissipated) {
+                         double& dissipated, Vec4* dashpots) {
     const double beyond = reach - 1.0;
     double max_overlap = 0.0;
     for (std::size_t k = begin; k < end; ++k) {
@@ -315,10 +342,16 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
         Law law = law_in;
         law.c = sizes.c_unit * sizes.sqrt_m_eff(oi, oj);
         const double fn = law.normal_force(overlap, vn);
-        if constexpr (Energy) dissipated += law.dissipation(overlap, vn);
         const Vec4 f = {fn * nx, fn * ny, fn * nz, 0.0};
         *slot_at(forces, oi) += f;
         *slot_at(forces, oj) -= f;
+        if constexpr (Energy) {
+            dissipated += law.dissipation(overlap, vn);
+            const double fd = law.dashpot(simd::Scalar{}, overlap, vn);
+            const Vec4 d = {fd * nx, fd * ny, fd * nz, 0.0};
+            *slot_at(dashpots, oi) += d;
+            *slot_at(dashpots, oj) -= d;
+        }
         max_overlap = std::max(max_overlap, overlap);
     }
     return max_overlap;
@@ -332,7 +365,8 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
 // was broken, even for a step, starts again from zero. Forces and torques summed into
 // `sums` (one ForceTorque slot per record; the wall records' torques are not used);
 // `spins`: the predicted spins and the spins of the last drift (half-step), per record
-// (zero for wall records); `drift`: the velocities of the last drift.
+// (zero for wall records); `drift`: the velocities of the last drift. Energy: also the
+// dissipation into `dissipated`, and into `dashpots` (per record) the forces it counts.
 //
 // Dispersed (size dispersity, `sizes`): the overlap R_i + R_j - r, each pair's dashpots
 // (PairSizes), R_i w_i + R_j w_j in the contact points' velocity and the torques
@@ -341,7 +375,7 @@ template <bool Energy, class Law, bool Dispersed = false>
 double frictional_segment(const Law law_in, const TangentialSpring tangential_in, const ContactList& contacts, std::size_t begin,
                           std::size_t end, double reach, const PairRecord* records, const Spin* spins, const Vec4* drift,
                           ForceTorque* sums, Vec4* history, double step, double Lx,
-                          double Ly, double& dissipated, const PairSizes& sizes = {}) {
+                          double Ly, double& dissipated, Vec4* dashpots = nullptr, const PairSizes& sizes = {}) {
     using V3 = TangentialSpring::V3;
     const double reach2 = reach * reach * (1.0 + 1e-12), previous = step - 1.0, beyond = reach - 1.0;
     const auto v3 = [](const Vec4& a) { return V3{a[0], a[1], a[2]}; };
@@ -378,6 +412,10 @@ double frictional_segment(const Law law_in, const TangentialSpring tangential_in
         const double fn = law.normal_force(overlap, vn);
         if constexpr (Energy) dissipated += law.dissipation(overlap, vn);
         V3 f = fn * n;
+        // (Energy) The forces whose work `dissipated` counts: the normal dashpot's and the
+        // whole tangential force (its spring's stored energy is taken out there).
+        [[maybe_unused]] V3 damping = {0.0, 0.0, 0.0};
+        if constexpr (Energy) damping = law.dashpot(simd::Scalar{}, overlap, vn) * n;
         max_overlap = std::max(max_overlap, overlap);
         if (overlap > 0.0) {
             Vec4& h = history[source[k]];
@@ -407,11 +445,19 @@ double frictional_segment(const Law law_in, const TangentialSpring tangential_in
             const V3 ti = Ri * arm, tj = Rj * arm;
             slot_at(sums, oi)->t += Vec4{ti.x, ti.y, ti.z, 0.0};
             slot_at(sums, oj)->t += Vec4{tj.x, tj.y, tj.z, 0.0};
-            if constexpr (Energy) dissipated += t.dissipated;
+            if constexpr (Energy) {
+                dissipated += t.dissipated;
+                damping = damping + t.force;
+            }
         }
         const Vec4 fv = {f.x, f.y, f.z, 0.0};
         slot_at(sums, oi)->f += fv;
         slot_at(sums, oj)->f -= fv;
+        if constexpr (Energy) {
+            const Vec4 g = {damping.x, damping.y, damping.z, 0.0};
+            *slot_at(dashpots, oi) += g;
+            *slot_at(dashpots, oj) -= g;
+        }
     }
     return max_overlap;
 }

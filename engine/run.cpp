@@ -38,6 +38,11 @@ double System::compute_forces() {
     // of flowing spheres [0, wall_begin) and the wall entries after them, each with its
     // law (a wall sphere is infinitely heavy: the dashpot of m_eff = m, not m/2).
     double dissipated = 0.0;  // by the dashpots over the step (Energy only)
+    // Energy only: the forces whose work that counts, per record (dissipation_correction
+    // reads them and sets them back to zero).
+    if constexpr (Energy)
+        if (damping_.size() != static_cast<std::size_t>(n + 2 * nw)) damping_.assign(static_cast<std::size_t>(n + 2 * nw), Vec4{});
+    Vec4* const D = Energy ? damping_.data() : nullptr;
     // The half-step reach of a force (contact_law.hpp: |h| = dt |v_n| / 2): between two
     // flowing spheres |v_n| <= 2 max|u|, against a wall sphere max|u| + its plane's speed.
     // For the scalar loops (dispersity, friction without AVX-512); the AVX-512 reach pass
@@ -53,17 +58,17 @@ double System::compute_forces() {
                 return frictional_segment<Energy, Law, true>(law, tangential, contact_, begin, end, reach, rec_.data(),
                                                              spin_.data(), vel_.data(), force_torque_.data(),
                                                              history_.data(), static_cast<double>(step_),
-                                                             Lx, Ly, dissipated, sizes_);
+                                                             Lx, Ly, dissipated, D, sizes_);
             } else {
 #if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
                 return frictional_segment_avx512<Energy>(law, tangential, contact_, begin, end, rec_.data(),
                                                          spin_.data(), vel_.data(), force_torque_.data(),
                                                          history_.data(), static_cast<double>(step_), Lx,
-                                                         Ly, friction_buffers_, dissipated);
+                                                         Ly, friction_buffers_, dissipated, D);
 #else
                 return frictional_segment<Energy>(law, tangential, contact_, begin, end, reach, rec_.data(), spin_.data(),
                                                   vel_.data(), force_torque_.data(),
-                                                  history_.data(), static_cast<double>(step_), Lx, Ly, dissipated);
+                                                  history_.data(), static_cast<double>(step_), Lx, Ly, dissipated, D);
 #endif
             }
         };
@@ -73,9 +78,9 @@ double System::compute_forces() {
         auto segment = [&](const Law law, double reach, std::size_t begin, std::size_t end) {
             if constexpr (Dispersed)
                 return dispersed_segment<Energy>(law, sizes_, contact_, begin, end, reach, rec_.data(), force_.data(), Lx, Ly,
-                                                 dissipated);
+                                                 dissipated, D);
             else
-                return pair_segment<Energy>(law, contact_, begin, end, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated);
+                return pair_segment<Energy>(law, contact_, begin, end, rec_.data(), force_.data(), buffers_, Lx, Ly, dissipated, D);
         };
         max_overlap = std::max(segment(pair_law, pair_reach, 0, contact_.wall_begin),
                                segment(wall_law, wall_reach, contact_.wall_begin, contact_.size));
@@ -103,46 +108,26 @@ double System::compute_forces() {
 // 1 % at dt = t_c/20 on the study's scene) and always of one sign, so the account would
 // not close without it:
 //   -dt sum_r G_r . (v_r - u_r)  -  dt sum_i T_i . (w_i - w_pred,i)
-// over the records r (flowing spheres and both planes' wall spheres), G_r the force on r
-// less its normal springs (summed again here, from the records' positions) and its
-// weight; T_i the torque on sphere i, w_i its spin at t and w_pred,i the predicted spin
-// the tangential dashpots used. The vibrating plane's v is its mean velocity over the
-// step around t, the shearing plane's its z velocity at t; its x motion is exact. With
-// friction, also the energy of the tangential springs of the contacts that ended at this
-// step, which no longer count in the elastic energy.
-template <bool Gravity, bool Friction, class Law, bool Dispersed>
+// over the records r (flowing spheres and both planes' wall spheres), G_r the forces on
+// r whose work the dissipation counts (damping_, which the force kernels sum: the normal
+// dashpots' and the tangential forces); T_i the torque on sphere i, w_i its spin at t
+// and w_pred,i the predicted spin the tangential dashpots used. The vibrating plane's v
+// is its mean velocity over the step around t, the shearing plane's its z velocity at t;
+// its x motion is exact. With friction, also the energy of the tangential springs of the
+// contacts that ended at this step, which no longer count in the elastic energy.
+template <bool Gravity, bool Friction, bool Dispersed>
 double System::dissipation_correction(double half_inv_M, double plane_weight) {
-    const int n = n_, nw = lattice_.size(), records = n + 2 * nw;
-    spring_.assign(static_cast<std::size_t>(records), Vec4{0.0, 0.0, 0.0, 0.0});
-    const PairRecord* P = rec_.data();
-    Vec4* E = spring_.data();
-    const auto [pair_law, wall_law] = laws<Law>();
-    const double Lx = scene_.Lx, Ly = scene_.Ly;
-    for (std::size_t k = 0; k < contact_.size; ++k) {
-        const std::uint32_t oi = contact_.i[k], oj = contact_.j[k];
-        const double* ri = record_at(P, oi);
-        const double* rj = record_at(P, oj);
-        const double dx = ri[0] - rj[0] + contact_.sx[k] * Lx, dy = ri[1] - rj[1] + contact_.sy[k] * Ly, dz = ri[2] - rj[2];
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        const double contact = Dispersed ? sizes_.contact(oi, oj) : 1.0;
-        if (!(r2 < contact * contact)) continue;
-        const double r = std::sqrt(r2);
-        const double s = (k < contact_.wall_begin ? pair_law : wall_law).spring_force(contact - r) / r;
-        const Vec4 f = {s * dx, s * dy, s * dz, 0.0};
-        *slot_at(E, oi) += f;
-        *slot_at(E, oj) -= f;
-    }
+    const int n = n_, nw = lattice_.size();
+    Vec4* __restrict G = damping_.data();
     const auto F = force_slots<Friction>();
-    const double dt = scene_.dt, h = 0.5 * dt / scene_.mass, g = Gravity ? scene_.params.gravity : 0.0;
-    double sum = 0.0;
+    const double dt = scene_.dt, h = 0.5 * dt / scene_.mass;
+    const Vec4 zero = {0.0, 0.0, 0.0, 0.0};
     auto dot3 = [](const Vec4& a, const Vec4& b) { return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]; };
+    double sum = 0.0;
     for (int i = 0; i < n; ++i) {
-        const Vec4 f = F(i);
         const double hi = Dispersed ? half_kick_[i] : h;
-        const double weight = Dispersed ? mass_[i] * g : scene_.mass * g;
-        Vec4 dissipative = f - E[i];
-        dissipative[2] += weight;
-        sum += dot3(dissipative, (vel_[i] + hi * f) - rec_[i].u);
+        sum += dot3(G[i], (vel_[i] + hi * F(i)) - rec_[i].u);
+        G[i] = zero;
         if constexpr (Friction) {
             const double hs = Dispersed ? half_spin_kick_[i] : 0.5 * dt / scene_.inertia;
             const Vec4& t = force_torque_[i].t;
@@ -150,10 +135,12 @@ double System::dissipation_correction(double half_inv_M, double plane_weight) {
         }
     }
     // The planes' wall spheres move as their plane: only z differs from the dashpot velocity.
-    double bottom = Fz_bottom_, top = Fz_top_;
+    double bottom = 0.0, top = 0.0;
     for (int w = 0; w < nw; ++w) {
-        bottom -= E[n + w][2];
-        top -= E[n + nw + w][2];
+        bottom += G[n + w][2];
+        top += G[n + nw + w][2];
+        G[n + w] = zero;
+        G[n + nw + w] = zero;
     }
     if (scene_.omega > 0.0) {
         const double a = scene_.params.amplitude, om = scene_.omega, t = static_cast<double>(step_) * dt;
@@ -347,7 +334,7 @@ void System::run(std::int64_t steps, StepSums& sums) {
             build_contacts();
         }
         double dissipated = compute_forces<Gravity, true, Energy, Friction, Law, Dispersed>();
-        if constexpr (Energy) dissipated += dissipation_correction<Gravity, Friction, Law, Dispersed>(half_inv_M, plane_weight);
+        if constexpr (Energy) dissipated += dissipation_correction<Gravity, Friction, Dispersed>(half_inv_M, plane_weight);
         if (!top_fixed_) planes_.kick<Gravity>(scene_, Fz_top_, half_inv_M, plane_weight);
 
         sums.steps += 1;

@@ -165,9 +165,9 @@ private:
     template <bool Gravity, bool Started, bool Energy, bool Friction, class Law, bool Dispersed>
     double compute_forces();
     // Energy only, after compute_forces: what the dissipation it returned misses against
-    // the motion velocity Verlet gives the step (run.cpp; docs/model.md §3.2). Uses
-    // spring_ as scratch.
-    template <bool Gravity, bool Friction, class Law, bool Dispersed>
+    // the motion velocity Verlet gives the step (run.cpp; docs/model.md §3.2), from the
+    // forces the kernels summed into damping_ (set back to zero).
+    template <bool Gravity, bool Friction, bool Dispersed>
     double dissipation_correction(double half_inv_M, double plane_weight);
     void compute_forces_now();  // compute_forces from scratch for this scene's effects, no energy account
     // The pair and wall instances of a law (a new law: its two members below, its branch here).
@@ -284,7 +284,7 @@ private:
     WallPairs bottom_, top_;
     std::vector<WallSite> sites_;  // scratch
     std::vector<double> scratch_;
-    std::vector<Vec4> spring_;  // per record, the normal springs' force (dissipation_correction)
+    std::vector<Vec4> damping_;  // Energy only: per record, the forces whose work the dissipation counts (run.cpp)
 };
 
 }  // namespace vibroshear
