@@ -64,12 +64,13 @@ struct LinearSpringDashpot {
     double normal_force(double overlap, double normal_velocity) const {
         return normal_force(simd::Scalar{}, overlap, normal_velocity);
     }
-    // The energy the dashpot dissipates over the step around the sampled instant: its
-    // force (the dashpot part above) times the relative normal displacement over the
-    // step, -v_n dt, as velocity Verlet applies that force over the whole step:
+    // The energy the dashpot dissipates over the step around the sampled instant, at the
+    // dashpot velocity v_n: its force (the dashpot part above) times -v_n dt,
     //   c (max(0, delta + h) - max(0, delta - h)) (-v_n),  h = -v_n dt/2.
     // Inside a contact this is c v_n^2 dt; in the step where a contact begins or ends,
-    // the share of the step spent overlapping. Zero out of reach.
+    // the share of the step spent overlapping. Zero out of reach. (The energy account
+    // adds the work of the same force over the difference between v_n and the velocity
+    // velocity Verlet moves the spheres by: engine/run.cpp, dissipation_correction.)
     template <class Ops, class V>
     V dissipation(const Ops& o, V overlap, V normal_velocity) const {
         const V zero = o.set1(0.0);

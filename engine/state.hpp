@@ -36,20 +36,22 @@ struct StepSums {
 // is prescribed). What enters it: the work of the vibrating plane's contact forces on
 // the spheres, the work of the load -p Lx Ly on the shearing plane, the work of what
 // holds the shearing plane at V along x (against the spheres' Fx on it), and gravity's.
-// What leaves it: the energy the normal dashpots dissipate. What it holds: the kinetic
-// energy (spheres, shearing plane along z) and the elastic energy of the contacts.
-// The works are summed over each step as the mean of the force at its two ends times
-// the displacement over it (exact for velocity Verlet's kinetic energy); a dashpot's
-// dissipation at a step is its force, applied over the step around the sampled instant,
-// times the relative normal displacement over that step (engine/contact_law.hpp):
-// c v_n^2 dt inside a contact, its share in the steps where a contact begins or ends.
+// What leaves it: the energy the normal dashpots (and the tangential forces) dissipate.
+// What it holds: the kinetic energy (spheres, shearing plane along z, spins) and the
+// elastic energy of the contacts. The works are summed over each step as the mean of the
+// force at its two ends times the displacement over it (exact for velocity Verlet's
+// kinetic energy); the dissipation at a step is each dashpot's (and tangential) force
+// times the displacement velocity Verlet gives the step around it, v(t) dt
+// (engine/run.cpp, dissipation_correction), and an ended frictional contact's spring
+// energy. The imbalance is then velocity Verlet's own energy error, at the steps where
+// contacts start and end (docs/model.md §3.2).
 struct EnergyAccount {
     std::int64_t steps = 0;   // steps accounted
     double work_bottom = 0;   // of the vibrating plane's contact forces on the spheres
     double work_load = 0;     // of the load on the shearing plane, -p Lx Ly dz_top
     double work_shear = 0;    // of the prescribed x motion of the shearing plane, -Fx_top V dt
     double work_gravity = 0;  // of gravity on the spheres and the shearing plane (0 without)
-    double dissipated = 0;    // by the normal dashpots
+    double dissipated = 0;    // by the dashpots and tangential forces
     double kinetic_start = 0, elastic_start = 0;  // held at the account's start
     double kinetic_end = 0, elastic_end = 0;      // held now (System::energy_account fills them)
     double input() const { return work_bottom + work_load + work_shear + work_gravity; }

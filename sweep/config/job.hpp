@@ -102,7 +102,7 @@ struct JobEnergy {
     double work_load = 0.0;     // of the load p Lx Ly on the shearing plane
     double work_shear = 0.0;    // of what holds the shearing plane at V along x
     double work_gravity = 0.0;  // of gravity (0 without)
-    double dissipated = 0.0;    // by the normal dashpots
+    double dissipated = 0.0;    // by the dashpots and tangential forces
     double kinetic_change = 0.0;  // of the spheres and the shearing plane, over the window
     double elastic_change = 0.0;  // of the contacts, over the window
     double input() const { return work_bottom + work_load + work_shear + work_gravity; }

@@ -121,7 +121,7 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
                energy([](const JobEnergy& e) { return e.work_gravity; }));
         w.real("energy_in", energy_units, "energy given to grains + shearing plane: the sum of the four works",
                energy([](const JobEnergy& e) { return e.input(); }));
-        w.real("energy_dissipated", energy_units, "energy dissipated by the normal dashpots over the window",
+        w.real("energy_dissipated", energy_units, "energy dissipated over the window: the normal dashpots (and the tangential forces) at velocity Verlet's displacements",
                energy([](const JobEnergy& e) { return e.dissipated; }));
         w.real("energy_kinetic_change", energy_units, "change of the kinetic energy (grains, shearing plane along z)",
                energy([](const JobEnergy& e) { return e.kinetic_change; }));
