@@ -126,7 +126,7 @@ TEST_CASE("snapshots asked for are written as extended XYZ and render like Fig. 
     CHECK(fs::exists(dir / "snap.png"));
 }
 
-TEST_CASE("output.energy: each job's balance closes to 1 %, the rest of the file is bit for bit the one without it") {
+TEST_CASE("output.energy: each job's balance closes to 0.2 %, the rest of the file is bit for bit the one without it") {
     const fs::path dir = scratch("energy");
     const fs::path with = write_config(dir, [](nlohmann::json& j) { j["output"]["energy"] = true; });
     const Run on = run({"sweep", with.string(), "--out", (dir / "on.h5").string()}, dir);
@@ -151,7 +151,7 @@ TEST_CASE("output.energy: each job's balance closes to 1 %, the rest of the file
         for (std::size_t i = 0; i < error.size(); ++i) {
             CAPTURE(i);
             CAPTURE(error[i]);
-            CHECK(std::abs(error[i]) < 0.01);
+            CHECK(std::abs(error[i]) < 0.002);  // 0.06 to 0.10 % (t_c/50)
             CHECK(in[i] > 0.0);
             CHECK(dissipated[i] > 0.0);
         }
