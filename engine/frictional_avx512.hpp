@@ -133,7 +133,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             pack(Nx, nx); pack(Ny, ny); pack(Nz, nz);
             pack(Ux, ux); pack(Uy, uy); pack(Uz, uz);
             pack(Fn, fn);
-            if constexpr (Energy) pack(Sp, law.spring(o, overlap));
+            if constexpr (Energy) pack(Sp, law.spring(o, simd::opaque(overlap)));
             auto pack_index = [&](std::uint32_t* to, __m256i v) __attribute__((always_inline)) {
                 _mm256_storeu_si256(reinterpret_cast<__m256i*>(to + c), lanes(v));
             };

@@ -51,7 +51,7 @@ inline EntryForce<Ops> entry_force(const Ops& o, const Law& law, V dx, V dy, V d
     const V vn = o.add(o.add(o.mul(ux, nx), o.mul(uy, ny)), o.mul(uz, nz));
     const V fn = law.normal_force(o, overlap, vn);
     if constexpr (Energy) {
-        const V fd = law.dashpot(o, overlap, vn);
+        const V fd = law.dashpot(o, simd::opaque(overlap), simd::opaque(vn));
         return {o.mul(fn, nx), o.mul(fn, ny), o.mul(fn, nz), overlap, fn, law.dissipation(o, overlap, vn),
                 o.mul(fd, nx), o.mul(fd, ny), o.mul(fd, nz)};
     } else {
@@ -347,7 +347,7 @@ double dispersed_segment(const Law law_in, const PairSizes& sizes, const Contact
         *slot_at(forces, oj) -= f;
         if constexpr (Energy) {
             dissipated += law.dissipation(overlap, vn);
-            const double fd = law.dashpot(simd::Scalar{}, overlap, vn);
+            const double fd = law.dashpot(simd::Scalar{}, simd::opaque(overlap), simd::opaque(vn));
             const Vec4 d = {fd * nx, fd * ny, fd * nz, 0.0};
             *slot_at(dashpots, oi) += d;
             *slot_at(dashpots, oj) -= d;
@@ -415,7 +415,7 @@ double frictional_segment(const Law law_in, const TangentialSpring tangential_in
         // (Energy) The forces whose work `dissipated` counts: the normal dashpot's and the
         // whole tangential force (its spring's stored energy is taken out there).
         [[maybe_unused]] V3 damping = {0.0, 0.0, 0.0};
-        if constexpr (Energy) damping = law.dashpot(simd::Scalar{}, overlap, vn) * n;
+        if constexpr (Energy) damping = law.dashpot(simd::Scalar{}, simd::opaque(overlap), simd::opaque(vn)) * n;
         max_overlap = std::max(max_overlap, overlap);
         if (overlap > 0.0) {
             Vec4& h = history[source[k]];

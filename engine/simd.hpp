@@ -27,6 +27,17 @@ inline V refine_rsqrt(const Ops& o, V x, V y) {
     return o.fmadd(y, o.mul(e, p), y);
 }
 
+// The same value, hidden from the optimiser: an expression computed from opaque(x) shares
+// no subexpression with one computed from x. What the energy account computes again of
+// a force (its dashpot's part) goes through it, so that the force itself is compiled,
+// contracted into multiply-adds and rounded exactly as without the account.
+template <class V>
+inline V opaque(V v) {
+    if constexpr (sizeof(V) == 64) asm("" : "+v"(v));
+    else asm("" : "+x"(v));
+    return v;
+}
+
 struct Scalar {
     using V = double;
     static V set1(double a) { return a; }
