@@ -21,9 +21,10 @@ struct Collision {
     double relative;    // that kinetic energy
 };
 
-// Two spheres head on (relative speed 1, m_eff = m/2), or one onto the resting plane
-// (speed 1, m_eff = m), started a fraction `phase` of a step apart; run until apart.
-Collision collide(const Scene& s, bool wall, double phase) {
+// Two spheres head on along x (relative speed 1, m_eff = m/2), or one onto the resting
+// plane along z (speed 1, m_eff = m), started a fraction `phase` of a step apart, the
+// energy account started.
+System head_on(const Scene& s, bool wall, double phase) {
     const WallLattice lat(s.params.wall_nx, s.params.wall_ny);
     const WallSite w = lat.site(0, 0, 0.0);
     const ParticleState start =
@@ -31,6 +32,12 @@ Collision collide(const Scene& s, bool wall, double phase) {
              : particles({{{5.0, 3.0, 10.0, 0.5, 0, 0}}, {{6.2 + 2 * phase * s.dt, 3.0, 10.0, -0.5, 0, 0}}});
     System sys(s, start, 20.0, true);
     sys.start_energy_account();
+    return sys;
+}
+
+// head_on, run until apart.
+Collision collide(const Scene& s, bool wall, double phase) {
+    System sys = head_on(s, wall, phase);
     const double ke0 = sys.kinetic_energy();
     bool touched = false;
     for (int step = 0; step < 100000; ++step) {
@@ -93,13 +100,7 @@ TEST_CASE("the account is exact: a collision's imbalance is velocity Verlet's en
                     CAPTURE(e);
                     CAPTURE(fraction);
                     CAPTURE(phase);
-                    const WallLattice lat(s.params.wall_nx, s.params.wall_ny);
-                    const WallSite w = lat.site(0, 0, 0.0);
-                    const ParticleState start =
-                        wall ? particles({{{w.x, w.y, 1.1 + phase * s.dt, 0, 0, -1.0}}})
-                             : particles({{{5.0, 3.0, 10.0, 0.5, 0, 0}}, {{6.2 + 2 * phase * s.dt, 3.0, 10.0, -0.5, 0, 0}}});
-                    System sys(s, start, 20.0, true);
-                    sys.start_energy_account();
+                    System sys = head_on(s, wall, phase);
                     auto overlap = [&] { return wall ? 1.0 - (sys.z()[0] - sys.bottom_z()) : 1.0 - (sys.x()[1] - sys.x()[0]); };
                     std::vector<double> delta = {overlap()};
                     while (delta.size() < 100000 && !(delta.back() < -0.05 && *std::max_element(delta.begin(), delta.end()) > 0.0)) {
