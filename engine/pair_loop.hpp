@@ -146,8 +146,9 @@ __attribute__((always_inline)) inline std::size_t reach_pass(const ContactList& 
 // The entries [begin, end) of `contacts` with one normal law, on the records' positions
 // and dashpot velocities; forces summed into `forces` (one slot per record). Returns the
 // largest overlap; adds the dashpots' dissipation over the step to `dissipated` and
-// their forces to `dashpots` (one slot per record) (Energy only). (The AVX-512 reach pass bounds each entry's reach by the records' reach pads; the
-// other builds run the law on every entry.)
+// their forces to `dashpots` (one slot per record) (Energy only). (The AVX-512 reach
+// pass bounds each entry's reach by the records' reach pads; the other builds run the
+// law on every entry.)
 template <bool Energy, class Law>
 double pair_segment(const Law law_in, const ContactList& contacts, std::size_t begin, std::size_t end,
                     const PairRecord* records, Vec4* forces, PairBuffers& buffers, double Lx, double Ly,
