@@ -371,7 +371,8 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
         // Newton pass, in list order over the entries with a force: each one's force
         // added to i's line and taken from j's, its torque added to both. An entry that
         // does not touch adds a zero torque, which changes no sum. (Two 256-bit
-        // read-modify-writes per line: one of 512 bits is slower.)
+        // read-modify-writes per line: one of 512 bits is slower.) Energy: its force less
+        // its spring's into `dashpots` too.
         for (std::size_t k = 0; k < a; ++k) {
             const std::uint32_t t = Ac[k];
             const ForceTorque g = Ek[t];
@@ -381,10 +382,7 @@ double frictional_segment_avx512(const Law law, const TangentialSpring tangentia
             sj->f -= g.f;
             si->t += g.t;
             sj->t += g.t;
-        }
-        if constexpr (Energy) {
-            for (std::size_t k = 0; k < a; ++k) {
-                const std::uint32_t t = Ac[k];
+            if constexpr (Energy) {
                 *slot_at(dashpots, Ai[t]) += Dk[t];
                 *slot_at(dashpots, Aj[t]) -= Dk[t];
             }
