@@ -1,5 +1,5 @@
 // The two bumpy planes (docs/model.md §1): the vibrating plane (bottom) in its
-// prescribed motion z = A sin(omega t), and the shearing plane (top), a rigid body of
+// prescribed motion z = A sin(omega t) (Scene::vibration_z), and the shearing plane (top), a rigid body of
 // mass M = Nw m moving at V along x and freely along z under the load p Lx Ly and the
 // grains' force. Each carries a WallLattice of wall spheres, whose records follow the
 // flowing spheres' in the pair loop (engine/records.hpp). Header only: the hot loop
@@ -37,10 +37,10 @@ struct Planes {
     // The prescribed motion at step `step`: the vibrating plane's z and velocity, the
     // shearing plane's x.
     void move_to(const Scene& scene, std::int64_t step) {
-        const double t = static_cast<double>(step) * scene.dt, a = scene.params.amplitude, w = scene.omega;
-        if (w > 0.0) {
-            bottom_z = a * std::sin(w * t);
-            bottom_vz = a * w * std::cos(w * t);
+        const double t = static_cast<double>(step) * scene.dt;
+        if (scene.omega > 0.0) {
+            bottom_z = scene.vibration_z(t);
+            bottom_vz = scene.vibration_vz(t);
         }
         top_x = scene.params.shear_speed * t - top_wrap;
     }
@@ -105,9 +105,8 @@ struct Planes {
             top[w].u = ut;
         }
         if (friction) {
-            const double t = static_cast<double>(step) * scene.dt - 0.5 * scene.dt, a = scene.params.amplitude,
-                         om = scene.omega;
-            const Vec4 vb = {0.0, 0.0, om > 0.0 ? a * om * std::cos(om * t) : 0.0, 0.0};
+            const double t = static_cast<double>(step) * scene.dt - 0.5 * scene.dt;
+            const Vec4 vb = {0.0, 0.0, scene.omega > 0.0 ? scene.vibration_vz(t) : 0.0, 0.0};
             const Vec4 vt = {scene.params.shear_speed, 0.0, top_vz, 0.0};
             for (int w = 0; w < nw; ++w) {
                 vel[n + w] = vb;

@@ -143,8 +143,8 @@ double System::dissipation_correction(double half_inv_M, double plane_weight) {
         G[n + nw + w] = zero;
     }
     if (scene_.omega > 0.0) {
-        const double a = scene_.params.amplitude, om = scene_.omega, t = static_cast<double>(step_) * dt;
-        const double mean = a * (std::sin(om * (t + dt)) - std::sin(om * (t - dt))) / (2.0 * dt);
+        const double t = static_cast<double>(step_) * dt;
+        const double mean = scene_.vibration_mean_vz(t, dt);
         sum += bottom * (mean - planes_.bottom_vz);
     }
     if (!top_fixed_) {

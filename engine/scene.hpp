@@ -4,6 +4,7 @@
 // Pressure is in rho_p V^2, time in d/V, force in rho_p V^2 d^2.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 namespace vibroshear {
@@ -81,6 +82,31 @@ struct Scene {
     double load = 0;          // p Lx Ly, the force pressing the shearing plane down
     double initial_height = 0;  // H at t = 0 (from N and initial_packing)
     double omega = 0;           // 2 pi f
+    // A restart of the vibration (run.start "kicked"): from this time t_r on, the vibrating
+    // plane oscillates from phase 0 about the height it had at t_r, as LAMMPS's fix move
+    // redefined in mid-run moves it: its height is continuous, its velocity jumps from
+    // 2 pi f A cos(omega t_r) to 2 pi f A, and its mean height moves by A sin(omega t_r).
+    // 0: no restart (the motion A sin(omega t)).
+    double vibration_restart = 0;
+    // The vibrating plane's height and velocity at time t (docs/model.md §1).
+    bool restarted(double t) const { return vibration_restart > 0.0 && t >= vibration_restart; }
+    double vibration_z(double t) const {
+        const double a = params.amplitude;
+        if (restarted(t)) return a * std::sin(omega * vibration_restart) + a * std::sin(omega * (t - vibration_restart));
+        return a * std::sin(omega * t);
+    }
+    double vibration_vz(double t) const {
+        return params.amplitude * omega * std::cos(omega * (restarted(t) ? t - vibration_restart : t));
+    }
+    // Its mean velocity over [t - h, t + h]: (z(t + h) - z(t - h)) / (2 h).
+    double vibration_mean_vz(double t, double h) const {
+        const double a = params.amplitude, t0 = t - h, t1 = t + h;
+        if (restarted(t0) == restarted(t1)) {
+            const double shift = restarted(t0) ? vibration_restart : 0.0;
+            return a * (std::sin(omega * (t1 - shift)) - std::sin(omega * (t0 - shift))) / (2.0 * h);
+        }
+        return (vibration_z(t1) - vibration_z(t0)) / (2.0 * h);
+    }
     double cutoff = 0;          // largest contact distance + skin: max_diameter + skin
     // Size dispersity (params.dispersity > 0): the extreme diameters of the flowing spheres.
     double min_diameter = 1, max_diameter = 1;

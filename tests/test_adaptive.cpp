@@ -154,6 +154,8 @@ TEST_CASE("run.replicas {min, max}, grid.refine, grid.gamma_min and run.start: p
     CHECK(error_of(with("/grid/gamma_min", -1)) == "grid.gamma_min: -1 must be >= 0 (0: every point runs)");
     CHECK(error_of(with("/run/start", "hot")).find("run.start: \"hot\" is not a start") == 0);
     CHECK(parse_config(with("/run/start", "dilated")).run.start == StartKind::dilated);
+    CHECK(parse_config(with("/run/start", "kicked")).run.start == StartKind::kicked);
+    CHECK(error_of(with("/run/start", 1)).find("run.start: 1 is") == 0);
 }
 
 TEST_CASE("run.start dilated, grid.gamma_min and grid.u_max: a dilated job is another job, points outside are not planned") {

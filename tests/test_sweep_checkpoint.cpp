@@ -70,6 +70,24 @@ TEST_CASE("a frictional job continued from a checkpoint file ends bit for bit as
     CHECK(!checkpoints[checkpoints.size() / 2].state.history_key.empty());  // the histories went through the file
 }
 
+TEST_CASE("a kicked job (the vibration restarted at the window's start) resumed from its checkpoints is the job run straight through") {
+    SweepConfig config = load_config(source_dir / "configs" / "tiny.json");
+    config.run.start = StartKind::kicked;
+    config.run.transient = 2.3;  // not whole periods (f = 0.5): the restart kicks the plane
+    const JobSpec job = expand_grid(config).back();
+    REQUIRE(job.run.start == StartKind::kicked);
+    check_resumes_bit_for_bit(job, "kicked_checkpoint.bin");
+    // The kick changes the window, not the transient: the same job started dense (another
+    // identity, the same seed) runs the same transient and another window.
+    JobSpec dense = job;
+    dense.run.start = StartKind::dense;
+    const auto k = run_job(job, std::nullopt, {}), d = run_job(dense, std::nullopt, {});
+    REQUIRE(k);
+    REQUIRE(d);
+    CHECK(k->steps == d->steps);
+    CHECK(k->series.mu != d->series.mu);
+}
+
 TEST_CASE("a job's results do not depend on run.checkpoint_interval, resumed or not") {
     // The same jobs (same identity and seed: checkpoint_interval stays in the identity,
     // so two sweeps differing in it differ in their seeds) run with a checkpoint every

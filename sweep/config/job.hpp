@@ -6,7 +6,9 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/scene.hpp"
@@ -16,9 +18,21 @@ namespace vibroshear {
 // How a job's spheres start (run.start): "dense", at rest at the random placement, so that
 // the load compresses them (the study's protocol); "dilated", the same placement with
 // random velocities of the vibration's speed (each component normal, standard deviation
-// 2 pi f A, or V at f = 0), a hot gas that the vibration may or may not sustain.
-enum class StartKind : int { dense = 0, dilated = 1 };
-inline const char* start_name(StartKind s) { return s == StartKind::dilated ? "dilated" : "dense"; }
+// 2 pi f A, or V at f = 0), a hot gas that the vibration may or may not sustain; "kicked",
+// dense, with the vibration restarted from phase 0 at the production window's start, as
+// LAMMPS's fix move redefined there moves the plane (Scene::vibration_restart): a jump of
+// the plane's velocity from 2 pi f A cos(omega t_w) to 2 pi f A, set by the transient's
+// phase omega t_w (none after whole periods).
+enum class StartKind : int { dense = 0, dilated = 1, kicked = 2 };
+inline const char* start_name(StartKind s) {
+    return s == StartKind::dilated ? "dilated" : s == StartKind::kicked ? "kicked" : "dense";
+}
+// The start named `name`, if it is one.
+inline std::optional<StartKind> start_of(std::string_view name) {
+    for (StartKind s : {StartKind::dense, StartKind::dilated, StartKind::kicked})
+        if (name == start_name(s)) return s;
+    return std::nullopt;
+}
 
 // Run lengths, in d/V (docs/model.md §3).
 struct RunParams {

@@ -124,11 +124,11 @@ void parse_run(const json& j, RunParams& r, int& replicas, int& reference_replic
     reference_replicas = static_cast<int>(sec.integer("reference_replicas", replicas, 1));
     if (const json* v = sec.find("start")) {
         const std::string p = sec.path("start");
-        if (!v->is_string()) wrong_type(*v, p, "a string, \"dense\" or \"dilated\"");
-        if (*v == "dense") r.start = StartKind::dense;
-        else if (*v == "dilated") r.start = StartKind::dilated;
-        else fail(p, show(*v) + " is not a start: use \"dense\" (at rest, compressed by the load) or \"dilated\" "
-                                "(random velocities of the vibration's speed)");
+        if (!v->is_string()) wrong_type(*v, p, "a string, \"dense\", \"dilated\" or \"kicked\"");
+        if (const auto s = start_of(v->get<std::string>())) r.start = *s;
+        else fail(p, show(*v) + " is not a start: use \"dense\" (at rest, compressed by the load), \"dilated\" "
+                                "(random velocities of the vibration's speed) or \"kicked\" (dense, the vibration "
+                                "restarted from phase 0 at the window's start)");
     }
     if (reference_replicas < replicas)
         fail(sec.path("reference_replicas"), std::to_string(reference_replicas) + " is fewer than run.replicas (" +

@@ -209,8 +209,7 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
             else throw std::runtime_error(where + ": attribute " + name + " is \"" + model + "\", not an overlap model");
         } else if constexpr (std::is_same_v<V, StartKind>) {
             const std::string start = file.string_attribute(name);
-            if (start == "dense") value = StartKind::dense;
-            else if (start == "dilated") value = StartKind::dilated;
+            if (const auto s = start_of(start)) value = *s;
             else throw std::runtime_error(where + ": attribute " + name + " is \"" + start + "\", not a start");
         } else {
             value = file.attribute<V>(name);

@@ -89,8 +89,12 @@ void start_dilated(System& system, std::uint64_t seed) {
 std::optional<JobOutcome> run_job(const JobSpec& spec, const std::optional<JobCheckpoint>& resume,
                                   const JobHooks& hooks) {
     using clock = std::chrono::steady_clock;
-    const Scene scene = make_scene(spec.scene);
+    Scene scene = make_scene(spec.scene);
     const JobPlan plan = plan_job(scene, spec.run);
+    // The kicked start restarts the vibration at the window's start (an engine time: the
+    // same on resume).
+    if (spec.run.start == StartKind::kicked && scene.omega > 0.0)
+        scene.vibration_restart = static_cast<double>(plan.transient_steps) * plan.dt;
     System system(scene);
     if (!resume && spec.run.start == StartKind::dilated) start_dilated(system, spec.scene.seed);
 

@@ -98,7 +98,7 @@ void write_snapshot(const std::filesystem::path& path, const System& s, const Jo
     }
     // A wall sphere (diameter d) has the mass of a grain of diameter d, pi/6; its plane
     // moves as one rigid body at the velocity written.
-    const double vb = sc.omega * sc.params.amplitude * std::cos(sc.omega * s.time());
+    const double vb = sc.omega > 0.0 ? sc.vibration_vz(s.time()) : 0.0;
     for (int j = 0; j < lat.ny(); ++j)
         for (int i = 0; i < lat.nx(); ++i) {
             const WallSite b = lat.site(i, j, 0.0), top = lat.site(i, j, s.top_x());

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "helpers.hpp"
@@ -69,6 +70,46 @@ TEST_CASE("the vibrating plane follows z_b = A sin(2 pi f t)") {
         sys.advance(333);
         const double t = sys.time();
         CHECK(sys.bottom_z() == doctest::Approx(1.5 * std::sin(2 * std::numbers::pi * 0.7 * t)).epsilon(1e-12));
+    }
+}
+
+TEST_CASE("a restarted vibration (the kicked start): the plane's height continuous, its velocity jumps to 2 pi f A") {
+    SceneParams sp;
+    sp.particles = 10;
+    sp.frequency = 0.7;
+    sp.amplitude = 1.5;
+    Scene s = make_scene(sp);
+    const double w = 2 * std::numbers::pi * 0.7, a = 1.5;
+    const std::int64_t at = 1234;  // a restart step, not whole periods
+    s.vibration_restart = static_cast<double>(at) * s.dt;
+    const double tr = s.vibration_restart;
+    REQUIRE(std::abs(std::sin(w * tr)) > 0.01);
+    // Before the restart: A sin(omega t); at it the height is continuous and the velocity
+    // jumps from A omega cos(omega t_r) to A omega; after it A sin(omega t_r) + A sin(omega (t - t_r)).
+    CHECK(s.vibration_z(tr - s.dt) == doctest::Approx(a * std::sin(w * (tr - s.dt))).epsilon(1e-12));
+    CHECK(s.vibration_vz(tr - s.dt) == doctest::Approx(a * w * std::cos(w * (tr - s.dt))).epsilon(1e-12));
+    CHECK(s.vibration_z(tr) == doctest::Approx(a * std::sin(w * tr)).epsilon(1e-12));
+    CHECK(s.vibration_vz(tr) == doctest::Approx(a * w).epsilon(1e-12));
+    const double t = tr + 2.0;
+    CHECK(s.vibration_z(t) == doctest::Approx(a * std::sin(w * tr) + a * std::sin(w * 2.0)).epsilon(1e-12));
+    CHECK(s.vibration_vz(t) == doctest::Approx(a * w * std::cos(w * 2.0)).epsilon(1e-12));
+    // The mean velocity over a step is the height's change over it, across the restart too.
+    for (const double c : {tr - 3 * s.dt, tr - 0.5 * s.dt, tr, tr + 0.5 * s.dt, tr + 7 * s.dt}) {
+        CAPTURE(c - tr);
+        const double change = (s.vibration_z(c + s.dt) - s.vibration_z(c - s.dt)) / (2 * s.dt);
+        CHECK(s.vibration_mean_vz(c, s.dt) == doctest::Approx(change).epsilon(1e-9));
+    }
+    // The engine moves the plane so.
+    System sys(s);
+    sys.advance(at + 500);
+    CHECK(sys.bottom_z() == doctest::Approx(s.vibration_z(sys.time())).epsilon(1e-12));
+    CHECK(std::abs(sys.bottom_z() - a * std::sin(w * sys.time())) > 0.01);  // not the unrestarted motion
+    // Without a restart the motion is exactly A sin(omega t), bit for bit.
+    const Scene plain = make_scene(sp);
+    REQUIRE(plain.vibration_restart == 0.0);
+    for (const double c : {0.0, 0.3, tr, 17.1}) {
+        CHECK(plain.vibration_z(c) == a * std::sin(plain.omega * c));
+        CHECK(plain.vibration_vz(c) == a * plain.omega * std::cos(plain.omega * c));
     }
 }
 
