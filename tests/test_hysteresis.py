@@ -1,6 +1,6 @@
 """vibroshear.hysteresis: a run's branches, the pooled per-branch statistics, where both
 branches live and their residence times, on constructed series; and the command on two
-tiny sweeps with time series, one started dense and one dilated.
+tiny sweeps with time series, one started dense, one dilated and one kicked.
 
     PYTHONPATH=tools /usr/bin/python3 tests/test_hysteresis.py [-v]
 """
@@ -98,20 +98,23 @@ class RealSweeps(unittest.TestCase):
                 cfg["grid"]["pressure"] = [1]
                 cfg["grid"]["amplitude"] = [1]
                 cfg["output"] = {"time_series": True, "snapshots": [1.5]}
+                if start == "kicked":
+                    cfg["run"]["transient"] = 2.3   # not whole periods: the restart kicks the plane
             return change
 
         with tempfile.TemporaryDirectory() as d:
             _, dense = tiny_sweep.run(d, "dense", edit("dense"))
             _, dilated = tiny_sweep.run(d, "dilated", edit("dilated"))
+            _, kicked = tiny_sweep.run(d, "kicked", edit("kicked"))
             png, series_png = os.path.join(d, "hysteresis.png"), os.path.join(d, "series.png")
-            run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, dilated, "--markdown",
+            run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, dilated, kicked, "--markdown",
                                   "--figure", png, "--series-figure", series_png, "--p", "1", "--u", "3"],
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 0, run.stderr)
             lines = run.stdout.strip().splitlines()
             table = [line for line in lines if line.startswith("| 1 |")]
-            self.assertEqual(len(table), 2)                  # the vibrated point, once per start
-            self.assertEqual(sorted(line.split(" | ")[2] for line in table), ["dense", "dilated"])
+            self.assertEqual(len(table), 3)                  # the vibrated point, once per start
+            self.assertEqual(sorted(line.split(" | ")[2] for line in table), ["dense", "dilated", "kicked"])
             self.assertTrue(any(line.startswith("- p = 1: ") for line in lines))
             self.assertGreater(os.path.getsize(png), 10000)
             self.assertGreater(os.path.getsize(series_png), 20000)

@@ -184,6 +184,37 @@ TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs pred
     CHECK(tiny.err.find("jobs predicted to fail: none") != std::string::npos);
 }
 
+TEST_CASE("check and sweep: each kicked point's kick, and a warning where the transient is whole periods (no kick)") {
+    const fs::path dir = scratch("check_kicked");
+    const auto kicked = [&dir](double transient, const char* name) {
+        return write_config(dir, [transient](nlohmann::json& j) {
+            j["run"]["start"] = "kicked";
+            j["run"]["transient"] = transient;
+            j["grid"]["pressure"] = {1};
+            j["grid"]["frequency"] = {0.5};
+            j["grid"]["amplitude"] = {1};
+        }, name);
+    };
+    // 2.3 d/V at f = 0.5 is 1.15 periods: the plane's velocity jumps from pi cos(2.3 pi) to pi.
+    const Run r = run({"check", kicked(2.3, "kick.json").string()}, dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.err.find("kicked: p=1 f=0.5 A=1: at the window's start (2.3 d/V, phase 0.15 of a period) the plane's "
+                     "velocity jumps from 1.85 to 3.14 V, its mean height by 0.81 d\n") != std::string::npos);
+    CHECK(r.err.find("no kick") == std::string::npos);
+    // 2 d/V is one whole period: no kick, and both check and sweep warn.
+    const fs::path whole = kicked(2.0, "whole.json");
+    const Run w = run({"check", whole.string()}, dir);
+    CAPTURE(w.err);
+    CHECK(w.err.find("vibroshear: warning: kicked: p=1 f=0.5 A=1: at the window's start (2 d/V, phase 0.00 of a "
+                     "period)") != std::string::npos);
+    CHECK(w.err.find("the transient is whole periods, no kick") != std::string::npos);
+    const Run s = run({"sweep", whole.string(), "--out", (dir / "whole.h5").string(), "--threads", "1"}, dir);
+    REQUIRE(s.status == 0);
+    CHECK(s.err.find("vibroshear: warning: kicked: p=1 f=0.5 A=1") != std::string::npos);
+    CHECK(contents(dir / "whole.h5").at("/points/start").rfind("kicked;", 0) == 0);
+}
+
 TEST_CASE("check: the default speed is scaled to the scene (friction x 1.54), a speed given is the scene's own") {
     const fs::path dir = scratch("check_scene_cost");
     const auto core_hours = [](const std::string& err) {

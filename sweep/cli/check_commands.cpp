@@ -81,6 +81,10 @@ int check_config(const std::string& config_file, int threads, double ns_per_part
     }
     if (past > 0)
         std::cerr << overlap_warning(past, past == 1 ? "state point" : "state points", config.scene.max_overlap) << "\n";
+    for (const auto& k : kick_lines(jobs)) {
+        if (k.ends_with("no kick")) std::cerr << "vibroshear: warning: kicked: " << k << "\n";
+        else std::cout << "kicked: " << k << "\n";
+    }
     // The estimate: the sweep's own schedule (sweep/run/preflight.hpp).
     // The default speed is the default scene's, scaled to this one's (scene_cost_factor); a
     // speed given on the command line is taken as this scene's own.

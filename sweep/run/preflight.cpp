@@ -3,12 +3,14 @@
 #include "sweep/run/preflight.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <set>
 #include <thread>
 
 #include "engine/scene.hpp"
+#include "sweep/plan/job_plan.hpp"
 #include "sweep/run/sweep.hpp"
 
 namespace vibroshear {
@@ -113,6 +115,30 @@ FailureForecast forecast_failures(const std::vector<JobSpec>& jobs) {
     return f;
 }
 
+std::vector<std::string> kick_lines(const std::vector<JobSpec>& jobs) {
+    std::vector<std::string> lines;
+    for (const auto& j : jobs) {
+        if (j.run.start != StartKind::kicked || j.replica != 0 || !(j.scene.frequency > 0.0)) continue;
+        const Scene scene = make_scene(j.scene);
+        const JobPlan plan = plan_job(scene, j.run);
+        const double t = static_cast<double>(plan.transient_steps) * plan.dt, phase = scene.omega * t;
+        const double cycles = j.scene.frequency * t;
+        double fraction = cycles - std::floor(cycles);
+        if (fraction > 0.995) fraction = 0.0;  // shown to two places
+        const double speed = scene.omega * j.scene.amplitude, before = speed * std::cos(phase);
+        const bool none = std::abs(speed - before) < 1e-3 * speed;
+        char line[400];
+        std::snprintf(line, sizeof line,
+                      "p=%g f=%g A=%g: at the window's start (%.4g d/V, phase %.2f of a period) the plane's velocity "
+                      "jumps from %.3g to %.3g V, its mean height by %.2g d%s",
+                      j.scene.pressure, j.scene.frequency, j.scene.amplitude, t, fraction, before, speed,
+                      j.scene.amplitude * std::sin(phase),
+                      none ? ": the transient is whole periods, no kick" : "");
+        lines.emplace_back(line);
+    }
+    return lines;
+}
+
 std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, int threads) {
     const HoursEstimate e = estimate_hours(to_run, threads, bench_ns_per_particle_step);
     char line[512];
@@ -137,6 +163,8 @@ std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, 
     for (const auto& j : to_run)
         if (overlap_past_bound(j)) ++past, max_overlap = j.scene.max_overlap;
     if (past > 0) text += overlap_warning(past, past == 1 ? "job to run" : "jobs to run", max_overlap) + "\n";
+    for (const auto& k : kick_lines(to_run))
+        text += (k.ends_with("no kick") ? "vibroshear: warning: kicked: " : "vibroshear: kicked: ") + k + "\n";
     const FailureForecast f = forecast_failures(to_run);
     if (f.jobs > 0) {
         text += "vibroshear: warning: " + std::to_string(f.jobs) + " jobs predicted to fail (" +

@@ -55,6 +55,14 @@ struct FailureForecast {
 };
 FailureForecast forecast_failures(const std::vector<JobSpec>& jobs);
 
+// The kicks of a sweep's kicked jobs (run.start "kicked"), one line per vibrated state
+// point: the vibrating plane's velocity just before and after the restart at the
+// window's start, and how far its mean height moves, e.g. "p=10 f=1.259 A=1: at the
+// window's start (100 d/V, phase 0.89 of a period) the plane's velocity jumps from 6.07
+// to 7.91 V, its mean height by -0.63 d"; a transient of whole periods gives no kick and
+// its line says so, ending in "no kick". Empty without kicked jobs.
+std::vector<std::string> kick_lines(const std::vector<JobSpec>& jobs);
+
 // The first lines of a sweep, printed before any job runs: the jobs in the grid and to
 // run, the threads, the estimated hours as `check` computes them at the bench's default
 // speed, and check's warnings on the jobs to run. Each line ends in \n.

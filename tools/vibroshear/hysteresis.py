@@ -1,5 +1,5 @@
 """The hysteresis near the superlubric onset: runs started dense against runs started
-dilated (run.start), branch by branch.
+dilated or kicked (run.start), branch by branch.
 
 Each file is one sweep (its runs share a start: /points/start); every vibrated point's
 runs are cut into stays on the dense or the dilated branch from H(t), as
@@ -179,9 +179,15 @@ def summary_lines(summaries, min_stay):
     return lines
 
 
+# How each start's runs are drawn in figure(): line, marker, filled.
+START_STYLE = {"dense": ("-", "o", True), "dilated": ("--", "s", False), "kicked": (":", "^", False)}
+# The colour of each start's H(t) in series_figure().
+START_COLOUR = {"dense": "#0077bb", "dilated": "#cc3311", "kicked": "#009988"}
+
+
 def figure(rows, path):
-    """mu and H_bar on each branch against u, one column per pressure; filled markers:
-    runs started dense, open: started dilated."""
+    """mu and H_bar on each branch against u, one column per pressure; filled circles:
+    runs started dense, open squares: started dilated, open triangles: kicked."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -192,13 +198,15 @@ def figure(rows, path):
     colour = {"dense": "#0077bb", "dilated": "#cc3311"}
     for k, p in enumerate(ps):
         at_p = [r for r in rows if r["p"] == p]
-        for start, filled in (("dense", True), ("dilated", False)):
+        for start, (ls, marker, filled) in START_STYLE.items():
             sel = sorted((r for r in at_p if r["start"] == start), key=lambda r: r["u"])
+            if not sel:
+                continue
             for name in ("dense", "dilated"):
                 u = [r["u"] for r in sel]
                 for ax, key in ((axes[0][k], "mu_"), (axes[1][k], "H_")):
-                    ax.plot(u, [r[key + name] for r in sel], ls="-" if filled else "--", lw=0.8,
-                            marker="o" if filled else "s", ms=5, color=colour[name],
+                    ax.plot(u, [r[key + name] for r in sel], ls=ls, lw=0.8,
+                            marker=marker, ms=5, color=colour[name],
                             mfc=colour[name] if filled else "white",
                             label="%s branch, started %s" % (name, start))
         axes[0][k].set_title("p = %g" % p)
@@ -225,7 +233,7 @@ def series_figure(results, p, u, path, band=0.1, threshold=1.5):
     from .reproduce_series_figures import draw_side_view, find_snapshots
     from .snapshots import read_snapshot
 
-    colour = {"dense": "#0077bb", "dilated": "#cc3311"}
+    colour = START_COLOUR
     picked = []   # (res, point row, start, H*)
     for res in results:
         pts = res.points
@@ -273,7 +281,7 @@ def series_figure(results, p, u, path, band=0.1, threshold=1.5):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="vibroshear-hysteresis",
-                                 description="Runs started dense against runs started dilated: per pressure and u, "
+                                 description="Runs started dense against runs started dilated or kicked: per pressure and u, "
                                              "on which branch they end, each branch's mu, H_bar and sigma_H/H_bar, "
                                              "where both branches live and how long they last (docs/model.md §3.3).")
     ap.add_argument("files", nargs="+", help="results files with time series (output.time_series true), one start each")
