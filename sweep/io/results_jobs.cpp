@@ -91,8 +91,8 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
                            "stiffness error: docs/accuracy.md)",
                            [](J j) { return j.overlap_exceeded ? 1 : 0; });
     w.text("start", h5::StringLayout::variable,
-           "how the spheres started (run.start): dense (at rest at the random placement) or dilated (random "
-           "velocities of the vibration's speed)",
+           "how the spheres started (run.start): dense (at rest at the random placement), dilated (random "
+           "velocities of the vibration's speed) or kicked (dense, the vibration restarted at the window's start)",
            [](J j) { return std::string(start_name(j.spec.run.start)); });
     w.integer<std::int8_t>("branch", none,
                            "of a bistable point's replicas: 0 on the dense branch, 1 on the dilated one; -1 when the "

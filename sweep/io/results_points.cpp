@@ -74,7 +74,7 @@ void write_points_table(h5::Group& g, const std::vector<PointSummary>& points) {
            [](P x) { return x.H_dilated; });
     w.integer<std::int8_t>("refined", none, "1 when grid.refine added its frequency (not on the grid's axis)",
                            [](P x) { return x.refined ? 1 : 0; });
-    w.text("start", h5::StringLayout::variable, "how its replicas started (run.start): dense or dilated",
+    w.text("start", h5::StringLayout::variable, "how its replicas started (run.start): dense, dilated or kicked",
            [](P x) { return std::string(start_name(x.spec.run.start)); });
     w.enumeration("phase", phase_type(),
                   "measured phase from mu's interval (rule in the config, analysis.phase; none: no replica finished)",
