@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """tools/lammps/reference.sh: a short LAMMPS run of the study's scene prints one JSON
 line, and SERIES_DIR keeps its window's series, the rows its samples counted; the
-vibration's phase runs on from the transient into the window; bad arguments are refused
-by name. Skipped when LAMMPS (lmp) is not installed."""
+vibration's phase runs on from the transient into the window; a dilated start; bad
+arguments are refused by name. Skipped when LAMMPS (lmp) is not installed."""
 import json
 import os
 import shutil
@@ -67,6 +67,23 @@ class ReferenceRun(unittest.TestCase):
             self.assertEqual(sorted(os.listdir(series)), ["lammps_study_mup0_p10_f0_A1_dt100_seed2.txt",
                                                           "lammps_study_mup0_p10_f0_A1_seed2.txt"])
 
+    def test_dilated_start(self):
+        # START=dilated, H0=60: the spheres start hot between walls 60 d apart. Their
+        # pressure, about n m <v^2> = 5 p at p = 1, f = A = 1, pushes the shearing plane up,
+        # where at rest it falls under the load; the line and the series' name say so.
+        with tempfile.TemporaryDirectory() as d:
+            series = os.path.join(d, "series")
+            lines = {}
+            for start in ("dense", "dilated"):
+                r = run(["1", "1", "1", "0", "0.5", "3"], {"START": start, "H0": "60", "SERIES_DIR": series})
+                self.assertEqual(r.returncode, 0, r.stderr)
+                lines[start] = json.loads(r.stdout.strip().splitlines()[-1])
+                self.assertEqual((lines[start]["start"], lines[start]["H0"]), (start, 60.0))
+            self.assertGreater(lines["dilated"]["H"], lines["dense"]["H"] + 0.1)
+            self.assertLess(lines["dense"]["H"], 60.0)
+            self.assertEqual(sorted(os.listdir(series)), ["lammps_study_mup0_p1_f1_A1_H060_seed3.txt",
+                                                          "lammps_study_mup0_p1_f1_A1_dilated_H060_seed3.txt"])
+
     def test_without_series_dir_nothing_is_kept(self):
         with tempfile.TemporaryDirectory() as d:
             r = subprocess.run(["bash", SCRIPT, "1", "0", "1", "0.2", "0.2", "1"], capture_output=True, text=True, cwd=d,
@@ -86,6 +103,16 @@ class ReferenceArguments(unittest.TestCase):
             r = run(["1", "0", "1", "1", "1", "1"], {"DTFRAC": bad})
             self.assertEqual(r.returncode, 2)
             self.assertIn(f"DTFRAC must be an integer of at least 10 (dt = t_c / DTFRAC), got '{bad}'", r.stderr)
+
+    def test_bad_start_and_height_named(self):
+        r = run(["1", "0", "1", "1", "1", "1"], {"START": "hot"})
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("START must be dense or dilated, got 'hot'", r.stderr)
+        for bad in ("5", "tall", "-30"):
+            r = run(["1", "0", "1", "1", "1", "1"], {"H0": bad})
+            self.assertEqual(r.returncode, 2)
+            self.assertIn(f"H0 must be a number of at least 20 (d, the walls' distance at the placement), got '{bad}'",
+                          r.stderr)
 
     def test_friction_needs_the_spec_law(self):
         r = run(["1", "0", "1", "1", "1", "1"], {"LAW": "study", "MUP": "0.5"})

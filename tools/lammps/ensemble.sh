@@ -3,11 +3,11 @@
 # other, one thread each, one JSON line per run (tools/lammps/reference.sh) appended
 # to stdout as each finishes, so a partial file is still useful.
 #
-#   [LAW=study|spec] [MUP=mu_p] [DTFRAC=n] tools/lammps/ensemble.sh p f A transient window R [first_seed] >> out.jsonl
+#   [LAW=study|spec] [MUP=mu_p] [DTFRAC=n] [START=dense|dilated] [H0=h] tools/lammps/ensemble.sh p f A transient window R [first_seed] >> out.jsonl
 #
 # Seeds first_seed .. first_seed+R-1 (default first_seed 1). Resumable: when stdout is
-# a regular file, seeds whose line it already holds (same LAW, MUP, DTFRAC, p, f, A,
-# transient, window) are skipped. Use `>>` (or `>` on a new file: `>` truncates before this script runs).
+# a regular file, seeds whose line it already holds (same LAW, MUP, DTFRAC, START, H0, p,
+# f, A, transient, window) are skipped. Use `>>` (or `>` on a new file: `>` truncates before this script runs).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 (($# >= 6)) || { echo "usage: ensemble.sh p f A transient window R [first_seed]" >&2; exit 2; }
@@ -17,10 +17,11 @@ p="$1" f="$2" A="$3" tinit="$4" trun="$5" R="$6" first="${7:-1}"
 out="$(readlink -f /proc/$$/fd/1 || true)"
 done_seeds=""
 if [[ -f "$out" && -s "$out" ]]; then
-  done_seeds="$(/usr/bin/python3 - "$out" "$p" "$f" "$A" "$tinit" "$trun" "${LAW:-study}" "${MUP:-0}" "${DTFRAC:-50}" <<'PY'
+  done_seeds="$(/usr/bin/python3 - "$out" "$p" "$f" "$A" "$tinit" "$trun" "${LAW:-study}" "${MUP:-0}" "${DTFRAC:-50}" "${START:-dense}" "${H0:-26}" <<'PY'
 import json, sys
 path, p, f, A, t, w = sys.argv[1], *map(float, sys.argv[2:7])
 law, mup, dtfrac = sys.argv[7], float(sys.argv[8]), int(sys.argv[9])
+start, h0 = sys.argv[10], float(sys.argv[11])
 seen = set()
 for line in open(path):
     line = line.strip()
@@ -30,7 +31,8 @@ for line in open(path):
         r = json.loads(line)
     except ValueError:
         continue
-    same_law = (r.get("law", "study"), float(r.get("friction", 0.0)), int(r.get("dtfrac", 50))) == (law, mup, dtfrac)
+    same_law = (r.get("law", "study"), float(r.get("friction", 0.0)), int(r.get("dtfrac", 50)),
+                r.get("start", "dense"), float(r.get("H0", 26.0))) == (law, mup, dtfrac, start, h0)
     if same_law and (r.get("p"), r.get("f"), r.get("A"), r.get("transient"), r.get("window")) == (p, f, A, t, w) and "seed" in r:
         seen.add(int(r["seed"]))
 print(" ".join(map(str, sorted(seen))))
