@@ -130,6 +130,11 @@ class LammpsSeries(unittest.TestCase):
     def test_another_law_refused(self):
         self.assert_pair_refused("lammps_spec_mup0_p10_f1_A1_seed2.txt", "differ in the LAMMPS mu_p: 0.0 against 0.5")
 
+    def test_another_start_refused(self):
+        # A dilated start (START=dilated, H0=160) is an ensemble of its own.
+        self.assert_pair_refused("lammps_spec_mup0.5_p10_f1_A1_dilated_H0160_seed2.txt",
+                                 "differ in the LAMMPS H0: 160.0 against 26.0")
+
     def test_bad_inputs_named(self):
         bad = os.path.join(self.d, "series.txt")
         write_series(bad, np.full(10, 20.0))

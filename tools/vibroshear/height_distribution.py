@@ -9,7 +9,7 @@ Inputs, told apart by their ending:
   *.h5            vibroshear results files with time series (output.time_series, the
                   default): every finished job at the state point is one run.
   *.txt, *.txt.gz LAMMPS window series kept by tools/lammps/reference.sh (SERIES_DIR):
-                  lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>[_dt<DTFRAC>]_seed<seed>.txt, columns
+                  lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>[_dt<DTFRAC>][_dilated][_H0<h>]_seed<seed>.txt, columns
                   step, H, mu every 50 steps; the name gives the state point and the time
                   step (dt = t_c/DTFRAC, t_c of the linear law at e_n = 0.9, k_n = 1e4 p).
 
@@ -59,7 +59,8 @@ from . import results as vr  # the one reader of results files
 from .compare_ensembles import InputError, matches, md_table, parse_selection
 
 SERIES_NAME = re.compile(r"lammps_(?P<law>[a-z]+)_mup(?P<mup>[0-9.eE+-]+)_p(?P<p>[0-9.eE+-]+)_f(?P<f>[0-9.eE+-]+)"
-                         r"_A(?P<A>[0-9.eE+-]+?)(?:_dt(?P<dt>[0-9]+))?_seed(?P<seed>[0-9]+)\.txt(?:\.gz)?$")
+                         r"_A(?P<A>[0-9.eE+-]+?)(?:_dt(?P<dt>[0-9]+))?(?P<dilated>_dilated)?(?:_H0(?P<h0>[0-9.]+?))?"
+                         r"_seed(?P<seed>[0-9]+)\.txt(?:\.gz)?$")
 
 
 def lammps_dt(p, dtfrac, en=0.9):
@@ -138,8 +139,10 @@ def read_lammps(path, point, runs, seen):
     m = SERIES_NAME.search(os.path.basename(path))
     if not m:
         raise InputError(f"{path}: not a reference.sh series name (lammps_<law>_mup<mu_p>_p<p>_f<f>_A<A>"
-                         f"[_dt<DTFRAC>]_seed<seed>.txt[.gz])")
-    same_setting("the LAMMPS", "lammps", seen, path, {"law": m["law"], "mu_p": float(m["mup"])})
+                         f"[_dt<DTFRAC>][_dilated][_H0<h>]_seed<seed>.txt[.gz])")
+    same_setting("the LAMMPS", "lammps", seen, path, {"law": m["law"], "mu_p": float(m["mup"]),
+                                                      "start": "dilated" if m["dilated"] else "dense",
+                                                      "H0": float(m["h0"] or 26)})
     here = (float(m["p"]), float(m["f"]), float(m["A"]))
     if point is not None and not all(same(a, b) for a, b in zip(here, point)):
         raise InputError(f"{path} is at p={here[0]:g} f={here[1]:g} A={here[2]:g}, not at the state point "
