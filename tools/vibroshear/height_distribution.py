@@ -43,7 +43,8 @@ collapsed fraction hardly.
 --point p,f,A: the state point (required when a results file holds more than one
 vibrated point); --select KEY=VALUE keeps only the vibroshear jobs whose /jobs column KEY
 equals VALUE (as compare_ensembles.py). Output: Markdown on stdout; --csv one row per run;
---png the survival function P(H > h) of each ensemble and the series of its two longest runs.
+--png the survival function P(H > h) of each ensemble and the series of two of its runs: of
+its longest windows, the one with the lowest mean H and the one with the highest.
 """
 import argparse
 import csv
@@ -237,6 +238,16 @@ def pm(m, se, d=3):
     return g(m, d) if not math.isfinite(se) else f"{m:.{d}f} +- {se:.{d}f}"
 
 
+def drawn_runs(rs):
+    """The two runs whose series are drawn: of the longest windows (within 1 % of the
+    longest), the one with the lowest mean H and the one with the highest."""
+    span = [len(r["t"]) * float(np.median(np.diff(r["t"]))) for r in rs]
+    longest = [r for r, w in zip(rs, span) if w >= 0.99 * max(span)]
+    low = min(longest, key=lambda r: float(r["H"].mean()))
+    high = max(longest, key=lambda r: float(r["H"].mean()))
+    return [low] if high is low else [low, high]
+
+
 def plot(path, groups):
     import matplotlib
     matplotlib.use("Agg")
@@ -248,8 +259,7 @@ def plot(path, groups):
         H = np.sort(np.concatenate([r["H"] for r in rs]))
         surv = 1.0 - np.arange(len(H)) / len(H)
         a.step(H, surv, where="post", color=c, label=f"{name} ({len(rs)} runs)")
-        longest = sorted(rs, key=lambda r: -len(r["t"]) * float(np.median(np.diff(r["t"]))))[:2]
-        for j, r in enumerate(longest):
+        for j, r in enumerate(drawn_runs(rs)):
             b.plot(r["t"], r["H"], color=c, lw=0.6, alpha=1.0 if j == 0 else 0.6,
                    label=f"{name}: {r['run']}")
     a.set_yscale("log")
@@ -277,7 +287,7 @@ def main(argv=None):
                     help="an excursion begins where H exceeds --collapsed by this much after a collapse (d; "
                          "more than the vibration's 2 A)")
     ap.add_argument("--csv", metavar="FILE", help="also write one row per run")
-    ap.add_argument("--png", metavar="FILE", help="also draw the distributions and the two longest series of each ensemble")
+    ap.add_argument("--png", metavar="FILE", help="also draw the distributions and two series of each ensemble (of its longest windows, the lowest and the highest mean H)")
     args = ap.parse_args(argv)
     runs = []
     try:
