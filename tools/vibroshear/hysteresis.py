@@ -270,7 +270,8 @@ def series_figure(results, p, u, path, band=0.1, threshold=1.5):
     for k, (start, replica, snap_path) in enumerate(snaps):
         sax = fig.add_subplot(grid[1, k])
         gap = draw_side_view(sax, read_snapshot(snap_path))
-        sax.set_title("started %s, replica %d, last snapshot: gap %.1f d" % (start, replica, gap), fontsize=8.5)
+        sax.set_title(("started %s, replica %d, last snapshot: gap %.1f d" if len(snaps) < 3 else
+                       "%s, replica %d: gap %.1f d") % (start, replica, gap), fontsize=8.5)
         sax.set_xlabel("x / d")
         sax.set_ylabel("z / d")
     fig.tight_layout()
