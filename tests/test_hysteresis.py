@@ -88,6 +88,22 @@ class ByHand(unittest.TestCase):
         none = hy.pressure_summary([r for r in rows if r["start"] == "dense" and r["u"] < 20], 50.0)
         self.assertIn("no u with a stay", hy.summary_lines(none, 50.0)[0])
 
+    def test_a_layer_settled_inside_the_band_is_not_a_branch(self):
+        # Started above the band (H 60 for 5 d/V), it settles at 22 d, inside H* = 24 +- 10 %:
+        # the classification keeps "dilated", but its stay's mean H is below H*, so it is no
+        # second branch beside a run that stays dense at 22 d too.
+        star = 24.0
+        settled = series(switch_at=0.0, back_at=5.0, dense=22.0)
+        rec = hy.run_record(settled, f=0.0, H_star=star, smooth=1.0)
+        self.assertEqual(rec["end"], DILATED)
+        self.assertFalse(rec["stays"][-1]["holds"])
+        self.assertEqual(len(rec["stays"]), 1)
+        self.assertAlmostEqual(rec["stays"][0]["H_mean"], (5 * 60 + 195 * 22) / 200, delta=0.05)
+        calm = hy.run_record(series(dense=22.0), f=0.0, H_star=star, smooth=1.0)
+        rows = [hy.point_row(1.0, 1.0, 0.5, 3.0, "dense", [calm], star),
+                hy.point_row(1.0, 1.0, 0.5, 3.0, "dilated", [rec], star)]
+        self.assertEqual(hy.pressure_summary(rows, min_stay=50.0)[0]["both"], [])
+
 
 class RealSweeps(unittest.TestCase):
     def test_two_starts_and_the_figure(self):

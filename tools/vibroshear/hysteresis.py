@@ -4,7 +4,8 @@ dilated or kicked (run.start), branch by branch.
 Each file is one sweep (its runs share a start: /points/start); every vibrated point's
 runs are cut into stays on the dense or the dilated branch from H(t), as
 vibroshear.branches does (H smoothed over whole vibration periods, a band around H* =
-`threshold` times the H_bar of the pressure's f = 0 reference). Per pressure and u, and
+`threshold` times the H_bar of the pressure's f = 0 reference, the mean over the files'
+references, one H* for every start). Per pressure and u, and
 per start, it reports:
 
 - the runs, and on which branch they end;
@@ -15,7 +16,9 @@ per start, it reports:
 - the switches, and the time of each run's first switch (from the window's start).
 
 Both branches live at a u where some run, of either start, stays at least `min_stay` d/V on
-each (a stay the window cuts counts with its length so far). Per pressure: that range of u,
+each (a stay the window cuts counts with its length so far), with the stay's mean H on its
+branch's side of H* (a layer that settles inside the band keeps the label it came in
+with, and is not a second branch). Per pressure: that range of u,
 and each branch's mean residence time, estimated as the time spent on the branch over the
 number of times it was left (all runs of the pressure's points in the range; a branch never
 left has only a lower bound: the time spent).
@@ -48,6 +51,13 @@ def run_record(series, f, H_star, smooth=5.0, band=0.1):
     mu = np.asarray(series["mu"], dtype=float)
     t, b, window = classified(series, f, H_star, smooth, band)
     s = stays(t, b)
+    # A stay holds its branch when its mean H lies on that branch's side of H*: a layer
+    # that settles inside the band keeps the label it entered with, and is not a branch.
+    for stay in s:
+        inside = (t >= stay["start"]) & (t < stay["start"] + stay["length"])
+        h = float(H[inside].mean()) if np.any(inside) else math.nan
+        stay["H_mean"] = h
+        stay["holds"] = bool(h > H_star) if stay["branch"] == DILATED else bool(h < H_star)
     rec = {"stays": s, "end": s[-1]["branch"] if s else None,
            "dilated_share": float(np.mean(b == DILATED)) if len(b) else math.nan,
            "first_switch": float(s[1]["start"] - t[0]) if len(s) > 1 else math.nan,
@@ -78,8 +88,9 @@ def pooled(records, name):
 
 
 def longest(records, code):
-    """The longest stay on a branch among the records (cut by the window or not)."""
-    lengths = [s["length"] for r in records for s in r["stays"] if s["branch"] == code]
+    """The longest stay on a branch among the records (cut by the window or not) that holds
+    the branch (its mean H on the branch's side of H*)."""
+    lengths = [s["length"] for r in records for s in r["stays"] if s["branch"] == code and s.get("holds", True)]
     return max(lengths) if lengths else 0.0
 
 
@@ -124,10 +135,18 @@ def pressure_summary(rows, min_stay):
     return out
 
 
-def rows_of(res, smooth=5.0, band=0.1, threshold=1.5):
-    """point_row for every vibrated point of a results file with time series."""
+def pooled_references(results):
+    """Each pressure's f = 0 H_bar, the mean of the files' own references: one H* for every
+    start, so that a point's runs from different starts are cut at the same height."""
+    per_file = [reference_H(res) for res in results]
+    return {p: float(np.mean([r[p] for r in per_file if p in r])) for p in sorted(set().union(*per_file))}
+
+
+def rows_of(res, smooth=5.0, band=0.1, threshold=1.5, refs=None):
+    """point_row for every vibrated point of a results file with time series; refs: each
+    pressure's f = 0 H_bar (default the file's own, reference_H)."""
     pts = res.points
-    refs = reference_H(res)
+    refs = reference_H(res) if refs is None else refs
     starts = pts.column("start", "dense")
     rows = []
     for i in range(pts.n):
@@ -223,9 +242,10 @@ def figure(rows, path):
     plt.close(fig)
 
 
-def series_figure(results, p, u, path, band=0.1, threshold=1.5):
-    """H(t) of every run at (p, the u nearest `u`) of each Results, and their snapshots.
-    Returns the u drawn, or raises ValueError saying why nothing can be drawn."""
+def series_figure(results, p, u, path, band=0.1, threshold=1.5, refs=None):
+    """H(t) of every run at (p, the u nearest `u`) of each Results, and their snapshots;
+    refs as rows_of's (default pooled over `results`). Returns the u drawn, or raises
+    ValueError saying why nothing can be drawn."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -235,9 +255,9 @@ def series_figure(results, p, u, path, band=0.1, threshold=1.5):
 
     colour = START_COLOUR
     picked = []   # (res, point row, start, H*)
+    refs = pooled_references(results) if refs is None else refs
     for res in results:
         pts = res.points
-        refs = reference_H(res)
         rows = [i for i in range(pts.n) if pts["f"][i] > 0 and math.isclose(float(pts["p"][i]), p, rel_tol=1e-9)]
         if not rows or p not in refs:
             continue
@@ -307,13 +327,14 @@ def main(argv=None):
     if args.series_figure and not (args.p is not None and args.p > 0 and args.u is not None and args.u > 0):
         ap.error("--series-figure needs --p and --u, both > 0 (got --p %r, --u %r)" % (args.p, args.u))
     rows, loaded = [], []
-    for path in args.files:
-        try:
-            loaded.append(vr.load(path))
-            rows += rows_of(loaded[-1], args.smooth, args.band, args.threshold)
-        except (vr.ResultsError, OSError) as exc:
-            print("vibroshear-hysteresis: %s" % exc, file=sys.stderr)
-            return 1
+    try:
+        loaded = [vr.load(path) for path in args.files]
+        refs = pooled_references(loaded)
+        for res in loaded:
+            rows += rows_of(res, args.smooth, args.band, args.threshold, refs)
+    except (vr.ResultsError, OSError) as exc:
+        print("vibroshear-hysteresis: %s" % exc, file=sys.stderr)
+        return 1
     if not rows:
         print("vibroshear-hysteresis: no vibrated point with finished runs and an f = 0 reference in %s"
               % ", ".join(args.files), file=sys.stderr)
@@ -327,7 +348,7 @@ def main(argv=None):
         print("wrote %s" % args.figure, file=sys.stderr)
     if args.series_figure:
         try:
-            u = series_figure(loaded, args.p, args.u, args.series_figure, args.band, args.threshold)
+            u = series_figure(loaded, args.p, args.u, args.series_figure, args.band, args.threshold, refs)
         except (ValueError, vr.ResultsError) as exc:
             print("vibroshear-hysteresis: --series-figure: %s" % exc, file=sys.stderr)
             return 2
