@@ -119,11 +119,14 @@ TEST_CASE("config: load_config names the file, and the line and column of broken
 
 TEST_CASE("config: every sweep config under results/ loads (the runs the docs cite)") {
     // The JSON files there that are sweep configs (a "grid" section); the others are the
-    // tools' outputs (a CSV's column descriptions, ...).
+    // tools' outputs (a CSV's column descriptions, ...). A journal kept beside a results
+    // file (OUT.h5.journal/config.json) is the sweep's own record, with its "shard", read
+    // by the sweep that resumes it, not a config to load.
     const std::filesystem::path dir = std::filesystem::path(VIBROSHEAR_SOURCE_DIR) / "results";
     int loaded = 0;
     for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
         if (entry.path().extension() != ".json") continue;
+        if (entry.path().parent_path().extension() == ".journal") continue;
         std::ifstream in(entry.path());
         const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
         if (!j.is_object() || !j.contains("grid")) continue;

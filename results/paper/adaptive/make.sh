@@ -1,6 +1,6 @@
 #!/bin/sh
-# The adaptive run's results from its shards: joined with `vibroshear merge` when their
-# journals are here (paper_adaptive_sI.h5.journal, on the machine that ran them), the
+# The adaptive run's results from its shards: joined with `vibroshear merge` when all five
+# are here with their journals (paper_adaptive_sI.h5.journal), otherwise read together; the
 # tables, the report against the lone-run grid (results/paper/), the figures, the overlap
 # table and the honesty of the error bars. Run from the repository's root:
 #   sh results/paper/adaptive/make.sh
@@ -10,7 +10,9 @@ shards=""
 for i in 1 2 3 4 5; do [ -f $d/paper_adaptive_s$i.h5 ] && shards="$shards $d/paper_adaptive_s$i.h5"; done
 [ -n "$shards" ] || { echo "make.sh: no shard in $d" >&2; exit 1; }
 joined=$shards
-if [ -f $d/paper_adaptive_s1.h5 ] && [ -f $d/paper_adaptive_s5.h5 ] && [ -d $d/paper_adaptive_s1.h5.journal ]; then
+whole=yes
+for i in 1 2 3 4 5; do [ -d $d/paper_adaptive_s$i.h5.journal/jobs ] || whole=no; done
+if [ $whole = yes ]; then
   ./build/vibroshear merge $d/paper_adaptive.h5 $shards
   joined=$d/paper_adaptive.h5
 fi
