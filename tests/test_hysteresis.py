@@ -105,6 +105,39 @@ class ByHand(unittest.TestCase):
         self.assertEqual(hy.pressure_summary(rows, min_stay=50.0)[0]["both"], [])
 
 
+class FakePoints:
+    """The columns reference_points reads, for a stand-in results file."""
+    def __init__(self, **cols):
+        self.cols = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+
+    def __getitem__(self, key):
+        return self.cols[key]
+
+
+class FakeResults:
+    def __init__(self, **cols):
+        self.points = FakePoints(**cols)
+
+
+class PooledReferences(unittest.TestCase):
+    def test_a_drifting_reference_weighs_little(self):
+        # A dense start's steady reference (12.28 +- 0.005 d) and a dilute gas start's, whose
+        # window includes its fall from 160 d (13.36 +- 0.5 d): H* follows the steady one.
+        dense = FakeResults(p=[100, 100], f=[0, 1], H_mean=[12.28, 15.0], H_err=[0.005, 0.1])
+        gas = FakeResults(p=[100, 100], f=[0, 1], H_mean=[13.36, 16.0], H_err=[0.5, 0.1])
+        pooled = hy.pooled_references([dense, gas])[100]
+        self.assertAlmostEqual(pooled, (12.28 / 0.005**2 + 13.36 / 0.5**2) / (1 / 0.005**2 + 1 / 0.5**2), places=9)
+        self.assertLess(abs(pooled - 12.28), 0.001)
+        # equal errors: the plain mean; an error that is not finite: the plain mean too
+        other = FakeResults(p=[100], f=[0], H_mean=[12.50], H_err=[0.005])
+        self.assertAlmostEqual(hy.pooled_references([dense, other])[100], 12.39, places=9)
+        blind = FakeResults(p=[100], f=[0], H_mean=[13.36], H_err=[float("nan")])
+        self.assertAlmostEqual(hy.pooled_references([dense, blind])[100], (12.28 + 13.36) / 2, places=9)
+        # a pressure only one file has keeps that file's reference
+        lone = FakeResults(p=[10], f=[0], H_mean=[12.3], H_err=[0.01])
+        self.assertEqual(hy.pooled_references([dense, lone]), {10: 12.3, 100: 12.28})
+
+
 class RealSweeps(unittest.TestCase):
     def test_two_starts_and_the_figure(self):
         def edit(start):

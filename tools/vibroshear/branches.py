@@ -114,15 +114,20 @@ def job_branches(series, f, H_star, smooth=5.0, band=0.1):
     return out
 
 
-def reference_H(res):
-    """H_bar of each pressure's f = 0 reference point (mean over its replicas)."""
+def reference_points(res):
+    """Each pressure's f = 0 reference: (H_bar, its error), the mean over its replicas."""
     pts = res.points
     out = {}
     for p in sorted(set(pts["p"].tolist())):
         sel = (pts["p"] == p) & (pts["f"] == 0)
         if np.any(sel):
-            out[p] = float(np.nanmean(pts["H_mean"][sel]))
+            out[p] = (float(np.nanmean(pts["H_mean"][sel])), float(np.nanmean(pts["H_err"][sel])))
     return out
+
+
+def reference_H(res):
+    """H_bar of each pressure's f = 0 reference point (mean over its replicas)."""
+    return {p: h for p, (h, _) in reference_points(res).items()}
 
 
 def point_rows(res, all_points=False, smooth=5.0, band=0.1, threshold=1.5, H_star=None):

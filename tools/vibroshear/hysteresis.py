@@ -4,8 +4,8 @@ dilated or kicked (run.start), branch by branch.
 Each file is one sweep (its runs share a start: /points/start); every vibrated point's
 runs are cut into stays on the dense or the dilated branch from H(t), as
 vibroshear.branches does (H smoothed over whole vibration periods, a band around H* =
-`threshold` times the H_bar of the pressure's f = 0 reference, the mean over the files'
-references, one H* for every start). Per pressure and u, and
+`threshold` times the H_bar of the pressure's f = 0 reference, the files' references
+weighted by their inverse squared errors, one H* for every start). Per pressure and u, and
 per start, it reports:
 
 - the runs, and on which branch they end;
@@ -39,7 +39,7 @@ import sys
 import numpy as np
 
 from . import results as vr
-from .branches import DENSE, DILATED, NAMES, classified, reference_H, stays
+from .branches import DENSE, DILATED, NAMES, classified, reference_H, reference_points, stays
 from .text_table import print_table
 
 
@@ -136,10 +136,21 @@ def pressure_summary(rows, min_stay):
 
 
 def pooled_references(results):
-    """Each pressure's f = 0 H_bar, the mean of the files' own references: one H* for every
-    start, so that a point's runs from different starts are cut at the same height."""
-    per_file = [reference_H(res) for res in results]
-    return {p: float(np.mean([r[p] for r in per_file if p in r])) for p in sorted(set().union(*per_file))}
+    """Each pressure's f = 0 H_bar over the files' own references, weighted by the inverse
+    square of their errors: one H* for every start, so that a point's runs from different
+    starts are cut at the same height. A reference whose H drifts (a start that falls from a
+    dilute gas within its window) has a wide error and weighs little; with an error that is
+    not finite and positive the plain mean is taken."""
+    per_file = [reference_points(res) for res in results]
+    out = {}
+    for p in sorted(set().union(*per_file)):
+        H = np.array([r[p][0] for r in per_file if p in r])
+        err = np.array([r[p][1] for r in per_file if p in r])
+        if np.all(np.isfinite(err) & (err > 0)):
+            out[p] = float(np.sum(H / err**2) / np.sum(1.0 / err**2))
+        else:
+            out[p] = float(np.mean(H))
+    return out
 
 
 def rows_of(res, smooth=5.0, band=0.1, threshold=1.5, refs=None):

@@ -10,7 +10,7 @@ set -e
 d=results/validation/hysteresis
 run() { PYTHONPATH=tools /usr/bin/python3 -m vibroshear.hysteresis "$@"; }
 # The point of each pressure's series figure: its bistable u, or the one nearest the onset.
-series_u() { case $1 in 1) echo 16.9;; 10) echo 5.33;; 100) echo 9.49;; esac; }
+series_u() { case $1 in 1) echo 16.9;; 10) echo 5.33;; 100) echo 16.9;; esac; }
 for p in 1 10 100; do
   files=""
   for s in dense dilated gas; do [ -f $d/${s}_p$p.h5 ] && files="$files $d/${s}_p$p.h5"; done
