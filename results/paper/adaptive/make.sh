@@ -6,8 +6,19 @@
 #   sh results/paper/adaptive/make.sh
 set -e
 d=results/paper/adaptive
+# A shard counts when it is whole: no journal (its file written by a finished sweep) or a
+# journal with nothing running, interrupted or left and no sweep running on it.
+whole_shard() {
+  [ -d "$1.journal" ] || return 0
+  st=$(./build/vibroshear status "$1") || return 1
+  echo "$st" | grep -q ' 0 running, 0 interrupted, 0 left' && ! echo "$st" | grep -q 'a sweep is running'
+}
 shards=""
-for i in 1 2 3 4 5; do [ -f $d/paper_adaptive_s$i.h5 ] && shards="$shards $d/paper_adaptive_s$i.h5"; done
+for i in 1 2 3 4 5; do
+  f=$d/paper_adaptive_s$i.h5
+  [ -f $f ] || continue
+  if whole_shard $f; then shards="$shards $f"; else echo "make.sh: $f is not finished: left out" >&2; fi
+done
 [ -n "$shards" ] || { echo "make.sh: no shard in $d" >&2; exit 1; }
 joined=$shards
 whole=yes
