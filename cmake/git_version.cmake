@@ -1,11 +1,16 @@
 # Run at every build (not only at configure time): writes ${OUT}, a header with the
 # program version and the git commit of the source, touching it only when it changes.
+# The commit is "-dirty" when the program's own source (what the build compiles:
+# CMakeLists.txt, cmake/, engine/, sweep/) has uncommitted changes; results, docs, tools
+# and tests in the same checkout do not count, so a sweep whose results file lives in the
+# tree and changes as it runs leaves a rebuild's commit clean.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${SRC}
                 OUTPUT_VARIABLE commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE failed)
 if(failed OR NOT commit)
   set(commit "unknown")
 else()
-  execute_process(COMMAND git status --porcelain --untracked-files=no WORKING_DIRECTORY ${SRC}
+  execute_process(COMMAND git status --porcelain --untracked-files=no -- CMakeLists.txt cmake engine sweep
+                  WORKING_DIRECTORY ${SRC}
                   OUTPUT_VARIABLE dirty OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
   if(dirty)
     set(commit "${commit}-dirty")

@@ -23,6 +23,10 @@ function(vibroshear_test name)
   doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()
 
+# The git commit baked into results files: "-dirty" only for changes to the program's source.
+add_test(NAME build.git_version
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/test_git_version.sh ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND})
+
 set(VIBROSHEAR_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with numpy, h5py, matplotlib (Debian's)")
 include(${CMAKE_CURRENT_SOURCE_DIR}/config_tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/tools_tests.cmake)
