@@ -157,14 +157,25 @@ class RealSweeps(unittest.TestCase):
             _, kicked = tiny_sweep.run(d, "kicked", edit("kicked"))
             png, series_png = os.path.join(d, "hysteresis.png"), os.path.join(d, "series.png")
             run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, dilated, kicked, "--markdown",
-                                  "--figure", png, "--series-figure", series_png, "--p", "1", "--u", "3"],
+                                  "--figure", png, "--series-figure", series_png, "--p", "1", "--u", "3", "--tail", "1"],
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 0, run.stderr)
             lines = run.stdout.strip().splitlines()
-            table = [line for line in lines if line.startswith("| 1 |")]
+            main = lines[:lines.index("Each run over the last 1 d/V of its window:")]
+            table = [line for line in main if line.startswith("| 1 |")]
             self.assertEqual(len(table), 3)                  # the vibrated point, once per start
             self.assertEqual(sorted(line.split(" | ")[2] for line in table), ["dense", "dilated", "kicked"])
             self.assertTrue(any(line.startswith("- p = 1: ") for line in lines))
+            # --tail: each point's runs over the window's last 1 d/V, once per start, one value a run
+            self.assertIn("Each run over the last 1 d/V of its window:", lines)
+            tail = lines[lines.index("Each run over the last 1 d/V of its window:"):]
+            tail_rows = [line for line in tail if line.startswith("| 1 |")]
+            self.assertEqual(len(tail_rows), 3)
+            for line in tail_rows:
+                cells = [c.strip() for c in line.strip("|").split("|")]
+                self.assertEqual(cells[3], "2")
+                self.assertEqual([len(c.split(", ")) for c in cells[4:7]], [2, 2, 2])
+                self.assertTrue(all(float(x) > 0 for x in cells[4].split(", ")))
             self.assertGreater(os.path.getsize(png), 10000)
             self.assertGreater(os.path.getsize(series_png), 20000)
             self.assertIn("wrote %s (p = 1, u = 3.14)" % series_png, run.stderr)
@@ -177,6 +188,10 @@ class RealSweeps(unittest.TestCase):
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 2)
             self.assertIn("--min-stay must be >= 0", run.stderr)
+            run = subprocess.run([sys.executable, "-m", "vibroshear.hysteresis", dense, "--tail", "0"],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 2)
+            self.assertIn("--tail must be > 0 d/V, got 0.0", run.stderr)
 
 
 if __name__ == "__main__":

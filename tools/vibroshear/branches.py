@@ -121,7 +121,9 @@ def reference_points(res):
     for p in sorted(set(pts["p"].tolist())):
         sel = (pts["p"] == p) & (pts["f"] == 0)
         if np.any(sel):
-            out[p] = (float(np.nanmean(pts["H_mean"][sel])), float(np.nanmean(pts["H_err"][sel])))
+            err = pts["H_err"][sel]
+            err = err[np.isfinite(err)]
+            out[p] = (float(np.nanmean(pts["H_mean"][sel])), float(err.mean()) if err.size else math.nan)
     return out
 
 

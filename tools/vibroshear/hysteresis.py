@@ -172,6 +172,41 @@ def rows_of(res, smooth=5.0, band=0.1, threshold=1.5, refs=None):
     return rows
 
 
+def tail_rows(res, tail):
+    """Per vibrated point of a results file with time series: each finished run's H_bar,
+    sigma_H/H_bar and mu over the last `tail` d/V of its window (a start's landing or a
+    branch it leaves early left out), in replica order."""
+    pts = res.points
+    starts = pts.column("start", "dense")
+    rows = []
+    for i in range(pts.n):
+        if pts["f"][i] <= 0:
+            continue
+        H_bar, sH, mu = [], [], []
+        for j in res.finished_replicas_of(i):
+            series = res.series(j)
+            t = np.asarray(series["t"], dtype=float)
+            sel = t >= t[-1] - tail
+            H = np.asarray(series["H"], dtype=float)[sel]
+            H_bar.append(float(H.mean()))
+            sH.append(float(H.std() / H.mean()))
+            mu.append(float(np.mean(np.asarray(series["mu"], dtype=float)[sel])))
+        if H_bar:
+            rows.append({"p": float(pts["p"][i]), "u": float(pts["u"][i]), "start": str(starts[i]),
+                         "H": H_bar, "sH": sH, "mu": mu})
+    return rows
+
+
+def print_tail(rows, tail, markdown=False, out=None):
+    head = ("p", "u", "start", "runs", "H_bar / d, last %g d/V" % tail, "sigma_H/H_bar", "mu")
+    lines = []
+    for r in sorted(rows, key=lambda r: (r["p"], r["u"], r["start"])):
+        lines.append(("%g" % r["p"], "%.3g" % r["u"], r["start"], "%d" % len(r["H"]),
+                      ", ".join("%.1f" % x for x in r["H"]), ", ".join("%.3f" % x for x in r["sH"]),
+                      ", ".join("%.4f" % x for x in r["mu"])))
+    print_table(head, lines, markdown, out)
+
+
 def _f(x, spec):
     return "-" if x is None or not math.isfinite(x) else spec % x
 
@@ -323,6 +358,8 @@ def main(argv=None):
                     help="H* is this times the H_bar of the pressure's f = 0 reference (1.5)")
     ap.add_argument("--min-stay", type=float, default=50.0,
                     help="a branch lives at a u when some run stays on it this many d/V (50)")
+    ap.add_argument("--tail", type=float, metavar="T",
+                    help="also list each run's H_bar, sigma_H/H_bar and mu over the last T d/V of its window")
     ap.add_argument("--markdown", action="store_true", help="the table as Markdown")
     ap.add_argument("--figure", metavar="OUT.png", help="also draw mu and H_bar per branch against u")
     ap.add_argument("--series-figure", metavar="OUT.png",
@@ -335,6 +372,8 @@ def main(argv=None):
             ap.error("--%s must be >= 0, got %r" % (name.replace("_", "-"), getattr(args, name)))
     if not args.threshold > 0:
         ap.error("--threshold must be > 0, got %r" % args.threshold)
+    if args.tail is not None and not args.tail > 0:
+        ap.error("--tail must be > 0 d/V, got %r" % args.tail)
     if args.series_figure and not (args.p is not None and args.p > 0 and args.u is not None and args.u > 0):
         ap.error("--series-figure needs --p and --u, both > 0 (got --p %r, --u %r)" % (args.p, args.u))
     rows, loaded = [], []
@@ -354,6 +393,11 @@ def main(argv=None):
     print()
     for line in summary_lines(pressure_summary(rows, args.min_stay), args.min_stay):
         print(("- " if args.markdown else "") + line)
+    if args.tail is not None:
+        print()
+        print("Each run over the last %g d/V of its window:" % args.tail)
+        print()
+        print_tail([r for res in loaded for r in tail_rows(res, args.tail)], args.tail, args.markdown)
     if args.figure:
         figure(rows, args.figure)
         print("wrote %s" % args.figure, file=sys.stderr)

@@ -15,7 +15,7 @@ for p in 1 10 100; do
   files=""
   for s in dense dilated gas; do [ -f $d/${s}_p$p.h5 ] && files="$files $d/${s}_p$p.h5"; done
   [ -f $d/dense_p$p.h5 ] && [ "$(echo $files | wc -w)" -ge 2 ] || continue
-  run $files --markdown --figure $d/hysteresis_p$p.png \
+  run $files --markdown --tail 100 --figure $d/hysteresis_p$p.png \
     --series-figure $d/hysteresis_p${p}_series.png --p $p --u "$(series_u $p)" > $d/hysteresis_p$p.md
 done
 if [ -f $d/kick_p10_dense.h5 ] && [ -f $d/kick_p10_kicked.h5 ] && [ -f $d/kick_p10_gas.h5 ]; then
