@@ -105,6 +105,8 @@ vibroshear_tool_test(Coverage test_coverage.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE
 vibroshear_tool_test(ValidateBoundaries test_validate_boundaries.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # vibroshear.overlaps (peak overlaps against the bound and eq. (10.2); the fit).
 vibroshear_tool_test(Overlaps test_overlaps.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
+# vibroshear.cost (a sweep's particle-steps and hours per pressure and part; an adaptive tiny sweep).
+vibroshear_tool_test(Cost test_cost.py 120 "VIBROSHEAR_BIN=$<TARGET_FILE:vibroshear>")
 # Every test case class (class ...Test) of the files run case by case above is a ctest
 # test: a class left out would never run.
 foreach(py_file test_loader.py test_plot.py test_render_snapshot.py test_reproduce_helpers.py

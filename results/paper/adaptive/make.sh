@@ -37,5 +37,6 @@ PYTHONPATH=tools /usr/bin/python3 -m vibroshear.reproduce $joined --against $lon
   --series results/paper/fig2/fig2.h5 --polydisperse results/structure/dispersity_f0.h5 \
   --out $d/figures --report $d/report.md --dpi 150
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.overlaps $joined --markdown > $d/overlaps.md
+PYTHONPATH=tools /usr/bin/python3 -m vibroshear.cost $shards --markdown > $d/cost.md
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.coverage $joined > $d/coverage.md
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.coverage $joined --pooled > $d/coverage_pooled.md
