@@ -88,6 +88,25 @@ class ByHand(unittest.TestCase):
         none = hy.pressure_summary([r for r in rows if r["start"] == "dense" and r["u"] < 20], 50.0)
         self.assertIn("no u with a stay", hy.summary_lines(none, 50.0)[0])
 
+    def test_a_landing_that_settles_in_the_band_does_not_make_a_branch_live(self):
+        # A dilute start bursts at 60 d for 30 d/V, then settles at 25 d for 170 d/V, inside
+        # H* = 24 +- 10 %: its one stay keeps the dilated label for the whole window and its
+        # mean H (31.4 d) is above H*, but its smoothed H is beyond the band for only about
+        # 30 d/V: the dilated branch does not live 50 d/V, and beside a dense run the point
+        # has one branch.
+        star = 24.0
+        landing = series(switch_at=0.0, back_at=30.0, dense=25.0)
+        rec = hy.run_record(landing, f=0.0, H_star=star, smooth=1.0)
+        self.assertEqual([st["branch"] for st in rec["stays"]], [DILATED])
+        self.assertTrue(rec["stays"][0]["holds"])
+        self.assertAlmostEqual(rec["stays"][0]["length"], 200.0, delta=0.1)
+        self.assertAlmostEqual(rec["stays"][0]["clear"], 30.0, delta=1.0)
+        calm = hy.run_record(series(), f=0.0, H_star=star, smooth=1.0)
+        rows = [hy.point_row(100.0, 1.0, 0.5, 30.0, "dense", [calm], star),
+                hy.point_row(100.0, 1.0, 0.5, 30.0, "dilated", [rec], star)]
+        self.assertEqual(hy.pressure_summary(rows, min_stay=50.0)[0]["both"], [])
+        self.assertEqual(hy.pressure_summary(rows, min_stay=25.0)[0]["both"], [30.0])
+
     def test_a_layer_settled_inside_the_band_is_not_a_branch(self):
         # Started above the band (H 60 for 5 d/V), it settles at 22 d, inside H* = 24 +- 10 %:
         # the classification keeps "dilated", but its stay's mean H is below H*, so it is no

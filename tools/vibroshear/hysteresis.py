@@ -15,10 +15,11 @@ per start, it reports:
   the unsmoothed H about the branch's mean);
 - the switches, and the time of each run's first switch (from the window's start).
 
-Both branches live at a u where some run, of either start, stays at least `min_stay` d/V on
-each (a stay the window cuts counts with its length so far), with the stay's mean H on its
-branch's side of H* (a layer that settles inside the band keeps the label it came in
-with, and is not a second branch). Per pressure: that range of u,
+Both branches live at a u where some run, of either start, stays on each with its smoothed
+H beyond the band on that branch's side for at least `min_stay` d/V in one stay (a stay
+the window cuts counts with its time so far), the stay's mean H on its branch's side of H*
+(a layer that settles inside the band keeps the label it came in with, and is not a second
+branch; nor is the time it keeps that label). Per pressure: that range of u,
 and each branch's mean residence time, estimated as the time spent on the branch over the
 number of times it was left (all runs of the pressure's points in the range; a branch never
 left has only a lower bound: the time spent).
@@ -39,7 +40,7 @@ import sys
 import numpy as np
 
 from . import results as vr
-from .branches import DENSE, DILATED, NAMES, classified, reference_H, reference_points, stays
+from .branches import DENSE, DILATED, NAMES, classified, reference_H, reference_points, smoothed, stays
 from .text_table import print_table
 
 
@@ -51,13 +52,19 @@ def run_record(series, f, H_star, smooth=5.0, band=0.1):
     mu = np.asarray(series["mu"], dtype=float)
     t, b, window = classified(series, f, H_star, smooth, band)
     s = stays(t, b)
+    Hs = smoothed(t, H, window)
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     # A stay holds its branch when its mean H lies on that branch's side of H*: a layer
     # that settles inside the band keeps the label it entered with, and is not a branch.
+    # Its clear time is the time its smoothed H spends beyond the band on its side: what
+    # says the branch lived, not the label kept inside the band.
     for stay in s:
         inside = (t >= stay["start"]) & (t < stay["start"] + stay["length"])
         h = float(H[inside].mean()) if np.any(inside) else math.nan
         stay["H_mean"] = h
         stay["holds"] = bool(h > H_star) if stay["branch"] == DILATED else bool(h < H_star)
+        beyond = Hs[inside] > H_star * (1.0 + band) if stay["branch"] == DILATED else Hs[inside] < H_star / (1.0 + band)
+        stay["clear"] = float(np.count_nonzero(beyond)) * step
     rec = {"stays": s, "end": s[-1]["branch"] if s else None,
            "dilated_share": float(np.mean(b == DILATED)) if len(b) else math.nan,
            "first_switch": float(s[1]["start"] - t[0]) if len(s) > 1 else math.nan,
@@ -88,9 +95,10 @@ def pooled(records, name):
 
 
 def longest(records, code):
-    """The longest stay on a branch among the records (cut by the window or not) that holds
-    the branch (its mean H on the branch's side of H*)."""
-    lengths = [s["length"] for r in records for s in r["stays"] if s["branch"] == code and s.get("holds", True)]
+    """The longest clear time (smoothed H beyond the band on the branch's side) of a stay on
+    a branch among the records (cut by the window or not) that holds the branch (its mean H
+    on the branch's side of H*)."""
+    lengths = [s["clear"] for r in records for s in r["stays"] if s["branch"] == code and s["holds"]]
     return max(lengths) if lengths else 0.0
 
 
@@ -117,8 +125,9 @@ def residence(records, code):
 
 
 def pressure_summary(rows, min_stay):
-    """Per pressure: the u where both branches live (a stay of at least min_stay on each,
-    over both starts), and each branch's residence estimate over the runs there."""
+    """Per pressure: the u where both branches live (a stay with at least min_stay d/V
+    beyond the band on each, over both starts), and each branch's residence estimate over
+    the runs there."""
     out = []
     for p in sorted(set(r["p"] for r in rows)):
         at_p = [r for r in rows if r["p"] == p]
@@ -229,7 +238,7 @@ def summary_lines(summaries, min_stay):
     lines = []
     for s in summaries:
         if s["both"]:
-            where = "both branches live (a stay of %g d/V or more on each) at u = %s (of %s)" % (
+            where = "both branches live (a stay %g d/V or more beyond the band on each) at u = %s (of %s)" % (
                 min_stay, ", ".join("%.3g" % u for u in s["both"]), ", ".join("%.3g" % u for u in s["u_all"]))
             parts = []
             for name in ("dense", "dilated"):
@@ -238,7 +247,7 @@ def summary_lines(summaries, min_stay):
                     name, exits, time, "%.0f d/V" % (time / exits) if exits else "over %.0f d/V" % time))
             where += "; over their %d runs: %s" % (s["runs"], "; ".join(parts))
         else:
-            where = "no u with a stay of %g d/V or more on both branches (u = %s)" % (
+            where = "no u with a stay %g d/V or more beyond the band on both branches (u = %s)" % (
                 min_stay, ", ".join("%.3g" % u for u in s["u_all"]))
         lines.append("p = %g: %s" % (s["p"], where))
     return lines
