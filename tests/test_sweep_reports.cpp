@@ -14,7 +14,10 @@
 #include <thread>
 #include <vector>
 
+#include "sweep/config/config.hpp"
+#include "sweep/plan/grid.hpp"
 #include "sweep/run/journal.hpp"
+#include "sweep/run/preflight.hpp"
 #include "sweep/run/progress.hpp"
 
 #include "cli_helpers.hpp"
@@ -182,6 +185,42 @@ TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs pred
     CHECK(two.err.find("at 20 ns per particle-step (an estimate: vibroshear bench") != std::string::npos);
     const Run tiny = run({"check", write_config(dir, [](nlohmann::json&) {}, "tiny.json").string()}, dir);
     CHECK(tiny.err.find("jobs predicted to fail: none") != std::string::npos);
+}
+
+TEST_CASE("check and sweep: a note on the auto-stiffness points where the overlap prediction is known to miss") {
+    const fs::path dir = scratch("check_flow_overlap");
+    // Gamma = A (2 pi f)^2 / p: f = 0.1, A = 1 at p = 1 is 0.39 (in [0.2, 2.5]); f = 0.5 is 9.9.
+    const auto config = [&dir](const char* name, const char* margin) {
+        return write_config(dir, [margin](nlohmann::json& j) {
+            j["scene"]["stiffness"] = "auto";
+            if (margin) j["scene"]["overlap_margin"] = std::stod(margin);
+            j["grid"]["pressure"] = {1};
+            j["grid"]["frequency"] = {0.1, 0.5};
+            j["grid"]["amplitude"] = {1};
+        }, name);
+    };
+    const Run r = run({"check", config("auto.json", nullptr).string()}, dir);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.err.find("vibroshear: note: 1 state point lies at 0.2 <= Gamma <= 2.5, where the predicted peak overlap is "
+                     "known to miss") != std::string::npos);
+    CHECK(r.err.find("with overlap_margin 1.5 some of their jobs may pass scene.max_overlap (0.05 d) and end flagged "
+                     "overlap_exceeded; an overlap_margin of 2.7 would have held every one measured") != std::string::npos);
+    // a margin past the largest miss, or a fixed stiffness: no note
+    const Run wide = run({"check", config("wide.json", "3").string()}, dir);
+    REQUIRE(wide.status == 0);
+    CHECK(wide.err.find("vibroshear: note:") == std::string::npos);
+    const Run fixed = run({"check", write_config(dir, [](nlohmann::json& j) {
+                               j["grid"]["pressure"] = {1};
+                               j["grid"]["frequency"] = {0.1};
+                               j["grid"]["amplitude"] = {1};
+                           }, "fixed.json").string()}, dir);
+    REQUIRE(fixed.status == 0);
+    CHECK(fixed.err.find("vibroshear: note:") == std::string::npos);
+    // the sweep says it too, before it runs
+    const auto jobs = vibroshear::expand_grid(vibroshear::load_config(config("auto.json", nullptr)));
+    CHECK(vibroshear::sweep_start_text(static_cast<int>(jobs.size()), jobs, 1)
+              .find("vibroshear: note: 1 state point lies at 0.2 <= Gamma <= 2.5") != std::string::npos);
 }
 
 TEST_CASE("check and sweep: each kicked point's kick, and a warning where the transient is whole periods (no kick)") {

@@ -81,6 +81,7 @@ int check_config(const std::string& config_file, int threads, double ns_per_part
     }
     if (past > 0)
         std::cerr << overlap_warning(past, past == 1 ? "state point" : "state points", config.scene.max_overlap) << "\n";
+    if (const std::string note = flow_overlap_note(jobs); !note.empty()) std::cerr << note << "\n";
     for (const auto& k : kick_lines(jobs)) {
         if (k.ends_with("no kick")) std::cerr << "vibroshear: warning: kicked: " << k << "\n";
         else std::cout << "kicked: " << k << "\n";

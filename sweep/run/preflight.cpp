@@ -12,6 +12,7 @@
 #include "engine/scene.hpp"
 #include "sweep/plan/job_plan.hpp"
 #include "sweep/run/sweep.hpp"
+#include "sweep/stats/analysis.hpp"
 
 namespace vibroshear {
 
@@ -97,6 +98,31 @@ bool overlap_past_bound(const JobSpec& job) {
     return scene.predicted_overlap > job.scene.max_overlap * (1 + 1e-9);  // auto lands on the bound
 }
 
+std::string flow_overlap_note(const std::vector<JobSpec>& jobs) {
+    int points = 0;
+    double margin = 0, bound = 0;
+    for (const auto& j : jobs) {
+        const SceneParams& s = j.scene;
+        if (j.replica != 0 || !s.auto_stiffness || s.overlap_model != OverlapModel::calibrated ||
+            s.contact_law != ContactLaw::linear || !(s.overlap_margin < flow_miss_ratio))
+            continue;
+        const double gamma = vibration_intensity(s.pressure, s.frequency, s.amplitude);
+        if (!(gamma >= flow_gamma_low && gamma <= flow_gamma_high)) continue;
+        ++points, margin = s.overlap_margin, bound = s.max_overlap;
+    }
+    if (points == 0) return "";
+    char line[700];
+    std::snprintf(line, sizeof line,
+                  "vibroshear: note: %d state point%s at %g <= Gamma <= %g, where the predicted peak overlap is known "
+                  "to miss (the layer starts to flow; on real grids the measured peaks reached up to %g times the "
+                  "prediction there, docs/accuracy.md): with overlap_margin %g some of their jobs may pass "
+                  "scene.max_overlap (%g d) and end flagged overlap_exceeded; an overlap_margin of %g would have held "
+                  "every one measured (a larger k_n: more steps)",
+                  points, points == 1 ? " lies" : "s lie", flow_gamma_low, flow_gamma_high, flow_miss_ratio, margin,
+                  bound, flow_miss_ratio);
+    return line;
+}
+
 FailureForecast forecast_failures(const std::vector<JobSpec>& jobs) {
     FailureForecast f;
     std::set<std::string> said;
@@ -163,6 +189,7 @@ std::string sweep_start_text(int grid_jobs, const std::vector<JobSpec>& to_run, 
     for (const auto& j : to_run)
         if (overlap_past_bound(j)) ++past, max_overlap = j.scene.max_overlap;
     if (past > 0) text += overlap_warning(past, past == 1 ? "job to run" : "jobs to run", max_overlap) + "\n";
+    if (const std::string flow = flow_overlap_note(to_run); !flow.empty()) text += flow + "\n";
     for (const auto& k : kick_lines(to_run))
         text += (k.ends_with("no kick") ? "vibroshear: warning: kicked: " : "vibroshear: kicked: ") + k + "\n";
     const FailureForecast f = forecast_failures(to_run);

@@ -46,6 +46,16 @@ std::string overlap_warning(int count, const std::string& what, double max_overl
 // True when a job's predicted peak overlap is past its scene.max_overlap.
 bool overlap_past_bound(const JobSpec& job);
 
+// Where the calibrated prediction of the peak overlap (docs/model.md (10.2)) is known to
+// miss: at 0.2 <= Gamma <= 2.5, where the layer starts to flow under the vibration, the
+// measured peaks of the study's grid and of configs/paper_adaptive.json's shards reached
+// up to 2.7 times it and passed 1.5 times it in about 40 % of the jobs (docs/accuracy.md,
+// "The overlap bound over a grid"). A note on the state points of "stiffness": "auto" with
+// that prediction there whose overlap_margin is below 2.7 (those jobs may pass
+// scene.max_overlap and end flagged overlap_exceeded), or "" when there is none.
+inline constexpr double flow_gamma_low = 0.2, flow_gamma_high = 2.5, flow_miss_ratio = 2.7;
+std::string flow_overlap_note(const std::vector<JobSpec>& jobs);
+
 // Jobs predicted to fail: their predicted peak overlap beyond the failure bound
 // (Scene::max_overlap). `jobs`: how many; `points`: one line per state point, e.g.
 // "p=1 f=10 A=2: predicted peak overlap 8.34 d beyond the failure bound 0.3 d (...)".
