@@ -19,14 +19,8 @@ import tiny_sweep
 
 class TinyAdaptive(unittest.TestCase):
     def test_parts_add_up(self):
-        def edit(cfg):
-            cfg["run"]["replicas"] = {"min": 2, "max": 4}
-            cfg["run"]["reference_replicas"] = 2
-            cfg["grid"] = {"pressure": [1], "frequency": [0.05, 0.5], "amplitude": [1],
-                           "refine": {"boundaries": ["weakening", "superlubric"], "ratio": 1.5, "max_points": 3}}
-
         with tempfile.TemporaryDirectory() as d:
-            _, out = tiny_sweep.run(d, "adaptive", edit)
+            _, out = tiny_sweep.run(d, "adaptive", tiny_sweep.adaptive)
             with h5py.File(out) as h:
                 jobs = h["jobs"]
                 steps = jobs["steps"][()] * jobs["particles"][()]
@@ -60,7 +54,7 @@ class TinyAdaptive(unittest.TestCase):
             run = subprocess.run([sys.executable, "-m", "vibroshear.cost", out, "--ns", "0"],
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 2)
-            self.assertIn("--ns must be > 0, got 0.0", run.stderr)
+            self.assertIn("argument --ns: must be > 0, got 0", run.stderr)
             run = subprocess.run([sys.executable, "-m", "vibroshear.cost", d + "/missing.h5"],
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 1)

@@ -18,14 +18,8 @@ def validate(path):
 
 class Boundaries(unittest.TestCase):
     def test_real_file_and_broken_copies(self):
-        def edit(cfg):
-            cfg["run"]["replicas"] = {"min": 2, "max": 4}
-            cfg["run"]["reference_replicas"] = 2
-            cfg["grid"] = {"pressure": [1], "frequency": [0.05, 0.5], "amplitude": [1],
-                           "refine": {"boundaries": ["weakening", "superlubric"], "ratio": 1.5, "max_points": 3}}
-
         with tempfile.TemporaryDirectory() as d:
-            _, out = tiny_sweep.run(d, "adaptive", edit)
+            _, out = tiny_sweep.run(d, "adaptive", tiny_sweep.adaptive)
             code, text = validate(out)
             self.assertEqual(code, 0, text)
             with h5py.File(out) as h:

@@ -34,6 +34,15 @@ def run(folder, name, edit):
     return config_path, h5
 
 
+def adaptive(cfg):
+    """An edit for run(): an adaptive tiny sweep at p = 1, A = 1, two frequencies, replicas
+    {2, 4} (2 per reference) and grid.refine of both boundaries (ratio 1.5, 3 points)."""
+    cfg["run"]["replicas"] = {"min": 2, "max": 4}
+    cfg["run"]["reference_replicas"] = 2
+    cfg["grid"] = {"pressure": [1], "frequency": [0.05, 0.5], "amplitude": [1],
+                   "refine": {"boundaries": ["weakening", "superlubric"], "ratio": 1.5, "max_points": 3}}
+
+
 class SweptOnce(unittest.TestCase):
     """A test class whose tests share one tiny sweep, run once before them: configs/tiny.json
     with two replicas (or as the class's `edit` changes it) in cls.tmp, its results file

@@ -99,24 +99,26 @@ def print_rows(rows, ns, markdown=False, out=None):
     print_table(head, lines, markdown, out)
 
 
+def positive(text):
+    """argparse type: a float > 0."""
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError("must be > 0, got %s" % text)
+    return value
+
+
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="vibroshear-cost",
-                                 description="Where a sweep's particle-steps and hours went: per pressure, the "
-                                             "references, the grid's points and the refined ones, their first "
-                                             "and their added replicas, and the whole against the first round.")
-    ap.add_argument("files", nargs="+", help="results files (the shards of one sweep are read together)")
-    ap.add_argument("--ns", type=float, default=20.0,
-                    help="nanoseconds per particle-step for the estimated core-hours (20, vibroshear check's)")
+    ap = argparse.ArgumentParser(prog="vibroshear-cost", description=__doc__.split("\n\n")[0])
     ap.add_argument("--markdown", action="store_true", help="the table as Markdown")
+    ap.add_argument("--ns", type=positive, default=20.0,
+                    help="nanoseconds per particle-step for the estimated core-hours (20, vibroshear check's)")
+    ap.add_argument("files", nargs="+", help="results files (the shards of one sweep are read together)")
     args = ap.parse_args(argv)
-    if not args.ns > 0:
-        ap.error("--ns must be > 0, got %r" % args.ns)
     try:
-        rows = rows_of(args.files, args.ns)
+        print_rows(rows_of(args.files, args.ns), args.ns, args.markdown)
     except (vr.ResultsError, OSError) as exc:
         print("vibroshear-cost: %s" % exc, file=sys.stderr)
         return 1
-    print_rows(rows, args.ns, args.markdown)
     return 0
 
 
