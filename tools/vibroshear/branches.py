@@ -57,10 +57,15 @@ def smoothed(t, H, window):
     return (csum[lo + n] - csum[lo]) / n
 
 
+def band_edges(H_star, band):
+    """The hysteresis band around H*: (lower, upper) edges, H* / (1 + band) and H* (1 + band)."""
+    return H_star / (1.0 + band), H_star * (1.0 + band)
+
+
 def classify(H_smooth, H_star, band):
     """Branch of every sample: DILATED above H* (1 + band), DENSE below H* / (1 + band), the
     previous sample's in between (the first ones: the side of H* they are on)."""
-    up, down = H_star * (1.0 + band), H_star / (1.0 + band)
+    down, up = band_edges(H_star, band)
     out = np.empty(len(H_smooth), dtype=np.int8)
     state = None
     for i, h in enumerate(H_smooth):

@@ -40,7 +40,7 @@ import sys
 import numpy as np
 
 from . import results as vr
-from .branches import DENSE, DILATED, NAMES, classified, reference_H, reference_points, smoothed, stays
+from .branches import DENSE, DILATED, NAMES, band_edges, classified, reference_H, reference_points, smoothed, stays
 from .text_table import print_table
 
 
@@ -53,6 +53,7 @@ def run_record(series, f, H_star, smooth=5.0, band=0.1):
     t, b, window = classified(series, f, H_star, smooth, band)
     s = stays(t, b)
     Hs = smoothed(t, H, window)
+    down, up = band_edges(H_star, band)
     step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     # A stay holds its branch when its mean H lies on that branch's side of H*: a layer
     # that settles inside the band keeps the label it entered with, and is not a branch.
@@ -63,7 +64,7 @@ def run_record(series, f, H_star, smooth=5.0, band=0.1):
         h = float(H[inside].mean()) if np.any(inside) else math.nan
         stay["H_mean"] = h
         stay["holds"] = bool(h > H_star) if stay["branch"] == DILATED else bool(h < H_star)
-        beyond = Hs[inside] > H_star * (1.0 + band) if stay["branch"] == DILATED else Hs[inside] < H_star / (1.0 + band)
+        beyond = Hs[inside] > up if stay["branch"] == DILATED else Hs[inside] < down
         stay["clear"] = float(np.count_nonzero(beyond)) * step
     rec = {"stays": s, "end": s[-1]["branch"] if s else None,
            "dilated_share": float(np.mean(b == DILATED)) if len(b) else math.nan,
