@@ -1,5 +1,6 @@
 """vibroshear.generality: the verdicts on values and on onset intervals, and the command on
-two tiny sweeps (the second with another seed, as a variant of the first).
+two tiny sweeps (the second with another seed, as a variant of the first), and on a variant
+run in two parts (joined).
 
     PYTHONPATH=tools /usr/bin/python3 tests/test_generality.py [-v]
 """
@@ -36,10 +37,10 @@ class Verdicts(unittest.TestCase):
 
 class Command(unittest.TestCase):
     def test_two_tiny_sweeps(self):
-        def edit(seed):
+        def edit(seed, pressures=(1,)):
             def change(cfg):
                 cfg["run"]["replicas"] = 2
-                cfg["grid"]["pressure"] = [1]
+                cfg["grid"]["pressure"] = list(pressures)
                 cfg["grid"]["frequency"] = [0.25, 0.5]
                 cfg["grid"]["amplitude"] = [1]
                 cfg["seed"] = seed
@@ -88,6 +89,35 @@ class Command(unittest.TestCase):
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 1)
             self.assertIn("absent.h5: no such file", run.stderr)
+
+    def test_variant_in_parts(self):
+        """A variant run as two sweeps (one pressure each) is joined: each pressure reads as
+        against that sweep alone."""
+        def edit(seed, pressures):
+            def change(cfg):
+                cfg["run"]["replicas"] = 2
+                cfg["grid"]["pressure"] = list(pressures)
+                cfg["grid"]["frequency"] = [0.25, 0.5]
+                cfg["grid"]["amplitude"] = [1]
+                cfg["seed"] = seed
+            return change
+
+        from vibroshear import results as vr
+        with tempfile.TemporaryDirectory() as d:
+            _, base = tiny_sweep.run(d, "base", edit(1, [1, 4]))
+            _, part1 = tiny_sweep.run(d, "part1", edit(2, [1]))
+            _, part4 = tiny_sweep.run(d, "part4", edit(2, [4]))
+            joined = ge.compare(vr.load(base), vr.load_many([part1, part4]))
+            alone = ge.compare(vr.load(base), vr.load(part1)) + ge.compare(vr.load(base), vr.load(part4))
+            self.assertEqual([r["p"] for r in joined], [1.0, 4.0])
+            for a, b in zip(joined, alone):
+                self.assertEqual(a.keys(), b.keys())
+                for key in a:
+                    self.assertEqual(repr(a[key]), repr(b[key]), key)
+            run = subprocess.run([sys.executable, "-m", "vibroshear.generality", base, "--vs", part1, part4],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            self.assertIn("over 2 pressures", run.stdout)
 
 
 if __name__ == "__main__":

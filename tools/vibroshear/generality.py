@@ -1,12 +1,13 @@
 """Does the picture hold beyond the study's scene? A variant sweep (a bigger box, other
 spheres) against the base sweep, pressure by pressure, at one amplitude.
 
-    vibroshear-generality BASE.h5 [MORE.h5 ...] --vs VARIANT.h5 [--amplitude 1] [--sigmas 2]
-                          [--markdown]
+    vibroshear-generality BASE.h5 [MORE.h5 ...] --vs VARIANT.h5 [MORE.h5 ...] [--amplitude 1]
+                          [--sigmas 2] [--markdown]
 
 BASE files are joined into one grid (vibroshear.load_many: the study's scene, as the
-shards of configs/paper_adaptive.json); the variant is read on its own (its scene
-differs). For each pressure both have, at A/d = --amplitude:
+shards of configs/paper_adaptive.json), and so are the VARIANT files (one variant's
+sweeps: its shards, or a grid run in stages); the two sides are read apart, since their
+scenes or run settings differ. For each pressure both have, at A/d = --amplitude:
 
 - mu0: the f = 0 reference's mu and error; moves when the two differ by more than
   --sigmas combined errors;
@@ -147,7 +148,8 @@ def main(argv=None):
                                  description="A variant sweep against the base sweep, pressure by pressure: do mu0, "
                                              "c, the weakening onset and u* move beyond their errors?")
     ap.add_argument("base", nargs="+", metavar="BASE.h5", help="results files of the base scene (joined)")
-    ap.add_argument("--vs", required=True, metavar="VARIANT.h5", help="results file of the variant")
+    ap.add_argument("--vs", required=True, nargs="+", metavar="VARIANT.h5",
+                    help="results files of the variant (joined)")
     ap.add_argument("--amplitude", type=float, default=1.0, help="the amplitude A/d compared (1)")
     ap.add_argument("--sigmas", type=float, default=2.0,
                     help="mu0 and c move when they differ by more than this many combined errors (2)")
@@ -159,13 +161,13 @@ def main(argv=None):
         ap.error("--sigmas must be > 0, got %r" % args.sigmas)
     try:
         base = vr.load_many(args.base)
-        variant = vr.load(args.vs)
+        variant = vr.load_many(args.vs)
     except (vr.ResultsError, OSError) as exc:
         print("vibroshear-generality: %s" % exc, file=sys.stderr)
         return 1
     rows = compare(base, variant, args.amplitude, args.sigmas)
     if not rows:
-        print("vibroshear-generality: no pressure in both %s and %s" % (" + ".join(args.base), args.vs),
+        print("vibroshear-generality: no pressure in both %s and %s" % (" + ".join(args.base), " + ".join(args.vs)),
               file=sys.stderr)
         return 2
     print_rows(rows, args.markdown)
