@@ -35,17 +35,19 @@ class Verdicts(unittest.TestCase):
         self.assertEqual(ge.interval_verdict(None, (1.0, 2.0)), ge.CANNOT)
 
 
+def edit(seed, pressures=(1,)):
+    """A tiny sweep's edit: 2 replicas, the pressures given, f d/V = 0.25 and 0.5 at A/d = 1."""
+    def change(cfg):
+        cfg["run"]["replicas"] = 2
+        cfg["grid"]["pressure"] = list(pressures)
+        cfg["grid"]["frequency"] = [0.25, 0.5]
+        cfg["grid"]["amplitude"] = [1]
+        cfg["seed"] = seed
+    return change
+
+
 class Command(unittest.TestCase):
     def test_two_tiny_sweeps(self):
-        def edit(seed, pressures=(1,)):
-            def change(cfg):
-                cfg["run"]["replicas"] = 2
-                cfg["grid"]["pressure"] = list(pressures)
-                cfg["grid"]["frequency"] = [0.25, 0.5]
-                cfg["grid"]["amplitude"] = [1]
-                cfg["seed"] = seed
-            return change
-
         with tempfile.TemporaryDirectory() as d:
             _, base = tiny_sweep.run(d, "base", edit(1))
             _, variant = tiny_sweep.run(d, "variant", edit(2))
@@ -93,15 +95,6 @@ class Command(unittest.TestCase):
     def test_variant_in_parts(self):
         """A variant run as two sweeps (one pressure each) is joined: each pressure reads as
         against that sweep alone."""
-        def edit(seed, pressures):
-            def change(cfg):
-                cfg["run"]["replicas"] = 2
-                cfg["grid"]["pressure"] = list(pressures)
-                cfg["grid"]["frequency"] = [0.25, 0.5]
-                cfg["grid"]["amplitude"] = [1]
-                cfg["seed"] = seed
-            return change
-
         from vibroshear import results as vr
         with tempfile.TemporaryDirectory() as d:
             _, base = tiny_sweep.run(d, "base", edit(1, [1, 4]))
