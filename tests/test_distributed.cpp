@@ -245,6 +245,12 @@ TEST_CASE("adaptive: 2 shards (each owning whole pressures) merged give the plai
         REQUIRE_FALSE(p.empty());
         CHECK(std::all_of(p.begin(), p.end(), [&](double x) { return x == p.front(); }));
         CHECK(pressures_seen.insert(p.front()).second);
+        // status of a whole shard: its own plan is complete (the other shard's jobs are not
+        // in its journal and do not count).
+        const Run status = run({"status", shard.string()}, dir);
+        REQUIRE(status.status == 0);
+        CAPTURE(status.err);
+        CHECK(status.err.find("no round adds more: the plan is complete") != std::string::npos);
         merge_args.push_back(shard.string());
     }
     const Run m = run(merge_args, dir);

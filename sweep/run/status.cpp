@@ -5,6 +5,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <fstream>
@@ -85,7 +86,15 @@ SweepStatus sweep_status(const fs::path& given) {
     st.adaptive = config.adaptive();
     st.rounds = planned.rounds;
     st.complete = planned.complete;
-    if (!shard.empty()) jobs = shard_jobs(config, jobs, parse_shard(shard));
+    if (!shard.empty()) {
+        // A shard owns whole planning groups (sweep/plan/shards.hpp), so its own plan is
+        // complete when every job planned for it has a record: plan_sweep has already added
+        // whatever its finished records ask for. planned.complete speaks of the whole grid,
+        // whose other shards' records are not in this journal.
+        jobs = shard_jobs(config, jobs, parse_shard(shard));
+        st.complete = std::all_of(jobs.begin(), jobs.end(),
+                                  [&](const JobSpec& j) { return records.count(j.id) > 0; });
+    }
     for (const auto& e : fs::directory_iterator(folder / "running", ec)) marked.insert(e.path().filename().string());
     for (const auto& e : fs::directory_iterator(folder / "checkpoints", ec))
         if (e.path().extension() != ".tmp") checkpoints.insert(e.path().filename().string());
