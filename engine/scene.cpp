@@ -121,21 +121,31 @@ double damping_ratio(double restitution) {
 static double heaviest_mass(const SceneParams& p) { return std::numbers::pi / 6.0 * std::pow(1.0 + 0.5 * p.dispersity, 3); }
 
 const char* overlap_model_name(OverlapModel model) {
-    return model == OverlapModel::calibrated ? "calibrated" : "impact";
+    switch (model) {
+    case OverlapModel::calibrated: return "calibrated";
+    case OverlapModel::calibrated_flow: return "calibrated_flow";
+    case OverlapModel::impact: break;
+    }
+    return "impact";
 }
 
 namespace {
 
-// The calibrated model's three sources (predicted_peak_overlap): the force chains' force,
+// A calibrated model's three sources (predicted_peak_overlap): the force chains' force,
 // and the squares of the two impact speeds.
 struct OverlapSources {
     double chain_force = 0, plane_speed_sq = 0, load_speed_sq = 0;
 };
 OverlapSources overlap_sources(const SceneParams& p) {
-    using C = OverlapCalibration;
     const double w = 2.0 * std::numbers::pi * p.frequency;
     const double u = w * p.amplitude;
     const double gamma = p.amplitude * w * w / p.pressure;
+    if (p.overlap_model == OverlapModel::calibrated_flow) {
+        using C = OverlapCalibrationFlow;
+        const double lift = std::pow(gamma, C::lift) / (1.0 + std::pow(gamma / C::gamma_0, C::fade));
+        return {C::chain * p.pressure, C::plane * C::plane * u * u, C::load * C::load * p.pressure * lift};
+    }
+    using C = OverlapCalibration;
     return {C::chain * p.pressure, C::plane * C::plane * u * u,
             C::load * C::load * p.pressure * std::pow(std::min(gamma, 1.0), C::lift)};
 }
@@ -143,7 +153,7 @@ OverlapSources overlap_sources(const SceneParams& p) {
 }  // namespace
 
 double predicted_peak_overlap(const SceneParams& p, double k_n) {
-    if (p.overlap_model == OverlapModel::calibrated) {
+    if (is_calibrated(p.overlap_model)) {
         const double m = heaviest_mass(p);
         const OverlapSources s = overlap_sources(p);
         if (p.contact_law == ContactLaw::hertz) {
@@ -168,7 +178,7 @@ double predicted_peak_overlap(const SceneParams& p, double k_n) {
 // Hertz: the predicted overlap falls with k_h; bisection on log k_h.
 double stiffness_for_overlap(const SceneParams& p) {
     const double floor = configured_stiffness(p);
-    const bool calibrated = p.overlap_model == OverlapModel::calibrated;
+    const bool calibrated = is_calibrated(p.overlap_model);
     const double bound = calibrated ? p.max_overlap / p.overlap_margin : p.max_overlap;
     if (predicted_peak_overlap(p, floor) <= bound) return floor;
     if (p.contact_law == ContactLaw::hertz) {
@@ -257,9 +267,10 @@ Scene make_scene(const SceneParams& p) {
         refuse("contact_law", static_cast<int>(p.contact_law), "is neither linear (0) nor hertz (1)");
     const bool hertz = p.contact_law == ContactLaw::hertz;
     s.k_n = p.auto_stiffness ? stiffness_for_overlap(p) : configured_stiffness(p);
-    // The calibrated prediction, whichever model chose k_n: the best estimate of the peak.
+    // The prediction of the calibrated model that chose k_n, or for any other job (a fixed
+    // stiffness, the impact rule) the best estimate of the peak, calibrated_flow's.
     SceneParams calibrated = p;
-    calibrated.overlap_model = OverlapModel::calibrated;
+    if (!is_calibrated(p.overlap_model)) calibrated.overlap_model = OverlapModel::calibrated_flow;
     s.predicted_overlap = predicted_peak_overlap(calibrated, s.k_n);
     s.zeta = damping_ratio(p.restitution);
     // The stiffness of a linear spring as stiff as this contact: k_n, or Hertz's secant

@@ -18,9 +18,13 @@ const char* contact_law_name(ContactLaw law);  // "linear", "hertz"
 
 // How auto stiffness predicts a job's peak overlap (predicted_peak_overlap):
 // impact, one grain between the vibrating plane and its return; calibrated, the
-// three sources measured over the study's grid (docs/model.md §10).
-enum class OverlapModel : int { impact = 0, calibrated = 1 };
-const char* overlap_model_name(OverlapModel model);  // "impact", "calibrated"
+// three sources fitted to the study's lone-run grid; calibrated_flow, the same sources
+// with the load's impacts fading past the flow regime, fitted to that grid and the
+// adaptive run together (docs/model.md §10). The numbers are part of a job's identity.
+enum class OverlapModel : int { impact = 0, calibrated = 1, calibrated_flow = 2 };
+const char* overlap_model_name(OverlapModel model);  // "impact", "calibrated", "calibrated_flow"
+// The calibrated models (either), whose prediction auto stiffness keeps overlap_margin under max_overlap.
+constexpr bool is_calibrated(OverlapModel m) { return m == OverlapModel::calibrated || m == OverlapModel::calibrated_flow; }
 
 // What a user chooses for one simulation: the scene and its state point.
 struct SceneParams {
@@ -126,22 +130,27 @@ Scene make_scene(const SceneParams& params);
 // (4 k_h))^(2/5)). Plus the static overlap of the load on one wall sphere's contact,
 // F = p (sqrt 3 / 2) d^2: F / k_n (Hertz: (F / k_h)^(2/3)).
 //
-// Calibrated model (docs/model.md (10.2)): the largest overlap a run reaches, as measured
-// over the study's grid, is the quadrature sum of three sources, each the overlap of one
+// Calibrated models (docs/model.md (10.2) and (10.2b)): the largest overlap a run
+// reaches, as measured, is the quadrature sum of three sources, each the overlap of one
 // contact: a force chain of the sheared layer carrying F = a p d^2; the vibrating plane's
-// impacts at b u; and the impacts at the load's own speed, c sqrt(p / rho_p) min(Gamma,
-// 1)^(d/2), once the vibration lifts the layer (the shearing plane falling back on it):
-//   delta^2 = (a p / k_n)^2 + (m / k_n) ((b u)^2 + c^2 p min(Gamma, 1)^d),
-// a = 173, b = 2.81, c = 5.15, d = 0.92 (fitted to the 436 jobs of the study's grid at
-// k_n = 1e4 p d or raised, linear law, e_n = 0.9; within a factor 2 of the measured peak
-// for 97 % of them, 97 % when each pressure is left out of the fit in turn). Hertz: each
-// source's overlap by Hertz's law (F: (F / k_h)^(2/3); speed v: (5 m v^2 / (4 k_h))^(2/5)),
-// the same constants (not calibrated for Hertz).
+// impacts at b u; and the impacts at the load's own speed, c sqrt(p / rho_p) g(Gamma)^(1/2),
+// once the vibration lifts the layer (the shearing plane falling back on it):
+//   delta^2 = (a p / k_n)^2 + (m / k_n) ((b u)^2 + c^2 p g(Gamma)).
+// calibrated: g = min(Gamma, 1)^q, a = 173, b = 2.81, c = 5.15, q = 0.92 (fitted to the 436
+// jobs of the study's lone-run grid at k_n = 1e4 p d or raised, linear law, e_n = 0.9).
+// calibrated_flow: g = Gamma^q / (1 + (Gamma / Gamma_0)^s), the lift growing with Gamma
+// and fading once the layer flows as a gas (OverlapCalibrationFlow; fitted to that grid
+// and the adaptive run's jobs at raised k_n together). Hertz: each source's overlap by
+// Hertz's law (F: (F / k_h)^(2/3); speed v: (5 m v^2 / (4 k_h))^(2/5)), the same constants
+// (not calibrated for Hertz).
 double predicted_peak_overlap(const SceneParams& params, double k_n);
 
-// The calibrated model's constants (predicted_peak_overlap).
+// The calibrated models' constants (predicted_peak_overlap).
 struct OverlapCalibration {
     static constexpr double chain = 173.0, plane = 2.81, load = 5.15, lift = 0.92;
+};
+struct OverlapCalibrationFlow {
+    static constexpr double chain = 168.0, plane = 3.04, load = 9.61, lift = 1.56, gamma_0 = 1.66, fade = 5.30;
 };
 
 // The least stiffness at or above the configured one (k_n >= stiffness p d, Hertz

@@ -166,7 +166,7 @@ TEST_CASE("config: every file in configs/ loads, with the grids it documents") {
     CHECK(paper.replicas == 1);
     CHECK(paper.reference_replicas == 4);
     defaults["scene"]["stiffness"] = "auto";
-    defaults["scene"]["overlap_model"] = "calibrated";  // auto's defaults
+    defaults["scene"]["overlap_model"] = "calibrated_flow";  // auto's defaults
     defaults["scene"]["overlap_margin"] = vibroshear::default_overlap_margin;
     defaults["run"]["reference_replicas"] = 4;
     for (const char* key : {"scene", "run", "bootstrap", "analysis", "output", "seed"}) {

@@ -21,12 +21,28 @@ class ByHand(unittest.TestCase):
         chain = 173.0 * 10 / 1e5
         speeds = (2.81 * u) ** 2 + 5.15 ** 2 * 10 * 1.0
         expected = math.sqrt(chain ** 2 + m / 1e5 * speeds)
-        self.assertAlmostEqual(float(overlaps.predicted(10, 1, 1, 1e5, m)), expected, places=15)
+        cal = overlaps.CALIBRATION
+        self.assertAlmostEqual(float(overlaps.predicted(10, 1, 1, 1e5, m, cal)), expected, places=15)
         # Gamma < 1 enters as Gamma^q
         gamma = 0.1 * (2 * math.pi * 0.5) ** 2 / 10
         speeds = (2.81 * 2 * math.pi * 0.05) ** 2 + 5.15 ** 2 * 10 * gamma ** 0.92
         expected = math.sqrt(chain ** 2 + m / 1e5 * speeds)
-        self.assertAlmostEqual(float(overlaps.predicted(10, 0.5, 0.1, 1e5, m)), expected, places=15)
+        self.assertAlmostEqual(float(overlaps.predicted(10, 0.5, 0.1, 1e5, m, cal)), expected, places=15)
+
+    def test_flow_prediction_by_hand(self):
+        # calibrated_flow (the default): the lift Gamma^q / (1 + (Gamma/G0)^s), which grows
+        # with Gamma and fades past G0; p = 10, f = 1, A = 1: Gamma = 4 pi^2 / 10
+        c = overlaps.CALIBRATION_FLOW
+        m = math.pi / 6
+        u = 2 * math.pi
+        gamma = 4 * math.pi ** 2 / 10
+        lift = gamma ** c["q"] / (1 + (gamma / c["G0"]) ** c["s"])
+        expected = math.sqrt((c["a"] * 10 / 1e5) ** 2 + m / 1e5 * ((c["b"] * u) ** 2 + c["c"] ** 2 * 10 * lift))
+        self.assertAlmostEqual(float(overlaps.predicted(10, 1, 1, 1e5, m)), expected, places=15)
+        # far past G0 the load's term is gone: the chain and the plane's impacts are left
+        big = overlaps.predicted(1, 10, 2, 1e7, m)
+        plane_only = math.sqrt((c["a"] / 1e7) ** 2 + m / 1e7 * (c["b"] * 2 * math.pi * 20) ** 2)
+        self.assertAlmostEqual(float(big) / plane_only, 1.0, delta=1e-6)
 
     def test_heaviest_mass_follows_dispersity(self):
         self.assertAlmostEqual(overlaps.heaviest_mass({}), math.pi / 6)
@@ -62,9 +78,29 @@ class ByHand(unittest.TestCase):
         m = np.full(n, math.pi / 6)
         rows = {"p": p, "f": f, "A": A, "k_n": k_n, "m": m,
                 "measured": overlaps.predicted(p, f, A, k_n, m, truth) * np.exp(rng.normal(0, 0.01, n))}
-        got = overlaps.fit(rows)
+        got = overlaps.fit(rows, overlaps.CALIBRATION)
+        self.assertEqual(set(got), set(truth))
         for key, value in truth.items():
             self.assertAlmostEqual(got[key] / value, 1.0, delta=0.03, msg=key)
+
+    def test_fit_recovers_known_flow_constants(self):
+        try:
+            import scipy  # noqa: F401
+        except ImportError:
+            self.skipTest("scipy is not installed")
+        rng = np.random.default_rng(5)
+        n = 600
+        truth = {"a": 160.0, "b": 3.1, "c": 9.0, "q": 1.4, "G0": 1.5, "s": 4.5}
+        p = rng.choice([1.0, 5.0, 10.0, 50.0, 100.0], n)
+        f = 10 ** rng.uniform(-2, 1, n)
+        A = rng.choice([0.1, 0.5, 1.0, 2.0], n)
+        k_n = 1e4 * p * 10 ** rng.uniform(0, 2, n)
+        m = np.full(n, math.pi / 6)
+        rows = {"p": p, "f": f, "A": A, "k_n": k_n, "m": m,
+                "measured": overlaps.predicted(p, f, A, k_n, m, truth) * np.exp(rng.normal(0, 0.01, n))}
+        got = overlaps.fit(rows)  # the default model's form, started from its shipped constants
+        for key, value in truth.items():
+            self.assertAlmostEqual(got[key] / value, 1.0, delta=0.05, msg=key)
 
 
 class RealSweep(unittest.TestCase):

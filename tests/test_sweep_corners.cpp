@@ -98,10 +98,12 @@ TEST_CASE("auto stiffness: k_n just large enough for the predicted peak overlap,
     CHECK(k == doctest::Approx(std::numbers::pi / 6 * std::pow(2.9 * 40 * std::numbers::pi / 0.05, 2)).epsilon(1e-3));
     const Scene scene = make_scene(s);
     CHECK(scene.k_n == k);
-    // the scene reports the calibrated prediction at that k_n, whichever model chose it
+    // a job whose k_n the impact rule chose reports calibrated_flow's prediction at it
+    SceneParams flow = s;
+    flow.overlap_model = OverlapModel::calibrated_flow;
+    CHECK(scene.predicted_overlap == predicted_peak_overlap(flow, k));
     SceneParams calibrated = s;
     calibrated.overlap_model = OverlapModel::calibrated;
-    CHECK(scene.predicted_overlap == predicted_peak_overlap(calibrated, k));
     CHECK(scene.dt < make_scene(SceneParams{}).dt);
     // the calibrated model with its margin: margin x prediction lands on the bound
     calibrated.overlap_margin = 1.5;
@@ -113,6 +115,31 @@ TEST_CASE("auto stiffness: k_n just large enough for the predicted peak overlap,
     CHECK(predicted_peak_overlap(calibrated, kc) ==
           doctest::Approx(std::sqrt(std::pow(173.0 / kc, 2) + m / kc * (std::pow(2.81 * u, 2) + 5.15 * 5.15)))
               .epsilon(1e-12));
+    // calibrated_flow with its margin lands on the bound too, and its load term fades past
+    // G0: at Gamma = (2 pi 10)^2 2 = 7.9e3 the lift Gamma^q / (1 + (Gamma/G0)^s) is ~0
+    flow.overlap_margin = 1.5;
+    const double kf = stiffness_for_overlap(flow);
+    CHECK(1.5 * predicted_peak_overlap(flow, kf) == doctest::Approx(0.05).epsilon(1e-12));
+    CHECK(make_scene(flow).predicted_overlap == doctest::Approx(0.05 / 1.5).epsilon(1e-12));
+    {
+        using F = OverlapCalibrationFlow;
+        const double gamma = 2 * std::pow(2 * std::numbers::pi * 10, 2);
+        const double lift = std::pow(gamma, F::lift) / (1 + std::pow(gamma / F::gamma_0, F::fade));
+        CHECK(predicted_peak_overlap(flow, kf) ==
+              doctest::Approx(std::sqrt(std::pow(F::chain / kf, 2) +
+                                        m / kf * (std::pow(F::plane * u, 2) + F::load * F::load * lift)))
+                  .epsilon(1e-12));
+        // at Gamma = 1 (p = 1, A = 1, f = 1/(2 pi)) the lift is 1 / (1 + G0^-s)
+        SceneParams one = flow;
+        one.amplitude = 1;
+        one.frequency = 1 / (2 * std::numbers::pi);
+        const double k1 = 1e5;
+        CHECK(predicted_peak_overlap(one, k1) ==
+              doctest::Approx(std::sqrt(std::pow(F::chain / k1, 2) +
+                                        m / k1 * (std::pow(F::plane, 2) +
+                                                  F::load * F::load / (1 + std::pow(1 / F::gamma_0, F::fade)))))
+                  .epsilon(1e-12));
+    }
     // a gentle vibration and the plane at rest keep the study's k_n = 1e4 p d
     s.frequency = 0.1;
     s.amplitude = 0.1;
@@ -120,7 +147,8 @@ TEST_CASE("auto stiffness: k_n just large enough for the predicted peak overlap,
     s.frequency = 0;
     CHECK(make_scene(s).k_n == 1e4);
     CHECK(predicted_peak_overlap(s, 1e4) == doctest::Approx(std::sqrt(3.0) / 2 / 1e4).epsilon(1e-12));
-    CHECK(make_scene(s).predicted_overlap == doctest::Approx(173.0 / 1e4).epsilon(1e-12));  // the force chains
+    CHECK(make_scene(s).predicted_overlap ==
+          doctest::Approx(OverlapCalibrationFlow::chain / 1e4).epsilon(1e-12));  // the force chains
     // the identity: auto enters it, off it leaves the identity of the plain job
     SceneParams plain;
     SceneParams with = plain;

@@ -54,8 +54,8 @@ TEST_CASE("sweep's first lines at once: jobs, threads, estimated hours and check
     CHECK(start.find("vibroshear: warning: 6 jobs to run have a predicted peak overlap past scene.max_overlap (0.05 d)") !=
           std::string::npos);
     CHECK(start.find("vibroshear: warning: 3 jobs predicted to fail (3 state points):\nvibroshear:   p=1 f=0.5 A=2: "
-                     "predicted peak overlap 0.455 d beyond the failure bound 0.3 d") != std::string::npos);
-    CHECK(start.find("\nvibroshear:   p=1 f=10 A=2: predicted peak overlap 8.08 d beyond the failure bound 0.3 d (stiffness "
+                     "predicted peak overlap 0.468 d beyond the failure bound 0.3 d") != std::string::npos);
+    CHECK(start.find("\nvibroshear:   p=1 f=10 A=2: predicted peak overlap 8.74 d beyond the failure bound 0.3 d (stiffness "
                      "1000; raise scene.stiffness or set it to \"auto\")\n") != std::string::npos);
     CHECK(r.err.find("time:") == std::string::npos);  // the time breakdown only with --verbose
     // the last line says what drifting means, lest a first sweep look broken
@@ -176,9 +176,10 @@ TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs pred
     CHECK(std::regex_search(r.err, std::regex(R"(\n +4 +3 +[0-9.e+]+ +66\.7 % )")));
     // k_n = 1e3 p d is far too soft for f = 10, A = 2: predicted overlaps past 0.3 d
     CHECK(r.err.find("jobs predicted to fail: 3 (3 state points)") != std::string::npos);
-    // (the calibrated prediction, docs/model.md (10.2): force chains, the plane's and the load's impacts)
-    CHECK(r.err.find("  p=1 f=10 A=2: predicted peak overlap 8.08 d beyond the failure bound 0.3 d") != std::string::npos);
-    CHECK(r.err.find("  p=4 f=0.5 A=2") == std::string::npos);  // 0.209 d: warned of, not predicted to fail
+    // (calibrated_flow's prediction, docs/model.md (10.2b): force chains, the plane's and the load's
+    // impacts; at Gamma = 7.9e3 the load's term has faded: sqrt((168/1e3)^2 + (pi/6) (3.04 u)^2 / 1e3))
+    CHECK(r.err.find("  p=1 f=10 A=2: predicted peak overlap 8.74 d beyond the failure bound 0.3 d") != std::string::npos);
+    CHECK(r.err.find("  p=4 f=0.5 A=2") == std::string::npos);  // 0.279 d: warned of, not predicted to fail
     // two threads: the longest-first schedule's end
     const Run two = run({"check", config.string(), "--threads", "2"}, dir);
     CHECK(two.err.find("hours on 2 threads") != std::string::npos);
@@ -189,7 +190,7 @@ TEST_CASE("check: an estimate of the hours, the cost per pressure, the jobs pred
 
 TEST_CASE("check and sweep: a note on the auto-stiffness points where the overlap prediction is known to miss") {
     const fs::path dir = scratch("check_flow_overlap");
-    // Gamma = A (2 pi f)^2 / p: f = 0.1, A = 1 at p = 1 is 0.39 (in [0.2, 2.5]); f = 0.5 is 9.9.
+    // Gamma = A (2 pi f)^2 / p: f = 0.1, A = 1 at p = 1 is 0.39; f = 0.5 is 9.9.
     const auto config = [&dir](const char* name, const char* margin) {
         return write_config(dir, [margin](nlohmann::json& j) {
             j["scene"]["stiffness"] = "auto";
@@ -202,10 +203,25 @@ TEST_CASE("check and sweep: a note on the auto-stiffness points where the overla
     const Run r = run({"check", config("auto.json", nullptr).string()}, dir);
     CAPTURE(r.err);
     REQUIRE(r.status == 0);
-    CHECK(r.err.find("vibroshear: note: 1 state point lies at 0.2 <= Gamma <= 2.5, where the predicted peak overlap is "
-                     "known to miss") != std::string::npos);
+    // p = 1, A = 1: Gamma 0.39 and 9.9, both in calibrated_flow's band [0.1, 10]
+    CHECK(r.err.find("vibroshear: note: 2 state points lie at 0.1 <= Gamma <= 10, where the calibrated_flow prediction "
+                     "of the peak overlap is known to miss") != std::string::npos);
     CHECK(r.err.find("with overlap_margin 1.5 some of their jobs may pass scene.max_overlap (0.05 d) and end flagged "
-                     "overlap_exceeded; an overlap_margin of 2.7 would have held every one measured") != std::string::npos);
+                     "overlap_exceeded; an overlap_margin of 2.8 would have held every one measured") != std::string::npos);
+    // the older calibrated model has its own band ([0.1, 2.5]: Gamma 0.39 alone) and ratio
+    const Run older = run({"check", write_config(dir, [](nlohmann::json& j) {
+                               j["scene"]["stiffness"] = "auto";
+                               j["scene"]["overlap_model"] = "calibrated";
+                               j["grid"]["pressure"] = {1};
+                               j["grid"]["frequency"] = {0.1, 0.5};
+                               j["grid"]["amplitude"] = {1};
+                           }, "older.json").string()},
+                          dir);
+    REQUIRE(older.status == 0);
+    CAPTURE(older.err);
+    CHECK(older.err.find("vibroshear: note: 1 state point lies at 0.1 <= Gamma <= 2.5, where the calibrated prediction")
+          != std::string::npos);
+    CHECK(older.err.find("an overlap_margin of 3.3 would have held every one measured") != std::string::npos);
     // a margin past the largest miss, or a fixed stiffness: no note
     const Run wide = run({"check", config("wide.json", "3").string()}, dir);
     REQUIRE(wide.status == 0);
@@ -220,7 +236,7 @@ TEST_CASE("check and sweep: a note on the auto-stiffness points where the overla
     // the sweep says it too, before it runs
     const auto jobs = vibroshear::expand_grid(vibroshear::load_config(config("auto.json", nullptr)));
     CHECK(vibroshear::sweep_start_text(static_cast<int>(jobs.size()), jobs, 1)
-              .find("vibroshear: note: 1 state point lies at 0.2 <= Gamma <= 2.5") != std::string::npos);
+              .find("vibroshear: note: 2 state points lie at 0.1 <= Gamma <= 10") != std::string::npos);
 }
 
 TEST_CASE("check and sweep: each kicked point's kick, and a warning where the transient is whole periods (no kick)") {

@@ -92,6 +92,34 @@ TEST_CASE("a resume with a changed config is refused, saying what changed") {
           std::string::npos);
 }
 
+TEST_CASE("a sweep begun with the calibrated model resumes once its config names it, and the refusal says so") {
+    const fs::path dir = scratch("overlap_model_default");
+    const fs::path out = dir / "s.h5";
+    const auto config = [&dir](bool named) {
+        return write_config(dir, [named](nlohmann::json& j) {
+            j["scene"]["stiffness"] = "auto";
+            if (named) j["scene"]["overlap_model"] = "calibrated";
+            j["grid"]["pressure"] = {1};
+            j["grid"]["amplitude"] = {1};
+        });
+    };
+    REQUIRE(run({"sweep", config(true).string(), "--out", out.string(), "--progress", "never"}, dir).status == 0);
+    const auto before = contents(out);
+    // The same config without the key now means calibrated_flow (the default): refused, with the fix.
+    const Run r = run({"sweep", config(false).string(), "--out", out.string()}, dir);
+    CAPTURE(r.err);
+    CHECK(r.status == 1);
+    CHECK(r.err.find("scene.overlap_model: \"calibrated\" -> \"calibrated_flow\"") != std::string::npos);
+    CHECK(r.err.find("add \"overlap_model\": \"calibrated\" to the config's scene to resume the sweep as it ran") !=
+          std::string::npos);
+    check_same(before, contents(out));  // nothing lost
+    // Named, it resumes as it ran: nothing to run, the same file.
+    const Run again = run({"sweep", config(true).string(), "--out", out.string()}, dir);
+    CAPTURE(again.err);
+    CHECK(again.status == 0);
+    check_same(before, contents(out));
+}
+
 TEST_CASE("a sweep grows: an added frequency reuses every finished job bit for bit and runs only the new ones") {
     const fs::path dir = scratch("grow");
     const fs::path out = dir / "grown.h5";

@@ -29,7 +29,7 @@ void visit_scene(Scene& s, F&& f) {
     f("scene.auto_stiffness", s.auto_stiffness);
     f("scene.max_overlap", s.max_overlap);
     // The overlap model and its margin: in a job's canonical text only with auto stiffness
-    // and the calibrated model (grid.cpp).
+    // and a calibrated model (grid.cpp).
     f("scene.overlap_model", s.overlap_model);
     f("scene.overlap_margin", s.overlap_margin);
     // Tangential stiffness: in a job's canonical text only with friction (grid.cpp).

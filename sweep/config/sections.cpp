@@ -36,7 +36,7 @@ void parse_scene(const json& j, SceneParams& s) {
         if (k->get<std::string>() != "auto")
             fail(sec.path("stiffness"), show(*k) + " is neither a number (k_n/(p d)) nor \"auto\"");
         s.auto_stiffness = true;  // from the study's 1e4 p d up, as the predicted overlap needs
-        s.overlap_model = OverlapModel::calibrated;
+        s.overlap_model = OverlapModel::calibrated_flow;
         s.overlap_margin = default_overlap_margin;
     } else {
         s.stiffness = sec.num("stiffness", s.stiffness, positive, "must be > 0");
@@ -46,16 +46,19 @@ void parse_scene(const json& j, SceneParams& s) {
     // How auto stiffness predicts the peak overlap, and the margin it keeps under max_overlap.
     if (const json* m = sec.find("overlap_model")) {
         const std::string p = sec.path("overlap_model");
-        if (!m->is_string()) wrong_type(*m, p, "a string, \"calibrated\" or \"impact\"");
+        if (!m->is_string()) wrong_type(*m, p, "a string, \"calibrated_flow\", \"calibrated\" or \"impact\"");
         if (!s.auto_stiffness) fail(p, show(*m) + " is given but scene.stiffness is not \"auto\"");
-        if (*m == "calibrated") s.overlap_model = OverlapModel::calibrated;
+        if (*m == "calibrated_flow") s.overlap_model = OverlapModel::calibrated_flow;
+        else if (*m == "calibrated") s.overlap_model = OverlapModel::calibrated;
         else if (*m == "impact") s.overlap_model = OverlapModel::impact, s.overlap_margin = 1.0;
-        else fail(p, show(*m) + " is not an overlap model: use \"calibrated\" or \"impact\"");
+        else
+            fail(p, show(*m) + " is not an overlap model: use \"calibrated_flow\" (the default), \"calibrated\" or "
+                               "\"impact\"");
     }
     if (const json* m = sec.find("overlap_margin")) {
-        if (s.overlap_model != OverlapModel::calibrated)
+        if (!is_calibrated(s.overlap_model))
             fail(sec.path("overlap_margin"), show(*m) + " is given but the overlap model is not calibrated (scene.stiffness "
-                                             "\"auto\" with scene.overlap_model \"calibrated\")");
+                                             "\"auto\" with scene.overlap_model \"calibrated_flow\" or \"calibrated\")");
         s.overlap_margin = sec.num("overlap_margin", s.overlap_margin, [](double x) { return x >= 1 && x <= 10; },
                                    "is outside [1, 10]");
     }

@@ -99,9 +99,9 @@ void write_job_table(h5::Group& g, const std::vector<JobSummary>& jobs) {
                            "point is not bistable or the job failed",
                            [](J j) { return j.branch; });
     w.real("predicted_overlap", length_units,
-           "predicted peak overlap / d at k_n, by scene.overlap_model: calibrated, docs/model.md (10.2) (force "
-           "chains, the plane's and the load's impacts in quadrature); impact, (2 + e_n) 2 pi f A sqrt(m/k_n) + "
-           "p (sqrt 3/2) / k_n (hertz: (5 m ((2 + e_n) 2 pi f A)^2 / (4 k_h))^(2/5) + (p (sqrt 3/2) / k_h)^(2/3))",
+           "predicted peak overlap / d at k_n: the calibrated prediction (force chains, the plane's and the load's "
+           "impacts in quadrature) of the job's scene.overlap_model, docs/model.md (10.2b) for calibrated_flow, "
+           "(10.2) for calibrated; a job with a fixed stiffness or the impact rule gets calibrated_flow's",
            [](J j) { return j.predicted_overlap; });
     w.real("k_n", "rho_p V^2 d", "normal stiffness used, raised by stiffness auto: linear k_n = scene.stiffness p d; with scene.contact_law "
            "hertz k_h = scene.stiffness^(3/2) p d^(1/2) (units rho_p V^2 d^(1/2))",

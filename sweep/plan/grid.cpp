@@ -56,8 +56,8 @@ std::uint64_t fnv1a64(std::string_view text) {
 
 // Fixed key order (sweep/config/param_fields.hpp): every SceneParams field except seed (which
 // is derived from the identity; scene.auto_stiffness and scene.max_overlap only when
-// auto_stiffness is on, scene.overlap_model (as its number: calibrated 1) and
-// scene.overlap_margin only with auto_stiffness and the calibrated model, scene.tangential_stiffness only with friction, scene.contact_law only
+// auto_stiffness is on, scene.overlap_model (as its number: calibrated 1, calibrated_flow 2) and
+// scene.overlap_margin only with auto_stiffness and a calibrated model, scene.tangential_stiffness only with friction, scene.contact_law only
 // when not linear, as its number: hertz 1, scene.dispersity only when > 0), every RunParams field (run.target_error and
 // run.max_production only when target_error > 0: off, they leave the text as it was
 // before they existed; run.start only when not dense, as its number: dilated 1), and the sweep seed. Changing
@@ -73,7 +73,7 @@ std::string job_canonical_text(const SceneParams& s, const RunParams& r, std::ui
         const std::string_view k(key);
         if (k == "scene.seed") return;
         if (!s.auto_stiffness && (k == "scene.auto_stiffness" || k == "scene.max_overlap")) return;
-        if (!(s.auto_stiffness && s.overlap_model == OverlapModel::calibrated) &&
+        if (!(s.auto_stiffness && is_calibrated(s.overlap_model)) &&
             (k == "scene.overlap_model" || k == "scene.overlap_margin"))
             return;
         if (!(s.friction > 0) && k == "scene.tangential_stiffness") return;

@@ -99,28 +99,32 @@ bool overlap_past_bound(const JobSpec& job) {
 }
 
 std::string flow_overlap_note(const std::vector<JobSpec>& jobs) {
-    int points = 0;
-    double margin = 0, bound = 0;
-    for (const auto& j : jobs) {
-        const SceneParams& s = j.scene;
-        if (j.replica != 0 || !s.auto_stiffness || s.overlap_model != OverlapModel::calibrated ||
-            s.contact_law != ContactLaw::linear || !(s.overlap_margin < flow_miss_ratio))
-            continue;
-        const double gamma = vibration_intensity(s.pressure, s.frequency, s.amplitude);
-        if (!(gamma >= flow_gamma_low && gamma <= flow_gamma_high)) continue;
-        ++points, margin = s.overlap_margin, bound = s.max_overlap;
+    std::string notes;
+    for (const FlowMiss& miss : flow_misses) {
+        int points = 0;
+        double margin = 0, bound = 0;
+        for (const auto& j : jobs) {
+            const SceneParams& s = j.scene;
+            if (j.replica != 0 || !s.auto_stiffness || s.overlap_model != miss.model ||
+                s.contact_law != ContactLaw::linear || !(s.overlap_margin < miss.ratio))
+                continue;
+            const double gamma = vibration_intensity(s.pressure, s.frequency, s.amplitude);
+            if (!(gamma >= miss.gamma_low && gamma <= miss.gamma_high)) continue;
+            ++points, margin = s.overlap_margin, bound = s.max_overlap;
+        }
+        if (points == 0) continue;
+        char line[800];
+        std::snprintf(line, sizeof line,
+                      "vibroshear: note: %d state point%s at %g <= Gamma <= %g, where the %s prediction of the peak "
+                      "overlap is known to miss (the layer flows under the vibration; on real grids the measured peaks reached up "
+                      "to %g times the prediction there, docs/accuracy.md): with overlap_margin %g some of their jobs "
+                      "may pass scene.max_overlap (%g d) and end flagged overlap_exceeded; an overlap_margin of %g "
+                      "would have held every one measured (a larger k_n: more steps)",
+                      points, points == 1 ? " lies" : "s lie", miss.gamma_low, miss.gamma_high,
+                      overlap_model_name(miss.model), miss.ratio, margin, bound, miss.ratio);
+        notes += (notes.empty() ? "" : "\n") + std::string(line);
     }
-    if (points == 0) return "";
-    char line[700];
-    std::snprintf(line, sizeof line,
-                  "vibroshear: note: %d state point%s at %g <= Gamma <= %g, where the predicted peak overlap is known "
-                  "to miss (the layer starts to flow; on real grids the measured peaks reached up to %g times the "
-                  "prediction there, docs/accuracy.md): with overlap_margin %g some of their jobs may pass "
-                  "scene.max_overlap (%g d) and end flagged overlap_exceeded; an overlap_margin of %g would have held "
-                  "every one measured (a larger k_n: more steps)",
-                  points, points == 1 ? " lies" : "s lie", flow_gamma_low, flow_gamma_high, flow_miss_ratio, margin,
-                  bound, flow_miss_ratio);
-    return line;
+    return notes;
 }
 
 FailureForecast forecast_failures(const std::vector<JobSpec>& jobs) {

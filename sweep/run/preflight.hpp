@@ -46,14 +46,22 @@ std::string overlap_warning(int count, const std::string& what, double max_overl
 // True when a job's predicted peak overlap is past its scene.max_overlap.
 bool overlap_past_bound(const JobSpec& job);
 
-// Where the calibrated prediction of the peak overlap (docs/model.md (10.2)) is known to
-// miss: at 0.2 <= Gamma <= 2.5, where the layer starts to flow under the vibration, the
-// measured peaks of the study's grid and of configs/paper_adaptive.json's shards reached
-// up to 2.7 times it and passed 1.5 times it in about 40 % of the jobs (docs/accuracy.md,
-// "The overlap bound over a grid"). A note on the state points of "stiffness": "auto" with
-// that prediction there whose overlap_margin is below 2.7 (those jobs may pass
+// Where a calibrated prediction of the peak overlap (docs/model.md (10.2), (10.2b)) is
+// known to miss, as the study's lone-run grid and configs/paper_adaptive.json's shards
+// measured (docs/accuracy.md, "The overlap bound over a grid"): the band of Gamma where the
+// layer starts to flow under the vibration and the jobs' measured peaks passed 1.5 times
+// the prediction most often, and the largest measured/predicted ratio seen there.
+struct FlowMiss {
+    OverlapModel model;
+    double gamma_low, gamma_high, ratio;
+};
+inline constexpr FlowMiss flow_misses[] = {
+    {OverlapModel::calibrated, 0.1, 2.5, 3.3},
+    {OverlapModel::calibrated_flow, 0.1, 10.0, 2.8},
+};
+// A note on the state points of "stiffness": "auto" with a calibrated model inside its
+// band whose overlap_margin is below the model's ratio (those jobs may pass
 // scene.max_overlap and end flagged overlap_exceeded), or "" when there is none.
-inline constexpr double flow_gamma_low = 0.2, flow_gamma_high = 2.5, flow_miss_ratio = 2.7;
 std::string flow_overlap_note(const std::vector<JobSpec>& jobs);
 
 // Jobs predicted to fail: their predicted peak overlap beyond the failure bound

@@ -1,10 +1,11 @@
 """The peak overlaps a sweep's jobs reached, against the bound and the prediction.
 
 For every finished job of the files it reads /jobs/max_overlap (the largest overlap the
-run reached, in d) and /jobs/k_n, and computes the calibrated prediction of docs/model.md
-eq. (10.2) at the job's k_n (whatever stiffness rule chose it: the files of a sweep run
-with the impact rule or a fixed stiffness are judged by the same model). Per pressure and
-over all jobs it prints:
+run reached, in d) and /jobs/k_n, and computes a calibrated prediction at the job's k_n
+(whatever stiffness rule chose it: the files of a sweep run with the impact rule, another
+calibrated model or a fixed stiffness are judged by the same model): `--model
+calibrated_flow` (the default, docs/model.md eq. (10.2b)) or `calibrated` (eq. (10.2)).
+Per pressure and over all jobs it prints:
 
 - jobs: finished jobs (failed ones are left out: they have no peak of a whole run);
 - above bound: jobs whose peak passed scene.max_overlap (the /jobs/overlap_exceeded flag);
@@ -14,12 +15,13 @@ over all jobs it prints:
 - below margin: the share below overlap_margin (default 1.5) times the prediction, the
   share that auto stiffness's margin is meant to cover (docs/model.md eq. (10.3)).
 
-`--fit` refits the four constants of (10.2) to the files' jobs (least squares in the log
-of measured/predicted, scipy), and `--leave-out p` refits without each pressure in turn,
-judging the left-out pressure by the others' fit. Linear contacts only (the model's
-Hertz form is not calibrated).
+`--bands` adds the same table by band of Gamma (below 0.2, 0.2 to 2.5 where the layer
+starts to flow, above 2.5). `--fit` refits the model's constants to the files' jobs (least
+squares in the log of measured/predicted, scipy), and `--leave-out p` refits without each
+pressure in turn, judging the left-out pressure by the others' fit. Linear contacts only
+(the models' Hertz form is not calibrated).
 
-    python3 -m vibroshear.overlaps FILE.h5 [FILE.h5 ...] [--markdown] [--fit] [--leave-out p]
+    python3 -m vibroshear.overlaps FILE.h5 [FILE.h5 ...] [--model M] [--markdown] [--bands] [--fit] [--leave-out p]
 """
 
 import argparse
@@ -31,9 +33,14 @@ import numpy as np
 from . import results as vr
 from .text_table import print_table
 
-# docs/model.md eq. (10.2): chain force a p d^2, plane impacts at b u, the load's impacts
-# at c sqrt(p) min(Gamma, 1)^(q/2).
+# The calibrated models' constants (engine/scene.hpp, docs/model.md §10): chain force
+# a p d^2, plane impacts at b u, the load's impacts at c sqrt(p) g(Gamma)^(1/2), with
+# g = min(Gamma, 1)^q (calibrated, eq. (10.2)) or Gamma^q / (1 + (Gamma/G0)^s)
+# (calibrated_flow, eq. (10.2b)).
 CALIBRATION = {"a": 173.0, "b": 2.81, "c": 5.15, "q": 0.92}
+CALIBRATION_FLOW = {"a": 168.0, "b": 3.04, "c": 9.61, "q": 1.56, "G0": 1.66, "s": 5.30}
+MODELS = {"calibrated": CALIBRATION, "calibrated_flow": CALIBRATION_FLOW}
+GAMMA_BANDS = ((0.0, 0.2), (0.2, 2.5), (2.5, math.inf))
 
 
 def heaviest_mass(config):
@@ -45,14 +52,19 @@ def heaviest_mass(config):
 
 
 def predicted(p, f, A, k_n, m, constants=None):
-    """Eq. (10.2) for the linear law: the predicted peak overlap / d (arrays)."""
-    c = constants or CALIBRATION
+    """The calibrated prediction of the peak overlap / d for the linear law (arrays):
+    eq. (10.2b) when `constants` hold G0 and s (calibrated_flow, the default), else (10.2)."""
+    c = constants or CALIBRATION_FLOW
     w = 2.0 * np.pi * np.asarray(f, dtype=float)
     u = w * np.asarray(A, dtype=float)
     p = np.asarray(p, dtype=float)
     gamma = np.asarray(A, dtype=float) * w * w / p
     chain = c["a"] * p / k_n
-    speeds = (c["b"] * u) ** 2 + c["c"] ** 2 * p * np.minimum(gamma, 1.0) ** c["q"]
+    if "G0" in c:
+        lift = gamma ** c["q"] / (1.0 + (gamma / c["G0"]) ** c["s"])
+    else:
+        lift = np.minimum(gamma, 1.0) ** c["q"]
+    speeds = (c["b"] * u) ** 2 + c["c"] ** 2 * p * lift
     return np.sqrt(chain * chain + m / k_n * speeds)
 
 
@@ -107,22 +119,35 @@ def table(rows, constants=None):
 
 
 def fit(rows, start=None):
-    """The constants of (10.2) that minimise the squared log of measured/predicted."""
+    """The constants of the model `start` (default calibrated_flow's) that minimise the
+    squared log of measured/predicted."""
     try:
         from scipy.optimize import least_squares
     except ImportError as exc:  # pragma: no cover - scipy is an optional dependency
         raise SystemExit("vibroshear-overlaps: --fit needs scipy (%s)" % exc)
-    c0 = start or CALIBRATION
-    names = ("a", "b", "c", "q")
-    x0 = np.array([math.log(c0["a"]), math.log(c0["b"]), math.log(c0["c"]), c0["q"]])
+    c0 = start or CALIBRATION_FLOW
+    names = [k for k in ("a", "b", "c", "q", "G0", "s") if k in c0]
+    logged = {"a", "b", "c", "G0"}  # positive: fitted in log
+    x0 = np.array([math.log(c0[k]) if k in logged else c0[k] for k in names])
+
+    def constants(x):
+        return {k: math.exp(v) if k in logged else float(v) for k, v in zip(names, x)}
 
     def residuals(x):
-        c = {"a": math.exp(x[0]), "b": math.exp(x[1]), "c": math.exp(x[2]), "q": x[3]}
-        return np.log(rows["measured"] / predicted(rows["p"], rows["f"], rows["A"], rows["k_n"], rows["m"], c))
+        return np.log(rows["measured"] / predicted(rows["p"], rows["f"], rows["A"], rows["k_n"], rows["m"],
+                                                   constants(x)))
 
-    sol = least_squares(residuals, x0)
-    x = sol.x
-    return dict(zip(names, (math.exp(x[0]), math.exp(x[1]), math.exp(x[2]), float(x[3]))))
+    return constants(least_squares(residuals, x0).x)
+
+
+def gamma_of(rows):
+    """Gamma (eq. 3.4) of each row."""
+    w = 2.0 * np.pi * rows["f"]
+    return rows["A"] * w * w / rows["p"]
+
+
+def _describe(c):
+    return ", ".join("%s = %.4g" % (k, v) for k, v in c.items())
 
 
 def _subset(rows, sel):
@@ -142,11 +167,15 @@ def _print(tab, markdown, title):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="vibroshear-overlaps",
-                                 description="Peak overlaps of a sweep's jobs against the bound and the "
-                                             "calibrated prediction (docs/model.md eq. (10.2)).")
+                                 description="Peak overlaps of a sweep's jobs against the bound and a "
+                                             "calibrated prediction (docs/model.md eqs. (10.2), (10.2b)).")
     ap.add_argument("files", nargs="+", help="results files (FILE.h5)")
+    ap.add_argument("--model", choices=sorted(MODELS), default="calibrated_flow",
+                    help="the prediction the jobs are judged by (default calibrated_flow, eq. (10.2b))")
     ap.add_argument("--markdown", action="store_true", help="tables as Markdown")
-    ap.add_argument("--fit", action="store_true", help="refit the four constants of (10.2) to these jobs (scipy)")
+    ap.add_argument("--bands", action="store_true",
+                    help="also the table by band of Gamma: below 0.2, 0.2 to 2.5, above 2.5")
+    ap.add_argument("--fit", action="store_true", help="refit the model's constants to these jobs (scipy)")
     ap.add_argument("--leave-out", choices=("p",), help="with --fit: refit without each pressure, judge it by the rest")
     args = ap.parse_args(argv)
     try:
@@ -159,25 +188,32 @@ def main(argv=None):
         return 1
     hertz = rows["law"] != "linear"
     if np.any(hertz):
-        print("vibroshear-overlaps: %d Hertz jobs left out (eq. (10.2) is calibrated for the linear law)"
+        print("vibroshear-overlaps: %d Hertz jobs left out (the models are calibrated for the linear law)"
               % np.count_nonzero(hertz), file=sys.stderr)
         rows = _subset(rows, ~hertz)
         if rows["p"].size == 0:
             return 1
-    constants = CALIBRATION
-    _print(table(rows, constants), args.markdown,
-           "calibrated prediction, a = %g, b = %g, c = %g, q = %g:" % tuple(constants[k] for k in "abcq"))
+    constants = MODELS[args.model]
+    _print(table(rows, constants), args.markdown, "%s prediction, %s:" % (args.model, _describe(constants)))
+    if args.bands:
+        gamma = gamma_of(rows)
+        for lo, hi in GAMMA_BANDS:
+            sel = (gamma >= lo) & (gamma < hi)
+            if not np.any(sel):
+                continue
+            print()
+            _print(table(_subset(rows, sel), constants), args.markdown,
+                   "jobs at %g <= Gamma < %g (%s):" % (lo, hi, args.model))
     if args.fit:
-        fitted = fit(rows)
+        fitted = fit(rows, constants)
         print()
         _print(table(rows, fitted), args.markdown,
-               "refitted to these %d jobs, a = %.4g, b = %.4g, c = %.4g, q = %.3g:"
-               % ((rows["p"].size,) + tuple(fitted[k] for k in "abcq")))
+               "%s refitted to these %d jobs, %s:" % (args.model, rows["p"].size, _describe(fitted)))
         if args.leave_out == "p":
             print()
             left = []
             for p in sorted(set(rows["p"].tolist())):
-                rest = fit(_subset(rows, rows["p"] != p))
+                rest = fit(_subset(rows, rows["p"] != p), constants)
                 tab = table(_subset(rows, rows["p"] == p), rest)
                 left.append(tab[0])
             _print(left, args.markdown, "each pressure judged by a fit to the others:")
