@@ -121,6 +121,22 @@ class RealSweep(unittest.TestCase):
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 0, run.stderr)
             self.assertIn("| all | %d |" % jobs.n, run.stdout)
+            run = subprocess.run([sys.executable, "-m", "vibroshear.overlaps", out, "--markdown", "--bands",
+                                  "--model", "calibrated"], capture_output=True, text=True)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            self.assertIn("calibrated prediction, a = 173", run.stdout)
+            self.assertIn("jobs at Gamma < 0.2 (calibrated):", run.stdout)
+            self.assertIn("jobs at Gamma >= 2.5 (calibrated):", run.stdout)
+            try:
+                import scipy  # noqa: F401
+            except ImportError:
+                scipy = None
+            if scipy is not None:
+                run = subprocess.run([sys.executable, "-m", "vibroshear.overlaps", out, "--fit", "--vs", out],
+                                     capture_output=True, text=True)
+                self.assertEqual(run.returncode, 0, run.stderr)
+                self.assertIn("calibrated_flow refitted to these %d jobs" % jobs.n, run.stdout)
+                self.assertIn("the %d jobs of %s judged by that fit:" % (jobs.n, out), run.stdout)
             run = subprocess.run([sys.executable, "-m", "vibroshear.overlaps", d + "/none.h5"],
                                  capture_output=True, text=True)
             self.assertEqual(run.returncode, 1)

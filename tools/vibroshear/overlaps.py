@@ -17,11 +17,13 @@ Per pressure and over all jobs it prints:
 
 `--bands` adds the same table by band of Gamma (below 0.2, 0.2 to 2.5 where the layer
 starts to flow, above 2.5). `--fit` refits the model's constants to the files' jobs (least
-squares in the log of measured/predicted, scipy), and `--leave-out p` refits without each
-pressure in turn, judging the left-out pressure by the others' fit. Linear contacts only
+squares in the log of measured/predicted, scipy), `--leave-out p` refits without each
+pressure in turn, judging the left-out pressure by the others' fit, and `--vs FILE ...`
+judges other files' jobs, which the fit did not see, by it. Linear contacts only
 (the models' Hertz form is not calibrated).
 
-    python3 -m vibroshear.overlaps FILE.h5 [FILE.h5 ...] [--model M] [--markdown] [--bands] [--fit] [--leave-out p]
+    python3 -m vibroshear.overlaps FILE.h5 [FILE.h5 ...] [--model M] [--markdown] [--bands]
+        [--fit [--leave-out p] [--vs FILE.h5 ...]]
 """
 
 import argparse
@@ -177,6 +179,8 @@ def main(argv=None):
                     help="also the table by band of Gamma: below 0.2, 0.2 to 2.5, above 2.5")
     ap.add_argument("--fit", action="store_true", help="refit the model's constants to these jobs (scipy)")
     ap.add_argument("--leave-out", choices=("p",), help="with --fit: refit without each pressure, judge it by the rest")
+    ap.add_argument("--vs", nargs="+", metavar="FILE", default=[],
+                    help="with --fit: judge these files' jobs, which the fit did not see, by the fit to FILES")
     args = ap.parse_args(argv)
     try:
         rows = collect(args.files)
@@ -202,13 +206,24 @@ def main(argv=None):
             if not np.any(sel):
                 continue
             print()
-            _print(table(_subset(rows, sel), constants), args.markdown,
-                   "jobs at %g <= Gamma < %g (%s):" % (lo, hi, args.model))
+            band = ("Gamma < %g" % hi if lo == 0 else "Gamma >= %g" % lo if math.isinf(hi)
+                    else "%g <= Gamma < %g" % (lo, hi))
+            _print(table(_subset(rows, sel), constants), args.markdown, "jobs at %s (%s):" % (band, args.model))
     if args.fit:
         fitted = fit(rows, constants)
         print()
         _print(table(rows, fitted), args.markdown,
                "%s refitted to these %d jobs, %s:" % (args.model, rows["p"].size, _describe(fitted)))
+        if args.vs:
+            try:
+                other = collect(args.vs)
+            except (vr.ResultsError, OSError) as exc:
+                print("vibroshear-overlaps: %s" % exc, file=sys.stderr)
+                return 1
+            other = _subset(other, other["law"] == "linear")
+            print()
+            _print(table(other, fitted), args.markdown,
+                   "the %d jobs of %s judged by that fit:" % (other["p"].size, " ".join(args.vs)))
         if args.leave_out == "p":
             print()
             left = []
