@@ -203,12 +203,12 @@ TEST_CASE("check and sweep: a note on the auto-stiffness points where the overla
     const Run r = run({"check", config("auto.json", nullptr).string()}, dir);
     CAPTURE(r.err);
     REQUIRE(r.status == 0);
-    // p = 1, A = 1: Gamma 0.39 and 9.9, both in calibrated_flow's band [0.1, 10]
-    CHECK(r.err.find("vibroshear: note: 2 state points lie at 0.1 <= Gamma <= 10, where the calibrated_flow prediction "
+    // p = 1, A = 1: Gamma 0.39 (in the band [0.15, 4.5]) and 9.9 (past it)
+    CHECK(r.err.find("vibroshear: note: 1 state point lies at 0.15 <= Gamma <= 4.5, where the calibrated_flow prediction "
                      "of the peak overlap is known to miss") != std::string::npos);
     CHECK(r.err.find("with overlap_margin 1.5 some of their jobs may pass scene.max_overlap (0.05 d) and end flagged "
                      "overlap_exceeded; an overlap_margin of 2.8 would have held every one measured") != std::string::npos);
-    // the older calibrated model has its own band ([0.1, 2.5]: Gamma 0.39 alone) and ratio
+    // the older calibrated model has its own largest miss
     const Run older = run({"check", write_config(dir, [](nlohmann::json& j) {
                                j["scene"]["stiffness"] = "auto";
                                j["scene"]["overlap_model"] = "calibrated";
@@ -219,7 +219,7 @@ TEST_CASE("check and sweep: a note on the auto-stiffness points where the overla
                           dir);
     REQUIRE(older.status == 0);
     CAPTURE(older.err);
-    CHECK(older.err.find("vibroshear: note: 1 state point lies at 0.1 <= Gamma <= 2.5, where the calibrated prediction")
+    CHECK(older.err.find("vibroshear: note: 1 state point lies at 0.15 <= Gamma <= 4.5, where the calibrated prediction")
           != std::string::npos);
     CHECK(older.err.find("an overlap_margin of 3.3 would have held every one measured") != std::string::npos);
     // a margin past the largest miss, or a fixed stiffness: no note
@@ -236,7 +236,7 @@ TEST_CASE("check and sweep: a note on the auto-stiffness points where the overla
     // the sweep says it too, before it runs
     const auto jobs = vibroshear::expand_grid(vibroshear::load_config(config("auto.json", nullptr)));
     CHECK(vibroshear::sweep_start_text(static_cast<int>(jobs.size()), jobs, 1)
-              .find("vibroshear: note: 2 state points lie at 0.1 <= Gamma <= 10") != std::string::npos);
+              .find("vibroshear: note: 1 state point lies at 0.15 <= Gamma <= 4.5") != std::string::npos);
 }
 
 TEST_CASE("check and sweep: each kicked point's kick, and a warning where the transient is whole periods (no kick)") {

@@ -48,16 +48,17 @@ bool overlap_past_bound(const JobSpec& job);
 
 // Where a calibrated prediction of the peak overlap (docs/model.md (10.2), (10.2b)) is
 // known to miss, as the study's lone-run grid and configs/paper_adaptive.json's shards
-// measured (docs/accuracy.md, "The overlap bound over a grid"): the band of Gamma where the
-// layer starts to flow under the vibration and the jobs' measured peaks passed 1.5 times
-// the prediction most often, and the largest measured/predicted ratio seen there.
+// measured (docs/accuracy.md, "The overlap bound over a grid"): the band of Gamma, where
+// the layer flows under the vibration, that holds every job whose measured peak passed 1.5
+// times the prediction (Gamma 0.157 to 4.44 for either model), and the largest
+// measured/predicted ratio of the model there.
 struct FlowMiss {
     OverlapModel model;
     double gamma_low, gamma_high, ratio;
 };
 inline constexpr FlowMiss flow_misses[] = {
-    {OverlapModel::calibrated, 0.1, 2.5, 3.3},
-    {OverlapModel::calibrated_flow, 0.1, 10.0, 2.8},
+    {OverlapModel::calibrated, 0.15, 4.5, 3.3},
+    {OverlapModel::calibrated_flow, 0.15, 4.5, 2.8},
 };
 // A note on the state points of "stiffness": "auto" with a calibrated model inside its
 // band whose overlap_margin is below the model's ratio (those jobs may pass
