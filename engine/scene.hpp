@@ -150,7 +150,7 @@ struct OverlapCalibration {
     static constexpr double chain = 173.0, plane = 2.81, load = 5.15, lift = 0.92;
 };
 struct OverlapCalibrationFlow {
-    static constexpr double chain = 168.0, plane = 3.04, load = 9.61, lift = 1.56, gamma_0 = 1.66, fade = 5.30;
+    static constexpr double chain = 168.0, plane = 3.04, load = 9.48, lift = 1.54, gamma_0 = 1.74, fade = 5.63;
 };
 
 // The least stiffness at or above the configured one (k_n >= stiffness p d, Hertz

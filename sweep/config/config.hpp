@@ -125,9 +125,9 @@ struct SweepConfig {
     nlohmann::json resolved;  // the whole config with every default filled in (canonical)
 };
 
-// scene.overlap_margin's default with "stiffness": "auto" (the calibrated overlap model): on
-// the study's grid 91 % of the jobs' measured peaks lie below 1.5 times the prediction
-// (docs/model.md §10).
+// scene.overlap_margin's default with "stiffness": "auto" (a calibrated overlap model): of
+// the study's lone-run grid and adaptive run, 92.6 % of the jobs' measured peaks lie below
+// 1.5 times calibrated_flow's prediction (docs/model.md §10).
 inline constexpr double default_overlap_margin = 1.5;
 
 // Optimal string alignment distance between two words (insertions, deletions,

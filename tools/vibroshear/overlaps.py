@@ -40,7 +40,7 @@ from .text_table import print_table
 # g = min(Gamma, 1)^q (calibrated, eq. (10.2)) or Gamma^q / (1 + (Gamma/G0)^s)
 # (calibrated_flow, eq. (10.2b)).
 CALIBRATION = {"a": 173.0, "b": 2.81, "c": 5.15, "q": 0.92}
-CALIBRATION_FLOW = {"a": 168.0, "b": 3.04, "c": 9.61, "q": 1.56, "G0": 1.66, "s": 5.30}
+CALIBRATION_FLOW = {"a": 168.0, "b": 3.04, "c": 9.48, "q": 1.54, "G0": 1.74, "s": 5.63}
 MODELS = {"calibrated": CALIBRATION, "calibrated_flow": CALIBRATION_FLOW}
 GAMMA_BANDS = ((0.0, 0.2), (0.2, 2.5), (2.5, math.inf))
 
