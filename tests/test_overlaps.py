@@ -64,33 +64,20 @@ class ByHand(unittest.TestCase):
         self.assertEqual(tab[2]["above_bound"], 2)  # 0.134 and 0.40 d at p = 1; 0.035 d at p = 10
 
     def test_fit_recovers_known_constants(self):
-        try:
-            import scipy  # noqa: F401
-        except ImportError:
-            self.skipTest("scipy is not installed")
-        rng = np.random.default_rng(3)
-        n = 300
-        truth = {"a": 150.0, "b": 3.2, "c": 4.0, "q": 0.8}
-        p = rng.choice([1.0, 5.0, 10.0, 50.0, 100.0], n)
-        f = 10 ** rng.uniform(-2, 1, n)
-        A = rng.choice([0.1, 0.5, 1.0, 2.0], n)
-        k_n = 1e4 * p * 10 ** rng.uniform(0, 2, n)
-        m = np.full(n, math.pi / 6)
-        rows = {"p": p, "f": f, "A": A, "k_n": k_n, "m": m,
-                "measured": overlaps.predicted(p, f, A, k_n, m, truth) * np.exp(rng.normal(0, 0.01, n))}
-        got = overlaps.fit(rows, overlaps.CALIBRATION)
-        self.assertEqual(set(got), set(truth))
-        for key, value in truth.items():
-            self.assertAlmostEqual(got[key] / value, 1.0, delta=0.03, msg=key)
+        self._recovers({"a": 150.0, "b": 3.2, "c": 4.0, "q": 0.8}, 300, 3, overlaps.CALIBRATION, 0.03)
 
     def test_fit_recovers_known_flow_constants(self):
+        # the default model's form, started from its shipped constants
+        self._recovers({"a": 160.0, "b": 3.1, "c": 9.0, "q": 1.4, "G0": 1.5, "s": 4.5}, 600, 5, None, 0.05)
+
+    def _recovers(self, truth, n, seed, start, delta):
+        """Peaks made by the model with `truth` (1 % noise) over a grid like the study's:
+        the fit from `start` finds `truth` within `delta`."""
         try:
             import scipy  # noqa: F401
         except ImportError:
             self.skipTest("scipy is not installed")
-        rng = np.random.default_rng(5)
-        n = 600
-        truth = {"a": 160.0, "b": 3.1, "c": 9.0, "q": 1.4, "G0": 1.5, "s": 4.5}
+        rng = np.random.default_rng(seed)
         p = rng.choice([1.0, 5.0, 10.0, 50.0, 100.0], n)
         f = 10 ** rng.uniform(-2, 1, n)
         A = rng.choice([0.1, 0.5, 1.0, 2.0], n)
@@ -98,9 +85,10 @@ class ByHand(unittest.TestCase):
         m = np.full(n, math.pi / 6)
         rows = {"p": p, "f": f, "A": A, "k_n": k_n, "m": m,
                 "measured": overlaps.predicted(p, f, A, k_n, m, truth) * np.exp(rng.normal(0, 0.01, n))}
-        got = overlaps.fit(rows)  # the default model's form, started from its shipped constants
+        got = overlaps.fit(rows, start)
+        self.assertEqual(set(got), set(truth))
         for key, value in truth.items():
-            self.assertAlmostEqual(got[key] / value, 1.0, delta=0.05, msg=key)
+            self.assertAlmostEqual(got[key] / value, 1.0, delta=delta, msg=key)
 
 
 class RealSweep(unittest.TestCase):
