@@ -36,7 +36,9 @@ for s in p1_a p1_b p5 p10 p50_a p50_b p100_a p100_b p100_c; do lone="$lone resul
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.reproduce $joined --against $lone \
   --series results/paper/fig2/fig2.h5 --polydisperse results/structure/dispersity_f0.h5 \
   --out $d/figures --report $d/report.md --dpi 150
-PYTHONPATH=tools /usr/bin/python3 -m vibroshear.overlaps $joined --markdown > $d/overlaps.md
+{ echo "# Peak overlaps: this run's model (calibrated, eq. (10.2)), then the default calibrated_flow (10.2b)"; echo
+  PYTHONPATH=tools /usr/bin/python3 -m vibroshear.overlaps $joined --markdown --bands --model calibrated; echo
+  PYTHONPATH=tools /usr/bin/python3 -m vibroshear.overlaps $joined --markdown --bands; } > $d/overlaps.md
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.cost $shards --markdown > $d/cost.md
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.coverage $joined > $d/coverage.md
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.coverage $joined --pooled > $d/coverage_pooled.md
