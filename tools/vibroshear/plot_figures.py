@@ -23,8 +23,9 @@ def at_amplitudes(res, amplitudes):
 
 
 def amplitude_title(ax, amplitudes):
+    # pad: above the labels that gamma_lines writes just over the axes
     if amplitudes is not None and len(amplitudes) == 1:
-        ax.set_title(a_label(amplitudes[0]), fontsize=10, loc="left")
+        ax.set_title(a_label(amplitudes[0]), fontsize=10, loc="left", pad=16)
 
 
 def branch_ratio(res, name):
