@@ -129,6 +129,12 @@ const char* overlap_model_name(OverlapModel model) {
     return "impact";
 }
 
+std::optional<OverlapModel> overlap_model_of(std::string_view name) {
+    for (OverlapModel m : {OverlapModel::impact, OverlapModel::calibrated, OverlapModel::calibrated_flow})
+        if (name == overlap_model_name(m)) return m;
+    return std::nullopt;
+}
+
 namespace {
 
 // A calibrated model's three sources (predicted_peak_overlap): the force chains' force,

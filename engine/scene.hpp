@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <optional>
+#include <string_view>
 
 namespace vibroshear {
 
@@ -23,6 +25,8 @@ const char* contact_law_name(ContactLaw law);  // "linear", "hertz"
 // adaptive run together (docs/model.md §10). The numbers are part of a job's identity.
 enum class OverlapModel : int { impact = 0, calibrated = 1, calibrated_flow = 2 };
 const char* overlap_model_name(OverlapModel model);  // "impact", "calibrated", "calibrated_flow"
+// The overlap model named `name`, if it is one.
+std::optional<OverlapModel> overlap_model_of(std::string_view name);
 // The calibrated models (either), whose prediction auto stiffness keeps overlap_margin under max_overlap.
 constexpr bool is_calibrated(OverlapModel m) { return m == OverlapModel::calibrated || m == OverlapModel::calibrated_flow; }
 

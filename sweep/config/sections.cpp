@@ -48,12 +48,12 @@ void parse_scene(const json& j, SceneParams& s) {
         const std::string p = sec.path("overlap_model");
         if (!m->is_string()) wrong_type(*m, p, "a string, \"calibrated_flow\", \"calibrated\" or \"impact\"");
         if (!s.auto_stiffness) fail(p, show(*m) + " is given but scene.stiffness is not \"auto\"");
-        if (*m == "calibrated_flow") s.overlap_model = OverlapModel::calibrated_flow;
-        else if (*m == "calibrated") s.overlap_model = OverlapModel::calibrated;
-        else if (*m == "impact") s.overlap_model = OverlapModel::impact, s.overlap_margin = 1.0;
-        else
+        const std::optional<OverlapModel> model = overlap_model_of(m->get<std::string>());
+        if (!model)
             fail(p, show(*m) + " is not an overlap model: use \"calibrated_flow\" (the default), \"calibrated\" or "
                                "\"impact\"");
+        s.overlap_model = *model;
+        if (*model == OverlapModel::impact) s.overlap_margin = 1.0;
     }
     if (const json* m = sec.find("overlap_margin")) {
         if (!is_calibrated(s.overlap_model))

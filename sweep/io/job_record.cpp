@@ -204,9 +204,7 @@ JobOutcome read_job_record(const std::filesystem::path& path) {
             else throw std::runtime_error(where + ": attribute " + name + " is \"" + law + "\", not a contact law");
         } else if constexpr (std::is_same_v<V, OverlapModel>) {
             const std::string model = file.string_attribute(name);
-            if (model == "impact") value = OverlapModel::impact;
-            else if (model == "calibrated") value = OverlapModel::calibrated;
-            else if (model == "calibrated_flow") value = OverlapModel::calibrated_flow;
+            if (const auto m = overlap_model_of(model)) value = *m;
             else throw std::runtime_error(where + ": attribute " + name + " is \"" + model + "\", not an overlap model");
         } else if constexpr (std::is_same_v<V, StartKind>) {
             const std::string start = file.string_attribute(name);

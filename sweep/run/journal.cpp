@@ -211,9 +211,9 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
                    << ": the config differs from the one it was started with:";
                 for (const auto& line : changes) os << "\n  " << line;
                 os << "\n" << problem;
-                // The default model of "stiffness": "auto" was "calibrated" before
-                // "calibrated_flow" existed: a config that names neither resumes as it ran
-                // once it names the journal's.
+                // A journal begun under another overlap model than the config gives (a
+                // config that names none gets the default, calibrated_flow) resumes as it
+                // ran once the config names the journal's.
                 const auto model_of = [](const nlohmann::json& j) {
                     return j.contains("scene") && j["scene"].is_object() && j["scene"].contains("overlap_model")
                                ? j["scene"]["overlap_model"].dump()
@@ -222,8 +222,8 @@ void Journal::open_locked(const SweepConfig& config, const fs::path& config_file
                 const std::string was = model_of(before), now = model_of(config.resolved);
                 if (!was.empty() && !now.empty() && was != now)
                     os << "\nthe journal's jobs ran scene.overlap_model " << was << " and this config gives " << now
-                       << " (since calibrated_flow became the default of \"stiffness\": \"auto\", a config that "
-                          "names no model gives it): add \"overlap_model\": "
+                       << " (a config that names no model gets the default of \"stiffness\": \"auto\", "
+                          "calibrated_flow): add \"overlap_model\": "
                        << was << " to the config's scene to resume the sweep as it ran";
                 os << "\nrun the changed config into another --out file, or restore the old config";
                 throw std::runtime_error(os.str());

@@ -122,7 +122,8 @@ std::string flow_overlap_note(const std::vector<JobSpec>& jobs) {
                       "would have held every one measured (a larger k_n: more steps)",
                       points, points == 1 ? " lies" : "s lie", miss.gamma_low, miss.gamma_high,
                       overlap_model_name(miss.model), miss.ratio, margin, bound, miss.ratio);
-        notes += (notes.empty() ? "" : "\n") + std::string(line);
+        if (!notes.empty()) notes += '\n';
+        notes += line;
     }
     return notes;
 }

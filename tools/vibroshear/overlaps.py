@@ -33,6 +33,7 @@ import sys
 import numpy as np
 
 from . import results as vr
+from .phases import gamma_and_u
 from .text_table import print_table
 
 # The calibrated models' constants (engine/scene.hpp, docs/model.md §10): chain force
@@ -57,10 +58,8 @@ def predicted(p, f, A, k_n, m, constants=None):
     """The calibrated prediction of the peak overlap / d for the linear law (arrays):
     eq. (10.2b) when `constants` hold G0 and s (calibrated_flow, the default), else (10.2)."""
     c = constants or CALIBRATION_FLOW
-    w = 2.0 * np.pi * np.asarray(f, dtype=float)
-    u = w * np.asarray(A, dtype=float)
     p = np.asarray(p, dtype=float)
-    gamma = np.asarray(A, dtype=float) * w * w / p
+    gamma, u = gamma_and_u(p, f, A)
     chain = c["a"] * p / k_n
     if "G0" in c:
         lift = gamma ** c["q"] / (1.0 + (gamma / c["G0"]) ** c["s"])
@@ -142,12 +141,6 @@ def fit(rows, start=None):
     return constants(least_squares(residuals, x0).x)
 
 
-def gamma_of(rows):
-    """Gamma (eq. 3.4) of each row."""
-    w = 2.0 * np.pi * rows["f"]
-    return rows["A"] * w * w / rows["p"]
-
-
 def _describe(c):
     return ", ".join("%s = %.4g" % (k, v) for k, v in c.items())
 
@@ -167,6 +160,15 @@ def _print(tab, markdown, title):
     print_table(head, lines, markdown)
 
 
+def _linear_only(rows, what):
+    """The rows of linear contacts; the Hertz ones left out, said on stderr."""
+    hertz = rows["law"] != "linear"
+    if np.any(hertz):
+        print("vibroshear-overlaps: %d Hertz jobs of %s left out (the models are calibrated for the linear law)"
+              % (np.count_nonzero(hertz), what), file=sys.stderr)
+    return _subset(rows, ~hertz)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="vibroshear-overlaps",
                                  description="Peak overlaps of a sweep's jobs against the bound and a "
@@ -184,23 +186,20 @@ def main(argv=None):
     args = ap.parse_args(argv)
     try:
         rows = collect(args.files)
+        other = collect(args.vs) if args.vs else None
     except (vr.ResultsError, OSError) as exc:
         print("vibroshear-overlaps: %s" % exc, file=sys.stderr)
         return 1
     if rows["p"].size == 0:
         print("vibroshear-overlaps: no finished job in %s" % ", ".join(args.files), file=sys.stderr)
         return 1
-    hertz = rows["law"] != "linear"
-    if np.any(hertz):
-        print("vibroshear-overlaps: %d Hertz jobs left out (the models are calibrated for the linear law)"
-              % np.count_nonzero(hertz), file=sys.stderr)
-        rows = _subset(rows, ~hertz)
-        if rows["p"].size == 0:
-            return 1
+    rows = _linear_only(rows, " ".join(args.files))
+    if rows["p"].size == 0:
+        return 1
     constants = MODELS[args.model]
     _print(table(rows, constants), args.markdown, "%s prediction, %s:" % (args.model, _describe(constants)))
     if args.bands:
-        gamma = gamma_of(rows)
+        gamma, _ = gamma_and_u(rows["p"], rows["f"], rows["A"])
         for lo, hi in GAMMA_BANDS:
             sel = (gamma >= lo) & (gamma < hi)
             if not np.any(sel):
@@ -214,13 +213,8 @@ def main(argv=None):
         print()
         _print(table(rows, fitted), args.markdown,
                "%s refitted to these %d jobs, %s:" % (args.model, rows["p"].size, _describe(fitted)))
-        if args.vs:
-            try:
-                other = collect(args.vs)
-            except (vr.ResultsError, OSError) as exc:
-                print("vibroshear-overlaps: %s" % exc, file=sys.stderr)
-                return 1
-            other = _subset(other, other["law"] == "linear")
+        if other is not None:
+            other = _linear_only(other, " ".join(args.vs))
             print()
             _print(table(other, fitted), args.markdown,
                    "the %d jobs of %s judged by that fit:" % (other["p"].size, " ".join(args.vs)))
