@@ -315,6 +315,30 @@ class FairVerdictsTest(TempDir, unittest.TestCase):
             self.assertIn(rp.fmt_pm(want[0], rp.energy_penalty_err(pts)[last]), sec.markdown())
         self.assertIn("(2/(pi mu0)) u alone is 31.8", sec.markdown())
 
+    def test_fall_and_rise_disagree_only_beyond_errors(self):
+        rules = rp.Rules()
+        g = np.array([0.5, 1.5, 2.1, 20.0])
+        # The peak at Gamma = 1.5 (0.30 +- 0.01), the next point 1.4 times further.
+        def fall(next_value, next_err):
+            s = np.array([0.1, 0.30, next_value, 0.2])
+            e = np.array([0.01, 0.01, next_err, 0.01])
+            return rp.drop_after_peak(g, s, e, 1, rules)[2]
+        self.assertEqual(fall(0.06, 0.01).word, rp.AGREES)
+        self.assertEqual(fall(0.25, 0.01).word, rp.DISAGREES)   # 0.25 - 0.15 = 10 errors above half the peak
+        v = fall(0.20, 0.09)                                     # 0.67 +- 0.30: straddles 0.5
+        self.assertEqual(v.word, rp.CANNOT)
+        self.assertIn("over x1.4 in Gamma", v.why)
+        self.assertEqual(fall(0.12, 0.09).word, rp.CANNOT)      # below half, but the fall within errors
+        # The rise above Gamma = 10 against the dip between the peak and 10 (0.1 at 2.1).
+        def rise(top, top_err):
+            s = np.array([0.1, 0.30, 0.10, top])
+            e = np.array([0.01, 0.01, 0.005, top_err])
+            return rp.rise_above(g, s, e, 1, rules)[1]
+        self.assertEqual(rise(0.2, 0.01).word, rp.AGREES)
+        self.assertEqual(rise(0.09, 0.005).word, rp.DISAGREES)
+        self.assertEqual(rise(0.11, 0.02).word, rp.CANNOT)      # 1.1: short of 1.2 within errors
+        self.assertEqual(rise(0.15, 0.03).word, rp.CANNOT)      # 1.5: a rise within errors
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -76,15 +76,24 @@ def peak_verdict(g, i, bracket, rules):
 
 def drop_after_peak(g, s, e, i, rules):
     """Ratio sigma(next Gamma)/sigma(peak) with its error, and the verdict of 'falls
-    abruptly'."""
+    abruptly': agrees when the next point lies below drop_ratio of the peak and the fall
+    is beyond errors, disagrees when it lies above drop_ratio of the peak beyond errors,
+    cannot tell in between (the errors straddle the rule)."""
     if i + 1 >= len(g):
         return float("nan"), float("nan"), Verdict(CANNOT, "no point after the peak")
     r = s[i + 1] / s[i]
-    r_err = r * math.hypot(np.nan_to_num(e[i + 1]) / s[i + 1], np.nan_to_num(e[i]) / s[i])
+    e_peak, e_next = np.nan_to_num(e[i]), np.nan_to_num(e[i + 1])
+    r_err = r * math.hypot(e_next / s[i + 1], e_peak / s[i])
+    step = "over x%s in Gamma" % fmt(g[i + 1] / g[i], 2)
     fall = s[i] - s[i + 1]
-    if r < rules.drop_ratio and fall > rules.sigmas * math.hypot(np.nan_to_num(e[i]), np.nan_to_num(e[i + 1])):
-        return r, r_err, Verdict(AGREES, "ratio %s" % fmt(r, 2))
-    return r, r_err, Verdict(DISAGREES, "ratio %s, not below %s" % (fmt(r, 2), fmt(rules.drop_ratio)))
+    if r < rules.drop_ratio and fall > rules.sigmas * math.hypot(e_peak, e_next):
+        return r, r_err, Verdict(AGREES, "ratio %s %s" % (fmt(r, 2), step))
+    above = s[i + 1] - rules.drop_ratio * s[i]
+    if above > rules.sigmas * math.hypot(e_next, rules.drop_ratio * e_peak):
+        return r, r_err, Verdict(DISAGREES, "ratio %s %s, above %s beyond errors"
+                                 % (fmt(r, 2), step, fmt(rules.drop_ratio)))
+    return r, r_err, Verdict(CANNOT, "ratio %s %s: within errors of %s, or a fall within errors"
+                             % (fmt_pm(r, r_err), step, fmt(rules.drop_ratio)))
 
 
 def rise_above(g, s, e, i, rules):
@@ -99,10 +108,16 @@ def rise_above(g, s, e, i, rules):
     j = between[np.argmin(s[between])]
     k = above[np.argmax(s[above])]
     ratio = s[k] / s[j]
-    comb = math.hypot(np.nan_to_num(e[j]), np.nan_to_num(e[k]))
-    if s[k] - s[j] > rules.sigmas * comb and ratio > 1 + rules.rise_rel:
+    e_dip, e_top = np.nan_to_num(e[j]), np.nan_to_num(e[k])
+    if s[k] - s[j] > rules.sigmas * math.hypot(e_dip, e_top) and ratio > 1 + rules.rise_rel:
         return ratio, Verdict(AGREES, "ratio %s" % fmt(ratio, 2))
-    return ratio, Verdict(DISAGREES, "ratio %s" % fmt(ratio, 2))
+    # No rise: the largest value above gamma_rise is below (1 + rise_rel) of the dip beyond
+    # errors; in between the errors straddle the rule.
+    short = (1 + rules.rise_rel) * s[j] - s[k]
+    if short > rules.sigmas * math.hypot(e_top, (1 + rules.rise_rel) * e_dip):
+        return ratio, Verdict(DISAGREES, "ratio %s, below %s beyond errors" % (fmt(ratio, 2), fmt(1 + rules.rise_rel)))
+    return ratio, Verdict(CANNOT, "ratio %s: within errors of %s, or a rise within errors"
+                          % (fmt(ratio, 2), fmt(1 + rules.rise_rel)))
 
 
 def histogram_tests(pts, rules, amplitude=None):
@@ -178,7 +193,7 @@ def series_parts(pts, p, A, floor, rules):
         v_pk = Verdict(CANNOT, "no point below Gamma = %s" % fmt(rules.gamma_rise))
         r, r_err, v_dr = float("nan"), float("nan"), Verdict(CANNOT, "no peak")
         rise, v_ri = float("nan"), Verdict(CANNOT, "no peak")
-        peak_text, g_peak = "—", None
+        peak_text, g_peak, step_text = "—", None, ""
     else:
         i, (plo, phi) = peak
         v_pk = peak_verdict(g, i, (plo, phi), rules)
@@ -186,9 +201,10 @@ def series_parts(pts, p, A, floor, rules):
         r, r_err, v_dr = drop_after_peak(g, s, e, i, rules)
         rise, v_ri = rise_above(g, s, e, i, rules)
         peak_text = "%s (%s) %s" % (fmt(g[i]), fmt(s[i]), v_pk.word)
-    row = "| %s | %s | %s–%s | %s (%d runs) | %s %s | %s | %s %s | %s %s |" % (
+        step_text = " (x%s)" % fmt(g[i + 1] / g[i], 2) if i + 1 < len(g) else ""
+    row = "| %s | %s | %s–%s | %s (%d runs) | %s %s | %s | %s%s %s | %s %s |" % (
         fmt(p), fmt(A), fmt(g[0], 2), fmt(g[-1], 2), fmt_pm(floor[0], floor[1]), floor[2],
-        fmt_interval(lo, hi), v_on.word, peak_text, fmt_pm(r, r_err), v_dr.word, fmt(rise, 2), v_ri.word)
+        fmt_interval(lo, hi), v_on.word, peak_text, fmt_pm(r, r_err), step_text, v_dr.word, fmt(rise, 2), v_ri.word)
     onset = hi if v_on.word != CANNOT and np.isfinite(hi) else None
     return dict(onset=v_on, peak=v_pk, drop=v_dr, rise=v_ri), row, onset, g_peak
 
@@ -206,8 +222,9 @@ def claim_sigma_h(pts, rules):
                   "where sigma_H/H_bar exceeds the floor by %s of it and by %s times the larger of that scatter "
                   "and its own error (for %d consecutive points); peak: the largest value below Gamma = %s; both "
                   "agree when their bracket (neighbouring grid points) overlaps [claim / %s, claim x %s]. Abrupt "
-                  "fall: the next point below %s of the peak, beyond errors. Rise: the largest value above "
-                  "Gamma = %s over the smallest between peak and %s, by %s and beyond errors. Each part: at least "
+                  "fall: the next point below %s of the peak, beyond errors (above it beyond errors: disagrees; "
+                  "between: cannot tell). Rise: the largest value above Gamma = %s over the smallest between peak "
+                  "and %s, by %s and beyond errors (short of it beyond errors: disagrees). Each part: at least "
                   "%.0f %% of the decided series. Bimodality: dip test (see rules). Agrees when every part does; "
                   "judged at A/d = %s (the verdict) and over every amplitude."
                   % (fmt(rules.floor_gamma), fmt(rules.sigma_rise_rel), fmt(rules.sigmas), rules.persist,
@@ -216,7 +233,7 @@ def claim_sigma_h(pts, rules):
                      fmt(A0)),
                   numbers="sigma_H/H_bar and its error per point (/points; a lone run's error is a lower bound); "
                   "the floor from /jobs sigma_H_over_H of the unvibrated runs, median ± 1.4826 MAD (runs counted).")
-    sec.add("| p | A/d | Gamma range | floor at rest | onset Gamma | peak Gamma (value) | drop ratio | rise above %s |"
+    sec.add("| p | A/d | Gamma range | floor at rest | onset Gamma | peak Gamma (value) | drop ratio (Gamma step) | rise above %s |"
             % fmt(rules.gamma_rise), "|---|---|---|---|---|---|---|---|")
     keys = series_keys(pts)
     floors = {p: sigma_floor(pts, p, rules) for p in sorted({k[0] for k in keys})}
