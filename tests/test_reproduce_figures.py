@@ -124,7 +124,7 @@ class FiguresTest(TempDir, unittest.TestCase):
 
     def test_c_and_mu0_with_polydisperse_runs(self):
         pts, poly = points(self.grid), points(self.poly)
-        fig = rp.fig_c_and_mu0(pts, rp.Rules(), poly)
+        fig = rp.fig_c_and_mu0(pts, rp.Rules(), [("poly.h5", poly)])
         drawn = {line.get_gid(): list(line.get_ydata()) for ax in fig.axes for line in ax.lines
                  if line.get_gid() and line.get_marker() in ("o", "s")}  # the markers, not the error bars' caps
         self.assertEqual(drawn["mu0:monodisperse"], [r[1] for r in rp.mu0_per_pressure(pts)])
@@ -134,6 +134,23 @@ class FiguresTest(TempDir, unittest.TestCase):
         labels = [t.replace("\n", " ") for t in legend_labels(fig)]
         self.assertIn("monodisperse bars: " + pr.ONE_RUN_ERROR, labels)
         self.assertTrue(any(t.startswith("bars: the fit's error of c, scaled by sqrt(chi^2/dof)") for t in labels))
+        self.close(fig)
+
+    def test_c_and_mu0_with_two_polydisperse_files(self):
+        # A file at rest and one with vibrated points (here the grid's own picture): each its
+        # own symbols and name; c drawn for the one that has weakened points, the other named
+        # as too few for a fit.
+        pts, poly = points(self.grid), points(self.poly)
+        fig = rp.fig_c_and_mu0(pts, rp.Rules(), [("rest.h5", poly), ("vibrated.h5", pts)])
+        drawn = {line.get_gid(): list(line.get_ydata()) for ax in fig.axes for line in ax.lines
+                 if line.get_gid() and line.get_marker() in ("o", "s", "D")}
+        self.assertEqual(drawn["mu0:polydisperse, rest.h5"], [r[1] for r in rp.mu0_per_pressure(poly)])
+        self.assertEqual(drawn["c:polydisperse, vibrated.h5"], [f["c"] for _, f in rp.c_per_pressure(pts, rp.Rules())])
+        self.assertNotIn("c:polydisperse, rest.h5", drawn)
+        texts = [t.get_text() for t in fig.axes[0].texts]
+        self.assertTrue(any(t.startswith("polydisperse, rest.h5: too few weakened points") for t in texts), texts)
+        labels = [t.replace("\n", " ") for t in legend_labels(fig)]
+        self.assertTrue(any(t.startswith("polydisperse, vibrated.h5 (3 pressures)") for t in labels), labels)
         self.close(fig)
 
     def test_every_figure_of_points_states_its_error_bars(self):

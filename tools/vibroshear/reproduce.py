@@ -1,7 +1,7 @@
 """Check a vibroshear results file against the study's claims, claim by claim.
 
     vibroshear-reproduce RESULTS.h5 [MORE.h5 ...] [--out DIR] [--report FILE]
-                         [--series FILE.h5] [--snapshots DIR] [--polydisperse FILE.h5]
+                         [--series FILE.h5] [--snapshots DIR] [--polydisperse FILE.h5 ...]
                          [--against OTHER.h5 ...]
                          [--pdf] [--dpi N] [--no-figures] [--RULE VALUE ...]
     python3 -m vibroshear.reproduce ...          (the same)
@@ -66,7 +66,7 @@ and the report print), then extras named extra_...:
   fig4_mu_over_mu0.png     Fig. 4: mu/mu0 against Gamma at A/d = 1
   fig5_phase_diagram.png   Fig. 5: the phases at A/d = 1 in the (p, 2 pi f d/V) plane
   c_and_mu0_vs_p.png       c of mu = c/u and mu0 per pressure, monodisperse and (with
-                           --polydisperse FILE.h5) polydisperse
+                           --polydisperse FILE.h5, repeatable) polydisperse
   extra_sigma_H_every_amplitude.png, extra_mu_over_mu0_every_amplitude.png,
   extra_H_histograms.png, extra_energy_penalty.png: every amplitude, claim 2's H
                            histograms, eps against u
@@ -227,9 +227,10 @@ def parse_args(argv):
     parser.add_argument("--snapshots", action="append", default=[], metavar="DIR",
                         help="a sweep's snapshot folder for Fig. 2b (repeatable; default: FILE.h5.snapshots/ next "
                              "to each file given)")
-    parser.add_argument("--polydisperse", metavar="FILE.h5",
+    parser.add_argument("--polydisperse", action="append", default=[], metavar="FILE.h5",
                         help="a results file of polydisperse runs (e.g. results/structure/dispersity_f0.h5): its "
-                             "mu0 (and c, where it has vibrated points) beside the grid's in c_and_mu0_vs_p.png")
+                             "mu0 (and c, where it has vibrated points) beside the grid's in c_and_mu0_vs_p.png "
+                             "(repeatable: each file its own symbols, named by its file name)")
     group = parser.add_argument_group("rules (every threshold of the verdicts)")
     for f in dataclasses.fields(Rules):
         group.add_argument("--" + f.name.replace("_", "-"), type=type(f.default), default=f.default,
@@ -245,7 +246,7 @@ def figure_context(args):
 
     series = [vr.load(path) for path in args.series]
     folders = snapshot_folders(list(args.series) + list(args.results), args.snapshots)
-    poly = Points(vr.load(args.polydisperse)) if args.polydisperse else None
+    poly = [(os.path.basename(path), Points(vr.load(path))) for path in args.polydisperse]
     return Context(series, folders, poly)
 
 

@@ -43,11 +43,11 @@ def figure_list():
 
 class Context:
     """What the figures beyond the grid need: `series` (loaded results files that may hold
-    time series, in the order searched), `snapshot_folders`, `poly` (the points of a
-    file of polydisperse runs, or None)."""
+    time series, in the order searched), `snapshot_folders`, `poly` (files of
+    polydisperse runs: a list of (name, their points))."""
 
-    def __init__(self, series=(), snapshot_folders=(), poly=None):
-        self.series, self.snapshot_folders, self.poly = list(series), list(snapshot_folders), poly
+    def __init__(self, series=(), snapshot_folders=(), poly=()):
+        self.series, self.snapshot_folders, self.poly = list(series), list(snapshot_folders), list(poly)
 
 
 def histogram_series(pts, rules):

@@ -85,24 +85,27 @@ def mu0_per_pressure(pts):
     return out
 
 
-def fig_c_and_mu0(pts, rules, poly=None):
+def fig_c_and_mu0(pts, rules, poly=()):
     """c(p) (left) and mu0(p) (right) for the monodisperse grid `pts` and, beside them, the
-    polydisperse points `poly` (vibroshear.points.Points) when given."""
+    polydisperse points of `poly`, a list of (name, vibroshear.points.Points): one file is
+    "polydisperse", several are "polydisperse, NAME" each."""
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
     from . import plot as pr
 
     fig, (ax_c, ax_m) = plt.subplots(1, 2, figsize=(9.6, 3.9))
     sets = [("monodisperse", pts, "#1b4f8a", "o", 1.0)]
-    if poly is not None:
-        sets.append(("polydisperse", poly, "#c0392b", "s", 1.08))  # drawn beside: p x 1.08
+    styles = (("#c0392b", "s"), ("#e67e22", "D"), ("#7d3c98", "^"))
+    for k, (label, data) in enumerate(poly):
+        colour, marker = styles[k % len(styles)]
+        name = "polydisperse" if len(poly) == 1 else "polydisperse, %s" % label
+        sets.append((name, data, colour, marker, 1.08 ** (k + 1)))  # drawn beside: p x 1.08, 1.17, ...
     c_handles, m_handles = [], []
+    no_fit = []
     for name, data, colour, marker, shift in sets:
         per_p = c_per_pressure(data, rules)
-        if not per_p and data is poly:
-            ax_c.text(0.03, 0.95, "polydisperse: too few weakened points\nwith $\\Gamma > %s$ for a fit of $c$"
-                      % pr.fmt_num(rules.fit_gamma_min), transform=ax_c.transAxes, ha="left", va="top",
-                      fontsize=8, color=colour)
+        if not per_p and data is not pts:
+            no_fit.append((name, colour))
         if per_p:
             x = np.array([p for p, _ in per_p]) * shift
             ax_c.errorbar(x, [f["c"] for _, f in per_p], yerr=[f["err"] for _, f in per_p], fmt=marker, color=colour,
@@ -115,6 +118,10 @@ def fig_c_and_mu0(pts, rules, poly=None):
                           elinewidth=0.9, capsize=2.5, gid="mu0:" + name, label=name)
             for text in pr.error_statement([r[3] for r in mu0], "%s bars" % name):
                 m_handles.append(Line2D([], [], ls="none", marker="|", ms=9, color=colour, label=pr.wrap(text, 40)))
+    for k, (name, colour) in enumerate(no_fit):
+        ax_c.text(0.03, 0.95 - 0.13 * k, "%s: too few weakened points\nwith $\\Gamma > %s$ for a fit of $c$"
+                  % (name, pr.fmt_num(rules.fit_gamma_min)), transform=ax_c.transAxes, ha="left", va="top",
+                  fontsize=8, color=colour)
     ax_c.axhline(rules.c_claim, color="black", lw=1.0, ls="--", label="study: $c = %s$" % pr.fmt_num(rules.c_claim))
     if np.isfinite(getattr(pts, "fit_c", np.nan)):
         ax_c.axhspan(pts.fit_c - pts.fit_c_err, pts.fit_c + pts.fit_c_err, color="0.6", alpha=0.3, lw=0,
