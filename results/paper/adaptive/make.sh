@@ -33,8 +33,13 @@ for f in $shards; do
 done
 lone=""
 for s in p1_a p1_b p5 p10 p50_a p50_b p100_a p100_b p100_c; do lone="$lone results/paper/paper_fast_$s.h5"; done
+# the polydisperse spheres at rest (results/structure/) and, once whole, the polydisperse
+# generality sweep (results/generality/), whose vibrated points give c(p) beside the grid's
+poly="--polydisperse results/structure/dispersity_f0.h5"
+g=results/generality/polydisperse.h5
+if [ -f $g ] && whole_shard $g; then poly="$poly --polydisperse $g"; fi
 PYTHONPATH=tools /usr/bin/python3 -m vibroshear.reproduce $joined --against $lone \
-  --series results/paper/fig2/fig2.h5 --polydisperse results/structure/dispersity_f0.h5 \
+  --series results/paper/fig2/fig2.h5 $poly \
   --out $d/figures --report $d/report.md --dpi 150
 { echo "# Peak overlaps: this run's model (calibrated, eq. (10.2)), then the default calibrated_flow (10.2b)"; echo
   PYTHONPATH=tools /usr/bin/python3 -m vibroshear.overlaps $joined --markdown --bands --model calibrated; echo
