@@ -102,9 +102,9 @@ def fig_c_and_mu0(pts, rules, poly=()):
         sets.append((name, data, colour, marker, 1.08 ** (k + 1)))  # drawn beside: p x 1.08, 1.17, ...
     c_handles, m_handles = [], []
     no_fit = []
-    for name, data, colour, marker, shift in sets:
+    for k, (name, data, colour, marker, shift) in enumerate(sets):
         per_p = c_per_pressure(data, rules)
-        if not per_p and data is not pts:
+        if not per_p and k > 0:  # a polydisperse set (the first is the grid's)
             no_fit.append((name, colour))
         if per_p:
             x = np.array([p for p, _ in per_p]) * shift
